@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(prefmarl VERSION 0.1.0 LANGUAGES C CXX)
+
+# Options. Native CPU flags are on by default because the hot loops (environment step, matrix
+# products) are meant to vectorise for the machine they run on; turn them off for a portable build.
+option(PREFMARL_NATIVE "Compile with -march=native" ON)
+option(PREFMARL_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PREFMARL_BUILD_BENCHMARKS "Build the Google Benchmark programs and experiment apps" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+# Plugins land in one folder of the build tree, which the loader searches by default.
+set(PREFMARL_PLUGIN_BUILD_DIR "${CMAKE_BINARY_DIR}/plugins")
+set(PREFMARL_PLUGIN_INSTALL_DIR "${CMAKE_INSTALL_FULL_LIBDIR}/prefmarl/plugins")
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/lib")
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(spdlog REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Ceres REQUIRED)
+
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+if(PREFMARL_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+include(cmake/prefmarl.cmake)
+
+add_subdirectory(framework)
+add_subdirectory(plugins)
+add_subdirectory(apps)
+if(PREFMARL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PREFMARL_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,29 @@
+// The command table of the prefmarl CLI. Each command lives in its own cmd_<name>.cpp and
+// registers a setup function at static-initialisation time (fine here: these files are linked
+// straight into the executable, never through a static archive or a plugin).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace prefmarl::cli {
+
+// Options every command sees.
+struct GlobalOptions {
+  std::string log_level = "info";
+};
+
+// A setup function adds its subcommand to `app` and sets its callback. Callbacks report errors by
+// throwing (prefmarl::Error subclasses); main() prints one line and exits non-zero.
+using CommandSetup = std::function<void(CLI::App& app, const GlobalOptions& global)>;
+
+struct CommandRegistration {
+  CommandRegistration(std::string name, CommandSetup setup);
+};
+
+const std::vector<std::pair<std::string, CommandSetup>>& Commands();
+
+}  // namespace prefmarl::cli

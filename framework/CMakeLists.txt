@@ -1,0 +1,19 @@
+# The framework library every plugin and app links: interfaces, registry and plugin loader,
+# parameters, logging, episode records and files, labels, the neural-network core, statistics.
+file(GLOB_RECURSE PREFMARL_FRAMEWORK_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+add_library(prefmarl_framework SHARED ${PREFMARL_FRAMEWORK_SOURCES})
+add_library(prefmarl::framework ALIAS prefmarl_framework)
+set_target_properties(prefmarl_framework PROPERTIES OUTPUT_NAME prefmarl VERSION ${PROJECT_VERSION})
+target_include_directories(prefmarl_framework PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  ${HDF5_INCLUDE_DIRS})
+target_link_libraries(prefmarl_framework
+  PUBLIC Eigen3::Eigen yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads
+  PRIVATE ${HDF5_C_LIBRARIES} Ceres::ceres ${CMAKE_DL_LIBS})
+target_compile_definitions(prefmarl_framework PRIVATE
+  PREFMARL_PLUGIN_BUILD_DIR="${PREFMARL_PLUGIN_BUILD_DIR}"
+  PREFMARL_PLUGIN_INSTALL_DIR="${PREFMARL_PLUGIN_INSTALL_DIR}"
+  PREFMARL_VERSION="${PROJECT_VERSION}")
+install(TARGETS prefmarl_framework EXPORT prefmarlTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

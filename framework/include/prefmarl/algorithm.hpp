@@ -1,0 +1,60 @@
+// Algorithm: trains or fine-tunes a policy on an environment batch.
+//
+// An optional RewardHook adds per-agent rewards after each step (fine-tuning plugs the learned
+// reward x lambda in here). Training writes checkpoints into a run folder and can resume from the
+// last one with the same results as an uninterrupted run.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+
+#include "prefmarl/component.hpp"
+#include "prefmarl/environment.hpp"
+#include "prefmarl/policy.hpp"
+
+namespace prefmarl {
+
+// Extra reward, added to the environment's rewards before the algorithm uses them.
+class RewardHook {
+ public:
+  virtual ~RewardHook();
+  virtual void Begin(const EnvironmentSpec& spec) = 0;
+  // After env.Step(actions): add to `rewards` ([env][agent], initially env.Rewards()).
+  virtual void AddRewards(const Environment& env, std::span<const int32_t> actions,
+                          std::span<float> rewards) = 0;
+};
+
+struct TrainOptions {
+  // Environment steps (one step of one game) to train for, in total across resumes.
+  int64_t total_env_steps = 0;
+  // Run folder for metrics.csv and checkpoints ("" = none).
+  std::string run_dir;
+  // Environment steps between checkpoints (0 = only the final one).
+  int64_t checkpoint_interval = 0;
+  // Continue from the last checkpoint in run_dir.
+  bool resume = false;
+  uint64_t seed = 0;
+  RewardHook* reward_hook = nullptr;  // not owned; may be null
+};
+
+struct TrainSummary {
+  int64_t env_steps = 0;
+  double seconds = 0.0;
+  double final_success_rate = 0.0;
+};
+
+class Algorithm : public Component {
+ public:
+  static constexpr const char* kInterfaceName = "algorithm";
+  ~Algorithm() override;
+
+  virtual TrainSummary Train(Environment& env, const TrainOptions& options) = 0;
+  // The current policy (shares parameters with the algorithm).
+  virtual std::shared_ptr<Policy> CurrentPolicy() = 0;
+  virtual void SaveCheckpoint(const std::string& path) const = 0;
+  virtual void LoadCheckpoint(const std::string& path) = 0;
+};
+
+}  // namespace prefmarl

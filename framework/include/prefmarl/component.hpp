@@ -1,0 +1,35 @@
+// The base of everything the registry makes: environments, policies, evaluators, reward models
+// and algorithms. A component knows the name it was created under and its resolved parameters, so
+// a checkpoint or a run folder can record exactly what to recreate.
+#pragma once
+
+#include <string>
+
+#include "prefmarl/params.hpp"
+
+namespace prefmarl {
+
+class Component {
+ public:
+  Component() = default;
+  Component(const Component&) = delete;
+  Component& operator=(const Component&) = delete;
+  // Out of line, in the framework library: the type information of every interface then lives
+  // in one place, and dynamic_cast works across plugin libraries.
+  virtual ~Component();
+
+  // Name the component was registered and created under, e.g. "crossing".
+  const std::string& ComponentName() const { return component_name_; }
+  // Interface it implements, e.g. "evaluator".
+  const std::string& InterfaceName() const { return interface_name_; }
+  // The resolved parameters it was created with.
+  const Params& ResolvedParams() const { return params_; }
+
+ private:
+  friend class Registry;
+  std::string component_name_;
+  std::string interface_name_;
+  Params params_;
+};
+
+}  // namespace prefmarl

@@ -1,0 +1,92 @@
+// The episode record: everything evaluators and reward models may know about one episode.
+// Layout follows shared/spec/usv_pursuit.md ("What an episode record holds"). Agents 0..P-1 are
+// the learning agents (pursuers), P..P+E-1 the others (evaders). State t is the state after step
+// t (state 0 is the reset state), so per-state arrays have length+1 rows and per-step arrays
+// `length` rows; step arrays at row t belong to step t+1 (chosen in state t).
+// Arrays are row-major flat vectors; the accessors below spell out the indexing.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace prefmarl {
+
+// State of every agent at one instant.
+struct AgentStates {
+  std::vector<double> x, y, theta, v;  // m, m, rad in [-pi, pi), m/s
+  std::vector<int32_t> life;
+  std::vector<uint8_t> alive;
+  void Resize(int num_agents);
+  int NumAgents() const { return static_cast<int>(x.size()); }
+};
+
+enum class EventType : int8_t {
+  kEvaderKilled = 0,   // agent = evader, others = pursuers that damaged it on the killing step
+  kPursuerKilled = 1,  // agent = pursuer, others = evaders that damaged it on the killing step
+  kIslandCollision = 2,  // agent = pursuer that hit the island
+  kBoundaryExit = 3,     // agent = pursuer that left the operating square
+  kArrival = 4,          // agent = evader that reached the island
+};
+const char* ToString(EventType type);  // "evader_killed", ... as in the golden files
+EventType EventTypeFromString(const std::string& text);  // throws FileError on unknown text
+
+struct Event {
+  EventType type;
+  int32_t step;   // the step (1..length) on which it happened
+  int32_t agent;  // global agent index
+  std::vector<int32_t> others;  // attackers on the killing step (kills only)
+  std::vector<int32_t> damaged_by;  // every agent that ever damaged it (kills only)
+};
+
+enum class Outcome : int8_t { kWin = 0, kLoss = 1, kTimeout = 2 };
+const char* ToString(Outcome outcome);  // "win", "loss", "timeout"
+Outcome OutcomeFromString(const std::string& text);
+inline bool IsSuccess(Outcome o) { return o != Outcome::kLoss; }
+
+struct EpisodeRecord {
+  int64_t id = 0;       // index of the episode within its collection
+  uint64_t seed = 0;    // reset seed (0 with from_state)
+  int num_learning = 0;  // P
+  int num_agents = 0;    // P + E
+  int obs_size = 0;
+  int length = 0;        // number of steps
+  Outcome outcome = Outcome::kTimeout;
+
+  // Per state [length+1][num_agents].
+  std::vector<float> x, y, theta, v;
+  std::vector<int32_t> life;
+  std::vector<uint8_t> alive;
+  // Per step [length][P][obs_size], [length][P], [length][P], [length][P][E].
+  std::vector<float> observation;  // observation each pursuer acted on (state t), may be empty
+  std::vector<int8_t> action;      // -1 for a pursuer that was not alive
+  std::vector<float> reward;
+  std::vector<uint8_t> combat;     // pursuer x evader in attack range, after move, before combat
+  std::vector<Event> events;
+
+  std::string environment;  // component name that produced it
+  std::string params_yaml;  // the environment's resolved parameters
+
+  int NumOthers() const { return num_agents - num_learning; }
+  std::size_t StateIndex(int t, int agent) const {
+    return static_cast<std::size_t>(t) * num_agents + agent;
+  }
+  std::size_t StepIndex(int t, int pursuer) const {
+    return static_cast<std::size_t>(t) * num_learning + pursuer;
+  }
+  // combat pair (pursuer p, evader index e in 0..E-1) of step t+1.
+  bool InRange(int t, int p, int e) const {
+    return combat[(static_cast<std::size_t>(t) * num_learning + p) * NumOthers() + e] != 0;
+  }
+  const float* Observation(int t, int p) const {
+    return observation.data() + StepIndex(t, p) * obs_size;
+  }
+  bool Success() const { return IsSuccess(outcome); }
+
+  // Sizes every array for `length` steps (keeps events).
+  void Allocate(int new_length, bool with_observations);
+  // Throws FileError(`where` + what is inconsistent) if array sizes disagree with the counts.
+  void Validate(const std::string& where) const;
+};
+
+}  // namespace prefmarl

@@ -1,0 +1,43 @@
+// Label records: the one way labels (from an evaluator, a person, or an imported file) reach the
+// rest of the pipeline. One record per episode per criterion; stored as JSON Lines (one object a
+// line), schema in docs/formats.md. Reading validates every line and names the file and line.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace prefmarl {
+
+inline constexpr int kLabelSchemaVersion = 1;
+
+enum class Verdict : int8_t { kGood = 0, kPoor = 1 };
+const char* ToString(Verdict verdict);  // "good", "poor"
+
+// One piece of evidence behind a verdict. Fields that do not apply stay unset (-1 / NaN).
+struct Evidence {
+  std::string kind;  // e.g. "crash", "first_outside", "crossing", "assigned", "engaged_other"
+  int32_t step = -1;        // step or state index the evidence refers to
+  int32_t other_step = -1;  // second step (a crossing's s)
+  int32_t other = -1;       // the other agent involved (global index)
+  double x = std::numeric_limits<double>::quiet_NaN();  // a point, m
+  double y = std::numeric_limits<double>::quiet_NaN();
+  double value = std::numeric_limits<double>::quiet_NaN();  // a measured quantity, e.g. distance
+};
+
+struct AgentLabel {
+  Verdict verdict = Verdict::kGood;
+  std::vector<Evidence> evidence;
+};
+
+struct LabelRecord {
+  int schema = kLabelSchemaVersion;
+  int64_t episode = 0;    // EpisodeRecord::id within its dataset
+  std::string criterion;  // e.g. "crossing"
+  std::string source;     // evaluator name, "human:<name>" or "import"
+  std::vector<AgentLabel> agents;  // one per learning agent, in index order
+  double TeamShare() const;  // share of agents labelled good
+};
+
+}  // namespace prefmarl

@@ -1,0 +1,44 @@
+// A small fixed thread pool for splitting index ranges (environments of a batch, rows of a
+// matrix) over the cores. Work is split into contiguous chunks, one per thread, so that a result
+// that is computed per index never depends on the thread count.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace prefmarl {
+
+class ThreadPool {
+ public:
+  // `num_threads` <= 0 means std::thread::hardware_concurrency(). One of the threads is the
+  // caller's: a pool of 1 runs everything inline.
+  explicit ThreadPool(int num_threads = 0);
+  ~ThreadPool();
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
+
+  int NumThreads() const { return num_threads_; }
+
+  // Calls body(begin, end) on disjoint chunks covering [0, n), one chunk per thread, and waits.
+  // Not reentrant: do not call ParallelFor from inside a body.
+  void ParallelFor(int64_t n, const std::function<void(int64_t, int64_t)>& body);
+
+ private:
+  void WorkerLoop(int worker_index);
+
+  int num_threads_;
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable start_cv_, done_cv_;
+  const std::function<void(int64_t, int64_t)>* body_ = nullptr;
+  int64_t n_ = 0;
+  uint64_t generation_ = 0;
+  int pending_ = 0;
+  bool stop_ = false;
+};
+
+}  // namespace prefmarl

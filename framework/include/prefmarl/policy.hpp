@@ -1,0 +1,30 @@
+// Policy: chooses the actions of every learning agent of an environment batch.
+//
+// Scripted policies (a plugin's `heuristic`, the built-in `random`) and trained ones (made by an
+// Algorithm, or loaded from a checkpoint) are used the same way: by `prefmarl rollout`,
+// `prefmarl evaluate` and the experiment apps.
+#pragma once
+
+#include <span>
+
+#include "prefmarl/component.hpp"
+#include "prefmarl/environment.hpp"
+
+namespace prefmarl {
+
+class Policy : public Component {
+ public:
+  static constexpr const char* kInterfaceName = "policy";
+  ~Policy() override;
+
+  // Writes actions[e * num_learning + i] for every game e and learning agent i of `env`, in
+  // [0, num_actions) for alive agents and -1 for the others. `greedy` asks for the most likely
+  // action instead of a sample; sampling draws from env.ActionRng(e). Throws ConfigError if the
+  // policy cannot drive this environment (e.g. observation size differs).
+  void Act(Environment& env, bool greedy, std::span<int32_t> actions);
+
+ protected:
+  virtual void DoAct(Environment& env, bool greedy, std::span<int32_t> actions) = 0;
+};
+
+}  // namespace prefmarl

@@ -1,0 +1,94 @@
+#include "prefmarl/config.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "prefmarl/error.hpp"
+
+namespace prefmarl {
+
+YAML::Node LoadYamlFile(const std::string& path) {
+  try {
+    return YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(path + ": cannot open the file");
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) +
+                      ": not valid YAML: " + e.msg);
+  }
+}
+
+YAML::Node ParseYamlText(const std::string& text, const std::string& what) {
+  try {
+    return YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(what + ": not valid YAML at line " + std::to_string(e.mark.line + 1) + ", column " +
+                      std::to_string(e.mark.column + 1) + ": " + e.msg);
+  }
+}
+
+void ApplyOverrides(YAML::Node& config, const std::vector<std::string>& overrides) {
+  for (const auto& item : overrides) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      throw ConfigError("--set '" + item + "': expected key=value (e.g. ippo.actor_lr=3e-4)");
+    }
+    const std::string path = item.substr(0, eq);
+    const YAML::Node value = ParseYamlText(item.substr(eq + 1), "--set '" + item + "'");
+    // Walk a.b.c, creating maps as needed. yaml-cpp nodes are references, so reassigning the
+    // cursor moves down without copying.
+    std::vector<std::string> keys;
+    std::size_t start = 0;
+    while (true) {
+      const auto dot = path.find('.', start);
+      keys.push_back(path.substr(start, dot - start));
+      if (dot == std::string::npos) break;
+      start = dot + 1;
+    }
+    if (!config.IsDefined() || config.IsNull()) config = YAML::Node(YAML::NodeType::Map);
+    YAML::Node cursor = config;
+    for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
+      if (keys[i].empty()) throw ConfigError("--set '" + item + "': empty key in '" + path + "'");
+      YAML::Node child = cursor[keys[i]];
+      if (!child.IsDefined() || child.IsNull()) {
+        cursor[keys[i]] = YAML::Node(YAML::NodeType::Map);
+        child = cursor[keys[i]];
+      } else if (!child.IsMap()) {
+        throw ConfigError("--set '" + item + "': '" + keys[i] + "' is not a mapping");
+      }
+      cursor.reset(child);
+    }
+    if (keys.back().empty()) throw ConfigError("--set '" + item + "': empty key in '" + path + "'");
+    cursor[keys.back()] = value;
+  }
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& text) {
+  const std::string temporary = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) throw FileError(path + ": cannot write (cannot create " + temporary + ")");
+    out << text;
+    out.flush();
+    if (!out) {
+      std::remove(temporary.c_str());
+      throw FileError(path + ": write failed");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(temporary, path, ec);
+  if (ec) {
+    std::remove(temporary.c_str());
+    throw FileError(path + ": cannot rename the finished file into place: " + ec.message());
+  }
+}
+
+void SaveYamlFile(const YAML::Node& node, const std::string& path) {
+  YAML::Emitter out;
+  out << node;
+  WriteFileAtomically(path, std::string(out.c_str()) + "\n");
+}
+
+}  // namespace prefmarl

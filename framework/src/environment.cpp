@@ -1,0 +1,139 @@
+#include "prefmarl/environment.hpp"
+
+#include <algorithm>
+
+#include "prefmarl/error.hpp"
+#include "prefmarl/parallel.hpp"
+
+namespace prefmarl {
+
+Environment::~Environment() = default;
+
+void Environment::InitBatch(const EnvironmentSpec& spec) {
+  if (spec.num_envs <= 0 || spec.num_learning <= 0 || spec.num_agents < spec.num_learning ||
+      spec.obs_size <= 0 || spec.num_actions <= 0 || spec.max_steps <= 0) {
+    throw ConfigError("environment: invalid batch sizes (num_envs " + std::to_string(spec.num_envs) +
+                      ", learning agents " + std::to_string(spec.num_learning) + ")");
+  }
+  spec_ = spec;
+  const std::size_t agents = static_cast<std::size_t>(spec.num_envs) * spec.num_learning;
+  observations_.assign(agents * spec.obs_size, 0.0f);
+  final_observations_.assign(agents * spec.obs_size, 0.0f);
+  rewards_.assign(agents, 0.0f);
+  alive_.assign(agents, 0);
+  agent_done_.assign(agents, 0);
+  episode_done_.assign(spec.num_envs, 0);
+  truncated_.assign(spec.num_envs, 0);
+  last_episode_.assign(spec.num_envs, EpisodeSummary{});
+  returns_.assign(spec.num_envs, 0.0);
+  episode_id_.assign(spec.num_envs, -1);
+  episode_seed_.assign(spec.num_envs, 0);
+  episode_step_.assign(spec.num_envs, 0);
+  action_rng_.assign(spec.num_envs, Rng(0));
+  records_.assign(spec.num_envs, EpisodeRecord{});
+  if (!pool_) pool_ = std::make_shared<ThreadPool>(1);
+}
+
+void Environment::SetNumThreads(int num_threads) {
+  pool_ = std::make_shared<ThreadPool>(std::max(1, std::min(num_threads, spec_.num_envs > 0 ? spec_.num_envs : num_threads)));
+}
+
+void Environment::StartEpisode(int env, int64_t id, uint64_t seed) {
+  episode_id_[env] = id;
+  episode_seed_[env] = seed;
+  episode_step_[env] = 0;
+  returns_[env] = 0.0;
+  action_rng_[env].Seed(DeriveSeed(seed, 0x5eedac7105ULL));
+  if (sink_) {
+    EpisodeRecord& record = records_[env];
+    record.id = id;
+    record.seed = seed;
+    record.environment = ComponentName();
+    record.params_yaml = ResolvedParams().ToYamlString();
+    record.events.clear();
+    DoBeginRecord(env, record);
+  }
+}
+
+void Environment::Reset(uint64_t seed, int64_t first_episode) {
+  seed_ = seed;
+  next_episode_ = first_episode;
+  std::fill(episode_done_.begin(), episode_done_.end(), 0);
+  std::fill(truncated_.begin(), truncated_.end(), 0);
+  std::fill(agent_done_.begin(), agent_done_.end(), 0);
+  std::fill(rewards_.begin(), rewards_.end(), 0.0f);
+  for (int e = 0; e < spec_.num_envs; ++e) {
+    const int64_t id = next_episode_++;
+    const uint64_t episode_seed = DeriveSeed(seed_, static_cast<uint64_t>(id));
+    DoResetEnv(e, episode_seed);
+    StartEpisode(e, id, episode_seed);
+  }
+}
+
+void Environment::ResetFromState(int env, const AgentStates& state, int64_t episode_id, uint64_t action_seed) {
+  if (env < 0 || env >= spec_.num_envs) {
+    throw ConfigError("environment: game index " + std::to_string(env) + " out of range [0, " +
+                      std::to_string(spec_.num_envs) + ")");
+  }
+  if (state.NumAgents() != spec_.num_agents) {
+    throw ConfigError("environment: a state of " + std::to_string(state.NumAgents()) +
+                      " agents was given, the game has " + std::to_string(spec_.num_agents));
+  }
+  DoResetFromState(env, state);
+  StartEpisode(env, episode_id, 0);
+  action_rng_[env].Seed(action_seed);
+}
+
+void Environment::Step(std::span<const int32_t> actions) {
+  const std::size_t expected = static_cast<std::size_t>(spec_.num_envs) * spec_.num_learning;
+  if (actions.size() != expected) {
+    throw ConfigError("environment '" + ComponentName() + "': Step() got " + std::to_string(actions.size()) +
+                      " actions, expected " + std::to_string(expected) + " (games x learning agents)");
+  }
+  for (std::size_t i = 0; i < expected; ++i) {
+    if (alive_[i] && (actions[i] < 0 || actions[i] >= spec_.num_actions)) {
+      throw ConfigError("environment '" + ComponentName() + "': action " + std::to_string(actions[i]) +
+                        " of game " + std::to_string(i / spec_.num_learning) + ", agent " +
+                        std::to_string(i % spec_.num_learning) + " is outside [0, " +
+                        std::to_string(spec_.num_actions) + ")");
+    }
+  }
+  pool_->ParallelFor(spec_.num_envs, [&](int64_t begin, int64_t end) {
+    DoStep(actions, static_cast<int>(begin), static_cast<int>(end));
+  });
+  // Bookkeeping and auto-reset run in game order, so episode numbers do not depend on threads.
+  const int agents = spec_.num_learning;
+  const std::size_t obs_block = static_cast<std::size_t>(agents) * spec_.obs_size;
+  for (int e = 0; e < spec_.num_envs; ++e) {
+    ++episode_step_[e];
+    double sum = 0.0;
+    for (int i = 0; i < agents; ++i) sum += rewards_[static_cast<std::size_t>(e) * agents + i];
+    returns_[e] += sum / agents;
+    if (!episode_done_[e]) continue;
+    EpisodeSummary& summary = last_episode_[e];
+    summary.id = episode_id_[e];
+    summary.seed = episode_seed_[e];
+    summary.length = episode_step_[e];
+    summary.outcome = DoOutcome(e);
+    summary.mean_return = returns_[e];
+    std::copy_n(observations_.begin() + e * obs_block, obs_block, final_observations_.begin() + e * obs_block);
+    if (sink_) {
+      EpisodeRecord& record = records_[e];
+      record.outcome = summary.outcome;
+      record.Validate("environment '" + ComponentName() + "' recorder");
+      sink_(std::move(record));
+      record = EpisodeRecord{};
+    }
+    const int64_t id = next_episode_++;
+    const uint64_t episode_seed = DeriveSeed(seed_, static_cast<uint64_t>(id));
+    DoResetEnv(e, episode_seed);
+    StartEpisode(e, id, episode_seed);
+  }
+}
+
+void Environment::SetRecorder(EpisodeSink sink, bool with_observations) {
+  sink_ = std::move(sink);
+  record_observations_ = with_observations;
+}
+
+}  // namespace prefmarl

@@ -1,0 +1,98 @@
+#include "prefmarl/episode.hpp"
+
+#include "prefmarl/error.hpp"
+
+namespace prefmarl {
+
+void AgentStates::Resize(int num_agents) {
+  x.assign(num_agents, 0.0);
+  y.assign(num_agents, 0.0);
+  theta.assign(num_agents, 0.0);
+  v.assign(num_agents, 0.0);
+  life.assign(num_agents, 0);
+  alive.assign(num_agents, 0);
+}
+
+const char* ToString(EventType type) {
+  switch (type) {
+    case EventType::kEvaderKilled: return "evader_killed";
+    case EventType::kPursuerKilled: return "pursuer_killed";
+    case EventType::kIslandCollision: return "island_collision";
+    case EventType::kBoundaryExit: return "boundary_exit";
+    case EventType::kArrival: return "arrival";
+  }
+  return "?";
+}
+
+EventType EventTypeFromString(const std::string& text) {
+  for (auto type : {EventType::kEvaderKilled, EventType::kPursuerKilled, EventType::kIslandCollision,
+                    EventType::kBoundaryExit, EventType::kArrival}) {
+    if (text == ToString(type)) return type;
+  }
+  throw FileError("unknown event type '" + text +
+                  "'; expected evader_killed, pursuer_killed, island_collision, boundary_exit or arrival");
+}
+
+const char* ToString(Outcome outcome) {
+  switch (outcome) {
+    case Outcome::kWin: return "win";
+    case Outcome::kLoss: return "loss";
+    case Outcome::kTimeout: return "timeout";
+  }
+  return "?";
+}
+
+Outcome OutcomeFromString(const std::string& text) {
+  for (auto o : {Outcome::kWin, Outcome::kLoss, Outcome::kTimeout}) {
+    if (text == ToString(o)) return o;
+  }
+  throw FileError("unknown outcome '" + text + "'; expected win, loss or timeout");
+}
+
+void EpisodeRecord::Allocate(int new_length, bool with_observations) {
+  length = new_length;
+  const std::size_t states = static_cast<std::size_t>(length + 1) * num_agents;
+  const std::size_t steps = static_cast<std::size_t>(length) * num_learning;
+  x.resize(states);
+  y.resize(states);
+  theta.resize(states);
+  v.resize(states);
+  life.resize(states);
+  alive.resize(states);
+  observation.resize(with_observations ? steps * obs_size : 0);
+  action.resize(steps);
+  reward.resize(steps);
+  combat.resize(steps * NumOthers());
+}
+
+void EpisodeRecord::Validate(const std::string& where) const {
+  auto fail = [&](const std::string& what) {
+    throw FileError(where + ": episode " + std::to_string(id) + ": " + what);
+  };
+  if (num_learning <= 0 || num_agents < num_learning) fail("bad agent counts");
+  if (length < 0) fail("negative length");
+  const std::size_t states = static_cast<std::size_t>(length + 1) * num_agents;
+  const std::size_t steps = static_cast<std::size_t>(length) * num_learning;
+  auto check = [&](std::size_t size, std::size_t expected, const char* name) {
+    if (size != expected) {
+      fail(std::string("array '") + name + "' has " + std::to_string(size) + " values, expected " +
+           std::to_string(expected));
+    }
+  };
+  check(x.size(), states, "x");
+  check(y.size(), states, "y");
+  check(theta.size(), states, "theta");
+  check(v.size(), states, "v");
+  check(life.size(), states, "life");
+  check(alive.size(), states, "alive");
+  if (!observation.empty()) check(observation.size(), steps * obs_size, "observation");
+  check(action.size(), steps, "action");
+  check(reward.size(), steps, "reward");
+  check(combat.size(), steps * NumOthers(), "combat");
+  for (const auto& e : events) {
+    if (e.step < 0 || e.step > length) fail("event at step " + std::to_string(e.step) + " outside the episode");
+    if (e.agent < 0 || e.agent >= num_agents) fail("event names agent " + std::to_string(e.agent));
+  }
+}
+
+}  // namespace prefmarl

@@ -1,0 +1,66 @@
+// Out-of-line destructors (the type information of every interface lives in this library) and
+// the checked public entry points of the interfaces.
+#include <string>
+
+#include "prefmarl/algorithm.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/evaluator.hpp"
+#include "prefmarl/policy.hpp"
+#include "prefmarl/reward_model.hpp"
+
+namespace prefmarl {
+
+Policy::~Policy() = default;
+Evaluator::~Evaluator() = default;
+RewardModel::~RewardModel() = default;
+RewardHook::~RewardHook() = default;
+Algorithm::~Algorithm() = default;
+
+void Policy::Act(Environment& env, bool greedy, std::span<int32_t> actions) {
+  const auto& spec = env.Spec();
+  const std::size_t expected = static_cast<std::size_t>(spec.num_envs) * spec.num_learning;
+  if (actions.size() != expected) {
+    throw ConfigError("policy '" + ComponentName() + "': action buffer has " +
+                      std::to_string(actions.size()) + " entries, the batch needs " + std::to_string(expected));
+  }
+  DoAct(env, greedy, actions);
+}
+
+LabelRecord Evaluator::Evaluate(const EpisodeRecord& episode) const {
+  episode.Validate("evaluator '" + ComponentName() + "'");
+  LabelRecord record;
+  record.episode = episode.id;
+  record.criterion = ComponentName();
+  record.source = ComponentName();
+  record.agents = DoEvaluate(episode);
+  if (static_cast<int>(record.agents.size()) != episode.num_learning) {
+    throw Error("evaluator '" + ComponentName() + "' returned " + std::to_string(record.agents.size()) +
+                " labels for " + std::to_string(episode.num_learning) + " agents");
+  }
+  return record;
+}
+
+const char* ToString(FeedbackLevel level) { return level == FeedbackLevel::kAgent ? "agent" : "team"; }
+
+FeedbackLevel FeedbackLevelFromString(const std::string& text) {
+  if (text == "agent") return FeedbackLevel::kAgent;
+  if (text == "team") return FeedbackLevel::kTeam;
+  throw ConfigError("unknown feedback level '" + text + "'; expected agent or team");
+}
+
+const char* ToString(Verdict verdict) { return verdict == Verdict::kGood ? "good" : "poor"; }
+
+double LabelRecord::TeamShare() const {
+  if (agents.empty()) return 0.0;
+  int good = 0;
+  for (const auto& a : agents) good += a.verdict == Verdict::kGood;
+  return static_cast<double>(good) / static_cast<double>(agents.size());
+}
+
+}  // namespace prefmarl
+
+#include "prefmarl/version.hpp"
+
+namespace prefmarl {
+const char* VersionString() { return PREFMARL_VERSION; }
+}  // namespace prefmarl
