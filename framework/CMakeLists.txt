@@ -1,6 +1,6 @@
 # The framework library every plugin and app links: interfaces, registry and plugin loader,
 # parameters, logging, episode records and files, labels, the neural-network core, statistics.
-file(GLOB_RECURSE PREFMARL_FRAMEWORK_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+file(GLOB PREFMARL_FRAMEWORK_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
 add_library(prefmarl_framework SHARED ${PREFMARL_FRAMEWORK_SOURCES})
 add_library(prefmarl::framework ALIAS prefmarl_framework)
 set_target_properties(prefmarl_framework PROPERTIES OUTPUT_NAME prefmarl VERSION ${PROJECT_VERSION})
@@ -17,3 +17,15 @@ target_compile_definitions(prefmarl_framework PRIVATE
   PREFMARL_VERSION="${PROJECT_VERSION}")
 install(TARGETS prefmarl_framework EXPORT prefmarlTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# The neural-network core (src/nn): its own library, so that code without networks (evaluators,
+# the game) does not link it. Plugins with networks link prefmarl::nn as well.
+file(GLOB PREFMARL_NN_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/nn/*.cpp")
+if(PREFMARL_NN_SOURCES)
+  add_library(prefmarl_nn SHARED ${PREFMARL_NN_SOURCES})
+  add_library(prefmarl::nn ALIAS prefmarl_nn)
+  set_target_properties(prefmarl_nn PROPERTIES OUTPUT_NAME prefmarl_nn VERSION ${PROJECT_VERSION})
+  target_link_libraries(prefmarl_nn PUBLIC prefmarl_framework PRIVATE ${HDF5_C_LIBRARIES})
+  target_include_directories(prefmarl_nn PRIVATE ${HDF5_INCLUDE_DIRS})
+  install(TARGETS prefmarl_nn LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+endif()
