@@ -6,8 +6,8 @@ add_library(prefmarl::framework ALIAS prefmarl_framework)
 set_target_properties(prefmarl_framework PROPERTIES OUTPUT_NAME prefmarl VERSION ${PROJECT_VERSION})
 target_include_directories(prefmarl_framework PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-  ${HDF5_INCLUDE_DIRS})
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(prefmarl_framework PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(prefmarl_framework
   PUBLIC Eigen3::Eigen yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE ${HDF5_C_LIBRARIES} Ceres::ceres ${CMAKE_DL_LIBS})
@@ -29,3 +29,14 @@ if(PREFMARL_NN_SOURCES)
   target_include_directories(prefmarl_nn PRIVATE ${HDF5_INCLUDE_DIRS})
   install(TARGETS prefmarl_nn LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
+
+# Package configuration, so out-of-tree plugins can build against the build tree
+# (-Dprefmarl_DIR=<build>) or an installed prefmarl (find_package(prefmarl)).
+set_target_properties(prefmarl_framework PROPERTIES EXPORT_NAME framework)
+include(CMakePackageConfigHelpers)
+export(EXPORT prefmarlTargets NAMESPACE prefmarl:: FILE "${CMAKE_BINARY_DIR}/prefmarlTargets.cmake")
+configure_file("${PROJECT_SOURCE_DIR}/cmake/prefmarlConfig.cmake.in" "${CMAKE_BINARY_DIR}/prefmarlConfig.cmake" @ONLY)
+configure_file("${PROJECT_SOURCE_DIR}/cmake/prefmarl.cmake" "${CMAKE_BINARY_DIR}/prefmarl.cmake" COPYONLY)
+install(EXPORT prefmarlTargets NAMESPACE prefmarl:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/prefmarl)
+install(FILES "${CMAKE_BINARY_DIR}/prefmarlConfig.cmake" "${PROJECT_SOURCE_DIR}/cmake/prefmarl.cmake"
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/prefmarl)

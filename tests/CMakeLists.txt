@@ -13,13 +13,16 @@ target_compile_definitions(prefmarl_test_support PUBLIC
   PREFMARL_BINARY_DIR="${PROJECT_BINARY_DIR}"
   PREFMARL_CLI="$<TARGET_FILE:prefmarl_cli>")
 
-# prefmarl_add_test(<name> SOURCES ...): one GoogleTest program, its tests registered with CTest.
+# prefmarl_add_test(<name> SOURCES ... [LIBRARIES ...] [NO_DISCOVER]): one GoogleTest program,
+# its tests registered with CTest (NO_DISCOVER: the caller registers them with its own options).
 function(prefmarl_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBRARIES" ${ARGN})
+  cmake_parse_arguments(ARG "NO_DISCOVER" "" "SOURCES;LIBRARIES" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE prefmarl_test_support GTest::gtest_main ${ARG_LIBRARIES})
   add_dependencies(${name} prefmarl_all_plugins prefmarl_cli)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  if(NOT ARG_NO_DISCOVER)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endif()
 endfunction()
 
 prefmarl_add_subdirectories()

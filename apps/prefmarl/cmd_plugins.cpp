@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "prefmarl/config.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/registry.hpp"
 
@@ -74,8 +75,28 @@ void ListPlugins(bool json) {
   for (const auto& failure : registry.LoadFailures()) std::cout << "not loaded: " << failure << "\n";
 }
 
-void Describe(const std::string& interface_name, const std::string& name, bool json) {
+// With a parameter file or overrides: validate them and print the resolved parameters only.
+void PrintResolved(const ComponentInfo& info, const std::string& params_file,
+                   const std::vector<std::string>& overrides, bool json) {
+  YAML::Node given = params_file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(params_file);
+  ApplyOverrides(given, overrides);
+  const std::string context = info.interface_name + " '" + info.name + "'" +
+                              (params_file.empty() ? "" : " (parameters from " + params_file + ")");
+  const Params resolved = Params::Resolve(info.params, given, context);
+  if (json) {
+    std::cout << YamlToJson(resolved.Yaml()).dump(2) << "\n";
+  } else {
+    std::cout << resolved.ToYamlString() << "\n";
+  }
+}
+
+void Describe(const std::string& interface_name, const std::string& name, const std::string& params_file,
+              const std::vector<std::string>& overrides, bool json) {
   const ComponentInfo& info = LoadedRegistry().Find(interface_name, name);
+  if (!params_file.empty() || !overrides.empty()) {
+    PrintResolved(info, params_file, overrides, json);
+    return;
+  }
   if (json) {
     nlohmann::json out = {{"interface", info.interface_name}, {"name", info.name},
                           {"summary", info.summary}, {"library", info.source}};
@@ -115,11 +136,15 @@ const CommandRegistration kDescribe("describe", [](CLI::App& app, const GlobalOp
   auto interface_name = std::make_shared<std::string>();
   auto name = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
+  auto params_file = std::make_shared<std::string>();
+  auto overrides = std::make_shared<std::vector<std::string>>();
   cmd->add_option("interface", *interface_name, "environment, policy, evaluator, reward_model or algorithm")
       ->required();
   cmd->add_option("name", *name, "Component name")->required();
+  cmd->add_option("--params", *params_file, "YAML file of parameters to validate; prints the resolved values");
+  cmd->add_option("--set", *overrides, "key=value parameter override (repeatable); prints the resolved values");
   cmd->add_flag("--json", *json, "Print JSON");
-  cmd->callback([=] { Describe(*interface_name, *name, *json); });
+  cmd->callback([=] { Describe(*interface_name, *name, *params_file, *overrides, *json); });
 });
 
 }  // namespace

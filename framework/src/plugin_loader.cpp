@@ -26,7 +26,10 @@ std::vector<std::string> DefaultPluginFolders() {
     std::stringstream list(env);
     std::string item;
     while (std::getline(list, item, ':')) {
-      if (!item.empty()) folders.push_back(item);
+      if (item.empty()) continue;
+      std::error_code ec;
+      const fs::path absolute = fs::absolute(item, ec);
+      folders.push_back(ec ? item : absolute.lexically_normal().string());
     }
   }
   folders.push_back(PREFMARL_PLUGIN_BUILD_DIR);

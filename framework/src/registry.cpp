@@ -36,7 +36,7 @@ const ComponentInfo& Registry::Find(const std::string& interface_name, const std
   std::string available;
   for (const auto* info : List(interface_name)) available += (available.empty() ? "" : ", ") + info->name;
   std::string message = "unknown " + interface_name + " '" + name + "'. Available " + interface_name +
-                        "s: " + (available.empty() ? "(none)" : available) + ". Plugin folders searched: ";
+                        " components: " + (available.empty() ? "(none)" : available) + ". Plugin folders searched: ";
   std::string folders;
   for (const auto& f : searched_folders_) folders += (folders.empty() ? "" : ", ") + f;
   message += folders.empty() ? "(none; no plugins were loaded)" : folders;

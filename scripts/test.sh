@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Builds prefmarl with its tests and runs the whole suite (the README's test command; .ci/run
+# calls it). Installs missing Debian packages first. BUILD_DIR (default build) and JOBS
+# (default: number of cores) can be set in the environment.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/install-deps.sh
+build_dir=${BUILD_DIR:-build}
+jobs=${JOBS:-$(nproc)}
+cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Release -DPREFMARL_BUILD_TESTS=ON \
+  -DPREFMARL_BUILD_BENCHMARKS=ON >/dev/null
+cmake --build "$build_dir" -j "$jobs"
+ctest --test-dir "$build_dir" -j "$jobs" --output-on-failure --timeout 600

@@ -1,0 +1,77 @@
+// The registry on its own: built-in components, duplicates, typed creation.
+#include <gtest/gtest.h>
+
+#include "prefmarl/error.hpp"
+#include "prefmarl/evaluator.hpp"
+#include "prefmarl/plugin.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/policy.hpp"
+
+namespace prefmarl {
+namespace {
+
+class CountingEvaluator final : public Evaluator {
+ protected:
+  std::vector<AgentLabel> DoEvaluate(const EpisodeRecord& e) const override {
+    return std::vector<AgentLabel>(static_cast<std::size_t>(e.num_learning));
+  }
+};
+
+ComponentInfo Info(const std::string& name, const std::string& source) {
+  ComponentInfo info;
+  info.interface_name = Evaluator::kInterfaceName;
+  info.name = name;
+  info.summary = "test";
+  info.params = {ParamSpec::Double("threshold", 1.0, "test").Positive()};
+  info.factory = [](const Params&) { return std::make_unique<CountingEvaluator>(); };
+  info.source = source;
+  return info;
+}
+
+TEST(Registry, RefusesDuplicateNamingBothSources) {
+  Registry registry;
+  registry.Add(Info("x", "libA.so"));
+  try {
+    registry.Add(Info("x", "libB.so"));
+    FAIL() << "expected PluginError";
+  } catch (const PluginError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("libA.so"), std::string::npos) << message;
+    EXPECT_NE(message.find("libB.so"), std::string::npos) << message;
+  }
+}
+
+TEST(Registry, SameNameInAnotherInterfaceIsFine) {
+  Registry registry;
+  registry.Add(Info("x", "libA.so"));
+  ComponentInfo policy = Info("x", "libB.so");
+  policy.interface_name = Policy::kInterfaceName;
+  EXPECT_NO_THROW(registry.Add(std::move(policy)));
+  EXPECT_EQ(registry.List().size(), 2u);
+  EXPECT_EQ(registry.List("policy").size(), 1u);
+}
+
+TEST(Registry, CreateValidatesParametersAgainstTheDeclaration) {
+  Registry registry;
+  registry.Add(Info("x", "libA.so"));
+  EXPECT_NO_THROW(registry.Create<Evaluator>("x", YAML::Load("{threshold: 2}")));
+  EXPECT_THROW(registry.Create<Evaluator>("x", YAML::Load("{threshold: -2}")), ConfigError);
+  EXPECT_THROW(registry.Create<Evaluator>("x", YAML::Load("{thresold: 2}")), ConfigError);
+}
+
+TEST(Registry, CreateOfTheWrongInterfaceIsAnUnknownName) {
+  Registry registry;
+  registry.Add(Info("x", "libA.so"));
+  EXPECT_THROW(registry.Create<Policy>("x"), PluginError);
+}
+
+TEST(Registry, BuiltinRandomPolicyIsRegistered) {
+  Registry registry;
+  RegisterBuiltinComponents(registry);
+  ASSERT_TRUE(registry.Contains("policy", "random"));
+  EXPECT_EQ(registry.Find("policy", "random").source, "<built-in>");
+  EXPECT_NE(registry.Create<Policy>("random"), nullptr);
+}
+
+}  // namespace
+}  // namespace prefmarl
