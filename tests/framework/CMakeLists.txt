@@ -1,2 +1,4 @@
 prefmarl_add_test(test_framework SOURCES
-  params_test.cpp)
+  params_test.cpp
+  core_test.cpp
+  hdf5_test.cpp)

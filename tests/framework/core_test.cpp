@@ -1,0 +1,105 @@
+// Random streams, the thread pool, configuration overrides and atomic writes.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "prefmarl/config.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/parallel.hpp"
+#include "prefmarl/random.hpp"
+
+namespace prefmarl {
+namespace {
+
+TEST(Random, SameSeedSameStreamDifferentSeedDifferentStream) {
+  Rng a(42), b(42), c(43);
+  for (int i = 0; i < 100; ++i) {
+    const uint64_t va = a.Next();
+    EXPECT_EQ(va, b.Next());
+    EXPECT_NE(va, c.Next());
+  }
+}
+
+TEST(Random, DerivedSeedsAreDistinctPerStream) {
+  std::set<uint64_t> seen;
+  for (uint64_t stream = 0; stream < 10000; ++stream) seen.insert(DeriveSeed(7, stream));
+  EXPECT_EQ(seen.size(), 10000u);
+  EXPECT_NE(DeriveSeed(7, 0), DeriveSeed(8, 0));
+}
+
+TEST(Random, UniformAndBelowStayInRangeWithTheRightMean) {
+  Rng rng(1);
+  double sum = 0.0;
+  int counts[3] = {0, 0, 0};
+  for (int i = 0; i < 30000; ++i) {
+    const double u = rng.Uniform(2.0, 4.0);
+    ASSERT_GE(u, 2.0);
+    ASSERT_LT(u, 4.0);
+    sum += u;
+    ++counts[rng.Below(3)];
+  }
+  EXPECT_NEAR(sum / 30000, 3.0, 0.02);
+  for (int c : counts) EXPECT_NEAR(c, 10000, 400);
+}
+
+TEST(ThreadPool, CoversTheRangeExactlyOnceInContiguousChunks) {
+  for (int threads : {1, 2, 3}) {
+    ThreadPool pool(threads);
+    for (int64_t n : {1, 2, 5, 250}) {
+      std::vector<std::atomic<int>> hits(static_cast<std::size_t>(n));
+      std::atomic<int> chunks{0};
+      pool.ParallelFor(n, [&](int64_t begin, int64_t end) {
+        ++chunks;
+        for (int64_t i = begin; i < end; ++i) ++hits[static_cast<std::size_t>(i)];
+      });
+      for (auto& h : hits) EXPECT_EQ(h.load(), 1);
+      EXPECT_LE(chunks.load(), threads);
+    }
+  }
+}
+
+TEST(ThreadPool, ReusableForManyRounds) {
+  ThreadPool pool(2);
+  std::atomic<int64_t> total{0};
+  for (int round = 0; round < 1000; ++round) {
+    pool.ParallelFor(10, [&](int64_t b, int64_t e) { total += e - b; });
+  }
+  EXPECT_EQ(total.load(), 10000);
+}
+
+TEST(Config, OverridesSetNestedKeysAndParseValuesAsYaml) {
+  YAML::Node config = YAML::Load("ippo: {actor_lr: 0.1}\nseed: 1\n");
+  ApplyOverrides(config, {"ippo.actor_lr=3e-4", "seed=7", "env.usv.attack_range=100", "tags=[a, b]"});
+  EXPECT_DOUBLE_EQ(config["ippo"]["actor_lr"].as<double>(), 3e-4);
+  EXPECT_EQ(config["seed"].as<int>(), 7);
+  EXPECT_EQ(config["env"]["usv"]["attack_range"].as<int>(), 100);
+  EXPECT_EQ(config["tags"].size(), 2u);
+}
+
+TEST(Config, OverrideThroughAScalarIsRefused) {
+  YAML::Node config = YAML::Load("seed: 1\n");
+  EXPECT_THROW(ApplyOverrides(config, {"seed.x=2"}), ConfigError);
+  EXPECT_THROW(ApplyOverrides(config, {"=2"}), ConfigError);
+  EXPECT_THROW(ApplyOverrides(config, {"a..b=2"}), ConfigError);
+}
+
+TEST(Config, AtomicWriteReplacesWholeFileAndLeavesNoTemporary) {
+  const std::string dir = std::string(PREFMARL_BINARY_DIR) + "/tests/framework/atomic";
+  std::filesystem::create_directories(dir);
+  const std::string path = dir + "/out.txt";
+  WriteFileAtomically(path, "first\n");
+  WriteFileAtomically(path, "second\n");
+  std::ifstream in(path);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, "second\n");
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) files += entry.is_regular_file();
+  EXPECT_EQ(files, 1);
+  EXPECT_THROW(WriteFileAtomically(dir + "/missing_folder/x.txt", "x"), FileError);
+}
+
+}  // namespace
+}  // namespace prefmarl
