@@ -26,6 +26,12 @@ void Policy::Act(Environment& env, bool greedy, std::span<int32_t> actions) {
   DoAct(env, greedy, actions);
 }
 
+void Policy::SaveState(h5::Group&) const {}
+
+void Policy::LoadState(const h5::Group& group) {
+  throw ConfigError(group.Where() + ": policy '" + ComponentName() + "' has no saved state to load");
+}
+
 LabelRecord Evaluator::Evaluate(const EpisodeRecord& episode) const {
   episode.Validate("evaluator '" + ComponentName() + "'");
   LabelRecord record;

@@ -9,6 +9,7 @@
 
 #include "prefmarl/component.hpp"
 #include "prefmarl/environment.hpp"
+#include "prefmarl/hdf5.hpp"
 
 namespace prefmarl {
 
@@ -22,6 +23,11 @@ class Policy : public Component {
   // action instead of a sample; sampling draws from env.ActionRng(e). Throws ConfigError if the
   // policy cannot drive this environment (e.g. observation size differs).
   void Act(Environment& env, bool greedy, std::span<int32_t> actions);
+
+  // Trained policies keep their weights in a checkpoint group (checkpoint.hpp). Scripted ones
+  // keep nothing: the defaults say so (SaveState writes nothing; LoadState refuses).
+  virtual void SaveState(h5::Group& group) const;
+  virtual void LoadState(const h5::Group& group);
 
  protected:
   virtual void DoAct(Environment& env, bool greedy, std::span<int32_t> actions) = 0;
