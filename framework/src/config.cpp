@@ -92,3 +92,40 @@ void SaveYamlFile(const YAML::Node& node, const std::string& path) {
 }
 
 }  // namespace prefmarl
+
+namespace prefmarl {
+
+ComponentChoice ReadComponentChoice(const YAML::Node& config, const std::string& key, const std::string& where) {
+  const YAML::Node node = config[key];
+  if (!node.IsDefined() || node.IsNull()) throw ConfigError(where + ": missing '" + key + "'");
+  ComponentChoice choice;
+  if (node.IsScalar()) {
+    choice.name = node.Scalar();
+    choice.params = YAML::Node(YAML::NodeType::Map);
+    return choice;
+  }
+  if (!node.IsMap() || !node["name"].IsDefined() || !node["name"].IsScalar()) {
+    throw ConfigError(where + ": '" + key + "' must be a component name or {name: ..., params: {...}}");
+  }
+  CheckKeys(node, {"name", "params"}, where + ": '" + key + "'");
+  choice.name = node["name"].Scalar();
+  choice.params = node["params"].IsDefined() ? node["params"] : YAML::Node(YAML::NodeType::Map);
+  return choice;
+}
+
+void CheckKeys(const YAML::Node& config, const std::vector<std::string>& allowed, const std::string& where) {
+  if (!config.IsMap()) throw ConfigError(where + ": expected a mapping of key: value");
+  for (const auto& item : config) {
+    const std::string key = item.first.as<std::string>();
+    bool ok = false;
+    for (const auto& a : allowed) ok = ok || a == key;
+    if (!ok) {
+      std::string valid;
+      for (const auto& a : allowed) valid += (valid.empty() ? "" : ", ") + a;
+      throw ConfigError(where + ": unknown key '" + key + "' (line " + std::to_string(item.first.Mark().line + 1) +
+                        "); valid keys: " + valid);
+    }
+  }
+}
+
+}  // namespace prefmarl

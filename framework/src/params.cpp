@@ -1,5 +1,6 @@
 #include "prefmarl/params.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -58,6 +59,14 @@ bool ParseDouble(const YAML::Node& node, double* out) {
   }
 }
 
+// The shortest text that reads back as the same double ("0.98", not "0.97999999999999998"), so
+// that saved configs read as they were written.
+YAML::Node DoubleNode(double value) {
+  char text[64];
+  const auto result = std::to_chars(text, text + sizeof(text), value);
+  return YAML::Node(std::string(text, result.ptr));
+}
+
 // Converts `given` to the canonical node for `spec` or throws naming the key and what was found.
 YAML::Node Canonical(const ParamSpec& spec, const YAML::Node& given, const std::string& context) {
   auto wrong_type = [&]() -> ConfigError {
@@ -91,7 +100,7 @@ YAML::Node Canonical(const ParamSpec& spec, const YAML::Node& given, const std::
       double d;
       if (!ParseDouble(given, &d)) throw wrong_type();
       check_number(d);
-      out = d;
+      out = DoubleNode(d);
       break;
     }
     case ParamType::kString: {
@@ -127,7 +136,7 @@ YAML::Node Canonical(const ParamSpec& spec, const YAML::Node& given, const std::
           double d;
           if (!ParseDouble(element, &d)) throw wrong_type();
           check_number(d);
-          out.push_back(d);
+          out.push_back(DoubleNode(d));
         }
       }
       out.SetStyle(YAML::EmitterStyle::Flow);

@@ -45,16 +45,16 @@ RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& confi
   return RunDirectory(path);
 }
 
-std::string RunDirectory::CheckpointPath(int64_t env_steps) const {
+std::string CheckpointPath(const std::string& run_dir, int64_t env_steps) {
   char name[64];
-  std::snprintf(name, sizeof(name), "checkpoints/step_%012lld.h5", static_cast<long long>(env_steps));
-  return File(name);
+  std::snprintf(name, sizeof(name), "/checkpoints/step_%012lld.h5", static_cast<long long>(env_steps));
+  return run_dir + name;
 }
 
-std::string RunDirectory::LatestCheckpoint() const {
+std::string LatestCheckpoint(const std::string& run_dir) {
   std::vector<std::string> found;
   std::error_code ec;
-  for (const auto& entry : fs::directory_iterator(root_ + "/checkpoints", ec)) {
+  for (const auto& entry : fs::directory_iterator(run_dir + "/checkpoints", ec)) {
     const std::string name = entry.path().filename().string();
     if (name.rfind("step_", 0) == 0 && entry.path().extension() == ".h5") found.push_back(entry.path().string());
   }

@@ -25,6 +25,15 @@ class Component {
   // The resolved parameters it was created with.
   const Params& ResolvedParams() const { return params_; }
 
+ protected:
+  // For a component made by another component rather than by the registry (an algorithm's
+  // current policy), so that it can still be saved and recreated by name.
+  void SetIdentity(std::string interface_name, std::string component_name, Params params) {
+    interface_name_ = std::move(interface_name);
+    component_name_ = std::move(component_name);
+    params_ = std::move(params);
+  }
+
  private:
   friend class Registry;
   std::string component_name_;

@@ -27,3 +27,20 @@ void SaveYamlFile(const YAML::Node& node, const std::string& path);
 void WriteFileAtomically(const std::string& path, const std::string& text);
 
 }  // namespace prefmarl
+
+namespace prefmarl {
+
+// A component chosen in an experiment config, written `key: {name: NAME, params: {...}}` or just
+// `key: NAME`.
+struct ComponentChoice {
+  std::string name;
+  YAML::Node params;  // a mapping (empty when not given)
+};
+
+// Reads `config[key]` as a ComponentChoice; ConfigError names `where` (the file) and the key.
+ComponentChoice ReadComponentChoice(const YAML::Node& config, const std::string& key, const std::string& where);
+
+// Refuses keys of the mapping `config` that are not in `allowed`, naming them and the valid ones.
+void CheckKeys(const YAML::Node& config, const std::vector<std::string>& allowed, const std::string& where);
+
+}  // namespace prefmarl

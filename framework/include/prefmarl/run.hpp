@@ -12,6 +12,11 @@
 
 namespace prefmarl {
 
+// <run_dir>/checkpoints/step_<env steps, 12 digits>.h5
+std::string CheckpointPath(const std::string& run_dir, int64_t env_steps);
+// The checkpoint of `run_dir` with the most env steps ("" when there is none).
+std::string LatestCheckpoint(const std::string& run_dir);
+
 class RunDirectory {
  public:
   // Creates `path` (and checkpoints/), saves `config` as config.yaml and adds log.txt to the log.
@@ -22,10 +27,8 @@ class RunDirectory {
 
   const std::string& Root() const { return root_; }
   std::string File(const std::string& name) const { return root_ + "/" + name; }
-  // checkpoints/step_<env steps, 12 digits>.h5
-  std::string CheckpointPath(int64_t env_steps) const;
-  // The checkpoint with the most env steps ("" when there is none).
-  std::string LatestCheckpoint() const;
+  std::string CheckpointPath(int64_t env_steps) const { return prefmarl::CheckpointPath(root_, env_steps); }
+  std::string LatestCheckpoint() const { return prefmarl::LatestCheckpoint(root_); }
 
  private:
   explicit RunDirectory(std::string root) : root_(std::move(root)) {}

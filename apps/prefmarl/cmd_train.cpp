@@ -1,0 +1,109 @@
+// `prefmarl train --config FILE.yaml [--set key=value ...] [--resume]`: trains a policy with an
+// Algorithm component on an Environment component and writes runs/<name>/ (see run.hpp).
+//
+// Config keys (configs/base.yaml is the paper's base policy):
+//   name: run folder name under runs_dir     runs_dir: where run folders go (default runs)
+//   seed: the one seed of the run            total_env_steps, checkpoint_interval: env steps
+//   environment: {name, params}              algorithm: {name, params}
+//   log_level: trace|debug|info|warn|error
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "prefmarl/algorithm.hpp"
+#include "prefmarl/checkpoint.hpp"
+#include "prefmarl/config.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/logging.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/run.hpp"
+
+namespace prefmarl::cli {
+namespace {
+
+struct TrainArgs {
+  std::string config_path;
+  std::vector<std::string> overrides;
+  bool resume = false;
+  bool json = false;
+};
+
+void Train(const TrainArgs& args) {
+  YAML::Node config = LoadYamlFile(args.config_path);
+  ApplyOverrides(config, args.overrides);
+  const std::string where = args.config_path;
+  CheckKeys(config, {"name", "runs_dir", "seed", "total_env_steps", "checkpoint_interval", "environment",
+                     "algorithm", "log_level"},
+            where);
+  if (config["log_level"].IsDefined()) SetLogLevel(config["log_level"].as<std::string>());
+  auto required = [&](const std::string& key) {
+    if (!config[key].IsDefined()) throw ConfigError(where + ": missing '" + key + "'");
+    return config[key];
+  };
+  const std::string name = required("name").as<std::string>();
+  const std::string runs_dir = config["runs_dir"].IsDefined() ? config["runs_dir"].as<std::string>() : "runs";
+  const uint64_t seed = required("seed").as<uint64_t>();
+  const int64_t total = required("total_env_steps").as<int64_t>();
+  const int64_t interval = config["checkpoint_interval"].IsDefined() ? config["checkpoint_interval"].as<int64_t>() : 0;
+  if (total <= 0) throw ConfigError(where + ": 'total_env_steps' must be > 0, got " + std::to_string(total));
+  if (interval < 0) throw ConfigError(where + ": 'checkpoint_interval' must be >= 0");
+
+  Registry& registry = LoadedRegistry();
+  const ComponentChoice env_choice = ReadComponentChoice(config, "environment", where);
+  const ComponentChoice algo_choice = ReadComponentChoice(config, "algorithm", where);
+  auto env = registry.Create<Environment>(env_choice.name, env_choice.params);
+  auto algorithm = registry.Create<Algorithm>(algo_choice.name, algo_choice.params);
+
+  // Save the resolved config: every default written out, so the folder alone repeats the run.
+  YAML::Node resolved = YAML::Clone(config);
+  resolved["runs_dir"] = runs_dir;
+  resolved["checkpoint_interval"] = interval;
+  resolved["environment"] = YAML::Node(YAML::NodeType::Map);
+  resolved["environment"]["name"] = env_choice.name;
+  resolved["environment"]["params"] = YAML::Clone(env->ResolvedParams().Yaml());
+  resolved["algorithm"] = YAML::Node(YAML::NodeType::Map);
+  resolved["algorithm"]["name"] = algo_choice.name;
+  resolved["algorithm"]["params"] = YAML::Clone(algorithm->ResolvedParams().Yaml());
+  const RunDirectory run = RunDirectory::Open(runs_dir + "/" + name, resolved, args.resume);
+  Log().info("run {}: {} on {} for {} env steps (seed {})", run.Root(), algo_choice.name, env_choice.name, total, seed);
+
+  TrainOptions options;
+  options.total_env_steps = total;
+  options.run_dir = run.Root();
+  options.checkpoint_interval = interval;
+  options.resume = args.resume;
+  options.seed = seed;
+  const TrainSummary summary = algorithm->Train(*env, options);
+
+  const std::string policy_path = run.File("policy.h5");
+  {
+    auto file = h5::File::Create(policy_path);
+    auto group = file.Root().CreateGroup("policy");
+    auto policy = algorithm->CurrentPolicy();
+    WriteComponentIdentity(group, *policy);
+    policy->SaveState(group);
+    file.Commit();
+  }
+  Log().info("done: {} env steps in {:.1f} s; final policy {}", summary.env_steps, summary.seconds, policy_path);
+  if (args.json) {
+    nlohmann::json out = {{"run", run.Root()}, {"env_steps", summary.env_steps}, {"seconds", summary.seconds},
+                          {"success_rate", summary.final_success_rate}, {"policy", policy_path}};
+    std::cout << out.dump(2) << "\n";
+  }
+}
+
+const CommandRegistration kTrain("train", [](CLI::App& app, const GlobalOptions&) {
+  auto* cmd = app.add_subcommand("train", "Train a policy (writes runs/<name>/: config, log, metrics.csv, checkpoints)");
+  auto args = std::make_shared<TrainArgs>();
+  cmd->add_option("--config", args->config_path, "Experiment YAML, e.g. configs/base.yaml")->required();
+  cmd->add_option("--set", args->overrides, "key=value override of the config (repeatable), e.g. seed=2");
+  cmd->add_flag("--resume", args->resume, "Continue the run from its last checkpoint");
+  cmd->add_flag("--json", args->json, "Print a JSON summary at the end");
+  cmd->callback([args] { Train(*args); });
+});
+
+}  // namespace
+}  // namespace prefmarl::cli

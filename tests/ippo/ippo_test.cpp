@@ -1,0 +1,135 @@
+// IPPO through the CLI: a run folder, exact resume after an interruption, and learning.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "prefmarl/checkpoint.hpp"
+#include "prefmarl/collect.hpp"
+#include "prefmarl/hdf5.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "support/process.hpp"
+
+namespace prefmarl {
+namespace {
+namespace fs = std::filesystem;
+
+std::string Config(const std::string& name) { return std::string(PREFMARL_IPPO_TEST_DIR) + "/" + name; }
+
+std::string RunsDir(const std::string& test) {
+  const std::string dir = std::string(PREFMARL_BINARY_DIR) + "/tests/ippo/runs_" + test;
+  fs::remove_all(dir);
+  return dir;
+}
+
+std::vector<std::string> Lines(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+// metrics.csv rows without the wall-clock columns (which differ between any two runs).
+std::vector<std::string> DeterministicMetrics(const std::string& path) {
+  std::vector<std::string> out;
+  for (const auto& line : Lines(path)) {
+    std::stringstream cells(line);
+    std::string cell, kept;
+    int column = 0;
+    while (std::getline(cells, cell, ',')) {
+      // Columns 2 (steps_per_s) and 15..17 (step_s, inference_s, update_s) are timings.
+      if (column != 2 && column < 15) kept += cell + ",";
+      ++column;
+    }
+    out.push_back(kept);
+  }
+  return out;
+}
+
+std::map<std::string, std::vector<float>> PolicyWeights(const std::string& path) {
+  std::map<std::string, std::vector<float>> weights;
+  const auto file = h5::File::OpenReadOnly(path);
+  for (const std::string net : {"actor", "critic"}) {
+    const auto group = file.Root().OpenGroup("policy").OpenGroup(net);
+    for (const auto& name : group.Children()) weights[net + "/" + name] = group.Read<float>(name);
+  }
+  return weights;
+}
+
+TEST(Ippo, WritesARunFolder) {
+  const std::string runs = RunsDir("folder");
+  const auto r = testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string run = runs + "/tiny";
+  for (const char* file : {"config.yaml", "log.txt", "metrics.csv", "policy.h5"}) {
+    EXPECT_TRUE(fs::exists(run + "/" + file)) << file;
+  }
+  // 20 iterations of 200 env steps, a checkpoint every 5.
+  EXPECT_EQ(Lines(run + "/metrics.csv").size(), 21u);
+  EXPECT_TRUE(fs::exists(run + "/checkpoints/step_000000001000.h5"));
+  EXPECT_TRUE(fs::exists(run + "/checkpoints/step_000000004000.h5"));
+  // The saved config has every default written out.
+  const auto config = Lines(run + "/config.yaml");
+  const std::string text = [&] { std::string t; for (auto& l : config) t += l + "\n"; return t; }();
+  EXPECT_NE(text.find("gae_lambda: 0.98"), std::string::npos) << text;
+  EXPECT_NE(text.find("attack_range: 150"), std::string::npos) << text;
+  // A second fresh run into the same folder is refused.
+  const auto again = testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs);
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.output.find("a run already exists there"), std::string::npos) << again.output;
+}
+
+TEST(Ippo, ResumeAfterAnInterruptionMatchesAnUninterruptedRun) {
+  const std::string runs = RunsDir("resume");
+  const auto full = testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs +
+                                    " --set name=full");
+  ASSERT_EQ(full.exit_code, 0) << full.output;
+  // Simulate a crash after the second checkpoint: the later checkpoints and the final policy are
+  // gone, metrics.csv has rows past the checkpoint.
+  fs::copy(runs + "/full", runs + "/cut", fs::copy_options::recursive);
+  fs::remove(runs + "/cut/policy.h5");
+  fs::remove(runs + "/cut/checkpoints/step_000000003000.h5");
+  fs::remove(runs + "/cut/checkpoints/step_000000004000.h5");
+  // The config names the run; give the copy its own name so the comparison is of the folders.
+  {
+    auto lines = Lines(runs + "/cut/config.yaml");
+    std::ofstream out(runs + "/cut/config.yaml");
+    for (auto& line : lines) out << (line == "name: full" ? "name: cut" : line) << "\n";
+  }
+  const auto resumed = testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs +
+                                       " --set name=cut --resume");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("resumed from"), std::string::npos) << resumed.output;
+  EXPECT_EQ(PolicyWeights(runs + "/full/policy.h5"), PolicyWeights(runs + "/cut/policy.h5"));
+  EXPECT_EQ(DeterministicMetrics(runs + "/full/metrics.csv"), DeterministicMetrics(runs + "/cut/metrics.csv"));
+}
+
+TEST(Ippo, ResumeRefusesAChangedConfig) {
+  const std::string runs = RunsDir("changed");
+  ASSERT_EQ(testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs).exit_code, 0);
+  const auto r = testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs +
+                                 " --set algorithm.params.epochs=3 --resume");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("differs from the saved one"), std::string::npos) << r.output;
+}
+
+TEST(Ippo, TrainedPolicyLoadsFromItsFileAndActs) {
+  const std::string runs = RunsDir("load");
+  ASSERT_EQ(testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs).exit_code, 0);
+  Registry& registry = LoadedRegistry();
+  auto policy = MakePolicy(runs + "/tiny/policy.h5", registry);
+  EXPECT_EQ(policy->ComponentName(), "ippo");
+  auto env = registry.Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 3}"));
+  CollectOptions options;
+  options.episodes = 3;
+  options.seed = 5;
+  const auto a = CollectEpisodes(*env, *policy, options, {});
+  const auto b = CollectEpisodes(*env, *policy, options, {});
+  EXPECT_EQ(a.episodes, 3);
+  EXPECT_EQ(a.env_steps, b.env_steps);  // same seed, same episodes
+  EXPECT_EQ(a.successes, b.successes);
+}
+
+}  // namespace
+}  // namespace prefmarl
