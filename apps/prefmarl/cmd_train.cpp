@@ -5,10 +5,14 @@
 //   name: run folder name under runs_dir     runs_dir: where run folders go (default runs)
 //   seed: the one seed of the run            total_env_steps, checkpoint_interval: env steps
 //   environment: {name, params}              algorithm: {name, params}
+//   evaluation: {episodes, seed, evaluators: [names]}  scored at the end, greedy and sampled
 //   log_level: trace|debug|info|warn|error
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -17,6 +21,8 @@
 #include "prefmarl/checkpoint.hpp"
 #include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
+#include "prefmarl/evaluation.hpp"
+#include "prefmarl/plot.hpp"
 #include "prefmarl/logging.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/run.hpp"
@@ -31,12 +37,47 @@ struct TrainArgs {
   bool json = false;
 };
 
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream stream(line);
+  for (std::string cell; std::getline(stream, cell, ',');) cells.push_back(cell);
+  return cells;
+}
+
+// learning_curve.svg: the success rate of the training episodes against env steps, from the
+// metrics.csv columns of those names (an algorithm without them gets no curve).
+void WriteLearningCurve(const RunDirectory& run) {
+  std::ifstream in(run.File("metrics.csv"));
+  std::string line;
+  if (!std::getline(in, line)) return;
+  const auto header = SplitCsv(line);
+  const auto column = [&](const std::string& name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const std::size_t steps = column("env_steps"), rate = column("success_rate");
+  if (steps >= header.size() || rate >= header.size()) return;
+  Series success{"success rate (training episodes, sampled actions)", {}, {}, {}};
+  while (std::getline(in, line)) {
+    const auto cells = SplitCsv(line);
+    if (cells.size() != header.size()) continue;
+    success.x.push_back(std::stod(cells[steps]));
+    success.y.push_back(std::stod(cells[rate]));
+  }
+  ChartOptions chart;
+  chart.title = "Learning curve";
+  chart.x_label = "environment steps";
+  chart.y_label = "success rate";
+  chart.y_min = 0.0;
+  chart.y_max = 1.0;
+  WriteFileAtomically(run.File("learning_curve.svg"), LinePlotSvg(std::span<const Series>(&success, 1), chart));
+}
+
 void Train(const TrainArgs& args) {
   YAML::Node config = LoadYamlFile(args.config_path);
   ApplyOverrides(config, args.overrides);
   const std::string where = args.config_path;
   CheckKeys(config, {"name", "runs_dir", "seed", "total_env_steps", "checkpoint_interval", "environment",
-                     "algorithm", "log_level"},
+                     "algorithm", "evaluation", "log_level"},
             where);
   if (config["log_level"].IsDefined()) SetLogLevel(config["log_level"].as<std::string>());
   auto required = [&](const std::string& key) {
@@ -51,7 +92,17 @@ void Train(const TrainArgs& args) {
   if (total <= 0) throw ConfigError(where + ": 'total_env_steps' must be > 0, got " + std::to_string(total));
   if (interval < 0) throw ConfigError(where + ": 'checkpoint_interval' must be >= 0");
 
+  YAML::Node evaluation = config["evaluation"].IsDefined() ? config["evaluation"] : YAML::Node(YAML::NodeType::Map);
+  CheckKeys(evaluation, {"episodes", "seed", "evaluators"}, where + ": 'evaluation'");
+  const int64_t eval_episodes = evaluation["episodes"].IsDefined() ? evaluation["episodes"].as<int64_t>() : 1000;
+  const uint64_t eval_seed = evaluation["seed"].IsDefined() ? evaluation["seed"].as<uint64_t>() : 20260000;
+  const std::vector<std::string> evaluator_names =
+      evaluation["evaluators"].IsDefined() ? evaluation["evaluators"].as<std::vector<std::string>>()
+                                           : std::vector<std::string>{};
+
   Registry& registry = LoadedRegistry();
+  std::vector<std::shared_ptr<Evaluator>> evaluators;
+  for (const auto& name : evaluator_names) evaluators.push_back(registry.Create<Evaluator>(name));
   const ComponentChoice env_choice = ReadComponentChoice(config, "environment", where);
   const ComponentChoice algo_choice = ReadComponentChoice(config, "algorithm", where);
   auto env = registry.Create<Environment>(env_choice.name, env_choice.params);
@@ -61,6 +112,9 @@ void Train(const TrainArgs& args) {
   YAML::Node resolved = YAML::Clone(config);
   resolved["runs_dir"] = runs_dir;
   resolved["checkpoint_interval"] = interval;
+  resolved["evaluation"]["episodes"] = eval_episodes;
+  resolved["evaluation"]["seed"] = eval_seed;
+  resolved["evaluation"]["evaluators"] = evaluator_names;
   resolved["environment"] = YAML::Node(YAML::NodeType::Map);
   resolved["environment"]["name"] = env_choice.name;
   resolved["environment"]["params"] = YAML::Clone(env->ResolvedParams().Yaml());
@@ -88,11 +142,33 @@ void Train(const TrainArgs& args) {
     file.Commit();
   }
   Log().info("done: {} env steps in {:.1f} s; final policy {}", summary.env_steps, summary.seconds, policy_path);
-  if (args.json) {
-    nlohmann::json out = {{"run", run.Root()}, {"env_steps", summary.env_steps}, {"seconds", summary.seconds},
-                          {"success_rate", summary.final_success_rate}, {"policy", policy_path}};
-    std::cout << out.dump(2) << "\n";
+
+  // Score the final policy on a fixed evaluation set, greedy (the reported figure) and sampled.
+  nlohmann::ordered_json out = {{"run", run.Root()},           {"env_steps", summary.env_steps},
+                                {"train_seconds", summary.seconds}, {"policy", policy_path},
+                                {"evaluations", nlohmann::ordered_json::array()}};
+  std::string report = "# Run " + name + "\n\nTrained " + std::to_string(summary.env_steps) + " env steps in " +
+                       std::to_string(static_cast<int>(summary.seconds)) + " s (" +
+                       std::to_string(static_cast<int>(summary.env_steps / std::max(summary.seconds, 1e-9))) +
+                       " env steps/s) with `" + algo_choice.name + "` on `" + env_choice.name + "`, seed " +
+                       std::to_string(seed) + ". Config: `config.yaml`; curve: `learning_curve.svg`.\n\n";
+  if (eval_episodes > 0) {
+    for (bool greedy : {true, false}) {
+      PolicyEvaluationOptions options;
+      options.episodes = eval_episodes;
+      options.seed = eval_seed;
+      options.greedy = greedy;
+      options.evaluators = evaluators;
+      const PolicyEvaluation evaluation = EvaluatePolicy(*env, *algorithm->CurrentPolicy(), options);
+      Log().info("evaluation: {}", evaluation.BriefReport());
+      report += "- " + evaluation.BriefReport() + "\n";
+      out["evaluations"].push_back(evaluation.ToJson());
+    }
   }
+  WriteFileAtomically(run.File("evaluation.json"), out.dump(2) + "\n");
+  WriteLearningCurve(run);
+  WriteFileAtomically(run.File("report.md"), report);
+  if (args.json) std::cout << out.dump(2) << "\n";
 }
 
 const CommandRegistration kTrain("train", [](CLI::App& app, const GlobalOptions&) {
