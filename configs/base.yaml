@@ -5,6 +5,10 @@ runs_dir: runs
 seed: 1
 total_env_steps: 100000000        # Table I: 100M
 checkpoint_interval: 5000000
+evaluation:
+  episodes: 1000
+  seed: 20260000            # the fixed evaluation episodes of every report
+  evaluators: [in_circle, crossing, assignment]
 environment:
   name: usv_pursuit
   params:

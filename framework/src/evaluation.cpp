@@ -43,11 +43,7 @@ nlohmann::ordered_json PolicyEvaluation::ToJson() const {
   for (const auto& c : criteria) {
     nlohmann::ordered_json r;
     r["evaluator"] = c.evaluator;
-    r["satisfaction"] = c.stats.satisfaction;
-    r["ci95"] = {NumberOrNull(c.stats.ci_low), NumberOrNull(c.stats.ci_high)};
-    r["agents"] = c.stats.agents;
-    r["good_agents"] = c.stats.good_agents;
-    r["no_pair_share"] = c.stats.NoPairShare();
+    r.update(c.stats.ToJson());
     out["criteria"].push_back(r);
   }
   return out;

@@ -36,7 +36,8 @@ TEST(Cli, PrintsVersion) {
 TEST(Cli, PluginsListsEveryInterfaceWithLibraries) {
   const auto r = RunCli("plugins");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("policy:\n  random - "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("policy:\n"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\n  random - Uniformly random action"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("[<built-in>]"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("plugin folders searched:"), std::string::npos) << r.output;
 }

@@ -131,5 +131,25 @@ TEST(Ippo, TrainedPolicyLoadsFromItsFileAndActs) {
   EXPECT_EQ(a.successes, b.successes);
 }
 
+TEST(Ippo, ShortTrainingClearlyBeatsTheRandomPolicy) {
+  const std::string runs = RunsDir("learning");
+  const auto r = testing::RunCli("train --config " + Config("learning.yaml") + " --set runs_dir=" + runs);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  Registry& registry = LoadedRegistry();
+  auto env = registry.Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 50}"));
+  CollectOptions options;
+  options.episodes = 200;
+  options.seed = 1234;
+  options.greedy = true;
+  auto trained = MakePolicy(runs + "/learning/policy.h5", registry);
+  auto random = MakePolicy("random", registry);
+  const CollectSummary learned = CollectEpisodes(*env, *trained, options, {});
+  const CollectSummary baseline = CollectEpisodes(*env, *random, options, {});
+  // Measured when this test was written: success 19 % vs 0-1 %, mean return -3.2 vs -8.
+  EXPECT_GT(learned.SuccessRate(), baseline.SuccessRate() + 0.08)
+      << learned.SuccessRate() << " vs " << baseline.SuccessRate();
+  EXPECT_GT(learned.mean_return, baseline.mean_return + 2.0) << learned.mean_return << " vs " << baseline.mean_return;
+}
+
 }  // namespace
 }  // namespace prefmarl

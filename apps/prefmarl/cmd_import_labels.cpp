@@ -1,0 +1,48 @@
+// `prefmarl import-labels`: bring labels from a person or another tool into the pipeline, checked
+// line by line against the dataset they belong to; nothing is written unless every line is valid.
+#include <cstdio>
+#include <memory>
+
+#include "commands.hpp"
+#include "labeling.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/feedback.hpp"
+#include "prefmarl/label_io.hpp"
+
+namespace prefmarl::cli {
+namespace {
+
+struct ImportCommand {
+  std::string episodes;
+  std::string in;
+  std::string criterion;
+  std::string source = "import";
+  std::string out;
+};
+
+void Import(const ImportCommand& c) {
+  if (c.source != "import" && (c.source.rfind("human:", 0) != 0 || c.source.size() == 6)) {
+    throw ConfigError("--source '" + c.source + "': expected 'import' or 'human:<name>'");
+  }
+  const EpisodeReader reader(c.episodes);
+  const std::vector<LabelRecord> records = ImportLabels(c.in, DatasetShape(reader), c.criterion, c.source);
+  WriteLabelFile(c.out, records);
+  std::printf("imported %zu episodes of %lld from %s: %s\nwrote %s\n", records.size(),
+              static_cast<long long>(reader.NumEpisodes()), c.in.c_str(), SummarizeSatisfaction(records).BriefReport().c_str(),
+              c.out.c_str());
+}
+
+const CommandRegistration kImport("import-labels", [](CLI::App& app, const GlobalOptions&) {
+  auto* cmd = app.add_subcommand("import-labels", "Validate external labels against a dataset and write a label file");
+  auto c = std::make_shared<ImportCommand>();
+  cmd->add_option("--episodes", c->episodes, "Episode file (.h5) the labels belong to")->required();
+  cmd->add_option("--in", c->in, "Labels: JSON Lines of label records or {episode, pursuer, verdict} lines")
+      ->required();
+  cmd->add_option("--criterion", c->criterion, "Criterion the labels judge, e.g. crossing")->required();
+  cmd->add_option("--source", c->source, "Who labelled: import or human:<name>")->capture_default_str();
+  cmd->add_option("--out", c->out, "Label file to write (.jsonl)")->required();
+  cmd->callback([c] { Import(*c); });
+});
+
+}  // namespace
+}  // namespace prefmarl::cli

@@ -1,0 +1,48 @@
+#include "labeling.hpp"
+
+#include <algorithm>
+
+#include "prefmarl/config.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/plugin_loader.hpp"
+
+namespace prefmarl::cli {
+
+std::shared_ptr<Evaluator> MakeEvaluator(const std::string& name, const std::vector<std::string>& overrides,
+                                         const std::vector<std::string>& all_names) {
+  for (const auto& text : overrides) {
+    const std::string target = text.substr(0, std::min(text.find('.'), text.find('=')));
+    if (text.find('.') == std::string::npos || text.find('.') > text.find('=') ||
+        std::find(all_names.begin(), all_names.end(), target) == all_names.end()) {
+      std::string names;
+      for (const auto& n : all_names) names += (names.empty() ? "" : ", ") + n;
+      throw ConfigError("--set " + text + ": expected <evaluator>.<parameter>=<value> with an evaluator of this command (" +
+                        names + ")");
+    }
+  }
+  YAML::Node config(YAML::NodeType::Map);
+  ApplyOverrides(config, overrides);
+  return LoadedRegistry().Create<Evaluator>(name, config[name] ? config[name] : YAML::Node(YAML::NodeType::Map));
+}
+
+std::vector<std::vector<LabelRecord>> LabelDataset(const EpisodeReader& reader,
+                                                   const std::vector<std::shared_ptr<Evaluator>>& evaluators) {
+  std::vector<std::vector<LabelRecord>> records(evaluators.size());
+  for (auto& list : records) list.reserve(static_cast<std::size_t>(reader.NumEpisodes()));
+  for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
+    const EpisodeRecord episode = reader.Read(i);
+    for (std::size_t k = 0; k < evaluators.size(); ++k) records[k].push_back(evaluators[k]->Evaluate(episode));
+  }
+  return records;
+}
+
+std::map<int64_t, int> DatasetShape(const EpisodeReader& reader) {
+  std::map<int64_t, int> shape;
+  for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
+    const EpisodeRecord record = reader.Read(i);
+    shape[record.id] = record.num_learning;
+  }
+  return shape;
+}
+
+}  // namespace prefmarl::cli

@@ -1,0 +1,121 @@
+// From label records to feedback: the agent-level and team-level preference pairs, label noise,
+// the fixed 80/20 split by episode, and preference satisfaction (shared/spec/criteria.md,
+// "Feedback levels", "Label noise", "Preference prediction accuracy").
+//
+// Also the one rule every criterion shares (a wrecked boat is poor), so that the evaluator
+// plugins apply it identically.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <unordered_set>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "prefmarl/episode.hpp"
+#include "prefmarl/labels.hpp"
+#include "prefmarl/params.hpp"
+
+namespace prefmarl {
+
+// ---- The common rule of the criteria ----
+
+// The `crash_is_poor` parameter (bool, default true) every criterion declares.
+ParamSpec CrashIsPoorSpec();
+
+// One label per pursuer, good unless `crash_is_poor` and the pursuer hit the island or left the
+// square: then poor with evidence "crash" (step = the step it happened, x/y = where). Evaluators
+// start from these and add their own rule.
+std::vector<AgentLabel> CommonRuleLabels(const EpisodeRecord& episode, bool crash_is_poor);
+
+// ---- Feedback levels ----
+
+// Agent-level preference: within one episode, pursuer `better` (good) over `worse` (poor).
+struct AgentPair {
+  int64_t episode = 0;
+  int32_t better = 0;
+  int32_t worse = 0;
+};
+
+// Every (good, poor) pair of every record, in record order, then better, then worse. An episode
+// whose pursuers are all good or all poor gives none.
+std::vector<AgentPair> AgentLevelPairs(std::span<const LabelRecord> records);
+
+// Team-level preference: episode `better` has a higher share of good pursuers than `worse`.
+struct TeamPair {
+  int64_t better = 0;
+  int64_t worse = 0;
+};
+
+// `count` distinct pairs of distinct episodes of `records` (one pool), drawn uniformly among the
+// pairs with unequal team shares (ties give no pair), reproducible from `seed`. Pass the number of
+// agent-level pairs so that both feedback levels see the same amount of feedback. Throws
+// ConfigError when the pool has fewer than `count` untied pairs (saying how many it has).
+std::vector<TeamPair> TeamLevelPairs(std::span<const LabelRecord> records, std::size_t count, uint64_t seed);
+
+// ---- The split by episode ----
+
+inline constexpr double kTrainFraction = 0.8;
+// Fixed so that every experiment of a dataset scores models on the same held-out episodes.
+inline constexpr uint64_t kSplitSeed = 0x5eed5717ULL;
+
+struct EpisodeSplit {
+  std::vector<int64_t> train;  // ascending
+  std::vector<int64_t> eval;   // ascending
+  std::unordered_set<int64_t> train_set;
+  bool IsTrain(int64_t episode) const { return train_set.count(episode) != 0; }
+};
+
+// Shuffles the distinct episode ids with Rng(seed) and puts round(train_fraction * N) of them in
+// the training split, the rest in the evaluation split. Depends only on the set of ids (not on
+// their order) and the seed. train_fraction must lie in [0, 1] (ConfigError otherwise).
+EpisodeSplit SplitByEpisode(std::span<const int64_t> episode_ids, double train_fraction = kTrainFraction,
+                            uint64_t seed = kSplitSeed);
+
+// ---- Label noise ----
+
+// round(p * n): the exact number of labels a noise level p flips among n.
+std::size_t NoiseFlipCount(double p, std::size_t n);
+
+// Flips (good <-> poor) exactly NoiseFlipCount(p, N) of the N agent labels of the records whose
+// episode is in split.train, chosen uniformly without replacement with Rng(seed); a flipped agent
+// gets an Evidence of kind "noise_flip". Records of evaluation episodes are never touched.
+// p in [0, 1] (ConfigError otherwise). Returns the number flipped.
+std::size_t FlipAgentLabels(std::vector<LabelRecord>& records, const EpisodeSplit& split, double p, uint64_t seed);
+
+// Team-level noise: swaps better and worse in exactly NoiseFlipCount(p, N) of the N pairs, chosen
+// the same way. Pass the training split's pairs only. Returns the number flipped.
+std::size_t FlipTeamPairs(std::vector<TeamPair>& pairs, double p, uint64_t seed);
+
+// ---- Preference satisfaction ----
+
+// Mean over the records (episodes) of the share of pursuers labelled good; 0 for no records.
+double PreferenceSatisfaction(std::span<const LabelRecord> records);
+
+// Satisfaction of a policy under one criterion, with a 95 % interval over episodes.
+struct SatisfactionStats {
+  std::size_t episodes = 0;
+  std::size_t agents = 0;
+  std::size_t good_agents = 0;
+  double satisfaction = 0.0;  // mean over episodes of the team share
+  // Normal-approximation 95 % interval of that mean (mean +- 1.96 s / sqrt(n), s the sample
+  // standard deviation of the episode shares), clipped to [0, 1]; NaN with fewer than 2 episodes.
+  double ci_low = 0.0;
+  double ci_high = 0.0;
+  std::size_t agent_pairs = 0;          // agent-level pairs the records give
+  std::size_t no_pair_episodes = 0;     // episodes whose pursuers are all good or all poor
+  double NoPairShare() const { return episodes ? static_cast<double>(no_pair_episodes) / episodes : 0.0; }
+  // "satisfaction 61.2 % [59.8, 62.6] over 1000 episodes (5000 agents); 4180 agent pairs; 18.0 %
+  // of episodes give no pairs"
+  std::string BriefReport() const;
+  // {episodes, agents, good_agents, satisfaction, ci95: [low, high] (null when undefined),
+  //  agent_pairs, no_pair_share}
+  nlohmann::ordered_json ToJson() const;
+};
+
+SatisfactionStats SummarizeSatisfaction(std::span<const LabelRecord> records);
+
+}  // namespace prefmarl

@@ -1,0 +1,42 @@
+// Label records on disk: JSON Lines, one record (one episode, one criterion) a line, schema
+// version kLabelSchemaVersion (docs/formats.md, "Label records"). The writer is atomic; the reader
+// and the importer validate every line and name the file and line of the first problem
+// (FileError), so a bad file is refused as a whole and nothing is half-read.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "prefmarl/labels.hpp"
+
+namespace prefmarl {
+
+// "good" / "poor"; throws FileError(`where` + the value + the valid ones) otherwise.
+Verdict VerdictFromString(const std::string& text, const std::string& where);
+
+// One record as one line of JSON (no newline). Unset evidence fields (-1, NaN) are left out.
+std::string ToJsonLine(const LabelRecord& record);
+// Parses and validates one line; `where` ("labels.jsonl:7") prefixes every message.
+LabelRecord ParseLabelLine(const std::string& line, const std::string& where);
+
+// Writes the records to `path` (temporary file, then rename).
+void WriteLabelFile(const std::string& path, std::span<const LabelRecord> records);
+// Reads every record of `path`; empty lines are skipped. Refuses the file on the first invalid
+// line, and on two records for the same episode and criterion (naming both lines).
+std::vector<LabelRecord> ReadLabelFile(const std::string& path);
+
+// Labels from outside (a person, a spreadsheet, another tool), checked against the dataset they
+// are meant for. Each line of `path` is either a label record (as above) or one agent's verdict:
+//   {"episode": 12, "pursuer": 3, "verdict": "poor", "evidence": [...]}   (evidence optional)
+// Optional "criterion" in a line must equal `criterion`. Refused, with file and line: an episode
+// id that is not a key of `pursuers_by_episode`, a pursuer index outside [0, P), an unknown
+// verdict, two different verdicts for one agent, and an episode with some pursuers unlabelled.
+// Returns one record per labelled episode (ascending id), criterion `criterion`, source `source`
+// ("import" or "human:<name>").
+std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<int64_t, int>& pursuers_by_episode,
+                                      const std::string& criterion, const std::string& source = "import");
+
+}  // namespace prefmarl

@@ -1,0 +1,326 @@
+#include "prefmarl/label_io.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <initializer_list>
+#include <optional>
+#include <sstream>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "prefmarl/config.hpp"
+#include "prefmarl/error.hpp"
+
+namespace prefmarl {
+namespace {
+
+using nlohmann::json;
+
+constexpr double kShareTolerance = 1e-9;
+
+std::string Join(std::initializer_list<const char*> names) {
+  std::string out;
+  for (const char* name : names) out += (out.empty() ? "" : ", ") + std::string(name);
+  return out;
+}
+
+void CheckKeys(const json& object, std::initializer_list<const char*> allowed, const std::string& where,
+               const std::string& what) {
+  for (const auto& item : object.items()) {
+    bool known = false;
+    for (const char* name : allowed) known = known || item.key() == name;
+    if (!known) {
+      throw FileError(where + ": unknown key '" + item.key() + "' in " + what + "; valid keys are " + Join(allowed));
+    }
+  }
+}
+
+const json& Require(const json& object, const char* key, const std::string& where, const std::string& what) {
+  const auto it = object.find(key);
+  if (it == object.end()) throw FileError(where + ": " + what + " has no '" + key + "'");
+  return *it;
+}
+
+int64_t GetInteger(const json& value, const std::string& where, const std::string& key, int64_t min) {
+  if (!value.is_number_integer()) {
+    throw FileError(where + ": '" + key + "' is " + value.dump() + "; expected an integer");
+  }
+  const int64_t result = value.get<int64_t>();
+  if (result < min) {
+    throw FileError(where + ": '" + key + "' is " + std::to_string(result) + "; expected at least " +
+                    std::to_string(min));
+  }
+  return result;
+}
+
+std::string GetText(const json& value, const std::string& where, const std::string& key) {
+  if (!value.is_string() || value.get<std::string>().empty()) {
+    throw FileError(where + ": '" + key + "' is " + value.dump() + "; expected a non-empty string");
+  }
+  return value.get<std::string>();
+}
+
+json ParseJsonObject(const std::string& line, const std::string& where) {
+  json parsed;
+  try {
+    parsed = json::parse(line);
+  } catch (const json::parse_error& e) {
+    throw FileError(where + ": not valid JSON (" + e.what() + ")");
+  }
+  if (!parsed.is_object()) throw FileError(where + ": expected a JSON object, found " + parsed.dump());
+  return parsed;
+}
+
+Evidence ParseEvidence(const json& object, const std::string& where) {
+  if (!object.is_object()) throw FileError(where + ": evidence entry " + object.dump() + " is not an object");
+  CheckKeys(object, {"kind", "step", "other_step", "other", "x", "y", "value"}, where, "evidence");
+  Evidence evidence;
+  evidence.kind = GetText(Require(object, "kind", where, "evidence"), where, "kind");
+  auto integer = [&](const char* key, int32_t* out) {
+    if (object.contains(key)) *out = static_cast<int32_t>(GetInteger(object.at(key), where, key, -1));
+  };
+  integer("step", &evidence.step);
+  integer("other_step", &evidence.other_step);
+  integer("other", &evidence.other);
+  auto number = [&](const char* key, double* out) {
+    if (!object.contains(key)) return;
+    if (!object.at(key).is_number()) {
+      throw FileError(where + ": evidence '" + key + "' is " + object.at(key).dump() + "; expected a number");
+    }
+    *out = object.at(key).get<double>();
+  };
+  number("x", &evidence.x);
+  number("y", &evidence.y);
+  number("value", &evidence.value);
+  return evidence;
+}
+
+std::vector<Evidence> ParseEvidenceList(const json& object, const std::string& where) {
+  std::vector<Evidence> list;
+  const auto it = object.find("evidence");
+  if (it == object.end()) return list;
+  if (!it->is_array()) throw FileError(where + ": 'evidence' is " + it->dump() + "; expected an array");
+  for (const auto& entry : *it) list.push_back(ParseEvidence(entry, where));
+  return list;
+}
+
+nlohmann::ordered_json EvidenceToJson(const Evidence& evidence) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::object();
+  out["kind"] = evidence.kind;
+  if (evidence.step >= 0) out["step"] = evidence.step;
+  if (evidence.other_step >= 0) out["other_step"] = evidence.other_step;
+  if (evidence.other >= 0) out["other"] = evidence.other;
+  if (!std::isnan(evidence.x)) out["x"] = evidence.x;
+  if (!std::isnan(evidence.y)) out["y"] = evidence.y;
+  if (!std::isnan(evidence.value)) out["value"] = evidence.value;
+  return out;
+}
+
+// Calls body(line_text, line_number) for every non-empty line of `path`.
+template <typename Body>
+void ForEachLine(const std::string& path, Body&& body) {
+  std::ifstream in(path);
+  if (!in) throw FileError("cannot open label file '" + path + "'");
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.find_first_not_of(" \t") == std::string::npos) continue;
+    body(line, number);
+  }
+  if (in.bad()) throw FileError("error reading label file '" + path + "' after line " + std::to_string(number));
+}
+
+}  // namespace
+
+Verdict VerdictFromString(const std::string& text, const std::string& where) {
+  if (text == "good") return Verdict::kGood;
+  if (text == "poor") return Verdict::kPoor;
+  throw FileError(where + ": verdict '" + text + "' is not one of good, poor");
+}
+
+std::string ToJsonLine(const LabelRecord& record) {
+  nlohmann::ordered_json out;
+  out["schema"] = record.schema;
+  out["episode"] = record.episode;
+  out["criterion"] = record.criterion;
+  out["source"] = record.source;
+  out["team_share"] = record.TeamShare();
+  out["agents"] = nlohmann::ordered_json::array();
+  for (std::size_t i = 0; i < record.agents.size(); ++i) {
+    nlohmann::ordered_json agent;
+    agent["agent"] = i;
+    agent["verdict"] = ToString(record.agents[i].verdict);
+    agent["evidence"] = nlohmann::ordered_json::array();
+    for (const auto& evidence : record.agents[i].evidence) agent["evidence"].push_back(EvidenceToJson(evidence));
+    out["agents"].push_back(std::move(agent));
+  }
+  return out.dump();
+}
+
+LabelRecord ParseLabelLine(const std::string& line, const std::string& where) {
+  const json object = ParseJsonObject(line, where);
+  CheckKeys(object, {"schema", "episode", "criterion", "source", "team_share", "agents"}, where, "a label record");
+  LabelRecord record;
+  record.schema = static_cast<int>(GetInteger(Require(object, "schema", where, "the record"), where, "schema", 0));
+  if (record.schema != kLabelSchemaVersion) {
+    throw FileError(where + ": label schema " + std::to_string(record.schema) + " is not supported; this build reads schema " +
+                    std::to_string(kLabelSchemaVersion));
+  }
+  record.episode = GetInteger(Require(object, "episode", where, "the record"), where, "episode", 0);
+  record.criterion = GetText(Require(object, "criterion", where, "the record"), where, "criterion");
+  record.source = GetText(Require(object, "source", where, "the record"), where, "source");
+  const json& agents = Require(object, "agents", where, "the record");
+  if (!agents.is_array() || agents.empty()) {
+    throw FileError(where + ": 'agents' is " + agents.dump() + "; expected a non-empty array, one entry per pursuer");
+  }
+  for (std::size_t i = 0; i < agents.size(); ++i) {
+    const json& agent = agents[i];
+    const std::string at = where + ": agents[" + std::to_string(i) + "]";
+    if (!agent.is_object()) throw FileError(at + " is not an object");
+    CheckKeys(agent, {"agent", "verdict", "evidence"}, at, "an agent entry");
+    const int64_t index = GetInteger(Require(agent, "agent", at, "the entry"), at, "agent", 0);
+    if (index != static_cast<int64_t>(i)) {
+      throw FileError(at + ": 'agent' is " + std::to_string(index) + "; entries must list pursuers 0, 1, ... in order");
+    }
+    const json& verdict = Require(agent, "verdict", at, "the entry");
+    if (!verdict.is_string()) throw FileError(at + ": verdict " + verdict.dump() + " is not one of good, poor");
+    AgentLabel label;
+    label.verdict = VerdictFromString(verdict.get<std::string>(), at);
+    label.evidence = ParseEvidenceList(agent, at);
+    record.agents.push_back(std::move(label));
+  }
+  const json& share = Require(object, "team_share", where, "the record");
+  if (!share.is_number() || std::abs(share.get<double>() - record.TeamShare()) > kShareTolerance) {
+    throw FileError(where + ": 'team_share' is " + share.dump() + " but the verdicts give " +
+                    std::to_string(record.TeamShare()));
+  }
+  return record;
+}
+
+void WriteLabelFile(const std::string& path, std::span<const LabelRecord> records) {
+  std::string text;
+  for (const auto& record : records) {
+    text += ToJsonLine(record);
+    text += '\n';
+  }
+  WriteFileAtomically(path, text);
+}
+
+std::vector<LabelRecord> ReadLabelFile(const std::string& path) {
+  std::vector<LabelRecord> records;
+  std::map<std::pair<int64_t, std::string>, int> first_line;
+  ForEachLine(path, [&](const std::string& line, int number) {
+    const std::string where = path + ":" + std::to_string(number);
+    LabelRecord record = ParseLabelLine(line, where);
+    const auto [it, added] = first_line.emplace(std::make_pair(record.episode, record.criterion), number);
+    if (!added) {
+      throw FileError(where + ": a second record for episode " + std::to_string(record.episode) + " and criterion '" +
+                      record.criterion + "' (the first is on line " + std::to_string(it->second) + ")");
+    }
+    records.push_back(std::move(record));
+  });
+  return records;
+}
+
+std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<int64_t, int>& pursuers_by_episode,
+                                      const std::string& criterion, const std::string& source) {
+  struct Slot {
+    std::optional<Verdict> verdict;
+    std::vector<Evidence> evidence;
+    int line = 0;
+  };
+  struct Pending {
+    std::vector<Slot> agents;
+    int first_line = 0;
+  };
+  std::map<int64_t, Pending> episodes;
+
+  auto add = [&](int64_t episode, int64_t pursuer, Verdict verdict, std::vector<Evidence> evidence,
+                 const std::string& where, int line) {
+    const auto known = pursuers_by_episode.find(episode);
+    if (known == pursuers_by_episode.end()) {
+      throw FileError(where + ": episode " + std::to_string(episode) + " is not in the dataset (" +
+                      std::to_string(pursuers_by_episode.size()) + " episodes)");
+    }
+    if (pursuer < 0 || pursuer >= known->second) {
+      throw FileError(where + ": pursuer " + std::to_string(pursuer) + " is out of range; episode " +
+                      std::to_string(episode) + " has pursuers 0.." + std::to_string(known->second - 1));
+    }
+    Pending& pending = episodes[episode];
+    if (pending.agents.empty()) {
+      pending.agents.resize(known->second);
+      pending.first_line = line;
+    }
+    Slot& slot = pending.agents[pursuer];
+    if (slot.verdict && *slot.verdict != verdict) {
+      throw FileError(where + ": episode " + std::to_string(episode) + " pursuer " + std::to_string(pursuer) + " is '" +
+                      ToString(verdict) + "' here but '" + ToString(*slot.verdict) + "' on line " +
+                      std::to_string(slot.line));
+    }
+    if (!slot.verdict) {
+      slot.verdict = verdict;
+      slot.evidence = std::move(evidence);
+      slot.line = line;
+    }
+  };
+
+  ForEachLine(path, [&](const std::string& line, int number) {
+    const std::string where = path + ":" + std::to_string(number);
+    const json object = ParseJsonObject(line, where);
+    if (object.contains("agents")) {
+      LabelRecord record = ParseLabelLine(line, where);
+      if (record.criterion != criterion) {
+        throw FileError(where + ": the record is for criterion '" + record.criterion + "', the import is for '" +
+                        criterion + "'");
+      }
+      const auto known = pursuers_by_episode.find(record.episode);
+      if (known != pursuers_by_episode.end() && static_cast<int>(record.agents.size()) != known->second) {
+        throw FileError(where + ": the record has " + std::to_string(record.agents.size()) + " pursuers; episode " +
+                        std::to_string(record.episode) + " has " + std::to_string(known->second));
+      }
+      for (std::size_t i = 0; i < record.agents.size(); ++i) {
+        add(record.episode, static_cast<int64_t>(i), record.agents[i].verdict, record.agents[i].evidence, where, number);
+      }
+      return;
+    }
+    CheckKeys(object, {"episode", "pursuer", "verdict", "criterion", "evidence"}, where,
+              "an agent verdict (or give a full label record with 'agents')");
+    if (object.contains("criterion") && GetText(object.at("criterion"), where, "criterion") != criterion) {
+      throw FileError(where + ": the line is for criterion '" + object.at("criterion").get<std::string>() +
+                      "', the import is for '" + criterion + "'");
+    }
+    const int64_t episode = GetInteger(Require(object, "episode", where, "the line"), where, "episode", 0);
+    const json& pursuer = Require(object, "pursuer", where, "the line");
+    if (!pursuer.is_number_integer()) {
+      throw FileError(where + ": 'pursuer' is " + pursuer.dump() + "; expected an integer");
+    }
+    const json& verdict = Require(object, "verdict", where, "the line");
+    if (!verdict.is_string()) throw FileError(where + ": verdict " + verdict.dump() + " is not one of good, poor");
+    add(episode, pursuer.get<int64_t>(), VerdictFromString(verdict.get<std::string>(), where),
+        ParseEvidenceList(object, where), where, number);
+  });
+
+  std::vector<LabelRecord> records;
+  for (auto& [episode, pending] : episodes) {
+    std::string missing;
+    for (std::size_t i = 0; i < pending.agents.size(); ++i) {
+      if (!pending.agents[i].verdict) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+    }
+    if (!missing.empty()) {
+      throw FileError(path + ":" + std::to_string(pending.first_line) + ": episode " + std::to_string(episode) +
+                      " is labelled only in part; pursuers " + missing + " have no verdict");
+    }
+    LabelRecord record;
+    record.episode = episode;
+    record.criterion = criterion;
+    record.source = source;
+    for (auto& slot : pending.agents) record.agents.push_back({*slot.verdict, std::move(slot.evidence)});
+    records.push_back(std::move(record));
+  }
+  return records;
+}
+
+}  // namespace prefmarl

@@ -1,0 +1,1 @@
+prefmarl_add_plugin(assignment SOURCES assignment.cpp)

@@ -1,0 +1,1 @@
+prefmarl_add_plugin(in_circle SOURCES in_circle.cpp)

@@ -1,0 +1,110 @@
+// `prefmarl label`, `evaluate` and `import-labels` end to end on a tiny heuristic dataset.
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "prefmarl/label_io.hpp"
+
+namespace prefmarl {
+namespace {
+
+namespace fs = std::filesystem;
+
+class LabelCliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / "prefmarl_label_cli_test";
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    ASSERT_EQ(Run("rollout --policy heuristic --episodes 10 --seed 5 --no-observations --out " + Path("e.h5")), 0);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static std::string Path(const std::string& name) { return (dir_ / name).string(); }
+  // Runs the CLI with `args`; stdout and stderr go to out.txt.
+  static int Run(const std::string& args) {
+    const std::string command = std::string(PREFMARL_CLI) + " " + args + " > " + Path("out.txt") + " 2>&1";
+    const int status = std::system(command.c_str());
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  static std::string Output() {
+    std::ifstream in(Path("out.txt"));
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  }
+
+  static fs::path dir_;
+};
+
+fs::path LabelCliTest::dir_;
+
+TEST_F(LabelCliTest, LabelWritesOneRecordPerEpisodeAndEvaluatePrintsTheSameRate) {
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator assignment --out " + Path("a.jsonl")), 0) << Output();
+  const std::string label_output = Output();
+  const auto records = ReadLabelFile(Path("a.jsonl"));
+  ASSERT_EQ(records.size(), 10u);
+  EXPECT_EQ(records[3].episode, 3);
+  EXPECT_EQ(records[3].criterion, "assignment");
+  ASSERT_EQ(Run("evaluate --episodes " + Path("e.h5") + " --evaluator assignment --evaluator in_circle"), 0) << Output();
+  const std::string rate = label_output.substr(label_output.find("satisfaction"), 24);
+  EXPECT_NE(Output().find("assignment: " + rate), std::string::npos) << Output() << "\nvs\n" << label_output;
+  EXPECT_NE(Output().find("in_circle: satisfaction"), std::string::npos);
+  ASSERT_EQ(Run("evaluate --json --episodes " + Path("e.h5") + " --evaluator crossing --set crossing.crossing_window=3"),
+            0);
+  EXPECT_NE(Output().find("crossing_window: 3"), std::string::npos) << Output();
+}
+
+TEST_F(LabelCliTest, NoiseFlipsTrainingLabelsOnly) {
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator in_circle --out " + Path("clean.jsonl")), 0);
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator in_circle --noise 0.1 --seed 2 --out " +
+                Path("noisy.jsonl")),
+            0)
+      << Output();
+  // 8 training episodes x 5 pursuers: round(0.1 x 40) = 4 flips.
+  EXPECT_NE(Output().find("flipped 4 agent labels of the 8 training episodes"), std::string::npos) << Output();
+  const auto clean = ReadLabelFile(Path("clean.jsonl"));
+  const auto noisy = ReadLabelFile(Path("noisy.jsonl"));
+  int flipped = 0;
+  for (std::size_t r = 0; r < clean.size(); ++r) {
+    for (std::size_t a = 0; a < clean[r].agents.size(); ++a) flipped += clean[r].agents[a].verdict != noisy[r].agents[a].verdict;
+  }
+  EXPECT_EQ(flipped, 4);
+  EXPECT_NE(Run("label --episodes " + Path("e.h5") + " --evaluator in_circle --noise 2 --out " + Path("x.jsonl")), 0);
+  EXPECT_NE(Output().find("outside [0, 1]"), std::string::npos) << Output();
+  EXPECT_NE(Run("label --episodes " + Path("e.h5") + " --evaluator in_circle --set crossing.crossing_window=3 --out " +
+                Path("x.jsonl")),
+            0);
+  EXPECT_NE(Output().find("expected <evaluator>.<parameter>=<value>"), std::string::npos) << Output();
+}
+
+TEST_F(LabelCliTest, ImportIsAllOrNothing) {
+  std::ofstream(Path("people.jsonl")) << R"({"episode": 1, "pursuer": 0, "verdict": "good"})" "\n"
+                                      << R"({"episode": 1, "pursuer": 1, "verdict": "poor"})" "\n"
+                                      << R"({"episode": 1, "pursuer": 2, "verdict": "good"})" "\n"
+                                      << R"({"episode": 1, "pursuer": 3, "verdict": "good"})" "\n"
+                                      << R"({"episode": 1, "pursuer": 4, "verdict": "poor"})" "\n";
+  ASSERT_EQ(Run("import-labels --episodes " + Path("e.h5") + " --in " + Path("people.jsonl") +
+                " --criterion crossing --source human:ann --out " + Path("imported.jsonl")),
+            0)
+      << Output();
+  const auto imported = ReadLabelFile(Path("imported.jsonl"));
+  ASSERT_EQ(imported.size(), 1u);
+  EXPECT_EQ(imported[0].source, "human:ann");
+  EXPECT_DOUBLE_EQ(imported[0].TeamShare(), 0.6);
+
+  std::ofstream(Path("bad.jsonl")) << R"({"episode": 1, "pursuer": 0, "verdict": "good"})" "\n"
+                                   << R"({"episode": 10, "pursuer": 0, "verdict": "good"})" "\n";
+  EXPECT_EQ(Run("import-labels --episodes " + Path("e.h5") + " --in " + Path("bad.jsonl") +
+                " --criterion crossing --out " + Path("never.jsonl")),
+            1);
+  EXPECT_NE(Output().find(Path("bad.jsonl") + ":2: episode 10 is not in the dataset"), std::string::npos) << Output();
+  EXPECT_FALSE(fs::exists(Path("never.jsonl")));
+}
+
+}  // namespace
+}  // namespace prefmarl

@@ -1,0 +1,182 @@
+#include "prefmarl/feedback.hpp"
+
+#include <cmath>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "prefmarl/error.hpp"
+#include "prefmarl/random.hpp"
+
+namespace prefmarl {
+namespace {
+
+// A record of `verdicts` ("gpp" = good, poor, poor).
+LabelRecord Record(int64_t episode, const std::string& verdicts) {
+  LabelRecord r;
+  r.episode = episode;
+  r.criterion = "test";
+  r.source = "test";
+  for (const char c : verdicts) r.agents.push_back({c == 'g' ? Verdict::kGood : Verdict::kPoor, {}});
+  return r;
+}
+
+// `n` records of 5 agents with pseudo-random verdicts.
+std::vector<LabelRecord> RandomRecords(int n, uint64_t seed) {
+  Rng rng(seed);
+  std::vector<LabelRecord> records;
+  for (int i = 0; i < n; ++i) {
+    std::string verdicts;
+    for (int a = 0; a < 5; ++a) verdicts += rng.Uniform() < 0.6 ? 'g' : 'p';
+    records.push_back(Record(i, verdicts));
+  }
+  return records;
+}
+
+TEST(FeedbackTest, AgentLevelPairsAreEveryGoodOverEveryPoorWithinAnEpisode) {
+  const std::vector<LabelRecord> records = {Record(3, "gpg"), Record(4, "ggg"), Record(5, "ppp"), Record(6, "pg")};
+  const auto pairs = AgentLevelPairs(records);
+  ASSERT_EQ(pairs.size(), 3u);
+  EXPECT_EQ(pairs[0].episode, 3);
+  EXPECT_EQ(pairs[0].better, 0);
+  EXPECT_EQ(pairs[0].worse, 1);
+  EXPECT_EQ(pairs[1].better, 2);
+  EXPECT_EQ(pairs[1].worse, 1);
+  EXPECT_EQ(pairs[2].episode, 6);
+  EXPECT_EQ(pairs[2].better, 1);
+  EXPECT_EQ(pairs[2].worse, 0);
+}
+
+TEST(FeedbackTest, TeamLevelPairsMatchTheCountAndPreferTheHigherShare) {
+  const auto records = RandomRecords(200, 1);
+  const std::size_t count = AgentLevelPairs(records).size();
+  const auto pairs = TeamLevelPairs(records, count, 42);
+  ASSERT_EQ(pairs.size(), count);
+  std::set<std::pair<int64_t, int64_t>> distinct;
+  for (const auto& p : pairs) {
+    ASSERT_NE(p.better, p.worse);
+    EXPECT_GT(records[p.better].TeamShare(), records[p.worse].TeamShare());
+    distinct.insert({std::min(p.better, p.worse), std::max(p.better, p.worse)});
+  }
+  EXPECT_EQ(distinct.size(), count);
+  // Reproducible from the seed, different with another.
+  const auto again = TeamLevelPairs(records, count, 42);
+  const auto other = TeamLevelPairs(records, count, 43);
+  bool same = true, differs = false;
+  for (std::size_t i = 0; i < count; ++i) {
+    same = same && again[i].better == pairs[i].better && again[i].worse == pairs[i].worse;
+    differs = differs || other[i].better != pairs[i].better || other[i].worse != pairs[i].worse;
+  }
+  EXPECT_TRUE(same);
+  EXPECT_TRUE(differs);
+}
+
+TEST(FeedbackTest, TiedEpisodesGiveNoTeamPairs) {
+  // Shares 1/2, 2/4, 1, 1: untied pairs are (0,2), (0,3), (1,2), (1,3) only; 2/4 ties with 1/2.
+  const std::vector<LabelRecord> records = {Record(0, "gp"), Record(1, "ggpp"), Record(2, "g"), Record(3, "gg")};
+  const auto all = TeamLevelPairs(records, 4, 7);
+  std::set<std::pair<int64_t, int64_t>> got;
+  for (const auto& p : all) got.insert({p.better, p.worse});
+  EXPECT_EQ(got, (std::set<std::pair<int64_t, int64_t>>{{2, 0}, {3, 0}, {2, 1}, {3, 1}}));
+  try {
+    TeamLevelPairs(records, 5, 7);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("only 4 pairs with unequal team shares"), std::string::npos) << e.what();
+  }
+  const std::vector<LabelRecord> twice = {Record(0, "g"), Record(0, "p")};
+  EXPECT_THROW(TeamLevelPairs(twice, 1, 7), ConfigError);
+}
+
+TEST(FeedbackTest, SplitIsEightyTwentyFixedAndOrderIndependent) {
+  std::vector<int64_t> ids;
+  for (int64_t i = 0; i < 1000; ++i) ids.push_back(i * 3);
+  const EpisodeSplit split = SplitByEpisode(ids);
+  EXPECT_EQ(split.train.size(), 800u);
+  EXPECT_EQ(split.eval.size(), 200u);
+  std::vector<int64_t> reversed(ids.rbegin(), ids.rend());
+  const EpisodeSplit again = SplitByEpisode(reversed);
+  EXPECT_EQ(again.train, split.train);
+  EXPECT_EQ(again.eval, split.eval);
+  std::set<int64_t> all(split.train.begin(), split.train.end());
+  all.insert(split.eval.begin(), split.eval.end());
+  EXPECT_EQ(all.size(), 1000u);
+  EXPECT_TRUE(split.IsTrain(split.train[17]));
+  EXPECT_FALSE(split.IsTrain(split.eval[3]));
+  // Not simply the first 800 ids.
+  EXPECT_NE(split.train.back(), 799 * 3);
+  EXPECT_NE(SplitByEpisode(ids, kTrainFraction, kSplitSeed + 1).train, split.train);
+  EXPECT_THROW(SplitByEpisode(ids, 1.5), ConfigError);
+}
+
+TEST(FeedbackTest, NoiseFlipsExactlyRoundPNOfTheTrainingLabelsOnly) {
+  const std::vector<LabelRecord> clean = RandomRecords(100, 3);
+  std::vector<int64_t> ids;
+  for (const auto& r : clean) ids.push_back(r.episode);
+  const EpisodeSplit split = SplitByEpisode(ids);
+  const std::size_t n_train = split.train.size() * 5;  // 400 agent labels
+  for (const double p : {0.0, 0.01, 0.05, 0.10}) {
+    SCOPED_TRACE(p);
+    std::vector<LabelRecord> noisy = clean;
+    const std::size_t flipped = FlipAgentLabels(noisy, split, p, 11);
+    EXPECT_EQ(flipped, static_cast<std::size_t>(std::llround(p * n_train)));
+    std::size_t changed = 0;
+    for (std::size_t r = 0; r < clean.size(); ++r) {
+      for (std::size_t a = 0; a < 5; ++a) {
+        const bool differs = noisy[r].agents[a].verdict != clean[r].agents[a].verdict;
+        if (!split.IsTrain(clean[r].episode)) {
+          EXPECT_FALSE(differs) << "evaluation episode " << clean[r].episode << " was corrupted";
+        }
+        changed += differs;
+        EXPECT_EQ(differs, !noisy[r].agents[a].evidence.empty() && noisy[r].agents[a].evidence.back().kind == "noise_flip");
+      }
+    }
+    EXPECT_EQ(changed, flipped);
+    std::vector<LabelRecord> again = clean;
+    FlipAgentLabels(again, split, p, 11);
+    for (std::size_t r = 0; r < clean.size(); ++r) {
+      for (std::size_t a = 0; a < 5; ++a) EXPECT_EQ(again[r].agents[a].verdict, noisy[r].agents[a].verdict);
+    }
+  }
+  std::vector<LabelRecord> copy = clean;
+  EXPECT_THROW(FlipAgentLabels(copy, split, -0.1, 1), ConfigError);
+  EXPECT_EQ(NoiseFlipCount(0.05, 10), 1u);  // 0.5 rounds away from zero
+  EXPECT_EQ(NoiseFlipCount(0.01, 149), 1u);
+  EXPECT_EQ(NoiseFlipCount(0.01, 150), 2u);
+}
+
+TEST(FeedbackTest, TeamNoiseSwapsExactlyRoundPNPairs) {
+  std::vector<TeamPair> pairs;
+  for (int64_t i = 0; i < 250; ++i) pairs.push_back({2 * i, 2 * i + 1});
+  std::vector<TeamPair> noisy = pairs;
+  EXPECT_EQ(FlipTeamPairs(noisy, 0.10, 5), 25u);
+  int swapped = 0;
+  for (std::size_t i = 0; i < pairs.size(); ++i) {
+    if (noisy[i].better == pairs[i].worse && noisy[i].worse == pairs[i].better) ++swapped;
+    else EXPECT_EQ(noisy[i].better, pairs[i].better);
+  }
+  EXPECT_EQ(swapped, 25);
+}
+
+TEST(FeedbackTest, SatisfactionIsTheMeanEpisodeShareWithAnInterval) {
+  const std::vector<LabelRecord> records = {Record(0, "gggg"), Record(1, "gp"), Record(2, "pppp"), Record(3, "ggpp")};
+  EXPECT_DOUBLE_EQ(PreferenceSatisfaction(records), (1.0 + 0.5 + 0.0 + 0.5) / 4.0);
+  const SatisfactionStats stats = SummarizeSatisfaction(records);
+  EXPECT_EQ(stats.episodes, 4u);
+  EXPECT_EQ(stats.agents, 14u);
+  EXPECT_EQ(stats.good_agents, 7u);
+  EXPECT_EQ(stats.agent_pairs, 0u + 1u + 0u + 4u);
+  EXPECT_EQ(stats.no_pair_episodes, 2u);
+  EXPECT_DOUBLE_EQ(stats.NoPairShare(), 0.5);
+  // Sample sd of {1, .5, 0, .5} is sqrt(1/6); half width 1.96 * sqrt(1/6) / 2.
+  const double half = 1.96 * std::sqrt(1.0 / 6.0) / 2.0;
+  EXPECT_NEAR(stats.ci_low, 0.5 - half, 1e-12);
+  EXPECT_NEAR(stats.ci_high, 0.5 + half, 1e-12);
+  EXPECT_NE(stats.BriefReport().find("satisfaction 50.0 %"), std::string::npos) << stats.BriefReport();
+  EXPECT_TRUE(std::isnan(SummarizeSatisfaction(std::vector<LabelRecord>{Record(0, "g")}).ci_low));
+}
+
+}  // namespace
+}  // namespace prefmarl
