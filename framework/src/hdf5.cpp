@@ -135,6 +135,27 @@ void Group::ReadRaw(const std::string& name, Type type, void* data, uint64_t cou
               Where(name) + ": read failed (truncated or corrupt file?)");
 }
 
+void Group::ReadRowsRaw(const std::string& name, Type type, uint64_t first, uint64_t count, void* data) const {
+  const std::vector<uint64_t> dims = Shape(name);
+  if (dims.empty() || first + count > dims[0]) {
+    throw FileError(Where(name) + ": rows [" + std::to_string(first) + ", " + std::to_string(first + count) +
+                    ") requested, the dataset has " + std::to_string(dims.empty() ? 0 : dims[0]) +
+                    " (truncated file?)");
+  }
+  if (count == 0) return;
+  Handle dset(Check(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), Where(name) + ": cannot open dataset"));
+  Handle file_space(Check(H5Dget_space(dset.id()), Where(name) + ": no dataspace"));
+  std::vector<hsize_t> start(dims.size(), 0), extent(dims.begin(), dims.end());
+  start[0] = first;
+  extent[0] = count;
+  CheckStatus(H5Sselect_hyperslab(file_space.id(), H5S_SELECT_SET, start.data(), nullptr, extent.data(), nullptr),
+              Where(name) + ": selection");
+  Handle memory_space(Check(H5Screate_simple(static_cast<int>(extent.size()), extent.data(), nullptr),
+                            Where(name) + ": memory space"));
+  CheckStatus(H5Dread(dset.id(), NativeType(type), memory_space.id(), file_space.id(), H5P_DEFAULT, data),
+              Where(name) + ": read failed (truncated or corrupt file?)");
+}
+
 void Group::CreateExtendible(const std::string& name, Type type, const std::vector<uint64_t>& inner,
                              uint64_t chunk_rows, int deflate_level) {
   std::vector<hsize_t> dims{0}, max_dims{H5S_UNLIMITED}, chunk{std::max<uint64_t>(1, chunk_rows)};

@@ -27,11 +27,16 @@ RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& confi
     if (!fs::is_regular_file(config_path, ec)) {
       throw ConfigError(path + ": --resume needs an existing run folder with config.yaml");
     }
-    const YAML::Node saved = LoadYamlFile(config_path);
-    if (Emit(saved) != Emit(config)) {
-      throw ConfigError(config_path + ": the resumed run's configuration differs from the saved one; "
-                        "resume without changing the config, or start a new run");
+    // Everything but the budget must match; a larger total_env_steps extends the run.
+    YAML::Node saved = YAML::Clone(LoadYamlFile(config_path));
+    YAML::Node given = YAML::Clone(config);
+    saved.remove("total_env_steps");
+    given.remove("total_env_steps");
+    if (Emit(saved) != Emit(given)) {
+      throw ConfigError(config_path + ": the resumed run's configuration differs from the saved one (only "
+                        "total_env_steps may change); resume with the same config, or start a new run");
     }
+    SaveYamlFile(config, config_path);
   } else {
     if (fs::exists(config_path, ec)) {
       throw ConfigError(path + ": a run already exists there; pass --resume to continue it or choose another name");

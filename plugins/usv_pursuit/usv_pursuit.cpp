@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "prefmarl/error.hpp"
 
@@ -85,8 +86,9 @@ GameConfig GameConfig::FromParams(const Params& p) {
   c.evader_policy = p.GetString("evader_policy");
   const std::string context = "environment 'usv_pursuit': ";
   auto number = [](double v) {
-    std::string s = std::to_string(v);
-    return s.erase(s.find_last_not_of('0') + 1);
+    char text[32];
+    std::snprintf(text, sizeof(text), "%g", v);
+    return std::string(text);
   };
   if (c.evader_spawn_radius_max < c.evader_spawn_radius_min) {
     throw ConfigError(context + "evader_spawn_radius_max (" + number(c.evader_spawn_radius_max) +
@@ -123,14 +125,17 @@ UsvPursuit::UsvPursuit(const Params& params)
   spec.max_steps = config_.max_steps;
   InitBatch(spec);
   SetNumThreads(static_cast<int>(params.GetInt("num_threads")));
-  for (double a : config_.heading_actions) action_turn_.push_back(config_.Turn(a));
+  for (double a : config_.heading_actions) {
+    action_turn_.push_back(config_.Turn(a));
+    action_cos_.push_back(std::cos(action_turn_.back()));
+    action_sin_.push_back(std::sin(action_turn_.back()));
+  }
   const std::size_t agents = static_cast<std::size_t>(spec.num_envs) * num_agents_;
   for (auto* v : {&x_, &y_, &theta_, &cos_, &sin_, &v_}) v->assign(agents, 0.0);
   life_.assign(agents, 0);
   alive_.assign(agents, 0);
   alive_start_.assign(agents, 0);
   collided_.assign(agents, 0);
-  turn_.assign(agents, 0.0);
   sort_key_.assign(agents, 0.0);
   sort_index_.assign(agents, 0);
   desired_.assign(static_cast<std::size_t>(spec.num_envs) * config_.num_evaders, 0.0);
@@ -249,6 +254,7 @@ void UsvPursuit::WriteObservations(int env, float* out) {
     o[6] = static_cast<float>(-x[i] * inv_l);
     o[7] = static_cast<float>(-y[i] * inv_l);
     o[8] = static_cast<float>(std::sqrt(x[i] * x[i] + y[i] * y[i]) * inv_l);
+    const double xi = x[i], yi = y[i];
     float* slot = o + 9;
     // Two groups (other pursuers, then evaders): visible agents nearest first, ties by index
     // (insertion sort keeps index order among equal keys), then empty slots.
@@ -259,7 +265,7 @@ void UsvPursuit::WriteObservations(int env, float* out) {
       int count = 0;
       for (int j = first; j < last; ++j) {
         if (j == i || !alive_[b + j]) continue;
-        const double dx = x[j] - x[i], dy = y[j] - y[i];
+        const double dx = x[j] - xi, dy = y[j] - yi;
         const double d2 = dx * dx + dy * dy;
         if (d2 > range2) continue;
         int k = count++;
@@ -274,8 +280,8 @@ void UsvPursuit::WriteObservations(int env, float* out) {
       for (int s = 0; s < count; ++s) {
         const int j = index[s];
         slot[0] = 1.0f;
-        slot[1] = static_cast<float>((x[j] - x[i]) * inv_l);
-        slot[2] = static_cast<float>((y[j] - y[i]) * inv_l);
+        slot[1] = static_cast<float>((x[j] - xi) * inv_l);
+        slot[2] = static_cast<float>((y[j] - yi) * inv_l);
         slot[3] = static_cast<float>(cos_[b + j]);
         slot[4] = static_cast<float>(sin_[b + j]);
         slot += 5;
@@ -305,7 +311,6 @@ void UsvPursuit::StepGame(int env, const int32_t* actions) {
   uint8_t* alive = &alive_[b];
   uint8_t* alive_start = &alive_start_[b];
   uint8_t* collided = &collided_[b];
-  double* turn = &turn_[b];
   uint8_t* in_range = &in_range_[static_cast<std::size_t>(env) * P * E];
   uint8_t* damaged = &damaged_[static_cast<std::size_t>(env) * P * E];
   float* obs = MutableObservations().data() + static_cast<std::size_t>(env) * P * obs_size_;
@@ -321,24 +326,32 @@ void UsvPursuit::StepGame(int env, const int32_t* actions) {
     for (int i = 0; i < P; ++i) record->action[row + i] = static_cast<int8_t>(alive[i] ? actions[i] : -1);
   }
 
-  // 1. Heading control.
+  // 1. Heading control: the evaders' desired headings (the pursuers' turns are their actions).
   std::copy_n(alive, A, alive_start);
-  evader_behaviour_(View(env), &desired_[static_cast<std::size_t>(env) * E]);
-  for (int i = 0; i < P; ++i) {
-    if (alive[i]) turn[i] = action_turn_[actions[i]];
-  }
-  for (int j = P; j < A; ++j) {
-    if (alive[j]) turn[j] = config_.Turn(desired_[static_cast<std::size_t>(env) * E + (j - P)] - theta[j]);
-  }
-  // 2. Kinematics with the heading held at the start of the step, then the turn.
+  double* desired = &desired_[static_cast<std::size_t>(env) * E];
+  evader_behaviour_(View(env), desired);
+  // 2. Kinematics with the heading held at the start of the step, then the turn. A pursuer's
+  // turn is one of a few constants, so its cosine and sine are rotated by a precomputed rotation
+  // instead of evaluated (the difference is rounding, ~1e-15 over an episode).
   const double dt = config_.dt;
-  for (int i = 0; i < A; ++i) {
+  for (int i = 0; i < P; ++i) {
     if (!alive[i]) continue;
     x[i] += v[i] * c[i] * dt;
     y[i] += v[i] * s[i] * dt;
-    theta[i] = WrapAngle(theta[i] + turn[i]);
-    c[i] = std::cos(theta[i]);
-    s[i] = std::sin(theta[i]);
+    const int a = actions[i];
+    theta[i] = WrapAngle(theta[i] + action_turn_[a]);
+    const double rc = action_cos_[a], rs = action_sin_[a];
+    const double ci = c[i] * rc - s[i] * rs;
+    s[i] = s[i] * rc + c[i] * rs;
+    c[i] = ci;
+  }
+  for (int j = P; j < A; ++j) {
+    if (!alive[j]) continue;
+    x[j] += v[j] * c[j] * dt;
+    y[j] += v[j] * s[j] * dt;
+    const double turn = config_.Turn(desired[j - P] - theta[j]);
+    theta[j] = WrapAngle(theta[j] + turn);
+    ::sincos(theta[j], &s[j], &c[j]);
   }
   // 3. Island and boundary.
   const double island2 = config_.island_radius * config_.island_radius;
@@ -391,6 +404,7 @@ void UsvPursuit::StepGame(int env, const int32_t* actions) {
   for (int j = 0; j < E; ++j) {
     const int k = P + j;
     if (!alive[k] || life[k] > 0) continue;
+    life[k] = 0;
     alive[k] = 0;
     ++kills;
     if (record) {
@@ -404,6 +418,7 @@ void UsvPursuit::StepGame(int env, const int32_t* actions) {
   }
   for (int i = 0; i < P; ++i) {
     if (!alive[i] || life[i] > 0) continue;
+    life[i] = 0;
     alive[i] = 0;
     if (record) {
       Event event{EventType::kPursuerKilled, step, i, {}, {}};

@@ -48,16 +48,16 @@ class UsvPursuit final : public Environment {
   int num_agents_;
   int obs_size_;
   EvaderBehaviour evader_behaviour_;
-  // Turn applied by each action after the controller's rate limit.
-  std::vector<double> action_turn_;
+  // Turn applied by each action after the controller's rate limit, its cosine and sine.
+  std::vector<double> action_turn_, action_cos_, action_sin_;
 
   // [game][agent].
   std::vector<double> x_, y_, theta_, cos_, sin_, v_;
   std::vector<int32_t> life_;
   std::vector<uint8_t> alive_;
-  // [game][agent] scratch of one step: alive at its start, wrecked on it, turn, sort buffers.
+  // [game][agent] scratch of one step: alive at its start, wrecked on it, sort buffers.
   std::vector<uint8_t> alive_start_, collided_;
-  std::vector<double> turn_, sort_key_;
+  std::vector<double> sort_key_;
   std::vector<int> sort_index_;
   // [game][evader]: desired heading scratch.
   std::vector<double> desired_;

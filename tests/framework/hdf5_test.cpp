@@ -13,6 +13,7 @@ namespace {
 std::string TempPath(const std::string& name) {
   const std::string dir = std::string(PREFMARL_BINARY_DIR) + "/tests/framework/h5";
   std::filesystem::create_directories(dir);
+  std::filesystem::remove(dir + "/" + name);
   return dir + "/" + name;
 }
 

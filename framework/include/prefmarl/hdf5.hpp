@@ -70,6 +70,17 @@ class Group {
     return out;
   }
   std::vector<uint64_t> Shape(const std::string& name) const;
+  // Reads rows [first, first + count) along the first dimension (the whole trailing extent).
+  // Throws FileError naming the dataset when the rows are not all there.
+  template <typename T>
+  std::vector<T> ReadRows(const std::string& name, uint64_t first, uint64_t count) const {
+    const std::vector<uint64_t> dims = Shape(name);
+    uint64_t row_size = 1;
+    for (std::size_t i = 1; i < dims.size(); ++i) row_size *= dims[i];
+    std::vector<T> out(count * row_size);
+    ReadRowsRaw(name, TypeOf<T>(), first, count, out.data());
+    return out;
+  }
 
   // Extendible dataset whose first dimension grows: created with `inner` trailing dimensions and
   // `chunk_rows` rows per chunk (compressed), then Append() adds rows.
@@ -95,6 +106,7 @@ class Group {
  private:
   void WriteRaw(const std::string& name, const std::vector<uint64_t>& shape, Type type, const void* data);
   void ReadRaw(const std::string& name, Type type, void* data, uint64_t count) const;
+  void ReadRowsRaw(const std::string& name, Type type, uint64_t first, uint64_t count, void* data) const;
   void AppendRaw(const std::string& name, Type type, const void* rows, uint64_t num_rows);
 
   Handle handle_;

@@ -21,8 +21,8 @@ class RunDirectory {
  public:
   // Creates `path` (and checkpoints/), saves `config` as config.yaml and adds log.txt to the log.
   // A fresh run refuses a folder that already has a config.yaml (pass resume, or another name).
-  // With `resume`, the folder must exist and its config.yaml must equal `config` (the overrides
-  // of a resumed run may not change it); the log is appended to.
+  // With `resume`, the folder must exist and its config.yaml must equal `config` except for
+  // total_env_steps (raising it extends the run; config.yaml is updated); the log is appended to.
   static RunDirectory Open(const std::string& path, const YAML::Node& config, bool resume);
 
   const std::string& Root() const { return root_; }

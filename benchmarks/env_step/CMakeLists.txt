@@ -1,0 +1,3 @@
+add_executable(bench_env_step env_step_benchmark.cpp)
+target_link_libraries(bench_env_step PRIVATE prefmarl::framework benchmark::benchmark)
+add_dependencies(bench_env_step prefmarl_all_plugins)

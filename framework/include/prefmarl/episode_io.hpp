@@ -1,0 +1,91 @@
+// Episode dataset files: a collection of EpisodeRecords in one HDF5 file, written while
+// collecting and read back one episode at a time. Layout (plain arrays for h5py users) in
+// docs/format_episodes.md:
+//   /                 attributes format, version, environment, params (YAML), counts
+//   /params           one attribute per environment parameter
+//   /index/*          one row per episode: id, seed, length, outcome, offsets into the rest
+//   /states/*         one row per state of every episode, [agents] wide
+//   /steps/*          one row per step of every episode, [pursuers](x obs / x evaders) wide
+//   /events/*         one row per event; /events/members holds the attacker lists
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "prefmarl/episode.hpp"
+
+namespace prefmarl {
+
+class Environment;
+
+inline constexpr const char* kEpisodeFormatName = "prefmarl.episodes";
+inline constexpr int kEpisodeFormatVersion = 1;
+
+// What every episode of one file shares.
+struct EpisodeFileHeader {
+  std::string environment;  // component name
+  std::string params_yaml;  // the environment's resolved parameters
+  int num_learning = 0;
+  int num_agents = 0;
+  int obs_size = 0;
+  bool with_observations = true;
+
+  static EpisodeFileHeader ForEnvironment(const Environment& env, bool with_observations);
+};
+
+// Streams episodes into `path`: the file is written as `path`.tmp and moved into place by
+// Close(), so an interrupted collection never leaves a half-written file under the final name.
+// Each Append() extends the chunked, compressed datasets; nothing is held back in memory.
+class EpisodeWriter {
+ public:
+  EpisodeWriter(const std::string& path, EpisodeFileHeader header);
+  ~EpisodeWriter();
+  EpisodeWriter(const EpisodeWriter&) = delete;
+  EpisodeWriter& operator=(const EpisodeWriter&) = delete;
+
+  // Validates `record` and checks it matches the header (agent counts, observations), then
+  // appends it. Throws FileError naming the file and the mismatch.
+  void Append(const EpisodeRecord& record);
+  // Writes the episode count and moves the file into place. Without Close() the file is dropped.
+  void Close();
+  int64_t NumEpisodes() const { return num_episodes_; }
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+  EpisodeFileHeader header_;
+  std::string path_;
+  int64_t num_episodes_ = 0, num_states_ = 0, num_steps_ = 0, num_events_ = 0, num_members_ = 0;
+};
+
+// Reads an episode file. Opening checks the layout: a missing, truncated or foreign file gives one
+// FileError naming the file and what is missing.
+class EpisodeReader {
+ public:
+  explicit EpisodeReader(const std::string& path);
+  ~EpisodeReader();
+  EpisodeReader(EpisodeReader&&) noexcept;
+
+  int64_t NumEpisodes() const { return static_cast<int64_t>(length_.size()); }
+  const EpisodeFileHeader& Header() const { return header_; }
+  // Episode `index` (0-based) as a validated record. An index out of range throws ConfigError
+  // naming the number of episodes.
+  EpisodeRecord Read(int64_t index) const;
+  // Lengths and outcomes of every episode (from the index table, no episode data read).
+  const std::vector<int32_t>& Lengths() const { return length_; }
+  const std::vector<int8_t>& Outcomes() const { return outcome_; }
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+  std::string path_;
+  EpisodeFileHeader header_;
+  std::vector<int64_t> id_, state_offset_, step_offset_, event_offset_;
+  std::vector<uint64_t> seed_;
+  std::vector<int32_t> length_, event_count_;
+  std::vector<int8_t> outcome_;
+};
+
+}  // namespace prefmarl

@@ -1,0 +1,424 @@
+#include "prefmarl/episode_io.hpp"
+
+#include <memory>
+#include <optional>
+
+#include <yaml-cpp/yaml.h>
+
+#include "prefmarl/environment.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/hdf5.hpp"
+
+namespace prefmarl {
+namespace {
+
+// Rows per chunk: states and steps are small rows, so chunks of a few thousand compress well
+// and a one-episode read touches one or two chunks.
+constexpr uint64_t kStateChunk = 4096;
+constexpr uint64_t kStepChunk = 1024;
+constexpr uint64_t kObservationChunk = 256;
+constexpr uint64_t kEventChunk = 1024;
+constexpr uint64_t kIndexChunk = 1024;
+
+const char* const kIndexNames[] = {"id", "seed", "length", "outcome", "state_offset", "step_offset",
+                                   "event_offset", "event_count"};
+const char* const kStateNames[] = {"x", "y", "theta", "v", "life", "alive"};
+const char* const kEventNames[] = {"type", "step", "agent", "attackers_offset", "attackers_count",
+                                   "damaged_by_offset", "damaged_by_count", "members"};
+
+// Each parameter as an attribute of /params: numbers and booleans as numbers, lists and text as
+// their YAML text.
+void WriteParamAttributes(h5::Group& group, const std::string& params_yaml) {
+  YAML::Node params;
+  try {
+    params = YAML::Load(params_yaml);
+  } catch (const YAML::Exception&) {
+    return;  // not a mapping: the root attribute `params` still holds the text
+  }
+  if (!params.IsMap()) return;
+  for (const auto& item : params) {
+    const std::string key = item.first.as<std::string>();
+    const YAML::Node& value = item.second;
+    if (!value.IsScalar()) {
+      YAML::Emitter out;
+      out << YAML::Flow << value;
+      group.SetAttribute(key, std::string(out.c_str()));
+      continue;
+    }
+    const std::string text = value.Scalar();
+    if (text == "true" || text == "false") {
+      group.SetAttribute(key, static_cast<int64_t>(text == "true"));
+      continue;
+    }
+    try {
+      std::size_t used = 0;
+      const long long integer = std::stoll(text, &used);
+      if (used == text.size()) {
+        group.SetAttribute(key, static_cast<int64_t>(integer));
+        continue;
+      }
+      const double number = std::stod(text, &used);
+      if (used == text.size()) {
+        group.SetAttribute(key, number);
+        continue;
+      }
+    } catch (const std::exception&) {
+    }
+    group.SetAttribute(key, text);
+  }
+}
+
+}  // namespace
+
+EpisodeFileHeader EpisodeFileHeader::ForEnvironment(const Environment& env, bool with_observations) {
+  EpisodeFileHeader header;
+  header.environment = env.ComponentName();
+  header.params_yaml = env.ResolvedParams().ToYamlString();
+  header.num_learning = env.Spec().num_learning;
+  header.num_agents = env.Spec().num_agents;
+  header.obs_size = env.Spec().obs_size;
+  header.with_observations = with_observations;
+  return header;
+}
+
+namespace {
+
+// Rows waiting for one extendible dataset, appended a whole chunk at a time: appending less than a
+// chunk makes HDF5 decompress and recompress the partial chunk on every call.
+class ColumnBase {
+ public:
+  virtual ~ColumnBase() = default;
+  // Appends the whole chunks pending, or every pending row when `all`.
+  virtual void Flush(bool all) = 0;
+};
+
+template <typename T>
+class Column final : public ColumnBase {
+ public:
+  Column(h5::Group& group, std::string name, const std::vector<uint64_t>& inner, uint64_t chunk_rows)
+      : group_(group), name_(std::move(name)), chunk_rows_(chunk_rows) {
+    for (auto d : inner) row_size_ *= d;
+    group.CreateExtendible(name_, h5::TypeOf<T>(), inner, chunk_rows);
+    pending_.reserve(chunk_rows * row_size_);
+  }
+  void Add(const T* rows, uint64_t num_rows) {
+    pending_.insert(pending_.end(), rows, rows + num_rows * row_size_);
+    if (pending_.size() >= chunk_rows_ * row_size_) Flush(false);
+  }
+  void Flush(bool all) override {
+    const uint64_t rows = pending_.size() / row_size_;
+    const uint64_t write = all ? rows : rows / chunk_rows_ * chunk_rows_;
+    if (write == 0) return;
+    group_.Append(name_, pending_.data(), write);
+    pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(write * row_size_));
+  }
+
+ private:
+  h5::Group& group_;
+  std::string name_;
+  uint64_t chunk_rows_;
+  uint64_t row_size_ = 1;
+  std::vector<T> pending_;
+};
+
+}  // namespace
+
+struct EpisodeWriter::State {
+  std::optional<h5::File> file;
+  std::optional<h5::Group> index, states, steps, events;
+  std::vector<std::unique_ptr<ColumnBase>> columns;
+
+  template <typename T>
+  Column<T>* Make(h5::Group& group, const char* name, const std::vector<uint64_t>& inner, uint64_t chunk_rows) {
+    auto column = std::make_unique<Column<T>>(group, name, inner, chunk_rows);
+    Column<T>* raw = column.get();
+    columns.push_back(std::move(column));
+    return raw;
+  }
+
+  Column<int64_t>*id, *state_offset, *step_offset, *event_offset;
+  Column<uint64_t>* seed;
+  Column<int32_t>*length, *event_count;
+  Column<int8_t>* outcome;
+  Column<float>*x, *y, *theta, *v;
+  Column<int32_t>* life;
+  Column<uint8_t>* alive;
+  Column<float>* observation = nullptr;
+  Column<int8_t>* action;
+  Column<float>* reward;
+  Column<uint8_t>* combat;
+  Column<int8_t>* event_type;
+  Column<int32_t>*event_step, *event_agent, *attackers_count, *damaged_count, *members;
+  Column<int64_t>*attackers_offset, *damaged_offset;
+};
+
+EpisodeWriter::EpisodeWriter(const std::string& path, EpisodeFileHeader header)
+    : state_(std::make_unique<State>()), header_(std::move(header)), path_(path) {
+  if (header_.num_learning <= 0 || header_.num_agents < header_.num_learning || header_.obs_size <= 0) {
+    throw ConfigError(path + ": episode file header has invalid agent counts");
+  }
+  State& s = *state_;
+  s.file.emplace(h5::File::Create(path));
+  h5::Group& root = s.file->Root();
+  root.SetAttribute("format", std::string(kEpisodeFormatName));
+  root.SetAttribute("version", static_cast<int64_t>(kEpisodeFormatVersion));
+  root.SetAttribute("environment", header_.environment);
+  root.SetAttribute("params", header_.params_yaml);
+  root.SetAttribute("num_learning", static_cast<int64_t>(header_.num_learning));
+  root.SetAttribute("num_agents", static_cast<int64_t>(header_.num_agents));
+  root.SetAttribute("obs_size", static_cast<int64_t>(header_.obs_size));
+  root.SetAttribute("with_observations", static_cast<int64_t>(header_.with_observations));
+  root.SetAttribute("num_episodes", static_cast<int64_t>(0));
+  h5::Group params = root.CreateGroup("params");
+  WriteParamAttributes(params, header_.params_yaml);
+
+  const uint64_t A = header_.num_agents, P = header_.num_learning, E = A - P;
+  h5::Group& index = s.index.emplace(root.CreateGroup("index"));
+  s.id = s.Make<int64_t>(index, "id", {}, kIndexChunk);
+  s.seed = s.Make<uint64_t>(index, "seed", {}, kIndexChunk);
+  s.length = s.Make<int32_t>(index, "length", {}, kIndexChunk);
+  s.outcome = s.Make<int8_t>(index, "outcome", {}, kIndexChunk);
+  s.state_offset = s.Make<int64_t>(index, "state_offset", {}, kIndexChunk);
+  s.step_offset = s.Make<int64_t>(index, "step_offset", {}, kIndexChunk);
+  s.event_offset = s.Make<int64_t>(index, "event_offset", {}, kIndexChunk);
+  s.event_count = s.Make<int32_t>(index, "event_count", {}, kIndexChunk);
+
+  h5::Group& states = s.states.emplace(root.CreateGroup("states"));
+  s.x = s.Make<float>(states, "x", {A}, kStateChunk);
+  s.y = s.Make<float>(states, "y", {A}, kStateChunk);
+  s.theta = s.Make<float>(states, "theta", {A}, kStateChunk);
+  s.v = s.Make<float>(states, "v", {A}, kStateChunk);
+  s.life = s.Make<int32_t>(states, "life", {A}, kStateChunk);
+  s.alive = s.Make<uint8_t>(states, "alive", {A}, kStateChunk);
+
+  h5::Group& steps = s.steps.emplace(root.CreateGroup("steps"));
+  if (header_.with_observations) {
+    s.observation = s.Make<float>(steps, "observation", {P, static_cast<uint64_t>(header_.obs_size)}, kObservationChunk);
+  }
+  s.action = s.Make<int8_t>(steps, "action", {P}, kStepChunk);
+  s.reward = s.Make<float>(steps, "reward", {P}, kStepChunk);
+  s.combat = s.Make<uint8_t>(steps, "combat", {P, E}, kStepChunk);
+
+  h5::Group& events = s.events.emplace(root.CreateGroup("events"));
+  s.event_type = s.Make<int8_t>(events, "type", {}, kEventChunk);
+  s.event_step = s.Make<int32_t>(events, "step", {}, kEventChunk);
+  s.event_agent = s.Make<int32_t>(events, "agent", {}, kEventChunk);
+  s.attackers_offset = s.Make<int64_t>(events, "attackers_offset", {}, kEventChunk);
+  s.attackers_count = s.Make<int32_t>(events, "attackers_count", {}, kEventChunk);
+  s.damaged_offset = s.Make<int64_t>(events, "damaged_by_offset", {}, kEventChunk);
+  s.damaged_count = s.Make<int32_t>(events, "damaged_by_count", {}, kEventChunk);
+  s.members = s.Make<int32_t>(events, "members", {}, kEventChunk);
+}
+
+EpisodeWriter::~EpisodeWriter() = default;
+
+void EpisodeWriter::Append(const EpisodeRecord& r) {
+  State& s = *state_;
+  if (!s.file) throw Error(path_ + ": episode file already closed");
+  r.Validate(path_);
+  auto mismatch = [&](const std::string& what) {
+    throw FileError(path_ + ": episode " + std::to_string(r.id) + " does not fit the file: " + what);
+  };
+  if (r.num_learning != header_.num_learning || r.num_agents != header_.num_agents) {
+    mismatch(std::to_string(r.num_learning) + "+" + std::to_string(r.NumOthers()) + " agents, the file holds " +
+             std::to_string(header_.num_learning) + "+" + std::to_string(header_.num_agents - header_.num_learning));
+  }
+  if (header_.with_observations && (r.obs_size != header_.obs_size || (r.length > 0 && r.observation.empty()))) {
+    mismatch("observations missing or of another size (file: " + std::to_string(header_.obs_size) + " floats)");
+  }
+  const uint64_t num_states = static_cast<uint64_t>(r.length) + 1;
+  s.x->Add(r.x.data(), num_states);
+  s.y->Add(r.y.data(), num_states);
+  s.theta->Add(r.theta.data(), num_states);
+  s.v->Add(r.v.data(), num_states);
+  s.life->Add(r.life.data(), num_states);
+  s.alive->Add(r.alive.data(), num_states);
+  const uint64_t num_steps = static_cast<uint64_t>(r.length);
+  if (s.observation) s.observation->Add(r.observation.data(), num_steps);
+  s.action->Add(r.action.data(), num_steps);
+  s.reward->Add(r.reward.data(), num_steps);
+  s.combat->Add(r.combat.data(), num_steps);
+
+  int64_t members = 0;
+  for (const Event& ev : r.events) {
+    const int8_t type = static_cast<int8_t>(ev.type);
+    const int64_t attackers_offset = num_members_ + members;
+    const int32_t attackers_count = static_cast<int32_t>(ev.others.size());
+    const int64_t damaged_offset = attackers_offset + attackers_count;
+    const int32_t damaged_count = static_cast<int32_t>(ev.damaged_by.size());
+    s.event_type->Add(&type, 1);
+    s.event_step->Add(&ev.step, 1);
+    s.event_agent->Add(&ev.agent, 1);
+    s.attackers_offset->Add(&attackers_offset, 1);
+    s.attackers_count->Add(&attackers_count, 1);
+    s.damaged_offset->Add(&damaged_offset, 1);
+    s.damaged_count->Add(&damaged_count, 1);
+    s.members->Add(ev.others.data(), ev.others.size());
+    s.members->Add(ev.damaged_by.data(), ev.damaged_by.size());
+    members += attackers_count + damaged_count;
+  }
+
+  const int32_t length = r.length, event_count = static_cast<int32_t>(r.events.size());
+  const int8_t outcome = static_cast<int8_t>(r.outcome);
+  s.id->Add(&r.id, 1);
+  s.seed->Add(&r.seed, 1);
+  s.length->Add(&length, 1);
+  s.outcome->Add(&outcome, 1);
+  s.state_offset->Add(&num_states_, 1);
+  s.step_offset->Add(&num_steps_, 1);
+  s.event_offset->Add(&num_events_, 1);
+  s.event_count->Add(&event_count, 1);
+  num_states_ += static_cast<int64_t>(num_states);
+  num_steps_ += static_cast<int64_t>(num_steps);
+  num_events_ += event_count;
+  num_members_ += members;
+  ++num_episodes_;
+}
+
+void EpisodeWriter::Close() {
+  State& s = *state_;
+  if (!s.file) return;
+  for (auto& column : s.columns) column->Flush(true);
+  s.columns.clear();
+  s.file->Root().SetAttribute("num_episodes", num_episodes_);
+  s.index.reset();
+  s.states.reset();
+  s.steps.reset();
+  s.events.reset();
+  s.file->Commit();
+  s.file.reset();
+}
+
+struct EpisodeReader::State {
+  std::optional<h5::File> file;
+};
+
+EpisodeReader::EpisodeReader(const std::string& path) : state_(std::make_unique<State>()), path_(path) {
+  state_->file.emplace(h5::File::OpenReadOnly(path));
+  const h5::Group& root = state_->file->Root();
+  if (!root.HasAttribute("format") || root.GetStringAttribute("format") != kEpisodeFormatName) {
+    throw FileError(path + ": not a prefmarl episode dataset (root attribute 'format' is not '" +
+                    std::string(kEpisodeFormatName) + "')");
+  }
+  const int64_t version = root.GetIntAttribute("version");
+  if (version != kEpisodeFormatVersion) {
+    throw FileError(path + ": episode format version " + std::to_string(version) + ", this build reads version " +
+                    std::to_string(kEpisodeFormatVersion));
+  }
+  header_.environment = root.GetStringAttribute("environment");
+  header_.params_yaml = root.GetStringAttribute("params");
+  header_.num_learning = static_cast<int>(root.GetIntAttribute("num_learning"));
+  header_.num_agents = static_cast<int>(root.GetIntAttribute("num_agents"));
+  header_.obs_size = static_cast<int>(root.GetIntAttribute("obs_size"));
+  header_.with_observations = root.GetIntAttribute("with_observations") != 0;
+  for (const char* group : {"index", "states", "steps", "events"}) {
+    if (!root.Has(group)) throw FileError(path + ": missing group '/" + std::string(group) + "'");
+  }
+  const h5::Group index = root.OpenGroup("index");
+  for (const char* name : kIndexNames) {
+    if (!index.Has(name)) throw FileError(index.Where(name) + ": missing dataset");
+  }
+  id_ = index.Read<int64_t>("id");
+  seed_ = index.Read<uint64_t>("seed");
+  length_ = index.Read<int32_t>("length");
+  outcome_ = index.Read<int8_t>("outcome");
+  state_offset_ = index.Read<int64_t>("state_offset");
+  step_offset_ = index.Read<int64_t>("step_offset");
+  event_offset_ = index.Read<int64_t>("event_offset");
+  event_count_ = index.Read<int32_t>("event_count");
+  const std::size_t n = id_.size();
+  for (std::size_t size : {seed_.size(), length_.size(), outcome_.size(), state_offset_.size(),
+                           step_offset_.size(), event_offset_.size(), event_count_.size()}) {
+    if (size != n) throw FileError(path + ": the /index datasets have different lengths (truncated file?)");
+  }
+  // Every dataset must hold the rows the index promises.
+  const h5::Group states = root.OpenGroup("states");
+  const h5::Group steps = root.OpenGroup("steps");
+  const h5::Group events = root.OpenGroup("events");
+  auto require_rows = [&](const h5::Group& group, const std::string& name, int64_t rows) {
+    if (!group.Has(name)) throw FileError(group.Where(name) + ": missing dataset");
+    const auto shape = group.Shape(name);
+    if (shape.empty() || static_cast<int64_t>(shape[0]) < rows) {
+      throw FileError(group.Where(name) + ": has " + std::to_string(shape.empty() ? 0 : shape[0]) +
+                      " rows, the index needs " + std::to_string(rows) + " (truncated file?)");
+    }
+  };
+  const int64_t need_states = n ? state_offset_.back() + length_.back() + 1 : 0;
+  const int64_t need_steps = n ? step_offset_.back() + length_.back() : 0;
+  const int64_t need_events = n ? event_offset_.back() + event_count_.back() : 0;
+  for (const char* name : kStateNames) require_rows(states, name, need_states);
+  for (const char* name : {"action", "reward", "combat"}) require_rows(steps, name, need_steps);
+  if (header_.with_observations) require_rows(steps, "observation", need_steps);
+  for (const char* name : kEventNames) require_rows(events, name, std::string(name) == "members" ? 0 : need_events);
+}
+
+EpisodeReader::~EpisodeReader() = default;
+EpisodeReader::EpisodeReader(EpisodeReader&&) noexcept = default;
+
+EpisodeRecord EpisodeReader::Read(int64_t k) const {
+  if (k < 0 || k >= NumEpisodes()) {
+    throw ConfigError(path_ + ": episode index " + std::to_string(k) + " is out of range; the file has " +
+                      std::to_string(NumEpisodes()) + " episodes (0.." + std::to_string(NumEpisodes() - 1) + ")");
+  }
+  const h5::Group& root = state_->file->Root();
+  const h5::Group states = root.OpenGroup("states");
+  const h5::Group steps = root.OpenGroup("steps");
+  const h5::Group events = root.OpenGroup("events");
+  EpisodeRecord r;
+  r.id = id_[k];
+  r.seed = seed_[k];
+  r.num_learning = header_.num_learning;
+  r.num_agents = header_.num_agents;
+  r.obs_size = header_.obs_size;
+  r.length = length_[k];
+  if (outcome_[k] < 0 || outcome_[k] > static_cast<int8_t>(Outcome::kTimeout)) {
+    throw FileError(path_ + ": episode " + std::to_string(k) + " has unknown outcome code " +
+                    std::to_string(outcome_[k]));
+  }
+  r.outcome = static_cast<Outcome>(outcome_[k]);
+  r.environment = header_.environment;
+  r.params_yaml = header_.params_yaml;
+  const uint64_t s0 = static_cast<uint64_t>(state_offset_[k]), ns = static_cast<uint64_t>(r.length) + 1;
+  r.x = states.ReadRows<float>("x", s0, ns);
+  r.y = states.ReadRows<float>("y", s0, ns);
+  r.theta = states.ReadRows<float>("theta", s0, ns);
+  r.v = states.ReadRows<float>("v", s0, ns);
+  r.life = states.ReadRows<int32_t>("life", s0, ns);
+  r.alive = states.ReadRows<uint8_t>("alive", s0, ns);
+  const uint64_t t0 = static_cast<uint64_t>(step_offset_[k]), nt = static_cast<uint64_t>(r.length);
+  if (header_.with_observations) r.observation = steps.ReadRows<float>("observation", t0, nt);
+  r.action = steps.ReadRows<int8_t>("action", t0, nt);
+  r.reward = steps.ReadRows<float>("reward", t0, nt);
+  r.combat = steps.ReadRows<uint8_t>("combat", t0, nt);
+  const uint64_t e0 = static_cast<uint64_t>(event_offset_[k]), ne = static_cast<uint64_t>(event_count_[k]);
+  const auto type = events.ReadRows<int8_t>("type", e0, ne);
+  const auto step = events.ReadRows<int32_t>("step", e0, ne);
+  const auto agent = events.ReadRows<int32_t>("agent", e0, ne);
+  const auto attackers_offset = events.ReadRows<int64_t>("attackers_offset", e0, ne);
+  const auto attackers_count = events.ReadRows<int32_t>("attackers_count", e0, ne);
+  const auto damaged_offset = events.ReadRows<int64_t>("damaged_by_offset", e0, ne);
+  const auto damaged_count = events.ReadRows<int32_t>("damaged_by_count", e0, ne);
+  for (uint64_t i = 0; i < ne; ++i) {
+    if (type[i] < 0 || type[i] > static_cast<int8_t>(EventType::kArrival)) {
+      throw FileError(path_ + ": episode " + std::to_string(k) + " has unknown event type code " +
+                      std::to_string(type[i]));
+    }
+    Event ev;
+    ev.type = static_cast<EventType>(type[i]);
+    ev.step = step[i];
+    ev.agent = agent[i];
+    if (attackers_count[i] > 0) {
+      ev.others = events.ReadRows<int32_t>("members", static_cast<uint64_t>(attackers_offset[i]),
+                                           static_cast<uint64_t>(attackers_count[i]));
+    }
+    if (damaged_count[i] > 0) {
+      ev.damaged_by = events.ReadRows<int32_t>("members", static_cast<uint64_t>(damaged_offset[i]),
+                                               static_cast<uint64_t>(damaged_count[i]));
+    }
+    r.events.push_back(std::move(ev));
+  }
+  r.Validate(path_);
+  return r;
+}
+
+}  // namespace prefmarl

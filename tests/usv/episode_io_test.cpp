@@ -1,0 +1,251 @@
+// Episode dataset files: round trip, streaming to a temporary file, h5py as a user reads it, and
+// the errors for missing, truncated and foreign files and bad indices.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "prefmarl/episode_io.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/hdf5.hpp"
+#include "prefmarl/policy.hpp"
+#include "usv_test_util.hpp"
+
+namespace prefmarl::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string TempPath(const std::string& name) {
+  const fs::path dir = fs::path(PREFMARL_BINARY_DIR) / "test_tmp" / "usv";
+  fs::create_directories(dir);
+  return (dir / name).string();
+}
+
+// Episodes 0..n-1 of the heuristic and random policies on a small batch, in id order.
+std::vector<EpisodeRecord> Collect(int n, const std::string& policy_name, bool with_observations = true) {
+  auto env = MakeUsv("{num_envs: 3}");
+  std::map<int64_t, EpisodeRecord> done;
+  env->SetRecorder([&](EpisodeRecord&& r) { done.emplace(r.id, std::move(r)); }, with_observations);
+  env->Reset(21);
+  auto policy = LoadedRegistry().Create<Policy>(policy_name);
+  std::vector<int32_t> actions(3 * env->Spec().num_learning);
+  while (done.size() < static_cast<std::size_t>(n) || done.begin()->first != 0 ||
+         std::prev(done.end())->first < n - 1) {
+    policy->Act(*env, false, actions);
+    env->Step(actions);
+  }
+  std::vector<EpisodeRecord> out;
+  for (auto& [id, r] : done) {
+    if (id < n) out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::string Write(const std::string& name, const std::vector<EpisodeRecord>& records, bool with_observations = true) {
+  const std::string path = TempPath(name);
+  EpisodeFileHeader header;
+  header.environment = records.at(0).environment;
+  header.params_yaml = records[0].params_yaml;
+  header.num_learning = records[0].num_learning;
+  header.num_agents = records[0].num_agents;
+  header.obs_size = records[0].obs_size;
+  header.with_observations = with_observations;
+  EpisodeWriter writer(path, header);
+  for (const auto& r : records) writer.Append(r);
+  writer.Close();
+  return path;
+}
+
+void ExpectEqualRecords(const EpisodeRecord& a, const EpisodeRecord& b) {
+  EXPECT_EQ(a.id, b.id);
+  EXPECT_EQ(a.seed, b.seed);
+  EXPECT_EQ(a.length, b.length);
+  EXPECT_EQ(a.outcome, b.outcome);
+  EXPECT_EQ(a.num_learning, b.num_learning);
+  EXPECT_EQ(a.num_agents, b.num_agents);
+  EXPECT_EQ(a.obs_size, b.obs_size);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.y, b.y);
+  EXPECT_EQ(a.theta, b.theta);
+  EXPECT_EQ(a.v, b.v);
+  EXPECT_EQ(a.life, b.life);
+  EXPECT_EQ(a.alive, b.alive);
+  EXPECT_EQ(a.observation, b.observation);
+  EXPECT_EQ(a.action, b.action);
+  EXPECT_EQ(a.reward, b.reward);
+  EXPECT_EQ(a.combat, b.combat);
+  EXPECT_EQ(a.environment, b.environment);
+  EXPECT_EQ(a.params_yaml, b.params_yaml);
+  ASSERT_EQ(a.events.size(), b.events.size());
+  for (std::size_t i = 0; i < a.events.size(); ++i) {
+    EXPECT_EQ(a.events[i].type, b.events[i].type);
+    EXPECT_EQ(a.events[i].step, b.events[i].step);
+    EXPECT_EQ(a.events[i].agent, b.events[i].agent);
+    EXPECT_EQ(a.events[i].others, b.events[i].others);
+    EXPECT_EQ(a.events[i].damaged_by, b.events[i].damaged_by);
+  }
+}
+
+TEST(EpisodeFile, RoundTripGivesBackEveryRecord) {
+  auto records = Collect(4, "random");
+  auto heuristic = Collect(3, "heuristic");
+  for (auto& r : heuristic) {
+    r.id += 4;
+    records.push_back(std::move(r));
+  }
+  const std::string path = Write("round_trip.h5", records);
+  const EpisodeReader reader(path);
+  ASSERT_EQ(reader.NumEpisodes(), 7);
+  EXPECT_EQ(reader.Header().environment, "usv_pursuit");
+  EXPECT_EQ(reader.Header().obs_size, 54);
+  bool any_kill = false;
+  for (int k = 0; k < 7; ++k) {
+    SCOPED_TRACE("episode " + std::to_string(k));
+    const EpisodeRecord r = reader.Read(k);
+    ExpectEqualRecords(r, records[k]);
+    EXPECT_EQ(reader.Lengths()[k], records[k].length);
+    for (const auto& ev : r.events) any_kill |= ev.type == EventType::kEvaderKilled && !ev.damaged_by.empty();
+  }
+  EXPECT_TRUE(any_kill);  // the attacker lists made the trip too
+}
+
+TEST(EpisodeFile, WithoutObservationsTheRestRoundTrips) {
+  const auto records = Collect(2, "random", /*with_observations=*/false);
+  const EpisodeReader reader(Write("no_obs.h5", records, false));
+  EXPECT_FALSE(reader.Header().with_observations);
+  ExpectEqualRecords(reader.Read(1), records[1]);
+  EXPECT_TRUE(reader.Read(1).observation.empty());
+}
+
+TEST(EpisodeFile, IsWrittenToATemporaryFileUntilClosed) {
+  const std::string path = TempPath("streaming.h5");
+  fs::remove(path);
+  const auto records = Collect(1, "random");
+  {
+    auto env = MakeUsv();
+    EpisodeWriter writer(path, EpisodeFileHeader::ForEnvironment(*env, true));
+    writer.Append(records[0]);
+    EXPECT_TRUE(fs::exists(path + ".tmp"));
+    EXPECT_FALSE(fs::exists(path));
+    writer.Close();
+  }
+  EXPECT_TRUE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  {
+    auto env = MakeUsv();
+    EpisodeWriter abandoned(TempPath("abandoned.h5"), EpisodeFileHeader::ForEnvironment(*env, true));
+    abandoned.Append(records[0]);
+  }
+  EXPECT_FALSE(fs::exists(TempPath("abandoned.h5")));
+  EXPECT_FALSE(fs::exists(TempPath("abandoned.h5") + ".tmp"));
+}
+
+TEST(EpisodeFile, RecordsThatDoNotFitTheFileAreRefused) {
+  auto records = Collect(1, "random");
+  auto env = MakeUsv("{num_evaders: 4}");
+  EpisodeWriter writer(TempPath("mismatch.h5"), EpisodeFileHeader::ForEnvironment(*env, true));
+  try {
+    writer.Append(records[0]);
+    FAIL() << "a 5+5 episode went into a 5+4 file";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("mismatch.h5"), std::string::npos) << e.what();
+  }
+}
+
+std::string ErrorOf(const std::string& path) {
+  try {
+    EpisodeReader reader(path);
+  } catch (const FileError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(EpisodeFile, MissingTruncatedAndForeignFilesAreRefusedNamingTheFile) {
+  const std::string missing = TempPath("does_not_exist.h5");
+  EXPECT_NE(ErrorOf(missing).find(missing), std::string::npos);
+  EXPECT_NE(ErrorOf(missing).find("no such file"), std::string::npos);
+
+  const std::string text = TempPath("text.h5");
+  std::ofstream(text) << "not hdf5\n";
+  EXPECT_NE(ErrorOf(text).find("not an HDF5 file"), std::string::npos) << ErrorOf(text);
+
+  const std::string good = Write("to_truncate.h5", Collect(2, "random"));
+  const std::string truncated = TempPath("truncated.h5");
+  fs::copy_file(good, truncated, fs::copy_options::overwrite_existing);
+  fs::resize_file(truncated, fs::file_size(good) / 2);
+  const std::string truncated_error = ErrorOf(truncated);
+  EXPECT_NE(truncated_error.find(truncated), std::string::npos) << truncated_error;
+
+  const std::string foreign = TempPath("foreign.h5");
+  {
+    h5::File f = h5::File::Create(foreign);
+    const float values[3] = {1, 2, 3};
+    f.Root().Write("weights", {3}, values);
+    f.Commit();
+  }
+  const std::string foreign_error = ErrorOf(foreign);
+  EXPECT_NE(foreign_error.find(foreign), std::string::npos);
+  EXPECT_NE(foreign_error.find("not a prefmarl episode dataset"), std::string::npos) << foreign_error;
+}
+
+TEST(EpisodeFile, IndexOutOfRangeNamesTheNumberOfEpisodes) {
+  const EpisodeReader reader(Write("index.h5", Collect(2, "random")));
+  try {
+    reader.Read(2);
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("has 2 episodes"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(reader.Read(-1), ConfigError);
+}
+
+// As a user would: h5py opens the file and slices plain arrays with the index table.
+TEST(EpisodeFile, H5pyReadsThePlainArrays) {
+  const auto records = Collect(3, "heuristic");
+  const std::string path = Write("h5py.h5", records);
+  const std::string script = TempPath("read_episodes.py");
+  std::ofstream(script) << R"(import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r") as f:
+    assert f.attrs["format"] == "prefmarl.episodes", f.attrs["format"]
+    assert f.attrs["environment"] == "usv_pursuit"
+    assert f["params"].attrs["attack_range"] == 150.0
+    idx = f["index"]
+    n = len(idx["length"])
+    assert f["states/x"].shape[0] == int(np.sum(idx["length"][:] + 1))
+    assert f["steps/observation"].shape[1:] == (5, 54)
+    for k in range(n):
+        s0, t0, L = int(idx["state_offset"][k]), int(idx["step_offset"][k]), int(idx["length"][k])
+        reward = f["steps/reward"][t0:t0 + L].sum()
+        alive_end = int(f["states/alive"][s0 + L].sum())
+        e0, ne = int(idx["event_offset"][k]), int(idx["event_count"][k])
+        kills = int((f["events/type"][e0:e0 + ne] == 0).sum())
+        print(k, L, int(idx["outcome"][k]), "%.4f" % reward, alive_end, kills)
+)";
+  const std::string command = "/usr/bin/python3 " + script + " " + path;
+  FILE* pipe = popen(command.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  char buffer[256];
+  while (fgets(buffer, sizeof(buffer), pipe)) output += buffer;
+  ASSERT_EQ(pclose(pipe), 0) << command << "\n" << output;
+  std::string expected;
+  for (const auto& r : records) {
+    double reward = 0;
+    for (float value : r.reward) reward += value;
+    int alive_end = 0, kills = 0;
+    for (int a = 0; a < r.num_agents; ++a) alive_end += r.alive[r.StateIndex(r.length, a)];
+    for (const auto& ev : r.events) kills += ev.type == EventType::kEvaderKilled;
+    char line[128];
+    std::snprintf(line, sizeof(line), "%lld %d %d %.4f %d %d\n", static_cast<long long>(r.id), r.length,
+                  static_cast<int>(r.outcome), reward, alive_end, kills);
+    expected += line;
+  }
+  EXPECT_EQ(output, expected);
+}
+
+}  // namespace
+}  // namespace prefmarl::testing

@@ -1,0 +1,98 @@
+// SVG rendering of an episode: the scene of Fig. 4, the evidence overlay of hand-made label
+// records, the poor agents' style and legend, and the animated replay.
+
+#include <gtest/gtest.h>
+
+#include "prefmarl/render.hpp"
+#include "prefmarl/svg.hpp"
+#include "support/golden.hpp"
+
+namespace prefmarl::testing {
+namespace {
+
+bool Contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+std::string Num(double v) { return SvgNumber(v); }
+
+EpisodeRecord GoldenWithParams() {
+  EpisodeRecord r = GoldenEpisodes().at(16).record;  // random actions: an island collision, kills
+  r.params_yaml = "area_half_width: 1700\nisland_radius: 120\n";
+  return r;
+}
+
+TEST(Render, DrawsTheSceneTracksKillsAndCollisions) {
+  const EpisodeRecord r = GoldenWithParams();
+  const std::string svg = RenderEpisodeSvg(r, {}, RenderOptions{});
+  EXPECT_TRUE(Contains(svg, "<svg xmlns=\"http://www.w3.org/2000/svg\""));
+  EXPECT_TRUE(Contains(svg, "class=\"island\" cx=\"0\" cy=\"0\" r=\"120\""));
+  EXPECT_TRUE(Contains(svg, "class=\"in-circle\" cx=\"0\" cy=\"0\" r=\"700\""));
+  EXPECT_TRUE(Contains(svg, "class=\"area\" x=\"-1700\""));
+  EXPECT_TRUE(Contains(svg, "pursuer 0 hit the island on step 7"));
+  EXPECT_TRUE(Contains(svg, "evader 5 killed on step 62 by pursuer(s) 3"));
+  EXPECT_TRUE(Contains(svg, "evader 7 reached the island on step 98"));
+  // One track per agent; the pursuers' in their own colours.
+  std::size_t polylines = 0;
+  for (std::size_t at = svg.find("<polyline"); at != std::string::npos; at = svg.find("<polyline", at + 1)) ++polylines;
+  EXPECT_EQ(polylines, 10u);
+  EXPECT_TRUE(Contains(svg, "stroke=\"#2ca02c\""));
+  EXPECT_TRUE(Contains(svg, "stroke=\"#d62728\""));
+  EXPECT_FALSE(Contains(svg, "<animate"));
+  EXPECT_FALSE(Contains(svg, "class=\"poor\""));
+  RenderOptions no_circle;
+  no_circle.circle_radius = 0;
+  EXPECT_FALSE(Contains(RenderEpisodeSvg(r, {}, no_circle), "in-circle"));
+}
+
+TEST(Render, OverlaysEvidenceAndMarksPoorAgents) {
+  const EpisodeRecord r = GoldenWithParams();
+  LabelRecord label;
+  label.criterion = "crossing";
+  label.agents.resize(5);
+  label.agents[1].verdict = Verdict::kPoor;
+  Evidence crossing;
+  crossing.kind = "crossing";
+  crossing.step = 10;
+  crossing.other = 2;
+  crossing.x = 123.0;
+  crossing.y = -45.0;
+  label.agents[1].evidence.push_back(crossing);
+  Evidence no_point;
+  no_point.kind = "assigned";
+  no_point.step = 3;
+  label.agents[4].evidence.push_back(no_point);
+  const std::string svg = RenderEpisodeSvg(r, std::vector<LabelRecord>{label}, RenderOptions{});
+  // A marker at the evidence point (its first vertex straight above it) with the tooltip.
+  const std::string marker = "<title>pursuer 1: crossing step 10</title><polygon";
+  const std::size_t at = svg.find(marker);
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_EQ(svg.substr(svg.find("points=\"", at), 12), "points=\"123,");
+  // The dashed link joins pursuers 1 and 2 where they were in state 10.
+  const std::size_t a = r.StateIndex(10, 1), b = r.StateIndex(10, 2);
+  EXPECT_TRUE(Contains(svg, "class=\"evidence-link\" x1=\"" + Num(r.x[a]) + "\" y1=\"" + Num(-r.y[a]) + "\" x2=\"" +
+                                Num(r.x[b]) + "\" y2=\"" + Num(-r.y[b]) + "\""));
+  // Evidence without a point draws no marker.
+  EXPECT_FALSE(Contains(svg, "pursuer 4: assigned step 3</title><polygon"));
+  EXPECT_TRUE(Contains(svg, "class=\"poor\""));
+  EXPECT_TRUE(Contains(svg, "pursuer 1: poor (crossing)"));
+  EXPECT_TRUE(Contains(svg, "pursuer 0: good"));
+}
+
+TEST(Render, AnimatesEveryAgentAlongItsTrack) {
+  const EpisodeRecord r = GoldenWithParams();
+  RenderOptions options;
+  options.animate = true;
+  options.seconds_per_step = 0.05;
+  const std::string svg = RenderEpisodeSvg(r, {}, options);
+  std::size_t animated = 0;
+  for (std::size_t at = svg.find("attributeName=\"cx\""); at != std::string::npos;
+       at = svg.find("attributeName=\"cx\"", at + 1)) {
+    ++animated;
+  }
+  EXPECT_EQ(animated, 10u);
+  EXPECT_TRUE(Contains(svg, "dur=\"" + Num((r.length + 1) * 0.05) + "s\""));
+  // Agent 0's x values run through every state, starting at state 0.
+  EXPECT_TRUE(Contains(svg, "values=\"" + Num(r.x[r.StateIndex(0, 0)]) + ";" + Num(r.x[r.StateIndex(1, 0)]) + ";"));
+}
+
+}  // namespace
+}  // namespace prefmarl::testing
