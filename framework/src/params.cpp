@@ -184,14 +184,14 @@ ParamSpec ParamSpec::Int(std::string name, int64_t value, std::string doc) {
   return MakeSpec(std::move(name), ParamType::kInt, YAML::Node(value), std::move(doc));
 }
 ParamSpec ParamSpec::Double(std::string name, double value, std::string doc) {
-  return MakeSpec(std::move(name), ParamType::kDouble, YAML::Node(value), std::move(doc));
+  return MakeSpec(std::move(name), ParamType::kDouble, DoubleNode(value), std::move(doc));
 }
 ParamSpec ParamSpec::String(std::string name, std::string value, std::string doc) {
   return MakeSpec(std::move(name), ParamType::kString, YAML::Node(value), std::move(doc));
 }
 ParamSpec ParamSpec::DoubleList(std::string name, std::vector<double> value, std::string doc) {
   YAML::Node node(YAML::NodeType::Sequence);
-  for (double v : value) node.push_back(v);
+  for (double v : value) node.push_back(DoubleNode(v));
   return MakeSpec(std::move(name), ParamType::kDoubleList, node, std::move(doc));
 }
 ParamSpec ParamSpec::IntList(std::string name, std::vector<int64_t> value, std::string doc) {

@@ -129,6 +129,15 @@ void Ranges(std::span<const Series> series, const ChartOptions& o, Range* x, Ran
   y->Finish();
 }
 
+// The frame fitted to `series`, with the axes already written to `s`.
+Frame BeginChart(std::span<const Series> series, const ChartOptions& options, std::ostringstream& s) {
+  Range x, y;
+  Ranges(series, options, &x, &y);
+  Frame frame(options, x, y);
+  frame.Begin(s);
+  return frame;
+}
+
 std::vector<std::string> Labels(std::span<const Series> series) {
   std::vector<std::string> labels;
   for (const auto& s : series) labels.push_back(s.label);
@@ -138,11 +147,8 @@ std::vector<std::string> Labels(std::span<const Series> series) {
 }  // namespace
 
 std::string LinePlotSvg(std::span<const Series> series, const ChartOptions& options) {
-  Range x, y;
-  Ranges(series, options, &x, &y);
-  const Frame frame(options, x, y);
   std::ostringstream s;
-  frame.Begin(s);
+  const Frame frame = BeginChart(series, options, s);
   for (std::size_t i = 0; i < series.size(); ++i) {
     s << "<polyline fill=\"none\" stroke-width=\"2\" stroke=\"" << SvgColour(static_cast<int>(i)) << "\" points=\"";
     const auto& ser = series[i];
@@ -157,11 +163,8 @@ std::string LinePlotSvg(std::span<const Series> series, const ChartOptions& opti
 }
 
 std::string ScatterPlotSvg(std::span<const Series> series, const ChartOptions& options) {
-  Range x, y;
-  Ranges(series, options, &x, &y);
-  const Frame frame(options, x, y);
   std::ostringstream s;
-  frame.Begin(s);
+  const Frame frame = BeginChart(series, options, s);
   for (std::size_t i = 0; i < series.size(); ++i) {
     const auto& ser = series[i];
     for (std::size_t k = 0; k < std::min(ser.x.size(), ser.y.size()); ++k) {

@@ -1,6 +1,7 @@
 #include "prefmarl/run.hpp"
 
 #include <algorithm>
+#include <map>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -13,10 +14,22 @@ namespace prefmarl {
 namespace fs = std::filesystem;
 
 namespace {
-std::string Emit(const YAML::Node& node) {
-  YAML::Emitter out;
-  out << node;
-  return out.c_str();
+// Text of `node` with every mapping's keys sorted, so that two configs compare equal whatever
+// order their keys were written in.
+std::string CanonicalText(const YAML::Node& node) {
+  if (node.IsMap()) {
+    std::map<std::string, std::string> items;
+    for (const auto& item : node) items[item.first.as<std::string>()] = CanonicalText(item.second);
+    std::string text = "{";
+    for (const auto& [key, value] : items) text += key + ": " + value + ", ";
+    return text + "}";
+  }
+  if (node.IsSequence()) {
+    std::string text = "[";
+    for (const auto& element : node) text += CanonicalText(element) + ", ";
+    return text + "]";
+  }
+  return node.IsScalar() ? node.Scalar() : "~";
 }
 }  // namespace
 
@@ -32,7 +45,7 @@ RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& confi
     YAML::Node given = YAML::Clone(config);
     saved.remove("total_env_steps");
     given.remove("total_env_steps");
-    if (Emit(saved) != Emit(given)) {
+    if (CanonicalText(saved) != CanonicalText(given)) {
       throw ConfigError(config_path + ": the resumed run's configuration differs from the saved one (only "
                         "total_env_steps may change); resume with the same config, or start a new run");
     }
