@@ -11,6 +11,7 @@
 #include "prefmarl/logging.hpp"
 #include "prefmarl/nn/io.hpp"
 #include "prefmarl/nn/ops.hpp"
+#include "prefmarl/nn/ppo.hpp"
 #include "prefmarl/run.hpp"
 
 namespace prefmarl::ippo {
@@ -262,21 +263,19 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
       }
       nn::Tape& tape = train_tape_;
       tape.Reset();
-      const int rows = static_cast<int>(mb);
-      const nn::Var x = tape.Constant(mb_obs_.data(), rows, obs_size_);
-      const nn::Var logits = networks_->actor.Forward(tape, x);
-      const nn::Var log_prob = nn::CategoricalLogProb(logits, mb_actions_);
-      const nn::Var entropy = nn::Mean(nn::CategoricalEntropy(logits));
-      const nn::Var old_log_prob = tape.Constant(mb_old_log_probs_.data(), rows, 1);
-      const nn::Var advantage = tape.Constant(mb_advantages_.data(), rows, 1);
-      const nn::Var surrogate = nn::Mean(nn::PpoClipSurrogate(log_prob, old_log_prob, advantage, settings_.clip));
-      const nn::Var value = networks_->critic.Forward(tape, x);
-      const nn::Var value_loss = nn::MeanSquaredError(value, tape.Constant(mb_returns_.data(), rows, 1));
-      const nn::Var loss = nn::Scale(surrogate, -1.0f) + nn::Scale(entropy, -settings_.entropy_coef) +
-                           nn::Scale(value_loss, 0.5f * settings_.value_coef);
+      nn::PpoBatch batch;
+      batch.observations = mb_obs_.data();
+      batch.rows = static_cast<int>(mb);
+      batch.obs_size = obs_size_;
+      batch.actions = mb_actions_;
+      batch.old_log_probs = mb_old_log_probs_.data();
+      batch.advantages = mb_advantages_.data();
+      batch.returns = mb_returns_.data();
+      const nn::PpoTerms terms = nn::PpoObjective(tape, networks_->actor, networks_->critic, batch,
+                                                  {settings_.clip, settings_.entropy_coef, settings_.value_coef});
       actor_adam_->ZeroGrad();
       critic_adam_->ZeroGrad();
-      tape.Backward(loss);
+      tape.Backward(terms.loss);
       if (settings_.max_grad_norm > 0.0f) {
         nn::ClipGradNorm(actor_params, settings_.max_grad_norm);
         nn::ClipGradNorm(critic_params, settings_.max_grad_norm);
@@ -285,7 +284,7 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
       critic_adam_->Step();
 
       // Diagnostics from the values the forward pass already computed.
-      const auto new_log_prob = tape.Value(log_prob);
+      const auto new_log_prob = tape.Value(terms.log_prob);
       double kl = 0.0;
       int64_t clipped = 0;
       for (int64_t j = 0; j < mb; ++j) {
@@ -296,9 +295,9 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
       }
       stats.approx_kl += kl / static_cast<double>(mb);
       stats.clip_fraction += static_cast<double>(clipped) / static_cast<double>(mb);
-      stats.policy_loss += -tape.Value(surrogate)(0, 0);
-      stats.value_loss += tape.Value(value_loss)(0, 0);
-      stats.entropy += tape.Value(entropy)(0, 0);
+      stats.policy_loss += -tape.Value(terms.surrogate)(0, 0);
+      stats.value_loss += tape.Value(terms.value_loss)(0, 0);
+      stats.entropy += tape.Value(terms.entropy)(0, 0);
       ++stats.minibatches;
     }
   }

@@ -6,6 +6,9 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include "support/process.hpp"
 
 #include "prefmarl/label_io.hpp"
 
@@ -17,7 +20,8 @@ namespace fs = std::filesystem;
 class LabelCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / "prefmarl_label_cli_test";
+    // CTest runs every test in its own process, in parallel: each process gets its own folder.
+    dir_ = fs::temp_directory_path() / ("prefmarl_label_cli_test_" + std::to_string(::getpid()));
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     ASSERT_EQ(Run("rollout --policy heuristic --episodes 10 --seed 5 --no-observations --out " + Path("e.h5")), 0);
@@ -25,23 +29,19 @@ class LabelCliTest : public ::testing::Test {
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
   static std::string Path(const std::string& name) { return (dir_ / name).string(); }
-  // Runs the CLI with `args`; stdout and stderr go to out.txt.
+  // Runs the CLI with `args`; Output() is what it printed.
   static int Run(const std::string& args) {
-    const std::string command = std::string(PREFMARL_CLI) + " " + args + " > " + Path("out.txt") + " 2>&1";
-    const int status = std::system(command.c_str());
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    last_ = testing::RunCli(args);
+    return last_.exit_code;
   }
-  static std::string Output() {
-    std::ifstream in(Path("out.txt"));
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-  }
+  static std::string Output() { return last_.output; }
 
   static fs::path dir_;
+  static testing::CommandResult last_;
 };
 
 fs::path LabelCliTest::dir_;
+testing::CommandResult LabelCliTest::last_;
 
 TEST_F(LabelCliTest, LabelWritesOneRecordPerEpisodeAndEvaluatePrintsTheSameRate) {
   ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator assignment --out " + Path("a.jsonl")), 0) << Output();

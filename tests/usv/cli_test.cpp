@@ -9,26 +9,13 @@
 #include <gtest/gtest.h>
 
 #include "prefmarl/episode_io.hpp"
+#include "support/process.hpp"
 
 namespace prefmarl::testing {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CliRun {
-  int status;
-  std::string output;  // stdout and stderr
-};
-
-CliRun Cli(const std::string& args) {
-  const std::string command = std::string(PREFMARL_CLI) + " " + args + " 2>&1";
-  FILE* pipe = popen(command.c_str(), "r");
-  std::string output;
-  char buffer[512];
-  while (fgets(buffer, sizeof(buffer), pipe)) output += buffer;
-  const int status = pclose(pipe);
-  return {WEXITSTATUS(status), output};
-}
 
 std::string TempPath(const std::string& name) {
   const fs::path dir = fs::path(PREFMARL_BINARY_DIR) / "test_tmp" / "usv_cli";
@@ -38,12 +25,12 @@ std::string TempPath(const std::string& name) {
 
 TEST(RolloutCommand, WritesTheSameEpisodesWhateverTheBatchAndThreads) {
   const std::string a = TempPath("a.h5"), b = TempPath("b.h5");
-  const CliRun one = Cli("rollout --policy heuristic --episodes 5 --seed 3 --num-envs 1 --out " + a);
-  ASSERT_EQ(one.status, 0) << one.output;
+  const CommandResult one = RunCli("rollout --policy heuristic --episodes 5 --seed 3 --num-envs 1 --out " + a);
+  ASSERT_EQ(one.exit_code, 0) << one.output;
   EXPECT_NE(one.output.find("rollout: 5/5 episodes"), std::string::npos) << one.output;
   EXPECT_NE(one.output.find("wrote 5 episodes to " + a), std::string::npos) << one.output;
-  const CliRun many = Cli("rollout --policy heuristic --episodes 5 --seed 3 --num-envs 4 --threads 2 --out " + b);
-  ASSERT_EQ(many.status, 0) << many.output;
+  const CommandResult many = RunCli("rollout --policy heuristic --episodes 5 --seed 3 --num-envs 4 --threads 2 --out " + b);
+  ASSERT_EQ(many.exit_code, 0) << many.output;
   const EpisodeReader ra(a), rb(b);
   ASSERT_EQ(ra.NumEpisodes(), 5);
   ASSERT_EQ(rb.NumEpisodes(), 5);
@@ -59,8 +46,8 @@ TEST(RolloutCommand, WritesTheSameEpisodesWhateverTheBatchAndThreads) {
 
 TEST(RolloutCommand, AppliesEnvironmentOverrides) {
   const std::string path = TempPath("short.h5");
-  const CliRun run = Cli("rollout --policy random --episodes 2 --seed 1 --set max_steps=4 --out " + path);
-  ASSERT_EQ(run.status, 0) << run.output;
+  const CommandResult run = RunCli("rollout --policy random --episodes 2 --seed 1 --set max_steps=4 --out " + path);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
   const EpisodeReader reader(path);
   EXPECT_LE(reader.Lengths()[0], 4);
   EXPECT_NE(reader.Header().params_yaml.find("max_steps: 4"), std::string::npos);
@@ -68,34 +55,34 @@ TEST(RolloutCommand, AppliesEnvironmentOverrides) {
 
 TEST(RolloutCommand, BadInputGivesOneClearLine) {
   const std::string path = TempPath("never.h5");
-  const CliRun policy = Cli("rollout --policy runs/ckpt.h5 --episodes 2 --seed 1 --out " + path);
-  EXPECT_EQ(policy.status, 1);
+  const CommandResult policy = RunCli("rollout --policy runs/ckpt.h5 --episodes 2 --seed 1 --out " + path);
+  EXPECT_EQ(policy.exit_code, 1);
   EXPECT_NE(policy.output.find("'runs/ckpt.h5' is neither a registered policy"), std::string::npos) << policy.output;
   EXPECT_NE(policy.output.find("heuristic"), std::string::npos);
-  const CliRun key = Cli("rollout --policy random --episodes 2 --seed 1 --set attack_range=-1 --out " + path);
-  EXPECT_EQ(key.status, 1);
+  const CommandResult key = RunCli("rollout --policy random --episodes 2 --seed 1 --set attack_range=-1 --out " + path);
+  EXPECT_EQ(key.exit_code, 1);
   EXPECT_NE(key.output.find("attack_range"), std::string::npos) << key.output;
-  const CliRun zero = Cli("rollout --policy random --episodes 0 --seed 1 --out " + path);
-  EXPECT_EQ(zero.status, 1);
+  const CommandResult zero = RunCli("rollout --policy random --episodes 0 --seed 1 --out " + path);
+  EXPECT_EQ(zero.exit_code, 1);
   EXPECT_NE(zero.output.find("--episodes"), std::string::npos) << zero.output;
   EXPECT_FALSE(fs::exists(path));
 }
 
 TEST(RenderCommand, DrawsAnEpisodeAndRefusesABadIndex) {
   const std::string episodes = TempPath("render.h5"), svg = TempPath("render.svg");
-  ASSERT_EQ(Cli("rollout --policy heuristic --episodes 2 --seed 5 --out " + episodes).status, 0);
-  const CliRun ok = Cli("render --episodes " + episodes + " --index 1 --animate --out " + svg);
-  ASSERT_EQ(ok.status, 0) << ok.output;
+  ASSERT_EQ(RunCli("rollout --policy heuristic --episodes 2 --seed 5 --out " + episodes).exit_code, 0);
+  const CommandResult ok = RunCli("render --episodes " + episodes + " --index 1 --animate --out " + svg);
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
   std::ifstream in(svg);
   std::stringstream text;
   text << in.rdbuf();
   EXPECT_NE(text.str().find("<animate"), std::string::npos);
   EXPECT_NE(text.str().find("episode 1:"), std::string::npos);
-  const CliRun bad = Cli("render --episodes " + episodes + " --index 2 --out " + svg);
-  EXPECT_EQ(bad.status, 1);
+  const CommandResult bad = RunCli("render --episodes " + episodes + " --index 2 --out " + svg);
+  EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.output.find("the file has 2 episodes"), std::string::npos) << bad.output;
-  const CliRun missing = Cli("render --episodes " + TempPath("nothing.h5") + " --out " + svg);
-  EXPECT_EQ(missing.status, 1);
+  const CommandResult missing = RunCli("render --episodes " + TempPath("nothing.h5") + " --out " + svg);
+  EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.output.find("nothing.h5: no such file"), std::string::npos) << missing.output;
 }
 

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "prefmarl/nn/tape.hpp"
@@ -43,12 +44,20 @@ void ParallelRows(int64_t rows, double flops_per_row, const Body& body) {
 }
 
 // out (m x n) = a (m x k) * b^T (b is n x k), or += when `accumulate`.
-void ProductABt(ConstMatrixMap a, ConstMatrixMap b, MatrixMap out, bool accumulate);
+using ConstRef = Eigen::Ref<const Matrix>;  // a matrix or a block with unit inner stride
+using MutableRef = Eigen::Ref<Matrix>;
+// Serial versions, for code that already runs on one thread of a split.
+void SerialABt(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate);
+void SerialAB(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate);
+// Adds the gradient a^T b of a weight (and the column sums of a to its bias) into the gradients of
+// w and b, either of which may need none; b_id < 0 means no bias.
+void WeightGrads(Tape& tape, const ConstRef& a, const ConstRef& b, int32_t w_id, int32_t b_id, Buffer& scratch);
+void ProductABt(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate);
 // out (m x n) = a (m x k) * b (k x n), or += when `accumulate`.
-void ProductAB(ConstMatrixMap a, ConstMatrixMap b, MatrixMap out, bool accumulate);
+void ProductAB(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate);
 // out (n x k) += a^T (a is m x n) * b (m x k); optionally bias (1 x n) += column sums of a.
 // `scratch` holds per-thread partials (grown as needed).
-void AccumulateAtB(ConstMatrixMap a, ConstMatrixMap b, MatrixMap out, float* bias, std::vector<float>& scratch);
+void AccumulateAtB(const ConstRef& a, const ConstRef& b, MutableRef out, float* bias, Buffer& scratch);
 
 inline ConstMatrixMap ConstMap(const float* data, int64_t rows, int64_t cols) {
   return ConstMatrixMap(data, rows, cols);
@@ -56,9 +65,31 @@ inline ConstMatrixMap ConstMap(const float* data, int64_t rows, int64_t cols) {
 inline ConstMatrixMap ConstMap(const MatrixMap& m) { return ConstMatrixMap(m.data(), m.rows(), m.cols()); }
 
 // Grows `buffer` to at least `size` floats (never shrinks, so steady-state reuse is free).
-inline float* Grow(std::vector<float>& buffer, std::size_t size) {
+inline float* Grow(Buffer& buffer, std::size_t size) {
   if (buffer.size() < size) buffer.resize(size);
   return buffer.data();
 }
+
+}  // namespace prefmarl::nn::internal
+
+namespace prefmarl::nn::internal {
+
+// Marks the gradient of `id` as written and returns whether it already held a value (so a kernel
+// adds into it instead of overwriting). Only for ids that need a gradient.
+inline bool TakeGrad(Tape& tape, int32_t id) {
+  Node& n = tape.GetNode(id);
+  const bool had = n.grad_live;
+  n.grad_live = true;
+  return had;
+}
+
+inline ConstMatrixMap ValueOf(Tape& tape, int32_t id) {
+  const Node& n = tape.GetNode(id);
+  return ConstMatrixMap(n.value, n.rows, n.cols);
+}
+
+// Throws prefmarl::Error "nn::<op>: <what> ..." for a shape mismatch.
+[[noreturn]] void ShapeError(const char* op, const std::string& what);
+std::string ShapeText(Var v);
 
 }  // namespace prefmarl::nn::internal

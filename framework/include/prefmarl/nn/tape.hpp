@@ -62,6 +62,11 @@ struct Var {
 
 using BackwardFn = void (*)(Tape& tape, int32_t node);
 
+// A tape buffer. Aligned like Eigen's own matrices, so that Eigen splits every reduction over a
+// buffer the same way whatever address malloc returned: a computation then gives bitwise the same
+// result in every process (a resumed training run equals an uninterrupted one).
+using Buffer = std::vector<float, Eigen::aligned_allocator<float>>;
+
 inline constexpr int kMaxNodeInputs = 8;
 
 // One recorded operation. Fields other than the buffers are what backward functions read.
@@ -76,9 +81,11 @@ struct Node {
   int32_t num_inputs = 0;
   std::array<int32_t, kMaxNodeInputs> inputs{};
   std::array<float, 4> attr{};        // operation scalars (clip range, scale, ...)
-  std::array<int64_t, 4> int_attr{};  // operation integers (column offset, sequence length, ...)
+  std::array<int64_t, 6> int_attr{};  // operation integers (column offset, sequence length, ...)
   std::span<const int32_t> index_a, index_b;  // caller-owned indices (gather, pairs, actions)
-  std::vector<float> value_store, grad_store, aux;  // grow-only buffers, reused after Reset()
+  // Grow-only buffers, reused after Reset(): value, gradient, what the backward pass keeps (aux)
+  // and what it only needs while it runs (scratch).
+  Buffer value_store, grad_store, aux, scratch;
 };
 
 class Tape {

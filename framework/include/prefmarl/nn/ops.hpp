@@ -1,0 +1,70 @@
+// Differentiable operations on tape variables (see nn/tape.hpp). Shapes are rows x cols with
+// rows = samples; a shape mismatch throws prefmarl::Error naming the operation and both shapes.
+// Index arguments (std::span) are the caller's memory and must stay alive and unchanged until
+// Backward() has run.
+#pragma once
+
+#include <initializer_list>
+#include <span>
+
+#include "prefmarl/nn/tape.hpp"
+
+namespace prefmarl::nn {
+
+// x (n x in) * w^T + b, with w (out x in) as in PyTorch's nn.Linear and b (1 x out); b may be an
+// invalid Var (no bias).
+Var Affine(Var x, Var w, Var b);
+
+// Elementwise activations.
+Var Tanh(Var x);
+Var Relu(Var x);
+Var Sigmoid(Var x);
+Var Exp(Var x);
+
+// Elementwise arithmetic on equal shapes, and scaling by a constant.
+Var Add(Var a, Var b);
+Var Sub(Var a, Var b);
+Var Mul(Var a, Var b);
+Var Scale(Var x, float factor);
+inline Var operator+(Var a, Var b) { return Add(a, b); }
+inline Var operator-(Var a, Var b) { return Sub(a, b); }
+inline Var operator*(Var a, Var b) { return Mul(a, b); }
+inline Var operator*(float s, Var x) { return Scale(x, s); }
+inline Var operator-(Var x) { return Scale(x, -1.0f); }
+
+// Columns side by side (equal row counts; up to kMaxNodeInputs parts), and a column range.
+Var ConcatCols(std::initializer_list<Var> parts);
+Var SliceCols(Var x, int begin, int count);
+// A range of rows (e.g. one time step of a time-major sequence).
+Var SliceRows(Var x, int begin, int count);
+
+// Message passing. GatherRows: out[i] = x[index[i]]. ScatterAddRows: out (num_rows x cols) with
+// out[index[i]] += x[i]. ScatterMeanRows: the same divided by how many rows went to each target
+// (rows that receive nothing stay zero). Indices must lie in range (checked).
+Var GatherRows(Var x, std::span<const int32_t> index);
+Var ScatterAddRows(Var x, std::span<const int32_t> index, int num_rows);
+Var ScatterMeanRows(Var x, std::span<const int32_t> index, int num_rows);
+
+// Reductions: all elements to 1 x 1, or each row to one column (n x 1).
+Var Sum(Var x);
+Var Mean(Var x);
+Var RowSum(Var x);
+
+// Row-wise log-softmax of logits (n x k).
+Var LogSoftmax(Var logits);
+// log pi(action[i] | logits row i) as n x 1; actions in [0, k).
+Var CategoricalLogProb(Var logits, std::span<const int32_t> actions);
+// Entropy of each row's categorical distribution, n x 1.
+Var CategoricalEntropy(Var logits);
+
+// PPO's clipped surrogate per sample (n x 1): min(ratio * A, clip(ratio, 1 - clip, 1 + clip) * A)
+// with ratio = exp(log_prob - old_log_prob). old_log_prob and advantage are n x 1 (usually
+// constants). Maximise its mean (minimise the negative).
+Var PpoClipSurrogate(Var log_prob, Var old_log_prob, Var advantage, float clip);
+// Mean over all elements of (prediction - target)^2, 1 x 1.
+Var MeanSquaredError(Var prediction, Var target);
+// Bradley-Terry negative log-likelihood of preferences, 1 x 1: the mean over pairs k of
+// -log sigmoid(score[good[k]] - score[poor[k]]), scores n x 1.
+Var BradleyTerryLoss(Var scores, std::span<const int32_t> good, std::span<const int32_t> poor);
+
+}  // namespace prefmarl::nn

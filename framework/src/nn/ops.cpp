@@ -1,0 +1,558 @@
+#include "prefmarl/nn/ops.hpp"
+
+#include <cmath>
+
+#include "kernels.hpp"
+#include "prefmarl/error.hpp"
+
+namespace prefmarl::nn {
+
+namespace internal {
+
+void ShapeError(const char* op, const std::string& what) { throw Error(std::string("nn::") + op + ": " + what); }
+
+std::string ShapeText(Var v) { return std::to_string(v.rows()) + " x " + std::to_string(v.cols()); }
+
+}  // namespace internal
+
+using internal::ConstMap;
+using internal::ParallelRows;
+using internal::ShapeError;
+using internal::ShapeText;
+using internal::TakeGrad;
+using internal::ValueOf;
+
+namespace {
+
+void RequireSameShape(const char* op, Var a, Var b) {
+  if (a.rows() != b.rows() || a.cols() != b.cols()) {
+    ShapeError(op, "operands differ in shape: " + ShapeText(a) + " and " + ShapeText(b));
+  }
+}
+
+void RequireColumn(const char* op, const char* what, Var v, int rows) {
+  if (v.cols() != 1 || v.rows() != rows) {
+    ShapeError(op, std::string(what) + " must be " + std::to_string(rows) + " x 1, got " + ShapeText(v));
+  }
+}
+
+void CheckIndices(const char* op, std::span<const int32_t> index, int limit) {
+  for (std::size_t i = 0; i < index.size(); ++i) {
+    if (index[i] < 0 || index[i] >= limit) {
+      ShapeError(op, "index[" + std::to_string(i) + "] = " + std::to_string(index[i]) + " is outside [0, " +
+                         std::to_string(limit) + ")");
+    }
+  }
+}
+
+// ---- affine ----
+
+void AffineBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0], w = n.inputs[1], b = n.inputs[2];
+  const ConstMatrixMap dy = ConstMap(t.GradOf(id));
+  if (t.NeedsGrad(x)) internal::ProductAB(dy, ValueOf(t, w), t.GradOf(x), TakeGrad(t, x));
+  internal::WeightGrads(t, dy, ValueOf(t, x), w, b, t.GetNode(id).scratch);
+}
+
+// ---- elementwise ----
+
+// The row cost that makes an elementwise pass worth splitting over threads.
+constexpr double kElementwiseCost = 8.0;
+
+template <typename Forward>
+Var Unary(Var x, BackwardFn backward, const Forward& forward) {
+  Tape& t = *x.tape;
+  const Var out = t.NewNode(x.rows(), x.cols(), backward, {x});
+  const ConstMatrixMap in = ValueOf(t, x.id);
+  MatrixMap y = t.Value(out);
+  ParallelRows(in.rows(), kElementwiseCost * in.cols(), [&](int64_t begin, int64_t end) {
+    y.middleRows(begin, end - begin).array() = forward(in.middleRows(begin, end - begin).array());
+  });
+  return out;
+}
+
+// Gradient of an elementwise op from its output y, input x and output gradient g.
+template <typename Local>
+void UnaryBackward(Tape& t, int32_t id, const Local& local) {
+  const Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0];
+  if (!t.NeedsGrad(x)) return;
+  const ConstMatrixMap y = ValueOf(t, id), in = ValueOf(t, x), g = ConstMap(t.GradOf(id));
+  MatrixMap dx = t.GradOf(x);
+  const bool accumulate = TakeGrad(t, x);
+  ParallelRows(y.rows(), kElementwiseCost * y.cols(), [&](int64_t begin, int64_t end) {
+    const int64_t count = end - begin;
+    auto local_grad = local(y.middleRows(begin, count).array(), in.middleRows(begin, count).array()) *
+                      g.middleRows(begin, count).array();
+    if (accumulate) {
+      dx.middleRows(begin, count).array() += local_grad;
+    } else {
+      dx.middleRows(begin, count).array() = local_grad;
+    }
+  });
+}
+
+void TanhBackward(Tape& t, int32_t id) {
+  UnaryBackward(t, id, [](const auto& y, const auto&) { return 1.0f - y.square(); });
+}
+void ReluBackward(Tape& t, int32_t id) {
+  UnaryBackward(t, id, [](const auto&, const auto& x) { return (x > 0.0f).template cast<float>(); });
+}
+void SigmoidBackward(Tape& t, int32_t id) {
+  UnaryBackward(t, id, [](const auto& y, const auto&) { return y * (1.0f - y); });
+}
+void ExpBackward(Tape& t, int32_t id) {
+  UnaryBackward(t, id, [](const auto& y, const auto&) { return y; });
+}
+
+void AddBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const ConstMatrixMap g = ConstMap(t.GradOf(id));
+  const float sign_b = n.attr[0];
+  t.AddGrad(n.inputs[0], g);
+  t.AddGrad(n.inputs[1], sign_b * g);
+}
+
+void MulBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const ConstMatrixMap g = ConstMap(t.GradOf(id));
+  const int32_t a = n.inputs[0], b = n.inputs[1];
+  t.AddGrad(a, g.cwiseProduct(ValueOf(t, b)));
+  t.AddGrad(b, g.cwiseProduct(ValueOf(t, a)));
+}
+
+void ScaleBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  t.AddGrad(n.inputs[0], n.attr[0] * ConstMap(t.GradOf(id)));
+}
+
+Var AddOrSub(const char* op, Var a, Var b, float sign_b) {
+  RequireSameShape(op, a, b);
+  Tape& t = *a.tape;
+  const Var out = t.NewNode(a.rows(), a.cols(), &AddBackward, {a, b});
+  t.GetNode(out).attr[0] = sign_b;
+  t.Value(out) = ValueOf(t, a.id) + sign_b * ValueOf(t, b.id);
+  return out;
+}
+
+// ---- columns and rows ----
+
+void ConcatBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const ConstMatrixMap g = ConstMap(t.GradOf(id));
+  int offset = 0;
+  for (int i = 0; i < n.num_inputs; ++i) {
+    const int cols = t.GetNode(n.inputs[i]).cols;
+    t.AddGrad(n.inputs[i], g.middleCols(offset, cols));
+    offset += cols;
+  }
+}
+
+// Slice of columns (int_attr[1] = 1) or rows (0) starting at int_attr[0].
+void SliceBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0];
+  if (!t.NeedsGrad(x)) return;
+  MatrixMap dx = t.GradZeroed(x);
+  const ConstMatrixMap g = ConstMap(t.GradOf(id));
+  if (n.int_attr[1]) {
+    dx.middleCols(n.int_attr[0], n.cols) += g;
+  } else {
+    dx.middleRows(n.int_attr[0], n.rows) += g;
+  }
+}
+
+Var Slice(const char* op, Var x, bool columns, int begin, int count) {
+  const int size = columns ? x.cols() : x.rows();
+  if (begin < 0 || count <= 0 || begin + count > size) {
+    ShapeError(op, std::string(columns ? "columns [" : "rows [") + std::to_string(begin) + ", " +
+                       std::to_string(begin + count) + ") do not lie in " + ShapeText(x));
+  }
+  Tape& t = *x.tape;
+  const Var out = t.NewNode(columns ? x.rows() : count, columns ? count : x.cols(), &SliceBackward, {x});
+  t.GetNode(out).int_attr[0] = begin;
+  t.GetNode(out).int_attr[1] = columns ? 1 : 0;
+  const ConstMatrixMap in = ValueOf(t, x.id);
+  if (columns) {
+    t.Value(out) = in.middleCols(begin, count);
+  } else {
+    t.Value(out) = in.middleRows(begin, count);
+  }
+  return out;
+}
+
+void GatherBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0];
+  if (!t.NeedsGrad(x)) return;
+  const ConstMatrixMap g = ConstMap(t.GradOf(id));
+  MatrixMap dx = t.GradZeroed(x);
+  for (std::size_t i = 0; i < n.index_a.size(); ++i) dx.row(n.index_a[i]) += g.row(static_cast<int64_t>(i));
+}
+
+// Scatter (sum, or mean when attr[0] != 0 using the counts kept in aux).
+void ScatterBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0];
+  if (!t.NeedsGrad(x)) return;
+  const ConstMatrixMap g = ConstMap(t.GradOf(id));
+  MatrixMap dx = t.GradOf(x);
+  const bool accumulate = TakeGrad(t, x);
+  const bool mean = n.attr[0] != 0.0f;
+  for (std::size_t i = 0; i < n.index_a.size(); ++i) {
+    const int32_t target = n.index_a[i];
+    const float scale = mean ? 1.0f / n.aux[target] : 1.0f;
+    if (accumulate) {
+      dx.row(static_cast<int64_t>(i)) += scale * g.row(target);
+    } else {
+      dx.row(static_cast<int64_t>(i)) = scale * g.row(target);
+    }
+  }
+}
+
+Var Scatter(const char* op, Var x, std::span<const int32_t> index, int num_rows, bool mean) {
+  if (static_cast<int>(index.size()) != x.rows()) {
+    ShapeError(op, "index has " + std::to_string(index.size()) + " entries for " + std::to_string(x.rows()) + " rows");
+  }
+  CheckIndices(op, index, num_rows);
+  Tape& t = *x.tape;
+  const Var out = t.NewNode(num_rows, x.cols(), &ScatterBackward, {x});
+  Node& n = t.GetNode(out);
+  n.index_a = index;
+  n.attr[0] = mean ? 1.0f : 0.0f;
+  MatrixMap y = t.Value(out);
+  y.setZero();
+  const ConstMatrixMap in = ValueOf(t, x.id);
+  for (std::size_t i = 0; i < index.size(); ++i) y.row(index[i]) += in.row(static_cast<int64_t>(i));
+  if (mean) {
+    Eigen::Map<Eigen::VectorXf> counts(t.Aux(out, num_rows), num_rows);
+    counts.setZero();
+    for (const int32_t target : index) counts[target] += 1.0f;
+    for (int r = 0; r < num_rows; ++r) {
+      if (counts[r] > 0.0f) y.row(r) /= counts[r];
+    }
+  }
+  return out;
+}
+
+// ---- reductions ----
+
+void SumBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0];
+  const Node& xn = t.GetNode(x);
+  const float g = t.GradOf(id)(0, 0) * n.attr[0];
+  t.AddGrad(x, Matrix::Constant(xn.rows, xn.cols, g));
+}
+
+void RowSumBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0];
+  t.AddGrad(x, ConstMap(t.GradOf(id)).replicate(1, t.GetNode(x).cols));
+}
+
+Var SumScaled(Var x, float scale) {
+  Tape& t = *x.tape;
+  const Var out = t.NewNode(1, 1, &SumBackward, {x});
+  t.GetNode(out).attr[0] = scale;
+  t.Value(out)(0, 0) = scale * ValueOf(t, x.id).sum();
+  return out;
+}
+
+// ---- distributions ----
+
+// Row-wise log-sum-exp into `lse` (n floats).
+void RowLogSumExp(const ConstMatrixMap& logits, float* lse) {
+  for (int64_t r = 0; r < logits.rows(); ++r) {
+    const float top = logits.row(r).maxCoeff();
+    lse[r] = top + std::log((logits.row(r).array() - top).exp().sum());
+  }
+}
+
+void LogSoftmaxBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0];
+  if (!t.NeedsGrad(x)) return;
+  const ConstMatrixMap y = ValueOf(t, id), g = ConstMap(t.GradOf(id));
+  MatrixMap dx = t.GradZeroed(x);
+  // dx = g - softmax * rowsum(g)
+  for (int64_t r = 0; r < y.rows(); ++r) dx.row(r).array() += g.row(r).array() - y.row(r).array().exp() * g.row(r).sum();
+}
+
+void CategoricalLogProbBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0];
+  if (!t.NeedsGrad(x)) return;
+  const ConstMatrixMap logits = ValueOf(t, x), g = ConstMap(t.GradOf(id));
+  MatrixMap dx = t.GradZeroed(x);
+  const float* lse = n.aux.data();
+  for (int64_t r = 0; r < logits.rows(); ++r) {
+    dx.row(r).array() -= g(r, 0) * (logits.row(r).array() - lse[r]).exp();
+    dx(r, n.index_a[r]) += g(r, 0);
+  }
+}
+
+void EntropyBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0];
+  if (!t.NeedsGrad(x)) return;
+  const ConstMatrixMap logits = ValueOf(t, x), g = ConstMap(t.GradOf(id)), h = ValueOf(t, id);
+  MatrixMap dx = t.GradZeroed(x);
+  const float* lse = n.aux.data();
+  // dH/dx_j = -p_j (log p_j + H)
+  for (int64_t r = 0; r < logits.rows(); ++r) {
+    const auto log_p = logits.row(r).array() - lse[r];
+    dx.row(r).array() -= g(r, 0) * log_p.exp() * (log_p + h(r, 0));
+  }
+}
+
+// ---- losses ----
+
+void PpoBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t logp = n.inputs[0], old = n.inputs[1], adv = n.inputs[2];
+  const ConstMatrixMap lp = ValueOf(t, logp), olp = ValueOf(t, old), a = ValueOf(t, adv), g = ConstMap(t.GradOf(id));
+  const float clip = n.attr[0];
+  const int64_t rows = lp.rows();
+  // Only the unclipped branch carries gradient (the clipped one is flat in the ratio); through
+  // the ratio it reaches log_prob and, with opposite sign, old_log_prob.
+  auto d_logp = [&](int64_t r) {
+    const float ratio = std::exp(lp(r, 0) - olp(r, 0));
+    const float unclipped = ratio * a(r, 0);
+    const float clipped = std::clamp(ratio, 1.0f - clip, 1.0f + clip) * a(r, 0);
+    return unclipped <= clipped ? g(r, 0) * unclipped : 0.0f;
+  };
+  for (const int32_t target : {logp, old}) {
+    if (!t.NeedsGrad(target)) continue;
+    MatrixMap d = t.GradZeroed(target);
+    const float sign = target == logp ? 1.0f : -1.0f;
+    for (int64_t r = 0; r < rows; ++r) d(r, 0) += sign * d_logp(r);
+  }
+  if (t.NeedsGrad(adv)) {
+    MatrixMap d = t.GradZeroed(adv);
+    for (int64_t r = 0; r < rows; ++r) {
+      const float ratio = std::exp(lp(r, 0) - olp(r, 0));
+      const float clipped_ratio = std::clamp(ratio, 1.0f - clip, 1.0f + clip);
+      d(r, 0) += g(r, 0) * (ratio * a(r, 0) <= clipped_ratio * a(r, 0) ? ratio : clipped_ratio);
+    }
+  }
+}
+
+void MseBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t p = n.inputs[0], q = n.inputs[1];
+  const float scale = 2.0f * t.GradOf(id)(0, 0) / static_cast<float>(t.GetNode(p).rows * t.GetNode(p).cols);
+  const auto diff = ValueOf(t, p) - ValueOf(t, q);
+  t.AddGrad(p, scale * diff);
+  t.AddGrad(q, -scale * diff);
+}
+
+void BradleyTerryBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t s = n.inputs[0];
+  if (!t.NeedsGrad(s)) return;
+  const ConstMatrixMap scores = ValueOf(t, s);
+  MatrixMap ds = t.GradZeroed(s);
+  const float scale = t.GradOf(id)(0, 0) / static_cast<float>(n.index_a.size());
+  for (std::size_t k = 0; k < n.index_a.size(); ++k) {
+    const float margin = scores(n.index_a[k], 0) - scores(n.index_b[k], 0);
+    // d/dm softplus(-m) = -sigmoid(-m)
+    const float d = -scale / (1.0f + std::exp(margin));
+    ds(n.index_a[k], 0) += d;
+    ds(n.index_b[k], 0) -= d;
+  }
+}
+
+}  // namespace
+
+Var Affine(Var x, Var w, Var b) {
+  if (x.cols() != w.cols()) {
+    ShapeError("Affine", "input " + ShapeText(x) + " does not match weight " + ShapeText(w) + " (out x in)");
+  }
+  if (b.Valid() && (b.rows() != 1 || b.cols() != w.rows())) {
+    ShapeError("Affine", "bias must be 1 x " + std::to_string(w.rows()) + ", got " + ShapeText(b));
+  }
+  Tape& t = *x.tape;
+  const Var out = t.NewNode(x.rows(), w.rows(), &AffineBackward, {x, w, b});
+  MatrixMap y = t.Value(out);
+  internal::ProductABt(ValueOf(t, x.id), ValueOf(t, w.id), y, false);
+  if (b.Valid()) y.rowwise() += ValueOf(t, b.id).row(0);
+  return out;
+}
+
+Var Tanh(Var x) {
+  return Unary(x, &TanhBackward, [](const auto& a) { return a.tanh(); });
+}
+Var Relu(Var x) {
+  return Unary(x, &ReluBackward, [](const auto& a) { return a.max(0.0f); });
+}
+Var Sigmoid(Var x) {
+  return Unary(x, &SigmoidBackward, [](const auto& a) { return a.logistic(); });
+}
+Var Exp(Var x) {
+  return Unary(x, &ExpBackward, [](const auto& a) { return a.exp(); });
+}
+
+Var Add(Var a, Var b) { return AddOrSub("Add", a, b, 1.0f); }
+Var Sub(Var a, Var b) { return AddOrSub("Sub", a, b, -1.0f); }
+
+Var Mul(Var a, Var b) {
+  RequireSameShape("Mul", a, b);
+  Tape& t = *a.tape;
+  const Var out = t.NewNode(a.rows(), a.cols(), &MulBackward, {a, b});
+  t.Value(out) = ValueOf(t, a.id).cwiseProduct(ValueOf(t, b.id));
+  return out;
+}
+
+Var Scale(Var x, float factor) {
+  Tape& t = *x.tape;
+  const Var out = t.NewNode(x.rows(), x.cols(), &ScaleBackward, {x});
+  t.GetNode(out).attr[0] = factor;
+  t.Value(out) = factor * ValueOf(t, x.id);
+  return out;
+}
+
+Var ConcatCols(std::initializer_list<Var> parts) {
+  if (parts.size() == 0) ShapeError("ConcatCols", "no parts");
+  const Var first = *parts.begin();
+  int cols = 0;
+  for (const Var& p : parts) {
+    if (p.rows() != first.rows()) {
+      ShapeError("ConcatCols", "parts differ in rows: " + ShapeText(first) + " and " + ShapeText(p));
+    }
+    cols += p.cols();
+  }
+  Tape& t = *first.tape;
+  const Var out = t.NewNode(first.rows(), cols, &ConcatBackward, parts);
+  MatrixMap y = t.Value(out);
+  int offset = 0;
+  for (const Var& p : parts) {
+    y.middleCols(offset, p.cols()) = ValueOf(t, p.id);
+    offset += p.cols();
+  }
+  return out;
+}
+
+Var SliceCols(Var x, int begin, int count) { return Slice("SliceCols", x, true, begin, count); }
+Var SliceRows(Var x, int begin, int count) { return Slice("SliceRows", x, false, begin, count); }
+
+Var GatherRows(Var x, std::span<const int32_t> index) {
+  CheckIndices("GatherRows", index, x.rows());
+  Tape& t = *x.tape;
+  const Var out = t.NewNode(static_cast<int>(index.size()), x.cols(), &GatherBackward, {x});
+  t.GetNode(out).index_a = index;
+  MatrixMap y = t.Value(out);
+  const ConstMatrixMap in = ValueOf(t, x.id);
+  for (std::size_t i = 0; i < index.size(); ++i) y.row(static_cast<int64_t>(i)) = in.row(index[i]);
+  return out;
+}
+
+Var ScatterAddRows(Var x, std::span<const int32_t> index, int num_rows) {
+  return Scatter("ScatterAddRows", x, index, num_rows, false);
+}
+
+Var ScatterMeanRows(Var x, std::span<const int32_t> index, int num_rows) {
+  return Scatter("ScatterMeanRows", x, index, num_rows, true);
+}
+
+Var Sum(Var x) { return SumScaled(x, 1.0f); }
+Var Mean(Var x) { return SumScaled(x, 1.0f / static_cast<float>(x.rows() * x.cols())); }
+
+Var RowSum(Var x) {
+  Tape& t = *x.tape;
+  const Var out = t.NewNode(x.rows(), 1, &RowSumBackward, {x});
+  t.Value(out) = ValueOf(t, x.id).rowwise().sum();
+  return out;
+}
+
+Var LogSoftmax(Var logits) {
+  Tape& t = *logits.tape;
+  const Var out = t.NewNode(logits.rows(), logits.cols(), &LogSoftmaxBackward, {logits});
+  const ConstMatrixMap x = ValueOf(t, logits.id);
+  float* lse = t.Aux(out, logits.rows());
+  RowLogSumExp(x, lse);
+  t.Value(out) = x.colwise() - Eigen::Map<const Eigen::VectorXf>(lse, logits.rows());
+  return out;
+}
+
+Var CategoricalLogProb(Var logits, std::span<const int32_t> actions) {
+  if (static_cast<int>(actions.size()) != logits.rows()) {
+    ShapeError("CategoricalLogProb", std::to_string(actions.size()) + " actions for logits " + ShapeText(logits));
+  }
+  CheckIndices("CategoricalLogProb", actions, logits.cols());
+  Tape& t = *logits.tape;
+  const Var out = t.NewNode(logits.rows(), 1, &CategoricalLogProbBackward, {logits});
+  t.GetNode(out).index_a = actions;
+  const ConstMatrixMap x = ValueOf(t, logits.id);
+  float* lse = t.Aux(out, logits.rows());
+  RowLogSumExp(x, lse);
+  MatrixMap y = t.Value(out);
+  for (int64_t r = 0; r < x.rows(); ++r) y(r, 0) = x(r, actions[r]) - lse[r];
+  return out;
+}
+
+Var CategoricalEntropy(Var logits) {
+  Tape& t = *logits.tape;
+  const Var out = t.NewNode(logits.rows(), 1, &EntropyBackward, {logits});
+  const ConstMatrixMap x = ValueOf(t, logits.id);
+  float* lse = t.Aux(out, logits.rows());
+  RowLogSumExp(x, lse);
+  MatrixMap y = t.Value(out);
+  for (int64_t r = 0; r < x.rows(); ++r) {
+    const auto log_p = x.row(r).array() - lse[r];
+    y(r, 0) = -(log_p.exp() * log_p).sum();
+  }
+  return out;
+}
+
+Var PpoClipSurrogate(Var log_prob, Var old_log_prob, Var advantage, float clip) {
+  if (log_prob.cols() != 1) ShapeError("PpoClipSurrogate", "log_prob must be n x 1, got " + ShapeText(log_prob));
+  RequireColumn("PpoClipSurrogate", "old_log_prob", old_log_prob, log_prob.rows());
+  RequireColumn("PpoClipSurrogate", "advantage", advantage, log_prob.rows());
+  Tape& t = *log_prob.tape;
+  const Var out = t.NewNode(log_prob.rows(), 1, &PpoBackward, {log_prob, old_log_prob, advantage});
+  t.GetNode(out).attr[0] = clip;
+  const ConstMatrixMap lp = ValueOf(t, log_prob.id), olp = ValueOf(t, old_log_prob.id), a = ValueOf(t, advantage.id);
+  MatrixMap y = t.Value(out);
+  for (int64_t r = 0; r < lp.rows(); ++r) {
+    const float ratio = std::exp(lp(r, 0) - olp(r, 0));
+    y(r, 0) = std::min(ratio * a(r, 0), std::clamp(ratio, 1.0f - clip, 1.0f + clip) * a(r, 0));
+  }
+  return out;
+}
+
+Var MeanSquaredError(Var prediction, Var target) {
+  RequireSameShape("MeanSquaredError", prediction, target);
+  Tape& t = *prediction.tape;
+  const Var out = t.NewNode(1, 1, &MseBackward, {prediction, target});
+  t.Value(out)(0, 0) = (ValueOf(t, prediction.id) - ValueOf(t, target.id)).squaredNorm() /
+                       static_cast<float>(prediction.rows() * prediction.cols());
+  return out;
+}
+
+Var BradleyTerryLoss(Var scores, std::span<const int32_t> good, std::span<const int32_t> poor) {
+  if (scores.cols() != 1) ShapeError("BradleyTerryLoss", "scores must be n x 1, got " + ShapeText(scores));
+  if (good.size() != poor.size() || good.empty()) {
+    ShapeError("BradleyTerryLoss", "good and poor must be equally long and non-empty, got " +
+                                       std::to_string(good.size()) + " and " + std::to_string(poor.size()));
+  }
+  CheckIndices("BradleyTerryLoss", good, scores.rows());
+  CheckIndices("BradleyTerryLoss", poor, scores.rows());
+  Tape& t = *scores.tape;
+  const Var out = t.NewNode(1, 1, &BradleyTerryBackward, {scores});
+  Node& n = t.GetNode(out);
+  n.index_a = good;
+  n.index_b = poor;
+  const ConstMatrixMap s = ValueOf(t, scores.id);
+  double total = 0.0;
+  for (std::size_t k = 0; k < good.size(); ++k) {
+    const float margin = s(good[k], 0) - s(poor[k], 0);
+    // softplus(-m), stable for large |m|
+    total += std::max(-margin, 0.0f) + std::log1p(std::exp(-std::abs(margin)));
+  }
+  t.Value(out)(0, 0) = static_cast<float>(total / static_cast<double>(good.size()));
+  return out;
+}
+
+}  // namespace prefmarl::nn

@@ -1,0 +1,8 @@
+prefmarl_add_test(test_nn SOURCES
+  gradcheck_test.cpp
+  recurrent_test.cpp
+  optim_test.cpp
+  io_test.cpp
+  LIBRARIES prefmarl::nn)
+# Its own program: it replaces malloc to count allocations, which must not disturb other tests.
+prefmarl_add_test(test_nn_allocation SOURCES allocation_test.cpp LIBRARIES prefmarl::nn)

@@ -1,0 +1,206 @@
+// Finite-difference checks of every operation, module and loss (recurrent cells: recurrent_test).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "prefmarl/error.hpp"
+#include "prefmarl/nn/modules.hpp"
+#include "prefmarl/nn/ops.hpp"
+#include "test_util.hpp"
+
+namespace prefmarl::nn {
+namespace {
+
+using testing::GradientsOk;
+using testing::Random;
+using Leaves = std::span<const Var>;
+
+TEST(GradCheck, DetectsAWrongGradient) {
+  // A deliberately wrong backward (claims d/dx = 2 for y = x): the checker must reject it.
+  Parameter x = Random("x", 3, 2, 1);
+  const auto wrong = [](Leaves v) {
+    Tape& t = *v[0].tape;
+    const Var out = t.NewNode(v[0].rows(), v[0].cols(), [](Tape& tape, int32_t id) {
+      tape.AddGrad(tape.GetNode(id).inputs[0], 2.0f * tape.GradOf(id));
+    }, {v[0]});
+    t.Value(out) = t.Value(v[0]);
+    return out;
+  };
+  const GradCheckResult r = CheckGradients({&x}, [&](Tape&, Leaves v) { return wrong(v); });
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.worst.find("leaf 'x'"), std::string::npos) << r.worst;
+}
+
+TEST(GradCheck, Affine) {
+  Parameter x = Random("x", 5, 4, 1), w = Random("w", 3, 4, 2), b = Random("b", 1, 3, 3);
+  EXPECT_TRUE(GradientsOk(CheckGradients({&x, &w, &b}, [](Tape&, Leaves v) { return Affine(v[0], v[1], v[2]); })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&x, &w}, [](Tape&, Leaves v) { return Affine(v[0], v[1], Var{}); })));
+}
+
+TEST(GradCheck, Activations) {
+  Parameter x = Random("x", 4, 5, 4, -2.0, 2.0);
+  EXPECT_TRUE(GradientsOk(CheckGradients({&x}, [](Tape&, Leaves v) { return Tanh(v[0]); })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&x}, [](Tape&, Leaves v) { return Sigmoid(v[0]); })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&x}, [](Tape&, Leaves v) { return Exp(v[0]); })));
+  Parameter away = Random("x", 4, 5, 5, 0.1, 1.0);
+  for (int i = 0; i < away.value.size(); i += 2) away.value.data()[i] *= -1.0f;  // both sides of the kink
+  EXPECT_TRUE(GradientsOk(CheckGradients({&away}, [](Tape&, Leaves v) { return Relu(v[0]); })));
+}
+
+TEST(GradCheck, Arithmetic) {
+  Parameter a = Random("a", 3, 4, 6), b = Random("b", 3, 4, 7);
+  EXPECT_TRUE(GradientsOk(CheckGradients({&a, &b}, [](Tape&, Leaves v) { return v[0] + v[1]; })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&a, &b}, [](Tape&, Leaves v) { return v[0] - v[1]; })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&a, &b}, [](Tape&, Leaves v) { return v[0] * v[1]; })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&a}, [](Tape&, Leaves v) { return 2.5f * v[0]; })));
+  // A variable used twice accumulates both contributions.
+  EXPECT_TRUE(GradientsOk(CheckGradients({&a}, [](Tape&, Leaves v) { return v[0] * Tanh(v[0]); })));
+}
+
+TEST(GradCheck, ColumnsAndRows) {
+  Parameter a = Random("a", 3, 2, 8), b = Random("b", 3, 4, 9), c = Random("c", 3, 1, 10);
+  EXPECT_TRUE(GradientsOk(CheckGradients({&a, &b, &c}, [](Tape&, Leaves v) { return ConcatCols({v[0], v[1], v[2]}); })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&b}, [](Tape&, Leaves v) { return SliceCols(v[0], 1, 2); })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&b}, [](Tape&, Leaves v) { return SliceRows(v[0], 1, 2); })));
+}
+
+TEST(GradCheck, GatherAndScatter) {
+  Parameter x = Random("x", 4, 3, 11);
+  static const std::vector<int32_t> index{2, 0, 2, 3, 1, 2};
+  EXPECT_TRUE(GradientsOk(CheckGradients({&x}, [](Tape&, Leaves v) { return GatherRows(v[0], index); })));
+  Parameter e = Random("e", 6, 3, 12);
+  EXPECT_TRUE(GradientsOk(CheckGradients({&e}, [](Tape&, Leaves v) { return ScatterAddRows(v[0], index, 5); })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&e}, [](Tape&, Leaves v) { return ScatterMeanRows(v[0], index, 5); })));
+}
+
+TEST(GradCheck, Reductions) {
+  Parameter x = Random("x", 3, 4, 13);
+  EXPECT_TRUE(GradientsOk(CheckGradients({&x}, [](Tape&, Leaves v) { return Sum(v[0]); })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&x}, [](Tape&, Leaves v) { return Mean(v[0]); })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&x}, [](Tape&, Leaves v) { return RowSum(v[0]); })));
+}
+
+TEST(GradCheck, Distributions) {
+  Parameter logits = Random("logits", 5, 3, 14, -2.0, 2.0);
+  static const std::vector<int32_t> actions{0, 2, 1, 1, 0};
+  EXPECT_TRUE(GradientsOk(CheckGradients({&logits}, [](Tape&, Leaves v) { return LogSoftmax(v[0]); })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&logits}, [](Tape&, Leaves v) { return CategoricalLogProb(v[0], actions); })));
+  EXPECT_TRUE(GradientsOk(CheckGradients({&logits}, [](Tape&, Leaves v) { return CategoricalEntropy(v[0]); })));
+}
+
+TEST(GradCheck, Losses) {
+  // Ratios exp(lp - old) spread over both sides of [0.8, 1.2] and both advantage signs, away from
+  // the clip boundaries where the surrogate has kinks.
+  Parameter lp = Random("log_prob", 8, 1, 15, -1.0, -0.2), old = Random("old_log_prob", 8, 1, 16);
+  Parameter adv = Random("advantage", 8, 1, 17, -2.0, 2.0);
+  const float offsets[8] = {-0.5f, -0.1f, 0.05f, 0.4f, -0.4f, 0.1f, -0.05f, 0.5f};
+  for (int i = 0; i < 8; ++i) old.value(i, 0) = lp.value(i, 0) - offsets[i];
+  EXPECT_TRUE(GradientsOk(CheckGradients({&lp, &old, &adv}, [](Tape&, Leaves v) {
+    return PpoClipSurrogate(v[0], v[1], v[2], 0.2f);
+  })));
+  Parameter p = Random("prediction", 4, 2, 18), q = Random("target", 4, 2, 19);
+  EXPECT_TRUE(GradientsOk(CheckGradients({&p, &q}, [](Tape&, Leaves v) { return MeanSquaredError(v[0], v[1]); })));
+  Parameter s = Random("scores", 6, 1, 20, -3.0, 3.0);
+  static const std::vector<int32_t> good{0, 2, 4, 1}, poor{1, 3, 5, 5};
+  EXPECT_TRUE(GradientsOk(CheckGradients({&s}, [](Tape&, Leaves v) { return BradleyTerryLoss(v[0], good, poor); })));
+}
+
+TEST(Ops, ValuesMatchDefinitions) {
+  Tape t(Tape::Mode::kInference);
+  Matrix logits(2, 3);
+  logits << 1, 2, 3, 0, 0, 0;
+  static const std::vector<int32_t> actions{2, 1};
+  const Var l = t.Constant(logits);
+  const MatrixMap lp = t.Value(CategoricalLogProb(l, actions));
+  const double lse = std::log(std::exp(1.0) + std::exp(2.0) + std::exp(3.0));
+  EXPECT_NEAR(lp(0, 0), 3.0 - lse, 1e-6);
+  EXPECT_NEAR(lp(1, 0), -std::log(3.0), 1e-6);
+  EXPECT_NEAR(t.Value(CategoricalEntropy(l))(1, 0), std::log(3.0), 1e-6);
+  Matrix scores(2, 1);
+  scores << 2.0f, -1.0f;
+  static const std::vector<int32_t> good{0}, poor{1};
+  EXPECT_NEAR(t.Value(BradleyTerryLoss(t.Constant(scores), good, poor))(0, 0), std::log1p(std::exp(-3.0)), 1e-6);
+  Matrix lp1(2, 1), old(2, 1), adv(2, 1);
+  lp1 << std::log(1.5f), std::log(0.5f);
+  old << 0.0f, 0.0f;
+  adv << 1.0f, 1.0f;
+  const MatrixMap surrogate = t.Value(PpoClipSurrogate(t.Constant(lp1), t.Constant(old), t.Constant(adv), 0.2f));
+  EXPECT_NEAR(surrogate(0, 0), 1.2f, 1e-6);  // clipped from above
+  EXPECT_NEAR(surrogate(1, 0), 0.5f, 1e-6);  // min picks the unclipped ratio
+}
+
+TEST(Tape, InputsAndGradientsOfIntermediates) {
+  Tape t;
+  const Var in = t.Input(2, 2);
+  t.Value(in) << 0.0f, 1.0f, 2.0f, -1.0f;
+  Parameter w = Random("w", 2, 2, 24);
+  const Var h = Mul(in, t.Param(w));
+  t.Backward(Sum(Tanh(h)));
+  // d sum(tanh(h)) / dh = 1 - tanh(h)^2; the input itself is a leaf without gradient.
+  const Matrix expected = (1.0f - t.Value(h).array().tanh().square()).matrix();
+  EXPECT_TRUE(t.Grad(h).isApprox(expected, 1e-6f));
+  EXPECT_TRUE(w.grad.isApprox(expected.cwiseProduct(Matrix(t.Value(in))), 1e-6f));
+  EXPECT_THROW(t.Grad(in), Error);
+  Tape inference(Tape::Mode::kInference);
+  const Var p = inference.Param(w);
+  EXPECT_THROW(inference.Backward(Sum(p)), Error);
+}
+
+TEST(Ops, ShapeMismatchNamesOperationAndShapes) {
+  Tape t;
+  Matrix a = Matrix::Zero(2, 3), b = Matrix::Zero(3, 2);
+  try {
+    Add(t.Constant(a), t.Constant(b));
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "nn::Add: operands differ in shape: 2 x 3 and 3 x 2");
+  }
+  static const std::vector<int32_t> bad{0, 5};
+  EXPECT_THROW(GatherRows(t.Constant(a), bad), Error);
+}
+
+TEST(GradCheck, Mlp) {
+  Mlp mlp({3, 5, 2}, Activation::kTanh);
+  Rng rng(3);
+  mlp.Init(rng, std::sqrt(2.0f), 1.0f);
+  Parameter x = Random("x", 4, 3, 21);
+  std::vector<Parameter*> leaves = mlp.Parameters();
+  leaves.push_back(&x);
+  EXPECT_TRUE(GradientsOk(CheckGradients(leaves, [&](Tape& t, Leaves v) { return mlp.Forward(t, v.back()); })));
+}
+
+TEST(GradCheck, GraphLayer) {
+  // 3 nodes, fully connected without self-loops, with 2 edge features.
+  GraphLayer layer(2, 2, {4}, 3, Activation::kTanh, Aggregation::kMean);
+  Rng rng(4);
+  layer.Init(rng);
+  static const std::vector<int32_t> receivers{0, 0, 1, 1, 2, 2}, senders{1, 2, 0, 2, 0, 1};
+  Parameter nodes = Random("nodes", 3, 2, 22), edges = Random("edges", 6, 2, 23);
+  std::vector<Parameter*> leaves = layer.Parameters();
+  leaves.push_back(&nodes);
+  leaves.push_back(&edges);
+  EXPECT_TRUE(GradientsOk(CheckGradients(leaves, [&](Tape& t, Leaves v) {
+    return layer.Forward(t, v[v.size() - 2], v.back(), receivers, senders);
+  })));
+}
+
+TEST(Modules, NamesShapesAndOrthogonalInit) {
+  Mlp mlp({54, 64, 64, 3}, Activation::kTanh);
+  Rng rng(5);
+  mlp.Init(rng, std::sqrt(2.0f), 0.01f);
+  const auto named = mlp.NamedParameters();
+  ASSERT_EQ(named.size(), 6u);
+  EXPECT_EQ(named[0].first, "layers.0.weight");
+  EXPECT_EQ(named[5].first, "layers.2.bias");
+  EXPECT_EQ(mlp.ShapeText(), "54-64-64-3/tanh");
+  EXPECT_EQ(mlp.NumParameters(), 54 * 64 + 64 + 64 * 64 + 64 + 64 * 3 + 3);
+  // Rows of a wide orthogonal weight are orthonormal times the gain.
+  const Matrix& w = named[0].second->value;  // 64 x 54: columns orthonormal
+  EXPECT_TRUE(((w.transpose() * w) / 2.0f).isApprox(Matrix::Identity(54, 54), 1e-4f));
+  const Matrix& head = named[4].second->value;  // 3 x 64: rows orthonormal
+  EXPECT_TRUE((head * head.transpose() / (0.01f * 0.01f)).isApprox(Matrix::Identity(3, 3), 1e-4f));
+}
+
+}  // namespace
+}  // namespace prefmarl::nn
