@@ -5,6 +5,10 @@
 #include <cstdio>
 #include <memory>
 
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
 #include "commands.hpp"
 #include "prefmarl/checkpoint.hpp"
 #include "prefmarl/collect.hpp"
@@ -30,6 +34,7 @@ struct RolloutOptions {
   int threads = 1;
   bool greedy = false;
   bool no_observations = false;
+  bool json = false;
 };
 
 void Rollout(const RolloutOptions& o) {
@@ -64,6 +69,22 @@ void Rollout(const RolloutOptions& o) {
   const CollectSummary summary =
       CollectEpisodes(*env, *policy, options, [&](EpisodeRecord&& record) { writer.Append(record); });
   writer.Close();
+  if (o.json) {
+    const double h = summary.SuccessCiHalfWidth();
+    nlohmann::ordered_json out = {
+        {"out", o.out},
+        {"episodes", summary.episodes},
+        {"seed", o.seed},
+        {"policy", o.policy},
+        {"actions", o.greedy ? "greedy" : "sampled"},
+        {"success_rate", summary.SuccessRate()},
+        {"success_ci95", {std::max(0.0, summary.SuccessRate() - h), std::min(1.0, summary.SuccessRate() + h)}},
+        {"mean_length", static_cast<double>(summary.env_steps) / static_cast<double>(summary.episodes)},
+        {"mean_return", summary.mean_return},
+        {"seconds", summary.seconds}};
+    std::cout << out.dump(2) << "\n";
+    return;
+  }
   std::printf("wrote %lld episodes to %s: success %.1f%% (%lld of %lld, 95%% CI +-%.1f), mean length %.1f steps\n",
               static_cast<long long>(summary.episodes), o.out.c_str(), 100.0 * summary.SuccessRate(),
               static_cast<long long>(summary.successes), static_cast<long long>(summary.episodes),
@@ -84,6 +105,7 @@ const CommandRegistration kRollout("rollout", [](CLI::App& app, const GlobalOpti
   cmd->add_option("--num-envs", o->num_envs, "Games stepped together")->capture_default_str();
   cmd->add_option("--threads", o->threads, "Threads stepping the games")->capture_default_str();
   cmd->add_flag("--greedy", o->greedy, "Most likely actions instead of samples");
+  cmd->add_flag("--json", o->json, "Print the summary as JSON");
   cmd->add_flag("--no-observations", o->no_observations, "Do not store the pursuers' observations");
   cmd->callback([o] { Rollout(*o); });
 });

@@ -1,6 +1,6 @@
 // Episode dataset files: a collection of EpisodeRecords in one HDF5 file, written while
 // collecting and read back one episode at a time. Layout (plain arrays for h5py users) in
-// docs/format_episodes.md:
+// docs/formats.md ("Episode datasets"):
 //   /                 attributes format, version, environment, params (YAML), counts
 //   /params           one attribute per environment parameter
 //   /index/*          one row per episode: id, seed, length, outcome, offsets into the rest

@@ -1,4 +1,4 @@
-// Parameters of a module to and from HDF5, by name (layout: docs/format_parameters.md).
+// Parameters of a module to and from HDF5, by name (layout: docs/formats.md, "Network parameters").
 //
 // A module's group holds one float32 dataset [rows, cols] per parameter, named by its dotted
 // name ("layers.0.weight"), and the attributes `format` ("prefmarl.nn.parameters"), `version`
