@@ -16,19 +16,15 @@
 #include "prefmarl/nn/optim.hpp"
 #include "prefmarl/nn/ppo.hpp"
 #include "prefmarl/nn/recurrent.hpp"
+#include "support/nn_problems.hpp"
 
 namespace prefmarl::nn {
 namespace {
 
+using prefmarl::testing::RandomMatrix;
+
 constexpr int kPpoRows = 6250, kObs = 54, kHiddenPpo = 64;
 constexpr int kEpisodes = 64, kAgents = 5, kSteps = 300, kRewardInput = 57, kRewardHidden = 64;
-
-Matrix RandomMatrix(int rows, int cols, uint64_t seed) {
-  Rng rng(seed);
-  Matrix m(rows, cols);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(rng.Uniform(-1.0, 1.0));
-  return m;
-}
 
 // Layer shapes (in, out) of the actor and the critic.
 const std::vector<std::pair<int, int>>& PpoLayers() {
@@ -77,28 +73,8 @@ BENCHMARK(BM_EigenPpoProducts)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_PpoMinibatchStep(benchmark::State& state) {
   SetNumThreads(static_cast<int>(state.range(0)));
-  Mlp actor({kObs, kHiddenPpo, kHiddenPpo, 3}, Activation::kTanh), critic({kObs, kHiddenPpo, kHiddenPpo, 1}, Activation::kTanh);
-  Rng rng(1);
-  actor.Init(rng, std::sqrt(2.0f), 0.01f);
-  critic.Init(rng, std::sqrt(2.0f), 1.0f);
-  Adam adam({.epsilon = 1e-5f});
-  adam.AddGroup(actor.Parameters(), 5e-4f);
-  adam.AddGroup(critic.Parameters(), 1e-3f);
-  const Matrix obs = RandomMatrix(kPpoRows, kObs, 2), old_logp = RandomMatrix(kPpoRows, 1, 3).array() * 0.1f - 1.1f;
-  const Matrix adv = RandomMatrix(kPpoRows, 1, 4), returns = RandomMatrix(kPpoRows, 1, 5);
-  std::vector<int32_t> actions(kPpoRows);
-  for (int i = 0; i < kPpoRows; ++i) actions[i] = i % 3;
-  Tape tape;
-  const auto step = [&] {
-    tape.Reset();
-    adam.ZeroGrad();
-    PpoBatch batch{obs.data(), kPpoRows, static_cast<int>(obs.cols()), actions, old_logp.data(), adv.data(), returns.data()};
-    const Var loss = PpoObjective(tape, actor, critic, batch, {0.2f, 0.01f, 1.0f}).loss;
-    tape.Backward(loss);
-    adam.ClipGradNorm(0.5f);
-    adam.Step();
-    benchmark::DoNotOptimize(tape.Value(loss).data());
-  };
+  prefmarl::testing::PpoProblem ppo(kPpoRows);
+  const auto step = [&] { benchmark::DoNotOptimize(ppo.tape.Value(ppo.Step()).data()); };
   step();  // warm-up: the tape's buffers grow to their final size
   for (auto _ : state) step();
   state.counters["FLOP/s"] = benchmark::Counter(PpoStepFlops(), benchmark::Counter::kIsIterationInvariantRate);

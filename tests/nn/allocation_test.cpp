@@ -12,6 +12,7 @@
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/optim.hpp"
 #include "prefmarl/nn/ppo.hpp"
+#include "support/nn_problems.hpp"
 
 extern "C" {
 void* __libc_malloc(size_t size);
@@ -63,6 +64,8 @@ void free(void* p) { __libc_free(p); }
 namespace prefmarl::nn {
 namespace {
 
+using prefmarl::testing::RandomMatrix;
+
 // Allocations made by `step` on its third run (the first two warm the buffers up).
 template <typename Step>
 long AllocationsOfWarmedStep(const Step& step) {
@@ -73,13 +76,6 @@ long AllocationsOfWarmedStep(const Step& step) {
   step();
   g_counting = false;
   return g_allocations.load();
-}
-
-Matrix RandomMatrix(int rows, int cols, uint64_t seed) {
-  Rng rng(seed);
-  Matrix m(rows, cols);
-  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(rng.Uniform(-1.0, 1.0));
-  return m;
 }
 
 TEST(Allocation, CountsAnAllocation) {
@@ -93,28 +89,10 @@ TEST(Allocation, CountsAnAllocation) {
 }
 
 TEST(Allocation, WarmedPpoStepAllocatesNothing) {
-  constexpr int kRows = 1024;  // enough rows for the kernels to split over threads
-  Mlp actor({54, 64, 64, 3}, Activation::kTanh), critic({54, 64, 64, 1}, Activation::kTanh);
-  Rng rng(1);
-  actor.Init(rng, std::sqrt(2.0f), 0.01f);
-  critic.Init(rng, std::sqrt(2.0f), 1.0f);
-  Adam adam({.epsilon = 1e-5f});
-  adam.AddGroup(actor.Parameters(), 5e-4f);
-  adam.AddGroup(critic.Parameters(), 1e-3f);
-  const Matrix obs = RandomMatrix(kRows, 54, 2), old_logp = RandomMatrix(kRows, 1, 3).array() - 1.1f;
-  const Matrix adv = RandomMatrix(kRows, 1, 4), returns = RandomMatrix(kRows, 1, 5);
-  std::vector<int32_t> actions(kRows);
-  for (int i = 0; i < kRows; ++i) actions[i] = i % 3;
-  Tape tape;
-  const auto step = [&] {
-    tape.Reset();
-    adam.ZeroGrad();
-    PpoBatch batch{obs.data(), kRows, static_cast<int>(obs.cols()), actions, old_logp.data(), adv.data(), returns.data()};
-    const Var loss = PpoObjective(tape, actor, critic, batch, {0.2f, 0.01f, 1.0f}).loss;
-    tape.Backward(loss);
-    adam.ClipGradNorm(0.5f);
-    adam.Step();
-  };
+  // 1024 rows: enough for the kernels to split over threads.
+  prefmarl::testing::PpoProblem ppo(1024);
+  auto& actor = ppo.actor;
+  const auto step = [&] { ppo.Step(); };
   EXPECT_EQ(AllocationsOfWarmedStep(step), 0);
   // The rollout path: an inference tape.
   Tape rollout(Tape::Mode::kInference);
