@@ -32,7 +32,9 @@ find_package(CLI11 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Ceres REQUIRED)
 
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# -Wno-maybe-uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics
+# when inlining Eigen's matrix-product kernels, hundreds of lines per file.
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized)
 if(PREFMARL_NATIVE)
   add_compile_options(-march=native)
 endif()
