@@ -49,6 +49,9 @@ nlohmann::ordered_json CriterionJson(const std::string& name, const Evaluator& e
 
 void EvaluateDataset(const EvaluateCommand& c, const std::vector<std::shared_ptr<Evaluator>>& evaluators) {
   if (evaluators.empty()) throw ConfigError("evaluate --episodes FILE.h5 needs at least one --evaluator");
+  if (c.seed_given || c.sampled || !c.env_overrides.empty()) {
+    throw ConfigError("--seed, --sampled and --env-set go with --policy; a dataset's episodes are already played");
+  }
   const EpisodeReader reader(c.episodes);
   nlohmann::ordered_json out;
   out["episodes"] = c.episodes;

@@ -83,6 +83,8 @@ void PrintResolved(const ComponentInfo& info, const std::string& params_file,
   const std::string context = info.interface_name + " '" + info.name + "'" +
                               (params_file.empty() ? "" : " (parameters from " + params_file + ")");
   const Params resolved = Params::Resolve(info.params, given, context);
+  // Creating the component runs its own cross-parameter checks too (e.g. min <= max).
+  LoadedRegistry().CreateComponent(info.interface_name, info.name, given);
   if (json) {
     std::cout << YamlToJson(resolved.Yaml()).dump(2) << "\n";
   } else {

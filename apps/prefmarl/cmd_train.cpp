@@ -72,33 +72,56 @@ void WriteLearningCurve(const RunDirectory& run) {
   WriteFileAtomically(run.File("learning_curve.svg"), LinePlotSvg(std::span<const Series>(&success, 1), chart));
 }
 
+// The scalar keys of a training config.
+ParamSpecs TrainConfigSpecs() {
+  return {ParamSpec::String("name", "", "run folder name under runs_dir"),
+          ParamSpec::String("runs_dir", "runs", "folder of the run folders"),
+          ParamSpec::Int("seed", 0, "the one seed of the run").NonNegative(),
+          ParamSpec::Int("total_env_steps", 0, "environment steps to train for (one step of one game)")
+              .Positive()
+              .Max(1e15),
+          ParamSpec::Int("checkpoint_interval", 0, "env steps between checkpoints (0 = only at the end)")
+              .NonNegative()
+              .Max(1e15),
+          ParamSpec::String("log_level", "info", "log level of the run")
+              .Choices({"trace", "debug", "info", "warn", "error", "off"})};
+}
+
+// The `evaluation` section: the final policy is scored on these episodes, greedy and sampled.
+ParamSpecs EvaluationSpecs() {
+  return {ParamSpec::Int("episodes", 1000, "evaluation episodes (0 = none)").NonNegative(),
+          ParamSpec::Int("seed", 20260000, "seed of the evaluation episodes").NonNegative(),
+          ParamSpec::StringList("evaluators", {}, "criteria to score (evaluator names)")};
+}
+
 void Train(const TrainArgs& args) {
   YAML::Node config = LoadYamlFile(args.config_path);
   ApplyOverrides(config, args.overrides);
   const std::string where = args.config_path;
-  CheckKeys(config, {"name", "runs_dir", "seed", "total_env_steps", "checkpoint_interval", "environment",
-                     "algorithm", "evaluation", "log_level"},
-            where);
-  if (config["log_level"].IsDefined()) SetLogLevel(config["log_level"].as<std::string>());
-  auto required = [&](const std::string& key) {
-    if (!config[key].IsDefined()) throw ConfigError(where + ": missing '" + key + "'");
-    return config[key];
-  };
-  const std::string name = required("name").as<std::string>();
-  const std::string runs_dir = config["runs_dir"].IsDefined() ? config["runs_dir"].as<std::string>() : "runs";
-  const uint64_t seed = required("seed").as<uint64_t>();
-  const int64_t total = required("total_env_steps").as<int64_t>();
-  const int64_t interval = config["checkpoint_interval"].IsDefined() ? config["checkpoint_interval"].as<int64_t>() : 0;
-  if (total <= 0) throw ConfigError(where + ": 'total_env_steps' must be > 0, got " + std::to_string(total));
-  if (interval < 0) throw ConfigError(where + ": 'checkpoint_interval' must be >= 0");
-
-  YAML::Node evaluation = config["evaluation"].IsDefined() ? config["evaluation"] : YAML::Node(YAML::NodeType::Map);
-  CheckKeys(evaluation, {"episodes", "seed", "evaluators"}, where + ": 'evaluation'");
-  const int64_t eval_episodes = evaluation["episodes"].IsDefined() ? evaluation["episodes"].as<int64_t>() : 1000;
-  const uint64_t eval_seed = evaluation["seed"].IsDefined() ? evaluation["seed"].as<uint64_t>() : 20260000;
-  const std::vector<std::string> evaluator_names =
-      evaluation["evaluators"].IsDefined() ? evaluation["evaluators"].as<std::vector<std::string>>()
-                                           : std::vector<std::string>{};
+  if (!config.IsMap()) throw ConfigError(where + ": expected a mapping of key: value");
+  // The scalar keys are declared parameters, so they get the same checks and messages as a
+  // component's; the component sections are checked by their components.
+  YAML::Node scalars(YAML::NodeType::Map);
+  for (const auto& item : config) {
+    const std::string key = item.first.as<std::string>();
+    if (key != "environment" && key != "algorithm" && key != "evaluation") scalars[key] = item.second;
+  }
+  for (const char* key : {"name", "seed", "total_env_steps"}) {
+    if (!scalars[key].IsDefined()) throw ConfigError(where + ": missing '" + std::string(key) + "'");
+  }
+  const Params run_params = Params::Resolve(TrainConfigSpecs(), scalars, where);
+  const YAML::Node evaluation_given =
+      config["evaluation"].IsDefined() ? config["evaluation"] : YAML::Node(YAML::NodeType::Map);
+  const Params evaluation = Params::Resolve(EvaluationSpecs(), evaluation_given, where + ": 'evaluation'");
+  SetLogLevel(run_params.GetString("log_level"));
+  const std::string name = run_params.GetString("name");
+  const std::string runs_dir = run_params.GetString("runs_dir");
+  const uint64_t seed = static_cast<uint64_t>(run_params.GetInt("seed"));
+  const int64_t total = run_params.GetInt("total_env_steps");
+  const int64_t interval = run_params.GetInt("checkpoint_interval");
+  const int64_t eval_episodes = evaluation.GetInt("episodes");
+  const uint64_t eval_seed = static_cast<uint64_t>(evaluation.GetInt("seed"));
+  const std::vector<std::string> evaluator_names = evaluation.GetStrings("evaluators");
 
   Registry& registry = LoadedRegistry();
   std::vector<std::shared_ptr<Evaluator>> evaluators;
@@ -109,12 +132,8 @@ void Train(const TrainArgs& args) {
   auto algorithm = registry.Create<Algorithm>(algo_choice.name, algo_choice.params);
 
   // Save the resolved config: every default written out, so the folder alone repeats the run.
-  YAML::Node resolved = YAML::Clone(config);
-  resolved["runs_dir"] = runs_dir;
-  resolved["checkpoint_interval"] = interval;
-  resolved["evaluation"]["episodes"] = eval_episodes;
-  resolved["evaluation"]["seed"] = eval_seed;
-  resolved["evaluation"]["evaluators"] = evaluator_names;
+  YAML::Node resolved = YAML::Clone(run_params.Yaml());
+  resolved["evaluation"] = YAML::Clone(evaluation.Yaml());
   resolved["environment"] = YAML::Node(YAML::NodeType::Map);
   resolved["environment"]["name"] = env_choice.name;
   resolved["environment"]["params"] = YAML::Clone(env->ResolvedParams().Yaml());

@@ -10,6 +10,8 @@
 namespace prefmarl {
 
 YAML::Node LoadYamlFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw ConfigError(path + ": is a folder, expected a YAML file");
   try {
     return YAML::LoadFile(path);
   } catch (const YAML::BadFile&) {
@@ -33,7 +35,7 @@ void ApplyOverrides(YAML::Node& config, const std::vector<std::string>& override
   for (const auto& item : overrides) {
     const auto eq = item.find('=');
     if (eq == std::string::npos || eq == 0) {
-      throw ConfigError("--set '" + item + "': expected key=value (e.g. ippo.actor_lr=3e-4)");
+      throw ConfigError("--set '" + item + "': expected key=value (e.g. algorithm.params.actor_lr=3e-4)");
     }
     const std::string path = item.substr(0, eq);
     const YAML::Node value = ParseYamlText(item.substr(eq + 1), "--set '" + item + "'");

@@ -291,6 +291,8 @@ void EpisodeWriter::Close() {
 
 struct EpisodeReader::State {
   std::optional<h5::File> file;
+  // Opened once, so that their datasets stay open and consecutive reads hit the chunk cache.
+  std::optional<h5::Group> states, steps, events;
 };
 
 EpisodeReader::EpisodeReader(const std::string& path) : state_(std::make_unique<State>()), path_(path) {
@@ -331,6 +333,27 @@ EpisodeReader::EpisodeReader(const std::string& path) : state_(std::make_unique<
                            step_offset_.size(), event_offset_.size(), event_count_.size()}) {
     if (size != n) throw FileError(path + ": the /index datasets have different lengths (truncated file?)");
   }
+  // The index must describe consecutive episodes (the writer lays them out one after another), so
+  // a corrupt entry is caught here rather than as a huge allocation later.
+  int64_t states_so_far = 0, steps_so_far = 0, events_so_far = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto bad = [&](const std::string& what) {
+      return FileError(path + ": /index entry " + std::to_string(k) + " (episode id " + std::to_string(id_[k]) +
+                       "): " + what);
+    };
+    if (length_[k] < 0) throw bad("negative length " + std::to_string(length_[k]));
+    if (state_offset_[k] != states_so_far || step_offset_[k] != steps_so_far || event_offset_[k] != events_so_far ||
+        event_count_[k] < 0) {
+      throw bad("offsets do not follow the previous episode's rows");
+    }
+    states_so_far += length_[k] + 1;
+    steps_so_far += length_[k];
+    events_so_far += event_count_[k];
+  }
+  if (root.HasAttribute("num_episodes") && root.GetIntAttribute("num_episodes") != static_cast<int64_t>(n)) {
+    throw FileError(path + ": attribute num_episodes is " + std::to_string(root.GetIntAttribute("num_episodes")) +
+                    " but /index has " + std::to_string(n) + " episodes");
+  }
   // Every dataset must hold the rows the index promises.
   const h5::Group states = root.OpenGroup("states");
   const h5::Group steps = root.OpenGroup("steps");
@@ -360,10 +383,15 @@ EpisodeRecord EpisodeReader::Read(int64_t k) const {
     throw ConfigError(path_ + ": episode index " + std::to_string(k) + " is out of range; the file has " +
                       std::to_string(NumEpisodes()) + " episodes (0.." + std::to_string(NumEpisodes() - 1) + ")");
   }
-  const h5::Group& root = state_->file->Root();
-  const h5::Group states = root.OpenGroup("states");
-  const h5::Group steps = root.OpenGroup("steps");
-  const h5::Group events = root.OpenGroup("events");
+  if (!state_->states) {
+    const h5::Group& root = state_->file->Root();
+    state_->states.emplace(root.OpenGroup("states"));
+    state_->steps.emplace(root.OpenGroup("steps"));
+    state_->events.emplace(root.OpenGroup("events"));
+  }
+  const h5::Group& states = *state_->states;
+  const h5::Group& steps = *state_->steps;
+  const h5::Group& events = *state_->events;
   EpisodeRecord r;
   r.id = id_[k];
   r.seed = seed_[k];

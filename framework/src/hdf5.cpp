@@ -143,8 +143,8 @@ void Group::ReadRowsRaw(const std::string& name, Type type, uint64_t first, uint
                     " (truncated file?)");
   }
   if (count == 0) return;
-  Handle dset(Check(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), Where(name) + ": cannot open dataset"));
-  Handle file_space(Check(H5Dget_space(dset.id()), Where(name) + ": no dataspace"));
+  const hid_t dset = OpenDataset(name);
+  Handle file_space(Check(H5Dget_space(dset), Where(name) + ": no dataspace"));
   std::vector<hsize_t> start(dims.size(), 0), extent(dims.begin(), dims.end());
   start[0] = first;
   extent[0] = count;
@@ -152,8 +152,20 @@ void Group::ReadRowsRaw(const std::string& name, Type type, uint64_t first, uint
               Where(name) + ": selection");
   Handle memory_space(Check(H5Screate_simple(static_cast<int>(extent.size()), extent.data(), nullptr),
                             Where(name) + ": memory space"));
-  CheckStatus(H5Dread(dset.id(), NativeType(type), memory_space.id(), file_space.id(), H5P_DEFAULT, data),
+  CheckStatus(H5Dread(dset, NativeType(type), memory_space.id(), file_space.id(), H5P_DEFAULT, data),
               Where(name) + ": read failed (truncated or corrupt file?)");
+}
+
+hid Group::OpenDataset(const std::string& name) const {
+  auto it = open_datasets_.find(name);
+  if (it != open_datasets_.end()) return it->second.id();
+  // A chunk cache large enough for the biggest chunk of an episode dataset (observations).
+  Handle access(Check(H5Pcreate(H5P_DATASET_ACCESS), "HDF5 property list"));
+  H5Pset_chunk_cache(access.id(), 1031, 32u << 20, 1.0);
+  Handle dset(Check(H5Dopen2(id(), name.c_str(), access.id()), Where(name) + ": cannot open dataset"));
+  const hid_t result = dset.id();
+  open_datasets_.emplace(name, std::move(dset));
+  return result;
 }
 
 void Group::CreateExtendible(const std::string& name, Type type, const std::vector<uint64_t>& inner,

@@ -1,6 +1,8 @@
 #include "prefmarl/params.hpp"
 
+#include <algorithm>
 #include <charconv>
+#include <limits>
 #include <cmath>
 #include <set>
 #include <sstream>
@@ -59,6 +61,8 @@ bool ParseDouble(const YAML::Node& node, double* out) {
   }
 }
 
+std::string FormatNumber(double value);
+
 // The shortest text that reads back as the same double ("0.98", not "0.97999999999999998"), so
 // that saved configs read as they were written.
 YAML::Node DoubleNode(double value) {
@@ -77,8 +81,12 @@ YAML::Node Canonical(const ParamSpec& spec, const YAML::Node& given, const std::
     const bool below = spec.min && (spec.min_exclusive ? value <= *spec.min : value < *spec.min);
     const bool above = spec.max && value > *spec.max;
     if (below || above) {
+      const std::string constraint = spec.ConstraintText();
       throw ConfigError(context + ": parameter '" + spec.name + "' must be " +
-                        spec.ConstraintText() + ", got " + Describe(given) + Location(given));
+                        (above && constraint.find(FormatNumber(*spec.max)) == std::string::npos
+                             ? "<= " + FormatNumber(*spec.max)
+                             : constraint) +
+                        ", got " + Describe(given) + Location(given));
     }
   };
   YAML::Node out;
@@ -142,15 +150,26 @@ YAML::Node Canonical(const ParamSpec& spec, const YAML::Node& given, const std::
       out.SetStyle(YAML::EmitterStyle::Flow);
       break;
     }
+    case ParamType::kStringList: {
+      if (!given.IsSequence()) throw wrong_type();
+      out = YAML::Node(YAML::NodeType::Sequence);
+      for (const auto& element : given) {
+        if (!element.IsScalar()) throw wrong_type();
+        if (!spec.choices.empty() &&
+            std::find(spec.choices.begin(), spec.choices.end(), element.Scalar()) == spec.choices.end()) {
+          throw ConfigError(context + ": every element of parameter '" + spec.name + "' must be " +
+                            spec.ConstraintText() + ", got '" + element.Scalar() + "'" + Location(element));
+        }
+        out.push_back(element.Scalar());
+      }
+      out.SetStyle(YAML::EmitterStyle::Flow);
+      break;
+    }
   }
   return out;
 }
 
-std::string FormatNumber(double value) {
-  std::ostringstream s;
-  s << value;
-  return s.str();
-}
+std::string FormatNumber(double value) { return DoubleNode(value).Scalar(); }
 
 }  // namespace
 
@@ -162,6 +181,7 @@ const char* ToString(ParamType type) {
     case ParamType::kString: return "string";
     case ParamType::kDoubleList: return "list<double>";
     case ParamType::kIntList: return "list<int>";
+    case ParamType::kStringList: return "list<string>";
   }
   return "?";
 }
@@ -181,7 +201,9 @@ ParamSpec ParamSpec::Bool(std::string name, bool value, std::string doc) {
   return MakeSpec(std::move(name), ParamType::kBool, YAML::Node(value), std::move(doc));
 }
 ParamSpec ParamSpec::Int(std::string name, int64_t value, std::string doc) {
-  return MakeSpec(std::move(name), ParamType::kInt, YAML::Node(value), std::move(doc));
+  ParamSpec spec = MakeSpec(std::move(name), ParamType::kInt, YAML::Node(value), std::move(doc));
+  spec.max = static_cast<double>(std::numeric_limits<int32_t>::max());
+  return spec;
 }
 ParamSpec ParamSpec::Double(std::string name, double value, std::string doc) {
   return MakeSpec(std::move(name), ParamType::kDouble, DoubleNode(value), std::move(doc));
@@ -197,7 +219,15 @@ ParamSpec ParamSpec::DoubleList(std::string name, std::vector<double> value, std
 ParamSpec ParamSpec::IntList(std::string name, std::vector<int64_t> value, std::string doc) {
   YAML::Node node(YAML::NodeType::Sequence);
   for (int64_t v : value) node.push_back(v);
-  return MakeSpec(std::move(name), ParamType::kIntList, node, std::move(doc));
+  ParamSpec spec = MakeSpec(std::move(name), ParamType::kIntList, node, std::move(doc));
+  spec.max = static_cast<double>(std::numeric_limits<int32_t>::max());
+  return spec;
+}
+
+ParamSpec ParamSpec::StringList(std::string name, std::vector<std::string> value, std::string doc) {
+  YAML::Node node(YAML::NodeType::Sequence);
+  for (const auto& v : value) node.push_back(v);
+  return MakeSpec(std::move(name), ParamType::kStringList, node, std::move(doc));
 }
 
 ParamSpec& ParamSpec::Min(double bound) { min = bound; min_exclusive = false; return *this; }
@@ -214,6 +244,11 @@ std::string ParamSpec::ConstraintText() const {
     for (std::size_t i = 0; i < choices.size(); ++i) text += (i ? ", " : "") + choices[i];
     return text;
   }
+  // The implicit 32-bit bound of int parameters goes without saying.
+  const bool int_type = type == ParamType::kInt || type == ParamType::kIntList;
+  const std::optional<double> max = int_type && this->max == static_cast<double>(std::numeric_limits<int32_t>::max())
+                                        ? std::nullopt
+                                        : this->max;
   if (min && max) {
     return std::string("in ") + (min_exclusive ? "(" : "[") + FormatNumber(*min) + ", " +
            FormatNumber(*max) + "]";
@@ -268,6 +303,9 @@ std::vector<double> Params::GetDoubles(const std::string& key) const {
 }
 std::vector<int64_t> Params::GetInts(const std::string& key) const {
   return Lookup(key).as<std::vector<int64_t>>();
+}
+std::vector<std::string> Params::GetStrings(const std::string& key) const {
+  return Lookup(key).as<std::vector<std::string>>();
 }
 
 std::string Params::ToYamlString() const {

@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "prefmarl/logging.hpp"
 #include "prefmarl/plugin.hpp"
 
 namespace prefmarl {
@@ -146,6 +147,9 @@ Registry& LoadedRegistry() {
     Registry& global = Registry::Global();
     RegisterBuiltinComponents(global);
     LoadPlugins(global);
+    // Said once per process, whatever the command: a library that did not load may be the one
+    // the user meant, or its absence may change which library provides a name.
+    for (const auto& failure : global.LoadFailures()) Log().warn("plugin not loaded: {}", failure);
     return global;
   }();
   return registry;

@@ -1,10 +1,17 @@
 #include "prefmarl/registry.hpp"
 
+#include <algorithm>
+
 #include "prefmarl/plugin_loader.hpp"
 
 namespace prefmarl {
 
 Component::~Component() = default;
+
+const std::vector<std::string>& InterfaceNames() {
+  static const std::vector<std::string> names = {"algorithm", "environment", "evaluator", "policy", "reward_model"};
+  return names;
+}
 
 Registry& Registry::Global() {
   static Registry registry;
@@ -33,6 +40,12 @@ bool Registry::Contains(const std::string& interface_name, const std::string& na
 const ComponentInfo& Registry::Find(const std::string& interface_name, const std::string& name) const {
   const auto it = entries_.find({interface_name, name});
   if (it != entries_.end()) return it->second;
+  const auto& interfaces = InterfaceNames();
+  if (std::find(interfaces.begin(), interfaces.end(), interface_name) == interfaces.end()) {
+    std::string list;
+    for (const auto& i : interfaces) list += (list.empty() ? "" : ", ") + i;
+    throw PluginError("unknown interface '" + interface_name + "'; interfaces: " + list);
+  }
   std::string available;
   for (const auto* info : List(interface_name)) available += (available.empty() ? "" : ", ") + info->name;
   std::string message = "unknown " + interface_name + " '" + name + "'. Available " + interface_name +

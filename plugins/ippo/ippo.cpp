@@ -338,6 +338,7 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
     metrics = std::make_unique<MetricsCsv>(options.run_dir + "/metrics.csv", kMetricColumns, options.resume, env_steps_);
   }
 
+  if (options.reward_hook) options.reward_hook->Begin(spec);
   const auto train_start = Clock::now();
   const int64_t start_steps = env_steps_;
   TrainSummary summary;

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "prefmarl/algorithm.hpp"
 #include "prefmarl/checkpoint.hpp"
 #include "prefmarl/collect.hpp"
 #include "prefmarl/hdf5.hpp"
@@ -149,6 +150,98 @@ TEST(Ippo, ShortTrainingClearlyBeatsTheRandomPolicy) {
   EXPECT_GT(learned.SuccessRate(), baseline.SuccessRate() + 0.08)
       << learned.SuccessRate() << " vs " << baseline.SuccessRate();
   EXPECT_GT(learned.mean_return, baseline.mean_return + 2.0) << learned.mean_return << " vs " << baseline.mean_return;
+}
+
+// Adds `bonus` to every alive pursuer that took action 0, and counts its calls.
+class ActionZeroBonus final : public RewardHook {
+ public:
+  explicit ActionZeroBonus(float bonus) : bonus_(bonus) {}
+  void Begin(const EnvironmentSpec& spec) override { slots_ = static_cast<std::size_t>(spec.num_envs) * spec.num_learning; }
+  void AddRewards(const Environment& env, std::span<const int32_t> actions, std::span<float> rewards) override {
+    ASSERT_EQ(actions.size(), slots_);
+    ASSERT_EQ(rewards.size(), slots_);
+    ++calls;
+    for (std::size_t k = 0; k < slots_; ++k) {
+      if (actions[k] == 0) rewards[k] += bonus_;
+    }
+  }
+  int calls = 0;
+
+ private:
+  float bonus_;
+  std::size_t slots_ = 0;
+};
+
+std::shared_ptr<Algorithm> SmallIppo(const std::string& extra = "") {
+  return LoadedRegistry().Create<Algorithm>(
+      "ippo", YAML::Load("{batch_size: 1000, minibatch_size: 250, epochs: 4, threads: 1, actor_lr: 0.003" + extra + "}"));
+}
+
+// Share of greedy action 0 of `policy` over the first step of 50 seeded episodes.
+double ActionZeroShare(Policy& policy) {
+  auto env = LoadedRegistry().Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 50}"));
+  env->Reset(77);
+  std::vector<int32_t> actions(50 * 5);
+  policy.Act(*env, true, actions);
+  return static_cast<double>(std::count(actions.begin(), actions.end(), 0)) / static_cast<double>(actions.size());
+}
+
+TEST(Ippo, TheRewardHookIsCalledEveryStepAndItsRewardIsLearned) {
+  auto env = LoadedRegistry().Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 4}"));
+  TrainOptions options;
+  options.total_env_steps = 6000;  // 30 iterations of 50 steps of 4 games
+  options.seed = 3;
+  ActionZeroBonus hook(1.0f);
+  options.reward_hook = &hook;
+  auto with_bonus = SmallIppo();
+  with_bonus->Train(*env, options);
+  EXPECT_EQ(hook.calls, 30 * 50);
+  options.reward_hook = nullptr;
+  auto without = SmallIppo();
+  without->Train(*env, options);
+  const double bonus_share = ActionZeroShare(*with_bonus->CurrentPolicy());
+  const double plain_share = ActionZeroShare(*without->CurrentPolicy());
+  // Measured when written: 0.80 with the bonus, 0.29 without.
+  EXPECT_GT(bonus_share, 0.6) << "plain training: " << plain_share;
+  EXPECT_LT(plain_share, 0.5);
+}
+
+std::map<std::string, std::vector<float>> StateOf(const Policy& policy, const std::string& path) {
+  {
+    auto file = h5::File::Create(path);
+    auto group = file.Root().CreateGroup("policy");
+    policy.SaveState(group);
+    file.Commit();
+  }
+  std::map<std::string, std::vector<float>> weights;
+  const auto file = h5::File::OpenReadOnly(path);
+  for (const std::string net : {"actor", "critic"}) {
+    const auto group = file.Root().OpenGroup("policy").OpenGroup(net);
+    for (const auto& name : group.Children()) weights[net + "/" + name] = group.Read<float>(name);
+  }
+  return weights;
+}
+
+TEST(Ippo, AFrozenActorKeepsItsWeightsWhileTheCriticLearns) {
+  auto env = LoadedRegistry().Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 4}"));
+  auto ippo = SmallIppo(", freeze_actor_steps: 2000");
+  TrainOptions options;
+  options.total_env_steps = 1000;
+  options.seed = 4;
+  ippo->Train(*env, options);  // builds the networks and trains the critic only
+  const std::string dir = RunsDir("frozen");
+  fs::create_directories(dir);
+  const auto before = StateOf(*ippo->CurrentPolicy(), dir + "/before.h5");
+  options.total_env_steps = 2000;
+  ippo->Train(*env, options);
+  const auto after = StateOf(*ippo->CurrentPolicy(), dir + "/after.h5");
+  for (const auto& [name, values] : before) {
+    if (name.rfind("actor/", 0) == 0) {
+      EXPECT_EQ(values, after.at(name)) << name;
+    } else {
+      EXPECT_NE(values, after.at(name)) << name;
+    }
+  }
 }
 
 }  // namespace

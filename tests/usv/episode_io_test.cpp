@@ -203,6 +203,24 @@ TEST(EpisodeFile, IndexOutOfRangeNamesTheNumberOfEpisodes) {
   EXPECT_THROW(reader.Read(-1), ConfigError);
 }
 
+// A file whose index was damaged (here by h5py) is refused when opened, naming the entry.
+TEST(EpisodeFile, ACorruptIndexIsRefusedNamingTheEntry) {
+  const auto records = Collect(3, "random", false);
+  const std::string path = Write("corrupt.h5", records, false);
+  const std::string script = TempPath("corrupt.py");
+  std::ofstream(script) << "import sys, h5py\nwith h5py.File(sys.argv[1], 'r+') as f:\n"
+                           "    f['index/length'][1] = -1\n";
+  ASSERT_EQ(std::system(("/usr/bin/python3 " + script + " " + path).c_str()), 0);
+  try {
+    EpisodeReader reader(path);
+    FAIL() << "a corrupt index was accepted";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": /index entry 1 (episode id 1): negative length -1"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // As a user would: h5py opens the file and slices plain arrays with the index table.
 TEST(EpisodeFile, H5pyReadsThePlainArrays) {
   const auto records = Collect(3, "heuristic");

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -109,9 +110,14 @@ class Group {
   void ReadRowsRaw(const std::string& name, Type type, uint64_t first, uint64_t count, void* data) const;
   void AppendRaw(const std::string& name, Type type, const void* rows, uint64_t num_rows);
 
+  // An open dataset of this group, kept open for the group's lifetime so that HDF5's chunk cache
+  // (per open dataset) serves consecutive ReadRows() calls without decompressing a chunk again.
+  hid OpenDataset(const std::string& name) const;
+
   Handle handle_;
   std::string file_;
   std::string path_;
+  mutable std::map<std::string, Handle> open_datasets_;
 };
 
 // An open HDF5 file. Create() writes to `path` + ".tmp" until Commit() renames it into place,

@@ -16,9 +16,9 @@
 
 namespace prefmarl {
 
-enum class ParamType { kBool, kInt, kDouble, kString, kDoubleList, kIntList };
+enum class ParamType { kBool, kInt, kDouble, kString, kDoubleList, kIntList, kStringList };
 
-// "bool", "int", "double", "string", "list<double>", "list<int>".
+// "bool", "int", "double", "string", "list<double>", "list<int>", "list<string>".
 const char* ToString(ParamType type);
 
 // One declared parameter. Build with the fluent helpers:
@@ -30,7 +30,8 @@ struct ParamSpec {
   YAML::Node default_value;  // a scalar or a sequence matching `type`
   std::string doc;
   // Inclusive bounds for numbers (every element of a list); `min_exclusive` makes the lower
-  // bound strict (so Positive() is "> 0").
+  // bound strict (so Positive() is "> 0"). Int parameters are at most 2^31 - 1 unless Max() says
+  // less, since components store them in int.
   std::optional<double> min, max;
   bool min_exclusive = false;
   // For strings: the allowed values (empty = any string).
@@ -44,6 +45,8 @@ struct ParamSpec {
   static ParamSpec String(std::string name, std::string value, std::string doc);
   static ParamSpec DoubleList(std::string name, std::vector<double> value, std::string doc);
   static ParamSpec IntList(std::string name, std::vector<int64_t> value, std::string doc);
+  // A list of strings; may be empty. Choices() applies to every element.
+  static ParamSpec StringList(std::string name, std::vector<std::string> value, std::string doc);
 
   ParamSpec& Min(double bound);
   ParamSpec& Max(double bound);
@@ -74,6 +77,7 @@ class Params {
   std::string GetString(const std::string& key) const;
   std::vector<double> GetDoubles(const std::string& key) const;
   std::vector<int64_t> GetInts(const std::string& key) const;
+  std::vector<std::string> GetStrings(const std::string& key) const;
   bool Has(const std::string& key) const;
 
   // The resolved values as a YAML mapping in declaration order (what a run saves).

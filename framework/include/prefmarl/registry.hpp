@@ -23,6 +23,10 @@ namespace prefmarl {
 
 class LoadedLibrary;  // plugin_loader.hpp
 
+// The interfaces components implement: "algorithm", "environment", "evaluator", "policy",
+// "reward_model".
+const std::vector<std::string>& InterfaceNames();
+
 using ComponentFactory = std::function<std::unique_ptr<Component>(const Params&)>;
 
 // What a plugin (or the framework) declares about one component.
@@ -53,7 +57,8 @@ class Registry {
   void CheckNew(const ComponentInfo& info) const;
 
   bool Contains(const std::string& interface_name, const std::string& name) const;
-  // Throws PluginError listing the available names and SearchedFolders() when missing.
+  // Throws PluginError listing the available names and SearchedFolders() when missing, or the
+  // interfaces when `interface_name` is none of them.
   const ComponentInfo& Find(const std::string& interface_name, const std::string& name) const;
   // Every component of one interface (all interfaces when empty), sorted by interface and name.
   std::vector<const ComponentInfo*> List(const std::string& interface_name = "") const;
