@@ -43,7 +43,8 @@ const json& Require(const json& object, const char* key, const std::string& wher
 }
 
 int64_t GetInteger(const json& value, const std::string& where, const std::string& key, int64_t min) {
-  if (!value.is_number_integer()) {
+  // An unsigned value beyond int64 would wrap to a negative number.
+  if (!value.is_number_integer() || (value.is_number_unsigned() && value.get<uint64_t>() > INT64_MAX)) {
     throw FileError(where + ": '" + key + "' is " + value.dump() + "; expected an integer");
   }
   const int64_t result = value.get<int64_t>();
@@ -294,7 +295,7 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
     }
     const int64_t episode = GetInteger(Require(object, "episode", where, "the line"), where, "episode", 0);
     const json& pursuer = Require(object, "pursuer", where, "the line");
-    if (!pursuer.is_number_integer()) {
+    if (!pursuer.is_number_integer() || (pursuer.is_number_unsigned() && pursuer.get<uint64_t>() > INT64_MAX)) {
       throw FileError(where + ": 'pursuer' is " + pursuer.dump() + "; expected an integer");
     }
     const json& verdict = Require(object, "verdict", where, "the line");
@@ -320,6 +321,7 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
     for (auto& slot : pending.agents) record.agents.push_back({*slot.verdict, std::move(slot.evidence)});
     records.push_back(std::move(record));
   }
+  if (records.empty()) throw FileError(path + ": holds no labels; nothing to import");
   return records;
 }
 

@@ -81,6 +81,27 @@ TEST(GradCheck, GruModuleWithTerminalHeadAndBradleyTerry) {
   })));
 }
 
+TEST(GradCheck, LstmModuleWithTerminalHeadAndBradleyTerry) {
+  // As above with the LSTM module; the head reads the hidden half of the last [h | c] state.
+  Lstm lstm(kInput, kHidden);
+  Mlp head({kHidden, 4, 1}, Activation::kTanh);
+  Rng rng(15);
+  lstm.Init(rng);
+  head.Init(rng, 1.0f, 1.0f);
+  const Matrix mask = SequenceMask();
+  const Matrix state0 = Matrix::Zero(kBatch, 2 * kHidden);
+  Parameter x = Random("x", kSteps * kBatch, kInput, 16);
+  static const std::vector<int32_t> good{0, 2}, poor{1, 1};
+  std::vector<Parameter*> leaves = lstm.Parameters();
+  for (Parameter* p : head.Parameters()) leaves.push_back(p);
+  leaves.push_back(&x);
+  EXPECT_TRUE(GradientsOk(CheckGradients(leaves, [&](Tape& t, Leaves v) {
+    const Var states = lstm.Sequence(t, v.back(), t.Constant(state0), t.Constant(mask), kSteps);
+    const Var last_h = SliceCols(SliceRows(states, (kSteps - 1) * kBatch, kBatch), 0, kHidden);
+    return BradleyTerryLoss(head.Forward(t, last_h), good, poor);
+  })));
+}
+
 TEST(Recurrent, MaskedStepsPassTheStateThroughAndCarryNoGradient) {
   Gru gru(kInput, kHidden);
   Rng rng(15);
