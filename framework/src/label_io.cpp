@@ -1,5 +1,7 @@
 #include "prefmarl/label_io.hpp"
 
+#include <limits>
+
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
@@ -294,13 +296,12 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
                       "', the import is for '" + criterion + "'");
     }
     const int64_t episode = GetInteger(Require(object, "episode", where, "the line"), where, "episode", 0);
-    const json& pursuer = Require(object, "pursuer", where, "the line");
-    if (!pursuer.is_number_integer() || (pursuer.is_number_unsigned() && pursuer.get<uint64_t>() > INT64_MAX)) {
-      throw FileError(where + ": 'pursuer' is " + pursuer.dump() + "; expected an integer");
-    }
+    // Any integer: one out of the episode's range is reported with that range below.
+    const int64_t pursuer = GetInteger(Require(object, "pursuer", where, "the line"), where, "pursuer",
+                                       std::numeric_limits<int64_t>::min());
     const json& verdict = Require(object, "verdict", where, "the line");
     if (!verdict.is_string()) throw FileError(where + ": verdict " + verdict.dump() + " is not one of good, poor");
-    add(episode, pursuer.get<int64_t>(), VerdictFromString(verdict.get<std::string>(), where),
+    add(episode, pursuer, VerdictFromString(verdict.get<std::string>(), where),
         ParseEvidenceList(object, where), where, number);
   });
 
