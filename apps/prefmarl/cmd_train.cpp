@@ -37,39 +37,21 @@ struct TrainArgs {
   bool json = false;
 };
 
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> cells;
-  std::stringstream stream(line);
-  for (std::string cell; std::getline(stream, cell, ',');) cells.push_back(cell);
-  return cells;
-}
-
-// learning_curve.svg: the success rate of the training episodes against env steps, from the
-// metrics.csv columns of those names (an algorithm without them gets no curve).
+// learning_curve.svg: the success rate of the training episodes against env steps, from
+// metrics.csv (an algorithm whose metrics lack those columns gets no curve).
 void WriteLearningCurve(const RunDirectory& run) {
-  std::ifstream in(run.File("metrics.csv"));
-  std::string line;
-  if (!std::getline(in, line)) return;
-  const auto header = SplitCsv(line);
-  const auto column = [&](const std::string& name) {
-    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-  };
-  const std::size_t steps = column("env_steps"), rate = column("success_rate");
-  if (steps >= header.size() || rate >= header.size()) return;
-  Series success{"success rate (training episodes, sampled actions)", {}, {}, {}};
-  while (std::getline(in, line)) {
-    const auto cells = SplitCsv(line);
-    if (cells.size() != header.size()) continue;
-    success.x.push_back(std::stod(cells[steps]));
-    success.y.push_back(std::stod(cells[rate]));
-  }
   ChartOptions chart;
-  chart.title = "Learning curve";
+  chart.title = "Learning curve (success rate of the training episodes, sampled actions)";
   chart.x_label = "environment steps";
   chart.y_label = "success rate";
   chart.y_min = 0.0;
   chart.y_max = 1.0;
-  WriteFileAtomically(run.File("learning_curve.svg"), LinePlotSvg(std::span<const Series>(&success, 1), chart));
+  try {
+    WriteFileAtomically(run.File("learning_curve.svg"),
+                        CsvLinePlotSvg(run.File("metrics.csv"), "env_steps", {"success_rate"}, chart));
+  } catch (const FileError& e) {
+    Log().warn("no learning curve: {}", e.what());
+  }
 }
 
 // The scalar keys of a training config.

@@ -1,10 +1,12 @@
 #include "prefmarl/plot.hpp"
 
 #include <algorithm>
+#include <fstream>
 #include <cmath>
 #include <limits>
 #include <sstream>
 
+#include "prefmarl/error.hpp"
 #include "prefmarl/svg.hpp"
 
 namespace prefmarl {
@@ -41,7 +43,12 @@ double TickStep(double span, int count) {
 std::string TickText(double v, double step) {
   std::ostringstream s;
   const double a = std::abs(v);
-  if (a != 0.0 && (a >= 1e6 || a < 1e-3)) {
+  // Millions and thousands as 20M and 5k (environment steps), tiny values in scientific notation.
+  if (a >= 1e6 && step >= 1e5) {
+    s << TickText(v / 1e6, step / 1e6) << "M";
+  } else if (a >= 1e4 && step >= 1e3) {
+    s << TickText(v / 1e3, step / 1e3) << "k";
+  } else if (a != 0.0 && a < 1e-3) {
     s.precision(2);
     s << std::scientific << v;
   } else {
@@ -57,7 +64,7 @@ class Frame {
  public:
   Frame(const ChartOptions& o, Range x, Range y) : o_(o), x_(x), y_(y) {
     left_ = 70;
-    right_ = o.width - 20;
+    right_ = o.width - 30;
     top_ = o.title.empty() ? 20 : 40;
     bottom_ = o.height - 50;
   }
@@ -227,6 +234,48 @@ std::string HistogramSvg(std::span<const Sample> samples, const ChartOptions& op
   frame.Legend(s, labels);
   s << "</svg>\n";
   return s.str();
+}
+
+namespace {
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream stream(line);
+  for (std::string cell; std::getline(stream, cell, ',');) cells.push_back(cell);
+  return cells;
+}
+}  // namespace
+
+std::string CsvLinePlotSvg(const std::string& csv_path, const std::string& x, const std::vector<std::string>& ys,
+                           const ChartOptions& options) {
+  std::ifstream in(csv_path);
+  if (!in) throw FileError(csv_path + ": cannot open");
+  std::string line;
+  if (!std::getline(in, line)) throw FileError(csv_path + ": empty, expected a header row");
+  const auto header = SplitCsvLine(line);
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) throw FileError(csv_path + ": no column '" + name + "'; columns: " + line);
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  const std::size_t x_column = column(x);
+  std::vector<std::size_t> y_columns;
+  std::vector<Series> series;
+  for (const auto& y : ys) {
+    y_columns.push_back(column(y));
+    series.push_back({y, {}, {}, {}});
+  }
+  for (int number = 2; std::getline(in, line); ++number) {
+    const auto cells = SplitCsvLine(line);
+    if (cells.size() != header.size()) {
+      throw FileError(csv_path + ":" + std::to_string(number) + ": " + std::to_string(cells.size()) +
+                      " values for " + std::to_string(header.size()) + " columns");
+    }
+    for (std::size_t i = 0; i < ys.size(); ++i) {
+      series[i].x.push_back(std::strtod(cells[x_column].c_str(), nullptr));
+      series[i].y.push_back(std::strtod(cells[y_columns[i]].c_str(), nullptr));
+    }
+  }
+  return LinePlotSvg(series, options);
 }
 
 }  // namespace prefmarl

@@ -1,8 +1,15 @@
 name: base30
 runs_dir: /tmp/runs
 seed: 1
-total_env_steps: 30000000
+total_env_steps: 100000000
 checkpoint_interval: 5000000
+evaluation:
+  episodes: 1000
+  seed: 20260000
+  evaluators:
+    - in_circle
+    - crossing
+    - assignment
 environment:
   name: usv_pursuit
   params:
@@ -56,10 +63,3 @@ algorithm:
     num_actions: 0
     hidden_sizes: [64, 64]
     activation: tanh
-evaluation:
-  evaluators:
-    - in_circle
-    - crossing
-    - assignment
-  episodes: 1000
-  seed: 20260000

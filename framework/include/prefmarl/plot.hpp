@@ -34,4 +34,9 @@ struct Sample {
 // Overlaid, semi-transparent histograms of the samples over common bins (y = share of the sample).
 std::string HistogramSvg(std::span<const Sample> samples, const ChartOptions& options, int bins = 40);
 
+// A line plot of columns `ys` against column `x` of a CSV file with a header row (a run's
+// metrics.csv). FileError names the file and a column that is not there.
+std::string CsvLinePlotSvg(const std::string& csv_path, const std::string& x, const std::vector<std::string>& ys,
+                           const ChartOptions& options);
+
 }  // namespace prefmarl
