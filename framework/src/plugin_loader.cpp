@@ -98,7 +98,12 @@ void LoadPlugin(const std::string& path, Registry& registry) {
   // All or nothing: check every name before adding any.
   std::set<std::pair<std::string, std::string>> seen;
   for (const auto& info : components) {
-    registry.CheckNew(info);
+    try {
+      registry.CheckNew(info);
+    } catch (const PluginError& e) {
+      registry.NoteContested(info.interface_name, info.name, e.what());
+      throw;
+    }
     if (!seen.insert({info.interface_name, info.name}).second) {
       throw PluginError("plugin library " + path + " registers " + info.interface_name + " '" +
                         info.name + "' twice");

@@ -38,6 +38,8 @@ bool Registry::Contains(const std::string& interface_name, const std::string& na
 }
 
 const ComponentInfo& Registry::Find(const std::string& interface_name, const std::string& name) const {
+  const auto contested = contested_.find({interface_name, name});
+  if (contested != contested_.end()) throw PluginError(contested->second);
   const auto it = entries_.find({interface_name, name});
   if (it != entries_.end()) return it->second;
   const auto& interfaces = InterfaceNames();

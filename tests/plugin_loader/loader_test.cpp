@@ -104,6 +104,13 @@ TEST(PluginLoader, DuplicateNameNamesBothLibrariesAndAddsNothing) {
   ExpectContains(message, Fixture("duplicate"));
   // All or nothing: the duplicate library's other component was not added either.
   EXPECT_FALSE(registry.Contains("evaluator", "fixture_unique"));
+  // And the contested name is refused from now on rather than served by whichever loaded first.
+  try {
+    registry.Create<Evaluator>("fixture_share");
+    FAIL() << "a contested name was created";
+  } catch (const PluginError& e) {
+    ExpectContains(e.what(), Fixture("duplicate"));
+  }
 }
 
 TEST(PluginLoader, FolderLoadSkipsBrokenLibrariesAndRecordsWhy) {

@@ -82,6 +82,11 @@ class Registry {
   const std::vector<std::string>& SearchedFolders() const { return searched_folders_; }
   void NoteLoadFailure(std::string message) { load_failures_.push_back(std::move(message)); }
   const std::vector<std::string>& LoadFailures() const { return load_failures_; }
+  // A name two libraries both declare: Find() then refuses it with `message` (naming both), rather
+  // than quietly using the library that happened to load first.
+  void NoteContested(const std::string& interface_name, const std::string& name, std::string message) {
+    contested_[{interface_name, name}] = std::move(message);
+  }
   // Canonical paths of the plugin libraries already loaded into this registry.
   bool IsLoaded(const std::string& path) const { return loaded_libraries_.count(path) != 0; }
   void NoteLoaded(const std::string& path) { loaded_libraries_.insert(path); }
@@ -92,6 +97,7 @@ class Registry {
   std::vector<std::string> searched_folders_;
   std::vector<std::string> load_failures_;
   std::set<std::string> loaded_libraries_;
+  std::map<std::pair<std::string, std::string>, std::string> contested_;
 };
 
 }  // namespace prefmarl
