@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "labeling.hpp"
 #include "prefmarl/episode_io.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/evaluator.hpp"
@@ -18,6 +19,8 @@ struct RenderCommand {
   int64_t index = 0;
   std::string out;
   std::vector<std::string> evaluators;
+  std::vector<std::string> overrides;
+  bool circle_given = false;
   RenderOptions options;
 };
 
@@ -28,10 +31,16 @@ void Render(const RenderCommand& c) {
   const EpisodeReader reader(c.episodes);
   const EpisodeRecord record = reader.Read(c.index);
   std::vector<LabelRecord> labels;
+  RenderOptions options = c.options;
   for (const auto& name : c.evaluators) {
-    labels.push_back(LoadedRegistry().Create<Evaluator>(name)->Evaluate(record));
+    const auto evaluator = MakeEvaluator(name, c.overrides, c.evaluators);
+    labels.push_back(evaluator->Evaluate(record));
+    // Draw the circle the verdicts were judged against, unless one was asked for.
+    if (!c.circle_given && evaluator->ResolvedParams().Has("circle_radius")) {
+      options.circle_radius = evaluator->ResolvedParams().GetDouble("circle_radius");
+    }
   }
-  WriteEpisodeSvg(c.out, record, labels, c.options);
+  WriteEpisodeSvg(c.out, record, labels, options);
   std::printf("wrote %s: episode %lld of %s (%s, %d steps)\n", c.out.c_str(), static_cast<long long>(record.id),
               c.episodes.c_str(), ToString(record.outcome), record.length);
 }
@@ -44,8 +53,11 @@ const CommandRegistration kRender("render", [](CLI::App& app, const GlobalOption
   cmd->add_option("--out", c->out, "SVG file to write")->required();
   cmd->add_option("--evaluator", c->evaluators, "Label the episode with this evaluator and overlay its evidence "
                                                 "(repeatable)");
-  cmd->add_option("--circle-radius", c->options.circle_radius, "InCircle circle radius (m), <= 0 for none")
-      ->capture_default_str();
+  cmd->add_option("--set", c->overrides, "Evaluator parameter, e.g. in_circle.circle_radius=850 (repeatable)");
+  cmd->add_option("--circle-radius", c->options.circle_radius,
+                  "Circle radius (m) to draw, <= 0 for none (default: in_circle's when it is named)")
+      ->capture_default_str()
+      ->each([c](const std::string&) { c->circle_given = true; });
   cmd->add_flag("--animate", c->options.animate, "Animate the agents along their tracks");
   cmd->add_option("--seconds-per-step", c->options.seconds_per_step, "Animation speed")->capture_default_str();
   cmd->callback([c] { Render(*c); });

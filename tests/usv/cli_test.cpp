@@ -86,5 +86,17 @@ TEST(RenderCommand, DrawsAnEpisodeAndRefusesABadIndex) {
   EXPECT_NE(missing.output.find("nothing.h5: no such file"), std::string::npos) << missing.output;
 }
 
+TEST(RenderCommand, DrawsTheCircleTheInCircleVerdictsUsed) {
+  const std::string episodes = TempPath("render_circle.h5"), svg = TempPath("render_circle.svg");
+  ASSERT_EQ(RunCli("rollout --policy heuristic --episodes 1 --seed 5 --out " + episodes).exit_code, 0);
+  const CommandResult r = RunCli("render --episodes " + episodes +
+                                 " --evaluator in_circle --set in_circle.circle_radius=850 --out " + svg);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(svg);
+  std::stringstream text;
+  text << in.rdbuf();
+  EXPECT_NE(text.str().find("class=\"in-circle\" cx=\"0\" cy=\"0\" r=\"850\""), std::string::npos);
+}
+
 }  // namespace
 }  // namespace prefmarl::testing
