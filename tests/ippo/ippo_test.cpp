@@ -206,20 +206,13 @@ TEST(Ippo, TheRewardHookIsCalledEveryStepAndItsRewardIsLearned) {
   EXPECT_LT(plain_share, 0.5);
 }
 
+// The weights of `policy`, through a policy file at `path`.
 std::map<std::string, std::vector<float>> StateOf(const Policy& policy, const std::string& path) {
-  {
-    auto file = h5::File::Create(path);
-    auto group = file.Root().CreateGroup("policy");
-    policy.SaveState(group);
-    file.Commit();
-  }
-  std::map<std::string, std::vector<float>> weights;
-  const auto file = h5::File::OpenReadOnly(path);
-  for (const std::string net : {"actor", "critic"}) {
-    const auto group = file.Root().OpenGroup("policy").OpenGroup(net);
-    for (const auto& name : group.Children()) weights[net + "/" + name] = group.Read<float>(name);
-  }
-  return weights;
+  auto file = h5::File::Create(path);
+  auto group = file.Root().CreateGroup("policy");
+  policy.SaveState(group);
+  file.Commit();
+  return PolicyWeights(path);
 }
 
 TEST(Ippo, AFrozenActorKeepsItsWeightsWhileTheCriticLearns) {
