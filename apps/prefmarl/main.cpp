@@ -35,6 +35,27 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.parse_complete_callback([&] { SetLogLevel(global.log_level); });
   for (const auto& [name, setup] : cli::Commands()) setup(app, global);
+  // CLI11 reports an unknown command as "A subcommand is required"; name it and the commands.
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--log-level") {
+      ++i;
+      continue;
+    }
+    if (arg.empty() || arg[0] == '-') continue;
+    bool known = false;
+    std::string names;
+    for (const auto& [name, setup] : cli::Commands()) {
+      known = known || name == arg;
+      names += (names.empty() ? "" : ", ") + name;
+    }
+    if (!known) {
+      std::fprintf(stderr, "prefmarl: error: unknown command '%s'; commands: %s (see prefmarl --help)\n", arg.c_str(),
+                   names.c_str());
+      return 1;
+    }
+    break;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

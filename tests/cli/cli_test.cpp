@@ -78,10 +78,9 @@ TEST(Cli, MalformedOverrideIsNamed) {
   ExpectOneErrorLine(RunCli("describe policy random --set novalue"), "--set 'novalue': expected key=value");
 }
 
-TEST(Cli, UnknownSubcommandFails) {
-  const auto r = RunCli("no-such-command");
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_EQ(r.output.find("terminate called"), std::string::npos) << r.output;
+TEST(Cli, UnknownCommandIsNamedWithTheCommands) {
+  ExpectOneErrorLine(RunCli("no-such-command"), "unknown command 'no-such-command'; commands: ");
+  EXPECT_NE(RunCli("no-such-command").output.find("plugins"), std::string::npos);
 }
 
 TEST(Cli, BadLogLevelIsRefused) {
