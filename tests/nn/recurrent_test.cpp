@@ -59,47 +59,36 @@ TEST(GradCheck, LstmSequenceWithMasks) {
   })));
 }
 
-TEST(GradCheck, GruModuleWithTerminalHeadAndBradleyTerry) {
-  // The reward-model shape in miniature: GRU over masked sequences, a head on the last state,
-  // Bradley-Terry over pairs.
-  Gru gru(kInput, kHidden);
+// The reward-model shape in miniature: a recurrent module over masked sequences, a head on the
+// last state (its first kHidden columns: the GRU state, the LSTM's h), Bradley-Terry over pairs.
+template <typename Recurrent>
+void ExpectModuleWithHeadGradientsOk(Recurrent& module, int state_cols, uint64_t seed) {
   Mlp head({kHidden, 4, 1}, Activation::kTanh);
-  Rng rng(13);
-  gru.Init(rng);
+  Rng rng(seed);
+  module.Init(rng);
   head.Init(rng, 1.0f, 1.0f);
   const Matrix mask = SequenceMask();
-  const Matrix h0 = Matrix::Zero(kBatch, kHidden);
-  Parameter x = Random("x", kSteps * kBatch, kInput, 14);
+  const Matrix state0 = Matrix::Zero(kBatch, state_cols);
+  Parameter x = Random("x", kSteps * kBatch, kInput, seed + 1);
   static const std::vector<int32_t> good{0, 2}, poor{1, 1};
-  std::vector<Parameter*> leaves = gru.Parameters();
+  std::vector<Parameter*> leaves = module.Parameters();
   for (Parameter* p : head.Parameters()) leaves.push_back(p);
   leaves.push_back(&x);
   EXPECT_TRUE(GradientsOk(CheckGradients(leaves, [&](Tape& t, Leaves v) {
-    const Var states = gru.Sequence(t, v.back(), t.Constant(h0), t.Constant(mask), kSteps);
-    const Var last = SliceRows(states, (kSteps - 1) * kBatch, kBatch);
+    const Var states = module.Sequence(t, v.back(), t.Constant(state0), t.Constant(mask), kSteps);
+    const Var last = SliceCols(SliceRows(states, (kSteps - 1) * kBatch, kBatch), 0, kHidden);
     return BradleyTerryLoss(head.Forward(t, last), good, poor);
   })));
 }
 
+TEST(GradCheck, GruModuleWithTerminalHeadAndBradleyTerry) {
+  Gru gru(kInput, kHidden);
+  ExpectModuleWithHeadGradientsOk(gru, kHidden, 13);
+}
+
 TEST(GradCheck, LstmModuleWithTerminalHeadAndBradleyTerry) {
-  // As above with the LSTM module; the head reads the hidden half of the last [h | c] state.
   Lstm lstm(kInput, kHidden);
-  Mlp head({kHidden, 4, 1}, Activation::kTanh);
-  Rng rng(15);
-  lstm.Init(rng);
-  head.Init(rng, 1.0f, 1.0f);
-  const Matrix mask = SequenceMask();
-  const Matrix state0 = Matrix::Zero(kBatch, 2 * kHidden);
-  Parameter x = Random("x", kSteps * kBatch, kInput, 16);
-  static const std::vector<int32_t> good{0, 2}, poor{1, 1};
-  std::vector<Parameter*> leaves = lstm.Parameters();
-  for (Parameter* p : head.Parameters()) leaves.push_back(p);
-  leaves.push_back(&x);
-  EXPECT_TRUE(GradientsOk(CheckGradients(leaves, [&](Tape& t, Leaves v) {
-    const Var states = lstm.Sequence(t, v.back(), t.Constant(state0), t.Constant(mask), kSteps);
-    const Var last_h = SliceCols(SliceRows(states, (kSteps - 1) * kBatch, kBatch), 0, kHidden);
-    return BradleyTerryLoss(head.Forward(t, last_h), good, poor);
-  })));
+  ExpectModuleWithHeadGradientsOk(lstm, 2 * kHidden, 15);
 }
 
 TEST(Recurrent, MaskedStepsPassTheStateThroughAndCarryNoGradient) {
