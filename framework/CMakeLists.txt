@@ -27,6 +27,8 @@ if(PREFMARL_NN_SOURCES)
   set_target_properties(prefmarl_nn PROPERTIES OUTPUT_NAME prefmarl_nn VERSION ${PROJECT_VERSION})
   target_link_libraries(prefmarl_nn PUBLIC prefmarl_framework PRIVATE ${HDF5_C_LIBRARIES})
   target_include_directories(prefmarl_nn PRIVATE ${HDF5_INCLUDE_DIRS})
+  # The product kernels rely on a += x * p becoming one fused multiply-add (src/nn/gemm.cpp).
+  set_source_files_properties(src/nn/gemm.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=fast)
   install(TARGETS prefmarl_nn LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
 

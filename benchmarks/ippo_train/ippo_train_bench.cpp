@@ -4,8 +4,10 @@
 // the update's achieved FLOP/s beside the FLOP/s of plain Eigen matrix products of the same
 // shapes measured in the same run.
 //
-//   bench_ippo_train [--iterations N] [--threads T]
+//   bench_ippo_train [--iterations N] [--threads T] [--init-from POLICY.h5] [--json]
 // Prints one line per iteration and a summary with medians; --json for a machine-readable one.
+// Fresh networks lose pursuers early, so their batches hold fewer agent samples than a trained
+// policy's; --init-from models/base/policy.h5 measures the regime of most of a training run.
 #include <Eigen/Core>
 
 #include <unistd.h>
@@ -81,12 +83,14 @@ int main(int argc, char** argv) {
   int iterations = 6;
   int threads = 2;
   bool json = false;
+  std::string init_from;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--iterations") && i + 1 < argc) iterations = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) threads = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--init-from") && i + 1 < argc) init_from = argv[++i];
     else if (!std::strcmp(argv[i], "--json")) json = true;
     else {
-      std::fprintf(stderr, "usage: bench_ippo_train [--iterations N] [--threads T] [--json]\n");
+      std::fprintf(stderr, "usage: bench_ippo_train [--iterations N] [--threads T] [--init-from POLICY.h5] [--json]\n");
       return 2;
     }
   }
@@ -100,6 +104,7 @@ int main(int argc, char** argv) {
     YAML::Node algo_params;
     algo_params["threads"] = threads;
     algo_params["epochs"] = 4;
+    algo_params["init_from"] = init_from;
     auto algorithm = registry.Create<Algorithm>("ippo", algo_params);
     const std::string run_dir =
         (std::filesystem::temp_directory_path() / ("bench_ippo_" + std::to_string(::getpid()))).string();

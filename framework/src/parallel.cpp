@@ -1,8 +1,39 @@
 #include "prefmarl/parallel.hpp"
 
 #include <algorithm>
+#include <chrono>
 
 namespace prefmarl {
+namespace {
+
+// How long a waiting thread spins before it sleeps in the kernel.
+constexpr std::chrono::microseconds kSpinTime{20};
+
+inline void CpuRelax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+// Returns once `value` no longer holds `old`.
+template <typename T>
+void AwaitChange(const std::atomic<T>& value, T old) {
+  const auto spin_until = std::chrono::steady_clock::now() + kSpinTime;
+  for (int i = 1; value.load(std::memory_order_acquire) == old; ++i) {
+    CpuRelax();
+    if (i % 64 == 0 && std::chrono::steady_clock::now() > spin_until) {
+      while (value.load(std::memory_order_acquire) == old) value.wait(old, std::memory_order_acquire);
+      return;
+    }
+  }
+}
+
+// Chunk `index` of `parts` equal chunks of [0, n).
+std::pair<int64_t, int64_t> Chunk(int64_t n, int parts, int index) {
+  return {n * index / parts, n * (index + 1) / parts};
+}
+
+}  // namespace
 
 ThreadPool::ThreadPool(int num_threads) {
   if (num_threads <= 0) num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -11,20 +42,11 @@ ThreadPool::ThreadPool(int num_threads) {
 }
 
 ThreadPool::~ThreadPool() {
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    stop_ = true;
-  }
-  start_cv_.notify_all();
+  stop_.store(true, std::memory_order_release);
+  generation_.fetch_add(1, std::memory_order_release);
+  generation_.notify_all();
   for (auto& w : workers_) w.join();
 }
-
-namespace {
-// Chunk `index` of `parts` equal chunks of [0, n).
-std::pair<int64_t, int64_t> Chunk(int64_t n, int parts, int index) {
-  return {n * index / parts, n * (index + 1) / parts};
-}
-}  // namespace
 
 void ThreadPool::ParallelFor(int64_t n, const std::function<void(int64_t, int64_t)>& body) {
   if (n <= 0) return;
@@ -33,41 +55,28 @@ void ThreadPool::ParallelFor(int64_t n, const std::function<void(int64_t, int64_
     body(0, n);
     return;
   }
-  {
-    std::lock_guard<std::mutex> lock(mutex_);
-    body_ = &body;
-    n_ = n;
-    pending_ = num_threads_ - 1;
-    ++generation_;
-  }
-  start_cv_.notify_all();
+  body_ = &body;
+  n_ = n;
+  pending_.store(num_threads_ - 1, std::memory_order_relaxed);
+  generation_.fetch_add(1, std::memory_order_release);
+  generation_.notify_all();
   const auto [begin, end] = Chunk(n, num_threads_, 0);
   if (begin < end) body(begin, end);
-  std::unique_lock<std::mutex> lock(mutex_);
-  done_cv_.wait(lock, [this] { return pending_ == 0; });
+  for (int left = pending_.load(std::memory_order_acquire); left != 0; left = pending_.load(std::memory_order_acquire)) {
+    AwaitChange(pending_, left);
+  }
   body_ = nullptr;
 }
 
 void ThreadPool::WorkerLoop(int worker_index) {
   uint64_t seen = 0;
   for (;;) {
-    const std::function<void(int64_t, int64_t)>* body;
-    int64_t n;
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      start_cv_.wait(lock, [&] { return stop_ || generation_ != seen; });
-      if (stop_) return;
-      seen = generation_;
-      body = body_;
-      n = n_;
-    }
-    const auto [begin, end] = Chunk(n, num_threads_, worker_index);
-    if (begin < end) (*body)(begin, end);
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      --pending_;
-    }
-    done_cv_.notify_one();
+    AwaitChange(generation_, seen);
+    seen = generation_.load(std::memory_order_acquire);
+    if (stop_.load(std::memory_order_acquire)) return;
+    const auto [begin, end] = Chunk(n_, num_threads_, worker_index);
+    if (begin < end) (*body_)(begin, end);
+    if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) pending_.notify_one();
   }
 }
 

@@ -242,17 +242,22 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
       std::swap(sample_order_[i - 1], sample_order_[rng.Below(static_cast<uint32_t>(i))]);
     }
     for (int64_t b = 0; b < num_minibatches; ++b) {
+      // Rows sit anywhere in the rollout buffers: the copy waits on memory, so both cores share it.
+      nn::ParallelFor(mb, 4.0 * obs_size_, [&](int64_t begin, int64_t end) {
+        for (int64_t j = begin; j < end; ++j) {
+          const int32_t i = sample_order_[static_cast<std::size_t>(b * mb + j)];
+          std::copy_n(obs_.begin() + static_cast<std::size_t>(i) * obs_size_, obs_size_,
+                      mb_obs_.begin() + static_cast<std::size_t>(j) * obs_size_);
+          mb_actions_[j] = actions_[i];
+          mb_old_log_probs_[j] = log_probs_[i];
+          mb_advantages_[j] = advantages_[i];
+          mb_returns_[j] = returns_[i];
+        }
+      });
       double adv_mean = 0.0, adv_sq = 0.0;
       for (int64_t j = 0; j < mb; ++j) {
-        const int32_t i = sample_order_[static_cast<std::size_t>(b * mb + j)];
-        std::copy_n(obs_.begin() + static_cast<std::size_t>(i) * obs_size_, obs_size_,
-                    mb_obs_.begin() + static_cast<std::size_t>(j) * obs_size_);
-        mb_actions_[j] = actions_[i];
-        mb_old_log_probs_[j] = log_probs_[i];
-        mb_advantages_[j] = advantages_[i];
-        mb_returns_[j] = returns_[i];
-        adv_mean += advantages_[i];
-        adv_sq += static_cast<double>(advantages_[i]) * advantages_[i];
+        adv_mean += mb_advantages_[j];
+        adv_sq += static_cast<double>(mb_advantages_[j]) * mb_advantages_[j];
       }
       if (settings_.normalize_advantages) {
         adv_mean /= static_cast<double>(mb);

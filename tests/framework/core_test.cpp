@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <thread>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -68,6 +70,19 @@ TEST(ThreadPool, ReusableForManyRounds) {
     pool.ParallelFor(10, [&](int64_t b, int64_t e) { total += e - b; });
   }
   EXPECT_EQ(total.load(), 10000);
+}
+
+TEST(ThreadPool, WakesWorkersThatWentToSleepBetweenRounds) {
+  // Pauses far longer than the pool's spin make the workers sleep in the kernel before each round.
+  for (int threads : {2, 3}) {
+    ThreadPool pool(threads);
+    std::atomic<int64_t> total{0};
+    for (int round = 0; round < 20; ++round) {
+      if (round % 2) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      pool.ParallelFor(9, [&](int64_t b, int64_t e) { total += e - b; });
+      ASSERT_EQ(total.load(), 9 * (round + 1));
+    }
+  }
 }
 
 TEST(Config, OverridesSetNestedKeysAndParseValuesAsYaml) {

@@ -1,12 +1,13 @@
 // A small fixed thread pool for splitting index ranges (environments of a batch, rows of a
 // matrix) over the cores. Work is split into contiguous chunks, one per thread, so that a result
-// that is computed per index never depends on the thread count.
+// that is computed per index never depends on the thread count. Idle threads spin for a few
+// microseconds before they sleep: a network pass is a quick series of parallel loops, and waking
+// a sleeping thread for each would cost about as much as the loop.
 #pragma once
 
-#include <condition_variable>
+#include <atomic>
 #include <cstdint>
 #include <functional>
-#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -32,13 +33,11 @@ class ThreadPool {
 
   int num_threads_;
   std::vector<std::thread> workers_;
-  std::mutex mutex_;
-  std::condition_variable start_cv_, done_cv_;
   const std::function<void(int64_t, int64_t)>* body_ = nullptr;
   int64_t n_ = 0;
-  uint64_t generation_ = 0;
-  int pending_ = 0;
-  bool stop_ = false;
+  std::atomic<uint64_t> generation_{0};  // advanced to start a round of work (or to stop)
+  std::atomic<int> pending_{0};          // workers still busy in the current round
+  std::atomic<bool> stop_{false};
 };
 
 }  // namespace prefmarl

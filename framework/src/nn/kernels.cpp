@@ -1,5 +1,7 @@
 #include "kernels.hpp"
 
+#include "gemm.hpp"
+
 #include <memory>
 
 #include "prefmarl/parallel.hpp"
@@ -26,6 +28,10 @@ ThreadPool& Pool() {
 void SetNumThreads(int num_threads) { PoolSlot() = std::make_unique<ThreadPool>(num_threads); }
 int NumThreads() { return Pool().NumThreads(); }
 
+void ParallelFor(int64_t n, double cost_per_item, const std::function<void(int64_t, int64_t)>& body) {
+  internal::ParallelRows(n, cost_per_item, body);
+}
+
 namespace internal {
 
 int RowChunks(int64_t rows, double flops_per_row) {
@@ -42,38 +48,77 @@ void ParallelChunksImpl(int chunks, const std::function<void(int64_t, int64_t)>&
   Pool().ParallelFor(chunks, body);
 }
 
-void SerialABt(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate) {
-  for (int64_t r = 0; r < a.rows(); r += kRowBlock) {
-    const int64_t count = std::min(kRowBlock, a.rows() - r);
-    if (accumulate) {
-      out.middleRows(r, count).noalias() += a.middleRows(r, count) * b.transpose();
-    } else {
-      out.middleRows(r, count).noalias() = a.middleRows(r, count) * b.transpose();
-    }
+namespace {
+
+// The calling thread's panel buffer: grown as needed and never shrunk, so a warmed-up step
+// allocates nothing.
+float* ThreadPanel(std::size_t size) {
+  thread_local Buffer buffer;
+  return Grow(buffer, size);
+}
+
+// The right operand of a product in the form the kernels read (gemm.hpp): a panel, or for
+// C = A * B^T with few columns, B itself for dot products.
+struct RightOperand {
+  const float* data;
+  int64_t stride;
+  int64_t depth, cols;
+  bool dots;
+};
+
+RightOperand PrepareABt(const ConstRef& b) {
+  if (b.rows() <= kMaxDotColumns) return {b.data(), b.outerStride(), b.cols(), b.rows(), true};
+  float* panel = ThreadPanel(static_cast<std::size_t>(PaddedCols(b.rows()) * b.cols()));
+  PackPanelTransposed(b.data(), b.outerStride(), b.rows(), b.cols(), panel);
+  return {panel, PaddedCols(b.rows()), b.cols(), b.rows(), false};
+}
+
+RightOperand PrepareAB(const ConstRef& b) {
+  if (b.cols() % kPanelLanes == 0) return {b.data(), b.outerStride(), b.rows(), b.cols(), false};
+  float* panel = ThreadPanel(static_cast<std::size_t>(PaddedCols(b.cols()) * b.rows()));
+  PackPanel(b.data(), b.outerStride(), b.rows(), b.cols(), panel);
+  return {panel, PaddedCols(b.cols()), b.rows(), b.cols(), false};
+}
+
+// Rows [begin, end) of out = or += a * (the operand).
+void MultiplyRows(const ConstRef& a, const RightOperand& b, MutableRef out, int64_t begin, int64_t end, bool accumulate,
+                  const float* bias) {
+  const float* rows = a.data() + begin * a.outerStride();
+  float* c = out.data() + begin * out.outerStride();
+  if (b.dots) {
+    DotProducts(rows, a.outerStride(), end - begin, b.depth, b.data, b.stride, b.cols, c, out.outerStride(), accumulate,
+                bias);
+  } else {
+    PanelProduct({rows, a.outerStride(), 1}, end - begin, b.depth, b.data, b.stride, b.cols, c, out.outerStride(),
+                 accumulate, bias);
   }
+}
+
+void MultiplyParallel(const ConstRef& a, const RightOperand& b, MutableRef out, bool accumulate, const float* bias) {
+  ParallelRows(a.rows(), 2.0 * b.depth * b.cols, [&](int64_t begin, int64_t end) {
+    MultiplyRows(a, b, out, begin, end, accumulate, bias);
+  });
+}
+
+// Rows of a and b per step of a weight gradient: a block of b (the panel) stays in L1.
+constexpr int64_t kDepthBlock = 128;
+
+}  // namespace
+
+void SerialABt(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate) {
+  MultiplyRows(a, PrepareABt(b), out, 0, a.rows(), accumulate, nullptr);
 }
 
 void SerialAB(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate) {
-  for (int64_t r = 0; r < a.rows(); r += kRowBlock) {
-    const int64_t count = std::min(kRowBlock, a.rows() - r);
-    if (accumulate) {
-      out.middleRows(r, count).noalias() += a.middleRows(r, count) * b;
-    } else {
-      out.middleRows(r, count).noalias() = a.middleRows(r, count) * b;
-    }
-  }
+  MultiplyRows(a, PrepareAB(b), out, 0, a.rows(), accumulate, nullptr);
 }
 
-void ProductABt(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate) {
-  ParallelRows(a.rows(), 2.0 * a.cols() * b.rows(), [&](int64_t begin, int64_t end) {
-    SerialABt(a.middleRows(begin, end - begin), b, out.middleRows(begin, end - begin), accumulate);
-  });
+void ProductABt(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate, const float* bias) {
+  MultiplyParallel(a, PrepareABt(b), out, accumulate, bias);
 }
 
 void ProductAB(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate) {
-  ParallelRows(a.rows(), 2.0 * a.cols() * b.cols(), [&](int64_t begin, int64_t end) {
-    SerialAB(a.middleRows(begin, end - begin), b, out.middleRows(begin, end - begin), accumulate);
-  });
+  MultiplyParallel(a, PrepareAB(b), out, accumulate, nullptr);
 }
 
 void WeightGrads(Tape& tape, const ConstRef& a, const ConstRef& b, int32_t w_id, int32_t b_id,
@@ -93,13 +138,16 @@ void AccumulateAtB(const ConstRef& a, const ConstRef& b, MutableRef out, float* 
   float* partials = Grow(scratch, static_cast<std::size_t>(partial_size * chunks));
   ParallelChunks(chunks, [&](int c) {
     const auto [begin, end] = ChunkRange(m, chunks, c);
-    MatrixMap part(partials + c * partial_size, n, k);
-    Eigen::Map<Eigen::RowVectorXf> part_bias(partials + c * partial_size + n * k, n);
-    part.setZero();
+    float* part = partials + c * partial_size;
+    Eigen::Map<Eigen::RowVectorXf> part_bias(part + n * k, n);
+    std::fill(part, part + n * k, 0.0f);
     part_bias.setZero();
-    for (int64_t r = begin; r < end; r += kRowBlock) {
-      const int64_t count = std::min(kRowBlock, end - r);
-      part.noalias() += a.middleRows(r, count).transpose() * b.middleRows(r, count);
+    for (int64_t r = begin; r < end; r += kDepthBlock) {
+      const int64_t count = std::min(kDepthBlock, end - r);
+      const RightOperand rows = PrepareAB(b.middleRows(r, count));
+      // out(i, j) += sum over rows d of a(d, i) * b(d, j): A is a's transpose.
+      PanelProduct({a.data() + r * a.outerStride(), 1, a.outerStride()}, n, count, rows.data, rows.stride, k, part, k,
+                   true, nullptr);
       if (bias) part_bias += a.middleRows(r, count).colwise().sum();
     }
   });

@@ -1,9 +1,9 @@
 // Threaded matrix kernels shared by the operations of the NN core (private to prefmarl_nn).
 //
-// Rows are split into one contiguous range per thread; inside a range, products run in blocks of
-// at most kRowBlock rows so that Eigen's packing buffers stay on the stack (no heap allocation).
-// Reductions over rows (weight gradients) sum one partial per thread in thread order, so a result
-// depends on the thread count only through float rounding.
+// Rows are split into one contiguous range per thread and multiplied by the kernels of gemm.hpp,
+// whose row results do not depend on the split. Reductions over rows (weight gradients) sum one
+// partial per thread in thread order, so a result depends on the thread count only through float
+// rounding.
 #pragma once
 
 #include <algorithm>
@@ -15,8 +15,6 @@
 #include "prefmarl/nn/tape.hpp"
 
 namespace prefmarl::nn::internal {
-
-inline constexpr int64_t kRowBlock = 512;
 
 // Number of chunks to split `rows` into: one per thread, or 1 when the work (rows x
 // flops_per_row) is too small to pay for the hand-off.
@@ -52,7 +50,8 @@ void SerialAB(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumul
 // Adds the gradient a^T b of a weight (and the column sums of a to its bias) into the gradients of
 // w and b, either of which may need none; b_id < 0 means no bias.
 void WeightGrads(Tape& tape, const ConstRef& a, const ConstRef& b, int32_t w_id, int32_t b_id, Buffer& scratch);
-void ProductABt(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate);
+// Threaded; bias (a row of n, or null) is added to every row when not accumulating.
+void ProductABt(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate, const float* bias = nullptr);
 // out (m x n) = a (m x k) * b (k x n), or += when `accumulate`.
 void ProductAB(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate);
 // out (n x k) += a^T (a is m x n) * b (m x k); optionally bias (1 x n) += column sums of a.

@@ -262,12 +262,31 @@ Var SumScaled(Var x, float scale) {
 
 // ---- distributions ----
 
+// Calls fn(r) for every row, split over threads when the rows are worth it (each row's result
+// is computed alone, so it does not depend on the split).
+template <typename Fn>
+void ForEachRow(int64_t rows, double cost_per_row, const Fn& fn) {
+  ParallelRows(rows, cost_per_row, [&](int64_t begin, int64_t end) {
+    for (int64_t r = begin; r < end; ++r) fn(r);
+  });
+}
+
+// The cost of one exp or log in the units of ParallelRows (flops).
+constexpr double kTranscendentalCost = 20.0;
+double RowCost(int64_t cols) { return kTranscendentalCost * static_cast<double>(cols + 1); }
+
+float LogSumExp(const float* row, int64_t cols) {
+  float top = row[0];
+  for (int64_t c = 1; c < cols; ++c) top = std::max(top, row[c]);
+  float total = 0.0f;
+  for (int64_t c = 0; c < cols; ++c) total += std::exp(row[c] - top);
+  return top + std::log(total);
+}
+
 // Row-wise log-sum-exp into `lse` (n floats).
 void RowLogSumExp(const ConstMatrixMap& logits, float* lse) {
-  for (int64_t r = 0; r < logits.rows(); ++r) {
-    const float top = logits.row(r).maxCoeff();
-    lse[r] = top + std::log((logits.row(r).array() - top).exp().sum());
-  }
+  const int64_t cols = logits.cols();
+  ForEachRow(logits.rows(), RowCost(cols), [&](int64_t r) { lse[r] = LogSumExp(logits.data() + r * cols, cols); });
 }
 
 void LogSoftmaxBackward(Tape& t, int32_t id) {
@@ -276,8 +295,16 @@ void LogSoftmaxBackward(Tape& t, int32_t id) {
   if (!t.NeedsGrad(x)) return;
   const ConstMatrixMap y = ValueOf(t, id), g = ConstMap(t.GradOf(id));
   MatrixMap dx = t.GradZeroed(x);
+  const int64_t cols = y.cols();
   // dx = g - softmax * rowsum(g)
-  for (int64_t r = 0; r < y.rows(); ++r) dx.row(r).array() += g.row(r).array() - y.row(r).array().exp() * g.row(r).sum();
+  ForEachRow(y.rows(), RowCost(cols), [&](int64_t r) {
+    const float* gr = g.data() + r * cols;
+    const float* yr = y.data() + r * cols;
+    float* d = dx.data() + r * cols;
+    float total = 0.0f;
+    for (int64_t c = 0; c < cols; ++c) total += gr[c];
+    for (int64_t c = 0; c < cols; ++c) d[c] += gr[c] - std::exp(yr[c]) * total;
+  });
 }
 
 void CategoricalLogProbBackward(Tape& t, int32_t id) {
@@ -287,10 +314,13 @@ void CategoricalLogProbBackward(Tape& t, int32_t id) {
   const ConstMatrixMap logits = ValueOf(t, x), g = ConstMap(t.GradOf(id));
   MatrixMap dx = t.GradZeroed(x);
   const float* lse = n.aux.data();
-  for (int64_t r = 0; r < logits.rows(); ++r) {
-    dx.row(r).array() -= g(r, 0) * (logits.row(r).array() - lse[r]).exp();
-    dx(r, n.index_a[r]) += g(r, 0);
-  }
+  const int64_t cols = logits.cols();
+  ForEachRow(logits.rows(), RowCost(cols), [&](int64_t r) {
+    const float* lr = logits.data() + r * cols;
+    float* d = dx.data() + r * cols;
+    for (int64_t c = 0; c < cols; ++c) d[c] -= g(r, 0) * std::exp(lr[c] - lse[r]);
+    d[n.index_a[r]] += g(r, 0);
+  });
 }
 
 void EntropyBackward(Tape& t, int32_t id) {
@@ -300,11 +330,16 @@ void EntropyBackward(Tape& t, int32_t id) {
   const ConstMatrixMap logits = ValueOf(t, x), g = ConstMap(t.GradOf(id)), h = ValueOf(t, id);
   MatrixMap dx = t.GradZeroed(x);
   const float* lse = n.aux.data();
+  const int64_t cols = logits.cols();
   // dH/dx_j = -p_j (log p_j + H)
-  for (int64_t r = 0; r < logits.rows(); ++r) {
-    const auto log_p = logits.row(r).array() - lse[r];
-    dx.row(r).array() -= g(r, 0) * log_p.exp() * (log_p + h(r, 0));
-  }
+  ForEachRow(logits.rows(), RowCost(cols), [&](int64_t r) {
+    const float* lr = logits.data() + r * cols;
+    float* d = dx.data() + r * cols;
+    for (int64_t c = 0; c < cols; ++c) {
+      const float log_p = lr[c] - lse[r];
+      d[c] -= g(r, 0) * std::exp(log_p) * (log_p + h(r, 0));
+    }
+  });
 }
 
 // ---- losses ----
@@ -327,15 +362,15 @@ void PpoBackward(Tape& t, int32_t id) {
     if (!t.NeedsGrad(target)) continue;
     MatrixMap d = t.GradZeroed(target);
     const float sign = target == logp ? 1.0f : -1.0f;
-    for (int64_t r = 0; r < rows; ++r) d(r, 0) += sign * d_logp(r);
+    ForEachRow(rows, RowCost(1), [&](int64_t r) { d(r, 0) += sign * d_logp(r); });
   }
   if (t.NeedsGrad(adv)) {
     MatrixMap d = t.GradZeroed(adv);
-    for (int64_t r = 0; r < rows; ++r) {
+    ForEachRow(rows, RowCost(1), [&](int64_t r) {
       const float ratio = std::exp(lp(r, 0) - olp(r, 0));
       const float clipped_ratio = std::clamp(ratio, 1.0f - clip, 1.0f + clip);
       d(r, 0) += g(r, 0) * (ratio * a(r, 0) <= clipped_ratio * a(r, 0) ? ratio : clipped_ratio);
-    }
+    });
   }
 }
 
@@ -376,8 +411,7 @@ Var Affine(Var x, Var w, Var b) {
   Tape& t = *x.tape;
   const Var out = t.NewNode(x.rows(), w.rows(), &AffineBackward, {x, w, b});
   MatrixMap y = t.Value(out);
-  internal::ProductABt(ValueOf(t, x.id), ValueOf(t, w.id), y, false);
-  if (b.Valid()) y.rowwise() += ValueOf(t, b.id).row(0);
+  internal::ProductABt(ValueOf(t, x.id), ValueOf(t, w.id), y, false, b.Valid() ? ValueOf(t, b.id).data() : nullptr);
   return out;
 }
 
@@ -488,7 +522,7 @@ Var CategoricalLogProb(Var logits, std::span<const int32_t> actions) {
   float* lse = t.Aux(out, logits.rows());
   RowLogSumExp(x, lse);
   MatrixMap y = t.Value(out);
-  for (int64_t r = 0; r < x.rows(); ++r) y(r, 0) = x(r, actions[r]) - lse[r];
+  ForEachRow(x.rows(), 1.0, [&](int64_t r) { y(r, 0) = x(r, actions[r]) - lse[r]; });
   return out;
 }
 
@@ -499,10 +533,15 @@ Var CategoricalEntropy(Var logits) {
   float* lse = t.Aux(out, logits.rows());
   RowLogSumExp(x, lse);
   MatrixMap y = t.Value(out);
-  for (int64_t r = 0; r < x.rows(); ++r) {
-    const auto log_p = x.row(r).array() - lse[r];
-    y(r, 0) = -(log_p.exp() * log_p).sum();
-  }
+  const int64_t cols = x.cols();
+  ForEachRow(x.rows(), RowCost(cols), [&](int64_t r) {
+    float entropy = 0.0f;
+    for (int64_t c = 0; c < cols; ++c) {
+      const float log_p = x(r, c) - lse[r];
+      entropy -= std::exp(log_p) * log_p;
+    }
+    y(r, 0) = entropy;
+  });
   return out;
 }
 
@@ -515,10 +554,10 @@ Var PpoClipSurrogate(Var log_prob, Var old_log_prob, Var advantage, float clip) 
   t.GetNode(out).attr[0] = clip;
   const ConstMatrixMap lp = ValueOf(t, log_prob.id), olp = ValueOf(t, old_log_prob.id), a = ValueOf(t, advantage.id);
   MatrixMap y = t.Value(out);
-  for (int64_t r = 0; r < lp.rows(); ++r) {
+  ForEachRow(lp.rows(), RowCost(1), [&](int64_t r) {
     const float ratio = std::exp(lp(r, 0) - olp(r, 0));
     y(r, 0) = std::min(ratio * a(r, 0), std::clamp(ratio, 1.0f - clip, 1.0f + clip) * a(r, 0));
-  }
+  });
   return out;
 }
 

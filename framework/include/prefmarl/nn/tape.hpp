@@ -18,16 +18,10 @@
 // check for it (nn/gradcheck.hpp). See docs/nn.md.
 #pragma once
 
-#ifndef EIGEN_STACK_ALLOCATION_LIMIT
-// Eigen takes its matrix-product packing buffers from the stack up to this size and from the heap
-// above it; the kernels split products into row blocks that stay under it, so that a warmed-up
-// step allocates nothing.
-#define EIGEN_STACK_ALLOCATION_LIMIT (1 << 20)
-#endif
-
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <initializer_list>
 #include <span>
 #include <string>
@@ -165,5 +159,9 @@ inline MatrixMap Var::value() const { return tape->Value(id); }
 // not depend on it beyond float rounding. Not to be called while a computation runs.
 void SetNumThreads(int num_threads);
 int NumThreads();
+// Calls body(begin, end) over a split of [0, n) on the kernels' threads (or on the calling thread
+// alone when n * cost_per_item, in flops, is too little to share): for batch work around a
+// network pass, such as assembling a minibatch.
+void ParallelFor(int64_t n, double cost_per_item, const std::function<void(int64_t, int64_t)>& body);
 
 }  // namespace prefmarl::nn
