@@ -83,7 +83,7 @@ void IppoPolicy::DoAct(Environment& env, bool greedy, std::span<int32_t> actions
   const nn::Var obs = tape_.Constant(env.Observations().data(), rows, spec.obs_size);
   const nn::Var logits = networks_->actor.Forward(tape_, obs);
   const int agents = spec.num_learning;
-  ChooseActions(tape_.Value(logits), env.Alive(), greedy,
+  ChooseActions(tape_.Value(logits), env.Alive(), greedy, agents,
                 [&](int row) -> Rng& { return env.ActionRng(row / agents); }, actions, {});
 }
 

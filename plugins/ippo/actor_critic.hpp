@@ -31,10 +31,12 @@ struct ActorCritic {
 };
 
 // Samples (or, greedy, takes the most likely) action of each row of `logits` (rows x A) for the
-// rows with alive[row]; rng_of_row(row) gives the stream to sample from. Writes -1 elsewhere and
-// the chosen action's log-probability into log_probs (when not empty).
+// rows with alive[row]; rng_of_row(row) gives the stream to sample from, the same stream for each
+// consecutive group of rows_per_stream rows (the agents of one game). Writes -1 elsewhere and the
+// chosen action's log-probability into log_probs (when not empty). Rows run on the kernels'
+// threads, one group at a time per thread.
 template <typename RngOfRow>
-void ChooseActions(const nn::MatrixMap& logits, std::span<const uint8_t> alive, bool greedy,
+void ChooseActions(const nn::MatrixMap& logits, std::span<const uint8_t> alive, bool greedy, int rows_per_stream,
                    RngOfRow&& rng_of_row, std::span<int32_t> actions, std::span<float> log_probs);
 
 // The `ippo` policy: the actor of an IPPO checkpoint, acting on any environment whose

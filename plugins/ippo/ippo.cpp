@@ -155,8 +155,12 @@ void Ippo::EnsureBuffers(const EnvironmentSpec& spec, int steps) {
   mb_old_log_probs_.assign(mb, 0.0f);
   mb_advantages_.assign(mb, 0.0f);
   mb_returns_.assign(mb, 0.0f);
+  mb_ratios_.assign(mb, 0.0);
+  mb_kl_.assign(mb, 0.0);
   step_rewards_.assign(static_cast<std::size_t>(slots), 0.0f);
   step_actions_.assign(static_cast<std::size_t>(slots), -1);
+  inference_tapes_.clear();
+  for (int t = 0; t < nn::NumThreads(); ++t) inference_tapes_.push_back(std::make_unique<nn::Tape>(nn::Tape::Mode::kInference));
 }
 
 void Ippo::Rollout(Environment& env, int steps, IterationStats& stats, const TrainOptions& options) {
@@ -167,16 +171,23 @@ void Ippo::Rollout(Environment& env, int steps, IterationStats& stats, const Tra
     const std::size_t base = static_cast<std::size_t>(t) * K;
     auto start = Clock::now();
     const auto alive = env.Alive();
-    std::copy(env.Observations().begin(), env.Observations().end(), obs_.begin() + base * obs_size_);
-    inference_tape_.Reset();
-    const nn::Var x = inference_tape_.Constant(obs_.data() + base * obs_size_, K, obs_size_);
-    const nn::Var logits = networks_->actor.Forward(inference_tape_, x);
-    const nn::Var value = networks_->critic.Forward(inference_tape_, x);
-    ChooseActions(inference_tape_.Value(logits), alive, false,
-                  [&](int row) -> Rng& { return env.ActionRng(row / agents); },
-                  std::span<int32_t>(actions_.data() + base, K), std::span<float>(log_probs_.data() + base, K));
-    const auto values = inference_tape_.Value(value);
-    std::copy(values.data(), values.data() + K, values_.begin() + base);
+    const int chunks = static_cast<int>(inference_tapes_.size());
+    nn::ParallelChunks(chunks, [&](int c) {
+      // Whole games per chunk; each row's result is computed alone, so the split changes nothing.
+      const int first = spec.num_envs * c / chunks * agents, rows = spec.num_envs * (c + 1) / chunks * agents - first;
+      if (rows == 0) return;
+      const std::size_t at = base + static_cast<std::size_t>(first);
+      std::copy_n(env.Observations().begin() + static_cast<std::ptrdiff_t>(first) * obs_size_,
+                  static_cast<std::size_t>(rows) * obs_size_, obs_.begin() + at * obs_size_);
+      nn::Tape& tape = *inference_tapes_[c];
+      tape.Reset();
+      const nn::Var x = tape.Constant(obs_.data() + at * obs_size_, rows, obs_size_);
+      ChooseActions(tape.Value(networks_->actor.Forward(tape, x)), alive.subspan(first, rows), false, agents,
+                    [&](int row) -> Rng& { return env.ActionRng((first + row) / agents); },
+                    std::span<int32_t>(actions_.data() + at, rows), std::span<float>(log_probs_.data() + at, rows));
+      const auto values = tape.Value(networks_->critic.Forward(tape, x));
+      std::copy_n(values.data(), rows, values_.begin() + at);
+    });
     std::copy(alive.begin(), alive.end(), valid_.begin() + base);
     std::copy(actions_.begin() + base, actions_.begin() + base + K, step_actions_.begin());
     stats.inference_s += Seconds(start);
@@ -201,9 +212,10 @@ void Ippo::Rollout(Environment& env, int steps, IterationStats& stats, const Tra
     }
     if (any_truncated) {
       start = Clock::now();
-      inference_tape_.Reset();
-      const nn::Var final_obs = inference_tape_.Constant(env.FinalObservations().data(), K, obs_size_);
-      const auto final_values = inference_tape_.Value(networks_->critic.Forward(inference_tape_, final_obs));
+      nn::Tape& tape = *inference_tapes_[0];
+      tape.Reset();
+      const nn::Var final_obs = tape.Constant(env.FinalObservations().data(), K, obs_size_);
+      const auto final_values = tape.Value(networks_->critic.Forward(tape, final_obs));
       for (int k = 0; k < K; ++k) truncated_values_[base + k] = truncated_[base + k] ? final_values(k, 0) : 0.0f;
       stats.inference_s += Seconds(start);
     }
@@ -217,9 +229,10 @@ void Ippo::Rollout(Environment& env, int steps, IterationStats& stats, const Tra
     }
   }
   // Values of the observations after the last step, for trajectories still running.
-  inference_tape_.Reset();
-  const nn::Var x = inference_tape_.Constant(env.Observations().data(), K, obs_size_);
-  const auto last_values = inference_tape_.Value(networks_->critic.Forward(inference_tape_, x));
+  nn::Tape& tape = *inference_tapes_[0];
+  tape.Reset();
+  const nn::Var x = tape.Constant(env.Observations().data(), K, obs_size_);
+  const auto last_values = tape.Value(networks_->critic.Forward(tape, x));
   const auto alive = env.Alive();
   for (int k = 0; k < K; ++k) bootstrap_[k] = alive[k] ? last_values(k, 0) : 0.0f;
 }
@@ -290,13 +303,18 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
 
       // Diagnostics from the values the forward pass already computed.
       const auto new_log_prob = tape.Value(terms.log_prob);
+      nn::ParallelFor(mb, 40.0, [&](int64_t begin, int64_t end) {
+        for (int64_t j = begin; j < end; ++j) {
+          const double log_ratio = static_cast<double>(new_log_prob(j, 0)) - mb_old_log_probs_[j];
+          mb_ratios_[j] = std::exp(log_ratio);
+          mb_kl_[j] = (mb_ratios_[j] - 1.0) - log_ratio;
+        }
+      });
       double kl = 0.0;
       int64_t clipped = 0;
       for (int64_t j = 0; j < mb; ++j) {
-        const double log_ratio = static_cast<double>(new_log_prob(j, 0)) - mb_old_log_probs_[j];
-        const double ratio = std::exp(log_ratio);
-        kl += (ratio - 1.0) - log_ratio;
-        clipped += std::abs(ratio - 1.0) > settings_.clip;
+        kl += mb_kl_[j];
+        clipped += std::abs(mb_ratios_[j] - 1.0) > settings_.clip;
       }
       stats.approx_kl += kl / static_cast<double>(mb);
       stats.clip_fraction += static_cast<double>(clipped) / static_cast<double>(mb);

@@ -58,9 +58,11 @@ class Ippo final : public Algorithm {
   // Minibatch gather buffers and the shuffled sample order.
   std::vector<int32_t> sample_order_, mb_actions_;
   std::vector<float> mb_obs_, mb_old_log_probs_, mb_advantages_, mb_returns_;
+  std::vector<double> mb_ratios_, mb_kl_;  // per-sample diagnostics
   std::vector<float> step_rewards_;
   std::vector<int32_t> step_actions_;
-  nn::Tape inference_tape_{nn::Tape::Mode::kInference};
+  // One inference tape per thread: the rollout runs the networks on parts of the batch at once.
+  std::vector<std::unique_ptr<nn::Tape>> inference_tapes_;
   nn::Tape train_tape_{nn::Tape::Mode::kTrain};
 };
 

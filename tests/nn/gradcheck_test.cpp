@@ -38,6 +38,35 @@ TEST(GradCheck, Affine) {
   EXPECT_TRUE(GradientsOk(CheckGradients({&x, &w}, [](Tape&, Leaves v) { return Affine(v[0], v[1], Var{}); })));
 }
 
+TEST(GradCheck, AffineActivation) {
+  Parameter x = Random("x", 5, 4, 11), w = Random("w", 3, 4, 12), b = Random("b", 1, 3, 13);
+  for (Activation a : {Activation::kTanh, Activation::kRelu}) {
+    EXPECT_TRUE(GradientsOk(
+        CheckGradients({&x, &w, &b}, [a](Tape&, Leaves v) { return AffineActivation(v[0], v[1], v[2], a); })));
+  }
+  EXPECT_TRUE(GradientsOk(
+      CheckGradients({&x, &w}, [](Tape&, Leaves v) { return AffineActivation(v[0], v[1], Var{}, Activation::kTanh); })));
+}
+
+// The fused layer is the two operations it stands for, value and gradients.
+TEST(GradCheck, AffineActivationEqualsAffineThenActivation) {
+  Parameter x = Random("x", 300, 54, 14), w = Random("w", 64, 54, 15), b = Random("b", 1, 64, 16),
+            g = Random("g", 300, 64, 17);
+  for (Activation a : {Activation::kTanh, Activation::kRelu}) {
+    auto run = [&](bool fused) {
+      for (Parameter* p : {&x, &w, &b}) p->grad.setZero();
+      Tape tape;
+      const Var pre = fused ? Var{} : Affine(tape.Param(x), tape.Param(w), tape.Param(b));
+      const Var y = fused ? AffineActivation(tape.Param(x), tape.Param(w), tape.Param(b), a)
+                          : (a == Activation::kTanh ? Tanh(pre) : Relu(pre));
+      tape.Backward(Sum(Mul(y, tape.Constant(g.value))));
+      return std::vector<Matrix>{Matrix(tape.Value(y)), x.grad, w.grad, b.grad};
+    };
+    const auto fused = run(true), separate = run(false);
+    for (std::size_t i = 0; i < fused.size(); ++i) EXPECT_TRUE(fused[i].isApprox(separate[i], 1e-5f)) << i;
+  }
+}
+
 TEST(GradCheck, Activations) {
   Parameter x = Random("x", 4, 5, 4, -2.0, 2.0);
   EXPECT_TRUE(GradientsOk(CheckGradients({&x}, [](Tape&, Leaves v) { return Tanh(v[0]); })));

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "prefmarl/nn/tape.hpp"
@@ -17,19 +18,11 @@
 namespace prefmarl::nn::internal {
 
 // Number of chunks to split `rows` into: one per thread, or 1 when the work (rows x
-// flops_per_row) is too small to pay for the hand-off.
+// flops_per_row) is too small to pay for the hand-off or the caller already runs on one thread of
+// a split (ParallelChunks).
 int RowChunks(int64_t rows, double flops_per_row);
 inline std::pair<int64_t, int64_t> ChunkRange(int64_t rows, int chunks, int index) {
   return {rows * index / chunks, rows * (index + 1) / chunks};
-}
-void ParallelChunksImpl(int chunks, const std::function<void(int64_t, int64_t)>& body);
-// Runs body(chunk) for chunk in [0, chunks), at most one chunk per thread at a time.
-template <typename Body>
-void ParallelChunks(int chunks, const Body& body) {
-  // Captures one reference, so std::function keeps it inline (no heap allocation).
-  ParallelChunksImpl(chunks, [&body](int64_t begin, int64_t end) {
-    for (int64_t c = begin; c < end; ++c) body(static_cast<int>(c));
-  });
 }
 // Calls body(begin, end) over a split of [0, rows) into RowChunks(rows, flops_per_row) ranges.
 template <typename Body>
@@ -40,6 +33,23 @@ void ParallelRows(int64_t rows, double flops_per_row, const Body& body) {
     if (begin < end) body(begin, end);
   });
 }
+
+// A reference to a callable for the duration of a call; unlike std::function it never allocates.
+template <typename Signature>
+class FunctionRef;
+template <typename R, typename... Args>
+class FunctionRef<R(Args...)> {
+ public:
+  template <typename F>
+    requires(!std::is_same_v<std::decay_t<F>, FunctionRef>)
+  FunctionRef(const F& f)  // NOLINT(google-explicit-constructor): passed like a lambda
+      : object_(&f), call_([](const void* o, Args... args) -> R { return (*static_cast<const F*>(o))(args...); }) {}
+  R operator()(Args... args) const { return call_(object_, args...); }
+
+ private:
+  const void* object_;
+  R (*call_)(const void*, Args...);
+};
 
 // out (m x n) = a (m x k) * b^T (b is n x k), or += when `accumulate`.
 using ConstRef = Eigen::Ref<const Matrix>;  // a matrix or a block with unit inner stride
@@ -54,6 +64,26 @@ void WeightGrads(Tape& tape, const ConstRef& a, const ConstRef& b, int32_t w_id,
 void ProductABt(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate, const float* bias = nullptr);
 // out (m x n) = a (m x k) * b (k x n), or += when `accumulate`.
 void ProductAB(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate);
+// The gradients of a dense layer y = f(a w^T + b) with input a (m x k) and weight w (n x k), in
+// blocks of rows that stay in cache: local(begin, count, d) writes the gradient at the
+// pre-activation for rows [begin, begin + count) into d (count x n, row stride n); then
+// grad_a (m x k) = d w (or += with accumulate_a), grad_w (n x k) += d^T a and grad_b (1 x n) +=
+// the column sums of d, each only when not null. Per-thread partial sums of grad_w and grad_b
+// (in `scratch`) are added in thread order.
+struct DenseGrads {
+  float* grad_a = nullptr;  // row stride k
+  bool accumulate_a = false;
+  float* grad_w = nullptr;  // row stride k
+  float* grad_b = nullptr;
+};
+using PreActivationGrad = FunctionRef<void(int64_t begin, int64_t count, float* d)>;
+void DenseBackward(const ConstRef& a, const ConstRef& w, const PreActivationGrad& local, const DenseGrads& grads,
+                   Buffer& scratch);
+// Forward of the same layer: out = a w^T + bias (bias may be null), then after(begin, end) on
+// each block of rows [begin, end) while it is still in cache (an activation in place).
+void DenseForward(const ConstRef& a, const ConstRef& w, const float* bias, MutableRef out,
+                  FunctionRef<void(int64_t begin, int64_t end)> after);
+
 // out (n x k) += a^T (a is m x n) * b (m x k); optionally bias (1 x n) += column sums of a.
 // `scratch` holds per-thread partials (grown as needed).
 void AccumulateAtB(const ConstRef& a, const ConstRef& b, MutableRef out, float* bias, Buffer& scratch);

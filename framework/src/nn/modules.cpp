@@ -84,16 +84,11 @@ void Linear::Init(Rng& rng, float gain) {
 }
 
 Var Linear::Forward(Tape& tape, Var x) { return Affine(x, tape.Param(*weight_), tape.Param(*bias_)); }
+Var Linear::Forward(Tape& tape, Var x, Activation activation) {
+  return AffineActivation(x, tape.Param(*weight_), tape.Param(*bias_), activation);
+}
 
 // ---- Mlp ----
-
-const char* ToString(Activation activation) { return activation == Activation::kTanh ? "tanh" : "relu"; }
-
-Activation ActivationFromString(const std::string& text) {
-  if (text == "tanh") return Activation::kTanh;
-  if (text == "relu") return Activation::kRelu;
-  throw ConfigError("unknown activation '" + text + "'; expected one of: tanh, relu");
-}
 
 Mlp::Mlp(std::vector<int> sizes, Activation activation)
     : Module("mlp"), sizes_(std::move(sizes)), activation_(activation) {
@@ -118,8 +113,7 @@ void Mlp::Init(Rng& rng, float hidden_gain, float output_gain) {
 
 Var Mlp::Forward(Tape& tape, Var x) {
   for (std::size_t i = 0; i < layers_.size(); ++i) {
-    x = layers_[i]->Forward(tape, x);
-    if (i + 1 < layers_.size()) x = activation_ == Activation::kTanh ? Tanh(x) : Relu(x);
+    x = i + 1 < layers_.size() ? layers_[i]->Forward(tape, x, activation_) : layers_[i]->Forward(tape, x);
   }
   return x;
 }

@@ -47,12 +47,43 @@ void CheckIndices(const char* op, std::span<const int32_t> index, int limit) {
 
 // ---- affine ----
 
-void AffineBackward(Tape& t, int32_t id) {
+// Gradients of a node with inputs {x, w, b} whose value is activation(x w^T + b), given the
+// gradient at the pre-activation block by block (kernels.hpp, DenseBackward).
+void DenseLayerBackward(Tape& t, int32_t id, const internal::PreActivationGrad& local) {
   const Node& n = t.GetNode(id);
   const int32_t x = n.inputs[0], w = n.inputs[1], b = n.inputs[2];
+  internal::DenseGrads grads;
+  if (t.NeedsGrad(x)) {
+    grads.accumulate_a = TakeGrad(t, x);
+    grads.grad_a = t.GradOf(x).data();
+  }
+  if (t.NeedsGrad(w)) grads.grad_w = t.GradZeroed(w).data();
+  if (b >= 0 && t.NeedsGrad(b)) grads.grad_b = t.GradZeroed(b).data();
+  if (!grads.grad_a && !grads.grad_w && !grads.grad_b) return;
+  internal::DenseBackward(ValueOf(t, x), ValueOf(t, w), local, grads, t.GetNode(id).scratch);
+}
+
+void AffineBackward(Tape& t, int32_t id) {
   const ConstMatrixMap dy = ConstMap(t.GradOf(id));
-  if (t.NeedsGrad(x)) internal::ProductAB(dy, ValueOf(t, w), t.GradOf(x), TakeGrad(t, x));
-  internal::WeightGrads(t, dy, ValueOf(t, x), w, b, t.GetNode(id).scratch);
+  const int64_t cols = dy.cols();
+  DenseLayerBackward(t, id, [&](int64_t begin, int64_t count, float* d) {
+    std::copy_n(dy.data() + begin * cols, count * cols, d);
+  });
+}
+
+void AffineActivationBackward(Tape& t, int32_t id) {
+  const ConstMatrixMap y = ValueOf(t, id), g = ConstMap(t.GradOf(id));
+  const auto activation = static_cast<Activation>(t.GetNode(id).attr[0]);
+  DenseLayerBackward(t, id, [&](int64_t begin, int64_t count, float* d) {
+    MatrixMap d_pre(d, count, y.cols());
+    const auto out = y.middleRows(begin, count).array();
+    const auto grad = g.middleRows(begin, count).array();
+    if (activation == Activation::kTanh) {
+      d_pre.array() = (1.0f - out.square()) * grad;
+    } else {
+      d_pre.array() = (out > 0.0f).cast<float>() * grad;
+    }
+  });
 }
 
 // ---- elementwise ----
@@ -401,17 +432,48 @@ void BradleyTerryBackward(Tape& t, int32_t id) {
 
 }  // namespace
 
-Var Affine(Var x, Var w, Var b) {
+namespace {
+void CheckAffineShapes(const char* op, Var x, Var w, Var b) {
   if (x.cols() != w.cols()) {
-    ShapeError("Affine", "input " + ShapeText(x) + " does not match weight " + ShapeText(w) + " (out x in)");
+    ShapeError(op, "input " + ShapeText(x) + " does not match weight " + ShapeText(w) + " (out x in)");
   }
   if (b.Valid() && (b.rows() != 1 || b.cols() != w.rows())) {
-    ShapeError("Affine", "bias must be 1 x " + std::to_string(w.rows()) + ", got " + ShapeText(b));
+    ShapeError(op, "bias must be 1 x " + std::to_string(w.rows()) + ", got " + ShapeText(b));
   }
+}
+const float* BiasData(Tape& t, Var b) { return b.Valid() ? ValueOf(t, b.id).data() : nullptr; }
+}  // namespace
+
+Var Affine(Var x, Var w, Var b) {
+  CheckAffineShapes("Affine", x, w, b);
   Tape& t = *x.tape;
   const Var out = t.NewNode(x.rows(), w.rows(), &AffineBackward, {x, w, b});
+  internal::ProductABt(ValueOf(t, x.id), ValueOf(t, w.id), t.Value(out), false, BiasData(t, b));
+  return out;
+}
+
+const char* ToString(Activation activation) { return activation == Activation::kTanh ? "tanh" : "relu"; }
+
+Activation ActivationFromString(const std::string& text) {
+  if (text == "tanh") return Activation::kTanh;
+  if (text == "relu") return Activation::kRelu;
+  throw ConfigError("unknown activation '" + text + "'; expected one of: tanh, relu");
+}
+
+Var AffineActivation(Var x, Var w, Var b, Activation activation) {
+  CheckAffineShapes("AffineActivation", x, w, b);
+  Tape& t = *x.tape;
+  const Var out = t.NewNode(x.rows(), w.rows(), &AffineActivationBackward, {x, w, b});
+  t.GetNode(out).attr[0] = static_cast<float>(activation);
   MatrixMap y = t.Value(out);
-  internal::ProductABt(ValueOf(t, x.id), ValueOf(t, w.id), y, false, b.Valid() ? ValueOf(t, b.id).data() : nullptr);
+  internal::DenseForward(ValueOf(t, x.id), ValueOf(t, w.id), BiasData(t, b), y, [&](int64_t begin, int64_t end) {
+    auto rows = y.middleRows(begin, end - begin).array();
+    if (activation == Activation::kTanh) {
+      rows = rows.tanh();
+    } else {
+      rows = rows.max(0.0f);
+    }
+  });
   return out;
 }
 

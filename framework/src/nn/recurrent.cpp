@@ -59,7 +59,7 @@ using Column = Eigen::Map<const Eigen::ArrayXf>;
 // per thread; each range runs its whole recurrence.
 template <typename Body>
 void ForEachBatchChunk(int64_t batch, int chunks, const Body& body) {
-  internal::ParallelChunks(chunks, [&](int c) {
+  ParallelChunks(chunks, [&](int c) {
     const auto [b0, b1] = internal::ChunkRange(batch, chunks, c);
     if (b1 > b0) body(c, b0, b1 - b0);
   });

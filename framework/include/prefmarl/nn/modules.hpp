@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/tape.hpp"
 #include "prefmarl/random.hpp"
 
@@ -58,6 +59,8 @@ class Linear : public Module {
   std::string ShapeText() const override;
   void Init(Rng& rng, float gain);
   Var Forward(Tape& tape, Var x);
+  // activation(Forward(tape, x)), fused (AffineActivation).
+  Var Forward(Tape& tape, Var x, Activation activation);
   int In() const { return in_; }
   int Out() const { return out_; }
   Parameter& Weight() { return *weight_; }
@@ -69,9 +72,6 @@ class Linear : public Module {
   Parameter* bias_;
 };
 
-enum class Activation { kTanh, kRelu };
-const char* ToString(Activation activation);  // "tanh", "relu"
-Activation ActivationFromString(const std::string& text);  // throws ConfigError naming the valid ones
 
 // Layers of sizes[0] -> sizes[1] -> ... with the activation between layers and none after the
 // last ("layers.<i>.weight"). Shape text "54-64-64-3".

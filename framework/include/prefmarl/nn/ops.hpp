@@ -6,6 +6,7 @@
 
 #include <initializer_list>
 #include <span>
+#include <string>
 
 #include "prefmarl/nn/tape.hpp"
 
@@ -14,6 +15,14 @@ namespace prefmarl::nn {
 // x (n x in) * w^T + b, with w (out x in) as in PyTorch's nn.Linear and b (1 x out); b may be an
 // invalid Var (no bias).
 Var Affine(Var x, Var w, Var b);
+
+enum class Activation { kTanh, kRelu };
+const char* ToString(Activation activation);  // "tanh", "relu"
+Activation ActivationFromString(const std::string& text);  // throws ConfigError naming the valid ones
+
+// activation(Affine(x, w, b)) as one operation: the same values and gradients as the two, in one
+// pass over the rows while they are in cache (the hidden layers of an MLP).
+Var AffineActivation(Var x, Var w, Var b, Activation activation);
 
 // Elementwise activations.
 Var Tanh(Var x);

@@ -162,6 +162,21 @@ int NumThreads();
 // Calls body(begin, end) over a split of [0, n) on the kernels' threads (or on the calling thread
 // alone when n * cost_per_item, in flops, is too little to share): for batch work around a
 // network pass, such as assembling a minibatch.
-void ParallelFor(int64_t n, double cost_per_item, const std::function<void(int64_t, int64_t)>& body);
+void ParallelForImpl(int64_t n, double cost_per_item, const std::function<void(int64_t, int64_t)>& body);
+template <typename Body>
+void ParallelFor(int64_t n, double cost_per_item, const Body& body) {
+  // Captures one reference, so std::function keeps it inline (no heap allocation).
+  ParallelForImpl(n, cost_per_item, [&body](int64_t begin, int64_t end) { body(begin, end); });
+}
+// Runs body(chunk) for chunk in [0, chunks) on the kernels' threads, at most one chunk per thread
+// at a time: for independent network passes over parts of a batch. Inside a chunk, the kernels
+// and nested ParallelFor / ParallelChunks calls run on that chunk's thread.
+void ParallelChunksImpl(int chunks, const std::function<void(int64_t, int64_t)>& body);
+template <typename Body>
+void ParallelChunks(int chunks, const Body& body) {
+  ParallelChunksImpl(chunks, [&body](int64_t begin, int64_t end) {
+    for (int64_t c = begin; c < end; ++c) body(static_cast<int>(c));
+  });
+}
 
 }  // namespace prefmarl::nn
