@@ -27,8 +27,10 @@ if(PREFMARL_NN_SOURCES)
   set_target_properties(prefmarl_nn PROPERTIES OUTPUT_NAME prefmarl_nn VERSION ${PROJECT_VERSION})
   target_link_libraries(prefmarl_nn PUBLIC prefmarl_framework PRIVATE ${HDF5_C_LIBRARIES})
   target_include_directories(prefmarl_nn PRIVATE ${HDF5_INCLUDE_DIRS})
-  # The product kernels rely on a += x * p becoming one fused multiply-add (src/nn/gemm.cpp).
-  set_source_files_properties(src/nn/gemm.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=fast)
+  # The product kernels rely on a += x * p becoming one fused multiply-add (src/nn/gemm.cpp); their
+  # 16-float vectors never cross a function boundary that is not inlined, so GCC's note that such
+  # vectors change the calling convention without AVX-512 does not apply.
+  set_source_files_properties(src/nn/gemm.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
   install(TARGETS prefmarl_nn LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
 

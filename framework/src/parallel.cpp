@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <utility>
 
 namespace prefmarl {
 namespace {
@@ -60,12 +61,24 @@ void ThreadPool::ParallelFor(int64_t n, const std::function<void(int64_t, int64_
   pending_.store(num_threads_ - 1, std::memory_order_relaxed);
   generation_.fetch_add(1, std::memory_order_release);
   generation_.notify_all();
-  const auto [begin, end] = Chunk(n, num_threads_, 0);
-  if (begin < end) body(begin, end);
+  std::exception_ptr own_error;
+  try {
+    const auto [begin, end] = Chunk(n, num_threads_, 0);
+    if (begin < end) body(begin, end);
+  } catch (...) {
+    own_error = std::current_exception();
+  }
   for (int left = pending_.load(std::memory_order_acquire); left != 0; left = pending_.load(std::memory_order_acquire)) {
     AwaitChange(pending_, left);
   }
   body_ = nullptr;
+  std::exception_ptr worker_error;
+  {
+    std::lock_guard<std::mutex> lock(error_mutex_);
+    worker_error = std::exchange(error_, nullptr);
+  }
+  if (own_error) std::rethrow_exception(own_error);
+  if (worker_error) std::rethrow_exception(worker_error);
 }
 
 void ThreadPool::WorkerLoop(int worker_index) {
@@ -74,8 +87,13 @@ void ThreadPool::WorkerLoop(int worker_index) {
     AwaitChange(generation_, seen);
     seen = generation_.load(std::memory_order_acquire);
     if (stop_.load(std::memory_order_acquire)) return;
-    const auto [begin, end] = Chunk(n_, num_threads_, worker_index);
-    if (begin < end) (*body_)(begin, end);
+    try {
+      const auto [begin, end] = Chunk(n_, num_threads_, worker_index);
+      if (begin < end) (*body_)(begin, end);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(error_mutex_);
+      if (!error_) error_ = std::current_exception();
+    }
     if (pending_.fetch_sub(1, std::memory_order_acq_rel) == 1) pending_.notify_one();
   }
 }

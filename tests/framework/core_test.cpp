@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <stdexcept>
 
 #include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
@@ -70,6 +71,20 @@ TEST(ThreadPool, ReusableForManyRounds) {
     pool.ParallelFor(10, [&](int64_t b, int64_t e) { total += e - b; });
   }
   EXPECT_EQ(total.load(), 10000);
+}
+
+TEST(ThreadPool, AnExceptionInAChunkReachesTheCaller) {
+  ThreadPool pool(2);
+  for (int64_t failing : {0, 9}) {  // the caller's chunk, a worker's chunk
+    EXPECT_THROW(pool.ParallelFor(10,
+                                  [&](int64_t b, int64_t e) {
+                                    if (b <= failing && failing < e) throw std::runtime_error("chunk failed");
+                                  }),
+                 std::runtime_error);
+  }
+  std::atomic<int64_t> total{0};
+  pool.ParallelFor(10, [&](int64_t b, int64_t e) { total += e - b; });  // still usable
+  EXPECT_EQ(total.load(), 10);
 }
 
 TEST(ThreadPool, WakesWorkersThatWentToSleepBetweenRounds) {

@@ -7,7 +7,9 @@
 
 #include <atomic>
 #include <cstdint>
+#include <exception>
 #include <functional>
+#include <mutex>
 #include <thread>
 #include <vector>
 
@@ -25,7 +27,8 @@ class ThreadPool {
   int NumThreads() const { return num_threads_; }
 
   // Calls body(begin, end) on disjoint chunks covering [0, n), one chunk per thread, and waits.
-  // Not reentrant: do not call ParallelFor from inside a body.
+  // An exception thrown by a body is rethrown here once all chunks are done (the first one, if
+  // several threw). Not reentrant: do not call ParallelFor from inside a body.
   void ParallelFor(int64_t n, const std::function<void(int64_t, int64_t)>& body);
 
  private:
@@ -38,6 +41,8 @@ class ThreadPool {
   std::atomic<uint64_t> generation_{0};  // advanced to start a round of work (or to stop)
   std::atomic<int> pending_{0};          // workers still busy in the current round
   std::atomic<bool> stop_{false};
+  std::mutex error_mutex_;
+  std::exception_ptr error_;  // the first exception a worker's chunk threw in this round
 };
 
 }  // namespace prefmarl
