@@ -1,8 +1,8 @@
 // IPPO training throughput with the paper's Table I configuration (250 games, 250K-sample
 // batches, 6.25K minibatches) and 4 update epochs: env steps per second end to end, the split of
 // the time between stepping the games, network inference during rollouts and the PPO update, and
-// the update's achieved FLOP/s beside the FLOP/s of the matrix products of the same shapes alone,
-// measured in the same run: the NN core's own products (the update's ceiling) and Eigen's.
+// the update's achieved FLOP/s beside the FLOP/s of Eigen's general matrix product for the same
+// shapes measured in the same run (the NN core's own product kernels alone: bench_nn).
 //
 //   bench_ippo_train [--iterations N] [--threads T] [--init-from POLICY.h5] [--json]
 // Prints one line per iteration and a summary with medians; --json for a machine-readable one.
@@ -24,7 +24,6 @@
 #include <vector>
 
 #include "prefmarl/algorithm.hpp"
-#include "prefmarl/nn/ops.hpp"
 #include "prefmarl/plugin_loader.hpp"
 
 namespace {
@@ -66,33 +65,6 @@ double EigenProductFlops(int rows, const std::vector<int>& sizes, double seconds
       y[i].noalias() = x[i] * w[i].transpose();
       gx[i].noalias() = gy[i] * w[i];
       gw[i].noalias() = gy[i].transpose() * x[i];
-      flops += 3.0 * 2.0 * rows * sizes[i] * sizes[i + 1];
-    }
-    elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-  }
-  return flops / elapsed;
-}
-
-// FLOP/s of the NN core's products for one layer's forward pass and both gradients, rows x in
-// times in x out, through Affine on a tape with the threads the update uses.
-double NnProductFlops(int rows, const std::vector<int>& sizes, double seconds) {
-  using namespace prefmarl::nn;
-  std::vector<Parameter> x(sizes.size() - 1), w(sizes.size() - 1), b(sizes.size() - 1);
-  for (std::size_t i = 0; i + 1 < sizes.size(); ++i) {
-    x[i].Resize(rows, sizes[i]);
-    x[i].value.setRandom();
-    w[i].Resize(sizes[i + 1], sizes[i]);
-    w[i].value.setRandom();
-    b[i].Resize(1, sizes[i + 1]);
-  }
-  Tape tape;
-  double flops = 0.0;
-  const auto start = Clock::now();
-  double elapsed = 0.0;
-  while (elapsed < seconds) {
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      tape.Reset();
-      tape.Backward(Sum(Affine(tape.Param(x[i]), tape.Param(w[i]), tape.Param(b[i]))));
       flops += 3.0 * 2.0 * rows * sizes[i] * sizes[i + 1];
     }
     elapsed = std::chrono::duration<double>(Clock::now() - start).count();
@@ -172,12 +144,11 @@ int main(int argc, char** argv) {
         std::floor(Median(samples) / 6250.0) * 6250.0 * 4 * (MlpTrainFlops(actor) + MlpTrainFlops(critic));
     const double achieved = update_flops / Median(update_s);
     const double eigen = EigenProductFlops(6250, actor, 1.0) * 0.5 + EigenProductFlops(6250, critic, 1.0) * 0.5;
-    const double kernels = NnProductFlops(6250, actor, 1.0) * 0.5 + NnProductFlops(6250, critic, 1.0) * 0.5;
     const double total = Median(step_s) + Median(inference_s) + Median(update_s);
     if (json) {
       std::printf("{\"env_steps_per_s\": %.0f, \"step_s\": %.4f, \"inference_s\": %.4f, \"update_s\": %.4f, "
-                  "\"update_gflops\": %.2f, \"nn_product_gflops\": %.2f, \"eigen_gflops\": %.2f, \"threads\": %d}\n",
-                  Median(rate), Median(step_s), Median(inference_s), Median(update_s), achieved / 1e9, kernels / 1e9,
+                  "\"update_gflops\": %.2f, \"eigen_gflops\": %.2f, \"threads\": %d}\n",
+                  Median(rate), Median(step_s), Median(inference_s), Median(update_s), achieved / 1e9,
                   eigen / 1e9, threads);
     } else {
       std::printf("IPPO training, 250 games, 50,000 env steps (~%.0f agent samples) per iteration, 4 epochs, "
@@ -189,8 +160,8 @@ int main(int argc, char** argv) {
       std::printf("  update           %8.3f s per iteration (%4.1f %%)\n", Median(update_s),
                   100 * Median(update_s) / total);
       std::printf("  update FLOP/s    %8.2f GFLOP/s\n", achieved / 1e9);
-      std::printf("  products alone   %8.2f GFLOP/s NN core, %d threads (update: %.0f %% of it); %.2f GFLOP/s Eigen, "
-                  "1 thread\n", kernels / 1e9, threads, 100.0 * achieved / kernels, eigen / 1e9);
+      std::printf("  Eigen products   %8.2f GFLOP/s, the same shapes alone, 1 thread (Eigen has no threads here)\n",
+                  eigen / 1e9);
       std::printf("  (%.0f env steps in %.1f s including the warm-up iteration)\n",
                   static_cast<double>(summary.env_steps), summary.seconds);
     }

@@ -1,15 +1,13 @@
-name: base30
-runs_dir: /tmp/runs
+name: base-b84a572
+runs_dir: runs
 seed: 1
 total_env_steps: 100000000
 checkpoint_interval: 5000000
+log_level: info
 evaluation:
   episodes: 1000
   seed: 20260000
-  evaluators:
-    - in_circle
-    - crossing
-    - assignment
+  evaluators: [in_circle, crossing, assignment]
 environment:
   name: usv_pursuit
   params:
