@@ -3,17 +3,46 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <unistd.h>
 
 #include "prefmarl/error.hpp"
 
 namespace prefmarl {
 
+namespace {
+
+// yaml-cpp keeps every entry of a mapping that repeats a key but looks up only the first, so a
+// repeated key would silently lose its second value.
+void RejectRepeatedKeys(const YAML::Node& node, const std::string& path) {
+  if (node.IsMap()) {
+    std::map<std::string, int> first_line;
+    for (const auto& entry : node) {
+      if (entry.first.IsScalar()) {
+        const int line = entry.first.Mark().line + 1;
+        const auto [at, inserted] = first_line.emplace(entry.first.Scalar(), line);
+        if (!inserted) {
+          throw ConfigError(path + ":" + std::to_string(line) + ":" + std::to_string(entry.first.Mark().column + 1) +
+                            ": key '" + entry.first.Scalar() + "' appears twice in one mapping (first on line " +
+                            std::to_string(at->second) + ")");
+        }
+      }
+      RejectRepeatedKeys(entry.second, path);
+    }
+  } else if (node.IsSequence()) {
+    for (const auto& item : node) RejectRepeatedKeys(item, path);
+  }
+}
+
+}  // namespace
+
 YAML::Node LoadYamlFile(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw ConfigError(path + ": is a folder, expected a YAML file");
   try {
-    return YAML::LoadFile(path);
+    YAML::Node node = YAML::LoadFile(path);
+    RejectRepeatedKeys(node, path);
+    return node;
   } catch (const YAML::BadFile&) {
     throw ConfigError(path + ": cannot open the file");
   } catch (const YAML::Exception& e) {

@@ -64,6 +64,12 @@ TEST(Cli, BadYamlNamesFileAndLine) {
   ExpectOneErrorLine(RunCli("describe policy random --params " + path), path + ":");
 }
 
+TEST(Cli, ARepeatedKeyIsRefusedWithBothLines) {
+  const std::string path = WriteTemp("repeated.yaml", "name: a\nalgorithm:\n  params:\n    epochs: 4\n    epochs: 8\n");
+  ExpectOneErrorLine(RunCli("train --config " + path),
+                     path + ":5:5: key 'epochs' appears twice in one mapping (first on line 4)");
+}
+
 TEST(Cli, MissingParameterFileIsNamed) {
   ExpectOneErrorLine(RunCli("describe policy random --params /nonexistent/p.yaml"),
                      "/nonexistent/p.yaml: cannot open the file");
