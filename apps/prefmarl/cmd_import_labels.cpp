@@ -1,7 +1,10 @@
 // `prefmarl import-labels`: bring labels from a person or another tool into the pipeline, checked
 // line by line against the dataset they belong to; nothing is written unless every line is valid.
 #include <cstdio>
+#include <iostream>
 #include <memory>
+
+#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "labeling.hpp"
@@ -18,6 +21,7 @@ struct ImportCommand {
   std::string criterion;
   std::string source = "import";
   std::string out;
+  bool json = false;
 };
 
 void Import(const ImportCommand& c) {
@@ -27,6 +31,14 @@ void Import(const ImportCommand& c) {
   const EpisodeReader reader(c.episodes);
   const std::vector<LabelRecord> records = ImportLabels(c.in, DatasetShape(reader), c.criterion, c.source);
   WriteLabelFile(c.out, records);
+  if (c.json) {
+    nlohmann::ordered_json out = {{"out", c.out},           {"records", records.size()},
+                                  {"episodes", reader.NumEpisodes()}, {"in", c.in},
+                                  {"criterion", c.criterion}, {"source", c.source}};
+    out["satisfaction"] = SummarizeSatisfaction(records).ToJson();
+    std::cout << out.dump(2) << "\n";
+    return;
+  }
   std::printf("imported %zu episodes of %lld from %s: %s\nwrote %s\n", records.size(),
               static_cast<long long>(reader.NumEpisodes()), c.in.c_str(), SummarizeSatisfaction(records).BriefReport().c_str(),
               c.out.c_str());
@@ -41,6 +53,7 @@ const CommandRegistration kImport("import-labels", [](CLI::App& app, const Globa
   cmd->add_option("--criterion", c->criterion, "Criterion the labels judge, e.g. crossing")->required();
   cmd->add_option("--source", c->source, "Who labelled: import or human:<name>")->capture_default_str();
   cmd->add_option("--out", c->out, "Label file to write (.jsonl)")->required();
+  cmd->add_flag("--json", c->json, "Print the summary as JSON");
   cmd->callback([c] { Import(*c); });
 });
 

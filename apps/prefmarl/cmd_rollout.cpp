@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 #include <iostream>
 
@@ -22,6 +23,8 @@
 namespace prefmarl::cli {
 namespace {
 
+constexpr int kDefaultNumEnvs = 16;
+
 struct RolloutOptions {
   std::string environment = "usv_pursuit";
   std::string env_config;
@@ -30,8 +33,7 @@ struct RolloutOptions {
   int64_t episodes = 0;
   uint64_t seed = 0;
   std::string out;
-  int num_envs = 16;
-  int threads = 1;
+  std::optional<int> num_envs, threads;  // when not given: the environment config's, else the defaults below
   bool greedy = false;
   bool no_observations = false;
   bool json = false;
@@ -39,14 +41,25 @@ struct RolloutOptions {
 
 void Rollout(const RolloutOptions& o) {
   if (o.episodes < 1) throw ConfigError("--episodes must be >= 1, got " + std::to_string(o.episodes));
-  if (o.num_envs < 1) throw ConfigError("--num-envs must be >= 1, got " + std::to_string(o.num_envs));
-  if (o.threads < 1) throw ConfigError("--threads must be >= 1, got " + std::to_string(o.threads));
+  if (o.num_envs && *o.num_envs < 1) throw ConfigError("--num-envs must be >= 1, got " + std::to_string(*o.num_envs));
+  if (o.threads && *o.threads < 1) throw ConfigError("--threads must be >= 1, got " + std::to_string(*o.threads));
   Registry& registry = LoadedRegistry();
   YAML::Node params = o.env_config.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(o.env_config);
   ApplyOverrides(params, o.overrides);
+  // A flag wins over the config; the config (validated with the rest) over the defaults.
+  if (o.num_envs) params["num_envs"] = *o.num_envs;
+  if (!params["num_envs"]) params["num_envs"] = kDefaultNumEnvs;
+  if (o.threads) params["num_threads"] = *o.threads;
+  if (!params["num_threads"]) params["num_threads"] = 1;
   // More games than episodes would only play episodes that are thrown away.
-  params["num_envs"] = static_cast<int64_t>(std::min<int64_t>(o.num_envs, o.episodes));
-  params["num_threads"] = o.threads;
+  const YAML::Node games = params["num_envs"];
+  if (games.IsScalar()) {
+    try {
+      if (games.as<int64_t>() > o.episodes) params["num_envs"] = o.episodes;
+    } catch (const YAML::Exception&) {
+      // Not a number: the environment's parameter check names it.
+    }
+  }
   auto env = registry.Create<Environment>(o.environment, params);
   auto policy = MakePolicy(o.policy, registry);
 
@@ -102,8 +115,9 @@ const CommandRegistration kRollout("rollout", [](CLI::App& app, const GlobalOpti
   cmd->add_option("--env", o->environment, "Environment component")->capture_default_str();
   cmd->add_option("--env-config", o->env_config, "YAML file of environment parameters");
   cmd->add_option("--set", o->overrides, "Environment parameter override key=value (repeatable)");
-  cmd->add_option("--num-envs", o->num_envs, "Games stepped together")->capture_default_str();
-  cmd->add_option("--threads", o->threads, "Threads stepping the games")->capture_default_str();
+  cmd->add_option("--num-envs", o->num_envs,
+                  "Games stepped together (default: num_envs of --env-config / --set, else 16)");
+  cmd->add_option("--threads", o->threads, "Threads stepping the games (default: num_threads of the config, else 1)");
   cmd->add_flag("--greedy", o->greedy, "Most likely actions instead of samples");
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
   cmd->add_flag("--no-observations", o->no_observations, "Do not store the pursuers' observations");

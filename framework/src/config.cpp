@@ -34,6 +34,27 @@ void RejectRepeatedKeys(const YAML::Node& node, const std::string& path) {
   }
 }
 
+// A copy of `node` built in code, so it carries no line: parameter errors then do not point at
+// "line 1" of a config file for a value that came from the command line.
+YAML::Node WithoutPositions(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Scalar:
+      return YAML::Node(node.Scalar());
+    case YAML::NodeType::Sequence: {
+      YAML::Node copy(YAML::NodeType::Sequence);
+      for (const auto& item : node) copy.push_back(WithoutPositions(item));
+      return copy;
+    }
+    case YAML::NodeType::Map: {
+      YAML::Node copy(YAML::NodeType::Map);
+      for (const auto& entry : node) copy[entry.first.Scalar()] = WithoutPositions(entry.second);
+      return copy;
+    }
+    default:
+      return YAML::Node(node.Type());
+  }
+}
+
 }  // namespace
 
 YAML::Node LoadYamlFile(const std::string& path) {
@@ -67,7 +88,7 @@ void ApplyOverrides(YAML::Node& config, const std::vector<std::string>& override
       throw ConfigError("--set '" + item + "': expected key=value (e.g. algorithm.params.actor_lr=3e-4)");
     }
     const std::string path = item.substr(0, eq);
-    const YAML::Node value = ParseYamlText(item.substr(eq + 1), "--set '" + item + "'");
+    const YAML::Node value = WithoutPositions(ParseYamlText(item.substr(eq + 1), "--set '" + item + "'"));
     // Walk a.b.c, creating maps as needed. yaml-cpp nodes are references, so reassigning the
     // cursor moves down without copying.
     std::vector<std::string> keys;

@@ -70,6 +70,12 @@ TEST(Cli, ARepeatedKeyIsRefusedWithBothLines) {
                      path + ":5:5: key 'epochs' appears twice in one mapping (first on line 4)");
 }
 
+TEST(Cli, AValueFromTheCommandLineIsNotGivenAFileLine) {
+  const auto r = RunCli("describe environment usv_pursuit --set pursuer_speed_kn=-3");
+  ExpectOneErrorLine(r, "parameter 'pursuer_speed_kn' must be > 0, got -3");
+  EXPECT_EQ(r.output.find("(line"), std::string::npos) << r.output;
+}
+
 TEST(Cli, MissingParameterFileIsNamed) {
   ExpectOneErrorLine(RunCli("describe policy random --params /nonexistent/p.yaml"),
                      "/nonexistent/p.yaml: cannot open the file");

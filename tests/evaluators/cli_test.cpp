@@ -6,6 +6,7 @@
 #include <string>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 #include <unistd.h>
 
 #include "support/process.hpp"
@@ -94,6 +95,15 @@ TEST_F(LabelCliTest, ImportIsAllOrNothing) {
       << Output();
   const auto imported = ReadLabelFile(Path("imported.jsonl"));
   ASSERT_EQ(imported.size(), 1u);
+  ASSERT_EQ(Run("import-labels --episodes " + Path("e.h5") + " --in " + Path("people.jsonl") +
+                " --criterion crossing --out " + Path("imported2.jsonl") + " --json"),
+            0)
+      << Output();
+  const auto summary = nlohmann::json::parse(Output());
+  EXPECT_EQ(summary["records"], 1);
+  EXPECT_EQ(summary["episodes"], 10);
+  EXPECT_EQ(summary["criterion"], "crossing");
+  EXPECT_TRUE(summary.contains("satisfaction")) << Output();
   EXPECT_EQ(imported[0].source, "human:ann");
   EXPECT_DOUBLE_EQ(imported[0].TeamShare(), 0.6);
 

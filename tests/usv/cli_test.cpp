@@ -53,6 +53,25 @@ TEST(RolloutCommand, AppliesEnvironmentOverrides) {
   EXPECT_NE(reader.Header().params_yaml.find("max_steps: 4"), std::string::npos);
 }
 
+TEST(RolloutCommand, TheConfigSetsTheBatchUnlessAFlagDoes) {
+  const std::string config = TempPath("batch.yaml");
+  std::ofstream(config) << "num_envs: 3\nnum_threads: 2\n";
+  const std::string from_config = TempPath("batch_config.h5"), from_flag = TempPath("batch_flag.h5");
+  ASSERT_EQ(RunCli("rollout --policy random --episodes 6 --seed 1 --env-config " + config + " --out " + from_config)
+                .exit_code,
+            0);
+  ASSERT_EQ(RunCli("rollout --policy random --episodes 6 --seed 1 --env-config " + config +
+                   " --num-envs 5 --threads 1 --out " + from_flag)
+                .exit_code,
+            0);
+  const std::string config_params = EpisodeReader(from_config).Header().params_yaml;
+  const std::string flag_params = EpisodeReader(from_flag).Header().params_yaml;
+  EXPECT_NE(config_params.find("num_envs: 3"), std::string::npos) << config_params;
+  EXPECT_NE(config_params.find("num_threads: 2"), std::string::npos) << config_params;
+  EXPECT_NE(flag_params.find("num_envs: 5"), std::string::npos) << flag_params;
+  EXPECT_NE(flag_params.find("num_threads: 1"), std::string::npos) << flag_params;
+}
+
 TEST(RolloutCommand, BadInputGivesOneClearLine) {
   const std::string path = TempPath("never.h5");
   const CommandResult policy = RunCli("rollout --policy runs/ckpt.h5 --episodes 2 --seed 1 --out " + path);
