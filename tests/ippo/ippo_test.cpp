@@ -106,6 +106,29 @@ TEST(Ippo, ResumeAfterAnInterruptionMatchesAnUninterruptedRun) {
   EXPECT_EQ(DeterministicMetrics(runs + "/full/metrics.csv"), DeterministicMetrics(runs + "/cut/metrics.csv"));
 }
 
+// The rollout splits the games over the threads; each row's result is computed alone and each
+// game samples from its own stream, so the first iteration's episodes (before any update, whose
+// weight gradients sum per-thread partials) are bitwise the same for any thread count.
+TEST(Ippo, TheRolloutDoesNotDependOnTheThreadCount) {
+  const std::string runs = RunsDir("rollout_threads");
+  std::vector<std::vector<std::string>> rollouts;
+  for (const char* threads : {"1", "3"}) {
+    const auto r = testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs +
+                                   " --set name=t" + threads + " --set total_env_steps=200" +
+                                   " --set algorithm.params.threads=" + threads);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto lines = Lines(runs + "/t" + threads + "/metrics.csv");
+    ASSERT_EQ(lines.size(), 2u);  // header and one iteration
+    std::vector<std::string> cells;
+    std::stringstream row(lines[1]);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    ASSERT_GE(cells.size(), 15u);
+    // env_steps, iteration, episodes, mean_return, success_rate, episode_length, samples
+    rollouts.push_back({cells[0], cells[1], cells[3], cells[4], cells[5], cells[6], cells[14]});
+  }
+  EXPECT_EQ(rollouts[0], rollouts[1]);
+}
+
 TEST(Ippo, ResumeRefusesAChangedConfig) {
   const std::string runs = RunsDir("changed");
   ASSERT_EQ(testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs).exit_code, 0);

@@ -1,6 +1,7 @@
 prefmarl_add_test(test_nn SOURCES
   gradcheck_test.cpp
   product_test.cpp
+  parallel_test.cpp
   recurrent_test.cpp
   optim_test.cpp
   io_test.cpp

@@ -27,8 +27,9 @@ class ThreadPool {
   int NumThreads() const { return num_threads_; }
 
   // Calls body(begin, end) on disjoint chunks covering [0, n), one chunk per thread, and waits.
-  // An exception thrown by a body is rethrown here once all chunks are done (the first one, if
-  // several threw). Not reentrant: do not call ParallelFor from inside a body.
+  // An exception thrown by a body is rethrown here once all chunks are done (the caller's own
+  // chunk's if it threw, else the first a worker's threw). Not reentrant: do not call ParallelFor
+  // from inside a body.
   void ParallelFor(int64_t n, const std::function<void(int64_t, int64_t)>& body);
 
  private:

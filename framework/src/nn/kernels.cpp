@@ -46,9 +46,13 @@ void ParallelChunksImpl(int chunks, const std::function<void(int64_t, int64_t)>&
     return;
   }
   Pool().ParallelFor(chunks, [&body](int64_t begin, int64_t end) {
-    internal::inside_chunk = true;
+    // Restored on the way out, also when the body throws: a stuck flag would leave the thread
+    // running every later split alone.
+    struct InsideChunk {
+      InsideChunk() { internal::inside_chunk = true; }
+      ~InsideChunk() { internal::inside_chunk = false; }
+    } inside;
     body(begin, end);
-    internal::inside_chunk = false;
   });
 }
 
@@ -125,12 +129,14 @@ float* ThreadRows(std::size_t size) {
 }
 
 // partial (n x k) += d^T b for the rows of b and as many rows of d (n wide, row stride
-// d_stride); partial_bias (1 x n) += the column sums of those rows of d when not null.
+// d_stride), each when not null: partial_bias (1 x n) += the column sums of those rows of d.
 void AddTransposedProduct(const float* d, int64_t n, int64_t d_stride, const ConstRef& b_rows, float* partial,
                           float* partial_bias) {
   const int64_t count = b_rows.rows(), k = b_rows.cols();
-  const RightOperand rows = PrepareAB(b_rows);
-  PanelProduct({d, 1, d_stride}, n, count, rows.data, rows.stride, k, partial, k, true, nullptr);
+  if (partial) {
+    const RightOperand rows = PrepareAB(b_rows);
+    PanelProduct({d, 1, d_stride}, n, count, rows.data, rows.stride, k, partial, k, true, nullptr);
+  }
   if (partial_bias) {
     for (int64_t r = 0; r < count; ++r) {
       for (int64_t j = 0; j < n; ++j) partial_bias[j] += d[r * d_stride + j];
@@ -236,7 +242,8 @@ void DenseBackward(const ConstRef& a, const ConstRef& w, const PreActivationGrad
                      grads.accumulate_a, nullptr);
       }
       if (grads.grad_w || grads.grad_b) {
-        AddTransposedProduct(d, n, n, a.middleRows(r, count), part, grads.grad_b ? part + n * k : nullptr);
+        AddTransposedProduct(d, n, n, a.middleRows(r, count), grads.grad_w ? part : nullptr,
+                             grads.grad_b ? part + n * k : nullptr);
       }
     }
   });

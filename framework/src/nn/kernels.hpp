@@ -81,6 +81,8 @@ void DenseBackward(const ConstRef& a, const ConstRef& w, const PreActivationGrad
                    Buffer& scratch);
 // Forward of the same layer: out = a w^T + bias (bias may be null), then after(begin, end) on
 // each block of rows [begin, end) while it is still in cache (an activation in place).
+// `local` and `after` run while other threads read the packed weights in the calling thread's
+// panel buffer: they must not start products themselves.
 void DenseForward(const ConstRef& a, const ConstRef& w, const float* bias, MutableRef out,
                   FunctionRef<void(int64_t begin, int64_t end)> after);
 
