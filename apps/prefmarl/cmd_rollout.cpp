@@ -51,15 +51,9 @@ void Rollout(const RolloutOptions& o) {
   if (!params["num_envs"]) params["num_envs"] = kDefaultNumEnvs;
   if (o.threads) params["num_threads"] = *o.threads;
   if (!params["num_threads"]) params["num_threads"] = 1;
-  // More games than episodes would only play episodes that are thrown away.
-  const YAML::Node games = params["num_envs"];
-  if (games.IsScalar()) {
-    try {
-      if (games.as<int64_t>() > o.episodes) params["num_envs"] = o.episodes;
-    } catch (const YAML::Exception&) {
-      // Not a number: the environment's parameter check names it.
-    }
-  }
+  // More games than episodes would only play episodes that are thrown away. (A value that is not
+  // a number is left for the environment's parameter check to name.)
+  if (params["num_envs"].as<int64_t>(0) > o.episodes) params["num_envs"] = o.episodes;
   auto env = registry.Create<Environment>(o.environment, params);
   auto policy = MakePolicy(o.policy, registry);
 

@@ -233,10 +233,10 @@ void DenseBackward(const ConstRef& a, const ConstRef& w, const PreActivationGrad
     const auto [begin, end] = ChunkRange(m, chunks, c);
     float* part = partials + c * partial_size;
     std::fill(part, part + partial_size, 0.0f);
-    float* d = ThreadRows(static_cast<std::size_t>(kDepthBlock * n));
+    float* scratch_rows = ThreadRows(static_cast<std::size_t>(kDepthBlock * n));
     for (int64_t r = begin; r < end; r += kDepthBlock) {
       const int64_t count = std::min(kDepthBlock, end - r);
-      local(r, count, d);
+      const float* d = local(r, count, scratch_rows);
       if (grads.grad_a) {
         PanelProduct({d, n, 1}, count, n, weights.data, weights.stride, k, grads.grad_a + r * k, k,
                      grads.accumulate_a, nullptr);

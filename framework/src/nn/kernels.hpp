@@ -65,9 +65,9 @@ void ProductABt(const ConstRef& a, const ConstRef& b, MutableRef out, bool accum
 // out (m x n) = a (m x k) * b (k x n), or += when `accumulate`.
 void ProductAB(const ConstRef& a, const ConstRef& b, MutableRef out, bool accumulate);
 // The gradients of a dense layer y = f(a w^T + b) with input a (m x k) and weight w (n x k), in
-// blocks of rows that stay in cache: local(begin, count, d) writes the gradient at the
-// pre-activation for rows [begin, begin + count) into d (count x n, row stride n); then
-// grad_a (m x k) = d w (or += with accumulate_a), grad_w (n x k) += d^T a and grad_b (1 x n) +=
+// blocks of rows that stay in cache: local(begin, count, scratch) returns the gradient at the
+// pre-activation for rows [begin, begin + count) (count x n, row stride n), rows it already holds
+// or rows it wrote into scratch (room for count x n); with d those rows, grad_a (m x k) = d w (or += with accumulate_a), grad_w (n x k) += d^T a and grad_b (1 x n) +=
 // the column sums of d, each only when not null. Per-thread partial sums of grad_w and grad_b
 // (in `scratch`) are added in thread order.
 struct DenseGrads {
@@ -76,7 +76,7 @@ struct DenseGrads {
   float* grad_w = nullptr;  // row stride k
   float* grad_b = nullptr;
 };
-using PreActivationGrad = FunctionRef<void(int64_t begin, int64_t count, float* d)>;
+using PreActivationGrad = FunctionRef<const float*(int64_t begin, int64_t count, float* d)>;
 void DenseBackward(const ConstRef& a, const ConstRef& w, const PreActivationGrad& local, const DenseGrads& grads,
                    Buffer& scratch);
 // Forward of the same layer: out = a w^T + bias (bias may be null), then after(begin, end) on

@@ -66,15 +66,14 @@ void DenseLayerBackward(Tape& t, int32_t id, const internal::PreActivationGrad& 
 void AffineBackward(Tape& t, int32_t id) {
   const ConstMatrixMap dy = ConstMap(t.GradOf(id));
   const int64_t cols = dy.cols();
-  DenseLayerBackward(t, id, [&](int64_t begin, int64_t count, float* d) {
-    std::copy_n(dy.data() + begin * cols, count * cols, d);
-  });
+  // The output gradient is the pre-activation gradient: the kernels read it in place.
+  DenseLayerBackward(t, id, [&](int64_t begin, int64_t, float*) -> const float* { return dy.data() + begin * cols; });
 }
 
 void AffineActivationBackward(Tape& t, int32_t id) {
   const ConstMatrixMap y = ValueOf(t, id), g = ConstMap(t.GradOf(id));
   const auto activation = static_cast<Activation>(t.GetNode(id).attr[0]);
-  DenseLayerBackward(t, id, [&](int64_t begin, int64_t count, float* d) {
+  DenseLayerBackward(t, id, [&](int64_t begin, int64_t count, float* d) -> const float* {
     MatrixMap d_pre(d, count, y.cols());
     const auto out = y.middleRows(begin, count).array();
     const auto grad = g.middleRows(begin, count).array();
@@ -83,6 +82,7 @@ void AffineActivationBackward(Tape& t, int32_t id) {
     } else {
       d_pre.array() = (out > 0.0f).cast<float>() * grad;
     }
+    return d;
   });
 }
 
