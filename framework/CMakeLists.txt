@@ -20,7 +20,10 @@ install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 
 # The neural-network core (src/nn): its own library, so that code without networks (evaluators,
 # the game) does not link it. Plugins with networks link prefmarl::nn as well.
-file(GLOB PREFMARL_NN_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/nn/*.cpp")
+# The reward-model framework (src/reward: encoding, Bradley-Terry training, the online hook) is
+# built into it as well: it is written on the tape.
+file(GLOB PREFMARL_NN_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/nn/*.cpp"
+     "${CMAKE_CURRENT_SOURCE_DIR}/src/reward/*.cpp")
 if(PREFMARL_NN_SOURCES)
   add_library(prefmarl_nn SHARED ${PREFMARL_NN_SOURCES})
   add_library(prefmarl::nn ALIAS prefmarl_nn)

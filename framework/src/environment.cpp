@@ -20,6 +20,8 @@ void Environment::InitBatch(const EnvironmentSpec& spec) {
   observations_.assign(agents * spec.obs_size, 0.0f);
   final_observations_.assign(agents * spec.obs_size, 0.0f);
   rewards_.assign(agents, 0.0f);
+  states_.assign(static_cast<std::size_t>(spec.num_envs) * spec.num_agents * kNumStateFields, 0.0f);
+  final_states_.assign(states_.size(), 0.0f);
   alive_.assign(agents, 0);
   agent_done_.assign(agents, 0);
   episode_done_.assign(spec.num_envs, 0);
@@ -38,11 +40,29 @@ void Environment::SetNumThreads(int num_threads) {
   pool_ = std::make_shared<ThreadPool>(std::max(1, std::min(num_threads, spec_.num_envs > 0 ? spec_.num_envs : num_threads)));
 }
 
+void Environment::DoWriteState(int env, float* rows) const {
+  const AgentStates state = State(env);
+  for (int i = 0; i < state.NumAgents(); ++i) {
+    float* row = rows + static_cast<std::size_t>(i) * kNumStateFields;
+    row[kStateX] = static_cast<float>(state.x[i]);
+    row[kStateY] = static_cast<float>(state.y[i]);
+    row[kStateTheta] = static_cast<float>(state.theta[i]);
+    row[kStateSpeed] = static_cast<float>(state.v[i]);
+    row[kStateLife] = static_cast<float>(state.life[i]);
+    row[kStateAlive] = state.alive[i] ? 1.0f : 0.0f;
+  }
+}
+
+void Environment::WriteState(int env) {
+  DoWriteState(env, states_.data() + static_cast<std::size_t>(env) * spec_.num_agents * kNumStateFields);
+}
+
 void Environment::StartEpisode(int env, int64_t id, uint64_t seed) {
   episode_id_[env] = id;
   episode_seed_[env] = seed;
   episode_step_[env] = 0;
   returns_[env] = 0.0;
+  WriteState(env);
   action_rng_[env].Seed(DeriveSeed(seed, 0x5eedac7105ULL));
   if (sink_) {
     EpisodeRecord& record = records_[env];
@@ -104,8 +124,10 @@ void Environment::Step(std::span<const int32_t> actions) {
   // Bookkeeping and auto-reset run in game order, so episode numbers do not depend on threads.
   const int agents = spec_.num_learning;
   const std::size_t obs_block = static_cast<std::size_t>(agents) * spec_.obs_size;
+  const std::size_t state_block = static_cast<std::size_t>(spec_.num_agents) * kNumStateFields;
   for (int e = 0; e < spec_.num_envs; ++e) {
     ++episode_step_[e];
+    WriteState(e);
     double sum = 0.0;
     for (int i = 0; i < agents; ++i) sum += rewards_[static_cast<std::size_t>(e) * agents + i];
     returns_[e] += sum / agents;
@@ -117,6 +139,7 @@ void Environment::Step(std::span<const int32_t> actions) {
     summary.outcome = DoOutcome(e);
     summary.mean_return = returns_[e];
     std::copy_n(observations_.begin() + e * obs_block, obs_block, final_observations_.begin() + e * obs_block);
+    std::copy_n(states_.begin() + e * state_block, state_block, final_states_.begin() + e * state_block);
     if (sink_) {
       EpisodeRecord& record = records_[e];
       record.outcome = summary.outcome;

@@ -63,21 +63,21 @@ std::vector<AgentLabel> CommonRuleLabels(const EpisodeRecord& episode, bool cras
   return labels;
 }
 
-std::vector<AgentPair> AgentLevelPairs(std::span<const LabelRecord> records) {
-  std::vector<AgentPair> pairs;
+std::vector<PreferencePair> AgentLevelPairs(std::span<const LabelRecord> records) {
+  std::vector<PreferencePair> pairs;
   for (const auto& record : records) {
     const int n = static_cast<int>(record.agents.size());
     for (int better = 0; better < n; ++better) {
       if (record.agents[better].verdict != Verdict::kGood) continue;
       for (int worse = 0; worse < n; ++worse) {
-        if (record.agents[worse].verdict == Verdict::kPoor) pairs.push_back({record.episode, better, worse});
+        if (record.agents[worse].verdict == Verdict::kPoor) pairs.push_back(PreferencePair::Agents(record.episode, better, worse));
       }
     }
   }
   return pairs;
 }
 
-std::vector<TeamPair> TeamLevelPairs(std::span<const LabelRecord> records, std::size_t count, uint64_t seed) {
+std::vector<PreferencePair> TeamLevelPairs(std::span<const LabelRecord> records, std::size_t count, uint64_t seed) {
   const std::size_t n = records.size();
   std::unordered_map<int64_t, std::size_t> seen_ids;
   for (std::size_t i = 0; i < n; ++i) {
@@ -117,12 +117,12 @@ std::vector<TeamPair> TeamLevelPairs(std::span<const LabelRecord> records, std::
                       " pairs with unequal team shares; label more episodes");
   }
 
-  std::vector<TeamPair> pairs;
+  std::vector<PreferencePair> pairs;
   pairs.reserve(count);
   Rng rng(seed);
   auto add = [&](std::size_t a, std::size_t b) {
     if (compare(a, b) < 0) std::swap(a, b);
-    pairs.push_back({records[a].episode, records[b].episode});
+    pairs.push_back(PreferencePair::Teams(records[a].episode, records[b].episode));
   };
   if (2 * count > untied) {
     // Dense request: enumerate the untied pairs and take a uniform subset.
@@ -189,10 +189,12 @@ std::size_t FlipAgentLabels(std::vector<LabelRecord>& records, const EpisodeSpli
   return k;
 }
 
-std::size_t FlipTeamPairs(std::vector<TeamPair>& pairs, double p, uint64_t seed) {
+std::size_t FlipTeamPairs(std::vector<PreferencePair>& pairs, double p, uint64_t seed) {
   const std::size_t k = NoiseFlipCount(p, pairs.size());
   for (const std::size_t index : ChooseDistinct(pairs.size(), k, seed)) {
-    std::swap(pairs[index].better, pairs[index].worse);
+    PreferencePair& pair = pairs[index];
+    if (pair.level != FeedbackLevel::kTeam) throw ConfigError("team-level noise: pair " + std::to_string(index) + " is an agent-level pair");
+    std::swap(pair.better_episode, pair.worse_episode);
   }
   return k;
 }

@@ -361,12 +361,14 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
     metrics = std::make_unique<MetricsCsv>(options.run_dir + "/metrics.csv", kMetricColumns, options.resume, env_steps_);
   }
 
-  if (options.reward_hook) options.reward_hook->Begin(spec);
   const auto train_start = Clock::now();
   const int64_t start_steps = env_steps_;
   TrainSummary summary;
   while (iteration_ < total_iterations) {
-    if (iteration_ % checkpoint_every == 0) env.Reset(DeriveSeed(options.seed, static_cast<uint64_t>(iteration_)));
+    if (iteration_ % checkpoint_every == 0) {
+      env.Reset(DeriveSeed(options.seed, static_cast<uint64_t>(iteration_)));
+      if (options.reward_hook) options.reward_hook->OnReset(env);
+    }
     if (settings_.linear_lr) {
       const float frac = 1.0f - static_cast<float>(iteration_) / static_cast<float>(total_iterations);
       actor_adam_->SetLearningRate(0, settings_.actor_lr * frac);

@@ -176,6 +176,19 @@ AgentStates UsvPursuit::State(int env) const {
   return s;
 }
 
+void UsvPursuit::DoWriteState(int env, float* rows) const {
+  const std::size_t b = AgentIndex(env, 0);
+  for (int i = 0; i < num_agents_; ++i) {
+    float* row = rows + static_cast<std::size_t>(i) * kNumStateFields;
+    row[kStateX] = static_cast<float>(x_[b + i]);
+    row[kStateY] = static_cast<float>(y_[b + i]);
+    row[kStateTheta] = static_cast<float>(theta_[b + i]);
+    row[kStateSpeed] = static_cast<float>(v_[b + i]);
+    row[kStateLife] = static_cast<float>(life_[b + i]);
+    row[kStateAlive] = alive_[b + i] ? 1.0f : 0.0f;
+  }
+}
+
 void UsvPursuit::DoResetEnv(int env, uint64_t seed) {
   // Draw order (documented in docs/usv_pursuit.md): the heading of every agent 0..P+E-1, then
   // for each evader its radius and its angle.

@@ -33,6 +33,7 @@ class UsvPursuit final : public Environment {
   void DoStep(std::span<const int32_t> actions, int begin, int end) override;
   Outcome DoOutcome(int env) const override { return outcome_[env]; }
   void DoBeginRecord(int env, EpisodeRecord& record) const override;
+  void DoWriteState(int env, float* rows) const override;
 
  private:
   void StepGame(int env, const int32_t* actions);

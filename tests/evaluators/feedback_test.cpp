@@ -39,14 +39,9 @@ TEST(FeedbackTest, AgentLevelPairsAreEveryGoodOverEveryPoorWithinAnEpisode) {
   const std::vector<LabelRecord> records = {Record(3, "gpg"), Record(4, "ggg"), Record(5, "ppp"), Record(6, "pg")};
   const auto pairs = AgentLevelPairs(records);
   ASSERT_EQ(pairs.size(), 3u);
-  EXPECT_EQ(pairs[0].episode, 3);
-  EXPECT_EQ(pairs[0].better, 0);
-  EXPECT_EQ(pairs[0].worse, 1);
-  EXPECT_EQ(pairs[1].better, 2);
-  EXPECT_EQ(pairs[1].worse, 1);
-  EXPECT_EQ(pairs[2].episode, 6);
-  EXPECT_EQ(pairs[2].better, 1);
-  EXPECT_EQ(pairs[2].worse, 0);
+  EXPECT_EQ(pairs[0], PreferencePair::Agents(3, 0, 1));
+  EXPECT_EQ(pairs[1], PreferencePair::Agents(3, 2, 1));
+  EXPECT_EQ(pairs[2], PreferencePair::Agents(6, 1, 0));
 }
 
 TEST(FeedbackTest, TeamLevelPairsMatchTheCountAndPreferTheHigherShare) {
@@ -56,9 +51,11 @@ TEST(FeedbackTest, TeamLevelPairsMatchTheCountAndPreferTheHigherShare) {
   ASSERT_EQ(pairs.size(), count);
   std::set<std::pair<int64_t, int64_t>> distinct;
   for (const auto& p : pairs) {
-    ASSERT_NE(p.better, p.worse);
-    EXPECT_GT(records[p.better].TeamShare(), records[p.worse].TeamShare());
-    distinct.insert({std::min(p.better, p.worse), std::max(p.better, p.worse)});
+    ASSERT_EQ(p.level, FeedbackLevel::kTeam);
+    ASSERT_NE(p.better_episode, p.worse_episode);
+    EXPECT_EQ(p.better_agent, -1);
+    EXPECT_GT(records[p.better_episode].TeamShare(), records[p.worse_episode].TeamShare());
+    distinct.insert({std::min(p.better_episode, p.worse_episode), std::max(p.better_episode, p.worse_episode)});
   }
   EXPECT_EQ(distinct.size(), count);
   // Reproducible from the seed, different with another.
@@ -66,8 +63,8 @@ TEST(FeedbackTest, TeamLevelPairsMatchTheCountAndPreferTheHigherShare) {
   const auto other = TeamLevelPairs(records, count, 43);
   bool same = true, differs = false;
   for (std::size_t i = 0; i < count; ++i) {
-    same = same && again[i].better == pairs[i].better && again[i].worse == pairs[i].worse;
-    differs = differs || other[i].better != pairs[i].better || other[i].worse != pairs[i].worse;
+    same = same && again[i] == pairs[i];
+    differs = differs || !(other[i] == pairs[i]);
   }
   EXPECT_TRUE(same);
   EXPECT_TRUE(differs);
@@ -78,7 +75,7 @@ TEST(FeedbackTest, TiedEpisodesGiveNoTeamPairs) {
   const std::vector<LabelRecord> records = {Record(0, "gp"), Record(1, "ggpp"), Record(2, "g"), Record(3, "gg")};
   const auto all = TeamLevelPairs(records, 4, 7);
   std::set<std::pair<int64_t, int64_t>> got;
-  for (const auto& p : all) got.insert({p.better, p.worse});
+  for (const auto& p : all) got.insert({p.better_episode, p.worse_episode});
   EXPECT_EQ(got, (std::set<std::pair<int64_t, int64_t>>{{2, 0}, {3, 0}, {2, 1}, {3, 1}}));
   try {
     TeamLevelPairs(records, 5, 7);
@@ -148,14 +145,14 @@ TEST(FeedbackTest, NoiseFlipsExactlyRoundPNOfTheTrainingLabelsOnly) {
 }
 
 TEST(FeedbackTest, TeamNoiseSwapsExactlyRoundPNPairs) {
-  std::vector<TeamPair> pairs;
-  for (int64_t i = 0; i < 250; ++i) pairs.push_back({2 * i, 2 * i + 1});
-  std::vector<TeamPair> noisy = pairs;
+  std::vector<PreferencePair> pairs;
+  for (int64_t i = 0; i < 250; ++i) pairs.push_back(PreferencePair::Teams(2 * i, 2 * i + 1));
+  std::vector<PreferencePair> noisy = pairs;
   EXPECT_EQ(FlipTeamPairs(noisy, 0.10, 5), 25u);
   int swapped = 0;
   for (std::size_t i = 0; i < pairs.size(); ++i) {
-    if (noisy[i].better == pairs[i].worse && noisy[i].worse == pairs[i].better) ++swapped;
-    else EXPECT_EQ(noisy[i].better, pairs[i].better);
+    if (noisy[i].better_episode == pairs[i].worse_episode && noisy[i].worse_episode == pairs[i].better_episode) ++swapped;
+    else EXPECT_EQ(noisy[i], pairs[i]);
   }
   EXPECT_EQ(swapped, 25);
 }

@@ -175,11 +175,14 @@ TEST(Ippo, ShortTrainingClearlyBeatsTheRandomPolicy) {
   EXPECT_GT(learned.mean_return, baseline.mean_return + 2.0) << learned.mean_return << " vs " << baseline.mean_return;
 }
 
-// Adds `bonus` to every alive pursuer that took action 0, and counts its calls.
+// Adds `bonus` to every alive pursuer that took action 0, and counts its calls and the resets.
 class ActionZeroBonus final : public RewardHook {
  public:
   explicit ActionZeroBonus(float bonus) : bonus_(bonus) {}
-  void Begin(const EnvironmentSpec& spec) override { slots_ = static_cast<std::size_t>(spec.num_envs) * spec.num_learning; }
+  void OnReset(const Environment& env) override {
+    slots_ = static_cast<std::size_t>(env.Spec().num_envs) * env.Spec().num_learning;
+    ++resets;
+  }
   void AddRewards(const Environment& env, std::span<const int32_t> actions, std::span<float> rewards) override {
     ASSERT_EQ(actions.size(), slots_);
     ASSERT_EQ(rewards.size(), slots_);
@@ -188,7 +191,7 @@ class ActionZeroBonus final : public RewardHook {
       if (actions[k] == 0) rewards[k] += bonus_;
     }
   }
-  int calls = 0;
+  int calls = 0, resets = 0;
 
  private:
   float bonus_;
@@ -219,6 +222,7 @@ TEST(Ippo, TheRewardHookIsCalledEveryStepAndItsRewardIsLearned) {
   auto with_bonus = SmallIppo();
   with_bonus->Train(*env, options);
   EXPECT_EQ(hook.calls, 30 * 50);
+  EXPECT_EQ(hook.resets, 1);  // one checkpoint-free run: the batch is reset once, at the start
   options.reward_hook = nullptr;
   auto without = SmallIppo();
   without->Train(*env, options);

@@ -17,10 +17,18 @@
 namespace prefmarl {
 
 // Extra reward, added to the environment's rewards before the algorithm uses them.
+//
+// Contract: the algorithm calls OnReset(env) after every env.Reset() it makes (at the start and
+// wherever it restarts the whole batch, e.g. at checkpoint boundaries), and AddRewards() after
+// every env.Step(). A reward added for agent k on a step where env.AgentDone()[k] is set belongs to
+// k's last transition: the step k last acted on (IPPO's last valid sample of k's trajectory, see
+// gae.hpp), also when k died before its episode ended. A learned terminal reward must be added
+// there, not at the episode's end, where a dead agent has no sample and it would be dropped.
 class RewardHook {
  public:
   virtual ~RewardHook();
-  virtual void Begin(const EnvironmentSpec& spec) = 0;
+  // Every game of `env` has just started a new episode.
+  virtual void OnReset(const Environment& env) = 0;
   // After env.Step(actions): add to `rewards` ([env][agent], initially env.Rewards()).
   virtual void AddRewards(const Environment& env, std::span<const int32_t> actions,
                           std::span<float> rewards) = 0;

@@ -36,6 +36,9 @@ struct EnvironmentSpec {
   int max_steps = 0;       // an episode has at most this many steps
 };
 
+// Fields of one agent's row in Environment::StateRows() / FinalStateRows().
+enum StateField : int { kStateX = 0, kStateY, kStateTheta, kStateSpeed, kStateLife, kStateAlive, kNumStateFields };
+
 // Summary of an episode that just ended (available for envs with EpisodeDone() set).
 struct EpisodeSummary {
   int64_t id = -1;
@@ -79,6 +82,15 @@ class Environment : public Component {
   std::span<const float> FinalObservations() const { return final_observations_; }
   const EpisodeSummary& LastEpisode(int env) const { return last_episode_[env]; }
 
+  // [env][agent][kNumStateFields]: the full state of every agent of every game now (after an
+  // auto-reset: the new episode's state 0), as floats x, y (m), theta (rad), v (m/s), life, alive
+  // (0/1); what an online reward model reads. Kept up to date by Reset() and Step(), written in
+  // place (no allocation).
+  std::span<const float> StateRows() const { return states_; }
+  // Same layout: the state after the final step of the games whose episode ended on the last
+  // step (EpisodeDone()), before the auto-reset replaced it; other games' rows are stale.
+  std::span<const float> FinalStateRows() const { return final_states_; }
+
   // Identity of the episode game `env` is playing now.
   int64_t EpisodeId(int env) const { return episode_id_[env]; }
   uint64_t EpisodeSeed(int env) const { return episode_seed_[env]; }
@@ -113,6 +125,10 @@ class Environment : public Component {
   virtual Outcome DoOutcome(int env) const = 0;
   // Starts the record of game `env` (state 0, parameters) when recording.
   virtual void DoBeginRecord(int env, EpisodeRecord& record) const = 0;
+  // Writes game `env`'s current state as num_agents rows of kNumStateFields floats (see
+  // StateRows()). The default goes through State(env), which allocates; a game whose Step() must
+  // not allocate overrides it.
+  virtual void DoWriteState(int env, float* rows) const;
 
   // Sets the number of threads Step() uses (the batch is split by game ranges).
   void SetNumThreads(int num_threads);
@@ -130,7 +146,9 @@ class Environment : public Component {
   void StartEpisode(int env, int64_t id, uint64_t seed);
 
   EnvironmentSpec spec_;
-  std::vector<float> observations_, rewards_, final_observations_;
+  void WriteState(int env);
+
+  std::vector<float> observations_, rewards_, final_observations_, states_, final_states_;
   std::vector<uint8_t> alive_, agent_done_, episode_done_, truncated_;
   std::vector<EpisodeSummary> last_episode_;
   std::vector<double> returns_;

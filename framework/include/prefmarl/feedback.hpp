@@ -33,28 +33,40 @@ std::vector<AgentLabel> CommonRuleLabels(const EpisodeRecord& episode, bool cras
 
 // ---- Feedback levels ----
 
-// Agent-level preference: within one episode, pursuer `better` (good) over `worse` (poor).
-struct AgentPair {
-  int64_t episode = 0;
-  int32_t better = 0;
-  int32_t worse = 0;
+enum class FeedbackLevel { kAgent, kTeam };
+const char* ToString(FeedbackLevel level);                        // "agent", "team"
+FeedbackLevel FeedbackLevelFromString(const std::string& text);  // throws ConfigError
+
+// One preference, the only pair type of the pipeline, keyed by episode id (LabelRecord::episode,
+// EpisodeRecord::id), never by a position in some vector.
+// - Agent level: pursuer `better_agent` over pursuer `worse_agent` of one episode
+//   (better_episode == worse_episode).
+// - Team level: the team of episode `better_episode` over the team of `worse_episode`; the agents
+//   are -1, and a team's reward is the sum of its pursuers' rewards.
+struct PreferencePair {
+  FeedbackLevel level = FeedbackLevel::kAgent;
+  int64_t better_episode = 0;
+  int64_t worse_episode = 0;
+  int32_t better_agent = -1;
+  int32_t worse_agent = -1;
+
+  static PreferencePair Agents(int64_t episode, int32_t better, int32_t worse) {
+    return {FeedbackLevel::kAgent, episode, episode, better, worse};
+  }
+  static PreferencePair Teams(int64_t better, int64_t worse) { return {FeedbackLevel::kTeam, better, worse, -1, -1}; }
+  bool operator==(const PreferencePair&) const = default;
 };
 
 // Every (good, poor) pair of every record, in record order, then better, then worse. An episode
 // whose pursuers are all good or all poor gives none.
-std::vector<AgentPair> AgentLevelPairs(std::span<const LabelRecord> records);
+std::vector<PreferencePair> AgentLevelPairs(std::span<const LabelRecord> records);
 
-// Team-level preference: episode `better` has a higher share of good pursuers than `worse`.
-struct TeamPair {
-  int64_t better = 0;
-  int64_t worse = 0;
-};
-
-// `count` distinct pairs of distinct episodes of `records` (one pool), drawn uniformly among the
-// pairs with unequal team shares (ties give no pair), reproducible from `seed`. Pass the number of
-// agent-level pairs so that both feedback levels see the same amount of feedback. Throws
-// ConfigError when the pool has fewer than `count` untied pairs (saying how many it has).
-std::vector<TeamPair> TeamLevelPairs(std::span<const LabelRecord> records, std::size_t count, uint64_t seed);
+// `count` distinct team-level pairs of distinct episodes of `records` (one pool), drawn uniformly
+// among the pairs with unequal team shares (ties give no pair; the episode with the higher share
+// of good pursuers is better), reproducible from `seed`. Pass the number of agent-level pairs so
+// that both feedback levels see the same amount of feedback. Throws ConfigError when the pool has
+// fewer than `count` untied pairs (saying how many it has).
+std::vector<PreferencePair> TeamLevelPairs(std::span<const LabelRecord> records, std::size_t count, uint64_t seed);
 
 // ---- The split by episode ----
 
@@ -88,7 +100,7 @@ std::size_t FlipAgentLabels(std::vector<LabelRecord>& records, const EpisodeSpli
 
 // Team-level noise: swaps better and worse in exactly NoiseFlipCount(p, N) of the N pairs, chosen
 // the same way. Pass the training split's pairs only. Returns the number flipped.
-std::size_t FlipTeamPairs(std::vector<TeamPair>& pairs, double p, uint64_t seed);
+std::size_t FlipTeamPairs(std::vector<PreferencePair>& pairs, double p, uint64_t seed);
 
 // ---- Preference satisfaction ----
 

@@ -2,6 +2,11 @@
 // agents), with per-agent masks: a slot's trajectory may end on any step (the agent died, the
 // episode terminated, or it was truncated by the time limit), and the slot may start a new episode
 // on the next step (auto-reset). Arrays are time-major: element (t, k) is at t * K + k.
+//
+// A slot's samples are the steps its agent acted on (valid). The reward of its final transition,
+// including a learned terminal reward (algorithm.hpp, RewardHook), sits on its last valid step,
+// the step whose `terminal` or `truncated` flag ends the trajectory; rewards on steps that are not
+// valid are ignored.
 #pragma once
 
 #include <cstdint>

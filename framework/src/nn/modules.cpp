@@ -1,6 +1,7 @@
 #include "prefmarl/nn/modules.hpp"
 
 #include <Eigen/QR>
+#include <algorithm>
 #include <cmath>
 
 #include "prefmarl/error.hpp"
@@ -64,6 +65,49 @@ int64_t Module::NumParameters() {
   int64_t count = 0;
   for (Parameter* p : Parameters()) count += p->value.size();
   return count;
+}
+
+// ---- Standardizer ----
+
+Standardizer::Standardizer(int columns) : Module("standardizer"), columns_(columns) {
+  if (columns < 1) throw ConfigError("nn::Standardizer: columns must be >= 1, got " + std::to_string(columns));
+  mean_ = &AddParameter("mean", 1, columns);
+  std_ = &AddParameter("std", 1, columns);
+  std_->value.setOnes();
+}
+
+void Standardizer::Begin() {
+  sum_.assign(columns_, 0.0);
+  sum_sq_.assign(columns_, 0.0);
+  count_ = 0.0;
+}
+
+void Standardizer::Add(const float* row) {
+  for (int c = 0; c < columns_; ++c) {
+    sum_[c] += row[c];
+    sum_sq_[c] += static_cast<double>(row[c]) * row[c];
+  }
+  count_ += 1.0;
+}
+
+void Standardizer::Finish() {
+  if (count_ == 0.0) throw ConfigError("nn::Standardizer: no rows to fit");
+  for (int c = 0; c < columns_; ++c) {
+    const double mean = sum_[c] / count_;
+    const double variance = std::max(0.0, sum_sq_[c] / count_ - mean * mean);
+    const double sd = std::sqrt(variance);
+    mean_->value(0, c) = static_cast<float>(mean);
+    std_->value(0, c) = sd > 1e-6 ? static_cast<float>(sd) : 1.0f;
+  }
+}
+
+void Standardizer::Apply(float* rows, std::size_t count) const {
+  const float* mean = mean_->value.data();
+  const float* sd = std_->value.data();
+  for (std::size_t r = 0; r < count; ++r) {
+    float* row = rows + r * columns_;
+    for (int c = 0; c < columns_; ++c) row[c] = (row[c] - mean[c]) / sd[c];
+  }
 }
 
 // ---- Linear ----

@@ -126,6 +126,29 @@ class Lstm : public RecurrentLayer {
   Var Step(Tape& tape, Var x, Var state, Var mask = {}) { return Sequence(tape, x, state, mask, 1); }
 };
 
+// Per-column standardisation y = (x - mean) / std fitted to data (not trained): what reward models
+// apply to their input features. Parameters "mean" and "std" (1 x columns) are saved with the
+// model. A column with (near) zero spread keeps std 1, so it is only centred.
+class Standardizer : public Module {
+ public:
+  explicit Standardizer(int columns);
+  std::string ShapeText() const override { return std::to_string(columns_); }
+  int Columns() const { return columns_; }
+  // Fitting: Begin(), Add() every row (columns floats), then Finish().
+  void Begin();
+  void Add(const float* row);
+  void Finish();
+  // Standardises `count` rows in place.
+  void Apply(float* rows, std::size_t count) const;
+
+ private:
+  int columns_;
+  Parameter* mean_;
+  Parameter* std_;
+  std::vector<double> sum_, sum_sq_;
+  double count_ = 0.0;
+};
+
 enum class Aggregation { kSum, kMean };
 
 // One round of message passing over a graph of entities: for every edge (receiver i, sender j)

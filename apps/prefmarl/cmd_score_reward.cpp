@@ -1,0 +1,60 @@
+// `prefmarl score-reward --model RM.h5 --episodes E.h5 --labels L.jsonl [--json] [--rewards]`:
+// held-out accuracy and NLL of a trained reward model, and optionally every agent's reward.
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "commands.hpp"
+#include "prefmarl/label_io.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/reward_training.hpp"
+
+namespace prefmarl::cli {
+namespace {
+
+struct ScoreRewardArgs {
+  std::string model_path, episodes_path, labels_path;
+  bool json = false, rewards = false;
+};
+
+void ScoreReward(const ScoreRewardArgs& args) {
+  auto model = RewardModel::Load(args.model_path, LoadedRegistry());
+  const RewardData data = LoadRewardData(args.episodes_path, ReadLabelFile(args.labels_path), *model);
+  const RewardScores scores = ScoreRewardModel(*model, data);
+  if (args.json) {
+    nlohmann::ordered_json j = scores.ToJson(data, args.rewards);
+    j["model"] = args.model_path;
+    std::cout << j.dump(2) << "\n";
+    return;
+  }
+  const auto summary = scores.ToJson(data, false);
+  std::cout << fmt::format("{} on {} ('{}', {} episodes): held-out accuracy {:.2f} % over {} pairs (NLL {:.4f}); "
+                           "all labelled episodes {:.2f} % over {} pairs; mean reward of held-out good / poor "
+                           "pursuers {:.3f} / {:.3f}\n",
+                           args.model_path, args.episodes_path, data.criterion, data.episodes.size(),
+                           100.0 * scores.heldout.accuracy, scores.heldout.pairs, scores.heldout.nll,
+                           100.0 * scores.all.accuracy, scores.all.pairs,
+                           summary["heldout_reward_mean"]["good"].get<double>(),
+                           summary["heldout_reward_mean"]["poor"].get<double>());
+  if (args.rewards) {
+    for (std::size_t k = 0; k < data.episodes.size(); ++k) {
+      std::cout << "episode " << data.episodes[k].id << ":";
+      for (const float r : scores.rewards[k]) std::cout << fmt::format(" {:.4f}", r);
+      std::cout << "\n";
+    }
+  }
+}
+
+const CommandRegistration kScoreReward("score-reward", [](CLI::App& app, const GlobalOptions&) {
+  auto* cmd = app.add_subcommand("score-reward", "Held-out accuracy of a reward model, and per-agent rewards");
+  auto args = std::make_shared<ScoreRewardArgs>();
+  cmd->add_option("--model", args->model_path, "Reward model file (reward_model.h5 of fit-reward)")->required();
+  cmd->add_option("--episodes", args->episodes_path, "Episode dataset (HDF5)")->required();
+  cmd->add_option("--labels", args->labels_path, "Label records of one criterion (JSON Lines)")->required();
+  cmd->add_flag("--json", args->json, "Print JSON");
+  cmd->add_flag("--rewards", args->rewards, "Also print every agent's predicted reward");
+  cmd->callback([args] { ScoreReward(*args); });
+});
+
+}  // namespace
+}  // namespace prefmarl::cli

@@ -1,0 +1,183 @@
+// Training and scoring reward models with a Bradley-Terry loss, once for every model
+// (shared/spec/criteria.md: "Feedback levels", "Label noise", "Preference prediction accuracy").
+//
+//   RewardData data = LoadRewardData(episodes_h5, labels, model, {});
+//   RewardTrainingSummary s = TrainRewardModel(model, data, options);   // fit-reward
+//   RewardScores scores = ScoreRewardModel(model, data);                // score-reward
+//
+// Splits: the labelled episodes are split 80/20 by episode with the fixed seed of feedback.hpp.
+// The 20 % only scores the final model. Early stopping watches the NLL of a validation part
+// carved (by the run's seed) from the 80 %, so the reported accuracy is not biased upward.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "prefmarl/algorithm.hpp"
+#include "prefmarl/feedback.hpp"
+#include "prefmarl/labels.hpp"
+#include "prefmarl/params.hpp"
+#include "prefmarl/reward_model.hpp"
+
+namespace prefmarl {
+
+// The labelled episodes of one dataset, encoded for one model.
+struct RewardData {
+  std::string episodes_path;
+  std::string criterion;
+  RewardModelInputs inputs;
+  std::vector<EncodedEpisode> episodes;  // in dataset order, labelled ones only
+  std::vector<LabelRecord> labels;       // same order: labels[k] is for episodes[k]
+  std::unordered_map<int64_t, std::size_t> index;  // episode id -> position
+  const EncodedEpisode& Episode(int64_t id) const { return episodes[index.at(id)]; }
+  int64_t FeatureBytes() const;
+};
+
+// Reads `episodes_path` one episode at a time (never the whole file) and encodes every episode
+// that has a label record. Refuses, with the file named: labels of one criterion only (mixed
+// criteria), a record whose episode id is not in the file or appears twice, a record with another
+// number of agents than the episode, and an empty result. Configures `model` for the dataset's
+// environment when it is not configured yet, else checks the dataset fits it.
+RewardData LoadRewardData(const std::string& episodes_path, std::vector<LabelRecord> labels, RewardModel& model,
+                          uint64_t init_seed = 1);
+
+struct RewardTrainingOptions {
+  // Agent-level pairs (good over poor within an episode) or team-level pairs (episodes by share of
+  // good agents, as many as the agent-level pairs of the same episodes).
+  FeedbackLevel level = FeedbackLevel::kAgent;
+  // Label noise p in [0, 1]: agent level flips round(p N) of the N training labels before pairs
+  // are formed; team level swaps round(p N) of the N training pairs. Never the held-out split.
+  double noise = 0.0;
+  // Seeds the noise, the validation carve-out, the batch order and the network's initialisation.
+  uint64_t seed = 1;
+  // Upper bound on passes over the training pairs; early stopping usually ends sooner.
+  int max_epochs = 12;
+  // Stop after this many epochs without a lower validation NLL; the best epoch's weights are kept.
+  int patience = 3;
+  // Episodes per gradient step (agent level); team level takes batch_episodes / 2 pairs per step.
+  int batch_episodes = 64;
+  // Adam's step size, and its decay: the learning rate falls linearly to final_lr_fraction times
+  // itself over max_epochs.
+  double learning_rate = 2e-3;
+  double final_lr_fraction = 0.1;
+  // Global-norm clipping of the gradient (0 = none).
+  double max_grad_norm = 1.0;
+  // Share of the training split's episodes held back for early stopping, in (0, 0.5].
+  double validation_fraction = 0.1;
+  // Threads of the NN core (0 = all cores).
+  int threads = 0;
+  // Called after every epoch (for a progress line and metrics.csv); may be empty.
+  std::function<void(const nlohmann::ordered_json& epoch)> on_epoch;
+
+  // False with a message naming the field, its value and the constraint.
+  bool IsValid(std::string* error) const;
+};
+
+// Accuracy and NLL of a model on pairs.
+struct PairScores {
+  std::size_t pairs = 0;
+  double accuracy = 0.0;  // share with R(better) > R(worse); ties count as wrong
+  double nll = 0.0;       // mean -log sigmoid(R(better) - R(worse))
+};
+
+struct RewardTrainingSummary {
+  FeedbackLevel level = FeedbackLevel::kAgent;
+  double noise = 0.0;
+  std::size_t train_episodes = 0, validation_episodes = 0, heldout_episodes = 0;
+  std::size_t train_pairs = 0, validation_pairs = 0, flipped = 0;
+  int epochs = 0, best_epoch = 0;
+  double train_nll = 0.0;       // at the best epoch, on the (noisy) training pairs
+  double validation_nll = 0.0;  // at the best epoch
+  PairScores heldout;           // agent-level pairs of the held-out 20 %, clean labels
+  RewardScale scale;            // of the predicted rewards over the training split's agents
+  double seconds = 0.0;
+  double episodes_per_second = 0.0;  // training episodes processed per second of training
+  std::vector<nlohmann::ordered_json> history;  // one entry per epoch
+  // Every (better, worse) pair the model was trained on, for the Bradley-Terry optimum check.
+  std::vector<PreferencePair> training_pairs;
+
+  std::string BriefReport() const;
+  nlohmann::ordered_json ToJson() const;
+};
+
+// Trains `model` (configured, e.g. by LoadRewardData) on `data`. Throws ConfigError for invalid
+// options or when a split has no pairs (naming the criterion and the counts).
+RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& data, const RewardTrainingOptions& options);
+
+// Per-agent rewards of every episode of `data` in batches: [episode][agent] in data order.
+std::vector<std::vector<float>> PredictRewards(RewardModel& model, const RewardData& data, int batch_episodes = 64);
+
+// Accuracy and NLL of `rewards` (as PredictRewards) on `pairs` of `data`.
+PairScores ScorePairs(const RewardData& data, const std::vector<std::vector<float>>& rewards,
+                      std::span<const PreferencePair> pairs);
+
+// What `score-reward` reports: held-out figures (agent-level pairs of the fixed 20 %), the same
+// on every labelled episode, and the rewards of good and poor agents of held-out episodes.
+struct RewardScores {
+  PairScores heldout, all;
+  std::vector<double> heldout_good_rewards, heldout_poor_rewards;
+  std::vector<std::vector<float>> rewards;  // [episode][agent], data order
+  nlohmann::ordered_json ToJson(const RewardData& data, bool with_rewards) const;
+};
+RewardScores ScoreRewardModel(RewardModel& model, const RewardData& data);
+
+// The adapter from a reward model to an algorithm's reward hook (fine-tuning, paper eq. 6): on
+// the step where agent i's trajectory ends it adds lambda * (R - mean) / std, with the model's
+// scale, and nothing anywhere else.
+class LearnedRewardHook final : public RewardHook {
+ public:
+  LearnedRewardHook(RewardModel& model, float lambda);
+  void OnReset(const Environment& env) override;
+  void AddRewards(const Environment& env, std::span<const int32_t> actions, std::span<float> rewards) override;
+
+ private:
+  RewardModel& model_;
+  float lambda_;
+};
+
+}  // namespace prefmarl
+
+namespace prefmarl {
+
+// ---- The fit-reward stage (`prefmarl fit-reward`, reproduce, benchmarks) ----
+
+struct FitRewardOptions {
+  std::string episodes_path;  // episode dataset (HDF5)
+  std::string labels_path;    // label records of one criterion (JSON Lines)
+  std::string model;          // reward-model component name, e.g. "gnn_gru"
+  YAML::Node model_params;    // its parameters (a mapping; may be empty)
+  // "" = the model's own feedback_level parameter; else "agent" or "team".
+  std::string level;
+  RewardTrainingOptions training;
+  // Run folder: config.yaml, log.txt, metrics.csv, reward_model.h5, summary.json, report.md,
+  // learning_curve.svg, reward_histogram.svg. Must not hold a run already.
+  std::string out_dir;
+};
+
+struct FitRewardSummary {
+  RewardTrainingSummary training;
+  RewardScores scores;  // of the final model on the data (held-out figures, histogram samples)
+  std::string model_path;
+  std::string criterion;
+  int64_t parameters = 0;
+  int64_t feature_bytes = 0;
+  double load_seconds = 0.0;
+  std::string BriefReport() const;
+};
+
+// Validates everything (files, model name and parameters, options) before it creates out_dir, then
+// loads, trains, scores and writes the run folder.
+FitRewardSummary FitRewardStage(const FitRewardOptions& options);
+
+// The training options as declared parameters (the keys `fit-reward --set` accepts besides the
+// model's own), and back.
+ParamSpecs RewardTrainingSpecs();
+RewardTrainingOptions RewardTrainingOptionsFrom(const Params& params);
+
+}  // namespace prefmarl

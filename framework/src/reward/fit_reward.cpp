@@ -1,0 +1,185 @@
+// The fit-reward stage: load, train, score, and write a run folder a person can open.
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "prefmarl/config.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/label_io.hpp"
+#include "prefmarl/logging.hpp"
+#include "prefmarl/plot.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/reward_training.hpp"
+#include "prefmarl/run.hpp"
+
+namespace prefmarl {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+const std::vector<std::string> kMetricColumns = {"epoch", "train_nll", "validation_nll", "validation_accuracy",
+                                                 "heldout_accuracy", "learning_rate", "seconds"};
+
+std::string Percent(double x) { return fmt::format("{:.2f} %", 100.0 * x); }
+
+}  // namespace
+
+ParamSpecs RewardTrainingSpecs() {
+  const RewardTrainingOptions d;
+  return {ParamSpec::Int("max_epochs", d.max_epochs, "upper bound on passes over the training pairs").Min(1),
+          ParamSpec::Int("patience", d.patience, "epochs without a lower validation NLL before stopping").Min(1),
+          ParamSpec::Int("batch_episodes", d.batch_episodes, "episodes per gradient step (team level: half as many pairs)")
+              .Min(2),
+          ParamSpec::Double("learning_rate", d.learning_rate, "Adam step size at the start").Positive(),
+          ParamSpec::Double("final_lr_fraction", d.final_lr_fraction, "learning rate at the end, as a fraction")
+              .Positive()
+              .Max(1.0),
+          ParamSpec::Double("max_grad_norm", d.max_grad_norm, "global-norm gradient clipping (0 = none)").NonNegative(),
+          ParamSpec::Double("validation_fraction", d.validation_fraction,
+                            "share of the training split held back for early stopping")
+              .Positive()
+              .Max(0.5),
+          ParamSpec::Int("threads", d.threads, "threads of the NN core (0 = all cores)").NonNegative()};
+}
+
+RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
+  RewardTrainingOptions o;
+  o.max_epochs = static_cast<int>(p.GetInt("max_epochs"));
+  o.patience = static_cast<int>(p.GetInt("patience"));
+  o.batch_episodes = static_cast<int>(p.GetInt("batch_episodes"));
+  o.learning_rate = p.GetDouble("learning_rate");
+  o.final_lr_fraction = p.GetDouble("final_lr_fraction");
+  o.max_grad_norm = p.GetDouble("max_grad_norm");
+  o.validation_fraction = p.GetDouble("validation_fraction");
+  o.threads = static_cast<int>(p.GetInt("threads"));
+  return o;
+}
+
+std::string FitRewardSummary::BriefReport() const {
+  return fmt::format("{} on '{}': {}", model_path, criterion, training.BriefReport());
+}
+
+FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
+  std::string error;
+  if (!options.training.IsValid(&error)) throw ConfigError("fit-reward: " + error);
+  if (options.out_dir.empty()) throw ConfigError("fit-reward: no output folder (--out)");
+  std::error_code ec;
+  if (std::filesystem::exists(options.out_dir + "/config.yaml", ec)) {
+    throw ConfigError("fit-reward: " + options.out_dir + " already holds a run (config.yaml); choose another --out");
+  }
+  // Everything that can be checked is checked before the folder exists.
+  Registry& registry = LoadedRegistry();
+  auto model = registry.Create<RewardModel>(options.model, options.model_params ? options.model_params
+                                                                                : YAML::Node(YAML::NodeType::Map));
+  RewardTrainingOptions training = options.training;
+  training.level = options.level.empty() ? model->DefaultLevel() : FeedbackLevelFromString(options.level);
+  std::vector<LabelRecord> labels = ReadLabelFile(options.labels_path);
+  if (labels.empty()) throw ConfigError("fit-reward: " + options.labels_path + " holds no label records");
+  const auto load_start = Clock::now();
+  const RewardData data = LoadRewardData(options.episodes_path, std::move(labels), *model, training.seed);
+  const double load_seconds = Seconds(load_start);
+
+  YAML::Node config(YAML::NodeType::Map);
+  config["episodes"] = options.episodes_path;
+  config["labels"] = options.labels_path;
+  config["criterion"] = data.criterion;
+  config["model"] = YAML::Node(YAML::NodeType::Map);
+  config["model"]["name"] = options.model;
+  config["model"]["params"] = YAML::Clone(model->ResolvedParams().Yaml());
+  config["feedback_level"] = ToString(training.level);
+  config["noise"] = training.noise;
+  config["seed"] = training.seed;
+  YAML::Node train_node(YAML::NodeType::Map);
+  train_node["max_epochs"] = training.max_epochs;
+  train_node["patience"] = training.patience;
+  train_node["batch_episodes"] = training.batch_episodes;
+  train_node["learning_rate"] = training.learning_rate;
+  train_node["final_lr_fraction"] = training.final_lr_fraction;
+  train_node["max_grad_norm"] = training.max_grad_norm;
+  train_node["validation_fraction"] = training.validation_fraction;
+  train_node["threads"] = training.threads;
+  config["training"] = train_node;
+  const RunDirectory run = RunDirectory::Open(options.out_dir, config, false);
+  Log().info("fit-reward: {} ({} parameters) on {} episodes of '{}' from {}, {}-level pairs, noise {:g} %; features {:.1f} MB, "
+             "loaded in {:.1f} s",
+             options.model, model->Network().NumParameters(), data.episodes.size(), data.criterion,
+             options.episodes_path, ToString(training.level), 100.0 * training.noise, data.FeatureBytes() / 1e6,
+             load_seconds);
+
+  MetricsCsv metrics(run.File("metrics.csv"), kMetricColumns);
+  const auto train_start = Clock::now();
+  training.on_epoch = [&](const nlohmann::ordered_json& row) {
+    std::vector<double> values;
+    for (const auto& column : kMetricColumns) values.push_back(row[column].get<double>());
+    metrics.Write(values);
+    const int epoch = row["epoch"];
+    const double per_epoch = Seconds(train_start) / epoch;
+    Log().info("epoch {:>3}/{} | train NLL {:.4f} | validation NLL {:.4f}, accuracy {} | held-out accuracy {} | "
+               "{:.1f} s/epoch, at most {:.0f} s left",
+               epoch, training.max_epochs, row["train_nll"].get<double>(), row["validation_nll"].get<double>(),
+               Percent(row["validation_accuracy"]), Percent(row["heldout_accuracy"]), per_epoch,
+               per_epoch * (training.max_epochs - epoch));
+  };
+  FitRewardSummary summary;
+  summary.training = TrainRewardModel(*model, data, training);
+  summary.scores = ScoreRewardModel(*model, data);
+  summary.criterion = data.criterion;
+  summary.parameters = model->Network().NumParameters();
+  summary.feature_bytes = data.FeatureBytes();
+  summary.load_seconds = load_seconds;
+  summary.model_path = run.File("reward_model.h5");
+  model->Save(summary.model_path, {{"episodes", options.episodes_path},
+                                   {"criterion", data.criterion},
+                                   {"feedback_level", ToString(training.level)}});
+
+  nlohmann::ordered_json json = summary.training.ToJson();
+  json["criterion"] = data.criterion;
+  json["model"] = options.model;
+  json["parameters"] = summary.parameters;
+  json["load_seconds"] = load_seconds;
+  json["heldout_reward_mean"] = summary.scores.ToJson(data, false)["heldout_reward_mean"];
+  WriteFileAtomically(run.File("summary.json"), json.dump(2) + "\n");
+
+  ChartOptions curve;
+  curve.title = "Bradley-Terry NLL per epoch";
+  curve.x_label = "epoch";
+  curve.y_label = "mean NLL per pair";
+  try {
+    WriteFileAtomically(run.File("learning_curve.svg"),
+                        CsvLinePlotSvg(run.File("metrics.csv"), "epoch", {"train_nll", "validation_nll"}, curve));
+  } catch (const FileError& e) {
+    Log().warn("no learning curve: {}", e.what());
+  }
+  ChartOptions histogram;
+  histogram.title = fmt::format("Predicted reward of held-out pursuers, '{}', {}-level", data.criterion, ToString(training.level));
+  histogram.x_label = "R (raw)";
+  histogram.y_label = "share of pursuers";
+  const std::vector<Sample> samples = {{"good", summary.scores.heldout_good_rewards},
+                                       {"poor", summary.scores.heldout_poor_rewards}};
+  WriteFileAtomically(run.File("reward_histogram.svg"), HistogramSvg(samples, histogram));
+
+  const RewardTrainingSummary& t = summary.training;
+  std::string report = fmt::format(
+      "# Reward model `{}` on `{}`\n\n"
+      "- Data: {} ({} labelled episodes), labels {}; {}-level pairs, noise {:g} % ({} flipped).\n"
+      "- Episodes: {} training, {} validation (early stopping), {} held out (the fixed 20 %).\n"
+      "- Pairs: {} training, {} validation, {} held-out agent-level.\n"
+      "- Network: {} parameters; trained {} epochs (best {}), {:.1f} s ({:.0f} episodes/s), data loaded in {:.1f} s.\n"
+      "- **Held-out accuracy {}** (NLL {:.4f}); training NLL {:.4f}, validation NLL {:.4f}.\n"
+      "- Predicted reward over the training split: mean {:.4f}, std {:.4f} (fine-tuning standardises with these).\n\n"
+      "Files: `reward_model.h5`, `metrics.csv`, `learning_curve.svg`, `reward_histogram.svg` (held-out good vs poor), "
+      "`summary.json`, `config.yaml`.\n",
+      options.model, data.criterion, options.episodes_path, data.episodes.size(), options.labels_path,
+      ToString(t.level), 100.0 * t.noise, t.flipped, t.train_episodes, t.validation_episodes, t.heldout_episodes,
+      t.train_pairs, t.validation_pairs, t.heldout.pairs, summary.parameters, t.epochs, t.best_epoch, t.seconds,
+      t.episodes_per_second, load_seconds, Percent(t.heldout.accuracy), t.heldout.nll, t.train_nll, t.validation_nll,
+      t.scale.mean, t.scale.std);
+  WriteFileAtomically(run.File("report.md"), report);
+  Log().info("fit-reward: {}", summary.BriefReport());
+  return summary;
+}
+
+}  // namespace prefmarl

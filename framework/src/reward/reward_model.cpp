@@ -1,0 +1,185 @@
+#include "prefmarl/reward_model.hpp"
+
+#include <algorithm>
+
+#include "prefmarl/checkpoint.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/hdf5.hpp"
+#include "prefmarl/nn/io.hpp"
+
+namespace prefmarl {
+namespace {
+
+std::string InputsText(const RewardModelInputs& in) {
+  return "environment '" + in.environment + "' with " + std::to_string(in.num_learning) + " learning agents of " +
+         std::to_string(in.num_agents) + ", observations of " + std::to_string(in.obs_size) + " and " +
+         std::to_string(in.num_actions) + " actions";
+}
+
+constexpr const char* kRewardModelFormat = "prefmarl.reward_model";
+constexpr int64_t kRewardModelVersion = 1;
+
+}  // namespace
+
+void RewardModel::RequireConfigured(const char* what) const {
+  if (!configured_) {
+    throw ConfigError("reward model '" + ComponentName() + "': " + what + " before Configure() (no inputs known yet)");
+  }
+}
+
+void RewardModel::Configure(const RewardModelInputs& inputs, uint64_t seed) {
+  if (configured_) throw ConfigError("reward model '" + ComponentName() + "' is configured already");
+  if (inputs.num_learning <= 0 || inputs.num_agents < inputs.num_learning || inputs.num_actions <= 0 ||
+      inputs.obs_size < 0) {
+    throw ConfigError("reward model '" + ComponentName() + "': invalid inputs (" + InputsText(inputs) + ")");
+  }
+  DoConfigure(inputs, seed);
+  inputs_ = inputs;
+  configured_ = true;
+}
+
+FeedbackLevel RewardModel::DefaultLevel() const {
+  return FeedbackLevelFromString(ResolvedParams().GetString("feedback_level"));
+}
+
+EncodedEpisode RewardModel::Encode(const EpisodeRecord& episode) const {
+  RequireConfigured("Encode()");
+  const std::string where = "episode " + std::to_string(episode.id);
+  if (episode.num_learning != inputs_.num_learning || episode.num_agents != inputs_.num_agents) {
+    throw FileError(where + " has " + std::to_string(episode.num_learning) + " learning agents of " +
+                    std::to_string(episode.num_agents) + "; reward model '" + ComponentName() + "' is for " +
+                    InputsText(inputs_));
+  }
+  if (ReadsObservations() && (episode.obs_size != inputs_.obs_size || episode.observation.empty())) {
+    throw FileError(where + " has no observations of " + std::to_string(inputs_.obs_size) + " floats; reward model '" +
+                    ComponentName() + "' reads them (collect the dataset with observations)");
+  }
+  EncodedEpisode out;
+  out.id = episode.id;
+  out.length = episode.length;
+  out.num_learning = episode.num_learning;
+  out.action.assign(episode.action.begin(), episode.action.end());
+  out.last_step.assign(episode.num_learning, -1);
+  for (int t = 0; t < episode.length; ++t) {
+    for (int i = 0; i < episode.num_learning; ++i) {
+      const int a = episode.action[episode.StepIndex(t, i)];
+      if (a >= inputs_.num_actions) {
+        throw FileError(where + ", step " + std::to_string(t) + ", agent " + std::to_string(i) + ": action " +
+                        std::to_string(a) + " is outside [0, " + std::to_string(inputs_.num_actions) + ")");
+      }
+      if (a >= 0) out.last_step[i] = t;
+    }
+  }
+  DoEncode(episode, out);
+  return out;
+}
+
+void RewardModel::FitInputStatistics(std::span<const EncodedEpisode* const> training) {
+  RequireConfigured("FitInputStatistics()");
+  if (training.empty()) throw ConfigError("reward model '" + ComponentName() + "': no training episodes to fit inputs to");
+  DoFitInputStatistics(training);
+}
+
+nn::Var RewardModel::Score(nn::Tape& tape, std::span<const EncodedEpisode* const> batch) {
+  RequireConfigured("Score()");
+  if (batch.empty()) throw ConfigError("reward model '" + ComponentName() + "': Score() of an empty batch");
+  for (const EncodedEpisode* e : batch) {
+    if (e->num_learning != inputs_.num_learning || e->length <= 0 ||
+        e->action.size() != static_cast<std::size_t>(e->length) * e->num_learning) {
+      throw ConfigError("reward model '" + ComponentName() + "': episode " + std::to_string(e->id) +
+                        " was not encoded for this model");
+    }
+  }
+  const nn::Var scores = DoScore(tape, batch);
+  if (scores.rows() != static_cast<int>(batch.size()) * inputs_.num_learning || scores.cols() != 1) {
+    throw Error("reward model '" + ComponentName() + "' scored " + std::to_string(scores.rows()) + " x " +
+                std::to_string(scores.cols()) + " for " + std::to_string(batch.size()) + " episodes of " +
+                std::to_string(inputs_.num_learning) + " agents (expected one row per agent)");
+  }
+  return scores;
+}
+
+void RewardModel::Begin(const Environment& env) {
+  RequireConfigured("Begin()");
+  const EnvironmentSpec& spec = env.Spec();
+  const RewardModelInputs given{env.ComponentName(), spec.num_learning, spec.num_agents, spec.obs_size, spec.num_actions};
+  if (!(given == inputs_)) {
+    throw ConfigError("reward model '" + ComponentName() + "' was made for " + InputsText(inputs_) +
+                      ", but the batch is " + InputsText(given));
+  }
+  terminal_rewards_.assign(static_cast<std::size_t>(spec.num_envs) * spec.num_learning, 0.0f);
+  DoBegin(env);
+}
+
+void RewardModel::Observe(const Environment& env, std::span<const int32_t> actions) {
+  const std::size_t slots = static_cast<std::size_t>(env.Spec().num_envs) * env.Spec().num_learning;
+  if (terminal_rewards_.size() != slots) {
+    throw ConfigError("reward model '" + ComponentName() + "': Observe() before Begin() on this batch");
+  }
+  if (actions.size() != slots) {
+    throw ConfigError("reward model '" + ComponentName() + "': Observe() got " + std::to_string(actions.size()) +
+                      " actions for " + std::to_string(slots) + " agents");
+  }
+  std::fill(terminal_rewards_.begin(), terminal_rewards_.end(), 0.0f);
+  DoObserve(env, actions, terminal_rewards_);
+}
+
+void RewardModel::Save(const std::string& path, const std::vector<std::pair<std::string, std::string>>& attributes) const {
+  RequireConfigured("Save()");
+  auto& self = const_cast<RewardModel&>(*this);  // parameters are read, never changed
+  auto file = h5::File::Create(path);
+  h5::Group& root = file.Root();
+  root.SetAttribute("format", std::string(kRewardModelFormat));
+  root.SetAttribute("version", kRewardModelVersion);
+  WriteComponentIdentity(root, *this);
+  root.SetAttribute("input_environment", inputs_.environment);
+  root.SetAttribute("input_num_learning", int64_t{inputs_.num_learning});
+  root.SetAttribute("input_num_agents", int64_t{inputs_.num_agents});
+  root.SetAttribute("input_obs_size", int64_t{inputs_.obs_size});
+  root.SetAttribute("input_num_actions", int64_t{inputs_.num_actions});
+  root.SetAttribute("reward_mean", scale_.mean);
+  root.SetAttribute("reward_std", scale_.std);
+  for (const auto& [key, value] : attributes) root.SetAttribute("meta_" + key, value);
+  auto network = root.CreateGroup("network");
+  nn::SaveParameters(network, self.Network());
+  auto statistics = root.CreateGroup("statistics");
+  nn::SaveParameters(statistics, self.Statistics());
+  file.Commit();
+}
+
+std::shared_ptr<RewardModel> RewardModel::Load(const std::string& path, const Registry& registry) {
+  const h5::File file = h5::File::OpenReadOnly(path);
+  const h5::Group& root = file.Root();
+  if (!root.HasAttribute("format") || root.GetStringAttribute("format") != kRewardModelFormat) {
+    throw FileError(path + ": not a prefmarl reward model (no attribute format = " + kRewardModelFormat + ")");
+  }
+  if (root.GetIntAttribute("version") != kRewardModelVersion) {
+    throw FileError(path + ": reward model format version " + std::to_string(root.GetIntAttribute("version")) +
+                    ", this prefmarl reads version " + std::to_string(kRewardModelVersion));
+  }
+  const ComponentIdentity identity = ReadComponentIdentity(root);
+  if (identity.interface_name != kInterfaceName) {
+    throw FileError(path + ": holds a " + identity.interface_name + ", not a reward model");
+  }
+  auto model = registry.Create<RewardModel>(identity.component, identity.params);
+  RewardModelInputs inputs;
+  inputs.environment = root.GetStringAttribute("input_environment");
+  inputs.num_learning = static_cast<int>(root.GetIntAttribute("input_num_learning"));
+  inputs.num_agents = static_cast<int>(root.GetIntAttribute("input_num_agents"));
+  inputs.obs_size = static_cast<int>(root.GetIntAttribute("input_obs_size"));
+  inputs.num_actions = static_cast<int>(root.GetIntAttribute("input_num_actions"));
+  model->Configure(inputs, 0);
+  nn::LoadParameters(root.OpenGroup("network"), model->Network());
+  nn::LoadParameters(root.OpenGroup("statistics"), model->Statistics());
+  model->SetScale({root.GetDoubleAttribute("reward_mean"), root.GetDoubleAttribute("reward_std")});
+  if (!(model->Scale().std > 0.0)) throw FileError(path + ": attribute reward_std must be > 0");
+  return model;
+}
+
+std::string RewardModel::ReadAttribute(const std::string& path, const std::string& name) {
+  const h5::File file = h5::File::OpenReadOnly(path);
+  const std::string key = "meta_" + name;
+  return file.Root().HasAttribute(key) ? file.Root().GetStringAttribute(key) : std::string();
+}
+
+}  // namespace prefmarl

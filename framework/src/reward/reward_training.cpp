@@ -1,0 +1,495 @@
+#include "prefmarl/reward_training.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <unordered_set>
+
+#include <fmt/format.h>
+
+#include "prefmarl/episode_io.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/logging.hpp"
+#include "prefmarl/nn/ops.hpp"
+#include "prefmarl/nn/optim.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/random.hpp"
+
+namespace prefmarl {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+// Streams of the run's seed, so that noise, carve-out, order and initialisation are independent.
+constexpr uint64_t kNoiseStream = 0x401, kCarveStream = 0xca7e, kOrderStream = 0x0de7, kTeamStream = 0x7ea3;
+
+double Softplus(double x) { return x > 0 ? x + std::log1p(std::exp(-x)) : std::log1p(std::exp(x)); }
+
+// Rewards of both sides of a pair: one agent, or the sum over the team.
+double Side(const RewardData& data, const std::vector<std::vector<float>>& rewards, int64_t episode, int32_t agent) {
+  const std::vector<float>& r = rewards[data.index.at(episode)];
+  if (agent >= 0) return r[agent];
+  return std::accumulate(r.begin(), r.end(), 0.0);
+}
+
+std::vector<LabelRecord> RecordsOf(const RewardData& data, std::span<const int64_t> ids) {
+  std::vector<LabelRecord> out;
+  out.reserve(ids.size());
+  for (const int64_t id : ids) out.push_back(data.labels[data.index.at(id)]);
+  return out;
+}
+
+// The training part of an epoch: batches of episode positions in data, each batch with its pairs
+// as rows of the batch's scores (agent level) or of its team scores (team level).
+struct Batch {
+  std::vector<const EncodedEpisode*> episodes;
+  std::vector<int32_t> better, worse;  // rows of the scores (agent) or of the team scores (team)
+  std::vector<int32_t> team_of_row;    // team level: score row -> batch episode
+};
+
+class BatchMaker {
+ public:
+  BatchMaker(const RewardData& data, std::span<const PreferencePair> pairs, FeedbackLevel level, int batch_episodes)
+      : data_(data), pairs_(pairs.begin(), pairs.end()), level_(level), batch_episodes_(batch_episodes) {
+    if (level == FeedbackLevel::kAgent) {
+      for (std::size_t k = 0; k < pairs_.size(); ++k) by_episode_[pairs_[k].better_episode].push_back(k);
+      for (const auto& [id, list] : by_episode_) episodes_.push_back(id);
+      std::sort(episodes_.begin(), episodes_.end());
+    }
+  }
+
+  std::vector<Batch> Epoch(Rng& rng) const {
+    std::vector<Batch> batches;
+    const int P = data_.inputs.num_learning;
+    if (level_ == FeedbackLevel::kAgent) {
+      std::vector<int64_t> order = episodes_;
+      Shuffle(order, rng);
+      // Episodes of similar length share a batch (less padding), within windows of 16 batches so
+      // that the order stays random.
+      const std::size_t window = static_cast<std::size_t>(batch_episodes_) * 16;
+      for (std::size_t begin = 0; begin < order.size(); begin += window) {
+        const auto first = order.begin() + static_cast<std::ptrdiff_t>(begin);
+        const auto last = order.begin() + static_cast<std::ptrdiff_t>(std::min(order.size(), begin + window));
+        std::stable_sort(first, last, [&](int64_t a, int64_t b) { return data_.Episode(a).length < data_.Episode(b).length; });
+      }
+      for (std::size_t begin = 0; begin < order.size(); begin += batch_episodes_) {
+        Batch batch;
+        const std::size_t end = std::min(order.size(), begin + batch_episodes_);
+        for (std::size_t j = begin; j < end; ++j) {
+          const int32_t b = static_cast<int32_t>(j - begin);
+          batch.episodes.push_back(&data_.Episode(order[j]));
+          for (const std::size_t k : by_episode_.at(order[j])) {
+            batch.better.push_back(b * P + pairs_[k].better_agent);
+            batch.worse.push_back(b * P + pairs_[k].worse_agent);
+          }
+        }
+        batches.push_back(std::move(batch));
+      }
+    } else {
+      std::vector<std::size_t> order(pairs_.size());
+      std::iota(order.begin(), order.end(), std::size_t{0});
+      Shuffle(order, rng);
+      const std::size_t per_batch = std::max(1, batch_episodes_ / 2);
+      for (std::size_t begin = 0; begin < order.size(); begin += per_batch) {
+        Batch batch;
+        std::unordered_map<int64_t, int32_t> slot;
+        auto slot_of = [&](int64_t id) {
+          const auto [it, added] = slot.emplace(id, static_cast<int32_t>(batch.episodes.size()));
+          if (added) batch.episodes.push_back(&data_.Episode(id));
+          return it->second;
+        };
+        for (std::size_t j = begin; j < std::min(order.size(), begin + per_batch); ++j) {
+          const PreferencePair& pair = pairs_[order[j]];
+          batch.better.push_back(slot_of(pair.better_episode));
+          batch.worse.push_back(slot_of(pair.worse_episode));
+        }
+        for (std::size_t b = 0; b < batch.episodes.size(); ++b) {
+          for (int i = 0; i < P; ++i) batch.team_of_row.push_back(static_cast<int32_t>(b));
+        }
+        batches.push_back(std::move(batch));
+      }
+    }
+    Shuffle(batches, rng);
+    return batches;
+  }
+
+ private:
+  template <typename T>
+  static void Shuffle(std::vector<T>& v, Rng& rng) {
+    for (std::size_t i = v.size(); i > 1; --i) std::swap(v[i - 1], v[rng.Below(static_cast<uint32_t>(i))]);
+  }
+
+  const RewardData& data_;
+  std::vector<PreferencePair> pairs_;
+  FeedbackLevel level_;
+  int batch_episodes_;
+  std::unordered_map<int64_t, std::vector<std::size_t>> by_episode_;
+  std::vector<int64_t> episodes_;
+};
+
+std::vector<nn::Matrix> CopyValues(std::span<nn::Parameter* const> params) {
+  std::vector<nn::Matrix> out;
+  for (const nn::Parameter* p : params) out.push_back(p->value);
+  return out;
+}
+
+}  // namespace
+
+int64_t RewardData::FeatureBytes() const {
+  int64_t bytes = 0;
+  for (const auto& e : episodes) bytes += static_cast<int64_t>(e.features.size() * sizeof(float) + e.action.size());
+  return bytes;
+}
+
+RewardData LoadRewardData(const std::string& episodes_path, std::vector<LabelRecord> labels, RewardModel& model,
+                          uint64_t init_seed) {
+  if (labels.empty()) throw ConfigError("reward data: no label records for " + episodes_path);
+  const EpisodeReader reader(episodes_path);
+  const EpisodeFileHeader& header = reader.Header();
+  RewardData data;
+  data.episodes_path = episodes_path;
+  data.criterion = labels.front().criterion;
+  std::unordered_map<int64_t, std::size_t> label_of;
+  for (std::size_t k = 0; k < labels.size(); ++k) {
+    if (labels[k].criterion != data.criterion) {
+      throw ConfigError("labels mix criteria '" + data.criterion + "' and '" + labels[k].criterion +
+                        "' (record " + std::to_string(k + 1) + "); train on one criterion at a time");
+    }
+    if (!label_of.emplace(labels[k].episode, k).second) {
+      throw ConfigError("labels give episode " + std::to_string(labels[k].episode) + " twice (criterion '" +
+                        data.criterion + "')");
+    }
+  }
+  // The number of actions is the environment's: recreate it from the file's parameters.
+  const auto env = LoadedRegistry().Create<Environment>(header.environment, YAML::Load(header.params_yaml));
+  const RewardModelInputs inputs{header.environment, header.num_learning, header.num_agents, header.obs_size,
+                                 env->Spec().num_actions};
+  if (!model.Configured()) {
+    model.Configure(inputs, init_seed);
+  } else if (!(model.Inputs() == inputs)) {
+    throw ConfigError("reward model '" + model.ComponentName() + "' was made for another environment than " +
+                      episodes_path + " (" + header.environment + ", " + std::to_string(header.num_learning) +
+                      " learning agents of " + std::to_string(header.num_agents) + ")");
+  }
+  data.inputs = inputs;
+  std::size_t found = 0;
+  for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
+    const EpisodeRecord record = reader.Read(i);
+    const auto it = label_of.find(record.id);
+    if (it == label_of.end()) continue;
+    const LabelRecord& label = labels[it->second];
+    if (static_cast<int>(label.agents.size()) != record.num_learning) {
+      throw ConfigError("labels of episode " + std::to_string(record.id) + " give " +
+                        std::to_string(label.agents.size()) + " agents, " + episodes_path + " has " +
+                        std::to_string(record.num_learning) + ": the labels are for another dataset");
+    }
+    if (data.index.count(record.id)) {
+      throw FileError(episodes_path + ": episode id " + std::to_string(record.id) + " appears twice");
+    }
+    data.index.emplace(record.id, data.episodes.size());
+    data.episodes.push_back(model.Encode(record));
+    data.labels.push_back(label);
+    ++found;
+  }
+  if (found != labels.size()) {
+    for (const auto& label : labels) {
+      if (!data.index.count(label.episode)) {
+        throw ConfigError("labels name episode " + std::to_string(label.episode) + ", which " + episodes_path +
+                          " does not hold (" + std::to_string(reader.NumEpisodes()) +
+                          " episodes): the labels are for another dataset");
+      }
+    }
+  }
+  return data;
+}
+
+bool RewardTrainingOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& text) {
+    if (error) *error = text;
+    return false;
+  };
+  if (!(noise >= 0.0 && noise <= 1.0)) return fail(fmt::format("noise {} must lie in [0, 1]", noise));
+  if (max_epochs < 1) return fail(fmt::format("max_epochs {} must be >= 1", max_epochs));
+  if (patience < 1) return fail(fmt::format("patience {} must be >= 1", patience));
+  if (batch_episodes < 2) return fail(fmt::format("batch_episodes {} must be >= 2", batch_episodes));
+  if (!(learning_rate > 0.0 && std::isfinite(learning_rate))) return fail(fmt::format("learning_rate {} must be > 0", learning_rate));
+  if (!(final_lr_fraction > 0.0 && final_lr_fraction <= 1.0)) {
+    return fail(fmt::format("final_lr_fraction {} must lie in (0, 1]", final_lr_fraction));
+  }
+  if (!(max_grad_norm >= 0.0)) return fail(fmt::format("max_grad_norm {} must be >= 0", max_grad_norm));
+  if (!(validation_fraction > 0.0 && validation_fraction <= 0.5)) {
+    return fail(fmt::format("validation_fraction {} must lie in (0, 0.5]", validation_fraction));
+  }
+  if (threads < 0) return fail(fmt::format("threads {} must be >= 0", threads));
+  return true;
+}
+
+std::vector<std::vector<float>> PredictRewards(RewardModel& model, const RewardData& data, int batch_episodes) {
+  const int P = data.inputs.num_learning;
+  std::vector<std::size_t> order(data.episodes.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  // Similar lengths together: less padding; each row's result does not depend on its batch.
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return data.episodes[a].length < data.episodes[b].length; });
+  std::vector<std::vector<float>> out(data.episodes.size());
+  nn::Tape tape(nn::Tape::Mode::kInference);
+  std::vector<const EncodedEpisode*> batch;
+  for (std::size_t begin = 0; begin < order.size(); begin += batch_episodes) {
+    batch.clear();
+    const std::size_t end = std::min(order.size(), begin + batch_episodes);
+    for (std::size_t j = begin; j < end; ++j) batch.push_back(&data.episodes[order[j]]);
+    tape.Reset();
+    const auto scores = tape.Value(model.Score(tape, batch));
+    for (std::size_t j = begin; j < end; ++j) {
+      std::vector<float>& r = out[order[j]];
+      r.resize(P);
+      for (int i = 0; i < P; ++i) r[i] = scores(static_cast<int>(j - begin) * P + i, 0);
+    }
+  }
+  return out;
+}
+
+PairScores ScorePairs(const RewardData& data, const std::vector<std::vector<float>>& rewards,
+                      std::span<const PreferencePair> pairs) {
+  PairScores s;
+  s.pairs = pairs.size();
+  if (pairs.empty()) return s;
+  std::size_t correct = 0;
+  double nll = 0.0;
+  for (const PreferencePair& p : pairs) {
+    const double margin = Side(data, rewards, p.better_episode, p.better_agent) -
+                          Side(data, rewards, p.worse_episode, p.worse_agent);
+    correct += margin > 0.0;
+    nll += Softplus(-margin);
+  }
+  s.accuracy = static_cast<double>(correct) / static_cast<double>(pairs.size());
+  s.nll = nll / static_cast<double>(pairs.size());
+  return s;
+}
+
+RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& data, const RewardTrainingOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw ConfigError("reward training: " + error);
+  if (!model.Configured() || !(model.Inputs() == data.inputs)) {
+    throw ConfigError("reward training: the model is not configured for the data of " + data.episodes_path);
+  }
+  nn::SetNumThreads(options.threads);
+  const auto start = Clock::now();
+  RewardTrainingSummary summary;
+  summary.level = options.level;
+  summary.noise = options.noise;
+
+  // The fixed 80/20 split, then the validation part carved from the 80 % by the run's seed.
+  std::vector<int64_t> ids;
+  for (const auto& e : data.episodes) ids.push_back(e.id);
+  const EpisodeSplit split = SplitByEpisode(ids);
+  const EpisodeSplit carve = SplitByEpisode(split.train, 1.0 - options.validation_fraction,
+                                            DeriveSeed(options.seed, kCarveStream));
+  summary.train_episodes = carve.train.size();
+  summary.validation_episodes = carve.eval.size();
+  summary.heldout_episodes = split.eval.size();
+
+  std::vector<PreferencePair> train_pairs, validation_pairs;
+  if (options.level == FeedbackLevel::kAgent) {
+    std::vector<LabelRecord> training = RecordsOf(data, split.train);
+    summary.flipped = FlipAgentLabels(training, split, options.noise, DeriveSeed(options.seed, kNoiseStream));
+    std::vector<LabelRecord> fit, validation;
+    for (auto& r : training) (carve.IsTrain(r.episode) ? fit : validation).push_back(std::move(r));
+    train_pairs = AgentLevelPairs(fit);
+    validation_pairs = AgentLevelPairs(validation);
+  } else {
+    const std::vector<LabelRecord> fit = RecordsOf(data, carve.train), validation = RecordsOf(data, carve.eval);
+    train_pairs = TeamLevelPairs(fit, AgentLevelPairs(fit).size(), DeriveSeed(options.seed, kTeamStream));
+    validation_pairs = TeamLevelPairs(validation, AgentLevelPairs(validation).size(), DeriveSeed(options.seed, kTeamStream + 1));
+    summary.flipped = FlipTeamPairs(train_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream));
+    summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream + 1));
+  }
+  const std::vector<PreferencePair> heldout_pairs = AgentLevelPairs(RecordsOf(data, split.eval));
+  summary.train_pairs = train_pairs.size();
+  summary.validation_pairs = validation_pairs.size();
+  if (train_pairs.empty() || validation_pairs.empty() || heldout_pairs.empty()) {
+    throw ConfigError(fmt::format("criterion '{}' gives {} training, {} validation and {} held-out pairs over {} "
+                                  "episodes of {}: every part needs pairs (label more episodes, or pick a "
+                                  "criterion that some agents fail)",
+                                  data.criterion, train_pairs.size(), validation_pairs.size(), heldout_pairs.size(),
+                                  data.episodes.size(), data.episodes_path));
+  }
+
+  std::vector<const EncodedEpisode*> fit_episodes;
+  for (const int64_t id : carve.train) fit_episodes.push_back(&data.Episode(id));
+  model.FitInputStatistics(fit_episodes);
+
+  auto params = model.Network().Parameters();
+  nn::Adam adam;
+  adam.AddGroup(params, static_cast<float>(options.learning_rate));
+  const BatchMaker batches(data, train_pairs, options.level, options.batch_episodes);
+  Rng order_rng(DeriveSeed(options.seed, kOrderStream));
+  nn::Tape tape;
+  std::vector<nn::Matrix> best = CopyValues(params);
+  double best_nll = std::numeric_limits<double>::infinity();
+  int since_best = 0;
+  int64_t episodes_seen = 0;
+  double train_seconds = 0.0;
+  std::size_t total_steps = 0;
+  const std::vector<Batch> first = batches.Epoch(order_rng);
+  const std::size_t steps_per_epoch = first.size();
+  std::vector<Batch> epoch_batches = first;
+  for (int epoch = 1; epoch <= options.max_epochs; ++epoch) {
+    if (epoch > 1) epoch_batches = batches.Epoch(order_rng);
+    const auto epoch_start = Clock::now();
+    double loss_sum = 0.0;
+    std::size_t loss_pairs = 0;
+    for (const Batch& batch : epoch_batches) {
+      const double progress = static_cast<double>(total_steps) / static_cast<double>(steps_per_epoch * options.max_epochs);
+      adam.SetLearningRate(0, static_cast<float>(options.learning_rate * (1.0 - (1.0 - options.final_lr_fraction) * progress)));
+      tape.Reset();
+      nn::Var scores = model.Score(tape, batch.episodes);
+      if (options.level == FeedbackLevel::kTeam) {
+        scores = nn::ScatterAddRows(scores, batch.team_of_row, static_cast<int>(batch.episodes.size()));
+      }
+      const nn::Var loss = nn::BradleyTerryLoss(scores, batch.better, batch.worse);
+      adam.ZeroGrad();
+      tape.Backward(loss);
+      if (options.max_grad_norm > 0.0) adam.ClipGradNorm(static_cast<float>(options.max_grad_norm));
+      adam.Step();
+      loss_sum += tape.Value(loss)(0, 0) * static_cast<double>(batch.better.size());
+      loss_pairs += batch.better.size();
+      episodes_seen += static_cast<int64_t>(batch.episodes.size());
+      ++total_steps;
+    }
+    train_seconds += Seconds(epoch_start);
+    const auto rewards = PredictRewards(model, data);
+    const PairScores validation = ScorePairs(data, rewards, validation_pairs);
+    const PairScores heldout = ScorePairs(data, rewards, heldout_pairs);
+    nlohmann::ordered_json row;
+    row["epoch"] = epoch;
+    row["train_nll"] = loss_sum / static_cast<double>(std::max<std::size_t>(1, loss_pairs));
+    row["validation_nll"] = validation.nll;
+    row["validation_accuracy"] = validation.accuracy;
+    row["heldout_accuracy"] = heldout.accuracy;
+    row["learning_rate"] = adam.LearningRate(0);
+    row["seconds"] = Seconds(start);
+    summary.history.push_back(row);
+    if (options.on_epoch) options.on_epoch(row);
+    summary.epochs = epoch;
+    if (validation.nll < best_nll) {
+      best_nll = validation.nll;
+      best = CopyValues(params);
+      summary.best_epoch = epoch;
+      summary.train_nll = row["train_nll"];
+      summary.validation_nll = validation.nll;
+      since_best = 0;
+    } else if (++since_best >= options.patience) {
+      break;
+    }
+  }
+  for (std::size_t k = 0; k < params.size(); ++k) params[k]->value = best[k];
+
+  const auto rewards = PredictRewards(model, data);
+  summary.heldout = ScorePairs(data, rewards, heldout_pairs);
+  double sum = 0.0, sum_sq = 0.0;
+  std::size_t n = 0;
+  for (const int64_t id : split.train) {
+    for (const float r : rewards[data.index.at(id)]) {
+      sum += r;
+      sum_sq += static_cast<double>(r) * r;
+      ++n;
+    }
+  }
+  summary.scale.mean = sum / static_cast<double>(n);
+  summary.scale.std = std::sqrt(std::max(1e-12, sum_sq / static_cast<double>(n) - summary.scale.mean * summary.scale.mean));
+  model.SetScale(summary.scale);
+  summary.training_pairs = std::move(train_pairs);
+  summary.seconds = Seconds(start);
+  summary.episodes_per_second = static_cast<double>(episodes_seen) / std::max(train_seconds, 1e-9);
+  return summary;
+}
+
+std::string RewardTrainingSummary::BriefReport() const {
+  return fmt::format("{}-level, noise {:g} %: held-out accuracy {:.2f} % over {} pairs (NLL {:.4f}); best epoch {} of {}, "
+                     "validation NLL {:.4f}; {:.1f} s, {:.0f} episodes/s",
+                     ToString(level), 100.0 * noise, 100.0 * heldout.accuracy, heldout.pairs, heldout.nll, best_epoch,
+                     epochs, validation_nll, seconds, episodes_per_second);
+}
+
+nlohmann::ordered_json RewardTrainingSummary::ToJson() const {
+  nlohmann::ordered_json j;
+  j["feedback_level"] = ToString(level);
+  j["noise"] = noise;
+  j["episodes"] = {{"train", train_episodes}, {"validation", validation_episodes}, {"heldout", heldout_episodes}};
+  j["pairs"] = {{"train", train_pairs}, {"validation", validation_pairs}, {"heldout", heldout.pairs}, {"flipped", flipped}};
+  j["epochs"] = epochs;
+  j["best_epoch"] = best_epoch;
+  j["train_nll"] = train_nll;
+  j["validation_nll"] = validation_nll;
+  j["heldout_accuracy"] = heldout.accuracy;
+  j["heldout_nll"] = heldout.nll;
+  j["reward_mean"] = scale.mean;
+  j["reward_std"] = scale.std;
+  j["seconds"] = seconds;
+  j["episodes_per_second"] = episodes_per_second;
+  return j;
+}
+
+RewardScores ScoreRewardModel(RewardModel& model, const RewardData& data) {
+  if (!model.Configured() || !(model.Inputs() == data.inputs)) {
+    throw ConfigError("score-reward: the model is not made for the environment of " + data.episodes_path);
+  }
+  RewardScores s;
+  s.rewards = PredictRewards(model, data);
+  std::vector<int64_t> ids;
+  for (const auto& e : data.episodes) ids.push_back(e.id);
+  const EpisodeSplit split = SplitByEpisode(ids);
+  const std::vector<LabelRecord> heldout = RecordsOf(data, split.eval);
+  s.heldout = ScorePairs(data, s.rewards, AgentLevelPairs(heldout));
+  s.all = ScorePairs(data, s.rewards, AgentLevelPairs(data.labels));
+  for (const LabelRecord& r : heldout) {
+    const std::vector<float>& rewards = s.rewards[data.index.at(r.episode)];
+    for (std::size_t i = 0; i < r.agents.size(); ++i) {
+      (r.agents[i].verdict == Verdict::kGood ? s.heldout_good_rewards : s.heldout_poor_rewards).push_back(rewards[i]);
+    }
+  }
+  return s;
+}
+
+nlohmann::ordered_json RewardScores::ToJson(const RewardData& data, bool with_rewards) const {
+  nlohmann::ordered_json j;
+  j["criterion"] = data.criterion;
+  j["episodes"] = data.episodes.size();
+  j["heldout"] = {{"pairs", heldout.pairs}, {"accuracy", heldout.accuracy}, {"nll", heldout.nll}};
+  j["all"] = {{"pairs", all.pairs}, {"accuracy", all.accuracy}, {"nll", all.nll}};
+  auto mean = [](const std::vector<double>& v) {
+    return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());
+  };
+  j["heldout_reward_mean"] = {{"good", mean(heldout_good_rewards)}, {"poor", mean(heldout_poor_rewards)}};
+  if (with_rewards) {
+    nlohmann::ordered_json rows = nlohmann::ordered_json::array();
+    for (std::size_t k = 0; k < data.episodes.size(); ++k) {
+      rows.push_back({{"episode", data.episodes[k].id}, {"rewards", rewards[k]}});
+    }
+    j["rewards"] = rows;
+  }
+  return j;
+}
+
+LearnedRewardHook::LearnedRewardHook(RewardModel& model, float lambda) : model_(model), lambda_(lambda) {
+  if (!(lambda >= 0.0f && std::isfinite(lambda))) {
+    throw ConfigError("lambda " + std::to_string(lambda) + " must be a finite number >= 0");
+  }
+}
+
+void LearnedRewardHook::OnReset(const Environment& env) { model_.Begin(env); }
+
+void LearnedRewardHook::AddRewards(const Environment& env, std::span<const int32_t> actions, std::span<float> rewards) {
+  model_.Observe(env, actions);
+  const auto terminal = model_.TerminalRewards();
+  const auto done = env.AgentDone();
+  const double mean = model_.Scale().mean, inv_std = 1.0 / model_.Scale().std;
+  for (std::size_t k = 0; k < rewards.size(); ++k) {
+    if (done[k]) rewards[k] += lambda_ * static_cast<float>((terminal[k] - mean) * inv_std);
+  }
+}
+
+}  // namespace prefmarl

@@ -1,0 +1,395 @@
+// The paper's agent-wise reward model (section IV-B): at every state a graph whose nodes are all
+// agents, one round of message passing into each learning agent, then that agent's node embedding
+// before and after each of its steps, with its action, through a GRU over the episode, and an MLP
+// head on the hidden state at its last step: R(tau^i, tau^-i).
+//
+// Nodes (per agent): x, y, cos theta, sin theta, v, life, alive, learning-agent flag and, with
+// `index_features`, a one-hot of the agent's index (so messages can say which evader is where).
+// Edges (learning agent i <- every other agent j): the relative position in the world frame and in
+// i's heading frame, the distance, the relative heading (cos, sin) and whether both are alive.
+// Features are standardised with statistics fitted on the training split (saved with the model).
+//
+// Messages m_ij = tanh(W_r n_i + W_s n_j + W_e e_ij + b), summed over j, then
+// u_i = tanh(W_u [n_i, sum_j m_ij] + b_u). The first layer is split by input so that the node
+// terms are computed once per node, not once per edge: the online cost per step stays small.
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "prefmarl/error.hpp"
+#include "prefmarl/nn/ops.hpp"
+#include "prefmarl/nn/recurrent.hpp"
+#include "prefmarl/plugin.hpp"
+#include "prefmarl/reward_model.hpp"
+
+namespace prefmarl {
+namespace {
+
+constexpr int kEdgeFeatures = 8;
+constexpr int kBaseNodeFeatures = 8;
+
+class GnnGruNetwork final : public nn::Module {
+ public:
+  GnnGruNetwork(int node_features, int hidden, int gru_input, int gru_hidden, int head_hidden)
+      : nn::Module("gnn_gru"),
+        receiver(node_features, hidden),
+        sender(node_features, hidden),
+        edge(kEdgeFeatures, hidden),
+        update(node_features + hidden, hidden),
+        gru(gru_input, gru_hidden),
+        head({gru_hidden, head_hidden, 1}, nn::Activation::kTanh) {
+    AddChild("receiver", receiver);
+    AddChild("sender", sender);
+    AddChild("edge", edge);
+    AddChild("update", update);
+    AddChild("gru", gru);
+    AddChild("head", head);
+  }
+  std::string ShapeText() const override {
+    return receiver.ShapeText() + "/" + edge.ShapeText() + "/" + gru.ShapeText() + "/" + head.ShapeText();
+  }
+  void Init(Rng& rng) {
+    for (nn::Linear* l : {&receiver, &sender, &edge, &update}) l->Init(rng, std::sqrt(2.0f));
+    gru.Init(rng);
+    head.Init(rng, std::sqrt(2.0f), 1.0f);
+  }
+  nn::Linear receiver, sender, edge, update;
+  nn::Gru gru;
+  nn::Mlp head;
+};
+
+class GnnGruStatistics final : public nn::Module {
+ public:
+  explicit GnnGruStatistics(int node_features) : nn::Module("gnn_gru_statistics"), nodes(node_features), edges(kEdgeFeatures) {
+    AddChild("nodes", nodes);
+    AddChild("edges", edges);
+  }
+  std::string ShapeText() const override { return nodes.ShapeText() + "/" + edges.ShapeText(); }
+  nn::Standardizer nodes, edges;
+};
+
+// Buffers of one graph pass over S states (grow-only, so a warmed-up pass allocates nothing).
+struct GraphBuffers {
+  std::vector<float> nodes, receivers, edges;
+  std::vector<int32_t> edge_receiver, edge_sender, receiver_node;
+};
+
+class GnnGru final : public RewardModel {
+ public:
+  explicit GnnGru(const Params& p)
+      : hidden_(static_cast<int>(p.GetInt("node_hidden"))),
+        gru_hidden_(static_cast<int>(p.GetInt("gru_hidden"))),
+        head_hidden_(static_cast<int>(p.GetInt("head_hidden"))),
+        index_features_(p.GetBool("index_features")) {}
+
+  static ParamSpecs Declare(const std::string& level) {
+    return {ParamSpec::String("feedback_level", level, "pairs it is trained on by default: agent or team")
+                .Choices({"agent", "team"}),
+            ParamSpec::Int("node_hidden", 32, "width of the messages and node embeddings").Min(1),
+            ParamSpec::Int("gru_hidden", 64, "GRU hidden state per agent").Min(1),
+            ParamSpec::Int("head_hidden", 64, "hidden width of the reward head").Min(1),
+            ParamSpec::Bool("index_features", true, "one-hot agent index in the node features")};
+  }
+
+ protected:
+  bool ReadsObservations() const override { return false; }
+
+  void DoConfigure(const RewardModelInputs& inputs, uint64_t seed) override {
+    P_ = inputs.num_learning;
+    A_ = inputs.num_agents;
+    K_ = inputs.num_actions;
+    F_ = kBaseNodeFeatures + (index_features_ ? A_ : 0);
+    E_ = P_ * (A_ - 1);
+    network_ = std::make_unique<GnnGruNetwork>(F_, hidden_, 2 * hidden_ + K_, gru_hidden_, head_hidden_);
+    statistics_ = std::make_unique<GnnGruStatistics>(F_);
+    Rng rng(seed);
+    network_->Init(rng);
+  }
+
+  nn::Module& DoNetwork() override { return *network_; }
+  nn::Module& DoStatistics() override { return *statistics_; }
+
+  void DoEncode(const EpisodeRecord& e, EncodedEpisode& out) const override {
+    const std::size_t states = static_cast<std::size_t>(e.length) + 1;
+    out.features.resize(states * A_ * kNumStateFields);
+    for (std::size_t t = 0; t < states; ++t) {
+      for (int a = 0; a < A_; ++a) {
+        const std::size_t k = e.StateIndex(static_cast<int>(t), a);
+        float* row = &out.features[k * kNumStateFields];
+        row[kStateX] = e.x[k];
+        row[kStateY] = e.y[k];
+        row[kStateTheta] = e.theta[k];
+        row[kStateSpeed] = e.v[k];
+        row[kStateLife] = static_cast<float>(e.life[k]);
+        row[kStateAlive] = e.alive[k] ? 1.0f : 0.0f;
+      }
+    }
+  }
+
+  void DoFitInputStatistics(std::span<const EncodedEpisode* const> training) override {
+    statistics_->nodes.Begin();
+    statistics_->edges.Begin();
+    std::vector<float> nodes(static_cast<std::size_t>(A_) * F_), edges(static_cast<std::size_t>(E_) * kEdgeFeatures);
+    // Every state of up to 2,000 episodes spread over the split: plenty for means and spreads.
+    const std::size_t stride = std::max<std::size_t>(1, training.size() / 2000);
+    for (std::size_t k = 0; k < training.size(); k += stride) {
+      const EncodedEpisode& e = *training[k];
+      for (int t = 0; t <= e.length; ++t) {
+        const float* state = &e.features[static_cast<std::size_t>(t) * A_ * kNumStateFields];
+        NodeFeatures(state, nodes.data());
+        EdgeFeatures(state, edges.data());
+        for (int a = 0; a < A_; ++a) statistics_->nodes.Add(&nodes[static_cast<std::size_t>(a) * F_]);
+        for (int j = 0; j < E_; ++j) statistics_->edges.Add(&edges[static_cast<std::size_t>(j) * kEdgeFeatures]);
+      }
+    }
+    statistics_->nodes.Finish();
+    statistics_->edges.Finish();
+  }
+
+  nn::Var DoScore(nn::Tape& tape, std::span<const EncodedEpisode* const> batch) override {
+    const int B = static_cast<int>(batch.size()), R = B * P_;
+    int T = 0, S = 0;
+    state_base_.resize(B);
+    for (int b = 0; b < B; ++b) {
+      state_base_[b] = S;
+      S += batch[b]->length + 1;
+      T = std::max(T, batch[b]->length);
+    }
+    state_rows_.resize(static_cast<std::size_t>(S) * A_ * kNumStateFields);
+    for (int b = 0; b < B; ++b) {
+      std::copy(batch[b]->features.begin(), batch[b]->features.end(),
+                state_rows_.begin() + static_cast<std::ptrdiff_t>(state_base_[b]) * A_ * kNumStateFields);
+    }
+    const nn::Var u = Graph(tape, offline_, state_rows_.data(), S);
+    // Time-major GRU rows (t, b, i): embeddings of states t and t+1, the action, and the mask.
+    const std::size_t rows = static_cast<std::size_t>(T) * R;
+    now_index_.assign(rows, 0);
+    next_index_.assign(rows, 0);
+    mask_.assign(rows, 0.0f);
+    onehot_.assign(rows * K_, 0.0f);
+    for (int t = 0; t < T; ++t) {
+      for (int b = 0; b < B; ++b) {
+        const EncodedEpisode& e = *batch[b];
+        if (t >= e.length) continue;
+        for (int i = 0; i < P_; ++i) {
+          const int a = e.action[static_cast<std::size_t>(t) * P_ + i];
+          if (a < 0) continue;
+          const std::size_t row = static_cast<std::size_t>(t) * R + b * P_ + i;
+          now_index_[row] = (state_base_[b] + t) * P_ + i;
+          next_index_[row] = (state_base_[b] + t + 1) * P_ + i;
+          mask_[row] = 1.0f;
+          onehot_[row * K_ + a] = 1.0f;
+        }
+      }
+    }
+    h0_.assign(static_cast<std::size_t>(R) * gru_hidden_, 0.0f);
+    const nn::Var x = nn::ConcatCols({nn::GatherRows(u, now_index_), nn::GatherRows(u, next_index_),
+                                      tape.Constant(onehot_.data(), static_cast<int>(rows), K_)});
+    const nn::Var h = network_->gru.Sequence(tape, x, tape.Constant(h0_.data(), R, gru_hidden_),
+                                             tape.Constant(mask_.data(), static_cast<int>(rows), 1), T);
+    // Masked steps keep the state, so the last row holds each agent's state at its last step.
+    return network_->head.Forward(tape, nn::SliceRows(h, (T - 1) * R, R));
+  }
+
+  void DoBegin(const Environment& env) override {
+    N_ = env.Spec().num_envs;
+    const std::size_t slots = static_cast<std::size_t>(N_) * P_;
+    hidden_state_.assign(slots * gru_hidden_, 0.0f);
+    embedding_.assign(slots * hidden_, 0.0f);
+    alive_.assign(env.Alive().begin(), env.Alive().end());
+    x_.assign(slots * (2 * hidden_ + K_), 0.0f);
+    mask_online_.assign(slots, 0.0f);
+    step_rows_.assign(static_cast<std::size_t>(N_) * A_ * kNumStateFields, 0.0f);
+    done_rows_.reserve(slots);
+    reset_envs_.reserve(N_);
+    Embed(env.StateRows().data(), N_, nullptr);
+  }
+
+  void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal) override {
+    const std::size_t block = static_cast<std::size_t>(A_) * kNumStateFields;
+    const auto episode_done = env.EpisodeDone();
+    // The state after this step: for games that just ended, the one before the auto-reset.
+    for (int e = 0; e < N_; ++e) {
+      const auto& source = episode_done[e] ? env.FinalStateRows() : env.StateRows();
+      std::copy_n(source.begin() + static_cast<std::ptrdiff_t>(e * block), block, step_rows_.begin() + e * block);
+    }
+    const int width = 2 * hidden_ + K_;
+    std::fill(x_.begin(), x_.end(), 0.0f);
+    nn::Tape& tape = online_tape_;
+    tape.Reset();
+    const nn::Var next = Graph(tape, online_, step_rows_.data(), N_);
+    const auto next_value = tape.Value(next);
+    const std::size_t slots = static_cast<std::size_t>(N_) * P_;
+    for (std::size_t k = 0; k < slots; ++k) {
+      float* row = &x_[k * width];
+      std::copy_n(&embedding_[k * hidden_], hidden_, row);
+      std::copy_n(next_value.data() + k * hidden_, hidden_, row + hidden_);
+      mask_online_[k] = alive_[k] ? 1.0f : 0.0f;
+      if (alive_[k]) row[2 * hidden_ + actions[k]] = 1.0f;
+    }
+    const nn::Var h = network_->gru.Step(tape, tape.Constant(x_.data(), static_cast<int>(slots), width),
+                                         tape.Constant(hidden_state_.data(), static_cast<int>(slots), gru_hidden_),
+                                         tape.Constant(mask_online_.data(), static_cast<int>(slots), 1));
+    std::copy_n(tape.Value(h).data(), hidden_state_.size(), hidden_state_.begin());
+    std::copy_n(next_value.data(), embedding_.size(), embedding_.begin());
+    const auto done = env.AgentDone();
+    done_rows_.clear();
+    for (std::size_t k = 0; k < slots; ++k) {
+      if (done[k]) done_rows_.push_back(static_cast<int32_t>(k));
+    }
+    if (!done_rows_.empty()) {
+      const nn::Var last = nn::GatherRows(tape.Constant(hidden_state_.data(), static_cast<int>(slots), gru_hidden_), done_rows_);
+      const auto r = tape.Value(network_->head.Forward(tape, last));
+      for (std::size_t j = 0; j < done_rows_.size(); ++j) terminal[done_rows_[j]] = r(static_cast<int>(j), 0);
+    }
+    // Games that started a new episode: fresh recurrent state, embeddings of their state 0.
+    reset_envs_.clear();
+    for (int e = 0; e < N_; ++e) {
+      if (episode_done[e]) reset_envs_.push_back(e);
+    }
+    if (!reset_envs_.empty()) {
+      for (std::size_t j = 0; j < reset_envs_.size(); ++j) {
+        const int e = reset_envs_[j];
+        std::fill_n(hidden_state_.begin() + static_cast<std::ptrdiff_t>(e) * P_ * gru_hidden_, P_ * gru_hidden_, 0.0f);
+        std::copy_n(env.StateRows().begin() + static_cast<std::ptrdiff_t>(e * block), block, step_rows_.begin() + j * block);
+      }
+      Embed(step_rows_.data(), static_cast<int>(reset_envs_.size()), &reset_envs_);
+    }
+    std::copy(env.Alive().begin(), env.Alive().end(), alive_.begin());
+  }
+
+ private:
+  // Node features of one state (A rows of F).
+  void NodeFeatures(const float* state, float* out) const {
+    for (int a = 0; a < A_; ++a) {
+      const float* s = state + static_cast<std::size_t>(a) * kNumStateFields;
+      float* f = out + static_cast<std::size_t>(a) * F_;
+      f[0] = s[kStateX];
+      f[1] = s[kStateY];
+      f[2] = std::cos(s[kStateTheta]);
+      f[3] = std::sin(s[kStateTheta]);
+      f[4] = s[kStateSpeed];
+      f[5] = s[kStateLife];
+      f[6] = s[kStateAlive];
+      f[7] = a < P_ ? 1.0f : 0.0f;
+      if (index_features_) {
+        std::fill_n(f + kBaseNodeFeatures, A_, 0.0f);
+        f[kBaseNodeFeatures + a] = 1.0f;
+      }
+    }
+  }
+
+  // Edge features of one state (E rows: receiver i = 0..P-1, then sender j != i ascending).
+  void EdgeFeatures(const float* state, float* out) const {
+    int k = 0;
+    for (int i = 0; i < P_; ++i) {
+      const float* si = state + static_cast<std::size_t>(i) * kNumStateFields;
+      const float ci = std::cos(si[kStateTheta]), sn = std::sin(si[kStateTheta]);
+      for (int j = 0; j < A_; ++j) {
+        if (j == i) continue;
+        const float* sj = state + static_cast<std::size_t>(j) * kNumStateFields;
+        const float dx = sj[kStateX] - si[kStateX], dy = sj[kStateY] - si[kStateY];
+        const float dtheta = sj[kStateTheta] - si[kStateTheta];
+        float* f = out + static_cast<std::size_t>(k++) * kEdgeFeatures;
+        f[0] = dx;
+        f[1] = dy;
+        f[2] = std::sqrt(dx * dx + dy * dy);
+        f[3] = dx * ci + dy * sn;
+        f[4] = -dx * sn + dy * ci;
+        f[5] = std::cos(dtheta);
+        f[6] = std::sin(dtheta);
+        f[7] = si[kStateAlive] * sj[kStateAlive];
+      }
+    }
+  }
+
+  // Node embeddings u of the learning agents of S states (S*P x hidden; row s*P + i).
+  nn::Var Graph(nn::Tape& tape, GraphBuffers& g, const float* states, int S) {
+    const std::size_t nodes = static_cast<std::size_t>(S) * A_, receivers = static_cast<std::size_t>(S) * P_,
+                      edges = static_cast<std::size_t>(S) * E_;
+    g.nodes.resize(nodes * F_);
+    g.receivers.resize(receivers * F_);
+    g.edges.resize(edges * kEdgeFeatures);
+    if (g.edge_receiver.size() < edges) {
+      g.edge_receiver.resize(edges);
+      g.edge_sender.resize(edges);
+      for (std::size_t s = 0, k = 0; k < edges; ++s) {
+        for (int i = 0; i < P_; ++i) {
+          for (int j = 0; j < A_; ++j) {
+            if (j == i) continue;
+            g.edge_receiver[k] = static_cast<int32_t>(s * P_ + i);
+            g.edge_sender[k] = static_cast<int32_t>(s * A_ + j);
+            ++k;
+          }
+        }
+      }
+    }
+    nn::ParallelFor(S, 400.0 * A_, [&](int64_t begin, int64_t end) {
+      for (int64_t s = begin; s < end; ++s) {
+        const float* state = states + static_cast<std::size_t>(s) * A_ * kNumStateFields;
+        float* node_rows = &g.nodes[static_cast<std::size_t>(s) * A_ * F_];
+        float* edge_rows = &g.edges[static_cast<std::size_t>(s) * E_ * kEdgeFeatures];
+        NodeFeatures(state, node_rows);
+        EdgeFeatures(state, edge_rows);
+        statistics_->nodes.Apply(node_rows, A_);
+        statistics_->edges.Apply(edge_rows, E_);
+        std::copy_n(node_rows, static_cast<std::size_t>(P_) * F_, &g.receivers[static_cast<std::size_t>(s) * P_ * F_]);
+      }
+    });
+    const nn::Var n = tape.Constant(g.nodes.data(), static_cast<int>(nodes), F_);
+    const nn::Var r = tape.Constant(g.receivers.data(), static_cast<int>(receivers), F_);
+    const nn::Var e = tape.Constant(g.edges.data(), static_cast<int>(edges), kEdgeFeatures);
+    const std::span<const int32_t> to(g.edge_receiver.data(), edges), from(g.edge_sender.data(), edges);
+    const nn::Var messages = nn::Tanh(nn::GatherRows(network_->receiver.Forward(tape, r), to) +
+                                      nn::GatherRows(network_->sender.Forward(tape, n), from) +
+                                      network_->edge.Forward(tape, e));
+    const nn::Var summed = nn::ScatterAddRows(messages, to, static_cast<int>(receivers));
+    return network_->update.Forward(tape, nn::ConcatCols({r, summed}), nn::Activation::kTanh);
+  }
+
+  // Online: embeddings of the states of `count` games into embedding_ (games 0..count-1, or the
+  // games listed in `games`).
+  void Embed(const float* states, int count, const std::vector<int>* games) {
+    nn::Tape& tape = online_tape_;
+    tape.Reset();
+    const auto u = tape.Value(Graph(tape, online_, states, count));
+    for (int j = 0; j < count; ++j) {
+      const int e = games ? (*games)[j] : j;
+      std::copy_n(u.data() + static_cast<std::size_t>(j) * P_ * hidden_, P_ * hidden_,
+                  embedding_.begin() + static_cast<std::ptrdiff_t>(e) * P_ * hidden_);
+    }
+  }
+
+  int hidden_, gru_hidden_, head_hidden_;
+  bool index_features_;
+  int P_ = 0, A_ = 0, K_ = 0, F_ = 0, E_ = 0, N_ = 0;
+  std::unique_ptr<GnnGruNetwork> network_;
+  std::unique_ptr<GnnGruStatistics> statistics_;
+  // Offline batch buffers.
+  GraphBuffers offline_;
+  std::vector<int> state_base_;
+  std::vector<float> state_rows_, mask_, onehot_, h0_;
+  std::vector<int32_t> now_index_, next_index_;
+  // Online state: per (game, agent) the GRU state, the embedding of the current state, alive.
+  GraphBuffers online_;
+  nn::Tape online_tape_{nn::Tape::Mode::kInference};
+  std::vector<float> hidden_state_, embedding_, x_, step_rows_, mask_online_;
+  std::vector<uint8_t> alive_;
+  std::vector<int32_t> done_rows_;
+  std::vector<int> reset_envs_;
+};
+
+}  // namespace
+}  // namespace prefmarl
+
+PREFMARL_PLUGIN("gnn_gru") {
+  using namespace prefmarl;
+  registrar.Add<RewardModel>("gnn_gru",
+                             "GNN-GRU agent-wise reward model (paper IV-B): message passing over all agents per "
+                             "state, a GRU over each agent's steps, a head at its last step",
+                             GnnGru::Declare("agent"), [](const Params& p) { return std::make_unique<GnnGru>(p); });
+  registrar.Add<RewardModel>("team_level",
+                             "The paper's team-level baseline: the gnn_gru network trained on team-level pairs "
+                             "(team reward = sum of its agents' rewards)",
+                             GnnGru::Declare("team"), [](const Params& p) { return std::make_unique<GnnGru>(p); });
+}

@@ -1,0 +1,1 @@
+prefmarl_add_plugin(lstm SOURCES lstm.cpp LIBRARIES prefmarl::nn)

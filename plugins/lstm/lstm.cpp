@@ -1,0 +1,187 @@
+// An LSTM reward model over one agent's own trajectory only (its observations and actions, no
+// graph of the others): the architecture the paper's GNN-GRU is compared with. The head reads the
+// hidden state at the agent's last step. Observations are standardised with statistics fitted on
+// the training split.
+#include <algorithm>
+#include <cmath>
+#include <memory>
+
+#include "prefmarl/error.hpp"
+#include "prefmarl/nn/ops.hpp"
+#include "prefmarl/plugin.hpp"
+#include "prefmarl/reward_model.hpp"
+
+namespace prefmarl {
+namespace {
+
+class LstmNetwork final : public nn::Module {
+ public:
+  LstmNetwork(int input, int hidden, int head_hidden)
+      : nn::Module("lstm_reward"), lstm(input, hidden), head({hidden, head_hidden, 1}, nn::Activation::kTanh) {
+    AddChild("lstm", lstm);
+    AddChild("head", head);
+  }
+  std::string ShapeText() const override { return lstm.ShapeText() + "/" + head.ShapeText(); }
+  nn::Lstm lstm;
+  nn::Mlp head;
+};
+
+class LstmStatistics final : public nn::Module {
+ public:
+  explicit LstmStatistics(int obs) : nn::Module("lstm_statistics"), observations(obs) { AddChild("observations", observations); }
+  std::string ShapeText() const override { return observations.ShapeText(); }
+  nn::Standardizer observations;
+};
+
+class LstmReward final : public RewardModel {
+ public:
+  explicit LstmReward(const Params& p)
+      : hidden_(static_cast<int>(p.GetInt("hidden"))), head_hidden_(static_cast<int>(p.GetInt("head_hidden"))) {}
+
+  static ParamSpecs Declare() {
+    return {ParamSpec::String("feedback_level", "agent", "pairs it is trained on by default: agent or team")
+                .Choices({"agent", "team"}),
+            ParamSpec::Int("hidden", 64, "LSTM hidden state per agent").Min(1),
+            ParamSpec::Int("head_hidden", 64, "hidden width of the reward head").Min(1)};
+  }
+
+ protected:
+  bool ReadsObservations() const override { return true; }
+
+  void DoConfigure(const RewardModelInputs& inputs, uint64_t seed) override {
+    P_ = inputs.num_learning;
+    O_ = inputs.obs_size;
+    K_ = inputs.num_actions;
+    network_ = std::make_unique<LstmNetwork>(O_ + K_, hidden_, head_hidden_);
+    statistics_ = std::make_unique<LstmStatistics>(O_);
+    Rng rng(seed);
+    network_->lstm.Init(rng);
+    network_->head.Init(rng, std::sqrt(2.0f), 1.0f);
+  }
+  nn::Module& DoNetwork() override { return *network_; }
+  nn::Module& DoStatistics() override { return *statistics_; }
+
+  void DoEncode(const EpisodeRecord& e, EncodedEpisode& out) const override {
+    out.features.assign(e.observation.begin(), e.observation.end());
+  }
+
+  void DoFitInputStatistics(std::span<const EncodedEpisode* const> training) override {
+    statistics_->observations.Begin();
+    const std::size_t stride = std::max<std::size_t>(1, training.size() / 2000);
+    for (std::size_t k = 0; k < training.size(); k += stride) {
+      const EncodedEpisode& e = *training[k];
+      for (int t = 0; t < e.length; ++t) {
+        for (int i = 0; i < P_; ++i) {
+          if (e.Acted(t, i)) statistics_->observations.Add(&e.features[(static_cast<std::size_t>(t) * P_ + i) * O_]);
+        }
+      }
+    }
+    statistics_->observations.Finish();
+  }
+
+  nn::Var DoScore(nn::Tape& tape, std::span<const EncodedEpisode* const> batch) override {
+    const int B = static_cast<int>(batch.size()), R = B * P_, width = O_ + K_;
+    int T = 0;
+    for (const EncodedEpisode* e : batch) T = std::max(T, e->length);
+    const std::size_t rows = static_cast<std::size_t>(T) * R;
+    x_.assign(rows * width, 0.0f);
+    mask_.assign(rows, 0.0f);
+    nn::ParallelFor(T, 200.0 * R, [&](int64_t begin, int64_t end) {
+      for (int64_t t = begin; t < end; ++t) {
+        for (int b = 0; b < B; ++b) {
+          const EncodedEpisode& e = *batch[b];
+          if (t >= e.length) continue;
+          for (int i = 0; i < P_; ++i) {
+            const int a = e.action[static_cast<std::size_t>(t) * P_ + i];
+            if (a < 0) continue;
+            const std::size_t row = static_cast<std::size_t>(t) * R + b * P_ + i;
+            Input(&e.features[(static_cast<std::size_t>(t) * P_ + i) * O_], a, &x_[row * width]);
+            mask_[row] = 1.0f;
+          }
+        }
+      }
+    });
+    state0_.assign(static_cast<std::size_t>(R) * 2 * hidden_, 0.0f);
+    const nn::Var states = network_->lstm.Sequence(tape, tape.Constant(x_.data(), static_cast<int>(rows), width),
+                                                   tape.Constant(state0_.data(), R, 2 * hidden_),
+                                                   tape.Constant(mask_.data(), static_cast<int>(rows), 1), T);
+    // Masked steps keep the state: the last row holds each agent's state at its last step.
+    return network_->head.Forward(tape, nn::SliceCols(nn::SliceRows(states, (T - 1) * R, R), 0, hidden_));
+  }
+
+  void DoBegin(const Environment& env) override {
+    const std::size_t slots = static_cast<std::size_t>(env.Spec().num_envs) * P_;
+    state_.assign(slots * 2 * hidden_, 0.0f);
+    x_online_.assign(slots * (O_ + K_), 0.0f);
+    mask_online_.assign(slots, 0.0f);
+    done_rows_.reserve(slots);
+    observations_.assign(env.Observations().begin(), env.Observations().end());
+    alive_.assign(env.Alive().begin(), env.Alive().end());
+  }
+
+  void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal) override {
+    const std::size_t slots = alive_.size();
+    const int width = O_ + K_;
+    for (std::size_t k = 0; k < slots; ++k) {
+      float* row = &x_online_[k * width];
+      mask_online_[k] = alive_[k] ? 1.0f : 0.0f;
+      if (alive_[k]) {
+        Input(&observations_[k * O_], actions[k], row);
+      } else {
+        std::fill_n(row, width, 0.0f);
+      }
+    }
+    nn::Tape& tape = tape_;
+    tape.Reset();
+    const nn::Var next = network_->lstm.Step(tape, tape.Constant(x_online_.data(), static_cast<int>(slots), width),
+                                             tape.Constant(state_.data(), static_cast<int>(slots), 2 * hidden_),
+                                             tape.Constant(mask_online_.data(), static_cast<int>(slots), 1));
+    std::copy_n(tape.Value(next).data(), state_.size(), state_.begin());
+    const auto done = env.AgentDone();
+    done_rows_.clear();
+    for (std::size_t k = 0; k < slots; ++k) {
+      if (done[k]) done_rows_.push_back(static_cast<int32_t>(k));
+    }
+    if (!done_rows_.empty()) {
+      const nn::Var h = nn::SliceCols(tape.Constant(state_.data(), static_cast<int>(slots), 2 * hidden_), 0, hidden_);
+      const auto r = tape.Value(network_->head.Forward(tape, nn::GatherRows(h, done_rows_)));
+      for (std::size_t j = 0; j < done_rows_.size(); ++j) terminal[done_rows_[j]] = r(static_cast<int>(j), 0);
+    }
+    const auto episode_done = env.EpisodeDone();
+    for (int e = 0; e < env.Spec().num_envs; ++e) {
+      if (episode_done[e]) std::fill_n(state_.begin() + static_cast<std::ptrdiff_t>(e) * P_ * 2 * hidden_, P_ * 2 * hidden_, 0.0f);
+    }
+    std::copy(env.Observations().begin(), env.Observations().end(), observations_.begin());
+    std::copy(env.Alive().begin(), env.Alive().end(), alive_.begin());
+  }
+
+ private:
+  // [standardised observation, one-hot action].
+  void Input(const float* observation, int action, float* row) const {
+    std::copy_n(observation, O_, row);
+    statistics_->observations.Apply(row, 1);
+    std::fill_n(row + O_, K_, 0.0f);
+    row[O_ + action] = 1.0f;
+  }
+
+  int hidden_, head_hidden_;
+  int P_ = 0, O_ = 0, K_ = 0;
+  std::unique_ptr<LstmNetwork> network_;
+  std::unique_ptr<LstmStatistics> statistics_;
+  std::vector<float> x_, mask_, state0_;
+  nn::Tape tape_{nn::Tape::Mode::kInference};
+  std::vector<float> state_, x_online_, mask_online_, observations_;
+  std::vector<uint8_t> alive_;
+  std::vector<int32_t> done_rows_;
+};
+
+}  // namespace
+}  // namespace prefmarl
+
+PREFMARL_PLUGIN("lstm") {
+  using namespace prefmarl;
+  registrar.Add<RewardModel>("lstm",
+                             "LSTM reward model over one agent's own observations and actions (no graph), head at "
+                             "its last step",
+                             LstmReward::Declare(), [](const Params& p) { return std::make_unique<LstmReward>(p); });
+}
