@@ -6,12 +6,17 @@
 // Nodes (per agent): x, y, cos theta, sin theta, v, life, alive, learning-agent flag and, with
 // `index_features`, a one-hot of the agent's index (so messages can say which evader is where).
 // Edges (learning agent i <- every other agent j): the relative position in the world frame and in
-// i's heading frame, the distance, the relative heading (cos, sin) and whether both are alive.
-// Features are standardised with statistics fitted on the training split (saved with the model).
+// i's heading frame, the distance, the relative heading (cos, sin), whether both are alive; the
+// mariner's closest point of approach under constant velocities (time TCPA and distance DCPA), the
+// signed distances along both courses to where the two course lines cross; and the rank of j among
+// i's alive neighbours of j's team by distance, and of i among j's of i's team (who is whose
+// nearest), scaled to [0, 1]. Features are standardised with statistics fitted on the training
+// split (saved with the model).
 //
-// Messages m_ij = tanh(W_r n_i + W_s n_j + W_e e_ij + b), summed over j, then
-// u_i = tanh(W_u [n_i, sum_j m_ij] + b_u). The first layer is split by input so that the node
-// terms are computed once per node, not once per edge: the online cost per step stays small.
+// Messages m_ij = tanh(W_r n_i + W_s n_j + W_e e_ij + b), then `message_layers` - 1 more tanh
+// layers per edge, summed over j, then u_i = tanh(W_u [n_i, sum_j m_ij] + b_u). The first layer is
+// split by input so that the node terms are computed once per node, not once per edge: the online
+// cost per step stays small.
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -25,12 +30,16 @@
 namespace prefmarl {
 namespace {
 
-constexpr int kEdgeFeatures = 8;
+constexpr int kEdgeFeatures = 14;
+// Clips of the kinematic features: parallel courses have no crossing and no finite CPA.
+constexpr float kMaxTcpa = 120.0f, kMaxCourseDistance = 3000.0f;
 constexpr int kBaseNodeFeatures = 8;
+// Agents per game the edge features handle (their distance matrix lives on the stack).
+constexpr int kMaxAgents = 32;
 
 class GnnGruNetwork final : public nn::Module {
  public:
-  GnnGruNetwork(int node_features, int hidden, int gru_input, int gru_hidden, int head_hidden)
+  GnnGruNetwork(int node_features, int hidden, int message_layers, int gru_input, int gru_hidden, int head_hidden)
       : nn::Module("gnn_gru"),
         receiver(node_features, hidden),
         sender(node_features, hidden),
@@ -41,6 +50,10 @@ class GnnGruNetwork final : public nn::Module {
     AddChild("receiver", receiver);
     AddChild("sender", sender);
     AddChild("edge", edge);
+    for (int k = 1; k < message_layers; ++k) {
+      message.push_back(std::make_unique<nn::Linear>(hidden, hidden));
+      AddChild("message." + std::to_string(k), *message.back());
+    }
     AddChild("update", update);
     AddChild("gru", gru);
     AddChild("head", head);
@@ -50,10 +63,12 @@ class GnnGruNetwork final : public nn::Module {
   }
   void Init(Rng& rng) {
     for (nn::Linear* l : {&receiver, &sender, &edge, &update}) l->Init(rng, std::sqrt(2.0f));
+    for (auto& l : message) l->Init(rng, std::sqrt(2.0f));
     gru.Init(rng);
     head.Init(rng, std::sqrt(2.0f), 1.0f);
   }
   nn::Linear receiver, sender, edge, update;
+  std::vector<std::unique_ptr<nn::Linear>> message;  // layers 2.. of the edge function
   nn::Gru gru;
   nn::Mlp head;
 };
@@ -78,6 +93,7 @@ class GnnGru final : public RewardModel {
  public:
   explicit GnnGru(const Params& p)
       : hidden_(static_cast<int>(p.GetInt("node_hidden"))),
+        message_layers_(static_cast<int>(p.GetInt("message_layers"))),
         gru_hidden_(static_cast<int>(p.GetInt("gru_hidden"))),
         head_hidden_(static_cast<int>(p.GetInt("head_hidden"))),
         index_features_(p.GetBool("index_features")) {}
@@ -86,6 +102,7 @@ class GnnGru final : public RewardModel {
     return {ParamSpec::String("feedback_level", level, "pairs it is trained on by default: agent or team")
                 .Choices({"agent", "team"}),
             ParamSpec::Int("node_hidden", 32, "width of the messages and node embeddings").Min(1),
+            ParamSpec::Int("message_layers", 2, "tanh layers of the per-edge message function").Min(1).Max(4),
             ParamSpec::Int("gru_hidden", 64, "GRU hidden state per agent").Min(1),
             ParamSpec::Int("head_hidden", 64, "hidden width of the reward head").Min(1),
             ParamSpec::Bool("index_features", true, "one-hot agent index in the node features")};
@@ -97,10 +114,14 @@ class GnnGru final : public RewardModel {
   void DoConfigure(const RewardModelInputs& inputs, uint64_t seed) override {
     P_ = inputs.num_learning;
     A_ = inputs.num_agents;
+    if (A_ > kMaxAgents) {
+      throw ConfigError("reward model '" + ComponentName() + "' handles at most " + std::to_string(kMaxAgents) +
+                        " agents per game, the environment has " + std::to_string(A_));
+    }
     K_ = inputs.num_actions;
     F_ = kBaseNodeFeatures + (index_features_ ? A_ : 0);
     E_ = P_ * (A_ - 1);
-    network_ = std::make_unique<GnnGruNetwork>(F_, hidden_, 2 * hidden_ + K_, gru_hidden_, head_hidden_);
+    network_ = std::make_unique<GnnGruNetwork>(F_, hidden_, message_layers_, 2 * hidden_ + K_, gru_hidden_, head_hidden_);
     statistics_ = std::make_unique<GnnGruStatistics>(F_);
     Rng rng(seed);
     network_->Init(rng);
@@ -281,24 +302,63 @@ class GnnGru final : public RewardModel {
 
   // Edge features of one state (E rows: receiver i = 0..P-1, then sender j != i ascending).
   void EdgeFeatures(const float* state, float* out) const {
+    auto row = [&](int a) { return state + static_cast<std::size_t>(a) * kNumStateFields; };
+    float distance[kMaxAgents * kMaxAgents];
+    for (int a = 0; a < A_; ++a) {
+      for (int b = 0; b < A_; ++b) {
+        distance[a * kMaxAgents + b] = std::hypot(row(b)[kStateX] - row(a)[kStateX], row(b)[kStateY] - row(a)[kStateY]);
+      }
+    }
+    // Rank of `target` among the alive agents of target's team, by distance from `from`.
+    auto rank = [&](int from, int target) {
+      const bool learning = target < P_;
+      const float d = distance[from * kMaxAgents + target];
+      int closer = 0, team = 0;
+      for (int k = learning ? 0 : P_; k < (learning ? P_ : A_); ++k) {
+        if (k == from || row(k)[kStateAlive] == 0.0f) continue;
+        ++team;
+        closer += k != target && distance[from * kMaxAgents + k] < d;
+      }
+      return team > 1 ? static_cast<float>(closer) / static_cast<float>(team - 1) : 0.0f;
+    };
     int k = 0;
     for (int i = 0; i < P_; ++i) {
-      const float* si = state + static_cast<std::size_t>(i) * kNumStateFields;
+      const float* si = row(i);
       const float ci = std::cos(si[kStateTheta]), sn = std::sin(si[kStateTheta]);
       for (int j = 0; j < A_; ++j) {
         if (j == i) continue;
-        const float* sj = state + static_cast<std::size_t>(j) * kNumStateFields;
+        const float* sj = row(j);
+        const float cj = std::cos(sj[kStateTheta]), snj = std::sin(sj[kStateTheta]);
         const float dx = sj[kStateX] - si[kStateX], dy = sj[kStateY] - si[kStateY];
         const float dtheta = sj[kStateTheta] - si[kStateTheta];
+        // Closest point of approach with both holding course and speed.
+        const float vx = sj[kStateSpeed] * cj - si[kStateSpeed] * ci, vy = sj[kStateSpeed] * snj - si[kStateSpeed] * sn;
+        const float vv = vx * vx + vy * vy;
+        const float tcpa = vv > 1e-6f ? std::clamp(-(dx * vx + dy * vy) / vv, -kMaxTcpa, kMaxTcpa) : 0.0f;
+        const float dcpa = std::hypot(dx + vx * tcpa, dy + vy * tcpa);
+        // Where the course lines cross: p_i + a_i d_i = p_j + a_j d_j.
+        const float cross = ci * snj - sn * cj;
+        float ai = kMaxCourseDistance, aj = kMaxCourseDistance;
+        if (std::abs(cross) > 1e-4f) {
+          ai = std::clamp((dx * snj - dy * cj) / cross, -kMaxCourseDistance, kMaxCourseDistance);
+          aj = std::clamp((dx * sn - dy * ci) / cross, -kMaxCourseDistance, kMaxCourseDistance);
+        }
+        const bool both = si[kStateAlive] != 0.0f && sj[kStateAlive] != 0.0f;
         float* f = out + static_cast<std::size_t>(k++) * kEdgeFeatures;
         f[0] = dx;
         f[1] = dy;
-        f[2] = std::sqrt(dx * dx + dy * dy);
+        f[2] = distance[i * kMaxAgents + j];
         f[3] = dx * ci + dy * sn;
         f[4] = -dx * sn + dy * ci;
         f[5] = std::cos(dtheta);
         f[6] = std::sin(dtheta);
-        f[7] = si[kStateAlive] * sj[kStateAlive];
+        f[7] = both ? 1.0f : 0.0f;
+        f[8] = tcpa;
+        f[9] = dcpa;
+        f[10] = ai;
+        f[11] = aj;
+        f[12] = both ? rank(i, j) : 1.0f;
+        f[13] = both ? rank(j, i) : 1.0f;
       }
     }
   }
@@ -340,9 +400,9 @@ class GnnGru final : public RewardModel {
     const nn::Var r = tape.Constant(g.receivers.data(), static_cast<int>(receivers), F_);
     const nn::Var e = tape.Constant(g.edges.data(), static_cast<int>(edges), kEdgeFeatures);
     const std::span<const int32_t> to(g.edge_receiver.data(), edges), from(g.edge_sender.data(), edges);
-    const nn::Var messages = nn::Tanh(nn::GatherRows(network_->receiver.Forward(tape, r), to) +
-                                      nn::GatherRows(network_->sender.Forward(tape, n), from) +
-                                      network_->edge.Forward(tape, e));
+    nn::Var messages = nn::Tanh(nn::GatherRows(network_->receiver.Forward(tape, r), to) +
+                                nn::GatherRows(network_->sender.Forward(tape, n), from) + network_->edge.Forward(tape, e));
+    for (auto& layer : network_->message) messages = layer->Forward(tape, messages, nn::Activation::kTanh);
     const nn::Var summed = nn::ScatterAddRows(messages, to, static_cast<int>(receivers));
     return network_->update.Forward(tape, nn::ConcatCols({r, summed}), nn::Activation::kTanh);
   }
@@ -360,7 +420,7 @@ class GnnGru final : public RewardModel {
     }
   }
 
-  int hidden_, gru_hidden_, head_hidden_;
+  int hidden_, message_layers_, gru_hidden_, head_hidden_;
   bool index_features_;
   int P_ = 0, A_ = 0, K_ = 0, F_ = 0, E_ = 0, N_ = 0;
   std::unique_ptr<GnnGruNetwork> network_;

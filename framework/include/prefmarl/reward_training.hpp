@@ -61,7 +61,7 @@ struct RewardTrainingOptions {
   // Stop after this many epochs without a lower validation NLL; the best epoch's weights are kept.
   int patience = 3;
   // Episodes per gradient step (agent level); team level takes batch_episodes / 2 pairs per step.
-  int batch_episodes = 64;
+  int batch_episodes = 16;
   // Adam's step size, and its decay: the learning rate falls linearly to final_lr_fraction times
   // itself over max_epochs.
   double learning_rate = 2e-3;
@@ -110,8 +110,10 @@ struct RewardTrainingSummary {
 // options or when a split has no pairs (naming the criterion and the counts).
 RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& data, const RewardTrainingOptions& options);
 
-// Per-agent rewards of every episode of `data` in batches: [episode][agent] in data order.
-std::vector<std::vector<float>> PredictRewards(RewardModel& model, const RewardData& data, int batch_episodes = 64);
+// Per-agent rewards of the episodes of `data` in batches: [episode][agent] in data order, for the
+// episodes at the positions in `subset` (empty: every episode; the others are left empty).
+std::vector<std::vector<float>> PredictRewards(RewardModel& model, const RewardData& data, int batch_episodes = 64,
+                                               std::span<const std::size_t> subset = {});
 
 // Accuracy and NLL of `rewards` (as PredictRewards) on `pairs` of `data`.
 PairScores ScorePairs(const RewardData& data, const std::vector<std::vector<float>>& rewards,

@@ -226,10 +226,14 @@ bool RewardTrainingOptions::IsValid(std::string* error) const {
   return true;
 }
 
-std::vector<std::vector<float>> PredictRewards(RewardModel& model, const RewardData& data, int batch_episodes) {
+std::vector<std::vector<float>> PredictRewards(RewardModel& model, const RewardData& data, int batch_episodes,
+                                               std::span<const std::size_t> subset) {
   const int P = data.inputs.num_learning;
-  std::vector<std::size_t> order(data.episodes.size());
-  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::vector<std::size_t> order(subset.begin(), subset.end());
+  if (subset.empty()) {
+    order.resize(data.episodes.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+  }
   // Similar lengths together: less padding; each row's result does not depend on its batch.
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return data.episodes[a].length < data.episodes[b].length; });
@@ -307,6 +311,10 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream + 1));
   }
   const std::vector<PreferencePair> heldout_pairs = AgentLevelPairs(RecordsOf(data, split.eval));
+  // What each epoch scores: the validation part and the held-out split, not the training part.
+  std::vector<std::size_t> watched;
+  for (const int64_t id : carve.eval) watched.push_back(data.index.at(id));
+  for (const int64_t id : split.eval) watched.push_back(data.index.at(id));
   summary.train_pairs = train_pairs.size();
   summary.validation_pairs = validation_pairs.size();
   if (train_pairs.empty() || validation_pairs.empty() || heldout_pairs.empty()) {
@@ -360,7 +368,7 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
       ++total_steps;
     }
     train_seconds += Seconds(epoch_start);
-    const auto rewards = PredictRewards(model, data);
+    const auto rewards = PredictRewards(model, data, options.batch_episodes * 4, watched);
     const PairScores validation = ScorePairs(data, rewards, validation_pairs);
     const PairScores heldout = ScorePairs(data, rewards, heldout_pairs);
     nlohmann::ordered_json row;

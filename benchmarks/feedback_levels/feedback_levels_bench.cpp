@@ -1,0 +1,307 @@
+// bench_feedback_levels: held-out preference accuracy of reward models for every criterion x
+// feedback level (agent, team) x architecture (gnn_gru, lstm) (paper Table II), the agent-level
+// GNN-GRU under label noise 0 / 1 / 5 / 10 % (Table V), training times, the reward histograms of
+// good and poor pursuers (Fig. 3), and the online cost of each architecture per environment step.
+//
+//   bench_feedback_levels [--quick] [--episodes N] [--out DIR] [--policy models/base/policy.h5]
+//
+// It collects N episodes of the base policy's sampled actions (DIR/data/episodes.h5), labels them
+// with every criterion, then runs the framework's fit-reward stage for each cell into
+// DIR/runs/<criterion>_<level>_<model>_noise<p>/. Finished cells (summary.json present) are read,
+// not retrained, so an interrupted run continues. Writes DIR/results.csv and DIR/results.md with
+// the paper's numbers beside ours. --quick: 800 episodes and at most 3 epochs, a few minutes.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "prefmarl/checkpoint.hpp"
+#include "prefmarl/collect.hpp"
+#include "prefmarl/config.hpp"
+#include "prefmarl/episode_io.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/evaluator.hpp"
+#include "prefmarl/label_io.hpp"
+#include "prefmarl/logging.hpp"
+#include "prefmarl/nn/tape.hpp"
+#include "prefmarl/plot.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/reward_training.hpp"
+
+namespace prefmarl {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
+
+const std::vector<std::string> kCriteria = {"in_circle", "crossing", "assignment"};
+// The paper's Table II (team, agent) and Table V (agent-level GNN-GRU under noise), in %.
+const std::map<std::string, std::pair<double, double>> kPaperTable2 = {
+    {"in_circle", {99.9, 99.9}}, {"crossing", {80.6, 99.3}}, {"assignment", {84.0, 94.7}}};
+const std::map<std::pair<std::string, int>, double> kPaperTable5 = {
+    {{"in_circle", 0}, 99.9}, {{"crossing", 0}, 99.3}, {{"assignment", 0}, 94.7},
+    {{"in_circle", 1}, 99.6}, {{"crossing", 1}, 97.6}, {{"assignment", 1}, 92.5},
+    {{"in_circle", 5}, 99.8}, {{"crossing", 5}, 97.2}, {{"assignment", 5}, 91.4},
+    {{"in_circle", 10}, 99.0}, {{"crossing", 10}, 95.0}, {{"assignment", 10}, 91.0}};
+
+struct Args {
+  bool quick = false;
+  int64_t episodes = 10000;
+  std::string out = "bench_feedback_levels";
+  std::string policy = "models/base/policy.h5";
+  uint64_t seed = 101;
+  int max_epochs = 8;
+  int patience = 2;
+  std::vector<std::string> models = {"gnn_gru", "lstm"};
+};
+
+struct Cell {
+  std::string criterion, level, model;
+  int noise_percent = 0;
+  nlohmann::json summary;
+  std::string Name() const { return fmt::format("{}_{}_{}_noise{}", criterion, level, model, noise_percent); }
+};
+
+// Collects the episodes and labels them with every criterion (skipped when already there).
+void MakeDataset(const Args& args, const std::string& data_dir) {
+  const std::string episodes = data_dir + "/episodes.h5";
+  bool complete = std::filesystem::exists(episodes);
+  for (const auto& c : kCriteria) complete = complete && std::filesystem::exists(data_dir + "/" + c + ".jsonl");
+  if (complete) return;
+  std::filesystem::create_directories(data_dir);
+  Registry& registry = LoadedRegistry();
+  auto env = registry.Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 250, num_threads: 2}"));
+  auto policy = MakePolicy(args.policy, registry);
+  std::vector<std::shared_ptr<Evaluator>> evaluators;
+  for (const auto& c : kCriteria) evaluators.push_back(registry.Create<Evaluator>(c));
+  std::vector<std::vector<LabelRecord>> labels(kCriteria.size());
+  EpisodeWriter writer(episodes, EpisodeFileHeader::ForEnvironment(*env, true));
+  CollectOptions options;
+  options.episodes = args.episodes;
+  options.seed = args.seed;
+  options.greedy = false;  // the paper's datasets: the base policy's sampled actions
+  options.progress = [](const CollectProgress& p) {
+    if (p.done == p.total || p.done % 2000 < 250) Log().info("collect: {}/{} episodes", p.done, p.total);
+  };
+  const auto summary = CollectEpisodes(*env, *policy, options, [&](EpisodeRecord&& record) {
+    for (std::size_t k = 0; k < evaluators.size(); ++k) labels[k].push_back(evaluators[k]->Evaluate(record));
+    writer.Append(record);
+  });
+  writer.Close();
+  for (std::size_t k = 0; k < kCriteria.size(); ++k) {
+    WriteLabelFile(data_dir + "/" + kCriteria[k] + ".jsonl", labels[k]);
+    Log().info("{}: {}", kCriteria[k], SummarizeSatisfaction(labels[k]).BriefReport());
+  }
+  Log().info("dataset: {} episodes, success {:.1f} %", summary.episodes, 100.0 * summary.SuccessRate());
+}
+
+nlohmann::json RunCell(const Args& args, const std::string& dir, Cell& cell) {
+  const std::string run = dir + "/runs/" + cell.Name();
+  const std::string summary_path = run + "/summary.json";
+  if (std::filesystem::exists(summary_path)) {
+    std::ifstream in(summary_path);
+    return nlohmann::json::parse(in);
+  }
+  std::filesystem::remove_all(run);  // an interrupted cell starts over
+  FitRewardOptions options;
+  options.episodes_path = dir + "/data/episodes.h5";
+  options.labels_path = dir + "/data/" + cell.criterion + ".jsonl";
+  options.model = cell.model;
+  options.level = cell.level;
+  options.training.noise = cell.noise_percent / 100.0;
+  options.training.max_epochs = args.max_epochs;
+  options.training.patience = args.patience;
+  options.out_dir = run;
+  FitRewardStage(options);
+  std::ifstream in(summary_path);
+  return nlohmann::json::parse(in);
+}
+
+// Online cost per environment step of a batch of 250 games: stepping, the policy, the model.
+nlohmann::json OnlineCost(const Args& args, const std::string& model_path) {
+  Registry& registry = LoadedRegistry();
+  auto env = registry.Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 250, num_threads: 2}"));
+  auto policy = MakePolicy(args.policy, registry);
+  auto model = RewardModel::Load(model_path, registry);
+  env->Reset(7);
+  model->Begin(*env);
+  std::vector<int32_t> actions(static_cast<std::size_t>(250) * env->Spec().num_learning);
+  double act = 0.0, step = 0.0, reward = 0.0;
+  const int steps = args.quick ? 100 : 400;
+  for (int t = 0; t < steps; ++t) {
+    auto start = Clock::now();
+    policy->Act(*env, false, actions);
+    act += Seconds(start);
+    start = Clock::now();
+    env->Step(actions);
+    step += Seconds(start);
+    start = Clock::now();
+    model->Observe(*env, actions);
+    reward += Seconds(start);
+  }
+  const double per = 1e6 / (250.0 * steps);
+  return {{"model", model->ComponentName()},
+          {"parameters", model->Network().NumParameters()},
+          {"policy_us_per_env_step", act * per},
+          {"env_us_per_env_step", step * per},
+          {"reward_model_us_per_env_step", reward * per}};
+}
+
+std::string Pct(const nlohmann::json& s) { return fmt::format("{:.1f}", 100.0 * s["heldout_accuracy"].get<double>()); }
+
+int Run(const Args& args) {
+  const auto start = Clock::now();
+  const std::string dir = args.out;
+  std::filesystem::create_directories(dir + "/runs");
+  MakeDataset(args, dir + "/data");
+  std::vector<Cell> cells;
+  // The paper's model first, so that an interrupted run has Table II's figures soonest.
+  for (const auto& model : args.models) {
+    for (const auto& c : kCriteria) {
+      for (const char* level : {"agent", "team"}) cells.push_back({c, level, model, 0, {}});
+    }
+  }
+  for (const auto& c : kCriteria) {
+    for (const int noise : {1, 5, 10}) cells.push_back({c, "agent", args.models.front(), noise, {}});
+  }
+  std::string csv = "criterion,feedback_level,model,noise_percent,heldout_accuracy,heldout_pairs,train_pairs,epochs,"
+                    "best_epoch,train_seconds,episodes_per_second,parameters,paper_accuracy\n";
+  for (Cell& cell : cells) {
+    Log().info("== {}", cell.Name());
+    cell.summary = RunCell(args, dir, cell);
+    double paper = 0.0;
+    if (cell.noise_percent == 0 && cell.model == args.models.front()) {
+      paper = cell.level == "team" ? kPaperTable2.at(cell.criterion).first : kPaperTable2.at(cell.criterion).second;
+    } else if (cell.level == "agent" && cell.model == args.models.front()) {
+      paper = kPaperTable5.at({cell.criterion, cell.noise_percent});
+    }
+    const auto& s = cell.summary;
+    csv += fmt::format("{},{},{},{},{:.5f},{},{},{},{},{:.1f},{:.0f},{},{}\n", cell.criterion, cell.level, cell.model,
+                       cell.noise_percent, s["heldout_accuracy"].get<double>(), s["pairs"]["heldout"].get<int64_t>(),
+                       s["pairs"]["train"].get<int64_t>(), s["epochs"].get<int>(), s["best_epoch"].get<int>(),
+                       s["seconds"].get<double>(), s["episodes_per_second"].get<double>(),
+                       s["parameters"].get<int64_t>(), paper > 0 ? fmt::format("{:.1f}", paper) : "");
+  }
+  WriteFileAtomically(dir + "/results.csv", csv);
+
+  auto find = [&](const std::string& c, const std::string& level, const std::string& model, int noise) -> const Cell& {
+    for (const Cell& cell : cells) {
+      if (cell.criterion == c && cell.level == level && cell.model == model && cell.noise_percent == noise) return cell;
+    }
+    throw Error("missing cell");
+  };
+  std::string md = fmt::format("# Reward models: feedback levels, architectures, label noise\n\n"
+                               "`bench_feedback_levels{}` on {} episodes of `{}` (sampled actions, seed {}); the "
+                               "fixed 80/20 split by episode; held-out accuracy on the agent-level pairs of the 20 %.\n\n",
+                               args.quick ? " --quick" : "", args.episodes, args.policy, args.seed);
+  md += "## Table II: preference prediction accuracy (%), ours (paper)\n\n| model | level | InCircle | Crossing | Assignment |\n|---|---|---|---|---|\n";
+  for (const auto& model : args.models) {
+    for (const char* level : {"team", "agent"}) {
+      md += fmt::format("| {} | {} |", model, level);
+      for (const auto& c : kCriteria) {
+        const Cell& cell = find(c, level, model, 0);
+        const bool paper = model == args.models.front();
+        const double p = std::string(level) == "team" ? kPaperTable2.at(c).first : kPaperTable2.at(c).second;
+        md += " " + Pct(cell.summary) + (paper ? fmt::format(" ({:.1f})", p) : "") + " |";
+      }
+      md += "\n";
+    }
+  }
+  md += fmt::format("\n## Table V: {} agent-level accuracy (%) under label noise, ours (paper)\n\n| noise | InCircle | Crossing | Assignment |\n|---|---|---|---|\n", args.models.front());
+  for (const int noise : {0, 1, 5, 10}) {
+    md += fmt::format("| {} % |", noise);
+    for (const auto& c : kCriteria) {
+      md += " " + Pct(find(c, "agent", args.models.front(), noise).summary) +
+            fmt::format(" ({:.1f}) |", kPaperTable5.at({c, noise}));
+    }
+    md += "\n";
+  }
+  md += "\n## Training time (s, until early stopping) and epochs\n\n| model | level | noise | InCircle | Crossing | Assignment |\n|---|---|---|---|---|---|\n";
+  for (const Cell& cell : cells) {
+    if (cell.criterion != kCriteria.front()) continue;
+    md += fmt::format("| {} | {} | {} % |", cell.model, cell.level, cell.noise_percent);
+    for (const auto& c : kCriteria) {
+      const auto& s = find(c, cell.level, cell.model, cell.noise_percent).summary;
+      md += fmt::format(" {:.0f} s, {} epochs ({:.0f} episodes/s) |", s["seconds"].get<double>(), s["epochs"].get<int>(),
+                        s["episodes_per_second"].get<double>());
+    }
+    md += "\n";
+  }
+  md += "\n## Online cost per environment step (batch of 250 games, base policy, sampled)\n\n| model | parameters | reward model µs | policy µs | environment µs |\n|---|---|---|---|---|\n";
+  nlohmann::json costs = nlohmann::json::array();
+  for (const auto& model : args.models) {
+    const auto cost = OnlineCost(args, dir + "/runs/" + find("crossing", "agent", model, 0).Name() + "/reward_model.h5");
+    costs.push_back(cost);
+    md += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} |\n", model, cost["parameters"].get<int64_t>(),
+                      cost["reward_model_us_per_env_step"].get<double>(), cost["policy_us_per_env_step"].get<double>(),
+                      cost["env_us_per_env_step"].get<double>());
+  }
+  WriteFileAtomically(dir + "/online_cost.json", costs.dump(2) + "\n");
+  md += "\n## Fig. 3: predicted rewards of held-out good and poor pursuers\n\n";
+  for (const auto& c : kCriteria) {
+    for (const char* level : {"team", "agent"}) {
+      const std::string name = find(c, level, args.models.front(), 0).Name();
+      md += fmt::format("- {} {}-level: `runs/{}/reward_histogram.svg`\n", c, level, name);
+    }
+  }
+  md += fmt::format("\nWall time of this invocation: {:.0f} s.\n", Seconds(start));
+  WriteFileAtomically(dir + "/results.md", md);
+  std::cout << md;
+  return 0;
+}
+
+}  // namespace
+}  // namespace prefmarl
+
+int main(int argc, char** argv) {
+  prefmarl::Args args;
+  bool episodes_given = false, epochs_given = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&]() -> std::string {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "bench_feedback_levels: %s needs a value\n", a.c_str());
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    try {
+      if (a == "--quick") {
+        args.quick = true;
+      } else if (a == "--episodes") {
+        args.episodes = std::stoll(value());
+        episodes_given = true;
+      } else if (a == "--max-epochs") {
+        args.max_epochs = std::stoi(value());
+        epochs_given = true;
+      } else if (a == "--out") {
+        args.out = value();
+      } else if (a == "--policy") {
+        args.policy = value();
+      } else if (a == "--seed") {
+        args.seed = std::stoull(value());
+      } else {
+        std::fprintf(stderr,
+                     "usage: bench_feedback_levels [--quick] [--episodes N] [--max-epochs E] [--out DIR] [--policy P.h5] "
+                     "[--seed S]\n");
+        return 2;
+      }
+    } catch (const std::exception&) {
+      std::fprintf(stderr, "bench_feedback_levels: %s expects a number\n", a.c_str());
+      return 2;
+    }
+  }
+  if (args.quick && !episodes_given) args.episodes = 800;
+  if (args.quick && !epochs_given) args.max_epochs = 3;
+  try {
+    return prefmarl::Run(args);
+  } catch (const prefmarl::Error& e) {
+    std::fprintf(stderr, "bench_feedback_levels: error: %s\n", e.what());
+    return 1;
+  }
+}

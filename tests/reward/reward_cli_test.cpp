@@ -1,0 +1,103 @@
+// `prefmarl fit-reward` and `prefmarl score-reward` as a user runs them: a small labelled dataset
+// of the base policy, a model that beats chance clearly, its run folder, and every bad input
+// refused in one line with nothing written.
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/process.hpp"
+
+namespace prefmarl::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Dir() {
+  const fs::path dir = fs::path(PREFMARL_BINARY_DIR) / "test_tmp" / "reward_cli";
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+// 300 sampled episodes of the committed base policy with InCircle labels, made once.
+class RewardCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const std::string base = std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5";
+    episodes_ = Dir() + "/episodes.h5";
+    labels_ = Dir() + "/in_circle.jsonl";
+    small_ = Dir() + "/small.h5";
+    fs::remove(episodes_);
+    fs::remove(small_);
+    ASSERT_EQ(RunCli("rollout --policy " + base + " --episodes 300 --seed 5 --num-envs 50 --out " + episodes_).exit_code, 0);
+    ASSERT_EQ(RunCli("label --episodes " + episodes_ + " --evaluator in_circle --out " + labels_).exit_code, 0);
+    ASSERT_EQ(RunCli("rollout --policy " + base + " --episodes 40 --seed 6 --num-envs 40 --out " + small_).exit_code, 0);
+  }
+  static std::string episodes_, labels_, small_;
+};
+std::string RewardCli::episodes_, RewardCli::labels_, RewardCli::small_;
+
+TEST_F(RewardCli, FitRewardBeatsChanceAndScoreRewardAgreesWithIt) {
+  const std::string out = Dir() + "/fit";
+  fs::remove_all(out);
+  const CommandResult fit = RunCli("fit-reward --episodes " + episodes_ + " --labels " + labels_ +
+                                   " --model lstm --seed 3 --set max_epochs=6 --set batch_episodes=8 --set hidden=16 "
+                                   "--set head_hidden=16 --json --out " + out);
+  ASSERT_EQ(fit.exit_code, 0) << fit.output;
+  const auto json_start = fit.output.find("{\n");
+  ASSERT_NE(json_start, std::string::npos) << fit.output;
+  const auto summary = nlohmann::json::parse(fit.output.substr(json_start));
+  // Measured when written: 0.97 on these 300 episodes; chance is 0.5.
+  EXPECT_GT(summary["heldout_accuracy"].get<double>(), 0.8) << fit.output;
+  EXPECT_EQ(summary["feedback_level"], "agent");
+  for (const char* file : {"config.yaml", "log.txt", "metrics.csv", "reward_model.h5", "summary.json", "report.md",
+                           "learning_curve.svg", "reward_histogram.svg"}) {
+    EXPECT_TRUE(fs::exists(out + "/" + file)) << file;
+  }
+  const CommandResult score =
+      RunCli("score-reward --model " + out + "/reward_model.h5 --episodes " + episodes_ + " --labels " + labels_ + " --json");
+  ASSERT_EQ(score.exit_code, 0) << score.output;
+  const auto scored = nlohmann::json::parse(score.output.substr(score.output.find("{\n")));
+  EXPECT_NEAR(scored["heldout"]["accuracy"].get<double>(), summary["heldout_accuracy"].get<double>(), 1e-9);
+  EXPECT_GT(scored["heldout_reward_mean"]["good"].get<double>(), scored["heldout_reward_mean"]["poor"].get<double>());
+  // Fitting into a folder that holds a run is refused.
+  const CommandResult again = RunCli("fit-reward --episodes " + episodes_ + " --labels " + labels_ +
+                                     " --model gnn_gru --out " + out);
+  EXPECT_NE(again.exit_code, 0);
+  EXPECT_NE(again.output.find("already holds a run"), std::string::npos) << again.output;
+}
+
+TEST_F(RewardCli, BadInputGivesOneLineAndWritesNothing) {
+  const std::string out = Dir() + "/bad";
+  struct Case {
+    std::string args, expected;
+  };
+  {
+    std::ofstream junk(Dir() + "/junk.h5");
+    junk << "not a model";
+  }
+  const std::vector<Case> cases = {
+      {"fit-reward --episodes " + small_ + " --labels " + labels_ + " --model gnn_gru --out " + out,
+       "the labels are for another dataset"},
+      {"fit-reward --episodes " + episodes_ + " --labels " + labels_ + " --model nope --out " + out,
+       "unknown reward_model 'nope'"},
+      {"fit-reward --episodes " + episodes_ + " --labels " + labels_ + " --model gnn_gru --set gru_hiden=3 --out " + out,
+       "gru_hiden"},
+      {"fit-reward --episodes " + episodes_ + " --labels " + labels_ + " --model gnn_gru --noise 1.5 --out " + out,
+       "noise 1.5 must lie in [0, 1]"},
+      {"fit-reward --episodes " + episodes_ + " --labels " + episodes_ + " --model gnn_gru --out " + out, episodes_},
+      {"score-reward --model " + Dir() + "/junk.h5 --episodes " + episodes_ + " --labels " + labels_, "junk.h5"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.args);
+    const CommandResult r = RunCli(c.args);
+    EXPECT_NE(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find(c.expected), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << "a refused command created " << out;
+  }
+}
+
+}  // namespace
+}  // namespace prefmarl::testing

@@ -1,0 +1,199 @@
+// Reward models and their training: gradients of every network through the NN core's checker,
+// the Bradley-Terry trainer (team-level pairs on the agent-level budget, a linear model learning a
+// planted preference), and the reward hook adding exactly lambda x standardised R where each
+// trajectory ends.
+#include <cmath>
+#include <map>
+
+#include <gtest/gtest.h>
+
+#include "prefmarl/error.hpp"
+#include "prefmarl/nn/gradcheck.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/policy.hpp"
+#include "prefmarl/reward_training.hpp"
+
+namespace prefmarl {
+namespace {
+
+// Plays random episodes on a small game (short episodes keep the checks fast).
+std::vector<EpisodeRecord> RandomEpisodes(int count, uint64_t seed, int max_steps = 300) {
+  auto env = LoadedRegistry().Create<Environment>(
+      "usv_pursuit", YAML::Load("{num_envs: 4, max_steps: " + std::to_string(max_steps) + "}"));
+  std::vector<EpisodeRecord> records;
+  env->SetRecorder([&](EpisodeRecord&& r) { records.push_back(std::move(r)); });
+  env->Reset(seed);
+  auto policy = LoadedRegistry().Create<Policy>("random");
+  std::vector<int32_t> actions(4 * 5);
+  while (static_cast<int>(records.size()) < count) {
+    policy->Act(*env, false, actions);
+    env->Step(actions);
+  }
+  records.resize(count);
+  return records;
+}
+
+RewardModelInputs UsvInputs(int max_steps = 300) {
+  auto env = LoadedRegistry().Create<Environment>("usv_pursuit", YAML::Load("{max_steps: " + std::to_string(max_steps) + "}"));
+  return {"usv_pursuit", env->Spec().num_learning, env->Spec().num_agents, env->Spec().obs_size, env->Spec().num_actions};
+}
+
+void ExpectGradientsOk(const std::string& model_name, const std::string& params) {
+  SCOPED_TRACE(model_name);
+  auto model = LoadedRegistry().Create<RewardModel>(model_name, YAML::Load(params));
+  model->Configure(UsvInputs(12), 3);
+  const std::vector<EpisodeRecord> records = RandomEpisodes(2, 9, 12);
+  std::vector<EncodedEpisode> encoded;
+  for (const auto& r : records) encoded.push_back(model->Encode(r));
+  std::vector<const EncodedEpisode*> batch = {&encoded[0], &encoded[1]};
+  model->FitInputStatistics(batch);
+  auto params_list = model->Network().Parameters();
+  nn::GradCheckOptions options;
+  options.step = 1e-2;
+  const nn::GradCheckResult result = nn::CheckGradients(
+      params_list, [&](nn::Tape& tape, std::span<const nn::Var>) { return model->Score(tape, batch); }, options);
+  EXPECT_TRUE(result.ok) << result.worst << " (" << result.checked << " elements)";
+  EXPECT_GT(result.checked, 100);
+}
+
+TEST(RewardModels, GradientsOfEveryNetworkMatchFiniteDifferences) {
+  ExpectGradientsOk("gnn_gru", "{node_hidden: 3, message_layers: 2, gru_hidden: 3, head_hidden: 3}");
+  ExpectGradientsOk("lstm", "{hidden: 3, head_hidden: 3}");
+}
+
+// A planted preference a linear model of action shares can express: the data are random
+// episodes, labelled good when the pursuer turned left more than right.
+std::vector<LabelRecord> LeftTurnLabels(const std::vector<EpisodeRecord>& records) {
+  std::vector<LabelRecord> labels;
+  for (const auto& r : records) {
+    LabelRecord label;
+    label.episode = r.id;
+    label.criterion = "left_turns";
+    label.source = "test";
+    label.agents.resize(r.num_learning);
+    for (int i = 0; i < r.num_learning; ++i) {
+      int left = 0, right = 0;
+      for (int t = 0; t < r.length; ++t) {
+        left += r.action[r.StepIndex(t, i)] == 2;
+        right += r.action[r.StepIndex(t, i)] == 0;
+      }
+      label.agents[i].verdict = left > right ? Verdict::kGood : Verdict::kPoor;
+    }
+    labels.push_back(label);
+  }
+  return labels;
+}
+
+RewardData InMemoryData(RewardModel& model, const std::vector<EpisodeRecord>& records, std::vector<LabelRecord> labels) {
+  RewardData data;
+  data.episodes_path = "<memory>";
+  data.criterion = labels.front().criterion;
+  data.inputs = model.Inputs();
+  for (std::size_t k = 0; k < records.size(); ++k) {
+    data.index.emplace(records[k].id, k);
+    data.episodes.push_back(model.Encode(records[k]));
+  }
+  data.labels = std::move(labels);
+  return data;
+}
+
+TEST(RewardTraining, ALinearModelLearnsAPlantedPreferenceAndTeamPairsUseTheSameBudget) {
+  const std::vector<EpisodeRecord> records = RandomEpisodes(200, 4);
+  auto model = LoadedRegistry().Create<RewardModel>("action_mix");
+  model->Configure(UsvInputs(), 1);
+  const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
+  RewardTrainingOptions options;
+  options.max_epochs = 40;
+  options.patience = 40;
+  options.batch_episodes = 8;
+  options.learning_rate = 0.05;
+  options.threads = 1;
+  const RewardTrainingSummary agent = TrainRewardModel(*model, data, options);
+  // Left minus right turns separates the labels; a linear model of the shares finds it.
+  EXPECT_GT(agent.heldout.accuracy, 0.95) << agent.BriefReport();
+  EXPECT_LT(agent.heldout.nll, 0.4) << agent.BriefReport();
+  EXPECT_EQ(agent.heldout_episodes, 40u);
+  EXPECT_GT(agent.validation_pairs, 0u);
+
+  auto team_model = LoadedRegistry().Create<RewardModel>("action_mix", YAML::Load("{feedback_level: team}"));
+  team_model->Configure(UsvInputs(), 1);
+  options.level = team_model->DefaultLevel();
+  ASSERT_EQ(options.level, FeedbackLevel::kTeam);
+  const RewardTrainingSummary team = TrainRewardModel(*team_model, data, options);
+  EXPECT_EQ(team.train_pairs, agent.train_pairs) << "both levels see the same amount of feedback";
+  EXPECT_EQ(team.validation_pairs, agent.validation_pairs);
+  for (const auto& pair : team.training_pairs) ASSERT_EQ(pair.level, FeedbackLevel::kTeam);
+  // Scored, like every model, on the held-out agent-level pairs.
+  EXPECT_EQ(team.heldout.pairs, agent.heldout.pairs);
+  EXPECT_GT(team.heldout.accuracy, 0.5);
+}
+
+TEST(RewardTraining, NoiseFlipsTrainingLabelsOnlyAndBadOptionsAreRefused) {
+  const std::vector<EpisodeRecord> records = RandomEpisodes(100, 5);
+  auto model = LoadedRegistry().Create<RewardModel>("action_mix");
+  model->Configure(UsvInputs(), 1);
+  const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
+  RewardTrainingOptions options;
+  options.max_epochs = 1;
+  options.noise = 0.10;
+  const RewardTrainingSummary s = TrainRewardModel(*model, data, options);
+  EXPECT_EQ(s.flipped, 40u);  // round(0.10 x 80 training episodes x 5 pursuers)
+  std::string error;
+  options.validation_fraction = 0.9;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("validation_fraction 0.9"), std::string::npos) << error;
+  EXPECT_THROW(TrainRewardModel(*model, data, options), ConfigError);
+  // A criterion every pursuer satisfies gives no pairs: refused, naming it.
+  std::vector<LabelRecord> all_good = LeftTurnLabels(records);
+  for (auto& r : all_good) {
+    for (auto& a : r.agents) a.verdict = Verdict::kGood;
+  }
+  const RewardData no_pairs = InMemoryData(*model, records, all_good);
+  try {
+    TrainRewardModel(*model, no_pairs, RewardTrainingOptions{});
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("criterion 'left_turns' gives 0 training"), std::string::npos) << e.what();
+  }
+}
+
+TEST(LearnedRewardHook, AddsLambdaTimesTheStandardisedRewardWhereTrajectoriesEndAndNowhereElse) {
+  auto env = LoadedRegistry().Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 5, max_steps: 60}"));
+  auto model = LoadedRegistry().Create<RewardModel>("action_mix");
+  model->Configure(UsvInputs(), 2);
+  const std::vector<EpisodeRecord> records = RandomEpisodes(10, 6);
+  std::vector<EncodedEpisode> encoded;
+  std::vector<const EncodedEpisode*> pointers;
+  for (const auto& r : records) encoded.push_back(model->Encode(r));
+  for (const auto& e : encoded) pointers.push_back(&e);
+  model->FitInputStatistics(pointers);
+  model->SetScale({0.5, 2.0});
+  EXPECT_THROW(LearnedRewardHook(*model, -1.0f), ConfigError);
+  LearnedRewardHook hook(*model, 3.0f);
+  env->Reset(8);
+  hook.OnReset(*env);
+  auto policy = LoadedRegistry().Create<Policy>("random");
+  std::vector<int32_t> actions(25);
+  int early = 0, truncated = 0;
+  for (int t = 0; t < 200; ++t) {
+    policy->Act(*env, false, actions);
+    env->Step(actions);
+    std::vector<float> rewards(env->Rewards().begin(), env->Rewards().end());
+    hook.AddRewards(*env, actions, rewards);
+    const auto terminal = model->TerminalRewards();
+    for (std::size_t k = 0; k < rewards.size(); ++k) {
+      const int e = static_cast<int>(k) / 5;
+      const float expected =
+          env->Rewards()[k] + (env->AgentDone()[k] ? 3.0f * static_cast<float>((terminal[k] - 0.5) / 2.0) : 0.0f);
+      ASSERT_NEAR(rewards[k], expected, 1e-5f) << "step " << t << " slot " << k;
+      if (!env->AgentDone()[k]) continue;
+      early += !env->EpisodeDone()[e];
+      truncated += env->EpisodeDone()[e] && env->Truncated()[e];
+    }
+  }
+  EXPECT_GT(early, 0) << "a pursuer that died before its episode ended";
+  EXPECT_GT(truncated, 0) << "an episode cut by the step limit";
+}
+
+}  // namespace
+}  // namespace prefmarl
