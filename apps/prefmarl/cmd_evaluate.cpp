@@ -122,6 +122,7 @@ const CommandRegistration kEvaluate("evaluate", [](CLI::App& app, const GlobalOp
       ->required();
   cmd->add_option("--policy", c->policy, "A policy checkpoint (.h5) or registered policy to play");
   cmd->add_option("--seed", c->seed, "With --policy: episode k is reset from DeriveSeed(seed, k)")
+      ->transform(SeedValidator())
       ->each([c](const std::string&) { c->seed_given = true; });
   cmd->add_flag("--sampled", c->sampled, "With --policy: sample actions (default: greedy, the most likely)");
   cmd->add_option("--env", c->environment, "With --policy: the environment component")->capture_default_str();

@@ -11,6 +11,7 @@
 #include "prefmarl/error.hpp"
 #include "prefmarl/feedback.hpp"
 #include "prefmarl/label_io.hpp"
+#include "prefmarl/output_file.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -28,8 +29,14 @@ void Import(const ImportCommand& c) {
   if (c.source != "import" && (c.source.rfind("human:", 0) != 0 || c.source.size() == 6)) {
     throw ConfigError("--source '" + c.source + "': expected 'import' or 'human:<name>'");
   }
+  CheckOutputFile(c.out, FileKind::kLabelFile, {{"--episodes", c.episodes}, {"--in", c.in}});
   const EpisodeReader reader(c.episodes);
-  const std::vector<LabelRecord> records = ImportLabels(c.in, DatasetShape(reader), c.criterion, c.source);
+  std::vector<LabelRecord> records = ImportLabels(c.in, DatasetShape(reader), c.criterion, c.source);
+  // Lines that name no dataset (a person's verdicts, an old label file) are taken as meant for
+  // this one; ImportLabels warned about old label records.
+  const DatasetMatch match = MatchLabelsToDataset(records, c.in, reader.Fingerprint(), c.episodes);
+  if (match.status == DatasetMatch::Status::kMismatch) throw FileError(match.message);
+  for (auto& record : records) record.dataset = reader.Fingerprint();
   WriteLabelFile(c.out, records);
   if (c.json) {
     nlohmann::ordered_json out = {{"out", c.out},           {"records", records.size()},

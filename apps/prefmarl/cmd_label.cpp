@@ -11,6 +11,7 @@
 #include "labeling.hpp"
 #include "prefmarl/feedback.hpp"
 #include "prefmarl/label_io.hpp"
+#include "prefmarl/output_file.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -26,6 +27,7 @@ struct LabelCommand {
 };
 
 void Label(const LabelCommand& c) {
+  CheckOutputFile(c.out, FileKind::kLabelFile, {{"--episodes", c.episodes}});
   const auto evaluator = MakeEvaluator(c.evaluator, c.overrides, {c.evaluator});
   const EpisodeReader reader(c.episodes);
   std::vector<LabelRecord> records = std::move(LabelDataset(reader, {evaluator}).front());
@@ -60,7 +62,7 @@ const CommandRegistration kLabel("label", [](CLI::App& app, const GlobalOptions&
   cmd->add_option("--set", c->overrides, "Evaluator parameter, e.g. crossing.crossing_window=12 (repeatable)");
   cmd->add_option("--noise", c->noise, "Label noise: flip round(p N) of the N training-split agent labels")
       ->capture_default_str();
-  cmd->add_option("--seed", c->seed, "Seed of the noise")->capture_default_str();
+  cmd->add_option("--seed", c->seed, "Seed of the noise")->capture_default_str()->transform(SeedValidator());
   cmd->add_option("--out", c->out, "Label file to write (.jsonl)")->required();
   cmd->add_flag("--json", c->json, "Print the summary as JSON");
   cmd->callback([c] { Label(*c); });

@@ -5,6 +5,7 @@
 
 #include "commands.hpp"
 #include "prefmarl/config.hpp"
+#include "prefmarl/output_file.hpp"
 #include "prefmarl/plot.hpp"
 
 namespace prefmarl::cli {
@@ -27,6 +28,7 @@ const CommandRegistration kPlot("plot", [](CLI::App& app, const GlobalOptions&) 
   cmd->callback([c] {
     ChartOptions chart = c->chart;
     chart.x_label = c->x;
+    CheckOutputFile(c->out, FileKind::kSvg, {{"--csv", c->csv}});
     WriteFileAtomically(c->out, CsvLinePlotSvg(c->csv, c->x, c->ys, chart));
     std::printf("wrote %s\n", c->out.c_str());
   });

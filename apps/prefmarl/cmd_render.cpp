@@ -8,6 +8,7 @@
 #include "prefmarl/episode_io.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/evaluator.hpp"
+#include "prefmarl/output_file.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/render.hpp"
 
@@ -28,6 +29,7 @@ void Render(const RenderCommand& c) {
   if (c.options.seconds_per_step <= 0) {
     throw ConfigError("--seconds-per-step must be > 0, got " + std::to_string(c.options.seconds_per_step));
   }
+  CheckOutputFile(c.out, FileKind::kSvg, {{"--episodes", c.episodes}});
   const EpisodeReader reader(c.episodes);
   const EpisodeRecord record = reader.Read(c.index);
   std::vector<LabelRecord> labels;

@@ -17,6 +17,7 @@
 #include "prefmarl/environment.hpp"
 #include "prefmarl/episode_io.hpp"
 #include "prefmarl/error.hpp"
+#include "prefmarl/output_file.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/registry.hpp"
 
@@ -43,6 +44,7 @@ void Rollout(const RolloutOptions& o) {
   if (o.episodes < 1) throw ConfigError("--episodes must be >= 1, got " + std::to_string(o.episodes));
   if (o.num_envs && *o.num_envs < 1) throw ConfigError("--num-envs must be >= 1, got " + std::to_string(*o.num_envs));
   if (o.threads && *o.threads < 1) throw ConfigError("--threads must be >= 1, got " + std::to_string(*o.threads));
+  CheckOutputFile(o.out, FileKind::kEpisodeDataset, {{"--policy", o.policy}, {"--env-config", o.env_config}});
   Registry& registry = LoadedRegistry();
   YAML::Node params = o.env_config.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(o.env_config);
   ApplyOverrides(params, o.overrides);
@@ -104,7 +106,9 @@ const CommandRegistration kRollout("rollout", [](CLI::App& app, const GlobalOpti
   auto o = std::make_shared<RolloutOptions>();
   cmd->add_option("--policy", o->policy, "A registered policy (heuristic, random, ...) or a policy checkpoint file")->required();
   cmd->add_option("--episodes", o->episodes, "Number of episodes")->required();
-  cmd->add_option("--seed", o->seed, "Seed; episode k is reset from DeriveSeed(seed, k)")->required();
+  cmd->add_option("--seed", o->seed, "Seed; episode k is reset from DeriveSeed(seed, k)")
+      ->required()
+      ->transform(SeedValidator());
   cmd->add_option("--out", o->out, "Episode file to write (.h5)")->required();
   cmd->add_option("--env", o->environment, "Environment component")->capture_default_str();
   cmd->add_option("--env-config", o->env_config, "YAML file of environment parameters");

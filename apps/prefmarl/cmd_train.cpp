@@ -4,6 +4,7 @@
 // Config keys (configs/base.yaml is the paper's base policy):
 //   name: run folder name under runs_dir     runs_dir: where run folders go (default runs)
 //   seed: the one seed of the run            total_env_steps, checkpoint_interval: env steps
+//   keep_checkpoints: newest checkpoints kept (default 3, 0 = all)
 //   environment: {name, params}              algorithm: {name, params}
 //   evaluation: {episodes, seed, evaluators: [names]}  scored at the end, greedy and sampled
 //   log_level: trace|debug|info|warn|error
@@ -65,6 +66,8 @@ ParamSpecs TrainConfigSpecs() {
           ParamSpec::Int("checkpoint_interval", 0, "env steps between checkpoints (0 = only at the end)")
               .NonNegative()
               .Max(1e15),
+          ParamSpec::Int("keep_checkpoints", 3, "newest checkpoints kept, the final one among them (0 = all)")
+              .NonNegative(),
           ParamSpec::String("log_level", "info", "log level of the run")
               .Choices({"trace", "debug", "info", "warn", "error", "off"})};
 }
@@ -97,6 +100,10 @@ void Train(const TrainArgs& args) {
   const Params evaluation = Params::Resolve(EvaluationSpecs(), evaluation_given, where + ": 'evaluation'");
   SetLogLevel(run_params.GetString("log_level"));
   const std::string name = run_params.GetString("name");
+  // One folder name, so that the run lands in runs_dir and nowhere else.
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos) {
+    throw ConfigError(where + ": 'name' is '" + name + "'; a run name is one folder name (not empty, no '/', not '.' or '..')");
+  }
   const std::string runs_dir = run_params.GetString("runs_dir");
   const uint64_t seed = static_cast<uint64_t>(run_params.GetInt("seed"));
   const int64_t total = run_params.GetInt("total_env_steps");
@@ -129,7 +136,8 @@ void Train(const TrainArgs& args) {
   options.total_env_steps = total;
   options.run_dir = run.Root();
   options.checkpoint_interval = interval;
-  options.resume = args.resume;
+  options.keep_checkpoints = run_params.GetInt("keep_checkpoints");
+  options.resume = args.resume && run.Started();
   options.seed = seed;
   const TrainSummary summary = algorithm->Train(*env, options);
 

@@ -26,4 +26,8 @@ struct CommandRegistration {
 
 const std::vector<std::pair<std::string, CommandSetup>>& Commands();
 
+// For --seed options: a decimal whole number from 0 to 2^64 - 1. (CLI11 alone reads "-1" as
+// 2^64 - 1, a number past the range as the largest one, and "010" as octal.)
+CLI::Validator SeedValidator();
+
 }  // namespace prefmarl::cli

@@ -31,7 +31,10 @@ std::vector<std::vector<LabelRecord>> LabelDataset(const EpisodeReader& reader,
   for (auto& list : records) list.reserve(static_cast<std::size_t>(reader.NumEpisodes()));
   for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
     const EpisodeRecord episode = reader.Read(i);
-    for (std::size_t k = 0; k < evaluators.size(); ++k) records[k].push_back(evaluators[k]->Evaluate(episode));
+    for (std::size_t k = 0; k < evaluators.size(); ++k) {
+      records[k].push_back(evaluators[k]->Evaluate(episode));
+      records[k].back().dataset = reader.Fingerprint();
+    }
   }
   return records;
 }

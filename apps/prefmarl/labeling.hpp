@@ -18,8 +18,9 @@ namespace prefmarl::cli {
 std::shared_ptr<Evaluator> MakeEvaluator(const std::string& name, const std::vector<std::string>& overrides,
                                          const std::vector<std::string>& all_names);
 
-// For each evaluator, one label record per episode of `reader` in file order; every episode is
-// read once, however many evaluators judge it (reading dominates the cost).
+// For each evaluator, one label record per episode of `reader` in file order, each naming the
+// dataset (its fingerprint); every episode is read once, however many evaluators judge it
+// (reading dominates the cost).
 std::vector<std::vector<LabelRecord>> LabelDataset(const EpisodeReader& reader,
                                                    const std::vector<std::shared_ptr<Evaluator>>& evaluators);
 

@@ -1,7 +1,9 @@
 // prefmarl: the command-line program, thin over the framework library.
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include <yaml-cpp/yaml.h>
 
@@ -23,13 +25,59 @@ CommandRegistration::CommandRegistration(std::string name, CommandSetup setup) {
   MutableCommands().emplace_back(std::move(name), std::move(setup));
 }
 
+CLI::Validator SeedValidator() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        const std::string max = std::to_string(UINT64_MAX);
+        const bool digits = !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+        const std::string trimmed = digits ? text.substr(std::min(text.find_first_not_of('0'), text.size() - 1)) : "";
+        if (digits && (trimmed.size() < max.size() || (trimmed.size() == max.size() && trimmed <= max))) {
+          text = trimmed;  // no leading zeros: CLI11 would read them as octal
+          return "";
+        }
+        return "'" + text + "' is not a seed; expected a whole number from 0 to " + max;
+      },
+      "SEED");
+}
+
 }  // namespace prefmarl::cli
+
+namespace {
+
+// The exit status of every usage error (unknown command or flag, a flag value that does not
+// parse, missing flags), whatever CLI11's own code for it: EX_USAGE of sysexits.h. Errors in what
+// the flags name (files, values, configs) exit with 1, internal errors with 2.
+constexpr int kUsageExitCode = 64;
+constexpr const char* kExitStatusHelp =
+    "Exit status: 0 done; 64 usage error (unknown command or flag, a flag value that does not parse, "
+    "missing flags); 1 bad input (a file, a value or a config the command refused, named on stderr); "
+    "2 internal error.";
+
+// One line for a parse error. For missing flags, every missing flag of the command, not only
+// the first CLI11 stops at.
+std::string UsageMessage(const CLI::App& app, const CLI::ParseError& error) {
+  std::string missing, command = "prefmarl";
+  const bool required = dynamic_cast<const CLI::RequiredError*>(&error) != nullptr;
+  for (const CLI::App* sub : app.get_subcommands()) {
+    command += " " + sub->get_name();
+    for (const CLI::Option* option : sub->get_options()) {
+      if (required && option->get_required() && option->count() == 0) {
+        missing += (missing.empty() ? "" : ", ") + option->get_name();
+      }
+    }
+  }
+  if (!missing.empty()) return command + ": missing " + missing + " (see " + command + " --help)";
+  return std::string(error.what()) + " (see " + command + " --help)";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace prefmarl;
   CLI::App app{"prefmarl: fine-tuning multi-agent policies from human preference feedback"};
   app.set_version_flag("--version", std::string("prefmarl ") + prefmarl::VersionString());
   app.require_subcommand(1);
+  app.footer(kExitStatusHelp);
   cli::GlobalOptions global;
   app.add_option("--log-level", global.log_level, "trace, debug, info, warn, error or off")
       ->capture_default_str();
@@ -52,14 +100,16 @@ int main(int argc, char** argv) {
     if (!known) {
       std::fprintf(stderr, "prefmarl: error: unknown command '%s'; commands: %s (see prefmarl --help)\n", arg.c_str(),
                    names.c_str());
-      return 1;
+      return kUsageExitCode;
     }
     break;
   }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);  // --help, --version
+    std::fprintf(stderr, "prefmarl: error: %s\n", UsageMessage(app, e).c_str());
+    return kUsageExitCode;
   } catch (const prefmarl::Error& e) {
     std::fprintf(stderr, "prefmarl: error: %s\n", e.what());
     return 1;

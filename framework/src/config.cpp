@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "prefmarl/error.hpp"
+#include "prefmarl/temporary_file.hpp"
 
 namespace prefmarl {
 
@@ -85,7 +86,8 @@ void ApplyOverrides(YAML::Node& config, const std::vector<std::string>& override
   for (const auto& item : overrides) {
     const auto eq = item.find('=');
     if (eq == std::string::npos || eq == 0) {
-      throw ConfigError("--set '" + item + "': expected key=value (e.g. algorithm.params.actor_lr=3e-4)");
+      throw ConfigError("--set '" + item + "': expected key=value" +
+                        (eq == std::string::npos ? " (give '" + item + "' a value: " + item + "=<value>)" : " (the key is empty)"));
     }
     const std::string path = item.substr(0, eq);
     const YAML::Node value = WithoutPositions(ParseYamlText(item.substr(eq + 1), "--set '" + item + "'"));
@@ -118,23 +120,16 @@ void ApplyOverrides(YAML::Node& config, const std::vector<std::string>& override
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& text) {
-  const std::string temporary = path + ".tmp." + std::to_string(::getpid());
+  // The pid keeps two processes writing one path from sharing a temporary.
+  TemporaryFile file(path, ".tmp." + std::to_string(::getpid()));
   {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw FileError(path + ": cannot write (cannot create " + temporary + ")");
+    std::ofstream out(file.Temporary(), std::ios::binary | std::ios::trunc);
+    if (!out) throw FileError(path + ": cannot write (cannot create " + file.Temporary() + ")");
     out << text;
-    out.flush();
-    if (!out) {
-      std::remove(temporary.c_str());
-      throw FileError(path + ": write failed");
-    }
+    out.close();
+    if (!out) throw FileError(path + ": write failed");
   }
-  std::error_code ec;
-  std::filesystem::rename(temporary, path, ec);
-  if (ec) {
-    std::remove(temporary.c_str());
-    throw FileError(path + ": cannot rename the finished file into place: " + ec.message());
-  }
+  file.Commit();
 }
 
 void SaveYamlFile(const YAML::Node& node, const std::string& path) {

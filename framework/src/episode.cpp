@@ -1,5 +1,7 @@
 #include "prefmarl/episode.hpp"
 
+#include <cmath>
+
 #include "prefmarl/error.hpp"
 
 namespace prefmarl {
@@ -89,9 +91,34 @@ void EpisodeRecord::Validate(const std::string& where) const {
   check(action.size(), steps, "action");
   check(reward.size(), steps, "reward");
   check(combat.size(), steps * NumOthers(), "combat");
+  for (const auto* column : {&x, &y, &theta, &v}) {
+    for (std::size_t i = 0; i < column->size(); ++i) {
+      if (std::isfinite((*column)[i])) continue;
+      const char* name = column == &x ? "x" : column == &y ? "y" : column == &theta ? "theta" : "v";
+      fail("state " + std::to_string(i / num_agents) + " (after step " + std::to_string(i / num_agents) + "), agent " +
+           std::to_string(i % num_agents) + ": " + name + " is " + std::to_string((*column)[i]) +
+           "; positions, headings and speeds must be finite");
+    }
+  }
+  for (std::size_t i = 0; i < action.size(); ++i) {
+    if (action[i] >= -1 && (num_actions <= 0 || action[i] < num_actions)) continue;
+    fail("step " + std::to_string(i / num_learning + 1) + ", pursuer " + std::to_string(i % num_learning) +
+         ": action " + std::to_string(action[i]) + " is outside the action set (" +
+         (num_actions > 0 ? "0.." + std::to_string(num_actions - 1) + ", " : std::string()) + "-1 for not alive)");
+  }
   for (const auto& e : events) {
-    if (e.step < 0 || e.step > length) fail("event at step " + std::to_string(e.step) + " outside the episode");
-    if (e.agent < 0 || e.agent >= num_agents) fail("event names agent " + std::to_string(e.agent));
+    const std::string at = std::string(ToString(e.type)) + " event at step " + std::to_string(e.step);
+    if (e.step < 0 || e.step > length) fail(at + " is outside the episode (" + std::to_string(length) + " steps)");
+    if (e.agent < 0 || e.agent >= num_agents) {
+      fail(at + " names agent " + std::to_string(e.agent) + "; agents are 0.." + std::to_string(num_agents - 1));
+    }
+    for (const auto* list : {&e.others, &e.damaged_by}) {
+      for (const int32_t agent : *list) {
+        if (agent < 0 || agent >= num_agents) {
+          fail(at + " lists agent " + std::to_string(agent) + "; agents are 0.." + std::to_string(num_agents - 1));
+        }
+      }
+    }
   }
 }
 

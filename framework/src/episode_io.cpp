@@ -1,7 +1,9 @@
 #include "prefmarl/episode_io.hpp"
 
+#include <cstdio>
 #include <memory>
 #include <optional>
+#include <unordered_map>
 
 #include <yaml-cpp/yaml.h>
 
@@ -77,8 +79,48 @@ EpisodeFileHeader EpisodeFileHeader::ForEnvironment(const Environment& env, bool
   header.num_learning = env.Spec().num_learning;
   header.num_agents = env.Spec().num_agents;
   header.obs_size = env.Spec().obs_size;
+  header.num_actions = env.Spec().num_actions;
   header.with_observations = with_observations;
   return header;
+}
+
+DatasetFingerprint::DatasetFingerprint(const EpisodeFileHeader& header) : hash_(0xcbf29ce484222325ULL) {
+  Mix(header.environment.data(), header.environment.size() + 1);  // + 1: the terminating zero separates fields
+  Mix(header.params_yaml.data(), header.params_yaml.size() + 1);
+  const int32_t counts[] = {header.num_learning, header.num_agents};
+  Mix(counts, sizeof(counts));
+}
+
+void DatasetFingerprint::Mix(const void* data, std::size_t bytes) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (std::size_t i = 0; i < bytes; ++i) {
+    hash_ ^= p[i];
+    hash_ *= 0x100000001b3ULL;
+  }
+}
+
+void DatasetFingerprint::Add(const EpisodeRecord& r) {
+  const int64_t scalars[] = {r.id, static_cast<int64_t>(r.seed), r.length, static_cast<int64_t>(r.outcome),
+                             static_cast<int64_t>(r.events.size())};
+  Mix(scalars, sizeof(scalars));
+  for (const auto* column : {&r.x, &r.y, &r.theta, &r.v, &r.reward}) Mix(column->data(), column->size() * sizeof(float));
+  Mix(r.life.data(), r.life.size() * sizeof(int32_t));
+  Mix(r.alive.data(), r.alive.size());
+  Mix(r.action.data(), r.action.size());
+  Mix(r.combat.data(), r.combat.size());
+  for (const Event& ev : r.events) {
+    const int32_t fields[] = {static_cast<int32_t>(ev.type), ev.step, ev.agent, static_cast<int32_t>(ev.others.size()),
+                              static_cast<int32_t>(ev.damaged_by.size())};
+    Mix(fields, sizeof(fields));
+    Mix(ev.others.data(), ev.others.size() * sizeof(int32_t));
+    Mix(ev.damaged_by.data(), ev.damaged_by.size() * sizeof(int32_t));
+  }
+}
+
+std::string DatasetFingerprint::Hex() const {
+  char text[17];
+  std::snprintf(text, sizeof(text), "%016llx", static_cast<unsigned long long>(hash_));
+  return text;
 }
 
 namespace {
@@ -153,7 +195,7 @@ struct EpisodeWriter::State {
 };
 
 EpisodeWriter::EpisodeWriter(const std::string& path, EpisodeFileHeader header)
-    : state_(std::make_unique<State>()), header_(std::move(header)), path_(path) {
+    : state_(std::make_unique<State>()), header_(std::move(header)), path_(path), fingerprint_(header_) {
   if (header_.num_learning <= 0 || header_.num_agents < header_.num_learning || header_.obs_size <= 0) {
     throw ConfigError(path + ": episode file header has invalid agent counts");
   }
@@ -167,6 +209,7 @@ EpisodeWriter::EpisodeWriter(const std::string& path, EpisodeFileHeader header)
   root.SetAttribute("num_learning", static_cast<int64_t>(header_.num_learning));
   root.SetAttribute("num_agents", static_cast<int64_t>(header_.num_agents));
   root.SetAttribute("obs_size", static_cast<int64_t>(header_.obs_size));
+  root.SetAttribute("num_actions", static_cast<int64_t>(header_.num_actions));
   root.SetAttribute("with_observations", static_cast<int64_t>(header_.with_observations));
   root.SetAttribute("num_episodes", static_cast<int64_t>(0));
   h5::Group params = root.CreateGroup("params");
@@ -226,6 +269,16 @@ void EpisodeWriter::Append(const EpisodeRecord& r) {
   if (header_.with_observations && (r.obs_size != header_.obs_size || (r.length > 0 && r.observation.empty()))) {
     mismatch("observations missing or of another size (file: " + std::to_string(header_.obs_size) + " floats)");
   }
+  if (header_.num_actions > 0) {
+    for (std::size_t i = 0; i < r.action.size(); ++i) {
+      if (r.action[i] >= header_.num_actions) {
+        mismatch("step " + std::to_string(i / r.num_learning + 1) + ", pursuer " + std::to_string(i % r.num_learning) +
+                 ": action " + std::to_string(r.action[i]) + " is outside the action set 0.." +
+                 std::to_string(header_.num_actions - 1));
+      }
+    }
+  }
+  fingerprint_.Add(r);
   const uint64_t num_states = static_cast<uint64_t>(r.length) + 1;
   s.x->Add(r.x.data(), num_states);
   s.y->Add(r.y.data(), num_states);
@@ -281,6 +334,7 @@ void EpisodeWriter::Close() {
   for (auto& column : s.columns) column->Flush(true);
   s.columns.clear();
   s.file->Root().SetAttribute("num_episodes", num_episodes_);
+  s.file->Root().SetAttribute("fingerprint", fingerprint_.Hex());
   s.index.reset();
   s.states.reset();
   s.steps.reset();
@@ -312,6 +366,8 @@ EpisodeReader::EpisodeReader(const std::string& path) : state_(std::make_unique<
   header_.num_learning = static_cast<int>(root.GetIntAttribute("num_learning"));
   header_.num_agents = static_cast<int>(root.GetIntAttribute("num_agents"));
   header_.obs_size = static_cast<int>(root.GetIntAttribute("obs_size"));
+  header_.num_actions = root.HasAttribute("num_actions") ? static_cast<int>(root.GetIntAttribute("num_actions")) : 0;
+  if (root.HasAttribute("fingerprint")) fingerprint_ = root.GetStringAttribute("fingerprint");
   header_.with_observations = root.GetIntAttribute("with_observations") != 0;
   for (const char* group : {"index", "states", "steps", "events"}) {
     if (!root.Has(group)) throw FileError(path + ": missing group '/" + std::string(group) + "'");
@@ -336,12 +392,18 @@ EpisodeReader::EpisodeReader(const std::string& path) : state_(std::make_unique<
   // The index must describe consecutive episodes (the writer lays them out one after another), so
   // a corrupt entry is caught here rather than as a huge allocation later.
   int64_t states_so_far = 0, steps_so_far = 0, events_so_far = 0;
+  std::unordered_map<int64_t, std::size_t> entry_of_id;  // labels name episodes by id: ids must be unique
   for (std::size_t k = 0; k < n; ++k) {
     const auto bad = [&](const std::string& what) {
       return FileError(path + ": /index entry " + std::to_string(k) + " (episode id " + std::to_string(id_[k]) +
                        "): " + what);
     };
     if (length_[k] < 0) throw bad("negative length " + std::to_string(length_[k]));
+    const auto [first, added] = entry_of_id.emplace(id_[k], k);
+    if (!added) {
+      throw bad("the id is also that of entry " + std::to_string(first->second) +
+                "; episode ids must be unique (labels name episodes by id)");
+    }
     if (state_offset_[k] != states_so_far || step_offset_[k] != steps_so_far || event_offset_[k] != events_so_far ||
         event_count_[k] < 0) {
       throw bad("offsets do not follow the previous episode's rows");
@@ -398,6 +460,7 @@ EpisodeRecord EpisodeReader::Read(int64_t k) const {
   r.num_learning = header_.num_learning;
   r.num_agents = header_.num_agents;
   r.obs_size = header_.obs_size;
+  r.num_actions = header_.num_actions;
   r.length = length_[k];
   if (outcome_[k] < 0 || outcome_[k] > static_cast<int8_t>(Outcome::kTimeout)) {
     throw FileError(path_ + ": episode " + std::to_string(k) + " has unknown outcome code " +
@@ -447,6 +510,15 @@ EpisodeRecord EpisodeReader::Read(int64_t k) const {
   }
   r.Validate(path_);
   return r;
+}
+
+const std::string& EpisodeReader::Fingerprint() const {
+  if (fingerprint_.empty()) {
+    DatasetFingerprint fingerprint(header_);
+    for (int64_t k = 0; k < NumEpisodes(); ++k) fingerprint.Add(Read(k));
+    fingerprint_ = fingerprint.Hex();
+  }
+  return fingerprint_;
 }
 
 }  // namespace prefmarl

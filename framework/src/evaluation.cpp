@@ -22,8 +22,7 @@ std::string PolicyEvaluation::BriefReport() const {
                      Percent(std::min(1.0, p + h)) + "] over " + std::to_string(outcome.episodes) + " episodes (" +
                      (greedy ? "greedy" : "sampled") + ")";
   for (const auto& c : criteria) {
-    text += "; " + c.evaluator + " " + Percent(c.stats.satisfaction) + " % [" + Percent(c.stats.ci_low) + ", " +
-            Percent(c.stats.ci_high) + "]";
+    text += "; " + c.evaluator + " " + Percent(c.stats.satisfaction) + " % " + c.stats.IntervalText();
   }
   return text;
 }

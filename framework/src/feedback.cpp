@@ -232,13 +232,22 @@ SatisfactionStats SummarizeSatisfaction(std::span<const LabelRecord> records) {
   return stats;
 }
 
+std::string SatisfactionStats::IntervalText() const {
+  char text[64];
+  if (std::isfinite(ci_low) && std::isfinite(ci_high)) {
+    std::snprintf(text, sizeof(text), "[%.1f, %.1f]", 100.0 * ci_low, 100.0 * ci_high);
+  } else {
+    std::snprintf(text, sizeof(text), "(no interval from %zu episode%s)", episodes, episodes == 1 ? "" : "s");
+  }
+  return text;
+}
+
 std::string SatisfactionStats::BriefReport() const {
   char text[256];
   std::snprintf(text, sizeof(text),
-                "satisfaction %.1f %% [%.1f, %.1f] over %zu episodes (%zu agents); %zu agent pairs; "
+                "satisfaction %.1f %% %s over %zu episodes (%zu agents); %zu agent pairs; "
                 "%.1f %% of episodes give no pairs",
-                100.0 * satisfaction, 100.0 * ci_low, 100.0 * ci_high, episodes, agents, agent_pairs,
-                100.0 * NoPairShare());
+                100.0 * satisfaction, IntervalText().c_str(), episodes, agents, agent_pairs, 100.0 * NoPairShare());
   return text;
 }
 

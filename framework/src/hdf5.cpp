@@ -284,10 +284,14 @@ double Group::GetDoubleAttribute(const std::string& name) const {
 
 File File::Create(const std::string& path) {
   SilenceHdf5();
-  const std::string temporary = path + ".tmp";
-  Handle file(H5Fcreate(temporary.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+  TemporaryFile temporary(path);
+  // Closing the file closes every object still open in it, so that Commit() never renames a
+  // file whose last writes are still waiting for a group or dataset handle to close.
+  Handle access(Check(H5Pcreate(H5P_FILE_ACCESS), "HDF5 property list"));
+  H5Pset_fclose_degree(access.id(), H5F_CLOSE_STRONG);
+  Handle file(H5Fcreate(temporary.Temporary().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access.id()));
   if (!file.valid()) throw FileError(path + ": cannot create the file (is the folder there and writable?)");
-  return File(Group(std::move(file), path, "/"), path, temporary);
+  return File(Group(std::move(file), path, "/"), std::move(temporary));
 }
 
 File File::OpenReadOnly(const std::string& path) {
@@ -297,34 +301,32 @@ File File::OpenReadOnly(const std::string& path) {
   if (H5Fis_hdf5(path.c_str()) <= 0) throw FileError(path + ": not an HDF5 file (or truncated)");
   Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
   if (!file.valid()) throw FileError(path + ": cannot open as HDF5 (truncated or corrupt?)");
-  return File(Group(std::move(file), path, "/"), path, "");
+  return File(Group(std::move(file), path, "/"), std::nullopt);
 }
 
 void File::Flush() {
   if (root_.id() >= 0) H5Fflush(root_.id(), H5F_SCOPE_GLOBAL);
 }
 
-void File::Commit() {
-  if (temporary_path_.empty()) return;
-  Group closed(Handle(), final_path_, "/");
+void File::Close() {
+  Group closed(Handle(), root_.FileName(), "/");
   std::swap(root_, closed);
-  {
-    Group to_close = std::move(closed);
-  }
-  std::error_code ec;
-  std::filesystem::rename(temporary_path_, final_path_, ec);
-  if (ec) throw FileError(final_path_ + ": cannot move the finished file into place: " + ec.message());
-  temporary_path_.clear();
+  Group to_close = std::move(closed);
+}
+
+void File::Commit() {
+  if (!temporary_) return;
+  const std::string path = temporary_->Path();
+  if (H5Fflush(root_.id(), H5F_SCOPE_GLOBAL) < 0) throw FileError(path + ": cannot write the file (disk full?)");
+  Close();
+  temporary_->Commit();
+  temporary_.reset();
 }
 
 File::~File() {
-  if (!temporary_path_.empty()) {
-    // Never committed (an error or an interruption): drop the partial file.
-    Group closed(Handle(), final_path_, "/");
-    std::swap(root_, closed);
-    { Group to_close = std::move(closed); }
-    std::remove(temporary_path_.c_str());
-  }
+  // Never committed (an error or an interruption): the TemporaryFile drops the partial file once
+  // HDF5 has closed it.
+  if (temporary_) Close();
 }
 
 }  // namespace prefmarl::h5

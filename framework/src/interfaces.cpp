@@ -1,5 +1,6 @@
 // Out-of-line destructors (the type information of every interface lives in this library) and
 // the checked public entry points of the interfaces.
+#include <cmath>
 #include <string>
 
 #include "prefmarl/algorithm.hpp"
@@ -42,6 +43,28 @@ LabelRecord Evaluator::Evaluate(const EpisodeRecord& episode) const {
   if (static_cast<int>(record.agents.size()) != episode.num_learning) {
     throw Error("evaluator '" + ComponentName() + "' returned " + std::to_string(record.agents.size()) +
                 " labels for " + std::to_string(episode.num_learning) + " agents");
+  }
+  // Evidence a renderer or a person follows must point into the episode.
+  for (std::size_t i = 0; i < record.agents.size(); ++i) {
+    for (const Evidence& e : record.agents[i].evidence) {
+      const auto refuse = [&](const std::string& what) {
+        throw Error("evaluator '" + ComponentName() + "', episode " + std::to_string(episode.id) + ", pursuer " +
+                    std::to_string(i) + ": evidence '" + e.kind + "' " + what);
+      };
+      if (e.kind.empty()) refuse("has no kind");
+      for (const int32_t step : {e.step, e.other_step}) {
+        if (step < -1 || step > episode.length) {
+          refuse("points at step " + std::to_string(step) + ", outside the episode (0.." +
+                 std::to_string(episode.length) + ")");
+        }
+      }
+      if (e.other < -1 || e.other >= episode.num_agents) {
+        refuse("names agent " + std::to_string(e.other) + "; the episode has agents 0.." +
+               std::to_string(episode.num_agents - 1));
+      }
+      if (std::isnan(e.x) != std::isnan(e.y)) refuse("gives only one coordinate of its point");
+      if (!std::isnan(e.x) && !(std::isfinite(e.x) && std::isfinite(e.y))) refuse("has a point that is not finite");
+    }
   }
   return record;
 }

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <initializer_list>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <utility>
 
@@ -13,6 +14,7 @@
 
 #include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
+#include "prefmarl/logging.hpp"
 
 namespace prefmarl {
 namespace {
@@ -65,12 +67,26 @@ std::string GetText(const json& value, const std::string& where, const std::stri
 }
 
 json ParseJsonObject(const std::string& line, const std::string& where) {
+  // nlohmann keeps the last of two equal keys silently; a repeated key is refused instead, as in
+  // the YAML configs, since one of its two values would be lost.
+  std::vector<std::set<std::string>> keys_of_open_objects;
+  std::string repeated;
+  const json::parser_callback_t note_keys = [&](int, json::parse_event_t event, json& parsed) {
+    if (event == json::parse_event_t::object_start) keys_of_open_objects.emplace_back();
+    if (event == json::parse_event_t::object_end && !keys_of_open_objects.empty()) keys_of_open_objects.pop_back();
+    if (event == json::parse_event_t::key && repeated.empty() && !keys_of_open_objects.empty() &&
+        !keys_of_open_objects.back().insert(parsed.get<std::string>()).second) {
+      repeated = parsed.get<std::string>();
+    }
+    return true;
+  };
   json parsed;
   try {
-    parsed = json::parse(line);
+    parsed = json::parse(line, note_keys);
   } catch (const json::parse_error& e) {
     throw FileError(where + ": not valid JSON (" + e.what() + ")");
   }
+  if (!repeated.empty()) throw FileError(where + ": key '" + repeated + "' appears twice in one object");
   if (!parsed.is_object()) throw FileError(where + ": expected a JSON object, found " + parsed.dump());
   return parsed;
 }
@@ -150,6 +166,7 @@ std::string ToJsonLine(const LabelRecord& record) {
   out["episode"] = record.episode;
   out["criterion"] = record.criterion;
   out["source"] = record.source;
+  if (!record.dataset.empty()) out["dataset"] = record.dataset;
   out["team_share"] = record.TeamShare();
   out["agents"] = nlohmann::ordered_json::array();
   for (std::size_t i = 0; i < record.agents.size(); ++i) {
@@ -165,7 +182,8 @@ std::string ToJsonLine(const LabelRecord& record) {
 
 LabelRecord ParseLabelLine(const std::string& line, const std::string& where) {
   const json object = ParseJsonObject(line, where);
-  CheckKeys(object, {"schema", "episode", "criterion", "source", "team_share", "agents"}, where, "a label record");
+  CheckKeys(object, {"schema", "episode", "criterion", "source", "dataset", "team_share", "agents"}, where,
+            "a label record");
   LabelRecord record;
   record.schema = static_cast<int>(GetInteger(Require(object, "schema", where, "the record"), where, "schema", 0));
   if (record.schema != kLabelSchemaVersion) {
@@ -175,6 +193,7 @@ LabelRecord ParseLabelLine(const std::string& line, const std::string& where) {
   record.episode = GetInteger(Require(object, "episode", where, "the record"), where, "episode", 0);
   record.criterion = GetText(Require(object, "criterion", where, "the record"), where, "criterion");
   record.source = GetText(Require(object, "source", where, "the record"), where, "source");
+  if (object.contains("dataset")) record.dataset = GetText(object.at("dataset"), where, "dataset");
   const json& agents = Require(object, "agents", where, "the record");
   if (!agents.is_array() || agents.empty()) {
     throw FileError(where + ": 'agents' is " + agents.dump() + "; expected a non-empty array, one entry per pursuer");
@@ -240,6 +259,20 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
     int first_line = 0;
   };
   std::map<int64_t, Pending> episodes;
+  // The one dataset the lines name (optional per line), with the first line that named it.
+  std::string dataset;
+  int dataset_line = 0;
+  int unbound_record_line = 0;  // first label record without a dataset (an old label file)
+  auto note_dataset = [&](const std::string& named, const std::string& where, int line) {
+    if (named.empty()) return;
+    if (dataset.empty()) {
+      dataset = named;
+      dataset_line = line;
+    } else if (named != dataset) {
+      throw FileError(where + ": the line names episode dataset " + named + ", line " + std::to_string(dataset_line) +
+                      " names " + dataset + "; one import holds the labels of one dataset");
+    }
+  };
 
   auto add = [&](int64_t episode, int64_t pursuer, Verdict verdict, std::vector<Evidence> evidence,
                  const std::string& where, int line) {
@@ -284,13 +317,16 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
         throw FileError(where + ": the record has " + std::to_string(record.agents.size()) + " pursuers; episode " +
                         std::to_string(record.episode) + " has " + std::to_string(known->second));
       }
+      note_dataset(record.dataset, where, number);
+      if (record.dataset.empty() && unbound_record_line == 0) unbound_record_line = number;
       for (std::size_t i = 0; i < record.agents.size(); ++i) {
         add(record.episode, static_cast<int64_t>(i), record.agents[i].verdict, record.agents[i].evidence, where, number);
       }
       return;
     }
-    CheckKeys(object, {"episode", "pursuer", "verdict", "criterion", "evidence"}, where,
+    CheckKeys(object, {"episode", "pursuer", "verdict", "criterion", "dataset", "evidence"}, where,
               "an agent verdict (or give a full label record with 'agents')");
+    if (object.contains("dataset")) note_dataset(GetText(object.at("dataset"), where, "dataset"), where, number);
     if (object.contains("criterion") && GetText(object.at("criterion"), where, "criterion") != criterion) {
       throw FileError(where + ": the line is for criterion '" + object.at("criterion").get<std::string>() +
                       "', the import is for '" + criterion + "'");
@@ -319,11 +355,47 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
     record.episode = episode;
     record.criterion = criterion;
     record.source = source;
+    record.dataset = dataset;
     for (auto& slot : pending.agents) record.agents.push_back({*slot.verdict, std::move(slot.evidence)});
     records.push_back(std::move(record));
   }
   if (records.empty()) throw FileError(path + ": holds no labels; nothing to import");
+  if (dataset.empty() && unbound_record_line > 0) {
+    Log().warn("{}:{}: label records that name no episode dataset (written before records carried one); nothing "
+               "shows they belong to this dataset",
+               path, unbound_record_line);
+  }
   return records;
+}
+
+DatasetMatch MatchLabelsToDataset(std::span<const LabelRecord> labels, const std::string& labels_path,
+                                  const std::string& dataset_fingerprint, const std::string& dataset_path) {
+  DatasetMatch match;
+  bool any_named = false;
+  for (const auto& record : labels) {
+    if (record.dataset.empty()) continue;
+    any_named = true;
+    if (record.dataset != dataset_fingerprint) {
+      match.status = DatasetMatch::Status::kMismatch;
+      match.message = labels_path + ": the labels judge episode dataset " + record.dataset + " (record of episode " +
+                      std::to_string(record.episode) + "), but " + dataset_path + " is dataset " +
+                      dataset_fingerprint + "; use the episode file they were made on, or label " + dataset_path;
+      return match;
+    }
+  }
+  if (!any_named && !labels.empty()) {
+    match.status = DatasetMatch::Status::kUnknown;
+    match.message = labels_path + ": the labels name no episode dataset (written before label records carried "
+                    "one), so nothing shows they belong to " + dataset_path + "; check that they do";
+  }
+  return match;
+}
+
+void RequireLabelsMatchDataset(std::span<const LabelRecord> labels, const std::string& labels_path,
+                               const std::string& dataset_fingerprint, const std::string& dataset_path) {
+  const DatasetMatch match = MatchLabelsToDataset(labels, labels_path, dataset_fingerprint, dataset_path);
+  if (match.status == DatasetMatch::Status::kMismatch) throw FileError(match.message);
+  if (match.status == DatasetMatch::Status::kUnknown) Log().warn("{}", match.message);
 }
 
 }  // namespace prefmarl

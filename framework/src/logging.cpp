@@ -13,6 +13,8 @@ spdlog::logger& Log() {
     auto made = std::make_shared<spdlog::logger>("prefmarl", sink);
     made->set_pattern("[%H:%M:%S.%e] [%^%l%$] %v");
     made->set_level(spdlog::level::info);
+    // Every line reaches its file when it is logged, so a killed run's log ends on a whole line.
+    made->flush_on(spdlog::level::trace);
     return made;
   }();
   return *logger;

@@ -247,10 +247,22 @@ std::vector<std::string> SplitCsvLine(const std::string& line) {
 
 std::string CsvLinePlotSvg(const std::string& csv_path, const std::string& x, const std::vector<std::string>& ys,
                            const ChartOptions& options) {
-  std::ifstream in(csv_path);
+  std::ifstream in(csv_path, std::ios::binary);
   if (!in) throw FileError(csv_path + ": cannot open");
+  // A binary file's bytes would otherwise end up in the "columns:" list below. Text has no
+  // control characters but tab and line ends.
+  std::string head(4096, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  const bool binary = std::any_of(head.begin(), head.end(), [](char c) {
+    return static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\r' && c != '\n';
+  });
+  if (binary) throw FileError(csv_path + ": not a CSV text file (it holds binary data); expected a header row of column names");
+  in.clear();
+  in.seekg(0);
   std::string line;
   if (!std::getline(in, line)) throw FileError(csv_path + ": empty, expected a header row");
+  if (!line.empty() && line.back() == '\r') line.pop_back();
   const auto header = SplitCsvLine(line);
   const auto column = [&](const std::string& name) {
     const auto it = std::find(header.begin(), header.end(), name);

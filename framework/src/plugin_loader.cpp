@@ -1,9 +1,14 @@
 #include "prefmarl/plugin_loader.hpp"
 
 #include <dlfcn.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <array>
+#include <csignal>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <set>
 #include <sstream>
@@ -58,11 +63,41 @@ std::string Canonical(const std::string& path) {
   return ec ? path : canonical.string();
 }
 
+// While a library's static initialisers run inside dlopen(), a crash there would end the process
+// with no word of which library it was: this says it on stderr first.
+class CrashNote {
+ public:
+  explicit CrashNote(const std::string& path) {
+    std::snprintf(note_, sizeof(note_), "prefmarl: crashed while loading plugin library %s\n", path.c_str());
+    struct sigaction action {};
+    action.sa_handler = Report;
+    sigemptyset(&action.sa_mask);
+    action.sa_flags = static_cast<int>(SA_RESETHAND);  // the signal's default action follows
+    for (std::size_t i = 0; i < kSignals.size(); ++i) sigaction(kSignals[i], &action, &previous_[i]);
+  }
+  ~CrashNote() {
+    for (std::size_t i = 0; i < kSignals.size(); ++i) sigaction(kSignals[i], &previous_[i], nullptr);
+  }
+  CrashNote(const CrashNote&) = delete;
+  CrashNote& operator=(const CrashNote&) = delete;
+
+ private:
+  static constexpr std::array<int, 5> kSignals = {SIGSEGV, SIGBUS, SIGILL, SIGFPE, SIGABRT};
+  static void Report(int signal_number) {
+    (void)!::write(STDERR_FILENO, note_, std::strlen(note_));
+    std::raise(signal_number);
+  }
+  static inline char note_[4200];
+  std::array<struct sigaction, kSignals.size()> previous_{};
+};
+
 }  // namespace
 
 void LoadPlugin(const std::string& path, Registry& registry) {
   const std::string key = Canonical(path);
   if (registry.IsLoaded(key)) return;
+  Log().debug("loading plugin library {}", path);
+  CrashNote crash_note(path);
   dlerror();
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle) {
@@ -151,6 +186,16 @@ Registry& LoadedRegistry() {
   static Registry& registry = [] () -> Registry& {
     Registry& global = Registry::Global();
     RegisterBuiltinComponents(global);
+    // A folder of PREFMARL_PLUGIN_PATH that is not there is most likely a typo: say so.
+    if (const char* env = std::getenv("PREFMARL_PLUGIN_PATH")) {
+      std::stringstream list(env);
+      for (std::string item; std::getline(list, item, ':');) {
+        std::error_code ec;
+        if (item.empty() || fs::is_directory(item, ec)) continue;
+        Log().warn("PREFMARL_PLUGIN_PATH names '{}', which is {}; it is skipped", item,
+                   fs::exists(item, ec) ? "a file, not a folder" : "not there");
+      }
+    }
     LoadPlugins(global);
     // Said once per process, whatever the command: a library that did not load may be the one
     // the user meant, or its absence may change which library provides a name.

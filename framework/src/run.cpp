@@ -1,9 +1,15 @@
 #include "prefmarl/run.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
-#include <map>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include "prefmarl/config.hpp"
@@ -31,36 +37,98 @@ std::string CanonicalText(const YAML::Node& node) {
   }
   return node.IsScalar() ? node.Scalar() : "~";
 }
+
+// The keys (dotted paths) whose values differ between `saved` and `given`, with both values.
+void DifferingKeys(const YAML::Node& saved, const YAML::Node& given, const std::string& prefix,
+                   std::vector<std::string>& out) {
+  if (saved.IsMap() && given.IsMap()) {
+    std::map<std::string, std::pair<YAML::Node, YAML::Node>> items;
+    for (const auto& item : saved) items[item.first.as<std::string>()].first = item.second;
+    for (const auto& item : given) items[item.first.as<std::string>()].second = item.second;
+    for (const auto& [key, values] : items) {
+      DifferingKeys(values.first, values.second, prefix.empty() ? key : prefix + "." + key, out);
+    }
+    return;
+  }
+  const auto text = [](const YAML::Node& node) { return node.IsDefined() ? CanonicalText(node) : "(none)"; };
+  if (text(saved) != text(given)) out.push_back(prefix + " (saved " + text(saved) + ", given " + text(given) + ")");
+}
+
+// Whether metrics.csv has a row below its header: the run did some work.
+bool HasMetricRows(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  int lines = 0;
+  while (lines < 2 && std::getline(in, line)) lines += !line.empty();
+  return lines >= 2;
+}
+
+// Takes an exclusive lock on `path`/lock and writes this process's pid into it; refuses when
+// another process holds it, naming that process.
+std::shared_ptr<const int> LockRun(const std::string& path) {
+  const std::string lock_path = path + "/lock";
+  const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw FileError(lock_path + ": cannot open the run's lock file: " + std::strerror(errno));
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    char pid[32] = {};
+    const ssize_t got = ::pread(fd, pid, sizeof(pid) - 1, 0);
+    ::close(fd);
+    std::string holder = got > 0 ? std::string(pid, static_cast<std::size_t>(got)) : "";
+    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+    throw ConfigError(path + ": the run is in use by process " + (holder.empty() ? "(unknown)" : holder) + " (lock " +
+                      lock_path + "); wait for it to finish or stop it");
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+    ::close(fd);
+    throw FileError(lock_path + ": cannot write the run's lock file: " + std::strerror(errno));
+  }
+  return std::shared_ptr<const int>(new int(fd), [](const int* held) {
+    ::close(*held);
+    delete held;
+  });
+}
+
 }  // namespace
 
 RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& config, bool resume) {
   std::error_code ec;
   const std::string config_path = path + "/config.yaml";
-  if (resume) {
-    if (!fs::is_regular_file(config_path, ec)) {
-      throw ConfigError(path + ": --resume needs an existing run folder with config.yaml");
-    }
-    // Everything but the budget must match; a larger total_env_steps extends the run.
-    YAML::Node saved = YAML::Clone(LoadYamlFile(config_path));
-    YAML::Node given = YAML::Clone(config);
-    saved.remove("total_env_steps");
-    given.remove("total_env_steps");
-    if (CanonicalText(saved) != CanonicalText(given)) {
-      throw ConfigError(config_path + ": the resumed run's configuration differs from the saved one (only "
-                        "total_env_steps may change); resume with the same config, or start a new run");
-    }
-    SaveYamlFile(config, config_path);
-  } else {
-    if (fs::exists(config_path, ec)) {
-      throw ConfigError(path + ": a run already exists there; pass --resume to continue it or choose another name");
-    }
-    fs::create_directories(path + "/checkpoints", ec);
-    if (ec) throw FileError(path + ": cannot create the run folder: " + ec.message());
-    SaveYamlFile(config, config_path);
+  if (resume && !fs::is_regular_file(config_path, ec)) {
+    throw ConfigError(path + ": --resume needs an existing run folder with config.yaml");
   }
   fs::create_directories(path + "/checkpoints", ec);
+  if (ec) throw FileError(path + ": cannot create the run folder: " + ec.message());
+  std::shared_ptr<const int> lock = LockRun(path);
+  const std::string latest = prefmarl::LatestCheckpoint(path);
+  if (fs::exists(config_path, ec) && latest.empty() && !HasMetricRows(path + "/metrics.csv")) {
+    Log().info("{}: no checkpoint yet, so the run starts from the beginning", path);
+  } else if (resume) {
+    // Everything but the budget must match; a larger total_env_steps extends the run.
+    std::vector<std::string> differing;
+    DifferingKeys(LoadYamlFile(config_path), config, "", differing);
+    differing.erase(std::remove_if(differing.begin(), differing.end(),
+                                   [](const std::string& key) { return key.rfind("total_env_steps ", 0) == 0; }),
+                    differing.end());
+    if (!differing.empty()) {
+      std::string keys;
+      for (const auto& key : differing) keys += (keys.empty() ? "" : "; ") + key;
+      throw ConfigError(config_path + ": the resumed run's configuration differs from the saved one in " + keys +
+                        "; only total_env_steps may change (resume with the saved values, or start a new run)");
+    }
+    const int64_t done = CheckpointSteps(latest);
+    const YAML::Node total = config["total_env_steps"];
+    if (total.IsScalar() && total.as<int64_t>(0) < done) {
+      throw ConfigError(path + ": total_env_steps " + total.Scalar() + " is below the " + std::to_string(done) +
+                        " env steps the run has already trained (" + latest + "); give at least " +
+                        std::to_string(done) + " to resume it");
+    }
+  } else if (fs::exists(config_path, ec)) {
+    throw ConfigError(path + ": a run already exists there; pass --resume to continue it or choose another name");
+  }
+  SaveYamlFile(config, config_path);
   AddLogFile(path + "/log.txt");
-  return RunDirectory(path);
+  return RunDirectory(path, std::move(lock));
 }
 
 std::string CheckpointPath(const std::string& run_dir, int64_t env_steps) {
@@ -69,16 +137,39 @@ std::string CheckpointPath(const std::string& run_dir, int64_t env_steps) {
   return run_dir + name;
 }
 
-std::string LatestCheckpoint(const std::string& run_dir) {
+int64_t CheckpointSteps(const std::string& checkpoint_path) {
+  const std::string name = fs::path(checkpoint_path).filename().string();
+  constexpr std::size_t kPrefix = 5, kSuffix = 3;  // "step_", ".h5"
+  if (name.size() <= kPrefix + kSuffix || name.rfind("step_", 0) != 0 || fs::path(name).extension() != ".h5") return -1;
+  const std::string digits = name.substr(kPrefix, name.size() - kPrefix - kSuffix);
+  if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 18) return -1;
+  return std::stoll(digits);
+}
+
+std::vector<std::string> Checkpoints(const std::string& run_dir) {
   std::vector<std::string> found;
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(run_dir + "/checkpoints", ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind("step_", 0) == 0 && entry.path().extension() == ".h5") found.push_back(entry.path().string());
+    if (CheckpointSteps(entry.path().string()) >= 0) found.push_back(entry.path().string());
   }
-  if (found.empty()) return "";
   std::sort(found.begin(), found.end());  // fixed-width step numbers sort numerically
-  return found.back();
+  return found;
+}
+
+std::string LatestCheckpoint(const std::string& run_dir) {
+  const std::vector<std::string> found = Checkpoints(run_dir);
+  return found.empty() ? "" : found.back();
+}
+
+int PruneCheckpoints(const std::string& run_dir, int64_t keep) {
+  if (keep <= 0) return 0;
+  const std::vector<std::string> found = Checkpoints(run_dir);
+  int removed = 0;
+  for (std::size_t i = 0; i + static_cast<std::size_t>(keep) < found.size(); ++i) {
+    std::error_code ec;
+    if (fs::remove(found[i], ec)) ++removed;
+  }
+  return removed;
 }
 
 MetricsCsv::MetricsCsv(const std::string& path, std::vector<std::string> columns, bool resume, int64_t resume_step)
@@ -88,6 +179,7 @@ MetricsCsv::MetricsCsv(const std::string& path, std::vector<std::string> columns
   for (std::size_t i = 0; i < columns_.size(); ++i) header += (i ? "," : "") + columns_[i];
   if (resume) {
     std::ifstream in(path);
+    if (!in) throw FileError(path + ": cannot resume: the file is missing or unreadable");
     std::string line;
     if (!std::getline(in, line) || line != header) {
       throw FileError(path + ": cannot resume: its header differs from " + header);

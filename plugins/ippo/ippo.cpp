@@ -97,6 +97,15 @@ Ippo::Ippo(const Params& p) : shape_(NetworkShapeFrom(p)), adam_options_(AdamOpt
                       " exceeds batch_size " + std::to_string(settings_.batch_size));
   }
   if (p.GetInt("threads") > 0) nn::SetNumThreads(static_cast<int>(p.GetInt("threads")));
+  // Checked here, before a command creates anything, although the weights load with the networks.
+  if (!settings_.init_from.empty()) {
+    try {
+      const h5::File file = h5::File::OpenReadOnly(settings_.init_from);
+      file.Root().OpenGroup("policy");
+    } catch (const FileError& e) {
+      throw ConfigError("algorithm 'ippo': parameter 'init_from': " + std::string(e.what()));
+    }
+  }
 
   if (shape_.obs_size > 0 && shape_.num_actions > 0) EnsureNetworks(shape_.obs_size, shape_.num_actions);
 }
@@ -351,11 +360,23 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
   std::unique_ptr<MetricsCsv> metrics;
   if (options.resume) {
     if (options.run_dir.empty()) throw ConfigError("algorithm 'ippo': resume needs a run folder");
-    const std::string latest = LatestCheckpoint(options.run_dir);
-    if (!latest.empty()) {
-      LoadCheckpoint(latest);
-      Log().info("resumed from {} at {} env steps", latest, env_steps_);
+    // Newest first; one that does not read (a writer killed before its rename reached the disk,
+    // a damaged disk) is reported and the one before it is used.
+    const std::vector<std::string> checkpoints = Checkpoints(options.run_dir);
+    std::string loaded;
+    for (auto it = checkpoints.rbegin(); it != checkpoints.rend() && loaded.empty(); ++it) {
+      try {
+        LoadCheckpoint(*it);
+        loaded = *it;
+      } catch (const FileError& e) {
+        Log().warn("checkpoint {} does not read ({}); trying the one before it", *it, e.what());
+      }
     }
+    if (!checkpoints.empty() && loaded.empty()) {
+      throw FileError(options.run_dir + ": none of its " + std::to_string(checkpoints.size()) +
+                      " checkpoints reads; start a new run");
+    }
+    if (!loaded.empty()) Log().info("resumed from {} at {} env steps", loaded, env_steps_);
   }
   if (!options.run_dir.empty()) {
     metrics = std::make_unique<MetricsCsv>(options.run_dir + "/metrics.csv", kMetricColumns, options.resume, env_steps_);
@@ -409,7 +430,10 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
                episodes > 0 ? static_cast<double>(stats.length_sum) / episodes : 0.0, stats.entropy / mb,
                stats.approx_kl / mb, left);
     const bool at_boundary = iteration_ % checkpoint_every == 0 || iteration_ == total_iterations;
-    if (at_boundary && !options.run_dir.empty()) SaveCheckpoint(CheckpointPath(options.run_dir, env_steps_));
+    if (at_boundary && !options.run_dir.empty()) {
+      SaveCheckpoint(CheckpointPath(options.run_dir, env_steps_));
+      PruneCheckpoints(options.run_dir, options.keep_checkpoints);
+    }
   }
   summary.env_steps = env_steps_;
   summary.seconds = Seconds(train_start);

@@ -19,8 +19,11 @@ std::string WriteTemp(const std::string& name, const std::string& text) {
   return path;
 }
 
-void ExpectOneErrorLine(const testing::CommandResult& r, const std::string& part) {
-  EXPECT_EQ(r.exit_code, 1) << r.output;
+// The exit status of a usage error (main.cpp), documented in --help.
+constexpr int kUsageError = 64;
+
+void ExpectOneErrorLine(const testing::CommandResult& r, const std::string& part, int exit_code = 1) {
+  EXPECT_EQ(r.exit_code, exit_code) << r.output;
   EXPECT_NE(r.output.find("prefmarl: error: "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find(part), std::string::npos) << "'" << part << "' not in: " << r.output;
   EXPECT_EQ(r.output.find("terminate called"), std::string::npos) << r.output;
@@ -91,12 +94,59 @@ TEST(Cli, MalformedOverrideIsNamed) {
 }
 
 TEST(Cli, UnknownCommandIsNamedWithTheCommands) {
-  ExpectOneErrorLine(RunCli("no-such-command"), "unknown command 'no-such-command'; commands: ");
+  ExpectOneErrorLine(RunCli("no-such-command"), "unknown command 'no-such-command'; commands: ", kUsageError);
   EXPECT_NE(RunCli("no-such-command").output.find("plugins"), std::string::npos);
 }
 
 TEST(Cli, BadLogLevelIsRefused) {
   ExpectOneErrorLine(RunCli("--log-level loud plugins"), "unknown log level 'loud'");
+}
+
+TEST(Cli, EveryUsageErrorHasOneExitStatusDocumentedInHelp) {
+  ExpectOneErrorLine(RunCli("rollout --policy heuristic --episodes 2 --seed 1 --out x.h5 --no-such-flag"),
+                     "--no-such-flag", kUsageError);
+  ExpectOneErrorLine(RunCli("rollout --policy heuristic --episodes two --seed 1 --out x.h5"), "--episodes",
+                     kUsageError);
+  const auto help = RunCli("--help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.output.find("Exit status: 0 done; 64 usage error"), std::string::npos) << help.output;
+  EXPECT_NE(RunCli("label --help").output.find("64 usage error"), std::string::npos);
+}
+
+TEST(Cli, AllMissingFlagsAreNamedAtOnce) {
+  ExpectOneErrorLine(RunCli("rollout --episodes 2"), "prefmarl rollout: missing --policy, --seed, --out", kUsageError);
+}
+
+TEST(Cli, ASeedOutsideZeroToTwoToTheSixtyFourIsRefusedNotWrapped) {
+  for (const std::string seed : {"-1", "18446744073709551616", "1e3", "0x10"}) {
+    ExpectOneErrorLine(RunCli("rollout --policy heuristic --episodes 1 --seed " + seed + " --out x.h5"),
+                       "'" + seed + "' is not a seed; expected a whole number from 0 to 18446744073709551615",
+                       kUsageError);
+  }
+}
+
+TEST(Cli, APluginPathThatIsNotAFolderIsWarnedAbout) {
+  const std::string file = WriteTemp("not_a_folder", "x");
+  const auto r = testing::RunCommand("PREFMARL_PLUGIN_PATH=/nonexistent/plugins:" + file + " " + PREFMARL_CLI +
+                                     " plugins");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("PREFMARL_PLUGIN_PATH names '/nonexistent/plugins', which is not there"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("PREFMARL_PLUGIN_PATH names '" + file + "', which is a file, not a folder"),
+            std::string::npos)
+      << r.output;
+}
+
+TEST(Cli, AnOverrideWithoutAValueSaysWhichKeyLacksOne) {
+  ExpectOneErrorLine(RunCli("describe policy random --set seed"),
+                     "--set 'seed': expected key=value (give 'seed' a value: seed=<value>)");
+}
+
+TEST(Cli, PlotOfABinaryFileSaysSoWithoutPrintingItsBytes) {
+  const std::string binary = WriteTemp("binary.csv", std::string("\x89HDF\r\n\x1a\n\0\0\x01", 11));
+  const auto r = RunCli("plot --csv " + binary + " --y success_rate --out " + WriteTemp("never.svg", ""));
+  ExpectOneErrorLine(r, binary + ": not a CSV text file (it holds binary data)");
+  EXPECT_EQ(r.output.find("HDF"), std::string::npos) << r.output;
 }
 
 }  // namespace

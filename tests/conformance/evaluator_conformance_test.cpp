@@ -6,6 +6,7 @@
 #include <tuple>
 #include <vector>
 
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
 #include "prefmarl/error.hpp"
@@ -23,35 +24,64 @@ std::vector<std::string> EvaluatorNames() {
   return names;
 }
 
-void CheckRecord(const LabelRecord& record, const EpisodeRecord& episode, const std::string& name) {
-  EXPECT_EQ(record.schema, kLabelSchemaVersion);
-  EXPECT_EQ(record.episode, episode.id);
-  EXPECT_EQ(record.criterion, name);
-  EXPECT_EQ(record.source, name);
-  ASSERT_EQ(static_cast<int>(record.agents.size()), episode.num_learning);
-  for (const auto& agent : record.agents) {
-    EXPECT_TRUE(agent.verdict == Verdict::kGood || agent.verdict == Verdict::kPoor);
-    for (const auto& e : agent.evidence) {
-      EXPECT_FALSE(e.kind.empty());
-      EXPECT_GE(e.step, -1);
-      EXPECT_LE(e.step, episode.length) << e.kind;
-      EXPECT_GE(e.other_step, -1);
-      EXPECT_LE(e.other_step, episode.length) << e.kind;
-      EXPECT_GE(e.other, -1);
-      EXPECT_LT(e.other, episode.num_agents) << e.kind;
-      EXPECT_EQ(std::isnan(e.x), std::isnan(e.y)) << e.kind << ": a point has both coordinates";
-      if (!std::isnan(e.x)) {
-        EXPECT_TRUE(std::isfinite(e.x) && std::isfinite(e.y)) << e.kind;
-      }
-    }
-    // A poor verdict always comes with evidence a person can check.
-    if (agent.verdict == Verdict::kPoor) {
-      EXPECT_FALSE(agent.evidence.empty());
+// What Evaluator::Evaluate() does not enforce and every criterion promises: a poor verdict
+// comes with evidence a person can check. (Evaluate() itself refuses a wrong number of labels
+// and evidence outside the episode: see BrokenPluginsAreRefusedByEvaluate.)
+void CheckRecord(const LabelRecord& record) {
+  for (std::size_t i = 0; i < record.agents.size(); ++i) {
+    if (record.agents[i].verdict == Verdict::kPoor) {
+      EXPECT_FALSE(record.agents[i].evidence.empty()) << "A poor verdict without evidence, pursuer " << i;
     }
   }
-  const double share = record.TeamShare();
-  EXPECT_GE(share, 0.0);
-  EXPECT_LE(share, 1.0);
+}
+
+// Deliberately broken plugins: each breaks one promise of the interface.
+class BrokenEvaluator final : public Evaluator {
+ public:
+  enum class Fault { kOneLabelShort, kStepPastTheEnd, kUnknownOtherAgent, kHalfAPoint, kPoorWithoutEvidence };
+  explicit BrokenEvaluator(Fault fault) : fault_(fault) {}
+
+ protected:
+  std::vector<AgentLabel> DoEvaluate(const EpisodeRecord& episode) const override {
+    std::vector<AgentLabel> labels(static_cast<std::size_t>(episode.num_learning));
+    Evidence evidence;
+    evidence.kind = "broken";
+    switch (fault_) {
+      case Fault::kOneLabelShort: labels.pop_back(); return labels;
+      case Fault::kStepPastTheEnd: evidence.step = episode.length + 1; break;
+      case Fault::kUnknownOtherAgent: evidence.other = episode.num_agents; break;
+      case Fault::kHalfAPoint: evidence.x = 10.0; break;
+      case Fault::kPoorWithoutEvidence: labels[1].verdict = Verdict::kPoor; return labels;
+    }
+    labels[1] = {Verdict::kPoor, {evidence}};
+    return labels;
+  }
+
+ private:
+  Fault fault_;
+};
+
+TEST(EvaluatorConformanceTest, BrokenPluginsAreRefusedByEvaluate) {
+  const EpisodeRecord& episode = testing::GoldenEpisodes().at(0).record;
+  using Fault = BrokenEvaluator::Fault;
+  const std::vector<std::pair<Fault, std::string>> cases = {
+      {Fault::kOneLabelShort, "returned " + std::to_string(episode.num_learning - 1) + " labels for " +
+                                  std::to_string(episode.num_learning) + " agents"},
+      {Fault::kStepPastTheEnd, "pursuer 1: evidence 'broken' points at step " + std::to_string(episode.length + 1) +
+                                   ", outside the episode"},
+      {Fault::kUnknownOtherAgent, "names agent " + std::to_string(episode.num_agents)},
+      {Fault::kHalfAPoint, "gives only one coordinate of its point"}};
+  for (const auto& [fault, message] : cases) {
+    try {
+      BrokenEvaluator(fault).Evaluate(episode);
+      ADD_FAILURE() << "accepted: " << message;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  }
+  // What Evaluate() lets through, the conformance check catches.
+  const LabelRecord unexplained = BrokenEvaluator(Fault::kPoorWithoutEvidence).Evaluate(episode);
+  EXPECT_NONFATAL_FAILURE(CheckRecord(unexplained), "A poor verdict without evidence, pursuer 1");
 }
 
 TEST(EvaluatorConformanceTest, TheThreeCriteriaAreRegistered) {
@@ -69,7 +99,7 @@ TEST(EvaluatorConformanceTest, GoldenEpisodesGiveValidDeterministicRecordsThatRo
     EXPECT_EQ(evaluator->InterfaceName(), "evaluator");
     for (const auto& episode : golden) {
       const LabelRecord record = evaluator->Evaluate(episode.record);
-      CheckRecord(record, episode.record, name);
+      CheckRecord(record);
       const std::string line = ToJsonLine(record);
       EXPECT_EQ(ToJsonLine(evaluator->Evaluate(episode.record)), line) << "not deterministic";
       EXPECT_EQ(ToJsonLine(ParseLabelLine(line, "round trip")), line);
@@ -98,7 +128,7 @@ TEST(EvaluatorConformanceTest, EdgeCaseEpisodesAreLabelled) {
   for (const auto& name : EvaluatorNames()) {
     SCOPED_TRACE(name);
     const auto evaluator = LoadedRegistry().Create<Evaluator>(name);
-    for (const auto& episode : episodes) CheckRecord(evaluator->Evaluate(episode), episode, name);
+    for (const auto& episode : episodes) CheckRecord(evaluator->Evaluate(episode));
   }
 }
 

@@ -116,5 +116,92 @@ TEST_F(LabelCliTest, ImportIsAllOrNothing) {
   EXPECT_FALSE(fs::exists(Path("never.jsonl")));
 }
 
+// Labels name the dataset they judge: made on one file, they are refused for another of the
+// same shape (same number of episodes and pursuers), and accepted for their own.
+TEST_F(LabelCliTest, LabelsOfAnotherDatasetOfTheSameShapeAreRefused) {
+  ASSERT_EQ(Run("rollout --policy heuristic --episodes 10 --seed 6 --no-observations --out " + Path("other.h5")), 0);
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator crossing --out " + Path("own.jsonl")), 0) << Output();
+  const std::string fingerprint = ReadLabelFile(Path("own.jsonl")).at(0).dataset;
+  EXPECT_EQ(fingerprint.size(), 16u);
+  EXPECT_EQ(Run("import-labels --episodes " + Path("other.h5") + " --in " + Path("own.jsonl") +
+                " --criterion crossing --out " + Path("wrong.jsonl")),
+            1);
+  EXPECT_NE(Output().find(Path("own.jsonl") + ": the labels judge episode dataset " + fingerprint +
+                          " (record of episode 0), but " + Path("other.h5") + " is dataset "),
+            std::string::npos)
+      << Output();
+  EXPECT_FALSE(fs::exists(Path("wrong.jsonl")));
+  ASSERT_EQ(Run("import-labels --episodes " + Path("e.h5") + " --in " + Path("own.jsonl") +
+                " --criterion crossing --out " + Path("right.jsonl")),
+            0)
+      << Output();
+  EXPECT_EQ(ReadLabelFile(Path("right.jsonl")).at(9).dataset, fingerprint);
+  // A label file from before records named their dataset is imported, with a warning.
+  {
+    std::ifstream in(Path("own.jsonl"));
+    std::ofstream out(Path("old.jsonl"));
+    for (std::string line; std::getline(in, line);) {
+      out << line.replace(line.find(",\"dataset\":\"" + fingerprint + "\""), 29, "") << "\n";
+    }
+  }
+  ASSERT_EQ(Run("import-labels --episodes " + Path("other.h5") + " --in " + Path("old.jsonl") +
+                " --criterion crossing --out " + Path("old_imported.jsonl")),
+            0)
+      << Output();
+  EXPECT_NE(Output().find(Path("old.jsonl") + ":1: label records that name no episode dataset"), std::string::npos)
+      << Output();
+}
+
+// An output that is one of the command's inputs (by its name, another path or a link) is refused
+// before anything is read or written, and the input stays as it was.
+TEST_F(LabelCliTest, AnOutputThatIsAnInputIsRefused) {
+  const std::string episodes = Path("e.h5");
+  const auto size = fs::file_size(episodes);
+  fs::create_symlink(episodes, Path("link.h5"));
+  ASSERT_EQ(Run("label --episodes " + episodes + " --evaluator crossing --out " + Path("mine.jsonl")), 0);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"label --episodes " + episodes + " --evaluator crossing --out " + episodes,
+       "--out " + episodes + " is the same file as --episodes " + episodes},
+      {"label --episodes " + Path("link.h5") + " --evaluator crossing --out " + episodes,
+       "--out " + episodes + " is the same file as --episodes " + Path("link.h5")},
+      {"render --episodes " + episodes + " --index 0 --out " + Path("./e.h5"),
+       "--out " + Path("./e.h5") + " is the same file as --episodes " + episodes},
+      {"import-labels --episodes " + episodes + " --in " + Path("mine.jsonl") + " --criterion crossing --out " +
+           Path("mine.jsonl"),
+       "--out " + Path("mine.jsonl") + " is the same file as --in " + Path("mine.jsonl")},
+      {"import-labels --episodes " + episodes + " --in " + Path("mine.jsonl") + " --criterion crossing --out " +
+           Path("link.h5"),
+       "--out " + Path("link.h5") + " is the same file as --episodes " + episodes},
+      {"rollout --policy heuristic --episodes 1 --seed 1 --out " + Path("mine.jsonl"),
+       "--out " + Path("mine.jsonl") + " exists and is a label file, not an episode dataset"},
+      {"label --episodes " + episodes + " --evaluator crossing --out " + Path("../" + dir_.filename().string() + "/link.h5"),
+       "--out " + Path("../" + dir_.filename().string() + "/link.h5") + " is the same file as --episodes " + episodes}};
+  for (const auto& [command, message] : cases) {
+    EXPECT_EQ(Run(command), 1) << command;
+    EXPECT_NE(Output().find("prefmarl: error: " + message), std::string::npos) << command << "\n" << Output();
+  }
+  EXPECT_EQ(fs::file_size(episodes), size);
+  EXPECT_EQ(ReadLabelFile(Path("mine.jsonl")).size(), 10u);
+  // A policy file is not replaced by the episodes played with it.
+  fs::copy_file(std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5", Path("policy.h5"));
+  EXPECT_EQ(Run("rollout --policy " + Path("policy.h5") + " --episodes 1 --seed 1 --out " + Path("policy.h5")), 1);
+  EXPECT_NE(Output().find("--out " + Path("policy.h5") + " is the same file as --policy " + Path("policy.h5")),
+            std::string::npos)
+      << Output();
+  EXPECT_EQ(Run("rollout --policy heuristic --episodes 1 --seed 1 --out " + Path("policy.h5")), 1);
+  EXPECT_NE(Output().find("exists and is a model, not an episode dataset"), std::string::npos) << Output();
+  // Replacing a file of the same kind is allowed, and said.
+  ASSERT_EQ(Run("label --episodes " + episodes + " --evaluator in_circle --out " + Path("mine.jsonl")), 0) << Output();
+  EXPECT_NE(Output().find("--out " + Path("mine.jsonl") + ": replacing the existing label file"), std::string::npos)
+      << Output();
+}
+
+TEST_F(LabelCliTest, OneEpisodeGivesNoIntervalRatherThanNan) {
+  ASSERT_EQ(Run("rollout --policy heuristic --episodes 1 --seed 5 --no-observations --out " + Path("one.h5")), 0);
+  ASSERT_EQ(Run("evaluate --episodes " + Path("one.h5") + " --evaluator crossing"), 0) << Output();
+  EXPECT_NE(Output().find("(no interval from 1 episode)"), std::string::npos) << Output();
+  EXPECT_EQ(Output().find("nan"), std::string::npos) << Output();
+}
+
 }  // namespace
 }  // namespace prefmarl

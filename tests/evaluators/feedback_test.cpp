@@ -1,6 +1,7 @@
 #include "prefmarl/feedback.hpp"
 
 #include <cmath>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -23,14 +24,15 @@ LabelRecord Record(int64_t episode, const std::string& verdicts) {
   return r;
 }
 
-// `n` records of 5 agents with pseudo-random verdicts.
+// `n` records of 5 agents with pseudo-random verdicts. Their episode ids (1000 + 7 i) differ
+// from their positions, so that code mixing up ids and indices fails these tests.
 std::vector<LabelRecord> RandomRecords(int n, uint64_t seed) {
   Rng rng(seed);
   std::vector<LabelRecord> records;
   for (int i = 0; i < n; ++i) {
     std::string verdicts;
     for (int a = 0; a < 5; ++a) verdicts += rng.Uniform() < 0.6 ? 'g' : 'p';
-    records.push_back(Record(i, verdicts));
+    records.push_back(Record(1000 + 7 * i, verdicts));
   }
   return records;
 }
@@ -49,12 +51,16 @@ TEST(FeedbackTest, TeamLevelPairsMatchTheCountAndPreferTheHigherShare) {
   const std::size_t count = AgentLevelPairs(records).size();
   const auto pairs = TeamLevelPairs(records, count, 42);
   ASSERT_EQ(pairs.size(), count);
+  std::map<int64_t, double> share_of_episode;
+  for (const auto& r : records) share_of_episode[r.episode] = r.TeamShare();
   std::set<std::pair<int64_t, int64_t>> distinct;
   for (const auto& p : pairs) {
     ASSERT_EQ(p.level, FeedbackLevel::kTeam);
     ASSERT_NE(p.better_episode, p.worse_episode);
     EXPECT_EQ(p.better_agent, -1);
-    EXPECT_GT(records[p.better_episode].TeamShare(), records[p.worse_episode].TeamShare());
+    ASSERT_TRUE(share_of_episode.count(p.better_episode) && share_of_episode.count(p.worse_episode))
+        << "a pair names episodes " << p.better_episode << ", " << p.worse_episode << " that are not in the pool";
+    EXPECT_GT(share_of_episode.at(p.better_episode), share_of_episode.at(p.worse_episode));
     distinct.insert({std::min(p.better_episode, p.worse_episode), std::max(p.better_episode, p.worse_episode)});
   }
   EXPECT_EQ(distinct.size(), count);

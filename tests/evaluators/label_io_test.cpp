@@ -118,6 +118,10 @@ TEST_F(LabelIoTest, ReaderNamesFileAndLineOfTheFirstBadLine) {
        "has no 'source'"},
       {R"({"schema":1,"episode":0,"criterion":"c","source":"s","team_share":1,"agents":[{"agent":0,"verdict":"good","evidence":[{"step":3}]}]})",
        "evidence has no 'kind'"},
+      {R"({"schema":1,"episode":0,"episode":1,"criterion":"c","source":"s","team_share":1,"agents":[{"agent":0,"verdict":"good"}]})",
+       "key 'episode' appears twice in one object"},
+      {R"({"schema":1,"episode":0,"criterion":"c","source":"s","team_share":1,"agents":[{"agent":0,"verdict":"poor","verdict":"good"}]})",
+       "key 'verdict' appears twice in one object"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.line);
@@ -205,6 +209,38 @@ TEST_F(LabelIoTest, ImportRefusesAnEpisodeLabelledOnlyInPart) {
                                  "\n");
   const std::string message = ErrorOf([&] { ImportLabels(path, kDataset, "crossing"); });
   EXPECT_NE(message.find(path + ":2: episode 1 is labelled only in part; pursuers 0, 2 have no verdict"),
+            std::string::npos)
+      << message;
+}
+
+// A person's verdict line with a key twice would keep only one of its values.
+TEST_F(LabelIoTest, ImportRefusesAKeyGivenTwice) {
+  const std::string path = Write("twice.jsonl", R"({"episode": 0, "pursuer": 0, "verdict": "poor", "verdict": "good"})" "\n");
+  const std::string message = ErrorOf([&] { ImportLabels(path, {{0, 1}}, "crossing"); });
+  EXPECT_NE(message.find(path + ":1: key 'verdict' appears twice in one object"), std::string::npos) << message;
+}
+
+TEST_F(LabelIoTest, TheDatasetOfTheLabelsIsCheckedByFingerprint) {
+  std::vector<LabelRecord> records = {Sample(0), Sample(1)};
+  for (auto& r : records) r.dataset = "00000000000000aa";
+  const std::string path = Write("bound.jsonl", "");
+  WriteLabelFile(path, records);
+  const auto read = ReadLabelFile(path);
+  EXPECT_EQ(read.at(1).dataset, "00000000000000aa");
+  EXPECT_EQ(MatchLabelsToDataset(read, path, "00000000000000aa", "e.h5").status, DatasetMatch::Status::kMatch);
+  const DatasetMatch other = MatchLabelsToDataset(read, path, "00000000000000bb", "e.h5");
+  EXPECT_EQ(other.status, DatasetMatch::Status::kMismatch);
+  EXPECT_EQ(other.message, path + ": the labels judge episode dataset 00000000000000aa (record of episode 0), but e.h5 "
+                                  "is dataset 00000000000000bb; use the episode file they were made on, or label e.h5");
+  EXPECT_THROW(RequireLabelsMatchDataset(read, path, "00000000000000bb", "e.h5"), FileError);
+  std::vector<LabelRecord> old = {Sample(0)};
+  EXPECT_EQ(MatchLabelsToDataset(old, path, "00000000000000bb", "e.h5").status, DatasetMatch::Status::kUnknown);
+  // Lines of one import that name two datasets are refused.
+  LabelRecord second = Sample(1);
+  second.dataset = "00000000000000bb";
+  const std::string mixed = Write("mixed.jsonl", ToJsonLine(records[0]) + "\n" + ToJsonLine(second) + "\n");
+  const std::string message = ErrorOf([&] { ImportLabels(mixed, {{0, 3}, {1, 3}}, "crossing"); });
+  EXPECT_NE(message.find(mixed + ":2: the line names episode dataset 00000000000000bb, line 1 names 00000000000000aa"),
             std::string::npos)
       << message;
 }

@@ -9,7 +9,14 @@
 #include <set>
 #include <stdexcept>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <csignal>
+
 #include "prefmarl/config.hpp"
+#include "prefmarl/logging.hpp"
+#include "prefmarl/temporary_file.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/parallel.hpp"
 #include "prefmarl/random.hpp"
@@ -129,6 +136,58 @@ TEST(Config, AtomicWriteReplacesWholeFileAndLeavesNoTemporary) {
   for (const auto& entry : std::filesystem::directory_iterator(dir)) files += entry.is_regular_file();
   EXPECT_EQ(files, 1);
   EXPECT_THROW(WriteFileAtomically(dir + "/missing_folder/x.txt", "x"), FileError);
+}
+
+// Ctrl-C or SIGTERM while a file is being written: the signal still ends the process, and the
+// temporary is gone (the child stands for a `prefmarl rollout` that is interrupted).
+TEST(TemporaryFile, ASignalRemovesTheTemporaryAndStillEndsTheProcess) {
+  const std::string dir = std::string(PREFMARL_BINARY_DIR) + "/tests/framework/signal";
+  std::filesystem::create_directories(dir);
+  for (const int signal_number : {SIGINT, SIGTERM}) {
+    const std::string path = dir + "/out_" + std::to_string(signal_number) + ".h5";
+    const pid_t child = ::fork();
+    ASSERT_GE(child, 0);
+    if (child == 0) {
+      TemporaryFile file(path);
+      std::ofstream(file.Temporary()) << "partial";
+      std::raise(signal_number);
+      ::_exit(0);  // not reached
+    }
+    int status = 0;
+    ASSERT_EQ(::waitpid(child, &status, 0), child);
+    EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == signal_number) << status;
+    EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+    EXPECT_FALSE(std::filesystem::exists(path));
+  }
+}
+
+TEST(TemporaryFile, CommitMovesTheFileIntoPlaceAndDroppingItRemovesIt) {
+  const std::string dir = std::string(PREFMARL_BINARY_DIR) + "/tests/framework/temporary";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  {
+    TemporaryFile kept(dir + "/kept.txt");
+    std::ofstream(kept.Temporary()) << "whole";
+    kept.Commit();
+    TemporaryFile dropped(dir + "/dropped.txt");
+    std::ofstream(dropped.Temporary()) << "part";
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir + "/kept.txt"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/kept.txt.tmp"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/dropped.txt"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/dropped.txt.tmp"));
+}
+
+// A run killed at any moment leaves a log that ends on a whole line: each line is in the file
+// as soon as it is logged.
+TEST(Logging, EveryLineIsInTheLogFileWhenItIsLogged) {
+  const std::string path = std::string(PREFMARL_BINARY_DIR) + "/tests/framework/log_flush.txt";
+  std::filesystem::remove(path);
+  AddLogFile(path);
+  Log().warn("first line of the flush test");
+  std::ifstream in(path);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("first line of the flush test\n"), std::string::npos) << text;
 }
 
 }  // namespace

@@ -47,6 +47,25 @@ TEST(Hdf5, RoundTripOfDatasetsGroupsAndAttributes) {
   EXPECT_EQ(file.Root().Children(), (std::vector<std::string>{"params", "rows"}));
 }
 
+// A process killed right after Commit() leaves on disk exactly what the file holds at that
+// moment; a copy of the bytes is what a later reader (a --resume) would open. The groups are
+// still in scope, as in a checkpoint writer whose groups outlive the Commit() call.
+TEST(Hdf5, ACommittedFileIsCompleteOnDiskWhileItsGroupsAreStillOpen) {
+  const std::string path = TempPath("committed.h5");
+  const std::string copy = TempPath("committed_copy.h5");
+  auto file = h5::File::Create(path);
+  auto group = file.Root().CreateGroup("policy");
+  auto inner = group.CreateGroup("actor");
+  const std::vector<float> w(1000, 0.25f);
+  inner.Write("weight", {10, 100}, w.data());
+  group.SetAttribute("component", std::string("ippo"));
+  file.Commit();
+  std::filesystem::copy_file(path, copy);  // the state a kill -9 here would leave
+  const auto reread = h5::File::OpenReadOnly(copy);
+  EXPECT_EQ(reread.Root().OpenGroup("policy").GetStringAttribute("component"), "ippo");
+  EXPECT_EQ(reread.Root().OpenGroup("policy").OpenGroup("actor").Read<float>("weight"), w);
+}
+
 TEST(Hdf5, UncommittedFileLeavesNothingBehind) {
   const std::string path = TempPath("abandoned.h5");
   {

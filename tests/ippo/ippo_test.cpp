@@ -1,6 +1,11 @@
 // IPPO through the CLI: a run folder, exact resume after an interruption, and learning.
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -58,6 +63,15 @@ std::map<std::string, std::vector<float>> PolicyWeights(const std::string& path)
   return weights;
 }
 
+// The weights of `policy`, through a policy file at `path`.
+std::map<std::string, std::vector<float>> StateOf(const Policy& policy, const std::string& path) {
+  auto file = h5::File::Create(path);
+  auto group = file.Root().CreateGroup("policy");
+  policy.SaveState(group);
+  file.Commit();
+  return PolicyWeights(path);
+}
+
 TEST(Ippo, WritesARunFolder) {
   const std::string runs = RunsDir("folder");
   const auto r = testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs);
@@ -66,10 +80,12 @@ TEST(Ippo, WritesARunFolder) {
   for (const char* file : {"config.yaml", "log.txt", "metrics.csv", "policy.h5"}) {
     EXPECT_TRUE(fs::exists(run + "/" + file)) << file;
   }
-  // 20 iterations of 200 env steps, a checkpoint every 5.
+  // 20 iterations of 200 env steps, a checkpoint every 5; the newest 3 (keep_checkpoints) are kept.
   EXPECT_EQ(Lines(run + "/metrics.csv").size(), 21u);
-  EXPECT_TRUE(fs::exists(run + "/checkpoints/step_000000001000.h5"));
-  EXPECT_TRUE(fs::exists(run + "/checkpoints/step_000000004000.h5"));
+  EXPECT_FALSE(fs::exists(run + "/checkpoints/step_000000001000.h5"));
+  for (const char* kept : {"2000", "3000", "4000"}) {
+    EXPECT_TRUE(fs::exists(run + "/checkpoints/step_00000000" + std::string(kept) + ".h5")) << kept;
+  }
   // The saved config has every default written out.
   const auto config = Lines(run + "/config.yaml");
   const std::string text = [&] { std::string t; for (auto& l : config) t += l + "\n"; return t; }();
@@ -135,7 +151,94 @@ TEST(Ippo, ResumeRefusesAChangedConfig) {
   const auto r = testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs +
                                  " --set algorithm.params.epochs=3 --resume");
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find("differs from the saved one"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("differs from the saved one in algorithm.params.epochs (saved 2, given 3); only "
+                          "total_env_steps may change"),
+            std::string::npos)
+      << r.output;
+}
+
+// A checkpoint cut short (the writer killed before its data reached the disk) is reported, and
+// the run resumes from the one before it, ending as an uninterrupted run does.
+TEST(Ippo, ResumeSkipsACheckpointThatDoesNotRead) {
+  const std::string runs = RunsDir("unreadable");
+  const std::string train = "train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs +
+                            " --set total_env_steps=2000 --set name=";
+  ASSERT_EQ(testing::RunCli(train + "full").exit_code, 0);
+  ASSERT_EQ(testing::RunCli(train + "cut").exit_code, 0);
+  fs::remove(runs + "/cut/policy.h5");
+  const std::string newest = runs + "/cut/checkpoints/step_000000002000.h5";
+  fs::resize_file(newest, fs::file_size(newest) / 2);
+  const auto resumed = testing::RunCli(train + "cut --resume");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("checkpoint " + newest + " does not read"), std::string::npos) << resumed.output;
+  EXPECT_NE(resumed.output.find("resumed from " + runs + "/cut/checkpoints/step_000000001000.h5 at 1000 env steps"),
+            std::string::npos)
+      << resumed.output;
+  EXPECT_EQ(PolicyWeights(runs + "/full/policy.h5"), PolicyWeights(runs + "/cut/policy.h5"));
+}
+
+// Found before anything is created: a bad init_from leaves no folder behind. A folder without
+// a checkpoint (a run stopped before its first one) starts again, fresh or with --resume.
+TEST(Ippo, ARunThatNeverStartedDoesNotBlockTheNextStart) {
+  const std::string runs = RunsDir("never_started");
+  const std::string train = "train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs +
+                            " --set total_env_steps=200";
+  const auto missing = testing::RunCli(train + " --set algorithm.params.init_from=" + runs + "/none.h5");
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.output.find("algorithm 'ippo': parameter 'init_from': " + runs + "/none.h5: no such file"),
+            std::string::npos)
+      << missing.output;
+  EXPECT_FALSE(fs::exists(runs + "/tiny"));
+  for (const std::string flag : {"", " --resume"}) {
+    fs::create_directories(runs + "/tiny/checkpoints");
+    std::ofstream(runs + "/tiny/config.yaml") << "name: tiny\nseed: 5\n";
+    const auto r = testing::RunCli(train + flag);
+    EXPECT_EQ(r.exit_code, 0) << flag << ": " << r.output;
+    EXPECT_EQ(Lines(runs + "/tiny/metrics.csv").size(), 2u) << flag;
+    fs::remove_all(runs + "/tiny");
+  }
+}
+
+TEST(Ippo, ResumeRefusesABudgetBelowTheStepsAlreadyTrained) {
+  const std::string runs = RunsDir("budget");
+  const std::string train = "train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs;
+  ASSERT_EQ(testing::RunCli(train + " --set total_env_steps=2000").exit_code, 0);
+  const auto r = testing::RunCli(train + " --set total_env_steps=1000 --resume");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find("total_env_steps 1000 is below the 2000 env steps the run has already trained"),
+            std::string::npos)
+      << r.output;
+  const auto config = Lines(runs + "/tiny/config.yaml");
+  EXPECT_NE(std::find(config.begin(), config.end(), "total_env_steps: 2000"), config.end());
+}
+
+TEST(Ippo, ARunNameIsOneFolderName) {
+  const std::string runs = RunsDir("names");
+  for (const std::string name : {"../../escaped", "/absolute", "a/b", ".."}) {
+    const auto r = testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs +
+                                   " --set name=" + name);
+    EXPECT_EQ(r.exit_code, 1) << name;
+    EXPECT_NE(r.output.find("'name' is '" + name + "'; a run name is one folder name"), std::string::npos)
+        << r.output;
+  }
+  EXPECT_FALSE(fs::exists(runs));
+  EXPECT_FALSE(fs::exists(fs::path(runs).parent_path().parent_path() / "escaped"));
+}
+
+// The lock is held here as a second `train` would hold it; the command must not run beside it.
+TEST(Ippo, ASecondProcessOnARunIsRefusedWithTheHoldersPid) {
+  const std::string runs = RunsDir("locked");
+  fs::create_directories(runs + "/tiny");
+  const int fd = ::open((runs + "/tiny/lock").c_str(), O_RDWR | O_CREAT, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  const std::string pid = std::to_string(::getpid());
+  ASSERT_EQ(::write(fd, pid.data(), pid.size()), static_cast<ssize_t>(pid.size()));
+  const auto r = testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs);
+  ::close(fd);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.output.find(runs + "/tiny: the run is in use by process " + pid), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(runs + "/tiny/config.yaml"));
 }
 
 TEST(Ippo, TrainedPolicyLoadsFromItsFileAndActs) {
@@ -144,6 +247,11 @@ TEST(Ippo, TrainedPolicyLoadsFromItsFileAndActs) {
   Registry& registry = LoadedRegistry();
   auto policy = MakePolicy(runs + "/tiny/policy.h5", registry);
   EXPECT_EQ(policy->ComponentName(), "ippo");
+  // The loaded weights are the saved ones, and not what the same policy holds before loading.
+  const auto saved = PolicyWeights(runs + "/tiny/policy.h5");
+  EXPECT_EQ(StateOf(*policy, runs + "/loaded.h5"), saved);
+  auto unloaded = registry.Create<Policy>(policy->ComponentName(), policy->ResolvedParams().Yaml());
+  EXPECT_NE(StateOf(*unloaded, runs + "/unloaded.h5"), saved);
   auto env = registry.Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 3}"));
   CollectOptions options;
   options.episodes = 3;
@@ -231,15 +339,6 @@ TEST(Ippo, TheRewardHookIsCalledEveryStepAndItsRewardIsLearned) {
   // Measured when written: 0.80 with the bonus, 0.29 without.
   EXPECT_GT(bonus_share, 0.6) << "plain training: " << plain_share;
   EXPECT_LT(plain_share, 0.5);
-}
-
-// The weights of `policy`, through a policy file at `path`.
-std::map<std::string, std::vector<float>> StateOf(const Policy& policy, const std::string& path) {
-  auto file = h5::File::Create(path);
-  auto group = file.Root().CreateGroup("policy");
-  policy.SaveState(group);
-  file.Commit();
-  return PolicyWeights(path);
 }
 
 TEST(Ippo, AFrozenActorKeepsItsWeightsWhileTheCriticLearns) {

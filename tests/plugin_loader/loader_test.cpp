@@ -8,6 +8,7 @@
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/plugin.hpp"
 #include "prefmarl/plugin_loader.hpp"
+#include "support/process.hpp"
 
 namespace prefmarl {
 namespace {
@@ -150,6 +151,17 @@ TEST(PluginLoader, LoadingTheSameLibraryTwiceIsANoOp) {
   LoadPlugin(Fixture("good"), registry);
   EXPECT_NO_THROW(LoadPlugin(Fixture("good"), registry));
   EXPECT_EQ(registry.List("evaluator").size(), 1u);
+}
+
+// A library that crashes inside dlopen() takes the process with it; the last line then says
+// which library it was, and the crash still ends the process as a crash.
+TEST(PluginLoader, ACrashWhileLoadingNamesTheLibrary) {
+  const std::string library = std::string(PREFMARL_CRASH_FIXTURE_DIR) + "/prefmarl_fixture_crashing.so";
+  const auto r = testing::RunCommand("PREFMARL_PLUGIN_PATH=" + std::string(PREFMARL_CRASH_FIXTURE_DIR) + " " +
+                                     PREFMARL_CLI + " plugins");
+  EXPECT_NE(r.exit_code, 0);
+  ExpectContains(r.output, "prefmarl: crashed while loading plugin library " + library + "\n");
+  EXPECT_EQ(r.output.find("algorithm:"), std::string::npos) << r.output;
 }
 
 }  // namespace

@@ -221,6 +221,71 @@ TEST(EpisodeFile, ACorruptIndexIsRefusedNamingTheEntry) {
   }
 }
 
+// A file crafted (here with h5py) to hold impossible values: refused where it is read, naming
+// the file, the episode and the step.
+TEST(EpisodeFile, RepeatedIdsNonFiniteStatesAndUnknownActionsAreRefused) {
+  const auto records = Collect(3, "random", false);
+  const auto env = MakeUsv("{num_envs: 3}");
+  const std::string path = TempPath("crafted.h5");
+  {
+    EpisodeWriter writer(path, EpisodeFileHeader::ForEnvironment(*env, false));
+    for (const auto& r : records) writer.Append(r);
+    writer.Close();
+  }
+  const auto craft = [&](const std::string& name, const std::string& change) {
+    const std::string copy = TempPath(name);
+    fs::copy_file(path, copy, fs::copy_options::overwrite_existing);
+    const std::string script = TempPath(name + ".py");
+    std::ofstream(script) << "import sys, h5py\nwith h5py.File(sys.argv[1], 'r+') as f:\n    " << change << "\n";
+    EXPECT_EQ(std::system(("/usr/bin/python3 " + script + " " + copy).c_str()), 0);
+    return copy;
+  };
+  const std::string ids = craft("same_ids.h5", "f['index/id'][:] = 0");
+  EXPECT_NE(ErrorOf(ids).find(ids + ": /index entry 1 (episode id 0): the id is also that of entry 0"), std::string::npos)
+      << ErrorOf(ids);
+  const auto read_error = [](const std::string& file, int64_t index) -> std::string {
+    try {
+      EpisodeReader(file).Read(index);
+    } catch (const FileError& e) {
+      return e.what();
+    }
+    return "accepted";
+  };
+  const std::string nan = craft("nan.h5", "f['states/x'][3, 1] = float('nan')");
+  EXPECT_NE(read_error(nan, 0).find(nan + ": episode 0: state 3 (after step 3), agent 1: x is nan"), std::string::npos)
+      << read_error(nan, 0);
+  EXPECT_EQ(read_error(nan, 1), "accepted");
+  const std::string inf = craft("inf.h5", "f['states/v'][f['index/state_offset'][2] + 1, 0] = float('inf')");
+  EXPECT_NE(read_error(inf, 2).find(inf + ": episode 2: state 1 (after step 1), agent 0: v is inf"), std::string::npos)
+      << read_error(inf, 2);
+  const int actions = env->Spec().num_actions;
+  const std::string action = craft("action.h5", "f['steps/action'][2, 4] = " + std::to_string(actions));
+  EXPECT_NE(read_error(action, 0).find(action + ": episode 0: step 3, pursuer 4: action " + std::to_string(actions) +
+                                       " is outside the action set (0.." + std::to_string(actions - 1)),
+            std::string::npos)
+      << read_error(action, 0);
+  const std::string agent = craft("agent.h5", "f['events/agent'][0] = 99");
+  std::string errors;  // the first event belongs to the first episode that has one
+  for (int64_t k = 0; k < 3; ++k) errors += read_error(agent, k) + "\n";
+  EXPECT_NE(errors.find("event at step"), std::string::npos) << errors;
+  EXPECT_NE(errors.find("names agent 99; agents are 0.."), std::string::npos) << errors;
+}
+
+// The fingerprint names the episodes: stored by the writer, the same when recomputed from the
+// episodes (as for a file from before fingerprints), different for other episodes.
+TEST(EpisodeFile, TheFingerprintIdentifiesTheEpisodes) {
+  const auto records = Collect(3, "random", false);
+  const EpisodeReader reader(Write("fingerprint.h5", records, false));
+  EpisodeFileHeader header = reader.Header();
+  DatasetFingerprint recomputed(header);
+  for (const auto& r : records) recomputed.Add(r);
+  EXPECT_EQ(reader.Fingerprint(), recomputed.Hex());
+  const EpisodeReader fewer(Write("fingerprint2.h5", {records[0], records[1]}, false));
+  EXPECT_NE(fewer.Fingerprint(), reader.Fingerprint());
+  const EpisodeReader other(Write("fingerprint3.h5", Collect(3, "heuristic", false), false));
+  EXPECT_NE(other.Fingerprint(), reader.Fingerprint());
+}
+
 // As a user would: h5py opens the file and slices plain arrays with the index table.
 TEST(EpisodeFile, H5pyReadsThePlainArrays) {
   const auto records = Collect(3, "heuristic");

@@ -41,7 +41,10 @@ struct TrainOptions {
   std::string run_dir;
   // Environment steps between checkpoints (0 = only the final one).
   int64_t checkpoint_interval = 0;
-  // Continue from the last checkpoint in run_dir.
+  // Checkpoints kept in run_dir: the newest `keep_checkpoints` (the final one among them);
+  // older ones are removed as new ones are written. 0 keeps every checkpoint.
+  int64_t keep_checkpoints = 3;
+  // Continue from the newest checkpoint of run_dir that reads.
   bool resume = false;
   uint64_t seed = 0;
   RewardHook* reward_hook = nullptr;  // not owned; may be null

@@ -22,8 +22,9 @@ void ApplyOverrides(YAML::Node& config, const std::vector<std::string>& override
 // Writes `node` to `path` atomically (temporary file, then rename).
 void SaveYamlFile(const YAML::Node& node, const std::string& path);
 
-// Writes `text` to `path` atomically: a temporary file beside it, then rename, so a reader never
-// sees a half-written file and a failure leaves any old file intact. Throws FileError.
+// Writes `text` to `path` atomically: a temporary file beside it, synced, then renamed
+// (temporary_file.hpp), so a reader never sees a half-written file and a failure leaves any old
+// file intact. Throws FileError.
 void WriteFileAtomically(const std::string& path, const std::string& text);
 
 }  // namespace prefmarl

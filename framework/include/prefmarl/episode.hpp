@@ -50,6 +50,7 @@ struct EpisodeRecord {
   int num_learning = 0;  // P
   int num_agents = 0;    // P + E
   int obs_size = 0;
+  int num_actions = 0;   // size of the action set; 0 = not known (actions are then only checked >= -1)
   int length = 0;        // number of steps
   Outcome outcome = Outcome::kTimeout;
 
@@ -85,7 +86,9 @@ struct EpisodeRecord {
 
   // Sizes every array for `length` steps (keeps events).
   void Allocate(int new_length, bool with_observations);
-  // Throws FileError(`where` + what is inconsistent) if array sizes disagree with the counts.
+  // Throws FileError(`where` + what is inconsistent, naming the episode and the step or state) if
+  // array sizes disagree with the counts, a position, heading or speed is not finite, an action
+  // is outside [-1, num_actions), or an event names an agent that does not exist.
   void Validate(const std::string& where) const;
 };
 

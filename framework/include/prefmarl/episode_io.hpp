@@ -1,7 +1,7 @@
 // Episode dataset files: a collection of EpisodeRecords in one HDF5 file, written while
 // collecting and read back one episode at a time. Layout (plain arrays for h5py users) in
 // docs/formats.md ("Episode datasets"):
-//   /                 attributes format, version, environment, params (YAML), counts
+//   /                 attributes format, version, environment, params (YAML), counts, fingerprint
 //   /params           one attribute per environment parameter
 //   /index/*          one row per episode: id, seed, length, outcome, offsets into the rest
 //   /states/*         one row per state of every episode, [agents] wide
@@ -30,13 +30,31 @@ struct EpisodeFileHeader {
   int num_learning = 0;
   int num_agents = 0;
   int obs_size = 0;
+  int num_actions = 0;  // size of the action set (0: not recorded, files written before it was)
   bool with_observations = true;
 
   static EpisodeFileHeader ForEnvironment(const Environment& env, bool with_observations);
 };
 
+// The identity of an episode dataset: 16 hex digits of a 64-bit FNV-1a hash of the environment,
+// its parameters and every episode in file order (id, seed, length, outcome, every state,
+// action, reward, combat flag and event; not the observations, which follow from the states).
+// Files with equal fingerprints hold the same episodes. Label records carry the fingerprint of
+// the dataset they judge (labels.hpp), so labels are never applied to other episodes.
+class DatasetFingerprint {
+ public:
+  explicit DatasetFingerprint(const EpisodeFileHeader& header);
+  void Add(const EpisodeRecord& record);
+  std::string Hex() const;
+
+ private:
+  void Mix(const void* data, std::size_t bytes);
+  uint64_t hash_;
+};
+
 // Streams episodes into `path`: the file is written as `path`.tmp and moved into place by
 // Close(), so an interrupted collection never leaves a half-written file under the final name.
+// Close() stores the dataset's fingerprint (root attribute `fingerprint`).
 // Each Append() extends the chunked, compressed datasets; nothing is held back in memory.
 class EpisodeWriter {
  public:
@@ -45,8 +63,8 @@ class EpisodeWriter {
   EpisodeWriter(const EpisodeWriter&) = delete;
   EpisodeWriter& operator=(const EpisodeWriter&) = delete;
 
-  // Validates `record` and checks it matches the header (agent counts, observations), then
-  // appends it. Throws FileError naming the file and the mismatch.
+  // Validates `record` and checks it matches the header (agent counts, observations, actions
+  // inside the action set), then appends it. Throws FileError naming the file and the mismatch.
   void Append(const EpisodeRecord& record);
   // Writes the episode count and moves the file into place. Without Close() the file is dropped.
   void Close();
@@ -57,11 +75,14 @@ class EpisodeWriter {
   std::unique_ptr<State> state_;
   EpisodeFileHeader header_;
   std::string path_;
+  DatasetFingerprint fingerprint_;
   int64_t num_episodes_ = 0, num_states_ = 0, num_steps_ = 0, num_events_ = 0, num_members_ = 0;
 };
 
-// Reads an episode file. Opening checks the layout: a missing, truncated or foreign file gives one
-// FileError naming the file and what is missing.
+// Reads an episode file. Opening checks the layout: a missing, truncated or foreign file, and
+// two episodes with one id, give one FileError naming the file and what is wrong. Read() refuses
+// an episode whose values are impossible (EpisodeRecord::Validate: non-finite positions, actions
+// outside the action set, agent indices out of range), naming the file, episode and step.
 class EpisodeReader {
  public:
   explicit EpisodeReader(const std::string& path);
@@ -76,6 +97,10 @@ class EpisodeReader {
   // Lengths and outcomes of every episode (from the index table, no episode data read).
   const std::vector<int32_t>& Lengths() const { return length_; }
   const std::vector<int8_t>& Outcomes() const { return outcome_; }
+  // The dataset's fingerprint (DatasetFingerprint): stored by the writer; for a file written
+  // before fingerprints existed, computed from its episodes on the first call (reads them all).
+  const std::string& Fingerprint() const;
+  const std::string& Path() const { return path_; }
 
  private:
   struct State;
@@ -86,6 +111,7 @@ class EpisodeReader {
   std::vector<uint64_t> seed_;
   std::vector<int32_t> length_, event_count_;
   std::vector<int8_t> outcome_;
+  mutable std::string fingerprint_;
 };
 
 }  // namespace prefmarl

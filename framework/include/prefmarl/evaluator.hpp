@@ -17,7 +17,9 @@ class Evaluator : public Component {
   ~Evaluator() override;
 
   // Validates the record (FileError on inconsistent arrays), then labels it. The result has
-  // criterion = ComponentName(), source = ComponentName() and one AgentLabel per learning agent.
+  // criterion = ComponentName(), source = ComponentName() and one AgentLabel per learning agent;
+  // Error when the plugin returns another number of labels, or evidence without a kind, with a
+  // step outside 0..length, an agent outside 0..num_agents-1, or half a point.
   LabelRecord Evaluate(const EpisodeRecord& episode) const;
 
  protected:

@@ -120,6 +120,8 @@ struct SatisfactionStats {
   std::size_t agent_pairs = 0;          // agent-level pairs the records give
   std::size_t no_pair_episodes = 0;     // episodes whose pursuers are all good or all poor
   double NoPairShare() const { return episodes ? static_cast<double>(no_pair_episodes) / episodes : 0.0; }
+  // The interval in percent, "[59.8, 62.6]", or "(no interval from 1 episode)" when it is undefined.
+  std::string IntervalText() const;
   // "satisfaction 61.2 % [59.8, 62.6] over 1000 episodes (5000 agents); 4180 agent pairs; 18.0 %
   // of episodes give no pairs"
   std::string BriefReport() const;

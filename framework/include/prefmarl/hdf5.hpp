@@ -5,8 +5,11 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "prefmarl/temporary_file.hpp"
 
 namespace prefmarl::h5 {
 
@@ -120,8 +123,9 @@ class Group {
   mutable std::map<std::string, Handle> open_datasets_;
 };
 
-// An open HDF5 file. Create() writes to `path` + ".tmp" until Commit() renames it into place,
-// so an interrupted writer never leaves a half-written file under the final name.
+// An open HDF5 file. Create() writes to `path` + ".tmp" until Commit() closes it (every object
+// of the file with it), syncs it and renames it into place, so an interrupted writer never leaves
+// a half-written file under the final name (temporary_file.hpp).
 class File {
  public:
   static File Create(const std::string& path);
@@ -133,15 +137,16 @@ class File {
   Group& Root() { return root_; }
   const Group& Root() const { return root_; }
   void Flush();
-  // Closes the file and renames the temporary into place (files from Create() only).
+  // Flushes and closes the file, also while groups or datasets of it are still open (they become
+  // invalid), then moves the temporary into place (files from Create() only).
   void Commit();
 
  private:
-  File(Group root, std::string final_path, std::string temporary_path)
-      : root_(std::move(root)), final_path_(std::move(final_path)), temporary_path_(std::move(temporary_path)) {}
+  File(Group root, std::optional<TemporaryFile> temporary)
+      : root_(std::move(root)), temporary_(std::move(temporary)) {}
+  void Close();
   Group root_;
-  std::string final_path_;
-  std::string temporary_path_;  // empty for read-only files or once committed
+  std::optional<TemporaryFile> temporary_;  // files from Create() until committed
 };
 
 }  // namespace prefmarl::h5

@@ -19,7 +19,8 @@ Verdict VerdictFromString(const std::string& text, const std::string& where);
 
 // One record as one line of JSON (no newline). Unset evidence fields (-1, NaN) are left out.
 std::string ToJsonLine(const LabelRecord& record);
-// Parses and validates one line; `where` ("labels.jsonl:7") prefixes every message.
+// Parses and validates one line; `where` ("labels.jsonl:7") prefixes every message. A key given
+// twice in one object is refused.
 LabelRecord ParseLabelLine(const std::string& line, const std::string& where);
 
 // Writes the records to `path` (temporary file, then rename).
@@ -31,7 +32,10 @@ std::vector<LabelRecord> ReadLabelFile(const std::string& path);
 // Labels from outside (a person, a spreadsheet, another tool), checked against the dataset they
 // are meant for. Each line of `path` is either a label record (as above) or one agent's verdict:
 //   {"episode": 12, "pursuer": 3, "verdict": "poor", "evidence": [...]}   (evidence optional)
-// Optional "criterion" in a line must equal `criterion`. Refused, with file and line: an episode
+// Optional "criterion" in a line must equal `criterion`; optional "dataset" (a dataset
+// fingerprint) must be the same in every line that has one, and is returned in every record
+// (empty when no line names one) for the caller to check with MatchLabelsToDataset(); label
+// records that name none (an old label file) are imported with a warning. Refused, with file and line: an episode
 // id that is not a key of `pursuers_by_episode`, a pursuer index outside [0, P), an unknown
 // verdict, two different verdicts for one agent, and an episode with some pursuers unlabelled.
 // Returns one record per labelled episode (ascending id), criterion `criterion`, source `source`

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -36,8 +37,31 @@ struct LabelRecord {
   int64_t episode = 0;    // EpisodeRecord::id within its dataset
   std::string criterion;  // e.g. "crossing"
   std::string source;     // evaluator name, "human:<name>" or "import"
+  // Fingerprint of the episode dataset the labels judge (EpisodeReader::Fingerprint(),
+  // episode_io.hpp); empty for records written before datasets had one.
+  std::string dataset;
   std::vector<AgentLabel> agents;  // one per learning agent, in index order
   double TeamShare() const;  // share of agents labelled good
 };
+
+// Whether a set of label records belongs to an episode dataset, by the fingerprint the records
+// carry. The paths are only for the message.
+struct DatasetMatch {
+  enum class Status {
+    kMatch,     // every record names this dataset
+    kUnknown,   // no record names a dataset (an old label file): usable, with a warning
+    kMismatch,  // some record names another dataset: refuse
+  };
+  Status status = Status::kMatch;
+  // For kUnknown and kMismatch: one line naming both files (and, for kMismatch, both fingerprints
+  // and the first record that differs).
+  std::string message;
+};
+DatasetMatch MatchLabelsToDataset(std::span<const LabelRecord> labels, const std::string& labels_path,
+                                  const std::string& dataset_fingerprint, const std::string& dataset_path);
+// MatchLabelsToDataset(), then: kMismatch throws FileError with the message, kUnknown logs it as
+// a warning. Call this wherever labels are used with a dataset.
+void RequireLabelsMatchDataset(std::span<const LabelRecord> labels, const std::string& labels_path,
+                               const std::string& dataset_fingerprint, const std::string& dataset_path);
 
 }  // namespace prefmarl

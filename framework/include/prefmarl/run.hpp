@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,25 +15,41 @@ namespace prefmarl {
 
 // <run_dir>/checkpoints/step_<env steps, 12 digits>.h5
 std::string CheckpointPath(const std::string& run_dir, int64_t env_steps);
+// The checkpoints of `run_dir`, oldest (fewest env steps) first.
+std::vector<std::string> Checkpoints(const std::string& run_dir);
 // The checkpoint of `run_dir` with the most env steps ("" when there is none).
 std::string LatestCheckpoint(const std::string& run_dir);
+// The env steps in a checkpoint's file name (-1 when the name is not step_<digits>.h5).
+int64_t CheckpointSteps(const std::string& checkpoint_path);
+// Removes all but the `keep` newest checkpoints of `run_dir` (keep >= 1; 0 keeps them all), so a
+// long run keeps a bounded number of files. The newest is the final one, and the one --resume
+// reads. Returns how many were removed.
+int PruneCheckpoints(const std::string& run_dir, int64_t keep);
 
 class RunDirectory {
  public:
-  // Creates `path` (and checkpoints/), saves `config` as config.yaml and adds log.txt to the log.
-  // A fresh run refuses a folder that already has a config.yaml (pass resume, or another name).
-  // With `resume`, the folder must exist and its config.yaml must equal `config` except for
-  // total_env_steps (raising it extends the run; config.yaml is updated); the log is appended to.
+  // Creates `path` (and checkpoints/), takes the run's lock (`path`/lock, holding the pid) for the
+  // life of the returned object, saves `config` as config.yaml and adds log.txt to the log.
+  // A second process on the same folder is refused with the holder's pid.
+  // A folder with neither a checkpoint nor a row in metrics.csv is a run that never got going
+  // (stopped by an error found after the folder was made): a fresh start or --resume begins it
+  // again (config.yaml is replaced). Otherwise a fresh run is refused (pass resume, or another
+  // name), and with `resume` config.yaml must equal `config` except for
+  // total_env_steps, which may grow (config.yaml is updated) but not fall below the env steps of
+  // the newest checkpoint. Refusals are ConfigError naming the keys that differ.
   static RunDirectory Open(const std::string& path, const YAML::Node& config, bool resume);
 
   const std::string& Root() const { return root_; }
   std::string File(const std::string& name) const { return root_ + "/" + name; }
   std::string CheckpointPath(int64_t env_steps) const { return prefmarl::CheckpointPath(root_, env_steps); }
   std::string LatestCheckpoint() const { return prefmarl::LatestCheckpoint(root_); }
+  // Whether the run has a checkpoint to continue from.
+  bool Started() const { return !LatestCheckpoint().empty(); }
 
  private:
-  explicit RunDirectory(std::string root) : root_(std::move(root)) {}
+  RunDirectory(std::string root, std::shared_ptr<const int> lock) : root_(std::move(root)), lock_(std::move(lock)) {}
   std::string root_;
+  std::shared_ptr<const int> lock_;  // the locked file descriptor, closed (unlocked) with the last copy
 };
 
 // metrics.csv: a header of column names, then one row per report, flushed at every row so that

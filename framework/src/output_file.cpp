@@ -1,0 +1,95 @@
+#include "prefmarl/output_file.hpp"
+
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "prefmarl/episode_io.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/hdf5.hpp"
+#include "prefmarl/logging.hpp"
+
+namespace prefmarl {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr char kHdf5Signature[] = "\x89HDF\r\n\x1a\n";
+
+std::optional<FileKind> DetectHdf5Kind(const std::string& path) {
+  try {
+    const h5::File file = h5::File::OpenReadOnly(path);
+    const h5::Group& root = file.Root();
+    if (root.HasAttribute("format")) {
+      const std::string format = root.GetStringAttribute("format");
+      if (format == kEpisodeFormatName) return FileKind::kEpisodeDataset;
+      if (format == "prefmarl.nn.parameters") return FileKind::kModel;
+    }
+    if (root.HasAttribute("interface")) return FileKind::kModel;
+    for (const auto& child : root.Children()) {
+      if (root.OpenGroup(child).HasAttribute("interface")) return FileKind::kModel;
+    }
+  } catch (const FileError&) {
+  }
+  return std::nullopt;
+}
+
+std::string WithArticle(FileKind kind) {
+  return (kind == FileKind::kEpisodeDataset ? "an " : "a ") + std::string(ToString(kind));
+}
+
+}  // namespace
+
+const char* ToString(FileKind kind) {
+  switch (kind) {
+    case FileKind::kEpisodeDataset: return "episode dataset";
+    case FileKind::kLabelFile: return "label file";
+    case FileKind::kModel: return "model";
+    case FileKind::kSvg: return "SVG figure";
+  }
+  return "?";
+}
+
+std::optional<FileKind> DetectFileKind(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::string head(8, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  if (head == std::string(kHdf5Signature, 8)) return DetectHdf5Kind(path);
+  in.clear();
+  in.seekg(0);
+  std::string line;
+  while (std::getline(in, line) && line.find_first_not_of(" \t\r") == std::string::npos) {
+  }
+  const std::size_t start = line.find_first_not_of(" \t\r\xef\xbb\xbf");
+  if (start == std::string::npos) return std::nullopt;
+  if (line.compare(start, 5, "<?xml") == 0 || line.compare(start, 4, "<svg") == 0) return FileKind::kSvg;
+  const nlohmann::json object = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
+  if (object.is_object() && object.contains("episode")) return FileKind::kLabelFile;
+  return std::nullopt;
+}
+
+void CheckOutputFile(const std::string& output, FileKind kind, const std::vector<NamedInput>& inputs,
+                     const std::string& flag) {
+  std::error_code ec;
+  if (!fs::exists(output, ec)) return;
+  for (const auto& input : inputs) {
+    if (!input.path.empty() && fs::equivalent(output, input.path, ec)) {
+      throw ConfigError(flag + " " + output + " is the same file as " + input.flag + " " + input.path +
+                        "; writing it would replace the input: choose another " + flag);
+    }
+  }
+  if (fs::is_directory(output, ec)) throw ConfigError(flag + " " + output + " is a folder; give a file name");
+  if (fs::is_regular_file(output, ec) && fs::file_size(output, ec) == 0) return;
+  const std::optional<FileKind> found = DetectFileKind(output);
+  if (found != kind) {
+    const std::string what = found ? WithArticle(*found) + ", not " + WithArticle(kind) : "not " + WithArticle(kind);
+    throw ConfigError(flag + " " + output + " exists and is " + what + "; choose another " + flag +
+                      " (or remove the file first)");
+  }
+  Log().info("{} {}: replacing the existing {}", flag, output, ToString(kind));
+}
+
+}  // namespace prefmarl
