@@ -36,7 +36,8 @@ std::optional<FileKind> DetectHdf5Kind(const std::string& path) {
 }
 
 std::string WithArticle(FileKind kind) {
-  return (kind == FileKind::kEpisodeDataset ? "an " : "a ") + std::string(ToString(kind));
+  const bool vowel = kind == FileKind::kEpisodeDataset || kind == FileKind::kSvg;  // "an SVG figure"
+  return (vowel ? "an " : "a ") + std::string(ToString(kind));
 }
 
 }  // namespace

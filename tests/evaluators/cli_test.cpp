@@ -174,6 +174,8 @@ TEST_F(LabelCliTest, AnOutputThatIsAnInputIsRefused) {
        "--out " + Path("link.h5") + " is the same file as --episodes " + episodes},
       {"rollout --policy heuristic --episodes 1 --seed 1 --out " + Path("mine.jsonl"),
        "--out " + Path("mine.jsonl") + " exists and is a label file, not an episode dataset"},
+      {"render --episodes " + episodes + " --index 0 --out " + Path("mine.jsonl"),
+       "--out " + Path("mine.jsonl") + " exists and is a label file, not an SVG figure"},
       {"label --episodes " + episodes + " --evaluator crossing --out " + Path("../" + dir_.filename().string() + "/link.h5"),
        "--out " + Path("../" + dir_.filename().string() + "/link.h5") + " is the same file as --episodes " + episodes}};
   for (const auto& [command, message] : cases) {
