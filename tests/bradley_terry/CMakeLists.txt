@@ -1,0 +1,1 @@
+prefmarl_add_test(test_bradley_terry SOURCES bradley_terry_test.cpp bt_fit_cli_test.cpp)
