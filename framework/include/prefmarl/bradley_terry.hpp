@@ -50,8 +50,8 @@ struct BtFitOptions {
   // >= 0.
   double l2_penalty = 0.0;
 
-  // Limits and tolerances of Ceres' Levenberg-Marquardt solve (ceres::Solver::Options of the
-  // same names): the solve stops after max_iterations (>= 1) iterations, or when the relative
+  // Limits and tolerances of Ceres' Levenberg-Marquardt solve (ceres::Solver::Options'
+  // max_num_iterations and the tolerances of the same names): the solve stops after max_iterations (>= 1) iterations, or when the relative
   // decrease of the objective falls below function_tolerance, the max-norm of the gradient below
   // gradient_tolerance, or the relative size of a step below parameter_tolerance (all >= 0). The
   // defaults reach the optimum to about 1e-6 in the scores (checked by the tests).
