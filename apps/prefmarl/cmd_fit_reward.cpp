@@ -14,7 +14,7 @@ namespace {
 struct FitRewardArgs {
   FitRewardOptions options;
   double noise = 0.0;
-  int64_t seed = 1;
+  uint64_t seed = 1;
   std::vector<std::string> overrides;
   bool json = false;
 };
@@ -32,11 +32,10 @@ void FitReward(FitRewardArgs& args) {
     for (const auto& spec : training_specs) is_training = is_training || spec.name == key;
     (is_training ? training : model)[key] = item.second;
   }
-  if (args.seed < 0) throw ConfigError("--seed must be >= 0, got " + std::to_string(args.seed));
   FitRewardOptions options = args.options;
   options.training = RewardTrainingOptionsFrom(Params::Resolve(training_specs, training, "--set"));
   options.training.noise = args.noise;
-  options.training.seed = static_cast<uint64_t>(args.seed);
+  options.training.seed = args.seed;
   options.model_params = model;
   const FitRewardSummary summary = FitRewardStage(options);
   if (args.json) {
@@ -58,7 +57,9 @@ const CommandRegistration kFitReward("fit-reward", [](CLI::App& app, const Globa
   cmd->add_option("--level", args->options.level, "Feedback level: agent or team (default: the model's)")
       ->check(CLI::IsMember({"agent", "team"}));
   cmd->add_option("--noise", args->noise, "Label noise in [0, 1] (training split only)")->capture_default_str();
-  cmd->add_option("--seed", args->seed, "Seed of noise, validation carve-out, batch order and weights")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "Seed of noise, validation carve-out, batch order and weights")
+      ->capture_default_str()
+      ->check(SeedValidator());
   cmd->add_option("--set", args->overrides,
                   "key=value: a training option (max_epochs, patience, batch_episodes, learning_rate, "
                   "final_lr_fraction, max_grad_norm, validation_fraction, threads) or a model parameter");

@@ -19,7 +19,7 @@ struct ScoreRewardArgs {
 
 void ScoreReward(const ScoreRewardArgs& args) {
   auto model = RewardModel::Load(args.model_path, LoadedRegistry());
-  const RewardData data = LoadRewardData(args.episodes_path, ReadLabelFile(args.labels_path), *model);
+  const RewardData data = LoadRewardData(args.episodes_path, args.labels_path, ReadLabelFile(args.labels_path), *model);
   const RewardScores scores = ScoreRewardModel(*model, data);
   if (args.json) {
     nlohmann::ordered_json j = scores.ToJson(data, args.rewards);

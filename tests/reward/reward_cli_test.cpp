@@ -79,7 +79,7 @@ TEST_F(RewardCli, BadInputGivesOneLineAndWritesNothing) {
   }
   const std::vector<Case> cases = {
       {"fit-reward --episodes " + small_ + " --labels " + labels_ + " --model gnn_gru --out " + out,
-       "the labels are for another dataset"},
+       "the labels judge episode dataset"},
       {"fit-reward --episodes " + episodes_ + " --labels " + labels_ + " --model nope --out " + out,
        "unknown reward_model 'nope'"},
       {"fit-reward --episodes " + episodes_ + " --labels " + labels_ + " --model gnn_gru --set gru_hiden=3 --out " + out,

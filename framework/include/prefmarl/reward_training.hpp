@@ -1,7 +1,7 @@
 // Training and scoring reward models with a Bradley-Terry loss, once for every model
 // (shared/spec/criteria.md: "Feedback levels", "Label noise", "Preference prediction accuracy").
 //
-//   RewardData data = LoadRewardData(episodes_h5, labels, model, {});
+//   RewardData data = LoadRewardData(episodes_h5, labels_jsonl, ReadLabelFile(labels_jsonl), model);
 //   RewardTrainingSummary s = TrainRewardModel(model, data, options);   // fit-reward
 //   RewardScores scores = ScoreRewardModel(model, data);                // score-reward
 //
@@ -30,6 +30,7 @@ namespace prefmarl {
 // The labelled episodes of one dataset, encoded for one model.
 struct RewardData {
   std::string episodes_path;
+  std::string dataset;  // the episode file's fingerprint (episode_io.hpp)
   std::string criterion;
   RewardModelInputs inputs;
   std::vector<EncodedEpisode> episodes;  // in dataset order, labelled ones only
@@ -40,12 +41,14 @@ struct RewardData {
 };
 
 // Reads `episodes_path` one episode at a time (never the whole file) and encodes every episode
-// that has a label record. Refuses, with the file named: labels of one criterion only (mixed
-// criteria), a record whose episode id is not in the file or appears twice, a record with another
-// number of agents than the episode, and an empty result. Configures `model` for the dataset's
-// environment when it is not configured yet, else checks the dataset fits it.
-RewardData LoadRewardData(const std::string& episodes_path, std::vector<LabelRecord> labels, RewardModel& model,
-                          uint64_t init_seed = 1);
+// that has a label record. Refuses, with the files named: labels made on another dataset (by the
+// fingerprint the records carry; records without one are taken with a warning), labels of more
+// than one criterion, a record whose episode id is not in the file or appears twice, a record with
+// another number of agents than the episode. Configures `model` for the dataset's environment
+// when it is not configured yet, else checks the dataset fits it. `labels_path` names the labels
+// in messages.
+RewardData LoadRewardData(const std::string& episodes_path, const std::string& labels_path,
+                          std::vector<LabelRecord> labels, RewardModel& model, uint64_t init_seed = 1);
 
 struct RewardTrainingOptions {
   // Agent-level pairs (good over poor within an episode) or team-level pairs (episodes by share of

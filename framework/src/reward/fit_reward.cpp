@@ -79,11 +79,12 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   std::vector<LabelRecord> labels = ReadLabelFile(options.labels_path);
   if (labels.empty()) throw ConfigError("fit-reward: " + options.labels_path + " holds no label records");
   const auto load_start = Clock::now();
-  const RewardData data = LoadRewardData(options.episodes_path, std::move(labels), *model, training.seed);
+  const RewardData data = LoadRewardData(options.episodes_path, options.labels_path, std::move(labels), *model, training.seed);
   const double load_seconds = Seconds(load_start);
 
   YAML::Node config(YAML::NodeType::Map);
   config["episodes"] = options.episodes_path;
+  config["dataset"] = data.dataset;
   config["labels"] = options.labels_path;
   config["criterion"] = data.criterion;
   config["model"] = YAML::Node(YAML::NodeType::Map);
@@ -132,6 +133,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   summary.load_seconds = load_seconds;
   summary.model_path = run.File("reward_model.h5");
   model->Save(summary.model_path, {{"episodes", options.episodes_path},
+                                   {"dataset", data.dataset},
                                    {"criterion", data.criterion},
                                    {"feedback_level", ToString(training.level)}});
 

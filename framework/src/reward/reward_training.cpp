@@ -143,22 +143,24 @@ int64_t RewardData::FeatureBytes() const {
   return bytes;
 }
 
-RewardData LoadRewardData(const std::string& episodes_path, std::vector<LabelRecord> labels, RewardModel& model,
-                          uint64_t init_seed) {
-  if (labels.empty()) throw ConfigError("reward data: no label records for " + episodes_path);
+RewardData LoadRewardData(const std::string& episodes_path, const std::string& labels_path,
+                          std::vector<LabelRecord> labels, RewardModel& model, uint64_t init_seed) {
+  if (labels.empty()) throw ConfigError(labels_path + ": no label records");
   const EpisodeReader reader(episodes_path);
   const EpisodeFileHeader& header = reader.Header();
   RewardData data;
   data.episodes_path = episodes_path;
+  data.dataset = reader.Fingerprint();
+  RequireLabelsMatchDataset(labels, labels_path, data.dataset, episodes_path);
   data.criterion = labels.front().criterion;
   std::unordered_map<int64_t, std::size_t> label_of;
   for (std::size_t k = 0; k < labels.size(); ++k) {
     if (labels[k].criterion != data.criterion) {
-      throw ConfigError("labels mix criteria '" + data.criterion + "' and '" + labels[k].criterion +
+      throw ConfigError(labels_path + ": labels mix criteria '" + data.criterion + "' and '" + labels[k].criterion +
                         "' (record " + std::to_string(k + 1) + "); train on one criterion at a time");
     }
     if (!label_of.emplace(labels[k].episode, k).second) {
-      throw ConfigError("labels give episode " + std::to_string(labels[k].episode) + " twice (criterion '" +
+      throw ConfigError(labels_path + ": episode " + std::to_string(labels[k].episode) + " is labelled twice (criterion '" +
                         data.criterion + "')");
     }
   }
@@ -181,7 +183,7 @@ RewardData LoadRewardData(const std::string& episodes_path, std::vector<LabelRec
     if (it == label_of.end()) continue;
     const LabelRecord& label = labels[it->second];
     if (static_cast<int>(label.agents.size()) != record.num_learning) {
-      throw ConfigError("labels of episode " + std::to_string(record.id) + " give " +
+      throw ConfigError(labels_path + ": labels of episode " + std::to_string(record.id) + " give " +
                         std::to_string(label.agents.size()) + " agents, " + episodes_path + " has " +
                         std::to_string(record.num_learning) + ": the labels are for another dataset");
     }
@@ -196,7 +198,7 @@ RewardData LoadRewardData(const std::string& episodes_path, std::vector<LabelRec
   if (found != labels.size()) {
     for (const auto& label : labels) {
       if (!data.index.count(label.episode)) {
-        throw ConfigError("labels name episode " + std::to_string(label.episode) + ", which " + episodes_path +
+        throw ConfigError(labels_path + " names episode " + std::to_string(label.episode) + ", which " + episodes_path +
                           " does not hold (" + std::to_string(reader.NumEpisodes()) +
                           " episodes): the labels are for another dataset");
       }
