@@ -93,6 +93,10 @@ void MakeDataset(const Args& args, const std::string& data_dir) {
     writer.Append(record);
   });
   writer.Close();
+  const std::string fingerprint = EpisodeReader(episodes).Fingerprint();
+  for (auto& records : labels) {
+    for (auto& record : records) record.dataset = fingerprint;
+  }
   for (std::size_t k = 0; k < kCriteria.size(); ++k) {
     WriteLabelFile(data_dir + "/" + kCriteria[k] + ".jsonl", labels[k]);
     Log().info("{}: {}", kCriteria[k], SummarizeSatisfaction(labels[k]).BriefReport());

@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -14,13 +16,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// One folder per process: CTest runs the tests of this file in parallel processes.
 std::string Dir() {
-  const fs::path dir = fs::path(PREFMARL_BINARY_DIR) / "test_tmp" / "reward_cli";
+  const fs::path dir = fs::path(PREFMARL_BINARY_DIR) / "test_tmp" / ("reward_cli_" + std::to_string(getpid()));
   fs::create_directories(dir);
   return dir.string();
 }
 
-// 300 sampled episodes of the committed base policy with InCircle labels, made once.
+// 800 sampled episodes of the committed base policy with InCircle labels, made once.
 class RewardCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -30,7 +33,7 @@ class RewardCli : public ::testing::Test {
     small_ = Dir() + "/small.h5";
     fs::remove(episodes_);
     fs::remove(small_);
-    ASSERT_EQ(RunCli("rollout --policy " + base + " --episodes 300 --seed 5 --num-envs 50 --out " + episodes_).exit_code, 0);
+    ASSERT_EQ(RunCli("rollout --policy " + base + " --episodes 800 --seed 5 --num-envs 100 --out " + episodes_).exit_code, 0);
     ASSERT_EQ(RunCli("label --episodes " + episodes_ + " --evaluator in_circle --out " + labels_).exit_code, 0);
     ASSERT_EQ(RunCli("rollout --policy " + base + " --episodes 40 --seed 6 --num-envs 40 --out " + small_).exit_code, 0);
   }
@@ -42,13 +45,13 @@ TEST_F(RewardCli, FitRewardBeatsChanceAndScoreRewardAgreesWithIt) {
   const std::string out = Dir() + "/fit";
   fs::remove_all(out);
   const CommandResult fit = RunCli("fit-reward --episodes " + episodes_ + " --labels " + labels_ +
-                                   " --model lstm --seed 3 --set max_epochs=6 --set batch_episodes=8 --set hidden=16 "
+                                   " --model lstm --seed 3 --set max_epochs=20 --set patience=4 --set learning_rate=0.004 --set batch_episodes=8 --set hidden=16 "
                                    "--set head_hidden=16 --json --out " + out);
   ASSERT_EQ(fit.exit_code, 0) << fit.output;
   const auto json_start = fit.output.find("{\n");
   ASSERT_NE(json_start, std::string::npos) << fit.output;
   const auto summary = nlohmann::json::parse(fit.output.substr(json_start));
-  // Measured when written: 0.97 on these 300 episodes; chance is 0.5.
+  // Chance is 0.5.
   EXPECT_GT(summary["heldout_accuracy"].get<double>(), 0.8) << fit.output;
   EXPECT_EQ(summary["feedback_level"], "agent");
   for (const char* file : {"config.yaml", "log.txt", "metrics.csv", "reward_model.h5", "summary.json", "report.md",

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "prefmarl/bradley_terry.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/nn/gradcheck.hpp"
 #include "prefmarl/plugin_loader.hpp"
@@ -155,6 +156,76 @@ TEST(RewardTraining, NoiseFlipsTrainingLabelsOnlyAndBadOptionsAreRefused) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("criterion 'left_turns' gives 0 training"), std::string::npos) << e.what();
   }
+}
+
+// Three kinds of pursuer (always action 0, 1 or 2), good with probability 0.8, 0.5 and 0.2: a
+// linear model of the action shares can give each kind any score, so the best it can do on the
+// training pairs is the Bradley-Terry optimum over the three kinds, which Ceres computes.
+TEST(RewardTraining, TheTrainerReachesTheCeresOptimumOnATinyProblem) {
+  auto model = LoadedRegistry().Create<RewardModel>("action_mix");
+  model->Configure(UsvInputs(), 1);
+  Rng rng(17);
+  std::vector<EpisodeRecord> records;
+  std::vector<LabelRecord> labels;
+  const double good_rate[3] = {0.8, 0.5, 0.2};
+  for (int e = 0; e < 300; ++e) {
+    EpisodeRecord r;
+    r.id = 1000 + 3 * e;
+    r.num_learning = 5;
+    r.num_agents = 10;
+    r.length = 4;
+    r.action.resize(4 * 5);
+    LabelRecord label;
+    label.episode = r.id;
+    label.criterion = "kinds";
+    label.agents.resize(5);
+    for (int i = 0; i < 5; ++i) {
+      const int kind = (i + e) % 3;
+      for (int t = 0; t < 4; ++t) r.action[t * 5 + i] = static_cast<int8_t>(kind);
+      label.agents[i].verdict = rng.Uniform() < good_rate[kind] ? Verdict::kGood : Verdict::kPoor;
+    }
+    records.push_back(r);
+    labels.push_back(label);
+  }
+  const RewardData data = InMemoryData(*model, records, labels);
+  RewardTrainingOptions options;
+  options.max_epochs = 60;
+  options.patience = 60;
+  options.learning_rate = 0.05;
+  options.threads = 1;
+  const RewardTrainingSummary summary = TrainRewardModel(*model, data, options);
+  const PairScores reached = ScorePairs(data, PredictRewards(*model, data), summary.training_pairs);
+
+  // Two pursuers of one kind always score alike: such a pair costs log 2 whatever the scores.
+  std::vector<BtComparison> comparisons;
+  std::size_t same_kind = 0;
+  for (const auto& p : summary.training_pairs) {
+    const int e = static_cast<int>(p.better_episode - 1000) / 3;
+    const int better = (p.better_agent + e) % 3, worse = (p.worse_agent + e) % 3;
+    if (better == worse) {
+      ++same_kind;
+    } else {
+      comparisons.push_back({better, worse, 1.0});
+    }
+  }
+  BtFitOptions bt;
+  bt.compute_standard_errors = false;
+  const BtFitSummary optimum = FitBradleyTerry(3, comparisons, bt);
+  const double best = (-optimum.log_likelihood + static_cast<double>(same_kind) * std::log(2.0)) /
+                      static_cast<double>(summary.training_pairs.size());
+  EXPECT_NEAR(reached.nll, best, 0.01 * best) << "trainer " << reached.nll << ", Ceres optimum " << best;
+  EXPECT_GE(reached.nll, best - 1e-6) << "no model can beat the optimum";
+  // Every pair here is agent-level within one episode: as one free score per pursuer they are
+  // separable, so the optimum the report shows is an infimum of 0.
+  const PairOptimum free_scores = BradleyTerryOptimum(summary.training_pairs);
+  EXPECT_EQ(free_scores.pairs_in_cycles, 0u);
+  EXPECT_DOUBLE_EQ(free_scores.mean_nll, 0.0);
+  // Team pairs with a cycle a > b > c > a have a positive optimum.
+  const std::vector<PreferencePair> cycle = {PreferencePair::Teams(1, 2), PreferencePair::Teams(2, 3),
+                                             PreferencePair::Teams(3, 1), PreferencePair::Teams(1, 4)};
+  const PairOptimum cyclic = BradleyTerryOptimum(cycle);
+  EXPECT_EQ(cyclic.pairs_in_cycles, 3u);
+  EXPECT_NEAR(cyclic.mean_nll, 3.0 * std::log(2.0) / 4.0, 1e-6);
 }
 
 TEST(LearnedRewardHook, AddsLambdaTimesTheStandardisedRewardWhereTrajectoriesEndAndNowhereElse) {

@@ -150,6 +150,20 @@ class LearnedRewardHook final : public RewardHook {
 
 namespace prefmarl {
 
+// The lowest Bradley-Terry NLL any model could reach on `pairs`: one free score per item (an
+// (episode, agent) at agent level, an episode's team at team level). Where the preferences
+// contain no cycle between two items the scores can drift apart without bound, so the infimum,
+// not a minimum, is what exists: the strongly connected groups of the winner -> loser graph are
+// fitted with Ceres (FitBradleyTerry) and the pairs between groups contribute 0.
+struct PairOptimum {
+  double mean_nll = 0.0;           // infimum of the mean NLL per pair
+  std::size_t pairs = 0;
+  std::size_t pairs_in_cycles = 0;  // pairs inside a strongly connected group (the only ones > 0)
+  std::size_t groups = 0;          // strongly connected groups of more than one item
+  double seconds = 0.0;
+};
+PairOptimum BradleyTerryOptimum(std::span<const PreferencePair> pairs);
+
 // ---- The fit-reward stage (`prefmarl fit-reward`, reproduce, benchmarks) ----
 
 struct FitRewardOptions {
@@ -168,6 +182,7 @@ struct FitRewardOptions {
 struct FitRewardSummary {
   RewardTrainingSummary training;
   RewardScores scores;  // of the final model on the data (held-out figures, histogram samples)
+  PairOptimum optimum;  // the Bradley-Terry optimum on the training pairs
   std::string model_path;
   std::string criterion;
   int64_t parameters = 0;

@@ -127,6 +127,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   FitRewardSummary summary;
   summary.training = TrainRewardModel(*model, data, training);
   summary.scores = ScoreRewardModel(*model, data);
+  summary.optimum = BradleyTerryOptimum(summary.training.training_pairs);
   summary.criterion = data.criterion;
   summary.parameters = model->Network().NumParameters();
   summary.feature_bytes = data.FeatureBytes();
@@ -142,6 +143,8 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   json["model"] = options.model;
   json["parameters"] = summary.parameters;
   json["load_seconds"] = load_seconds;
+  json["optimum_train_nll"] = summary.optimum.mean_nll;
+  json["optimum_pairs_in_cycles"] = summary.optimum.pairs_in_cycles;
   json["heldout_reward_mean"] = summary.scores.ToJson(data, false)["heldout_reward_mean"];
   WriteFileAtomically(run.File("summary.json"), json.dump(2) + "\n");
 
@@ -171,14 +174,17 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
       "- Pairs: {} training, {} validation, {} held-out agent-level.\n"
       "- Network: {} parameters; trained {} epochs (best {}), {:.1f} s ({:.0f} episodes/s), data loaded in {:.1f} s.\n"
       "- **Held-out accuracy {}** (NLL {:.4f}); training NLL {:.4f}, validation NLL {:.4f}.\n"
-      "- Predicted reward over the training split: mean {:.4f}, std {:.4f} (fine-tuning standardises with these).\n\n"
+      "- Predicted reward over the training split: mean {:.4f}, std {:.4f} (fine-tuning standardises with these).\n"
+      "- Bradley-Terry optimum on the training pairs (one free score per {}, Ceres): mean NLL {:.4f}, against the "
+      "network's {:.4f}; {} of the {} pairs lie in {} preference cycles, the rest can be fitted with NLL -> 0.\n\n"
       "Files: `reward_model.h5`, `metrics.csv`, `learning_curve.svg`, `reward_histogram.svg` (held-out good vs poor), "
       "`summary.json`, `config.yaml`.\n",
       options.model, data.criterion, options.episodes_path, data.episodes.size(), options.labels_path,
       ToString(t.level), 100.0 * t.noise, t.flipped, t.train_episodes, t.validation_episodes, t.heldout_episodes,
       t.train_pairs, t.validation_pairs, t.heldout.pairs, summary.parameters, t.epochs, t.best_epoch, t.seconds,
       t.episodes_per_second, load_seconds, Percent(t.heldout.accuracy), t.heldout.nll, t.train_nll, t.validation_nll,
-      t.scale.mean, t.scale.std);
+      t.scale.mean, t.scale.std, t.level == FeedbackLevel::kAgent ? "pursuer of an episode" : "team (episode)",
+      summary.optimum.mean_nll, t.train_nll, summary.optimum.pairs_in_cycles, summary.optimum.pairs, summary.optimum.groups);
   WriteFileAtomically(run.File("report.md"), report);
   Log().info("fit-reward: {}", summary.BriefReport());
   return summary;
