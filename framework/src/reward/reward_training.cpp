@@ -57,10 +57,17 @@ class BatchMaker {
       for (std::size_t k = 0; k < pairs_.size(); ++k) by_episode_[pairs_[k].better_episode].push_back(k);
       for (const auto& [id, list] : by_episode_) episodes_.push_back(id);
       std::sort(episodes_.begin(), episodes_.end());
+    } else {
+      std::unordered_set<int64_t> episodes;
+      for (const auto& p : pairs_) {
+        episodes.insert(p.better_episode);
+        episodes.insert(p.worse_episode);
+      }
+      episodes_in_pairs_ = episodes.size();
     }
   }
 
-  std::vector<Batch> Epoch(Rng& rng) const {
+  std::vector<Batch> Epoch(Rng& rng) {
     std::vector<Batch> batches;
     const int P = data_.inputs.num_learning;
     if (level_ == FeedbackLevel::kAgent) {
@@ -88,11 +95,22 @@ class BatchMaker {
         batches.push_back(std::move(batch));
       }
     } else {
-      std::vector<std::size_t> order(pairs_.size());
-      std::iota(order.begin(), order.end(), std::size_t{0});
-      Shuffle(order, rng);
+      // An epoch takes as many pairs as there are training episodes (twice the episodes an
+      // agent-level epoch scores: each pair needs two), continuing through one shuffled order of
+      // all pairs: a pass over every team pair would score each episode ~2 x pairs/episodes times.
       const std::size_t per_batch = std::max(1, batch_episodes_ / 2);
-      for (std::size_t begin = 0; begin < order.size(); begin += per_batch) {
+      const std::size_t per_epoch = std::min(pairs_.size(), std::max<std::size_t>(per_batch, episodes_in_pairs_));
+      std::vector<std::size_t> chosen;
+      while (chosen.size() < per_epoch) {
+        if (next_pair_ == team_order_.size()) {
+          team_order_.resize(pairs_.size());
+          std::iota(team_order_.begin(), team_order_.end(), std::size_t{0});
+          Shuffle(team_order_, rng);
+          next_pair_ = 0;
+        }
+        chosen.push_back(team_order_[next_pair_++]);
+      }
+      for (std::size_t begin = 0; begin < chosen.size(); begin += per_batch) {
         Batch batch;
         std::unordered_map<int64_t, int32_t> slot;
         auto slot_of = [&](int64_t id) {
@@ -100,8 +118,8 @@ class BatchMaker {
           if (added) batch.episodes.push_back(&data_.Episode(id));
           return it->second;
         };
-        for (std::size_t j = begin; j < std::min(order.size(), begin + per_batch); ++j) {
-          const PreferencePair& pair = pairs_[order[j]];
+        for (std::size_t j = begin; j < std::min(chosen.size(), begin + per_batch); ++j) {
+          const PreferencePair& pair = pairs_[chosen[j]];
           batch.better.push_back(slot_of(pair.better_episode));
           batch.worse.push_back(slot_of(pair.worse_episode));
         }
@@ -127,6 +145,9 @@ class BatchMaker {
   int batch_episodes_;
   std::unordered_map<int64_t, std::vector<std::size_t>> by_episode_;
   std::vector<int64_t> episodes_;
+  // Team level: the shuffled order of all pairs, and how far the epochs have taken it.
+  std::size_t episodes_in_pairs_ = 0, next_pair_ = 0;
+  std::vector<std::size_t> team_order_;
 };
 
 std::vector<nn::Matrix> CopyValues(std::span<nn::Parameter* const> params) {
@@ -334,7 +355,7 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   auto params = model.Network().Parameters();
   nn::Adam adam;
   adam.AddGroup(params, static_cast<float>(options.learning_rate));
-  const BatchMaker batches(data, train_pairs, options.level, options.batch_episodes);
+  BatchMaker batches(data, train_pairs, options.level, options.batch_episodes);
   Rng order_rng(DeriveSeed(options.seed, kOrderStream));
   nn::Tape tape;
   std::vector<nn::Matrix> best = CopyValues(params);
