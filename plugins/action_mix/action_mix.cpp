@@ -23,8 +23,7 @@ class ActionMix final : public RewardModel {
  public:
   explicit ActionMix(const Params&) {}
   static ParamSpecs Declare() {
-    return {ParamSpec::String("feedback_level", "agent", "pairs it is trained on by default: agent or team")
-                .Choices({"agent", "team"})};
+    return {FeedbackLevelSpec("agent")};
   }
 
  protected:

@@ -99,8 +99,7 @@ class GnnGru final : public RewardModel {
         index_features_(p.GetBool("index_features")) {}
 
   static ParamSpecs Declare(const std::string& level) {
-    return {ParamSpec::String("feedback_level", level, "pairs it is trained on by default: agent or team")
-                .Choices({"agent", "team"}),
+    return {FeedbackLevelSpec(level),
             ParamSpec::Int("node_hidden", 32, "width of the messages and node embeddings").Min(1),
             ParamSpec::Int("message_layers", 2, "tanh layers of the per-edge message function").Min(1).Max(4),
             ParamSpec::Int("gru_hidden", 64, "GRU hidden state per agent").Min(1),

@@ -39,8 +39,7 @@ class LstmReward final : public RewardModel {
       : hidden_(static_cast<int>(p.GetInt("hidden"))), head_hidden_(static_cast<int>(p.GetInt("head_hidden"))) {}
 
   static ParamSpecs Declare() {
-    return {ParamSpec::String("feedback_level", "agent", "pairs it is trained on by default: agent or team")
-                .Choices({"agent", "team"}),
+    return {FeedbackLevelSpec("agent"),
             ParamSpec::Int("hidden", 64, "LSTM hidden state per agent").Min(1),
             ParamSpec::Int("head_hidden", 64, "hidden width of the reward head").Min(1)};
   }

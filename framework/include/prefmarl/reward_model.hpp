@@ -68,6 +68,10 @@ struct RewardScale {
   double std = 1.0;
 };
 
+// The `feedback_level` parameter (agent or team) every reward model declares: the pairs it is
+// trained on unless fit-reward's --level says otherwise.
+ParamSpec FeedbackLevelSpec(const std::string& default_level);
+
 class RewardModel : public Component {
  public:
   static constexpr const char* kInterfaceName = "reward_model";

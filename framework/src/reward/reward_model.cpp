@@ -21,6 +21,11 @@ constexpr int64_t kRewardModelVersion = 1;
 
 }  // namespace
 
+ParamSpec FeedbackLevelSpec(const std::string& default_level) {
+  return ParamSpec::String("feedback_level", default_level, "pairs it is trained on by default: agent or team")
+      .Choices({"agent", "team"});
+}
+
 void RewardModel::RequireConfigured(const char* what) const {
   if (!configured_) {
     throw ConfigError("reward model '" + ComponentName() + "': " + what + " before Configure() (no inputs known yet)");
