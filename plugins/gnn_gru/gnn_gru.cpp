@@ -302,8 +302,10 @@ class GnnGru final : public RewardModel {
   // Edge features of one state (E rows: receiver i = 0..P-1, then sender j != i ascending).
   void EdgeFeatures(const float* state, float* out) const {
     auto row = [&](int a) { return state + static_cast<std::size_t>(a) * kNumStateFields; };
-    float distance[kMaxAgents * kMaxAgents];
+    float distance[kMaxAgents * kMaxAgents], cos_theta[kMaxAgents], sin_theta[kMaxAgents];
     for (int a = 0; a < A_; ++a) {
+      cos_theta[a] = std::cos(row(a)[kStateTheta]);
+      sin_theta[a] = std::sin(row(a)[kStateTheta]);
       for (int b = 0; b < A_; ++b) {
         distance[a * kMaxAgents + b] = std::hypot(row(b)[kStateX] - row(a)[kStateX], row(b)[kStateY] - row(a)[kStateY]);
       }
@@ -323,11 +325,11 @@ class GnnGru final : public RewardModel {
     int k = 0;
     for (int i = 0; i < P_; ++i) {
       const float* si = row(i);
-      const float ci = std::cos(si[kStateTheta]), sn = std::sin(si[kStateTheta]);
+      const float ci = cos_theta[i], sn = sin_theta[i];
       for (int j = 0; j < A_; ++j) {
         if (j == i) continue;
         const float* sj = row(j);
-        const float cj = std::cos(sj[kStateTheta]), snj = std::sin(sj[kStateTheta]);
+        const float cj = cos_theta[j], snj = sin_theta[j];
         const float dx = sj[kStateX] - si[kStateX], dy = sj[kStateY] - si[kStateY];
         const float dtheta = sj[kStateTheta] - si[kStateTheta];
         // Closest point of approach with both holding course and speed.
