@@ -10,6 +10,8 @@
 // DIR/runs/<criterion>_<level>_<model>_noise<p>/. Finished cells (summary.json present) are read,
 // not retrained, so an interrupted run continues. Writes DIR/results.csv and DIR/results.md with
 // the paper's numbers beside ours. --quick: 800 episodes and at most 3 epochs, a few minutes.
+// --report-only: write the tables from the finished cells alone (the others shown as "not run"),
+// for a run that was stopped part-way.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -51,6 +53,7 @@ const std::map<std::pair<std::string, int>, double> kPaperTable5 = {
 
 struct Args {
   bool quick = false;
+  bool report_only = false;
   int64_t episodes = 10000;
   std::string out = "bench_feedback_levels";
   std::string policy = "models/base/policy.h5";
@@ -111,6 +114,7 @@ nlohmann::json RunCell(const Args& args, const std::string& dir, Cell& cell) {
     std::ifstream in(summary_path);
     return nlohmann::json::parse(in);
   }
+  if (args.report_only) return nlohmann::json();
   std::filesystem::remove_all(run);  // an interrupted cell starts over
   FitRewardOptions options;
   options.episodes_path = dir + "/data/episodes.h5";
@@ -156,13 +160,15 @@ nlohmann::json OnlineCost(const Args& args, const std::string& model_path) {
           {"reward_model_us_per_env_step", reward * per}};
 }
 
-std::string Pct(const nlohmann::json& s) { return fmt::format("{:.1f}", 100.0 * s["heldout_accuracy"].get<double>()); }
+std::string Pct(const nlohmann::json& s) {
+  return s.is_null() ? "not run" : fmt::format("{:.1f}", 100.0 * s["heldout_accuracy"].get<double>());
+}
 
 int Run(const Args& args) {
   const auto start = Clock::now();
   const std::string dir = args.out;
   std::filesystem::create_directories(dir + "/runs");
-  MakeDataset(args, dir + "/data");
+  if (!args.report_only) MakeDataset(args, dir + "/data");
   std::vector<Cell> cells;
   // The paper's model first, so that an interrupted run has Table II's figures soonest.
   for (const auto& model : args.models) {
@@ -185,6 +191,7 @@ int Run(const Args& args) {
       paper = kPaperTable5.at({cell.criterion, cell.noise_percent});
     }
     const auto& s = cell.summary;
+    if (s.is_null()) continue;
     csv += fmt::format("{},{},{},{},{:.5f},{},{},{},{},{:.1f},{:.0f},{},{}\n", cell.criterion, cell.level, cell.model,
                        cell.noise_percent, s["heldout_accuracy"].get<double>(), s["pairs"]["heldout"].get<int64_t>(),
                        s["pairs"]["train"].get<int64_t>(), s["epochs"].get<int>(), s["best_epoch"].get<int>(),
@@ -231,6 +238,10 @@ int Run(const Args& args) {
     md += fmt::format("| {} | {} | {} % |", cell.model, cell.level, cell.noise_percent);
     for (const auto& c : kCriteria) {
       const auto& s = find(c, cell.level, cell.model, cell.noise_percent).summary;
+      if (s.is_null()) {
+        md += " not run |";
+        continue;
+      }
       md += fmt::format(" {:.0f} s, {} epochs ({:.0f} episodes/s) |", s["seconds"].get<double>(), s["epochs"].get<int>(),
                         s["episodes_per_second"].get<double>());
     }
@@ -239,7 +250,9 @@ int Run(const Args& args) {
   md += "\n## Online cost per environment step (batch of 250 games, base policy, sampled)\n\n| model | parameters | reward model µs | policy µs | environment µs |\n|---|---|---|---|---|\n";
   nlohmann::json costs = nlohmann::json::array();
   for (const auto& model : args.models) {
-    const auto cost = OnlineCost(args, dir + "/runs/" + find("crossing", "agent", model, 0).Name() + "/reward_model.h5");
+    const std::string model_path = dir + "/runs/" + find("crossing", "agent", model, 0).Name() + "/reward_model.h5";
+    if (!std::filesystem::exists(model_path)) continue;
+    const auto cost = OnlineCost(args, model_path);
     costs.push_back(cost);
     md += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} |\n", model, cost["parameters"].get<int64_t>(),
                       cost["reward_model_us_per_env_step"].get<double>(), cost["policy_us_per_env_step"].get<double>(),
@@ -277,6 +290,8 @@ int main(int argc, char** argv) {
     try {
       if (a == "--quick") {
         args.quick = true;
+      } else if (a == "--report-only") {
+        args.report_only = true;
       } else if (a == "--episodes") {
         args.episodes = std::stoll(value());
         episodes_given = true;
@@ -291,7 +306,7 @@ int main(int argc, char** argv) {
         args.seed = std::stoull(value());
       } else {
         std::fprintf(stderr,
-                     "usage: bench_feedback_levels [--quick] [--episodes N] [--max-epochs E] [--out DIR] [--policy P.h5] "
+                     "usage: bench_feedback_levels [--quick] [--report-only] [--episodes N] [--max-epochs E] [--out DIR] [--policy P.h5] "
                      "[--seed S]\n");
         return 2;
       }
