@@ -57,3 +57,32 @@ TEST(Gae, LambdaOneGivesDiscountedReturnsMinusValues) {
 
 }  // namespace
 }  // namespace prefmarl
+
+namespace prefmarl {
+namespace {
+
+// The contract of algorithm.hpp's RewardHook: a learned terminal reward given on the step an
+// agent's trajectory ends reaches that trajectory, also when the agent dies before its episode
+// ends; a reward on a step the agent did not act on (after its death) is dropped.
+TEST(Gae, ATerminalRewardOnTheLastValidStepReachesTheTrajectoryAndNoneAfterDeathDoes) {
+  // One slot: acts on steps 0 and 1, dies on step 1 (terminal), dead on steps 2 and 3.
+  const int T = 4, K = 1;
+  const float g = 0.9f, l = 1.0f;
+  std::vector<float> v(T, 0.0f), bootstrap = {0.0f};
+  std::vector<uint8_t> valid = {1, 1, 0, 0}, terminal = {0, 1, 0, 0}, truncated(T, 0);
+  std::vector<float> truncated_values(T, 0.0f), adv(T), ret(T);
+  // +5 on the death step (where the hook puts it): the return of step 0 sees 0.9 x 5.
+  std::vector<float> at_death = {0, 5, 0, 0};
+  ComputeGae({T, K, at_death, v, valid, terminal, truncated, truncated_values, bootstrap}, g, l, adv, ret);
+  EXPECT_FLOAT_EQ(ret[1], 5.0f);
+  EXPECT_FLOAT_EQ(ret[0], 4.5f);
+  // The same reward at the episode's end (step 3), where the dead agent has no sample, is lost.
+  std::vector<float> at_episode_end = {0, 0, 0, 5};
+  ComputeGae({T, K, at_episode_end, v, valid, terminal, truncated, truncated_values, bootstrap}, g, l, adv, ret);
+  EXPECT_FLOAT_EQ(ret[0], 0.0f);
+  EXPECT_FLOAT_EQ(ret[1], 0.0f);
+  EXPECT_FLOAT_EQ(ret[3], 0.0f);
+}
+
+}  // namespace
+}  // namespace prefmarl
