@@ -1,8 +1,29 @@
 # The prefmarl command-line program: one source file per command (cmd_*.cpp), each registering
 # itself with the command table in commands.hpp.
+
+# The labelling server of `prefmarl label-server` (cpp-httplib, Debian's libcpp-httplib-dev),
+# a library of its own so that its tests and benchmark run it in-process. Its page is compiled in.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+set(label_server_dir "${CMAKE_CURRENT_SOURCE_DIR}/prefmarl/label_server")
+set(label_page_files "${label_server_dir}/web/label.html" "${label_server_dir}/web/label.js"
+                     "${label_server_dir}/web/label.css")
+set(label_page_source "${CMAKE_CURRENT_BINARY_DIR}/label_page.cpp")
+add_custom_command(
+  OUTPUT "${label_page_source}"
+  COMMAND "${CMAKE_COMMAND}" "-DOUT=${label_page_source}" "-DHTML=${label_server_dir}/web/label.html"
+          "-DSCRIPT=${label_server_dir}/web/label.js" "-DSTYLE=${label_server_dir}/web/label.css"
+          -P "${label_server_dir}/embed_page.cmake"
+  DEPENDS ${label_page_files} "${label_server_dir}/embed_page.cmake"
+  COMMENT "Embedding the labelling page")
+add_library(prefmarl_label_server STATIC "${label_server_dir}/label_server.cpp" "${label_server_dir}/label_journal.cpp"
+                                         "${label_page_source}")
+target_include_directories(prefmarl_label_server PUBLIC "${label_server_dir}")
+target_link_libraries(prefmarl_label_server PUBLIC prefmarl::framework PkgConfig::CPP_HTTPLIB)
+
 file(GLOB PREFMARL_CLI_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/prefmarl/*.cpp")
 add_executable(prefmarl_cli ${PREFMARL_CLI_SOURCES})
 set_target_properties(prefmarl_cli PROPERTIES OUTPUT_NAME prefmarl)
-target_link_libraries(prefmarl_cli PRIVATE prefmarl::framework prefmarl::nn CLI11::CLI11)
+target_link_libraries(prefmarl_cli PRIVATE prefmarl::framework prefmarl::nn prefmarl_label_server CLI11::CLI11)
 add_dependencies(prefmarl_cli prefmarl_all_plugins)
 install(TARGETS prefmarl_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

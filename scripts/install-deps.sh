@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs the Debian packages prefmarl builds and tests with. Idempotent: when every package is
-# already present it prints nothing and exits 0. Run as root (or with sudo) on Debian 12.
+# Installs the Debian packages prefmarl builds and tests with, and the node packages of the
+# labelling page's browser test (package-lock.json). Idempotent: when everything is already
+# present it prints nothing and exits 0. Run as root (or with sudo) on Debian 12.
 set -euo pipefail
 
 packages=(
@@ -9,17 +10,32 @@ packages=(
   nlohmann-json3-dev libhdf5-dev hdf5-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-h5py python3-numpy
+  libcpp-httplib-dev chromium
 )
+# node and npm are taken from wherever they are installed (Debian's nodejs and npm when neither
+# is): a node from another source brings its own npm, which Debian's npm package would conflict with.
+command -v node >/dev/null || packages+=(nodejs)
+command -v npm >/dev/null || packages+=(npm)
 
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
-[ ${#missing[@]} -eq 0 ] && exit 0
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "install-deps: installing ${missing[*]}"
+  sudo_cmd=()
+  [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo_cmd[@]}" apt-get update -qq
+  "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
 
-echo "install-deps: installing ${missing[*]}"
-sudo_cmd=()
-[ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
-export DEBIAN_FRONTEND=noninteractive
-"${sudo_cmd[@]}" apt-get update -qq
-"${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+# playwright-core at the version of package-lock.json; it drives Debian's /usr/bin/chromium, so
+# no browser is downloaded.
+cd "$(dirname "$0")/.."
+wanted=$(node -p "require('./package-lock.json').packages['node_modules/playwright-core'].version")
+present=$(node -p "try { require('./node_modules/playwright-core/package.json').version } catch { '' }")
+if [ "$wanted" != "$present" ]; then
+  echo "install-deps: npm ci (playwright-core $wanted)"
+  PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD=1 npm ci --no-audit --no-fund --loglevel=error >/dev/null
+fi

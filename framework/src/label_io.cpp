@@ -2,12 +2,14 @@
 
 #include <limits>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
 #include <optional>
 #include <set>
 #include <sstream>
+#include <tuple>
 #include <utility>
 
 #include <nlohmann/json.hpp>
@@ -396,6 +398,55 @@ void RequireLabelsMatchDataset(std::span<const LabelRecord> labels, const std::s
   const DatasetMatch match = MatchLabelsToDataset(labels, labels_path, dataset_fingerprint, dataset_path);
   if (match.status == DatasetMatch::Status::kMismatch) throw FileError(match.message);
   if (match.status == DatasetMatch::Status::kUnknown) Log().warn("{}", match.message);
+}
+
+std::string ToJsonLine(const TeamLabelRecord& record) {
+  nlohmann::ordered_json out;
+  out["schema"] = record.schema;
+  out["criterion"] = record.criterion;
+  out["source"] = record.source;
+  out["better"] = record.better;
+  out["worse"] = record.worse;
+  return out.dump();
+}
+
+TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& where) {
+  const json object = ParseJsonObject(line, where);
+  CheckKeys(object, {"schema", "criterion", "source", "better", "worse"}, where, "a team-level label record");
+  TeamLabelRecord record;
+  record.schema = static_cast<int>(GetInteger(Require(object, "schema", where, "the record"), where, "schema", 0));
+  if (record.schema != kLabelSchemaVersion) {
+    throw FileError(where + ": label schema " + std::to_string(record.schema) + " is not supported; this build reads schema " +
+                    std::to_string(kLabelSchemaVersion));
+  }
+  record.criterion = GetText(Require(object, "criterion", where, "the record"), where, "criterion");
+  record.source = GetText(Require(object, "source", where, "the record"), where, "source");
+  record.better = GetInteger(Require(object, "better", where, "the record"), where, "better", 0);
+  record.worse = GetInteger(Require(object, "worse", where, "the record"), where, "worse", 0);
+  if (record.better == record.worse) {
+    throw FileError(where + ": 'better' and 'worse' are both episode " + std::to_string(record.better) +
+                    "; a team-level record compares two episodes");
+  }
+  return record;
+}
+
+std::vector<TeamLabelRecord> ReadTeamLabelFile(const std::string& path) {
+  std::vector<TeamLabelRecord> records;
+  std::map<std::tuple<int64_t, int64_t, std::string>, int> first_line;
+  ForEachLine(path, [&](const std::string& line, int number) {
+    const std::string where = path + ":" + std::to_string(number);
+    TeamLabelRecord record = ParseTeamLabelLine(line, where);
+    const auto key = std::make_tuple(std::min(record.better, record.worse), std::max(record.better, record.worse),
+                                     record.criterion);
+    const auto [it, added] = first_line.emplace(key, number);
+    if (!added) {
+      throw FileError(where + ": a second record for episodes " + std::to_string(std::get<0>(key)) + " and " +
+                      std::to_string(std::get<1>(key)) + " and criterion '" + record.criterion +
+                      "' (the first is on line " + std::to_string(it->second) + ")");
+    }
+    records.push_back(std::move(record));
+  });
+  return records;
 }
 
 }  // namespace prefmarl

@@ -43,4 +43,13 @@ std::vector<LabelRecord> ReadLabelFile(const std::string& path);
 std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<int64_t, int>& pursuers_by_episode,
                                       const std::string& criterion, const std::string& source = "import");
 
+// Team-level records (labels.hpp), JSON Lines like the agent-level ones:
+//   {"schema":1,"criterion":"in_circle","source":"human:ana","better":4,"worse":5}
+std::string ToJsonLine(const TeamLabelRecord& record);
+// Parses and validates one line (better != worse, both >= 0); `where` prefixes every message.
+TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& where);
+// Reads every record of `path` (empty lines skipped). Refuses the file on the first invalid line
+// and on two records of the same two episodes and criterion (naming both lines).
+std::vector<TeamLabelRecord> ReadTeamLabelFile(const std::string& path);
+
 }  // namespace prefmarl

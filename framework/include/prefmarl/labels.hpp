@@ -64,4 +64,15 @@ DatasetMatch MatchLabelsToDataset(std::span<const LabelRecord> labels, const std
 void RequireLabelsMatchDataset(std::span<const LabelRecord> labels, const std::string& labels_path,
                                const std::string& dataset_fingerprint, const std::string& dataset_path);
 
+// A team-level judgement of a person: of two episodes of one dataset, the team of `better` did
+// better than the team of `worse` under `criterion` (shared/spec/criteria.md, "Feedback levels").
+// Written by `prefmarl label-server --level team`, one per line like the records above.
+struct TeamLabelRecord {
+  int schema = kLabelSchemaVersion;
+  int64_t better = 0;  // EpisodeRecord::id of the preferred episode
+  int64_t worse = 0;   // EpisodeRecord::id of the other one
+  std::string criterion;
+  std::string source;  // "human:<name>", or another tool's name
+};
+
 }  // namespace prefmarl

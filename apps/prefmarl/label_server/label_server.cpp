@@ -1,0 +1,705 @@
+#include "label_server.hpp"
+
+#include <arpa/inet.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include "label_journal.hpp"
+#include "label_page.hpp"
+#include "prefmarl/episode_io.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/label_io.hpp"
+#include "prefmarl/logging.hpp"
+#include "prefmarl/plugin_loader.hpp"
+
+namespace prefmarl::cli {
+namespace {
+
+using nlohmann::json;
+using nlohmann::ordered_json;
+
+constexpr std::size_t kMinTokenLength = 8;
+constexpr const char* kTokenHeader = "X-Prefmarl-Token";
+constexpr const char* kTokenCookie = "prefmarl_token";
+
+// A request that is answered with `status` and {"error": message}.
+struct RequestError {
+  int status;
+  std::string message;
+};
+
+bool IsLoopback(const std::string& address) {
+  if (address == "localhost") return true;
+  in_addr v4{};
+  if (::inet_pton(AF_INET, address.c_str(), &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;
+  in6_addr v6{};
+  return ::inet_pton(AF_INET6, address.c_str(), &v6) == 1 && IN6_IS_ADDR_LOOPBACK(&v6);
+}
+
+bool IsAnnotatorName(const std::string& name) {
+  return !name.empty() && std::all_of(name.begin(), name.end(), [](unsigned char c) {
+    return std::isalnum(c) || c == '.' || c == '_' || c == '-';
+  });
+}
+
+// Compares without an early exit, so the answer time does not tell how much of a guess was right.
+bool SameToken(const std::string& given, const std::string& token) {
+  unsigned char differ = given.size() == token.size() ? 0 : 1;
+  for (std::size_t i = 0; i < given.size(); ++i) differ |= given[i] ^ token[i % token.size()];
+  return differ == 0;
+}
+
+std::string CookieValue(const httplib::Request& request, const std::string& name) {
+  const std::string cookies = request.get_header_value("Cookie");
+  std::size_t start = 0;
+  while (start < cookies.size()) {
+    const std::size_t end = std::min(cookies.find(';', start), cookies.size());
+    std::string item = cookies.substr(start, end - start);
+    item.erase(0, item.find_first_not_of(' '));
+    if (item.rfind(name + "=", 0) == 0) return item.substr(name.size() + 1);
+    start = end + 1;
+  }
+  return {};
+}
+
+double Rounded(double value, double unit) { return std::round(value / unit) * unit; }
+
+json ParseBody(const httplib::Request& request) {
+  if (request.body.empty()) throw RequestError{400, "the request has no body; expected a JSON object"};
+  json body;
+  try {
+    body = json::parse(request.body);
+  } catch (const json::parse_error& e) {
+    throw RequestError{400, std::string("the body is not valid JSON (") + e.what() + ")"};
+  }
+  if (!body.is_object()) throw RequestError{400, "the body is " + body.dump() + "; expected a JSON object"};
+  return body;
+}
+
+void CheckKeys(const json& body, const std::vector<std::string>& allowed) {
+  for (const auto& item : body.items()) {
+    if (std::find(allowed.begin(), allowed.end(), item.key()) == allowed.end()) {
+      std::string names;
+      for (const auto& name : allowed) names += (names.empty() ? "" : ", ") + name;
+      throw RequestError{400, "unknown key '" + item.key() + "'; valid keys are " + names};
+    }
+  }
+}
+
+const json& Field(const json& body, const std::string& key) {
+  const auto it = body.find(key);
+  if (it == body.end()) throw RequestError{400, "the body has no '" + key + "'"};
+  return *it;
+}
+
+int64_t IntegerField(const json& value, const std::string& key) {
+  if (!value.is_number_integer() || (value.is_number_unsigned() && value.get<uint64_t>() > INT64_MAX)) {
+    throw RequestError{400, "'" + key + "' is " + value.dump() + "; expected an integer"};
+  }
+  return value.get<int64_t>();
+}
+
+}  // namespace
+
+bool LabelServerOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& text) {
+    *error = text;
+    return false;
+  };
+  if (episodes.empty()) return fail("episodes is empty; expected an episode file (.h5)");
+  if (out.empty()) return fail("out is empty; expected a label file (.jsonl)");
+  if (out == episodes) return fail("out '" + out + "' is the episode file; expected a separate label file");
+  if (!IsAnnotatorName(annotator)) {
+    return fail("annotator '" + annotator + "' is not a name; expected letters, digits, '.', '_' or '-'");
+  }
+  if (level != "agent" && level != "team") return fail("level '" + level + "' is not one of agent, team");
+  if (port < 0 || port > 65535) return fail("port " + std::to_string(port) + " is outside [0, 65535]");
+  if (!token.empty() && token.size() < kMinTokenLength) {
+    return fail("token has " + std::to_string(token.size()) + " characters; expected at least " +
+                std::to_string(kMinTokenLength));
+  }
+  if (!IsLoopback(bind) && token.empty()) {
+    return fail("bind '" + bind + "' is not a loopback address; give a token, which every request must then carry");
+  }
+  if (max_body_bytes == 0) return fail("max_body_bytes is 0; expected a positive size");
+  if (threads < 1) return fail("threads is " + std::to_string(threads) + "; expected at least 1");
+  return true;
+}
+
+struct LabelServer::Impl {
+  struct Entry {
+    int64_t index = 0;  // position in the episode file
+    int64_t id = 0;
+    int length = 0;
+    int pursuers = 0;
+    Outcome outcome = Outcome::kTimeout;
+    std::optional<LabelRecord> suggestion;
+  };
+
+  LabelServerOptions options;
+  std::shared_ptr<const Evaluator> criterion, suggest;
+  bool team = false;
+  std::string description;
+  double circle_radius = -1.0;  // m; < 0: the criterion draws none
+
+  EpisodeReader reader;
+  mutable std::mutex reader_mutex;  // HDF5 reads are not made from two threads at once
+  std::vector<Entry> entries;
+  std::map<int64_t, std::size_t> entry_of_id;
+
+  // Guarded by `mutex`: the records of the file in file order, and the journal that holds them.
+  mutable std::mutex mutex;
+  LabelJournal journal;
+  std::vector<LabelRecord> records;
+  std::vector<TeamLabelRecord> team_records;
+
+  httplib::Server http;
+  int port = -1;
+
+  Impl(LabelServerOptions o, std::shared_ptr<const Evaluator> c, std::shared_ptr<const Evaluator> s)
+      : options(std::move(o)), criterion(std::move(c)), suggest(std::move(s)), team(options.level == "team"),
+        reader(options.episodes), journal(options.out) {
+    Describe();
+    LoadEpisodes();
+    LoadRecords();
+    Routes();
+  }
+
+  const std::string& Criterion() const { return criterion->ComponentName(); }
+  std::string Source() const { return "human:" + options.annotator; }
+
+  void Describe() {
+    const ComponentInfo& info = LoadedRegistry().Find(criterion->InterfaceName(), Criterion());
+    description = info.summary + ".";
+    std::string settings;
+    for (const auto& spec : info.params) {
+      settings += (settings.empty() ? " Parameters: " : "; ") + spec.name + " = " +
+                  YAML::Dump(criterion->ResolvedParams().Yaml()[spec.name]) + " (" + spec.doc + ")";
+    }
+    description += settings + (settings.empty() ? "" : ".");
+    if (criterion->ResolvedParams().Has("circle_radius")) {
+      circle_radius = criterion->ResolvedParams().GetDouble("circle_radius");
+    }
+  }
+
+  void LoadEpisodes() {
+    for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
+      const EpisodeRecord record = reader.Read(i);
+      Entry entry{i, record.id, record.length, record.num_learning, record.outcome, std::nullopt};
+      if (suggest) entry.suggestion = suggest->Evaluate(record);
+      if (!entry_of_id.emplace(record.id, entries.size()).second) {
+        throw FileError(options.episodes + ": episode id " + std::to_string(record.id) + " appears twice");
+      }
+      entries.push_back(std::move(entry));
+    }
+    if (entries.empty()) throw FileError(options.episodes + ": holds no episodes; nothing to label");
+    if (team && entries.size() < 2) {
+      throw FileError(options.episodes + ": holds 1 episode; team-level labelling compares two");
+    }
+  }
+
+  bool IsRecordLine(const std::string& line) const {
+    try {
+      if (team) {
+        ParseTeamLabelLine(line, options.out);
+      } else {
+        ParseLabelLine(line, options.out);
+      }
+      return true;
+    } catch (const FileError&) {
+      return false;
+    }
+  }
+
+  // A last line without a newline is kept when it is a record (a file written by hand) and cut
+  // off when it is not but every line before it is (a write cut short, never acknowledged). A
+  // file that is no label file at all is left as it is, for ReadLabelFile to refuse by line.
+  void SettleUnfinishedLine() {
+    const std::string& last = journal.UnfinishedLine();
+    if (last.empty()) return;
+    if (IsRecordLine(last)) {
+      journal.KeepUnfinishedLine();
+      return;
+    }
+    for (const auto& line : journal.FinishedLines()) {
+      if (line.find_first_not_of(" \t\r") != std::string::npos && !IsRecordLine(line)) return;
+    }
+    Log().warn("{}: cut off an unfinished last line (a write cut short, never acknowledged): {}", options.out, last);
+    journal.DropUnfinishedLine();
+  }
+
+  void LoadRecords() {
+    if (!std::filesystem::exists(options.out)) return;
+    SettleUnfinishedLine();
+    auto where = [&](std::size_t k) { return options.out + ": record " + std::to_string(k + 1); };
+    if (team) {
+      team_records = ReadTeamLabelFile(options.out);
+      for (std::size_t k = 0; k < team_records.size(); ++k) {
+        const auto& r = team_records[k];
+        CheckCriterion(r.criterion, where(k));
+        const std::size_t pair = PairOf(r.better);
+        if (!entry_of_id.count(r.better) || !entry_of_id.count(r.worse) || PairOf(r.worse) != pair) {
+          throw FileError(where(k) + ": episodes " + std::to_string(r.better) + " and " + std::to_string(r.worse) +
+                          " are not a pair of " + options.episodes + " (pairs are its episodes 2k and 2k+1)");
+        }
+      }
+      return;
+    }
+    records = ReadLabelFile(options.out);
+    for (std::size_t k = 0; k < records.size(); ++k) {
+      const auto& r = records[k];
+      CheckCriterion(r.criterion, where(k));
+      const auto it = entry_of_id.find(r.episode);
+      if (it == entry_of_id.end()) {
+        throw FileError(where(k) + ": episode " + std::to_string(r.episode) + " is not in " + options.episodes);
+      }
+      if (static_cast<int>(r.agents.size()) != entries[it->second].pursuers) {
+        throw FileError(where(k) + ": " + std::to_string(r.agents.size()) + " pursuers; episode " +
+                        std::to_string(r.episode) + " has " + std::to_string(entries[it->second].pursuers));
+      }
+    }
+  }
+
+  void CheckCriterion(const std::string& name, const std::string& where) const {
+    if (name != Criterion()) {
+      throw FileError(where + " is for criterion '" + name + "'; this server labels '" + Criterion() +
+                      "' (give another --out)");
+    }
+  }
+
+  // Team level: pair k is made of the episodes at file positions 2k and 2k+1.
+  std::size_t NumPairs() const { return entries.size() / 2; }
+  std::size_t PairOf(int64_t id) const {
+    const auto it = entry_of_id.find(id);
+    return it == entry_of_id.end() ? SIZE_MAX : it->second / 2;
+  }
+
+  const Entry& EntryOf(int64_t id) const {
+    const auto it = entry_of_id.find(id);
+    if (it == entry_of_id.end()) {
+      throw RequestError{404, "episode " + std::to_string(id) + " is not in " + options.episodes + " (" +
+                                  std::to_string(entries.size()) + " episodes, ids " + std::to_string(entries.front().id) +
+                                  ".." + std::to_string(entries.back().id) + ")"};
+    }
+    return entries[it->second];
+  }
+
+  const LabelRecord* AgentLabelOf(int64_t id) const {
+    for (const auto& r : records) {
+      if (r.episode == id) return &r;
+    }
+    return nullptr;
+  }
+
+  const TeamLabelRecord* TeamLabelOf(std::size_t pair) const {
+    for (const auto& r : team_records) {
+      if (PairOf(r.better) == pair) return &r;
+    }
+    return nullptr;
+  }
+
+  // Which of the pair the suggestion prefers (the higher team share), if any.
+  std::optional<int64_t> SuggestedBetter(std::size_t pair) const {
+    const Entry& a = entries[2 * pair];
+    const Entry& b = entries[2 * pair + 1];
+    if (!a.suggestion || !b.suggestion || a.suggestion->TeamShare() == b.suggestion->TeamShare()) return std::nullopt;
+    return a.suggestion->TeamShare() > b.suggestion->TeamShare() ? a.id : b.id;
+  }
+
+  // Caller holds `mutex`.
+  ordered_json Progress() const {
+    ordered_json p;
+    std::size_t compared = 0, agreeing = 0;
+    if (team) {
+      for (const auto& r : team_records) {
+        if (const auto better = SuggestedBetter(PairOf(r.better))) {
+          ++compared;
+          agreeing += *better == r.better;
+        }
+      }
+      p["labelled"] = team_records.size();
+      p["total"] = NumPairs();
+    } else {
+      for (const auto& r : records) {
+        const Entry& entry = entries[entry_of_id.at(r.episode)];
+        if (!entry.suggestion) continue;
+        for (std::size_t i = 0; i < r.agents.size(); ++i) {
+          ++compared;
+          agreeing += r.agents[i].verdict == entry.suggestion->agents[i].verdict;
+        }
+      }
+      p["labelled"] = records.size();
+      p["total"] = entries.size();
+    }
+    p["compared"] = compared;  // agents (agent level) or pairs (team level) with a suggestion
+    p["agreeing"] = agreeing;
+    return p;
+  }
+
+  ordered_json Session() const {
+    ordered_json s;
+    s["criterion"] = Criterion();
+    s["description"] = description;
+    s["level"] = options.level;
+    s["annotator"] = options.annotator;
+    s["source"] = Source();
+    s["suggest"] = suggest ? json(suggest->ComponentName()) : json(nullptr);
+    s["circle_radius"] = circle_radius > 0 ? json(circle_radius) : json(nullptr);
+    s["episodes_file"] = options.episodes;
+    s["out"] = options.out;
+    return s;
+  }
+
+  ordered_json EpisodeList() const {
+    std::lock_guard lock(mutex);
+    ordered_json list;
+    list["progress"] = Progress();
+    if (team) {
+      list["pairs"] = ordered_json::array();
+      for (std::size_t k = 0; k < NumPairs(); ++k) {
+        const TeamLabelRecord* label = TeamLabelOf(k);
+        list["pairs"].push_back({{"pair", k},
+                                 {"a", entries[2 * k].id},
+                                 {"b", entries[2 * k + 1].id},
+                                 {"labelled", label != nullptr},
+                                 {"better", label ? json(label->better) : json(nullptr)}});
+      }
+      return list;
+    }
+    list["episodes"] = ordered_json::array();
+    for (const Entry& e : entries) {
+      list["episodes"].push_back({{"id", e.id},
+                                  {"index", e.index},
+                                  {"length", e.length},
+                                  {"outcome", ToString(e.outcome)},
+                                  {"pursuers", e.pursuers},
+                                  {"labelled", AgentLabelOf(e.id) != nullptr}});
+    }
+    return list;
+  }
+
+  // One episode as the page draws it: positions to 0.1 m and headings to 0.001 rad keep a
+  // 300-step, 10-boat episode near 60 kB.
+  ordered_json EpisodeJson(int64_t id) const {
+    const Entry& entry = EntryOf(id);
+    EpisodeRecord r;
+    {
+      std::lock_guard lock(reader_mutex);
+      r = reader.Read(entry.index);
+    }
+    ordered_json e;
+    e["id"] = r.id;
+    e["index"] = entry.index;
+    e["length"] = r.length;
+    e["outcome"] = ToString(r.outcome);
+    e["num_learning"] = r.num_learning;
+    e["num_agents"] = r.num_agents;
+    YAML::Node params;
+    try {
+      params = YAML::Load(r.params_yaml);
+    } catch (const YAML::Exception&) {
+    }
+    auto param = [&](const char* key) -> json {
+      if (!params.IsMap() || !params[key] || !params[key].IsScalar()) return nullptr;
+      try {
+        return params[key].as<double>();
+      } catch (const YAML::Exception&) {
+        return nullptr;
+      }
+    };
+    e["area_half_width"] = param("area_half_width");
+    e["island_radius"] = param("island_radius");
+    std::vector<double> x(r.x.size()), y(r.y.size()), theta(r.theta.size());
+    for (std::size_t k = 0; k < r.x.size(); ++k) {
+      x[k] = Rounded(r.x[k], 0.1);
+      y[k] = Rounded(r.y[k], 0.1);
+      theta[k] = Rounded(r.theta[k], 0.001);
+    }
+    e["x"] = x;  // [length + 1][num_agents], row-major
+    e["y"] = y;
+    e["theta"] = theta;
+    e["alive"] = r.alive;
+    e["events"] = ordered_json::array();
+    for (const Event& ev : r.events) {
+      e["events"].push_back({{"type", ToString(ev.type)}, {"step", ev.step}, {"agent", ev.agent}, {"others", ev.others}});
+    }
+    e["suggestion"] = entry.suggestion ? json::parse(ToJsonLine(*entry.suggestion)) : json(nullptr);
+    std::lock_guard lock(mutex);
+    if (team) {
+      const TeamLabelRecord* label = TeamLabelOf(PairOf(id));
+      e["pair"] = PairOf(id);
+      e["label"] = label ? json::parse(ToJsonLine(*label)) : json(nullptr);
+    } else {
+      const LabelRecord* label = AgentLabelOf(id);
+      e["label"] = label ? json::parse(ToJsonLine(*label)) : json(nullptr);
+    }
+    return e;
+  }
+
+  void CheckRequestCriterion(const json& body) const {
+    const json& value = Field(body, "criterion");
+    if (!value.is_string() || value.get<std::string>() != Criterion()) {
+      throw RequestError{400, "criterion " + value.dump() + " is not this server's; it labels '" + Criterion() + "'"};
+    }
+  }
+
+  ordered_json SubmitAgentLevel(const json& body) {
+    CheckKeys(body, {"episode", "criterion", "agents"});
+    CheckRequestCriterion(body);
+    const Entry& entry = EntryOf(IntegerField(Field(body, "episode"), "episode"));
+    const json& agents = Field(body, "agents");
+    if (!agents.is_array()) throw RequestError{400, "'agents' is " + agents.dump() + "; expected an array"};
+    std::vector<std::optional<Verdict>> verdicts(entry.pursuers);
+    for (const json& item : agents) {
+      if (!item.is_object()) throw RequestError{400, "agents entry " + item.dump() + " is not an object"};
+      CheckKeys(item, {"agent", "verdict"});
+      const int64_t agent = IntegerField(Field(item, "agent"), "agent");
+      if (agent < 0 || agent >= entry.pursuers) {
+        throw RequestError{400, "agent " + std::to_string(agent) + " is out of range; episode " +
+                                    std::to_string(entry.id) + " has pursuers 0.." + std::to_string(entry.pursuers - 1)};
+      }
+      const json& verdict = Field(item, "verdict");
+      if (!verdict.is_string() || (verdict != "good" && verdict != "poor")) {
+        throw RequestError{400, "agent " + std::to_string(agent) + ": verdict " + verdict.dump() +
+                                    " is not one of good, poor"};
+      }
+      if (verdicts[agent]) throw RequestError{400, "agent " + std::to_string(agent) + " is given twice"};
+      verdicts[agent] = verdict == "good" ? Verdict::kGood : Verdict::kPoor;
+    }
+    std::string missing;
+    for (int i = 0; i < entry.pursuers; ++i) {
+      if (!verdicts[i]) missing += (missing.empty() ? "" : ", ") + std::to_string(i);
+    }
+    if (!missing.empty()) throw RequestError{400, "pursuers " + missing + " have no verdict; label every pursuer"};
+
+    LabelRecord record;
+    record.episode = entry.id;
+    record.criterion = Criterion();
+    record.source = Source();
+    for (const auto& v : verdicts) record.agents.push_back({*v, {}});
+    const std::string line = ToJsonLine(record);
+    std::lock_guard lock(mutex);
+    if (AgentLabelOf(entry.id)) {
+      throw RequestError{409, "episode " + std::to_string(entry.id) + " is already labelled; undo it first"};
+    }
+    journal.Append(line);
+    records.push_back(std::move(record));
+    return {{"record", json::parse(line)}, {"progress", Progress()}};
+  }
+
+  ordered_json SubmitTeamLevel(const json& body) {
+    CheckKeys(body, {"criterion", "better", "worse"});
+    CheckRequestCriterion(body);
+    const Entry& better = EntryOf(IntegerField(Field(body, "better"), "better"));
+    const Entry& worse = EntryOf(IntegerField(Field(body, "worse"), "worse"));
+    if (PairOf(better.id) != PairOf(worse.id) || better.id == worse.id || PairOf(better.id) >= NumPairs()) {
+      throw RequestError{400, "episodes " + std::to_string(better.id) + " and " + std::to_string(worse.id) +
+                                  " are not a pair of this server (pairs are the file's episodes 2k and 2k+1)"};
+    }
+    TeamLabelRecord record;
+    record.better = better.id;
+    record.worse = worse.id;
+    record.criterion = Criterion();
+    record.source = Source();
+    const std::string line = ToJsonLine(record);
+    std::lock_guard lock(mutex);
+    if (TeamLabelOf(PairOf(better.id))) {
+      throw RequestError{409, "the pair of episodes " + std::to_string(better.id) + " and " + std::to_string(worse.id) +
+                                  " is already labelled; undo it first"};
+    }
+    journal.Append(line);
+    team_records.push_back(record);
+    return {{"record", json::parse(line)}, {"progress", Progress()}};
+  }
+
+  ordered_json Undo() {
+    std::lock_guard lock(mutex);
+    if (team ? team_records.empty() : records.empty()) throw RequestError{409, "nothing to undo: no records yet"};
+    journal.RemoveLast();
+    ordered_json undone;
+    if (team) {
+      undone = json::parse(ToJsonLine(team_records.back()));
+      team_records.pop_back();
+    } else {
+      undone = json::parse(ToJsonLine(records.back()));
+      records.pop_back();
+    }
+    return {{"undone", undone}, {"progress", Progress()}};
+  }
+
+  bool Authorised(const httplib::Request& request) const {
+    if (options.token.empty()) return true;
+    if (request.has_header(kTokenHeader)) return SameToken(request.get_header_value(kTokenHeader), options.token);
+    if (request.has_param("token")) return SameToken(request.get_param_value("token"), options.token);
+    return SameToken(CookieValue(request, kTokenCookie), options.token);
+  }
+
+  // Without a token the server is reachable from this machine only; a page of another site could
+  // still reach it through a name that resolves to 127.0.0.1 (DNS rebinding), so the Host header
+  // must name the loopback address.
+  bool HostAllowed(const httplib::Request& request) const {
+    if (!options.token.empty()) return true;
+    std::string host = request.get_header_value("Host");
+    const std::size_t colon = host.rfind(':');
+    if (colon != std::string::npos && host.find(']', colon) == std::string::npos) host.resize(colon);
+    if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+    return IsLoopback(host);
+  }
+
+  static void Reply(httplib::Response& response, int status, const ordered_json& body) {
+    response.status = status;
+    response.set_header("Cache-Control", "no-store");
+    response.set_content(body.dump(), "application/json");
+  }
+
+  static void ReplyError(httplib::Response& response, int status, const std::string& message) {
+    Reply(response, status, {{"error", message}});
+  }
+
+  template <typename Body>
+  static httplib::Server::Handler Api(Body body) {
+    return [body](const httplib::Request& request, httplib::Response& response) {
+      try {
+        Reply(response, 200, body(request));
+      } catch (const RequestError& e) {
+        ReplyError(response, e.status, e.message);
+      }
+    };
+  }
+
+  void Routes() {
+    http.new_task_queue = [threads = options.threads] { return new httplib::ThreadPool(threads); };
+    http.set_payload_max_length(options.max_body_bytes);
+    http.set_pre_routing_handler([this](const httplib::Request& request, httplib::Response& response) {
+      if (!HostAllowed(request)) {
+        ReplyError(response, 403, "Host '" + request.get_header_value("Host") +
+                                      "' is not a loopback address; open the page at " + Url());
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      if (!Authorised(request)) {
+        ReplyError(response, 401, "missing or wrong token; open the page at http://<host>:" + std::to_string(port) +
+                                      "/?token=<token> or send the " + kTokenHeader + " header");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      if (request.method == "POST" && request.get_header_value("Content-Type").rfind("application/json", 0) != 0) {
+        // A page of another site cannot send this content type without the browser asking first.
+        ReplyError(response, 415, "Content-Type '" + request.get_header_value("Content-Type") +
+                                      "' is not application/json");
+        return httplib::Server::HandlerResponse::Handled;
+      }
+      return httplib::Server::HandlerResponse::Unhandled;
+    });
+    // httplib answers oversized bodies (413) and unknown paths (404) itself, with no body.
+    http.set_error_handler([this](const httplib::Request& request, httplib::Response& response) {
+      if (!response.body.empty()) return;
+      if (response.status == 413) {
+        ReplyError(response, 413, "the request body is larger than " + std::to_string(options.max_body_bytes) + " bytes");
+      } else if (response.status == 404) {
+        ReplyError(response, 404, "no such resource: " + request.method + " " + request.path);
+      } else {
+        ReplyError(response, response.status, "the request was refused (HTTP " + std::to_string(response.status) + ")");
+      }
+    });
+    http.set_exception_handler([](const httplib::Request&, httplib::Response& response, std::exception_ptr error) {
+      try {
+        std::rethrow_exception(error);
+      } catch (const std::exception& e) {
+        Log().error("label-server: {}", e.what());
+        ReplyError(response, 500, e.what());
+      }
+    });
+
+    auto page = [this](const std::string& path, const char* content, const char* type) {
+      http.Get(path, [this, content, type](const httplib::Request& request, httplib::Response& response) {
+        if (!options.token.empty() && request.has_param("token")) {
+          // The page's own requests (script, style, API) then carry the token without showing it.
+          response.set_header("Set-Cookie", std::string(kTokenCookie) + "=" + options.token +
+                                                "; Path=/; HttpOnly; SameSite=Strict");
+        }
+        response.set_header("Content-Security-Policy",
+                            "default-src 'self'; img-src 'self' data:; object-src 'none'; frame-ancestors 'none'");
+        response.set_header("Cache-Control", "no-store");
+        response.set_content(content, type);
+      });
+    };
+    page("/", kLabelPageHtml, "text/html; charset=utf-8");
+    page("/label.js", kLabelPageScript, "text/javascript; charset=utf-8");
+    page("/label.css", kLabelPageStyle, "text/css; charset=utf-8");
+
+    http.Get("/api/session", Api([this](const httplib::Request&) { return Session(); }));
+    http.Get("/api/episodes", Api([this](const httplib::Request&) { return EpisodeList(); }));
+    http.Get(R"(/api/episodes/(-?\d{1,18}))", Api([this](const httplib::Request& request) {
+               return EpisodeJson(std::stoll(request.matches[1].str()));
+             }));
+    http.Get(R"(/api/episodes/(.*))", Api([](const httplib::Request& request) -> ordered_json {
+               throw RequestError{400, "episode '" + request.matches[1].str() + "' is not an episode id (an integer)"};
+             }));
+    http.Post("/api/labels", Api([this](const httplib::Request& request) {
+                const json body = ParseBody(request);
+                return team ? SubmitTeamLevel(body) : SubmitAgentLevel(body);
+              }));
+    http.Post("/api/undo", Api([this](const httplib::Request& request) {
+                if (!request.body.empty()) CheckKeys(ParseBody(request), {});
+                return Undo();
+              }));
+  }
+
+  std::string Url() const {
+    const std::string host = options.bind.find(':') != std::string::npos ? "[" + options.bind + "]" : options.bind;
+    return "http://" + host + ":" + std::to_string(port) + "/" + (options.token.empty() ? "" : "?token=" + options.token);
+  }
+};
+
+LabelServer::LabelServer(LabelServerOptions options, std::shared_ptr<const Evaluator> criterion,
+                         std::shared_ptr<const Evaluator> suggest)
+    : impl_([&] {
+        // Checked before anything is opened, so that bad options never touch the label file.
+        std::string error;
+        if (!options.IsValid(&error)) throw ConfigError("label-server: " + error);
+        if (!criterion) throw ConfigError("label-server: no criterion given");
+        return std::make_unique<Impl>(std::move(options), std::move(criterion), std::move(suggest));
+      }()) {}
+
+LabelServer::~LabelServer() = default;
+
+int LabelServer::Bind() {
+  const auto& o = impl_->options;
+  const int port = o.port == 0 ? impl_->http.bind_to_any_port(o.bind) : (impl_->http.bind_to_port(o.bind, o.port) ? o.port : -1);
+  if (port < 0) {
+    throw ConfigError("label-server: cannot listen on " + o.bind + ":" + std::to_string(o.port) +
+                      " (address in use or not of this machine); give another --port or --bind");
+  }
+  impl_->port = port;
+  return port;
+}
+
+void LabelServer::Serve() {
+  if (impl_->port < 0) throw Error("label-server: Serve() before Bind()");
+  impl_->http.listen_after_bind();
+}
+
+void LabelServer::Stop() { impl_->http.stop(); }
+
+int LabelServer::Port() const { return impl_->port; }
+
+std::string LabelServer::Url() const { return impl_->Url(); }
+
+std::string LabelServer::Summary() const {
+  std::lock_guard lock(impl_->mutex);
+  const auto progress = impl_->Progress();
+  return impl_->Criterion() + ", " + impl_->options.level + " level: " + progress["labelled"].dump() + " of " +
+         progress["total"].dump() + (impl_->team ? " pairs" : " episodes") + " labelled, writing " + impl_->options.out;
+}
+
+}  // namespace prefmarl::cli

@@ -1,0 +1,3 @@
+add_executable(bench_label_server label_server_bench.cpp)
+target_link_libraries(bench_label_server PRIVATE prefmarl_label_server)
+add_dependencies(bench_label_server prefmarl_all_plugins)

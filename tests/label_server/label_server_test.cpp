@@ -1,0 +1,477 @@
+// The labelling server's API through cpp-httplib's client: list, fetch, submit, undo, every bad
+// request answered with a 4xx and a message, the token, a restart that resumes, team level, and
+// a server killed with SIGKILL right after acknowledging whose file holds every acknowledged record.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "label_server.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/label_io.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "support/process.hpp"
+
+namespace prefmarl::cli {
+namespace {
+
+using nlohmann::json;
+
+const std::string kDir = std::string(PREFMARL_BINARY_DIR) + "/tests/label_server";
+constexpr int kEpisodes = 4;
+constexpr int kPursuers = 5;
+
+std::string Path(const std::string& name) { return kDir + "/" + name; }
+
+// Four heuristic episodes of the default game (5 pursuers, 5 evaders), written once.
+const std::string& Episodes() {
+  static const std::string path = [] {
+    std::filesystem::create_directories(kDir);
+    const std::string p = Path("episodes.h5");
+    const auto r = testing::RunCli("rollout --policy heuristic --episodes " + std::to_string(kEpisodes) +
+                                   " --seed 5 --num-envs 1 --no-observations --out " + p);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return p;
+  }();
+  return path;
+}
+
+std::shared_ptr<const Evaluator> InCircle() { return LoadedRegistry().Create<Evaluator>("in_circle"); }
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// A server on a free loopback port, serving on its own thread for the test's lifetime.
+class RunningServer {
+ public:
+  explicit RunningServer(LabelServerOptions options, std::shared_ptr<const Evaluator> suggest = nullptr)
+      : server_(std::move(options), InCircle(), std::move(suggest)) {
+    server_.Bind();
+    thread_ = std::thread([this] { server_.Serve(); });
+  }
+  ~RunningServer() {
+    server_.Stop();
+    thread_.join();
+  }
+  httplib::Client Client() const {
+    httplib::Client client("127.0.0.1", server_.Port());
+    client.set_read_timeout(30);
+    return client;
+  }
+
+ private:
+  LabelServer server_;
+  std::thread thread_;
+};
+
+LabelServerOptions Options(const std::string& out_name) {
+  LabelServerOptions o;
+  o.episodes = Episodes();
+  o.out = Path(out_name);
+  std::filesystem::remove(o.out);
+  o.annotator = "tester";
+  o.port = 0;
+  return o;
+}
+
+json Agents(const std::vector<std::string>& verdicts) {
+  json agents = json::array();
+  for (std::size_t i = 0; i < verdicts.size(); ++i) agents.push_back({{"agent", i}, {"verdict", verdicts[i]}});
+  return agents;
+}
+
+json Submission(int64_t episode, const std::vector<std::string>& verdicts) {
+  return {{"episode", episode}, {"criterion", "in_circle"}, {"agents", Agents(verdicts)}};
+}
+
+const std::vector<std::string> kOnePoor = {"good", "good", "good", "poor", "good"};
+
+httplib::Result Post(httplib::Client& client, const std::string& path, const json& body) {
+  return client.Post(path.c_str(), body.dump(), "application/json");
+}
+
+void ExpectRefused(const httplib::Result& result, int status, const std::string& part) {
+  ASSERT_TRUE(result) << "no answer: " << httplib::to_string(result.error());
+  EXPECT_EQ(result->status, status) << result->body;
+  const json body = json::parse(result->body);
+  ASSERT_TRUE(body.contains("error")) << result->body;
+  EXPECT_NE(body["error"].get<std::string>().find(part), std::string::npos)
+      << "'" << part << "' not in: " << body["error"];
+}
+
+TEST(LabelServer, ServesThePageAndItsScript) {
+  RunningServer server(Options("page.jsonl"));
+  auto client = server.Client();
+  const auto page = client.Get("/");
+  ASSERT_TRUE(page);
+  EXPECT_EQ(page->status, 200);
+  EXPECT_NE(page->body.find("<script src=\"label.js\">"), std::string::npos);
+  EXPECT_NE(page->get_header_value("Content-Security-Policy").find("default-src 'self'"), std::string::npos);
+  const auto script = client.Get("/label.js");
+  ASSERT_TRUE(script);
+  EXPECT_NE(script->body.find("textContent"), std::string::npos);
+  EXPECT_EQ(script->get_header_value("Content-Type"), "text/javascript; charset=utf-8");
+}
+
+TEST(LabelServer, ListsEpisodesAndServesOneWithItsSuggestion) {
+  RunningServer server(Options("list.jsonl"), InCircle());
+  auto client = server.Client();
+  const auto session = client.Get("/api/session");
+  ASSERT_TRUE(session);
+  const json s = json::parse(session->body);
+  EXPECT_EQ(s["criterion"], "in_circle");
+  EXPECT_EQ(s["source"], "human:tester");
+  EXPECT_EQ(s["circle_radius"], 700.0);
+  EXPECT_NE(s["description"].get<std::string>().find("circle_radius = 700"), std::string::npos) << s["description"];
+
+  const auto list = client.Get("/api/episodes");
+  ASSERT_TRUE(list);
+  const json l = json::parse(list->body);
+  ASSERT_EQ(l["episodes"].size(), static_cast<std::size_t>(kEpisodes));
+  EXPECT_EQ(l["progress"]["labelled"], 0);
+  EXPECT_EQ(l["progress"]["total"], kEpisodes);
+  for (const auto& e : l["episodes"]) EXPECT_FALSE(e["labelled"].get<bool>());
+
+  const int64_t id = l["episodes"][2]["id"];
+  const auto one = client.Get(("/api/episodes/" + std::to_string(id)).c_str());
+  ASSERT_TRUE(one);
+  ASSERT_EQ(one->status, 200) << one->body;
+  const json e = json::parse(one->body);
+  const int length = e["length"];
+  EXPECT_EQ(length, l["episodes"][2]["length"]);
+  EXPECT_EQ(e["num_agents"], 2 * kPursuers);
+  EXPECT_EQ(e["x"].size(), static_cast<std::size_t>((length + 1) * 2 * kPursuers));
+  EXPECT_EQ(e["alive"].size(), e["x"].size());
+  EXPECT_EQ(e["area_half_width"], 1700.0);
+  EXPECT_EQ(e["suggestion"]["source"], "in_circle");
+  EXPECT_EQ(e["suggestion"]["agents"].size(), static_cast<std::size_t>(kPursuers));
+  EXPECT_TRUE(e["label"].is_null());
+}
+
+TEST(LabelServer, ASubmittedRecordIsOnDiskAndImportLabelsReadsTheFile) {
+  auto options = Options("submit.jsonl");
+  RunningServer server(options, InCircle());
+  auto client = server.Client();
+  const auto answer = Post(client, "/api/labels", Submission(1, kOnePoor));
+  ASSERT_TRUE(answer);
+  ASSERT_EQ(answer->status, 200) << answer->body;
+  EXPECT_EQ(json::parse(answer->body)["progress"]["labelled"], 1);
+  EXPECT_EQ(json::parse(answer->body)["progress"]["compared"], kPursuers);
+
+  const auto records = ReadLabelFile(options.out);
+  ASSERT_EQ(records.size(), 1u);
+  EXPECT_EQ(records[0].episode, 1);
+  EXPECT_EQ(records[0].criterion, "in_circle");
+  EXPECT_EQ(records[0].source, "human:tester");
+  ASSERT_EQ(records[0].agents.size(), static_cast<std::size_t>(kPursuers));
+  for (int i = 0; i < kPursuers; ++i) EXPECT_EQ(records[0].agents[i].verdict, i == 3 ? Verdict::kPoor : Verdict::kGood);
+
+  const auto imported = testing::RunCli("import-labels --episodes " + options.episodes + " --in " + options.out +
+                                        " --criterion in_circle --source human:tester --out " + Path("imported.jsonl"));
+  EXPECT_EQ(imported.exit_code, 0) << imported.output;
+  EXPECT_NE(imported.output.find("imported 1 episodes of 4"), std::string::npos) << imported.output;
+
+  const json list = json::parse(client.Get("/api/episodes")->body);
+  EXPECT_TRUE(list["episodes"][1]["labelled"].get<bool>());
+  EXPECT_FALSE(list["episodes"][0]["labelled"].get<bool>());
+  const json e = json::parse(client.Get("/api/episodes/1")->body);
+  EXPECT_EQ(e["label"]["agents"][3]["verdict"], "poor");
+}
+
+TEST(LabelServer, UndoRemovesTheLastRecordOnly) {
+  auto options = Options("undo.jsonl");
+  RunningServer server(options);
+  auto client = server.Client();
+  ASSERT_EQ(Post(client, "/api/labels", Submission(0, kOnePoor))->status, 200);
+  ASSERT_EQ(Post(client, "/api/labels", Submission(2, {"poor", "poor", "good", "good", "good"}))->status, 200);
+  const auto undone = Post(client, "/api/undo", json::object());
+  ASSERT_EQ(undone->status, 200) << undone->body;
+  EXPECT_EQ(json::parse(undone->body)["undone"]["episode"], 2);
+  auto records = ReadLabelFile(options.out);
+  ASSERT_EQ(records.size(), 1u);
+  EXPECT_EQ(records[0].episode, 0);
+  // The undone episode can be labelled again.
+  EXPECT_EQ(Post(client, "/api/labels", Submission(2, kOnePoor))->status, 200);
+  EXPECT_EQ(Post(client, "/api/undo", json::object())->status, 200);
+  EXPECT_EQ(Post(client, "/api/undo", json::object())->status, 200);
+  EXPECT_TRUE(ReadLabelFile(options.out).empty());
+  ExpectRefused(Post(client, "/api/undo", json::object()), 409, "nothing to undo");
+}
+
+TEST(LabelServer, EveryBadRequestGetsA4xxWithAMessageAndTheFileStaysWhole) {
+  auto options = Options("bad.jsonl");
+  options.max_body_bytes = 4096;
+  RunningServer server(options);
+  auto client = server.Client();
+  ASSERT_EQ(Post(client, "/api/labels", Submission(0, kOnePoor))->status, 200);
+  const std::string before = ReadText(options.out);
+
+  ExpectRefused(client.Get("/api/episodes/99"), 404, "episode 99 is not in " + options.episodes + " (4 episodes, ids 0..3)");
+  ExpectRefused(client.Get("/api/episodes/abc"), 400, "episode 'abc' is not an episode id (an integer)");
+  ExpectRefused(client.Get("/api/nothing"), 404, "no such resource: GET /api/nothing");
+  ExpectRefused(client.Post("/api/labels", "{\"episode\": 1,", "application/json"), 400, "the body is not valid JSON");
+  ExpectRefused(client.Post("/api/labels", "[1, 2]", "application/json"), 400, "the body is [1,2]; expected a JSON object");
+  ExpectRefused(client.Post("/api/labels", "", "application/json"), 400, "the request has no body");
+  ExpectRefused(client.Post("/api/labels", Submission(1, kOnePoor).dump(), "text/plain"), 415,
+                "Content-Type 'text/plain' is not application/json");
+  ExpectRefused(Post(client, "/api/labels", Submission(99, kOnePoor)), 404, "episode 99 is not in");
+  json other = Submission(1, kOnePoor);
+  other["criterion"] = "crossing";
+  ExpectRefused(Post(client, "/api/labels", other), 400, "criterion \"crossing\" is not this server's; it labels 'in_circle'");
+  json out_of_range = Submission(1, kOnePoor);
+  out_of_range["agents"].push_back({{"agent", 7}, {"verdict", "good"}});
+  ExpectRefused(Post(client, "/api/labels", out_of_range), 400, "agent 7 is out of range; episode 1 has pursuers 0..4");
+  json negative = Submission(1, kOnePoor);
+  negative["agents"][0]["agent"] = -1;
+  ExpectRefused(Post(client, "/api/labels", negative), 400, "agent -1 is out of range");
+  ExpectRefused(Post(client, "/api/labels", Submission(1, {"good", "good", "good", "good"})), 400,
+                "pursuers 4 have no verdict; label every pursuer");
+  ExpectRefused(Post(client, "/api/labels", Submission(1, {"good", "meh", "good", "good", "good"})), 400,
+                "agent 1: verdict \"meh\" is not one of good, poor");
+  json twice = Submission(1, kOnePoor);
+  twice["agents"][1]["agent"] = 0;
+  ExpectRefused(Post(client, "/api/labels", twice), 400, "agent 0 is given twice");
+  json unknown = Submission(1, kOnePoor);
+  unknown["comment"] = "x";
+  ExpectRefused(Post(client, "/api/labels", unknown), 400, "unknown key 'comment'; valid keys are episode, criterion, agents");
+  json text_id = Submission(1, kOnePoor);
+  text_id["episode"] = "1";
+  ExpectRefused(Post(client, "/api/labels", text_id), 400, "'episode' is \"1\"; expected an integer");
+  json no_agents = Submission(1, kOnePoor);
+  no_agents.erase("agents");
+  ExpectRefused(Post(client, "/api/labels", no_agents), 400, "the body has no 'agents'");
+  ExpectRefused(Post(client, "/api/labels", Submission(0, kOnePoor)), 409, "episode 0 is already labelled; undo it first");
+  ExpectRefused(client.Post("/api/labels", std::string(5000, ' '), "application/json"), 413,
+                "the request body is larger than 4096 bytes");
+  ExpectRefused(client.Get("/api/episodes", {{"Host", "attacker.example:80"}}), 403,
+                "Host 'attacker.example:80' is not a loopback address");
+
+  EXPECT_EQ(ReadText(options.out), before);
+}
+
+TEST(LabelServer, ATokenGuardsEveryRequest) {
+  auto options = Options("token.jsonl");
+  options.token = "s3cret-token";
+  RunningServer server(options);
+  auto client = server.Client();
+  ExpectRefused(client.Get("/api/episodes"), 401, "missing or wrong token");
+  ExpectRefused(client.Get("/"), 401, "missing or wrong token");
+  ExpectRefused(client.Get("/api/episodes", {{"X-Prefmarl-Token", "s3cret-tokeN"}}), 401, "missing or wrong token");
+  EXPECT_EQ(client.Get("/api/episodes", {{"X-Prefmarl-Token", "s3cret-token"}})->status, 200);
+  const auto page = client.Get("/?token=s3cret-token");
+  ASSERT_EQ(page->status, 200);
+  EXPECT_NE(page->get_header_value("Set-Cookie").find("prefmarl_token=s3cret-token; Path=/; HttpOnly; SameSite=Strict"),
+            std::string::npos);
+  EXPECT_EQ(client.Get("/label.js", {{"Cookie", "a=b; prefmarl_token=s3cret-token"}})->status, 200);
+  ExpectRefused(client.Post("/api/labels", Submission(0, kOnePoor).dump(), "application/json"), 401, "token");
+  EXPECT_FALSE(std::filesystem::exists(options.out));
+}
+
+TEST(LabelServer, OptionsAreCheckedBeforeAnythingIsOpened) {
+  auto options = Options("options.jsonl");
+  std::string error;
+  EXPECT_TRUE(options.IsValid(&error)) << error;
+  auto expect = [&](LabelServerOptions o, const std::string& part) {
+    EXPECT_FALSE(o.IsValid(&error));
+    EXPECT_NE(error.find(part), std::string::npos) << error;
+    EXPECT_THROW(LabelServer(o, InCircle(), nullptr), ConfigError);
+  };
+  auto o = options;
+  o.bind = "0.0.0.0";
+  expect(o, "bind '0.0.0.0' is not a loopback address; give a token, which every request must then carry");
+  o.token = "short";
+  expect(o, "token has 5 characters; expected at least 8");
+  o = options;
+  o.annotator = "ana smith";
+  expect(o, "annotator 'ana smith' is not a name; expected letters, digits, '.', '_' or '-'");
+  o = options;
+  o.level = "swarm";
+  expect(o, "level 'swarm' is not one of agent, team");
+  o = options;
+  o.out = o.episodes;
+  expect(o, "is the episode file; expected a separate label file");
+  o = options;
+  o.port = 70000;
+  expect(o, "port 70000 is outside [0, 65535]");
+  o = options;
+  o.bind = "::1";
+  EXPECT_TRUE(o.IsValid(&error)) << error;
+  EXPECT_FALSE(std::filesystem::exists(options.out));
+}
+
+TEST(LabelServer, ARestartResumesWhereThePersonStopped) {
+  auto options = Options("resume.jsonl");
+  {
+    RunningServer first(options);
+    auto client = first.Client();
+    ASSERT_EQ(Post(client, "/api/labels", Submission(0, kOnePoor))->status, 200);
+    ASSERT_EQ(Post(client, "/api/labels", Submission(3, {"poor", "good", "good", "good", "good"}))->status, 200);
+  }
+  // A write cut short leaves a line without its newline; it was never acknowledged.
+  std::ofstream(options.out, std::ios::app) << "{\"schema\":1,\"episode\":1,\"crit";
+  RunningServer second(options);
+  auto client = second.Client();
+  const json list = json::parse(client.Get("/api/episodes")->body);
+  EXPECT_EQ(list["progress"]["labelled"], 2);
+  EXPECT_TRUE(list["episodes"][0]["labelled"].get<bool>());
+  EXPECT_FALSE(list["episodes"][1]["labelled"].get<bool>());
+  EXPECT_TRUE(list["episodes"][3]["labelled"].get<bool>());
+  ExpectRefused(Post(client, "/api/labels", Submission(3, kOnePoor)), 409, "episode 3 is already labelled");
+  ASSERT_EQ(Post(client, "/api/labels", Submission(1, kOnePoor))->status, 200);
+  const auto records = ReadLabelFile(options.out);
+  ASSERT_EQ(records.size(), 3u);
+  EXPECT_EQ(records[0].episode, 0);
+  EXPECT_EQ(records[1].episode, 3);
+  EXPECT_EQ(records[2].episode, 1);
+  // Undo after the restart removes the last record, whichever session wrote it.
+  ASSERT_EQ(Post(client, "/api/undo", json::object())->status, 200);
+  ASSERT_EQ(Post(client, "/api/undo", json::object())->status, 200);
+  ASSERT_EQ(ReadLabelFile(options.out).size(), 1u);
+}
+
+TEST(LabelServer, AFileOfAnotherCriterionOrDatasetIsRefusedAtStart) {
+  auto options = Options("foreign.jsonl");
+  LabelRecord record;
+  record.episode = 0;
+  record.criterion = "crossing";
+  record.source = "crossing";
+  record.agents.resize(kPursuers);
+  WriteLabelFile(options.out, std::vector<LabelRecord>{record});
+  try {
+    LabelServer server(options, InCircle(), nullptr);
+    ADD_FAILURE() << "a crossing file was accepted";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find(options.out + ": record 1 is for criterion 'crossing'; this server labels "
+                                                       "'in_circle' (give another --out)"),
+              std::string::npos)
+        << e.what();
+  }
+  record.criterion = "in_circle";
+  record.episode = 12;
+  WriteLabelFile(options.out, std::vector<LabelRecord>{record});
+  EXPECT_THROW(LabelServer(options, InCircle(), nullptr), FileError);
+}
+
+TEST(LabelServer, TeamLevelWritesWhichOfAPairIsBetter) {
+  auto options = Options("team.jsonl");
+  options.level = "team";
+  {
+    RunningServer server(options, InCircle());
+    auto client = server.Client();
+    const json list = json::parse(client.Get("/api/episodes")->body);
+    ASSERT_EQ(list["pairs"].size(), static_cast<std::size_t>(kEpisodes / 2));
+    EXPECT_EQ(list["pairs"][1]["a"], 2);
+    EXPECT_EQ(list["pairs"][1]["b"], 3);
+    const json choice = {{"criterion", "in_circle"}, {"better", 3}, {"worse", 2}};
+    const auto answer = Post(client, "/api/labels", choice);
+    ASSERT_EQ(answer->status, 200) << answer->body;
+    ExpectRefused(Post(client, "/api/labels", choice), 409, "the pair of episodes 3 and 2 is already labelled");
+    ExpectRefused(Post(client, "/api/labels", {{"criterion", "in_circle"}, {"better", 1}, {"worse", 2}}), 400,
+                  "episodes 1 and 2 are not a pair of this server");
+    ExpectRefused(Post(client, "/api/labels", Submission(0, kOnePoor)), 400,
+                  "unknown key 'agents'; valid keys are criterion, better, worse");
+  }
+  const auto records = ReadTeamLabelFile(options.out);
+  ASSERT_EQ(records.size(), 1u);
+  EXPECT_EQ(records[0].better, 3);
+  EXPECT_EQ(records[0].worse, 2);
+  EXPECT_EQ(records[0].source, "human:tester");
+  RunningServer resumed(options);
+  auto client = resumed.Client();
+  const json list = json::parse(client.Get("/api/episodes")->body);
+  EXPECT_TRUE(list["pairs"][1]["labelled"].get<bool>());
+  EXPECT_EQ(list["pairs"][1]["better"], 3);
+  EXPECT_EQ(Post(client, "/api/undo", json::object())->status, 200);
+  EXPECT_TRUE(ReadTeamLabelFile(options.out).empty());
+}
+
+TEST(LabelServer, ConcurrentRequestsAreAllAnsweredAndEverySubmitIsWrittenOnce) {
+  auto options = Options("concurrent.jsonl");
+  options.threads = 4;
+  RunningServer server(options);
+  std::atomic<int> ok{0}, conflicts{0}, failures{0};
+  std::vector<std::thread> threads;
+  for (int k = 0; k < 48; ++k) {
+    threads.emplace_back([&, k] {
+      auto client = server.Client();
+      // Every episode is submitted by several threads at once: one must win, the others get 409.
+      const auto r = k % 3 == 0 ? Post(client, "/api/labels", Submission(k % kEpisodes, kOnePoor))
+                                : client.Get(("/api/episodes/" + std::to_string(k % kEpisodes)).c_str());
+      if (!r) ++failures;
+      else if (r->status == 200) ++ok;
+      else if (r->status == 409) ++conflicts;
+      else ++failures;
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(failures, 0);
+  EXPECT_EQ(ok + conflicts, 48);
+  EXPECT_EQ(conflicts, 16 - kEpisodes);
+  const auto records = ReadLabelFile(options.out);  // refuses a second record of one episode
+  EXPECT_EQ(records.size(), static_cast<std::size_t>(kEpisodes));
+}
+
+// The CLI, killed with SIGKILL right after its last answer: no destructor, no flush runs.
+TEST(LabelServer, AKilledServerKeepsEveryAcknowledgedRecord) {
+  const std::string out = Path("killed.jsonl");
+  std::filesystem::remove(out);
+  int pipe_fds[2];
+  ASSERT_EQ(::pipe(pipe_fds), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::dup2(pipe_fds[1], STDOUT_FILENO);
+    ::close(pipe_fds[0]);
+    ::execl(PREFMARL_CLI, PREFMARL_CLI, "label-server", "--episodes", Episodes().c_str(), "--criterion", "in_circle",
+            "--out", out.c_str(), "--annotator", "killed", "--port", "0", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  ::close(pipe_fds[1]);
+  std::string banner;
+  char c;
+  while (::read(pipe_fds[0], &c, 1) == 1 && c != '\n') banner += c;
+  ::close(pipe_fds[0]);
+  const std::string marker = "http://127.0.0.1:";
+  const std::size_t at = banner.find(marker);
+  ASSERT_NE(at, std::string::npos) << banner;
+  const int port = std::stoi(banner.substr(at + marker.size()));
+
+  httplib::Client client("127.0.0.1", port);
+  const std::vector<std::vector<std::string>> submitted = {
+      kOnePoor, {"poor", "poor", "good", "good", "good"}, {"good", "good", "good", "good", "good"}};
+  for (std::size_t k = 0; k < submitted.size(); ++k) {
+    const auto r = Post(client, "/api/labels", Submission(static_cast<int64_t>(k), submitted[k]));
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << r->body;
+  }
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+
+  const auto records = ReadLabelFile(out);
+  ASSERT_EQ(records.size(), submitted.size());
+  for (std::size_t k = 0; k < submitted.size(); ++k) {
+    EXPECT_EQ(records[k].episode, static_cast<int64_t>(k));
+    EXPECT_EQ(records[k].source, "human:killed");
+    for (int i = 0; i < kPursuers; ++i) EXPECT_EQ(ToString(records[k].agents[i].verdict), submitted[k][i]);
+  }
+}
+
+}  // namespace
+}  // namespace prefmarl::cli
