@@ -80,7 +80,7 @@ int main(int argc, char** argv) {
         const auto start = Clock::now();
         const auto r = client.Get(path.c_str());
         if (!r || r->status != 200) throw std::runtime_error("GET " + path + " failed");
-        nlohmann::json::parse(r->body);  // the page parses it too
+        if (nlohmann::json::parse(r->body).is_discarded()) throw std::runtime_error("GET " + path + ": no JSON");
         fetch_ms.push_back(Milliseconds(Clock::now() - start));
         bytes = r->body.size();
       }
@@ -101,17 +101,16 @@ int main(int argc, char** argv) {
         client.set_read_timeout(60);
         ready.arrive_and_wait();
         const auto start = Clock::now();
-        httplib::Result r;
-        if (k % 10 == 0 && k / 10 < submits) {
-          nlohmann::json agents = nlohmann::json::array();
-          for (int a = 0; a < sample.num_learning; ++a) agents.push_back({{"agent", a}, {"verdict", "good"}});
-          const nlohmann::json body = {{"episode", k / 10}, {"criterion", criterion}, {"agents", agents}};
-          r = client.Post("/api/labels", body.dump(), "application/json");
-        } else if (k % 10 == 5) {
-          r = client.Get("/api/episodes");
-        } else {
-          r = client.Get(path.c_str());
-        }
+        auto send = [&]() -> httplib::Result {
+          if (k % 10 == 0 && k / 10 < submits) {
+            nlohmann::json agents = nlohmann::json::array();
+            for (int a = 0; a < sample.num_learning; ++a) agents.push_back({{"agent", a}, {"verdict", "good"}});
+            const nlohmann::json body = {{"episode", k / 10}, {"criterion", criterion}, {"agents", agents}};
+            return client.Post("/api/labels", body.dump(), "application/json");
+          }
+          return client.Get(k % 10 == 5 ? "/api/episodes" : path.c_str());
+        };
+        const httplib::Result r = send();
         latency[k] = Milliseconds(Clock::now() - start);
         status[k] = r ? r->status : -static_cast<int>(r.error());
       });

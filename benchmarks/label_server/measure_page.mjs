@@ -2,7 +2,9 @@
 // the click through fetching, parsing and drawing to the next animation frame), in headless
 // chromium, for every episode of a file; optionally a screenshot of the page.
 //
-//   node benchmarks/label_server/measure_page.mjs build/bin/prefmarl EPISODES.h5 [--screenshot FILE.png]
+//   node benchmarks/label_server/measure_page.mjs build/bin/prefmarl EPISODES.h5 [--screenshot FILE.png --labels FILE.jsonl]
+// With --screenshot, the first three episodes are then labelled with the keyboard as a person
+// would (Enter; on the second, key 1 first) into the --labels file, and the page is captured.
 // "warm": "next" right after an episode is shown, as a person clicks it (the page has fetched
 // the next episode in the background by then); "cold": its cache emptied first, so the fetch
 // from the server is inside the time.
@@ -13,8 +15,9 @@ import {join} from 'node:path';
 import {launchBrowser, startServer, stopServer} from '../../tests/label_server/page_driver.mjs';
 
 const [cli, episodes, ...rest] = process.argv.slice(2);
-const screenshot = rest[0] === '--screenshot' ? rest[1] : null;
-const out = join(tmpdir(), `measure_page_${process.pid}.jsonl`);
+const option = (name) => (rest.indexOf(name) >= 0 ? rest[rest.indexOf(name) + 1] : null);
+const screenshot = option('--screenshot');
+const out = option('--labels') || join(tmpdir(), `measure_page_${process.pid}.jsonl`);
 rmSync(out, {force: true});
 const server = await startServer(cli, ['--episodes', episodes, '--criterion', 'in_circle', '--suggest', 'in_circle',
                                        '--out', out, '--annotator', 'measure']);
@@ -52,13 +55,20 @@ for (const mode of ['warm', 'cold']) {
 }
 
 if (screenshot) {
-  // An episode with a poor suggestion, halfway through, one pursuer hovered.
+  await page.evaluate(async () => { await show(0); });
+  for (let k = 0; k < 3; ++k) {
+    if (k === 1) await page.keyboard.press('1');
+    await page.keyboard.press('Enter');
+    await page.waitForSelector(`body[data-shown-id="${k + 1}"]`);
+  }
+  // An unlabelled win with good and poor suggestions, halfway through, one pursuer hovered.
   const position = await page.evaluate(async () => {
-    for (let k = 0; k < state.items.length; ++k) {
+    for (let k = 3; k < state.items.length; ++k) {
       const e = await episode(state.items[k].id);
-      if (e.suggestion.agents.some((a) => a.verdict === 'poor') && e.length > 100) return k;
+      const verdicts = e.suggestion.agents.map((a) => a.verdict);
+      if (verdicts.includes('poor') && verdicts.includes('good') && e.outcome === 'win') return k;
     }
-    return 0;
+    return 3;
   });
   await page.evaluate(async (k) => { await show(k); }, position);
   const half = await page.evaluate(() => Math.floor(state.shown[0].length * 0.6));
@@ -69,4 +79,4 @@ if (screenshot) {
 }
 await browser.close();
 await stopServer(server);
-rmSync(out, {force: true});
+if (!option('--labels')) rmSync(out, {force: true});

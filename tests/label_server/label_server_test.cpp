@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <fstream>
@@ -125,7 +126,7 @@ TEST(LabelServer, ServesThePageAndItsScript) {
   const auto script = client.Get("/label.js");
   ASSERT_TRUE(script);
   EXPECT_NE(script->body.find("textContent"), std::string::npos);
-  EXPECT_EQ(script->get_header_value("Content-Type"), "text/javascript; charset=utf-8");
+  EXPECT_EQ(script->get_header_value("Content-Type"), "application/javascript; charset=utf-8");
 }
 
 TEST(LabelServer, ListsEpisodesAndServesOneWithItsSuggestion) {
@@ -161,6 +162,9 @@ TEST(LabelServer, ListsEpisodesAndServesOneWithItsSuggestion) {
   EXPECT_EQ(e["suggestion"]["source"], "in_circle");
   EXPECT_EQ(e["suggestion"]["agents"].size(), static_cast<std::size_t>(kPursuers));
   EXPECT_TRUE(e["label"].is_null());
+  // Not compressed: brotli at cpp-httplib's setting takes longer than the page's whole budget.
+  const auto compressed = client.Get(("/api/episodes/" + std::to_string(id)).c_str(), {{"Accept-Encoding", "br, gzip"}});
+  EXPECT_FALSE(compressed->has_header("Content-Encoding"));
 }
 
 TEST(LabelServer, ASubmittedRecordIsOnDiskAndImportLabelsReadsTheFile) {
@@ -293,7 +297,7 @@ TEST(LabelServer, OptionsAreCheckedBeforeAnythingIsOpened) {
   };
   auto o = options;
   o.bind = "0.0.0.0";
-  expect(o, "bind '0.0.0.0' is not a loopback address; give a token, which every request must then carry");
+  expect(o, "bind '0.0.0.0' is not a loopback address; give a token (--token), which every request must then carry");
   o.token = "short";
   expect(o, "token has 5 characters; expected at least 8");
   o = options;
@@ -424,6 +428,36 @@ TEST(LabelServer, ConcurrentRequestsAreAllAnsweredAndEverySubmitIsWrittenOnce) {
   EXPECT_EQ(conflicts, 16 - kEpisodes);
   const auto records = ReadLabelFile(options.out);  // refuses a second record of one episode
   EXPECT_EQ(records.size(), static_cast<std::size_t>(kEpisodes));
+}
+
+// The command's bad input: one line naming the value, exit code 1, the label file untouched.
+TEST(LabelServer, TheCommandRefusesBadInputWithOneLine) {
+  const std::string out = Path("cli.jsonl");
+  std::filesystem::remove(out);
+  auto expect = [&](const std::string& arguments, const std::string& part) {
+    const auto r = testing::RunCli("label-server --episodes " + Episodes() + " --port 0 " + arguments);
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("prefmarl: error: " + part), std::string::npos) << r.output;
+    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  };
+  expect("--criterion in_circle --out " + out + " --bind 0.0.0.0",
+         "label-server: bind '0.0.0.0' is not a loopback address; give a token (--token)");
+  expect("--criterion no_such --out " + out, "unknown evaluator 'no_such'. Available evaluator components: ");
+  expect("--criterion in_circle --out " + out + " --level pairs", "label-server: level 'pairs' is not one of agent, team");
+  EXPECT_FALSE(std::filesystem::exists(out));
+  // A file that is not a label file, ending without a newline, is refused and left as it was.
+  const std::string text = "episode,pursuer,verdict\n3,1,poor";
+  std::ofstream(out) << text;
+  expect("--criterion in_circle --out " + out, out + ":1: not valid JSON");
+  EXPECT_EQ(ReadText(out), text);
+  // A team-level server refuses a file of agent-level records.
+  LabelRecord record;
+  record.criterion = "in_circle";
+  record.source = "human:x";
+  record.agents.resize(kPursuers);
+  WriteLabelFile(out, std::vector<LabelRecord>{record});
+  expect("--criterion in_circle --level team --out " + out,
+         out + ":1: unknown key 'agents' in a team-level label record; valid keys are schema, criterion, source, better, worse");
 }
 
 // The CLI, killed with SIGKILL right after its last answer: no destructor, no flush runs.

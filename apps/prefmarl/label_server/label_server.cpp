@@ -1,6 +1,7 @@
 #include "label_server.hpp"
 
 #include <arpa/inet.h>
+#include <sys/socket.h>
 
 #include <algorithm>
 #include <cmath>
@@ -130,7 +131,7 @@ bool LabelServerOptions::IsValid(std::string* error) const {
                 std::to_string(kMinTokenLength));
   }
   if (!IsLoopback(bind) && token.empty()) {
-    return fail("bind '" + bind + "' is not a loopback address; give a token, which every request must then carry");
+    return fail("bind '" + bind + "' is not a loopback address; give a token (--token), which every request must then carry");
   }
   if (max_body_bytes == 0) return fail("max_body_bytes is 0; expected a positive size");
   if (threads < 1) return fail("threads is " + std::to_string(threads) + "; expected at least 1");
@@ -166,6 +167,7 @@ struct LabelServer::Impl {
 
   httplib::Server http;
   int port = -1;
+  int listen_socket = -1;
 
   Impl(LabelServerOptions o, std::shared_ptr<const Evaluator> c, std::shared_ptr<const Evaluator> s)
       : options(std::move(o)), criterion(std::move(c)), suggest(std::move(s)), team(options.level == "team"),
@@ -557,10 +559,15 @@ struct LabelServer::Impl {
     return IsLoopback(host);
   }
 
+  // cpp-httplib compresses "application/json" and "text/..." with brotli when the browser accepts
+  // it, at brotli's slowest setting: 0.4 s for one 300-step episode, twice the whole budget of
+  // "next". A type with a parameter is not on its list, and loopback needs no compression.
+  static constexpr const char* kJsonType = "application/json; charset=utf-8";
+
   static void Reply(httplib::Response& response, int status, const ordered_json& body) {
     response.status = status;
     response.set_header("Cache-Control", "no-store");
-    response.set_content(body.dump(), "application/json");
+    response.set_content(body.dump(), kJsonType);
   }
 
   static void ReplyError(httplib::Response& response, int status, const std::string& message) {
@@ -581,6 +588,13 @@ struct LabelServer::Impl {
   void Routes() {
     http.new_task_queue = [threads = options.threads] { return new httplib::ThreadPool(threads); };
     http.set_payload_max_length(options.max_body_bytes);
+    // Debian's cpp-httplib listens with a queue of 5 connections (CPPHTTPLIB_LISTEN_BACKLOG, fixed
+    // when the library was built): in a burst, connections beyond it time out. Bind() listens
+    // again on this socket with the system's largest queue.
+    http.set_socket_options([this](socket_t socket) {
+      httplib::default_socket_options(socket);
+      listen_socket = socket;
+    });
     http.set_pre_routing_handler([this](const httplib::Request& request, httplib::Response& response) {
       if (!HostAllowed(request)) {
         ReplyError(response, 403, "Host '" + request.get_header_value("Host") +
@@ -634,7 +648,7 @@ struct LabelServer::Impl {
       });
     };
     page("/", kLabelPageHtml, "text/html; charset=utf-8");
-    page("/label.js", kLabelPageScript, "text/javascript; charset=utf-8");
+    page("/label.js", kLabelPageScript, "application/javascript; charset=utf-8");  // not compressed, as kJsonType
     page("/label.css", kLabelPageStyle, "text/css; charset=utf-8");
 
     http.Get("/api/session", Api([this](const httplib::Request&) { return Session(); }));
@@ -679,6 +693,9 @@ int LabelServer::Bind() {
   if (port < 0) {
     throw ConfigError("label-server: cannot listen on " + o.bind + ":" + std::to_string(o.port) +
                       " (address in use or not of this machine); give another --port or --bind");
+  }
+  if (::listen(impl_->listen_socket, SOMAXCONN) != 0) {
+    throw ConfigError("label-server: cannot listen on " + o.bind + ":" + std::to_string(port));
   }
   impl_->port = port;
   return port;
