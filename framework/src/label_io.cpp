@@ -68,6 +68,16 @@ std::string GetText(const json& value, const std::string& where, const std::stri
   return value.get<std::string>();
 }
 
+// The record's "schema", which must be the one this build reads.
+int GetSchema(const json& object, const std::string& where) {
+  const auto schema = GetInteger(Require(object, "schema", where, "the record"), where, "schema", 0);
+  if (schema != kLabelSchemaVersion) {
+    throw FileError(where + ": label schema " + std::to_string(schema) + " is not supported; this build reads schema " +
+                    std::to_string(kLabelSchemaVersion));
+  }
+  return static_cast<int>(schema);
+}
+
 json ParseJsonObject(const std::string& line, const std::string& where) {
   // nlohmann keeps the last of two equal keys silently; a repeated key is refused instead, as in
   // the YAML configs, since one of its two values would be lost.
@@ -187,11 +197,7 @@ LabelRecord ParseLabelLine(const std::string& line, const std::string& where) {
   CheckKeys(object, {"schema", "episode", "criterion", "source", "dataset", "team_share", "agents"}, where,
             "a label record");
   LabelRecord record;
-  record.schema = static_cast<int>(GetInteger(Require(object, "schema", where, "the record"), where, "schema", 0));
-  if (record.schema != kLabelSchemaVersion) {
-    throw FileError(where + ": label schema " + std::to_string(record.schema) + " is not supported; this build reads schema " +
-                    std::to_string(kLabelSchemaVersion));
-  }
+  record.schema = GetSchema(object, where);
   record.episode = GetInteger(Require(object, "episode", where, "the record"), where, "episode", 0);
   record.criterion = GetText(Require(object, "criterion", where, "the record"), where, "criterion");
   record.source = GetText(Require(object, "source", where, "the record"), where, "source");
@@ -414,11 +420,7 @@ TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& w
   const json object = ParseJsonObject(line, where);
   CheckKeys(object, {"schema", "criterion", "source", "better", "worse"}, where, "a team-level label record");
   TeamLabelRecord record;
-  record.schema = static_cast<int>(GetInteger(Require(object, "schema", where, "the record"), where, "schema", 0));
-  if (record.schema != kLabelSchemaVersion) {
-    throw FileError(where + ": label schema " + std::to_string(record.schema) + " is not supported; this build reads schema " +
-                    std::to_string(kLabelSchemaVersion));
-  }
+  record.schema = GetSchema(object, where);
   record.criterion = GetText(Require(object, "criterion", where, "the record"), where, "criterion");
   record.source = GetText(Require(object, "source", where, "the record"), where, "source");
   record.better = GetInteger(Require(object, "better", where, "the record"), where, "better", 0);

@@ -1,6 +1,7 @@
 // End-to-end test of the labelling page in headless chromium: open the page, play the replay,
 // click pursuer 3 to poor, press Enter; the label file must hold that record (and import-labels
-// must accept it) and the page must show the next episode.
+// must accept it) and the page must show the next episode. Then team level: B is better, Enter,
+// and the file holds that pair.
 // Usage: node browser_test.mjs <prefmarl CLI> <scratch folder>
 import assert from 'node:assert/strict';
 import {execFileSync} from 'node:child_process';
@@ -64,7 +65,28 @@ try {
                                       '--source', 'human:browser', '--out', join(dir, 'browser_imported.jsonl')]);
   assert.match(imported.toString(), /imported 1 episodes of 3/);
 } finally {
-  await browser.close();
   assert.equal(await stopServer(server), 0);
+}
+
+const teamOut = join(dir, 'browser_team_labels.jsonl');
+rmSync(teamOut, {force: true});
+const teamServer = await startServer(cli, ['--episodes', episodes, '--criterion', 'in_circle', '--out', teamOut,
+                                           '--annotator', 'browser', '--level', 'team']);
+try {
+  const page = await browser.newPage();
+  await page.goto(teamServer.url);
+  await page.waitForSelector('body[data-ready="true"]');
+  assert.equal(await page.locator('canvas').count(), 2);
+  assert.match(await page.textContent('#episode-title'), /^pair 0: A = episode 0, B = episode 1/);
+  await page.keyboard.press('b');
+  assert.equal(await page.getAttribute('#choose-b', 'class'), 'chosen');
+  await page.keyboard.press('Enter');
+  await page.waitForFunction(() => /^1 of 1 pairs labelled/.test(document.getElementById('progress').textContent));
+  const lines = readFileSync(teamOut, 'utf8').split('\n').filter((line) => line.trim());
+  assert.deepEqual(lines.map((line) => JSON.parse(line)),
+                   [{schema: 1, criterion: 'in_circle', source: 'human:browser', better: 1, worse: 0}]);
+} finally {
+  await browser.close();
+  assert.equal(await stopServer(teamServer), 0);
 }
 console.log('browser test passed');

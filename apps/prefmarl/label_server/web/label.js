@@ -343,7 +343,8 @@ function choose(which) {
   renderTeamChoice();
 }
 
-async function show(position) {
+// Shows item `position`; `note` goes before the time it took in the status line.
+async function show(position, note) {
   const started = performance.now();
   state.position = position;
   const item = state.items[position];
@@ -354,11 +355,13 @@ async function show(position) {
   state.hover = -1;
   $('views').replaceChildren();
   $('views').className = team() ? 'team' : '';
+  // Side by side, both episodes at one scale.
+  const extent = Math.max(...episodes.map(geometry));
   state.views = episodes.map((e, n) => {
     const view = makeView(team() ? `${n === 0 ? 'A' : 'B'}: episode ${e.id}, ${e.outcome}, ${e.length} steps`
                                  : `episode ${e.id}, ${e.outcome}, ${e.length} steps`);
     view.episode = e;
-    view.extent = geometry(e);
+    view.extent = extent;
     return view;
   });
   const first = episodes[0];
@@ -379,7 +382,7 @@ async function show(position) {
     const ms = performance.now() - started;
     document.body.dataset.shownId = String(first.id);
     document.body.dataset.shownMs = ms.toFixed(1);
-    setStatus(`shown in ${ms.toFixed(0)} ms`);
+    setStatus((note ? note + ' · ' : '') + `shown in ${ms.toFixed(0)} ms`);
   });
   const upcoming = nextUnlabelled(position);
   if (upcoming >= 0) itemIds(state.items[upcoming]).forEach(episode);  // ready for Enter
@@ -437,8 +440,7 @@ async function undo() {
       ? (item.a === undone.better || item.b === undone.better) : item.id === undone.episode);
     state.items[position].labelled = false;
     for (const id of itemIds(state.items[position])) state.cache.delete(id);
-    await show(position);
-    setStatus(team() ? `undone: pair ${state.items[position].pair}` : `undone: episode ${undone.episode}`);
+    await show(position, team() ? `undone: pair ${state.items[position].pair}` : `undone: episode ${undone.episode}`);
   } catch (error) {
     setStatus('undo failed: ' + error.message, true);
   }
