@@ -35,17 +35,21 @@ constexpr int kPursuers = 5;
 
 std::string Path(const std::string& name) { return kDir + "/" + name; }
 
-// Four heuristic episodes of the default game (5 pursuers, 5 evaders), written once.
+// Four heuristic episodes of the default game (5 pursuers, 5 evaders), written once per test
+// process (CTest runs the tests of this file in parallel processes) and removed at its exit.
 const std::string& Episodes() {
-  static const std::string path = [] {
-    std::filesystem::create_directories(kDir);
-    const std::string p = Path("episodes.h5");
-    const auto r = testing::RunCli("rollout --policy heuristic --episodes " + std::to_string(kEpisodes) +
-                                   " --seed 5 --num-envs 1 --no-observations --out " + p);
-    EXPECT_EQ(r.exit_code, 0) << r.output;
-    return p;
-  }();
-  return path;
+  struct File {
+    std::string path = Path("episodes_" + std::to_string(::getpid()) + ".h5");
+    File() {
+      std::filesystem::create_directories(kDir);
+      const auto r = testing::RunCli("rollout --policy heuristic --episodes " + std::to_string(kEpisodes) +
+                                     " --seed 5 --num-envs 1 --no-observations --out " + path);
+      EXPECT_EQ(r.exit_code, 0) << r.output;
+    }
+    ~File() { std::filesystem::remove(path); }
+  };
+  static const File file;
+  return file.path;
 }
 
 std::shared_ptr<const Evaluator> InCircle() { return LoadedRegistry().Create<Evaluator>("in_circle"); }
@@ -185,8 +189,10 @@ TEST(LabelServer, ASubmittedRecordIsOnDiskAndImportLabelsReadsTheFile) {
   ASSERT_EQ(records[0].agents.size(), static_cast<std::size_t>(kPursuers));
   for (int i = 0; i < kPursuers; ++i) EXPECT_EQ(records[0].agents[i].verdict, i == 3 ? Verdict::kPoor : Verdict::kGood);
 
+  const std::string imported_path = Path("imported_" + std::to_string(::getpid()) + ".jsonl");
   const auto imported = testing::RunCli("import-labels --episodes " + options.episodes + " --in " + options.out +
-                                        " --criterion in_circle --source human:tester --out " + Path("imported.jsonl"));
+                                        " --criterion in_circle --source human:tester --out " + imported_path);
+  std::filesystem::remove(imported_path);
   EXPECT_EQ(imported.exit_code, 0) << imported.output;
   EXPECT_NE(imported.output.find("imported 1 episodes of 4"), std::string::npos) << imported.output;
 
@@ -464,6 +470,7 @@ TEST(LabelServer, TheCommandRefusesBadInputWithOneLine) {
 TEST(LabelServer, AKilledServerKeepsEveryAcknowledgedRecord) {
   const std::string out = Path("killed.jsonl");
   std::filesystem::remove(out);
+  const std::string episodes = Episodes();  // made here: the child only execs
   int pipe_fds[2];
   ASSERT_EQ(::pipe(pipe_fds), 0);
   const pid_t pid = ::fork();
@@ -471,7 +478,7 @@ TEST(LabelServer, AKilledServerKeepsEveryAcknowledgedRecord) {
   if (pid == 0) {
     ::dup2(pipe_fds[1], STDOUT_FILENO);
     ::close(pipe_fds[0]);
-    ::execl(PREFMARL_CLI, PREFMARL_CLI, "label-server", "--episodes", Episodes().c_str(), "--criterion", "in_circle",
+    ::execl(PREFMARL_CLI, PREFMARL_CLI, "label-server", "--episodes", episodes.c_str(), "--criterion", "in_circle",
             "--out", out.c_str(), "--annotator", "killed", "--port", "0", static_cast<char*>(nullptr));
     ::_exit(127);
   }
