@@ -17,11 +17,14 @@ namespace {
 struct LabelServerCommand {
   LabelServerOptions options;
   std::string criterion;
+  std::string level = "agent";
   std::string suggest;
   std::vector<std::string> overrides;
 };
 
 void Serve(const LabelServerCommand& c) {
+  LabelServerOptions options = c.options;
+  options.level = FeedbackLevelFromString(c.level);
   std::vector<std::string> names = {c.criterion};
   if (!c.suggest.empty() && c.suggest != c.criterion) names.push_back(c.suggest);
   const auto criterion = MakeEvaluator(c.criterion, c.overrides, names);
@@ -36,7 +39,7 @@ void Serve(const LabelServerCommand& c) {
   sigaddset(&stop_signals, SIGTERM);
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
-  LabelServer server(c.options, criterion, suggest);
+  LabelServer server(options, criterion, suggest);
   server.Bind();
   std::printf("label-server: serving %s (%s); Ctrl-C stops\n", server.Url().c_str(), server.Summary().c_str());
   std::fflush(stdout);
@@ -62,7 +65,7 @@ const CommandRegistration kLabelServer("label-server", [](CLI::App& app, const G
       ->required();
   cmd->add_option("--annotator", c->options.annotator, "Your name; records get source human:<name>")
       ->capture_default_str();
-  cmd->add_option("--level", c->options.level, "agent (each pursuer good/poor) or team (which of two episodes)")
+  cmd->add_option("--level", c->level, "agent (each pursuer good/poor) or team (which of two episodes)")
       ->capture_default_str();
   cmd->add_option("--bind", c->options.bind, "Address to listen on; a non-loopback one needs --token")
       ->capture_default_str();

@@ -310,9 +310,6 @@ TEST(LabelServer, OptionsAreCheckedBeforeAnythingIsOpened) {
   o.annotator = "ana smith";
   expect(o, "annotator 'ana smith' is not a name; expected letters, digits, '.', '_' or '-'");
   o = options;
-  o.level = "swarm";
-  expect(o, "level 'swarm' is not one of agent, team");
-  o = options;
   o.out = o.episodes;
   expect(o, "is the episode file; expected a separate label file");
   o = options;
@@ -379,7 +376,7 @@ TEST(LabelServer, AFileOfAnotherCriterionOrDatasetIsRefusedAtStart) {
 
 TEST(LabelServer, TeamLevelWritesWhichOfAPairIsBetter) {
   auto options = Options("team.jsonl");
-  options.level = "team";
+  options.level = FeedbackLevel::kTeam;
   {
     RunningServer server(options, InCircle());
     auto client = server.Client();
@@ -449,7 +446,7 @@ TEST(LabelServer, TheCommandRefusesBadInputWithOneLine) {
   expect("--criterion in_circle --out " + out + " --bind 0.0.0.0",
          "label-server: bind '0.0.0.0' is not a loopback address; give a token (--token)");
   expect("--criterion no_such --out " + out, "unknown evaluator 'no_such'. Available evaluator components: ");
-  expect("--criterion in_circle --out " + out + " --level pairs", "label-server: level 'pairs' is not one of agent, team");
+  expect("--criterion in_circle --out " + out + " --level pairs", "unknown feedback level 'pairs'; expected agent or team");
   EXPECT_FALSE(std::filesystem::exists(out));
   // A file that is not a label file, ending without a newline, is refused and left as it was.
   const std::string text = "episode,pursuer,verdict\n3,1,poor";

@@ -126,7 +126,6 @@ bool LabelServerOptions::IsValid(std::string* error) const {
   if (!IsAnnotatorName(annotator)) {
     return fail("annotator '" + annotator + "' is not a name; expected letters, digits, '.', '_' or '-'");
   }
-  if (level != "agent" && level != "team") return fail("level '" + level + "' is not one of agent, team");
   if (port < 0 || port > 65535) return fail("port " + std::to_string(port) + " is outside [0, 65535]");
   if (!token.empty() && token.size() < kMinTokenLength) {
     return fail("token has " + std::to_string(token.size()) + " characters; expected at least " +
@@ -172,7 +171,7 @@ struct LabelServer::Impl {
   int listen_socket = -1;
 
   Impl(LabelServerOptions o, std::shared_ptr<const Evaluator> c, std::shared_ptr<const Evaluator> s)
-      : options(std::move(o)), criterion(std::move(c)), suggest(std::move(s)), team(options.level == "team"),
+      : options(std::move(o)), criterion(std::move(c)), suggest(std::move(s)), team(options.level == FeedbackLevel::kTeam),
         reader(options.episodes), journal(options.out) {
     Describe();
     LoadEpisodes();
@@ -355,7 +354,7 @@ struct LabelServer::Impl {
     ordered_json s;
     s["criterion"] = Criterion();
     s["description"] = description;
-    s["level"] = options.level;
+    s["level"] = ToString(options.level);
     s["annotator"] = options.annotator;
     s["source"] = Source();
     s["suggest"] = suggest ? json(suggest->ComponentName()) : json(nullptr);
@@ -717,7 +716,7 @@ std::string LabelServer::Url() const { return impl_->Url(); }
 std::string LabelServer::Summary() const {
   std::lock_guard lock(impl_->mutex);
   const auto progress = impl_->Progress();
-  return impl_->Criterion() + ", " + impl_->options.level + " level: " + progress["labelled"].dump() + " of " +
+  return impl_->Criterion() + ", " + ToString(impl_->options.level) + " level: " + progress["labelled"].dump() + " of " +
          progress["total"].dump() + (impl_->team ? " pairs" : " episodes") + " labelled, writing " + impl_->options.out;
 }
 

@@ -18,6 +18,7 @@
 #include <string>
 
 #include "prefmarl/evaluator.hpp"
+#include "prefmarl/feedback.hpp"
 
 namespace prefmarl::cli {
 
@@ -30,9 +31,9 @@ struct LabelServerOptions {
   std::string out;
   // Who labels: records get source "human:<annotator>". Letters, digits, '.', '_' and '-'.
   std::string annotator = "anonymous";
-  // "agent": one episode at a time, each pursuer good or poor. "team": two episodes side by side
-  // (episodes 2k and 2k+1 of the file), which team did better.
-  std::string level = "agent";
+  // Agent level: one episode at a time, each pursuer good or poor. Team level: two episodes side
+  // by side (episodes 2k and 2k+1 of the file), which team did better.
+  FeedbackLevel level = FeedbackLevel::kAgent;
   // Address to listen on. Anything but a loopback address needs `token`.
   std::string bind = "127.0.0.1";
   // TCP port; 0 picks a free one (Port() tells which).
