@@ -411,6 +411,7 @@ std::string ToJsonLine(const TeamLabelRecord& record) {
   out["schema"] = record.schema;
   out["criterion"] = record.criterion;
   out["source"] = record.source;
+  if (!record.dataset.empty()) out["dataset"] = record.dataset;
   out["better"] = record.better;
   out["worse"] = record.worse;
   return out.dump();
@@ -418,11 +419,12 @@ std::string ToJsonLine(const TeamLabelRecord& record) {
 
 TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& where) {
   const json object = ParseJsonObject(line, where);
-  CheckKeys(object, {"schema", "criterion", "source", "better", "worse"}, where, "a team-level label record");
+  CheckKeys(object, {"schema", "criterion", "source", "dataset", "better", "worse"}, where, "a team-level label record");
   TeamLabelRecord record;
   record.schema = GetSchema(object, where);
   record.criterion = GetText(Require(object, "criterion", where, "the record"), where, "criterion");
   record.source = GetText(Require(object, "source", where, "the record"), where, "source");
+  if (object.contains("dataset")) record.dataset = GetText(object.at("dataset"), where, "dataset");
   record.better = GetInteger(Require(object, "better", where, "the record"), where, "better", 0);
   record.worse = GetInteger(Require(object, "worse", where, "the record"), where, "worse", 0);
   if (record.better == record.worse) {

@@ -23,6 +23,7 @@ rollout(cli, ['--policy', 'heuristic', '--episodes', '3', '--seed', '11', '--num
 const server = await startServer(cli, ['--episodes', episodes, '--criterion', 'in_circle', '--out', out,
                                        '--annotator', 'browser']);
 const browser = await launchBrowser();
+let record;  // the agent-level record the page wrote
 try {
   const page = await browser.newPage();
   const problems = [];
@@ -48,10 +49,11 @@ try {
 
   const lines = readFileSync(out, 'utf8').split('\n').filter((line) => line.trim());
   assert.equal(lines.length, 1);
-  const record = JSON.parse(lines[0]);
+  record = JSON.parse(lines[0]);
   assert.equal(record.episode, 0);
   assert.equal(record.criterion, 'in_circle');
   assert.equal(record.source, 'human:browser');
+  assert.match(record.dataset, /^\S+$/);
   assert.deepEqual(record.agents.map((a) => a.verdict), ['good', 'good', 'good', 'poor', 'good']);
   assert.equal(record.team_share, 0.8);
 
@@ -83,8 +85,10 @@ try {
   await page.keyboard.press('Enter');
   await page.waitForFunction(() => /^1 of 1 pairs labelled/.test(document.getElementById('progress').textContent));
   const lines = readFileSync(teamOut, 'utf8').split('\n').filter((line) => line.trim());
-  assert.deepEqual(lines.map((line) => JSON.parse(line)),
-                   [{schema: 1, criterion: 'in_circle', source: 'human:browser', better: 1, worse: 0}]);
+  assert.equal(lines.length, 1);
+  const {dataset, ...rest} = JSON.parse(lines[0]);
+  assert.equal(dataset, record.dataset);
+  assert.deepEqual(rest, {schema: 1, criterion: 'in_circle', source: 'human:browser', better: 1, worse: 0});
 } finally {
   await browser.close();
   assert.equal(await stopServer(teamServer), 0);

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "label_server.hpp"
+#include "prefmarl/episode_io.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/plugin_loader.hpp"
@@ -184,6 +185,7 @@ TEST(LabelServer, ASubmittedRecordIsOnDiskAndImportLabelsReadsTheFile) {
   const auto records = ReadLabelFile(options.out);
   ASSERT_EQ(records.size(), 1u);
   EXPECT_EQ(records[0].episode, 1);
+  EXPECT_EQ(records[0].dataset, EpisodeReader(options.episodes).Fingerprint());
   EXPECT_EQ(records[0].criterion, "in_circle");
   EXPECT_EQ(records[0].source, "human:tester");
   ASSERT_EQ(records[0].agents.size(), static_cast<std::size_t>(kPursuers));
@@ -372,6 +374,16 @@ TEST(LabelServer, AFileOfAnotherCriterionOrDatasetIsRefusedAtStart) {
   record.episode = 12;
   WriteLabelFile(options.out, std::vector<LabelRecord>{record});
   EXPECT_THROW(LabelServer(options, InCircle(), nullptr), FileError);
+  // Records of another dataset with the same episode ids.
+  record.episode = 0;
+  record.dataset = "another-dataset";
+  WriteLabelFile(options.out, std::vector<LabelRecord>{record});
+  try {
+    LabelServer server(options, InCircle(), nullptr);
+    ADD_FAILURE() << "labels of another dataset were accepted";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find("the labels judge episode dataset another-dataset"), std::string::npos) << e.what();
+  }
 }
 
 TEST(LabelServer, TeamLevelWritesWhichOfAPairIsBetter) {
@@ -460,7 +472,7 @@ TEST(LabelServer, TheCommandRefusesBadInputWithOneLine) {
   record.agents.resize(kPursuers);
   WriteLabelFile(out, std::vector<LabelRecord>{record});
   expect("--criterion in_circle --level team --out " + out,
-         out + ":1: unknown key 'agents' in a team-level label record; valid keys are schema, criterion, source, better, worse");
+         out + ":1: unknown key 'agents' in a team-level label record; valid keys are schema, criterion, source, dataset, better, worse");
 }
 
 // The CLI, killed with SIGKILL right after its last answer: no destructor, no flush runs.

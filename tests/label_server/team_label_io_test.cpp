@@ -32,6 +32,9 @@ TEST(TeamLabelRecords, ALineReadsBackAsWritten) {
   EXPECT_EQ(back.worse, 4);
   EXPECT_EQ(back.criterion, "in_circle");
   EXPECT_EQ(back.source, "human:ana");
+  EXPECT_TRUE(back.dataset.empty());
+  record.dataset = "d41d8cd9";
+  EXPECT_EQ(ParseTeamLabelLine(ToJsonLine(record), "t.jsonl:2").dataset, "d41d8cd9");
 }
 
 TEST(TeamLabelRecords, BadLinesAreRefusedWithTheLine) {

@@ -157,6 +157,9 @@ struct LabelServer::Impl {
 
   EpisodeReader reader;
   mutable std::mutex reader_mutex;  // HDF5 reads are not made from two threads at once
+  // The dataset's fingerprint, written into every record; taken once, as the reader computes it
+  // on first use for old files.
+  std::string fingerprint;
   std::vector<Entry> entries;
   std::map<int64_t, std::size_t> entry_of_id;
 
@@ -172,7 +175,7 @@ struct LabelServer::Impl {
 
   Impl(LabelServerOptions o, std::shared_ptr<const Evaluator> c, std::shared_ptr<const Evaluator> s)
       : options(std::move(o)), criterion(std::move(c)), suggest(std::move(s)), team(options.level == FeedbackLevel::kTeam),
-        reader(options.episodes), journal(options.out) {
+        reader(options.episodes), fingerprint(reader.Fingerprint()), journal(options.out) {
     Describe();
     LoadEpisodes();
     LoadRecords();
@@ -251,6 +254,10 @@ struct LabelServer::Impl {
       for (std::size_t k = 0; k < team_records.size(); ++k) {
         const auto& r = team_records[k];
         CheckCriterion(r.criterion, where(k));
+        if (!r.dataset.empty() && r.dataset != fingerprint) {
+          throw FileError(where(k) + " judges episode dataset " + r.dataset + ", but " + options.episodes +
+                          " is dataset " + fingerprint + " (give another --out)");
+        }
         const std::size_t pair = PairOf(r.better);
         if (!entry_of_id.count(r.better) || !entry_of_id.count(r.worse) || PairOf(r.worse) != pair) {
           throw FileError(where(k) + ": episodes " + std::to_string(r.better) + " and " + std::to_string(r.worse) +
@@ -260,6 +267,7 @@ struct LabelServer::Impl {
       return;
     }
     records = ReadLabelFile(options.out);
+    RequireLabelsMatchDataset(records, options.out, fingerprint, options.episodes);
     for (std::size_t k = 0; k < records.size(); ++k) {
       const auto& r = records[k];
       CheckCriterion(r.criterion, where(k));
@@ -490,6 +498,7 @@ struct LabelServer::Impl {
     record.episode = entry.id;
     record.criterion = Criterion();
     record.source = Source();
+    record.dataset = fingerprint;
     for (const auto& v : verdicts) record.agents.push_back({*v, {}});
     const std::string line = ToJsonLine(record);
     std::lock_guard lock(mutex);
@@ -515,6 +524,7 @@ struct LabelServer::Impl {
     record.worse = worse.id;
     record.criterion = Criterion();
     record.source = Source();
+    record.dataset = fingerprint;
     const std::string line = ToJsonLine(record);
     std::lock_guard lock(mutex);
     if (TeamLabelOf(PairOf(better.id))) {

@@ -44,7 +44,8 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
                                       const std::string& criterion, const std::string& source = "import");
 
 // Team-level records (labels.hpp), JSON Lines like the agent-level ones:
-//   {"schema":1,"criterion":"in_circle","source":"human:ana","better":4,"worse":5}
+//   {"schema":1,"criterion":"in_circle","source":"human:ana","dataset":"<fingerprint>","better":4,"worse":5}
+// ("dataset" optional, as in label records).
 std::string ToJsonLine(const TeamLabelRecord& record);
 // Parses and validates one line (better != worse, both >= 0); `where` prefixes every message.
 TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& where);

@@ -72,7 +72,8 @@ struct TeamLabelRecord {
   int64_t better = 0;  // EpisodeRecord::id of the preferred episode
   int64_t worse = 0;   // EpisodeRecord::id of the other one
   std::string criterion;
-  std::string source;  // "human:<name>", or another tool's name
+  std::string source;   // "human:<name>", or another tool's name
+  std::string dataset;  // fingerprint of the episode dataset, as in LabelRecord
 };
 
 }  // namespace prefmarl
