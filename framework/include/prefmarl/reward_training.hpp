@@ -104,6 +104,8 @@ struct RewardTrainingSummary {
   std::vector<nlohmann::ordered_json> history;  // one entry per epoch
   // Every (better, worse) pair the model was trained on, for the Bradley-Terry optimum check.
   std::vector<PreferencePair> training_pairs;
+  // The final model's rewards of every episode of the data ([episode][agent], data order).
+  std::vector<std::vector<float>> rewards;
 
   std::string BriefReport() const;
   nlohmann::ordered_json ToJson() const;
@@ -131,6 +133,8 @@ struct RewardScores {
   nlohmann::ordered_json ToJson(const RewardData& data, bool with_rewards) const;
 };
 RewardScores ScoreRewardModel(RewardModel& model, const RewardData& data);
+// The same from rewards already predicted (as PredictRewards).
+RewardScores ScoreRewards(const RewardData& data, std::vector<std::vector<float>> rewards);
 
 // The adapter from a reward model to an algorithm's reward hook (fine-tuning, paper eq. 6): on
 // the step where agent i's trajectory ends it adds lambda * (R - mean) / std, with the model's
@@ -196,8 +200,9 @@ struct FitRewardSummary {
 FitRewardSummary FitRewardStage(const FitRewardOptions& options);
 
 // The training options as declared parameters (the keys `fit-reward --set` accepts besides the
-// model's own), and back.
+// model's own), and back, and as the mapping a run's config.yaml records.
 ParamSpecs RewardTrainingSpecs();
 RewardTrainingOptions RewardTrainingOptionsFrom(const Params& params);
+YAML::Node RewardTrainingOptionsYaml(const RewardTrainingOptions& options);
 
 }  // namespace prefmarl

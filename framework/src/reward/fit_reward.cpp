@@ -58,6 +58,19 @@ RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
   return o;
 }
 
+YAML::Node RewardTrainingOptionsYaml(const RewardTrainingOptions& o) {
+  YAML::Node node(YAML::NodeType::Map);
+  node["max_epochs"] = o.max_epochs;
+  node["patience"] = o.patience;
+  node["batch_episodes"] = o.batch_episodes;
+  node["learning_rate"] = o.learning_rate;
+  node["final_lr_fraction"] = o.final_lr_fraction;
+  node["max_grad_norm"] = o.max_grad_norm;
+  node["validation_fraction"] = o.validation_fraction;
+  node["threads"] = o.threads;
+  return node;
+}
+
 std::string FitRewardSummary::BriefReport() const {
   return fmt::format("{} on '{}': {}", model_path, criterion, training.BriefReport());
 }
@@ -93,16 +106,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   config["feedback_level"] = ToString(training.level);
   config["noise"] = training.noise;
   config["seed"] = training.seed;
-  YAML::Node train_node(YAML::NodeType::Map);
-  train_node["max_epochs"] = training.max_epochs;
-  train_node["patience"] = training.patience;
-  train_node["batch_episodes"] = training.batch_episodes;
-  train_node["learning_rate"] = training.learning_rate;
-  train_node["final_lr_fraction"] = training.final_lr_fraction;
-  train_node["max_grad_norm"] = training.max_grad_norm;
-  train_node["validation_fraction"] = training.validation_fraction;
-  train_node["threads"] = training.threads;
-  config["training"] = train_node;
+  config["training"] = RewardTrainingOptionsYaml(training);
   const RunDirectory run = RunDirectory::Open(options.out_dir, config, false);
   Log().info("fit-reward: {} ({} parameters) on {} episodes of '{}' from {}, {}-level pairs, noise {:g} %; features {:.1f} MB, "
              "loaded in {:.1f} s",
@@ -126,7 +130,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   };
   FitRewardSummary summary;
   summary.training = TrainRewardModel(*model, data, training);
-  summary.scores = ScoreRewardModel(*model, data);
+  summary.scores = ScoreRewards(data, summary.training.rewards);
   summary.optimum = BradleyTerryOptimum(summary.training.training_pairs);
   summary.criterion = data.criterion;
   summary.parameters = model->Network().NumParameters();

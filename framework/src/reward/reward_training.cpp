@@ -418,7 +418,8 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   }
   for (std::size_t k = 0; k < params.size(); ++k) params[k]->value = best[k];
 
-  const auto rewards = PredictRewards(model, data);
+  summary.rewards = PredictRewards(model, data);
+  const auto& rewards = summary.rewards;
   summary.heldout = ScorePairs(data, rewards, heldout_pairs);
   double sum = 0.0, sum_sq = 0.0;
   std::size_t n = 0;
@@ -468,8 +469,12 @@ RewardScores ScoreRewardModel(RewardModel& model, const RewardData& data) {
   if (!model.Configured() || !(model.Inputs() == data.inputs)) {
     throw ConfigError("score-reward: the model is not made for the environment of " + data.episodes_path);
   }
+  return ScoreRewards(data, PredictRewards(model, data));
+}
+
+RewardScores ScoreRewards(const RewardData& data, std::vector<std::vector<float>> rewards) {
   RewardScores s;
-  s.rewards = PredictRewards(model, data);
+  s.rewards = std::move(rewards);
   std::vector<int64_t> ids;
   for (const auto& e : data.episodes) ids.push_back(e.id);
   const EpisodeSplit split = SplitByEpisode(ids);
