@@ -15,6 +15,7 @@ Policy::~Policy() = default;
 Evaluator::~Evaluator() = default;
 RewardModel::~RewardModel() = default;
 RewardHook::~RewardHook() = default;
+void RewardHook::CheckEnvironment(const Environment&) const {}
 Algorithm::~Algorithm() = default;
 
 void Policy::Act(Environment& env, bool greedy, std::span<int32_t> actions) {

@@ -32,7 +32,7 @@ constexpr uint64_t kShuffleStream = 0x5b0ff1eULL;
 const std::vector<std::string> kMetricColumns = {
     "env_steps", "iteration", "steps_per_s", "episodes", "mean_return", "success_rate", "episode_length",
     "policy_loss", "value_loss", "entropy", "approx_kl", "clip_fraction", "actor_lr", "critic_lr",
-    "samples", "step_s", "inference_s", "update_s"};
+    "samples", "step_s", "inference_s", "reward_hook_s", "update_s"};
 
 }  // namespace
 
@@ -41,7 +41,7 @@ struct Ippo::IterationStats {
   double return_sum = 0.0;
   double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
   int64_t minibatches = 0;
-  double step_s = 0, inference_s = 0, update_s = 0;
+  double step_s = 0, inference_s = 0, reward_hook_s = 0, update_s = 0;
 };
 
 ParamSpecs Ippo::Specs() {
@@ -121,16 +121,18 @@ void Ippo::EnsureNetworks(int obs_size, int num_actions) {
   networks_->critic.Init(rng, std::sqrt(2.0f), 1.0f);
   // The policy component shares the networks; its identity lets a checkpoint recreate it.
   policy_ = std::make_shared<IppoPolicy>(networks_);
-  if (!settings_.init_from.empty()) {
-    const h5::File file = h5::File::OpenReadOnly(settings_.init_from);
-    policy_->LoadState(file.Root().OpenGroup("policy"));
-  }
+  if (!settings_.init_from.empty()) LoadPolicyWeights(settings_.init_from);
   actor_adam_ = std::make_unique<nn::Adam>(adam_options_);
   critic_adam_ = std::make_unique<nn::Adam>(adam_options_);
   auto actor_params = networks_->actor.Parameters();
   auto critic_params = networks_->critic.Parameters();
   actor_adam_->AddGroup(actor_params, settings_.actor_lr);
   critic_adam_->AddGroup(critic_params, settings_.critic_lr);
+}
+
+void Ippo::LoadPolicyWeights(const std::string& path) {
+  const h5::File file = h5::File::OpenReadOnly(path);
+  policy_->LoadState(file.Root().OpenGroup("policy"));
 }
 
 std::shared_ptr<Policy> Ippo::CurrentPolicy() {
@@ -206,7 +208,11 @@ void Ippo::Rollout(Environment& env, int steps, IterationStats& stats, const Tra
     stats.step_s += Seconds(start);
 
     std::copy(env.Rewards().begin(), env.Rewards().end(), step_rewards_.begin());
-    if (options.reward_hook) options.reward_hook->AddRewards(env, step_actions_, step_rewards_);
+    if (options.reward_hook) {
+      start = Clock::now();
+      options.reward_hook->AddRewards(env, step_actions_, step_rewards_);
+      stats.reward_hook_s += Seconds(start);
+    }
     std::copy(step_rewards_.begin(), step_rewards_.end(), rewards_.begin() + base);
     const auto done = env.AgentDone();
     const auto episode_done = env.EpisodeDone();
@@ -357,6 +363,7 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
           ? std::max<int64_t>(1, options.checkpoint_interval / env_steps_per_iteration)
           : total_iterations;
 
+  if (!options.init_policy.empty()) LoadPolicyWeights(options.init_policy);
   std::unique_ptr<MetricsCsv> metrics;
   if (options.resume) {
     if (options.run_dir.empty()) throw ConfigError("algorithm 'ippo': resume needs a run folder");
@@ -385,6 +392,7 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
   const auto train_start = Clock::now();
   const int64_t start_steps = env_steps_;
   TrainSummary summary;
+  IterationStats phases;  // the time columns summed over the iterations
   while (iteration_ < total_iterations) {
     if (iteration_ % checkpoint_every == 0) {
       env.Reset(DeriveSeed(options.seed, static_cast<uint64_t>(iteration_)));
@@ -407,6 +415,10 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
     env_steps_ += env_steps_per_iteration;
     ++iteration_;
     const double seconds = Seconds(iteration_start);
+    phases.step_s += stats.step_s;
+    phases.inference_s += stats.inference_s;
+    phases.reward_hook_s += stats.reward_hook_s;
+    phases.update_s += stats.update_s;
 
     const double mb = std::max<int64_t>(1, stats.minibatches);
     const double episodes = static_cast<double>(stats.episodes);
@@ -419,7 +431,7 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
                       episodes > 0 ? static_cast<double>(stats.length_sum) / episodes : 0.0, stats.policy_loss / mb,
                       stats.value_loss / mb, stats.entropy / mb, stats.approx_kl / mb, stats.clip_fraction / mb,
                       actor_adam_->LearningRate(0), critic_adam_->LearningRate(0), static_cast<double>(stats.samples),
-                      stats.step_s, stats.inference_s, stats.update_s});
+                      stats.step_s, stats.inference_s, stats.reward_hook_s, stats.update_s});
     }
     const double elapsed = Seconds(train_start);
     const double rate = static_cast<double>(env_steps_ - start_steps) / std::max(elapsed, 1e-9);
@@ -437,6 +449,8 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
   }
   summary.env_steps = env_steps_;
   summary.seconds = Seconds(train_start);
+  summary.phase_seconds = {{"stepping", phases.step_s}, {"inference", phases.inference_s},
+                           {"reward_hook", phases.reward_hook_s}, {"update", phases.update_s}};
   return summary;
 }
 

@@ -40,6 +40,8 @@ class Ippo final : public Algorithm {
   // Builds the networks, optimisers and policy once the sizes are known (from the parameters,
   // or from the first environment when they are 0).
   void EnsureNetworks(int obs_size, int num_actions);
+  // Sets the policy's weights (actor and critic) to those of a policy file.
+  void LoadPolicyWeights(const std::string& path);
 
   Settings settings_;
   NetworkShape shape_;

@@ -16,10 +16,14 @@
 #include "prefmarl/hdf5.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "support/process.hpp"
+#include "support/run_files.hpp"
 
 namespace prefmarl {
 namespace {
 namespace fs = std::filesystem;
+using testing::DeterministicMetrics;
+using testing::Lines;
+using testing::PolicyWeights;
 
 std::string Config(const std::string& name) { return std::string(PREFMARL_IPPO_TEST_DIR) + "/" + name; }
 
@@ -27,40 +31,6 @@ std::string RunsDir(const std::string& test) {
   const std::string dir = std::string(PREFMARL_BINARY_DIR) + "/tests/ippo/runs_" + test;
   fs::remove_all(dir);
   return dir;
-}
-
-std::vector<std::string> Lines(const std::string& path) {
-  std::ifstream in(path);
-  std::vector<std::string> lines;
-  for (std::string line; std::getline(in, line);) lines.push_back(line);
-  return lines;
-}
-
-// metrics.csv rows without the wall-clock columns (which differ between any two runs).
-std::vector<std::string> DeterministicMetrics(const std::string& path) {
-  std::vector<std::string> out;
-  for (const auto& line : Lines(path)) {
-    std::stringstream cells(line);
-    std::string cell, kept;
-    int column = 0;
-    while (std::getline(cells, cell, ',')) {
-      // Columns 2 (steps_per_s) and 15..17 (step_s, inference_s, update_s) are timings.
-      if (column != 2 && column < 15) kept += cell + ",";
-      ++column;
-    }
-    out.push_back(kept);
-  }
-  return out;
-}
-
-std::map<std::string, std::vector<float>> PolicyWeights(const std::string& path) {
-  std::map<std::string, std::vector<float>> weights;
-  const auto file = h5::File::OpenReadOnly(path);
-  for (const std::string net : {"actor", "critic"}) {
-    const auto group = file.Root().OpenGroup("policy").OpenGroup(net);
-    for (const auto& name : group.Children()) weights[net + "/" + name] = group.Read<float>(name);
-  }
-  return weights;
 }
 
 // The weights of `policy`, through a policy file at `path`.

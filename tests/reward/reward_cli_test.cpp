@@ -92,14 +92,7 @@ TEST_F(RewardCli, BadInputGivesOneLineAndWritesNothing) {
       {"fit-reward --episodes " + episodes_ + " --labels " + episodes_ + " --model gnn_gru --out " + out, episodes_},
       {"score-reward --model " + Dir() + "/junk.h5 --episodes " + episodes_ + " --labels " + labels_, "junk.h5"},
   };
-  for (const auto& c : cases) {
-    SCOPED_TRACE(c.args);
-    const CommandResult r = RunCli(c.args);
-    EXPECT_NE(r.exit_code, 0) << r.output;
-    EXPECT_NE(r.output.find(c.expected), std::string::npos) << r.output;
-    EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
-    EXPECT_FALSE(fs::exists(out)) << "a refused command created " << out;
-  }
+  for (const auto& c : cases) ExpectRefusal(c.args, c.expected, out);
 }
 
 }  // namespace

@@ -2,8 +2,12 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
+#include <filesystem>
+
+#include <gtest/gtest.h>
 
 namespace prefmarl::testing {
 
@@ -21,6 +25,15 @@ CommandResult RunCommand(const std::string& command) {
 
 CommandResult RunCli(const std::string& arguments) {
   return RunCommand(std::string("'") + PREFMARL_CLI + "' " + arguments);
+}
+
+void ExpectRefusal(const std::string& arguments, const std::string& expected, const std::string& must_not_exist) {
+  SCOPED_TRACE(arguments);
+  const CommandResult r = RunCli(arguments);
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(must_not_exist)) << "a refused command created " << must_not_exist;
 }
 
 }  // namespace prefmarl::testing

@@ -9,6 +9,8 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "prefmarl/component.hpp"
 #include "prefmarl/environment.hpp"
@@ -27,6 +29,9 @@ namespace prefmarl {
 class RewardHook {
  public:
   virtual ~RewardHook();
+  // Throws ConfigError when the hook cannot serve `env` (e.g. a learned reward made for another
+  // environment), so a training stage refuses it before it writes anything. Default: any.
+  virtual void CheckEnvironment(const Environment& env) const;
   // Every game of `env` has just started a new episode.
   virtual void OnReset(const Environment& env) = 0;
   // After env.Step(actions): add to `rewards` ([env][agent], initially env.Rewards()).
@@ -48,12 +53,19 @@ struct TrainOptions {
   bool resume = false;
   uint64_t seed = 0;
   RewardHook* reward_hook = nullptr;  // not owned; may be null
+  // A policy file (.h5, as `train` writes) whose weights the algorithm starts from, e.g. the base
+  // policy of a fine-tuning run ("" = the algorithm's own initialisation). A resumed run
+  // continues from its checkpoint instead.
+  std::string init_policy;
 };
 
 struct TrainSummary {
   int64_t env_steps = 0;
   double seconds = 0.0;
   double final_success_rate = 0.0;
+  // Where this invocation's time went, by phase in the algorithm's own words (IPPO: stepping,
+  // inference, reward_hook, update), for reports; may be empty.
+  std::vector<std::pair<std::string, double>> phase_seconds;
 };
 
 class Algorithm : public Component {

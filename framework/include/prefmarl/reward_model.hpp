@@ -108,8 +108,10 @@ class RewardModel : public Component {
 
   // ---- Online, beside an environment batch ----
 
-  // After every env.Reset() (every game starts a new episode). Throws ConfigError when the batch
-  // has another shape than Inputs() (naming both).
+  // Throws ConfigError when `env` is another environment or has another shape than Inputs()
+  // (naming both), so a caller can refuse it before starting any work.
+  void CheckEnvironment(const Environment& env) const;
+  // After every env.Reset() (every game starts a new episode). Checks the batch (CheckEnvironment).
   void Begin(const Environment& env);
   // After every env.Step(actions), with the actions that were applied; the environment's
   // StateRows()/FinalStateRows(), AgentDone() and EpisodeDone() are those of that step.

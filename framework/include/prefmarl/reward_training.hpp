@@ -142,6 +142,7 @@ RewardScores ScoreRewards(const RewardData& data, std::vector<std::vector<float>
 class LearnedRewardHook final : public RewardHook {
  public:
   LearnedRewardHook(RewardModel& model, float lambda);
+  void CheckEnvironment(const Environment& env) const override { model_.CheckEnvironment(env); }
   void OnReset(const Environment& env) override;
   void AddRewards(const Environment& env, std::span<const int32_t> actions, std::span<float> rewards) override;
 

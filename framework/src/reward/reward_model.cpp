@@ -104,14 +104,19 @@ nn::Var RewardModel::Score(nn::Tape& tape, std::span<const EncodedEpisode* const
   return scores;
 }
 
-void RewardModel::Begin(const Environment& env) {
-  RequireConfigured("Begin()");
+void RewardModel::CheckEnvironment(const Environment& env) const {
+  RequireConfigured("CheckEnvironment()");
   const EnvironmentSpec& spec = env.Spec();
   const RewardModelInputs given{env.ComponentName(), spec.num_learning, spec.num_agents, spec.obs_size, spec.num_actions};
   if (!(given == inputs_)) {
     throw ConfigError("reward model '" + ComponentName() + "' was made for " + InputsText(inputs_) +
                       ", but the batch is " + InputsText(given));
   }
+}
+
+void RewardModel::Begin(const Environment& env) {
+  CheckEnvironment(env);
+  const EnvironmentSpec& spec = env.Spec();
   terminal_rewards_.assign(static_cast<std::size_t>(spec.num_envs) * spec.num_learning, 0.0f);
   DoBegin(env);
 }

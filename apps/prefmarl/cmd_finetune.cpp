@@ -1,0 +1,56 @@
+// `prefmarl finetune --policy P.h5 --reward-model RM.h5 --lambda L [--config FILE] [--set ...]
+// --out DIR [--resume] [--json]`: fine-tunes a policy with a learned reward (eq. 6) and writes a
+// run folder like train's, with the result scored beside the starting policy. The stage and its
+// config are in prefmarl/finetune.hpp; the flags fill the config's `finetune` section.
+#include <iostream>
+#include <optional>
+
+#include "commands.hpp"
+#include "prefmarl/config.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/finetune.hpp"
+
+namespace prefmarl::cli {
+namespace {
+
+struct FinetuneArgs {
+  std::string config_path = "configs/finetune.yaml";
+  std::string policy, reward_model, out;
+  std::optional<double> lambda;
+  std::vector<std::string> overrides;
+  bool resume = false;
+  bool json = false;
+};
+
+void Finetune(const FinetuneArgs& args) {
+  FinetuneOptions options;
+  options.config = LoadYamlFile(args.config_path);
+  ApplyOverrides(options.config, args.overrides);
+  if (!options.config.IsMap()) throw ConfigError(args.config_path + ": expected a mapping of key: value");
+  YAML::Node section = options.config["finetune"];
+  if (!args.policy.empty()) section["policy"] = args.policy;
+  if (!args.reward_model.empty()) section["reward_model"] = args.reward_model;
+  if (args.lambda) section["lambda"] = *args.lambda;
+  options.source = args.config_path;
+  options.run_dir = args.out;
+  options.resume = args.resume;
+  const FinetuneSummary summary = RunFinetuneStage(options);
+  if (args.json) std::cout << summary.train.ToJson().dump(2) << "\n";
+}
+
+const CommandRegistration kFinetune("finetune", [](CLI::App& app, const GlobalOptions&) {
+  auto* cmd = app.add_subcommand("finetune", "Fine-tune a policy with a learned reward (writes a run folder)");
+  auto args = std::make_shared<FinetuneArgs>();
+  cmd->add_option("--policy", args->policy, "Policy to fine-tune (default: the config's finetune.policy)");
+  cmd->add_option("--reward-model", args->reward_model, "Learned reward model (.h5 of fit-reward)");
+  cmd->add_option("--lambda", args->lambda, "Weight of the standardised learned reward (>= 0)");
+  cmd->add_option("--config", args->config_path, "Fine-tuning config (default configs/finetune.yaml)");
+  cmd->add_option("--set", args->overrides, "key=value override of the config (repeatable)");
+  cmd->add_option("--out", args->out, "Run folder (default: <runs_dir>/<name> of the config)");
+  cmd->add_flag("--resume", args->resume, "Continue the run from its last checkpoint");
+  cmd->add_flag("--json", args->json, "Print a JSON summary at the end");
+  cmd->callback([args] { Finetune(*args); });
+});
+
+}  // namespace
+}  // namespace prefmarl::cli

@@ -1,0 +1,60 @@
+#include "prefmarl/finetune.hpp"
+
+#include <filesystem>
+
+#include <fmt/format.h>
+
+#include "prefmarl/error.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/reward_training.hpp"
+
+namespace prefmarl {
+
+ParamSpecs FinetuneSectionSpecs() {
+  return {ParamSpec::String("policy", "models/base/policy.h5", "the policy to fine-tune (policy.h5 of a train run)"),
+          ParamSpec::String("reward_model", "", "the learned reward (reward_model.h5 of fit-reward)"),
+          ParamSpec::Double("lambda", 1.0, "weight of the standardised learned reward (eq. 6)").NonNegative().Max(1e6)};
+}
+
+FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
+  const std::string& where = options.source;
+  if (!options.config.IsMap()) throw ConfigError(where + ": expected a mapping of key: value");
+  YAML::Node config = YAML::Clone(options.config);
+  if (!config["finetune"].IsDefined()) {
+    throw ConfigError(where + ": missing the 'finetune' section (policy, reward_model, lambda)");
+  }
+  const Params section = Params::Resolve(FinetuneSectionSpecs(), config["finetune"], where + ": 'finetune'");
+  FinetuneSummary summary;
+  summary.policy = section.GetString("policy");
+  summary.reward_model = section.GetString("reward_model");
+  summary.lambda = section.GetDouble("lambda");
+  for (const auto& [key, path] : {std::pair<std::string, std::string>{"policy", summary.policy},
+                                  {"reward_model", summary.reward_model}}) {
+    if (path.empty() || !std::filesystem::is_regular_file(path)) {
+      throw ConfigError(where + ": 'finetune': " + key + " '" + path + "' is not a file");
+    }
+  }
+  const auto model = RewardModel::Load(summary.reward_model, LoadedRegistry());
+  LearnedRewardHook hook(*model, static_cast<float>(summary.lambda));
+  // Every default written out, so config.yaml records the section a resume must match.
+  config["finetune"] = YAML::Clone(section.Yaml());
+
+  TrainStageOptions train;
+  train.config = config;
+  train.source = where;
+  train.run_dir = options.run_dir;
+  train.resume = options.resume;
+  train.sections = {"finetune"};
+  train.reward_hook = &hook;
+  train.init_policy = summary.policy;
+  train.baseline_policy = summary.policy;
+  train.baseline_label = "base";
+  train.report_notes = "Fine-tuned from `" + summary.policy + "` with the learned reward `" + summary.reward_model +
+                       "` (`" + model->ComponentName() + "`) at lambda " + section.Yaml()["lambda"].as<std::string>() +
+                       ": each pursuer receives r + lambda (R - mean) / std at the end of its trajectory (mean " +
+                       fmt::format("{:.4g}, std {:.4g}", model->Scale().mean, model->Scale().std) + ").";
+  summary.train = RunTrainStage(train);
+  return summary;
+}
+
+}  // namespace prefmarl

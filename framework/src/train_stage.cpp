@@ -1,0 +1,253 @@
+#include "prefmarl/train_stage.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "prefmarl/checkpoint.hpp"
+#include "prefmarl/config.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/hdf5.hpp"
+#include "prefmarl/logging.hpp"
+#include "prefmarl/plot.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/run.hpp"
+
+namespace prefmarl {
+namespace {
+
+// learning_curve.svg: the success rate of the training episodes against env steps, from
+// metrics.csv (an algorithm whose metrics lack those columns gets no curve).
+void WriteLearningCurve(const RunDirectory& run) {
+  ChartOptions chart;
+  chart.title = "Learning curve (success rate of the training episodes, sampled actions)";
+  chart.x_label = "environment steps";
+  chart.y_label = "success rate";
+  chart.y_min = 0.0;
+  chart.y_max = 1.0;
+  try {
+    WriteFileAtomically(run.File("learning_curve.svg"),
+                        CsvLinePlotSvg(run.File("metrics.csv"), "env_steps", {"success_rate"}, chart));
+  } catch (const FileError& e) {
+    Log().warn("no learning curve: {}", e.what());
+  }
+}
+
+void SavePolicy(Algorithm& algorithm, const std::string& path) {
+  auto file = h5::File::Create(path);
+  auto group = file.Root().CreateGroup("policy");
+  auto policy = algorithm.CurrentPolicy();
+  WriteComponentIdentity(group, *policy);
+  policy->SaveState(group);
+  file.Commit();
+}
+
+std::string Percent(double share) { return fmt::format("{:.1f}", 100.0 * share); }
+
+// One row per (policy, actions) of the final evaluation: success and each criterion's satisfaction.
+std::string EvaluationTable(const TrainStageSummary& s, const std::string& trained_label,
+                            const std::string& baseline_label) {
+  if (s.evaluations.empty()) return "";
+  std::string table = "| policy | actions | success % |";
+  std::string rule = "|---|---|---|";
+  for (const auto& c : s.evaluations.front().criteria) {
+    table += " " + c.evaluator + " % |";
+    rule += "---|";
+  }
+  table += "\n" + rule + "\n";
+  auto row = [&](const std::string& label, const PolicyEvaluation& e) {
+    table += "| " + label + " | " + (e.greedy ? "greedy" : "sampled") + " | " + Percent(e.outcome.SuccessRate()) + " |";
+    for (const auto& c : e.criteria) table += " " + Percent(c.stats.satisfaction) + " |";
+    table += "\n";
+  };
+  for (std::size_t k = 0; k < s.evaluations.size(); ++k) {
+    if (k < s.baseline_evaluations.size()) row(baseline_label, s.baseline_evaluations[k]);
+    row(trained_label, s.evaluations[k]);
+  }
+  return table;
+}
+
+}  // namespace
+
+std::string TrainStageOptions::Validate() const {
+  if (!config.IsMap()) return source + ": expected a mapping of key: value";
+  if (!baseline_policy.empty() && baseline_label.empty()) {
+    return "TrainStageOptions: baseline_label is empty; a baseline policy needs a name in the report";
+  }
+  return "";
+}
+
+ParamSpecs TrainConfigSpecs() {
+  return {ParamSpec::String("name", "", "run folder name under runs_dir"),
+          ParamSpec::String("runs_dir", "runs", "folder of the run folders"),
+          ParamSpec::Int("seed", 0, "the one seed of the run").NonNegative(),
+          ParamSpec::Int("total_env_steps", 0, "environment steps to train for (one step of one game)")
+              .Positive()
+              .Max(1e15),
+          ParamSpec::Int("checkpoint_interval", 0, "env steps between checkpoints (0 = only at the end)")
+              .NonNegative()
+              .Max(1e15),
+          ParamSpec::Int("keep_checkpoints", 3, "newest checkpoints kept, the final one among them (0 = all)")
+              .NonNegative(),
+          ParamSpec::String("log_level", "info", "log level of the run")
+              .Choices({"trace", "debug", "info", "warn", "error", "off"})};
+}
+
+ParamSpecs TrainEvaluationSpecs() {
+  return {ParamSpec::Int("episodes", 1000, "evaluation episodes (0 = none)").NonNegative(),
+          ParamSpec::Int("seed", 20260000, "seed of the evaluation episodes").NonNegative(),
+          ParamSpec::StringList("evaluators", {}, "criteria to score (evaluator names)")};
+}
+
+nlohmann::ordered_json TrainStageSummary::ToJson() const {
+  nlohmann::ordered_json out = {{"run", run_dir},
+                                {"env_steps", env_steps},
+                                {"train_seconds", train_seconds},
+                                {"policy", policy_path},
+                                {"phase_seconds", nlohmann::ordered_json::object()},
+                                {"evaluations", nlohmann::ordered_json::array()}};
+  for (const auto& [phase, seconds] : phase_seconds) out["phase_seconds"][phase] = seconds;
+  for (const auto& e : evaluations) out["evaluations"].push_back(e.ToJson());
+  if (!baseline_evaluations.empty()) {
+    out["baseline_evaluations"] = nlohmann::ordered_json::array();
+    for (const auto& e : baseline_evaluations) out["baseline_evaluations"].push_back(e.ToJson());
+  }
+  return out;
+}
+
+std::string TrainStageSummary::BriefReport() const {
+  std::string text = fmt::format("trained {} env steps in {:.1f} s ({:.0f} env steps/s)", env_steps, train_seconds,
+                                 env_steps / std::max(train_seconds, 1e-9));
+  if (!evaluations.empty()) text += "; " + evaluations.front().BriefReport();
+  return text;
+}
+
+TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
+  const std::string& where = options.source;
+  if (const std::string problem = options.Validate(); !problem.empty()) throw ConfigError(problem);
+  const YAML::Node& config = options.config;
+  // The scalar keys are declared parameters, so they get the same checks and messages as a
+  // component's; the component sections are checked by their components.
+  YAML::Node scalars(YAML::NodeType::Map);
+  for (const auto& item : config) {
+    const std::string key = item.first.as<std::string>();
+    const bool section = key == "environment" || key == "algorithm" || key == "evaluation" ||
+                         std::find(options.sections.begin(), options.sections.end(), key) != options.sections.end();
+    if (!section) scalars[key] = item.second;
+  }
+  for (const char* key : {"name", "seed", "total_env_steps"}) {
+    if (!scalars[key].IsDefined()) throw ConfigError(where + ": missing '" + std::string(key) + "'");
+  }
+  const Params run_params = Params::Resolve(TrainConfigSpecs(), scalars, where);
+  const YAML::Node evaluation_given =
+      config["evaluation"].IsDefined() ? config["evaluation"] : YAML::Node(YAML::NodeType::Map);
+  const Params evaluation = Params::Resolve(TrainEvaluationSpecs(), evaluation_given, where + ": 'evaluation'");
+  SetLogLevel(run_params.GetString("log_level"));
+  const std::string name = run_params.GetString("name");
+  // One folder name, so that the run lands in runs_dir and nowhere else.
+  if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos) {
+    throw ConfigError(where + ": 'name' is '" + name +
+                      "'; a run name is one folder name (not empty, no '/', not '.' or '..')");
+  }
+  const uint64_t seed = static_cast<uint64_t>(run_params.GetInt("seed"));
+  const int64_t eval_episodes = evaluation.GetInt("episodes");
+
+  Registry& registry = LoadedRegistry();
+  std::vector<std::shared_ptr<Evaluator>> evaluators;
+  for (const auto& evaluator : evaluation.GetStrings("evaluators")) {
+    evaluators.push_back(registry.Create<Evaluator>(evaluator));
+  }
+  const ComponentChoice env_choice = ReadComponentChoice(config, "environment", where);
+  const ComponentChoice algo_choice = ReadComponentChoice(config, "algorithm", where);
+  auto env = registry.Create<Environment>(env_choice.name, env_choice.params);
+  auto algorithm = registry.Create<Algorithm>(algo_choice.name, algo_choice.params);
+  if (options.reward_hook) options.reward_hook->CheckEnvironment(*env);
+  std::shared_ptr<Policy> baseline;
+  if (!options.baseline_policy.empty()) baseline = MakePolicy(options.baseline_policy, registry);
+
+  // Save the resolved config: every default written out, so the folder alone repeats the run.
+  YAML::Node resolved = YAML::Clone(run_params.Yaml());
+  resolved["evaluation"] = YAML::Clone(evaluation.Yaml());
+  resolved["environment"] = YAML::Node(YAML::NodeType::Map);
+  resolved["environment"]["name"] = env_choice.name;
+  resolved["environment"]["params"] = YAML::Clone(env->ResolvedParams().Yaml());
+  resolved["algorithm"] = YAML::Node(YAML::NodeType::Map);
+  resolved["algorithm"]["name"] = algo_choice.name;
+  resolved["algorithm"]["params"] = YAML::Clone(algorithm->ResolvedParams().Yaml());
+  for (const auto& section : options.sections) {
+    if (config[section].IsDefined()) resolved[section] = YAML::Clone(config[section]);
+  }
+  const std::string run_path =
+      options.run_dir.empty() ? run_params.GetString("runs_dir") + "/" + name : options.run_dir;
+  const RunDirectory run = RunDirectory::Open(run_path, resolved, options.resume);
+  const int64_t total = run_params.GetInt("total_env_steps");
+  Log().info("run {}: {} on {} for {} env steps (seed {})", run.Root(), algo_choice.name, env_choice.name, total, seed);
+  if (!options.report_notes.empty()) Log().info("{}", options.report_notes);
+
+  TrainOptions train;
+  train.total_env_steps = total;
+  train.run_dir = run.Root();
+  train.checkpoint_interval = run_params.GetInt("checkpoint_interval");
+  train.keep_checkpoints = run_params.GetInt("keep_checkpoints");
+  train.resume = options.resume && run.Started();
+  train.seed = seed;
+  train.reward_hook = options.reward_hook;
+  train.init_policy = options.init_policy;
+  const TrainSummary trained = algorithm->Train(*env, train);
+
+  TrainStageSummary summary;
+  summary.run_dir = run.Root();
+  summary.policy_path = run.File("policy.h5");
+  summary.env_steps = trained.env_steps;
+  summary.train_seconds = trained.seconds;
+  summary.phase_seconds = trained.phase_seconds;
+  SavePolicy(*algorithm, summary.policy_path);
+  Log().info("done: {} env steps in {:.1f} s; final policy {}", trained.env_steps, trained.seconds, summary.policy_path);
+
+  // Score the final policy (and the baseline) on a fixed evaluation set, greedy (the reported
+  // figure) and sampled.
+  if (eval_episodes > 0) {
+    for (bool greedy : {true, false}) {
+      PolicyEvaluationOptions eval;
+      eval.episodes = eval_episodes;
+      eval.seed = static_cast<uint64_t>(evaluation.GetInt("seed"));
+      eval.greedy = greedy;
+      eval.evaluators = evaluators;
+      summary.evaluations.push_back(EvaluatePolicy(*env, *algorithm->CurrentPolicy(), eval));
+      Log().info("evaluation: {}", summary.evaluations.back().BriefReport());
+      if (baseline) {
+        summary.baseline_evaluations.push_back(EvaluatePolicy(*env, *baseline, eval));
+        Log().info("{}: {}", options.baseline_label, summary.baseline_evaluations.back().BriefReport());
+      }
+    }
+  }
+  WriteFileAtomically(run.File("evaluation.json"), summary.ToJson().dump(2) + "\n");
+  WriteLearningCurve(run);
+  std::string report = fmt::format(
+      "# Run {}\n\nTrained {} env steps in {:.0f} s ({:.0f} env steps/s) with `{}` on `{}`, seed {}. Config: "
+      "`config.yaml`; curve: `learning_curve.svg`; figures: `evaluation.json`.\n\n",
+      name, trained.env_steps, trained.seconds, trained.env_steps / std::max(trained.seconds, 1e-9), algo_choice.name,
+      env_choice.name, seed);
+  if (!options.report_notes.empty()) report += options.report_notes + "\n\n";
+  if (!summary.phase_seconds.empty()) {
+    double total = 0.0;
+    for (const auto& phase : summary.phase_seconds) total += phase.second;
+    report += "Time by phase:";
+    for (const auto& [phase, seconds] : summary.phase_seconds) {
+      report += fmt::format(" {} {:.1f} s ({:.0f} %);", phase, seconds, 100.0 * seconds / std::max(total, 1e-9));
+    }
+    report.back() = '.';
+    report += "\n\n";
+  }
+  if (!summary.evaluations.empty()) {
+    report += fmt::format("Evaluation: {} episodes from seed {}.\n\n", eval_episodes, evaluation.GetInt("seed"));
+    report += EvaluationTable(summary, "trained", options.baseline_label);
+    report += "\n";
+    for (const auto& e : summary.evaluations) report += "- " + e.BriefReport() + "\n";
+  }
+  WriteFileAtomically(run.File("report.md"), report);
+  return summary;
+}
+
+}  // namespace prefmarl

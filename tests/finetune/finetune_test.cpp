@@ -1,0 +1,111 @@
+// `prefmarl finetune` as a user runs it: lambda = 0 is plain IPPO continuation bitwise, a learned
+// reward changes what is learned, the result is scored beside the starting policy, and bad input
+// is refused in one line with nothing written.
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/process.hpp"
+#include "support/run_files.hpp"
+
+namespace prefmarl::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Dir() {
+  const fs::path dir = fs::path(PREFMARL_BINARY_DIR) / "test_tmp" / ("finetune_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+const std::string kConfig = std::string(PREFMARL_FINETUNE_TEST_DIR) + "/tiny.yaml";
+const std::string kBase = std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5";
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+// A small InCircle reward model of base-policy episodes, made once.
+class Finetune : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const std::string episodes = Dir() + "/episodes.h5", labels = Dir() + "/in_circle.jsonl";
+    model_ = Dir() + "/rm";
+    fs::remove(episodes);
+    fs::remove_all(model_);
+    ASSERT_EQ(RunCli("rollout --policy " + kBase + " --episodes 120 --seed 3 --num-envs 40 --out " + episodes).exit_code, 0);
+    ASSERT_EQ(RunCli("label --episodes " + episodes + " --evaluator in_circle --out " + labels).exit_code, 0);
+    const auto fit = RunCli("fit-reward --episodes " + episodes + " --labels " + labels +
+                            " --model lstm --set hidden=8 --set head_hidden=8 --set max_epochs=2 --out " + model_);
+    ASSERT_EQ(fit.exit_code, 0) << fit.output;
+    model_ += "/reward_model.h5";
+  }
+  static CommandResult Run(const std::string& out, const std::string& flags) {
+    fs::remove_all(out);
+    return RunCli("finetune --config " + kConfig + " --policy " + kBase + " --reward-model " + model_ + " --out " + out +
+                  " " + flags);
+  }
+  static std::string model_;
+};
+std::string Finetune::model_;
+
+TEST_F(Finetune, LambdaZeroIsPlainContinuationAndALearnedRewardChangesTheResult) {
+  const std::string zero = Dir() + "/zero", plain = Dir() + "/plain", five = Dir() + "/five";
+  const auto r0 = Run(zero, "--lambda 0");
+  ASSERT_EQ(r0.exit_code, 0) << r0.output;
+  fs::remove_all(plain);
+  const auto rp = RunCli("train --config " + kConfig + " --set runs_dir=" + plain + " --set algorithm.params.init_from=" + kBase);
+  ASSERT_EQ(rp.exit_code, 0) << rp.output;
+  const std::string plain_run = plain + "/tiny_finetune";
+  EXPECT_EQ(PolicyWeights(zero + "/policy.h5"), PolicyWeights(plain_run + "/policy.h5"));
+  EXPECT_EQ(DeterministicMetrics(zero + "/metrics.csv"), DeterministicMetrics(plain_run + "/metrics.csv"));
+  EXPECT_EQ(ReadJson(zero + "/evaluation.json")["evaluations"], ReadJson(plain_run + "/evaluation.json")["evaluations"]);
+
+  const auto r5 = Run(five, "--lambda 5");
+  ASSERT_EQ(r5.exit_code, 0) << r5.output;
+  EXPECT_NE(PolicyWeights(five + "/policy.h5"), PolicyWeights(zero + "/policy.h5"));
+  // The run records the section, scores the base policy on the same episodes and times the hook.
+  const auto config = Lines(five + "/config.yaml");
+  EXPECT_NE(std::find(config.begin(), config.end(), "  lambda: 5"), config.end());
+  const auto evaluation = ReadJson(five + "/evaluation.json");
+  ASSERT_EQ(evaluation["baseline_evaluations"].size(), 2u);
+  EXPECT_EQ(evaluation["baseline_evaluations"], ReadJson(zero + "/evaluation.json")["baseline_evaluations"]);
+  EXPECT_GT(evaluation["phase_seconds"]["reward_hook"].get<double>(), 0.0);
+  EXPECT_EQ(ReadJson(zero + "/evaluation.json")["phase_seconds"].size(), 4u);
+  std::ifstream report(five + "/report.md");
+  const std::string text((std::istreambuf_iterator<char>(report)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("| base | greedy |"), std::string::npos) << text;
+  EXPECT_NE(text.find("at lambda 5"), std::string::npos) << text;
+}
+
+TEST_F(Finetune, BadInputGivesOneLineAndWritesNothing) {
+  const std::string out = Dir() + "/bad", junk = Dir() + "/junk.h5";
+  {
+    std::ofstream file(junk);
+    file << "not a model";
+  }
+  struct Case {
+    std::string args, expected;
+  };
+  const std::string common = "finetune --config " + kConfig + " --out " + out;
+  const std::vector<Case> cases = {
+      {common + " --policy " + kBase + " --reward-model " + model_ + " --lambda -1", "lambda"},
+      {common + " --policy " + Dir() + "/missing.h5 --reward-model " + model_, "policy '" + Dir() + "/missing.h5' is not a file"},
+      {common + " --policy " + kBase, "reward_model '' is not a file"},
+      {common + " --policy " + kBase + " --reward-model " + junk, "junk.h5"},
+      {common + " --policy " + kBase + " --reward-model " + model_ + " --set environment.params.num_pursuers=3",
+       "was made for"},
+      {common + " --policy " + kBase + " --reward-model " + model_ + " --set finetune.lamda=2", "lamda"},
+  };
+  for (const auto& c : cases) ExpectRefusal(c.args, c.expected, out);
+}
+
+}  // namespace
+}  // namespace prefmarl::testing

@@ -1,0 +1,17 @@
+// Reading what a training run wrote, for tests that compare two runs.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace prefmarl::testing {
+
+// The lines of a text file.
+std::vector<std::string> Lines(const std::string& path);
+// metrics.csv rows without the wall-clock columns (which differ between any two runs).
+std::vector<std::string> DeterministicMetrics(const std::string& path);
+// Every weight of a policy file (`/policy/actor/*`, `/policy/critic/*`), by name.
+std::map<std::string, std::vector<float>> PolicyWeights(const std::string& path);
+
+}  // namespace prefmarl::testing
