@@ -3,4 +3,5 @@ prefmarl_add_test(test_framework SOURCES
   core_test.cpp
   hdf5_test.cpp
   gae_test.cpp
-  plot_test.cpp)
+  plot_test.cpp
+  statistics_test.cpp)
