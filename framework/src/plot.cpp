@@ -104,6 +104,12 @@ class Frame {
       << SvgEscape(o_.y_label) << "</text>\n</g>\n";
     s << "<rect x=\"" << left_ << "\" y=\"" << top_ << "\" width=\"" << right_ - left_ << "\" height=\""
       << bottom_ - top_ << "\" fill=\"none\" stroke=\"#333\"/>\n";
+    for (const Band& band : o_.bands) {
+      const double y0 = Y(std::max(band.low, band.high)), y1 = Y(std::min(band.low, band.high));
+      s << "<rect class=\"band\" x=\"" << left_ << "\" y=\"" << SvgNumber(y0) << "\" width=\"" << right_ - left_
+        << "\" height=\"" << SvgNumber(std::max(1.0, y1 - y0)) << "\" fill=\"" << SvgColour(band.colour)
+        << "\" fill-opacity=\"0.18\"><title>" << SvgEscape(band.label) << "</title></rect>\n";
+    }
   }
 
   void Legend(std::ostringstream& s, const std::vector<std::string>& labels) const {
@@ -127,6 +133,10 @@ void Ranges(std::span<const Series> series, const ChartOptions& o, Range* x, Ran
   for (const auto& s : series) {
     for (double v : s.x) x->Add(v);
     for (double v : s.y) y->Add(v);
+  }
+  for (const Band& band : o.bands) {
+    y->Add(band.low);
+    y->Add(band.high);
   }
   if (o.y_min < o.y_max) {
     y->lo = o.y_min;

@@ -41,6 +41,18 @@ TEST(Plot, LinePlotHasOnePolylinePerSeriesAndEveryPoint) {
   EXPECT_EQ(counts, (std::vector<int>{3, 2}));
 }
 
+TEST(Plot, ABandSpansTheChartAndWidensTheRangeToItself) {
+  std::vector<Series> series = {{"a", {100, 200}, {0.5, 0.6}, {}}};
+  ChartOptions o;
+  o.bands = {{"base <95 %>", 0.2, 0.3, 0}};
+  const std::string svg = LinePlotSvg(series, o);
+  EXPECT_EQ(Count(svg, "class=\"band\""), 1);
+  EXPECT_NE(svg.find("base &lt;95 %&gt;"), std::string::npos);
+  // The y axis now reaches down to the band: a tick at 0.2 exists, which the data alone lacks.
+  EXPECT_NE(svg.find(">0.2</text>"), std::string::npos);
+  EXPECT_EQ(LinePlotSvg(series, ChartOptions{}).find(">0.2</text>"), std::string::npos);
+}
+
 TEST(Plot, ScatterLabelsEveryPoint) {
   std::vector<Series> series = {{"lambda", {0.4, 0.5}, {0.8, 0.9}, {"0.1", "1.0"}}};
   const std::string svg = ScatterPlotSvg(series, ChartOptions{});

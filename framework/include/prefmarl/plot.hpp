@@ -15,11 +15,20 @@ struct Series {
   std::vector<std::string> point_labels;  // scatter only: text beside each point (may be empty)
 };
 
+// A horizontal band across the chart (a reference's interval, e.g. the base policy's in Fig. 5),
+// drawn under the data in the colour of series `colour` (its index), half transparent.
+struct Band {
+  std::string label;
+  double low = 0.0, high = 0.0;
+  int colour = 0;
+};
+
 struct ChartOptions {
   std::string title, x_label, y_label;
   int width = 720, height = 420;
-  // Fixed y range when y_min < y_max; otherwise fitted to the data.
+  // Fixed y range when y_min < y_max; otherwise fitted to the data (and the bands).
   double y_min = 0.0, y_max = 0.0;
+  std::vector<Band> bands;
 };
 
 // One polyline per series, with axes, ticks and a legend.
