@@ -1,0 +1,65 @@
+// The paper's pipeline as resumable stages: what `prefmarl reproduce` and bench_finetune run.
+//
+//   base         the committed base policy (`base_policy`), or a new one (`base_training`)
+//   dataset      `dataset.episodes` episodes of the base policy (sampled actions, as the paper),
+//                labelled by every criterion
+//   reward/...   one reward model per criterion x model x level (Table II) and, for the first
+//                model at agent level, per noise level (Table V)
+//   reference    the base policy trained on for the fine-tuning budget without a learned reward
+//                (the control: what extra training alone does, and base-training steps/s measured
+//                beside fine-tuning's)
+//   finetune/... per criterion x seed: the base policy fine-tuned with that criterion's agent-level
+//                reward model of the first model at `finetune.lambda` (Table III)
+//   sweep/...    per sweep criterion x lambda x seed (Fig. 5)
+//   correlation  evaluation episodes of the base policy; per criterion, Pearson's r between the
+//                original return and the learned reward (Table IV)
+//   report       DIR/report.md (every table and figure beside the paper's numbers, the wall time of
+//                each stage), DIR/results.json, DIR/figures/*.svg; made anew every time
+//
+// Each stage writes its own folder under DIR and a record DIR/stages/<stage>.json: a key (a hash of
+// its settings and of the keys of the stages it reads) and whether it finished. A finished stage
+// with the same key is skipped; one with another key (a setting of it, or of a stage it reads,
+// changed) runs again from scratch; an interrupted one continues: training runs from their newest
+// checkpoint, the other stages (minutes at most) start over.
+//
+// Config (configs/reproduce/paper.yaml; every key has a default, see ReproduceSpecs()):
+//   base_policy: FILE.h5        base_training: {config: FILE, set: [key=value, ...]}  (optional)
+//   criteria: [names]           environment: {name, params}  (collection and evaluation episodes)
+//   dataset: {episodes, seed}
+//   reward: {models: [names], levels: [agent, team], noise_percent: [0, 1, 5, 10],
+//            training: {fit-reward's training options}, params: {model: {its parameters}}}
+//   finetune: {config: FILE, set: [key=value], lambda, seeds: [..]}
+//   sweep: {criteria: [names], lambdas: [..], seeds: [..], set: [key=value]}
+//   evaluation: {episodes, seed}           correlation: {episodes, seed, greedy}
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <yaml-cpp/yaml.h>
+
+namespace prefmarl {
+
+struct ReproduceOptions {
+  YAML::Node config;              // overrides applied
+  std::string source = "config";  // names the config in messages
+  std::string out_dir;
+};
+
+struct StageTiming {
+  std::string stage;
+  bool ran = false;      // false: finished earlier with the same key, skipped
+  double seconds = 0.0;  // of the invocation that finished it
+};
+
+struct ReproduceSummary {
+  std::vector<StageTiming> stages;
+  std::string report_path;
+  double seconds = 0.0;
+};
+
+// Checks the whole config (every section, component and file it names) before any stage runs,
+// then runs the stages that are not finished and writes the report.
+ReproduceSummary RunReproduction(const ReproduceOptions& options);
+
+}  // namespace prefmarl

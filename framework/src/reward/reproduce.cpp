@@ -1,0 +1,703 @@
+#include "prefmarl/reproduce.hpp"
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "prefmarl/checkpoint.hpp"
+#include "prefmarl/collect.hpp"
+#include "prefmarl/config.hpp"
+#include "prefmarl/episode_io.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/finetune.hpp"
+#include "prefmarl/label_io.hpp"
+#include "prefmarl/logging.hpp"
+#include "prefmarl/params.hpp"
+#include "prefmarl/plot.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/reward_training.hpp"
+#include "prefmarl/statistics.hpp"
+#include "prefmarl/train_stage.hpp"
+
+namespace prefmarl {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using Json = nlohmann::ordered_json;
+
+double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// The paper's figures, in %, for the report.
+const std::map<std::string, std::pair<double, double>> kPaperTable2 = {  // team, agent
+    {"in_circle", {99.9, 99.9}}, {"crossing", {80.6, 99.3}}, {"assignment", {84.0, 94.7}}};
+const std::map<std::pair<std::string, int>, double> kPaperTable5 = {
+    {{"in_circle", 0}, 99.9}, {{"crossing", 0}, 99.3}, {{"assignment", 0}, 94.7},
+    {{"in_circle", 1}, 99.6}, {{"crossing", 1}, 97.6}, {{"assignment", 1}, 92.5},
+    {{"in_circle", 5}, 99.8}, {{"crossing", 5}, 97.2}, {{"assignment", 5}, 91.4},
+    {{"in_circle", 10}, 99.0}, {{"crossing", 10}, 95.0}, {{"assignment", 10}, 91.0}};
+struct PaperTable3Row {
+  double base_success, base_preference, tuned_success, tuned_preference;
+};
+const std::map<std::string, PaperTable3Row> kPaperTable3 = {{"in_circle", {85.30, 67.73, 84.73, 72.41}},
+                                                            {"crossing", {85.30, 38.57, 89.53, 44.99}},
+                                                            {"assignment", {85.30, 51.63, 88.67, 59.86}}};
+const std::map<std::string, std::pair<double, double>> kPaperTable4 = {  // r, p
+    {"in_circle", {-0.2195, 0.0282}}, {"crossing", {0.3139, 0.0014}}, {"assignment", {0.2048, 0.0409}}};
+
+// 64-bit FNV-1a as 16 hex digits: the key of a stage's settings.
+std::string Hash(const std::string& text) {
+  uint64_t h = 1469598103934665603ULL;
+  for (const unsigned char c : text) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return fmt::format("{:016x}", h);
+}
+
+std::string FileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw FileError(path + ": cannot open");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+Json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw FileError(path + ": cannot open");
+  try {
+    return Json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw FileError(path + ": not JSON (" + std::string(e.what()) + ")");
+  }
+}
+
+// ---- The config ----
+
+ParamSpecs TopSpecs() {
+  return {ParamSpec::String("base_policy", "models/base/policy.h5",
+                            "the base policy (policy.h5 of a train run); ignored with base_training"),
+          ParamSpec::StringList("criteria", {"in_circle", "crossing", "assignment"}, "evaluators (criteria) of the study")};
+}
+ParamSpecs BaseTrainingSpecs() {
+  return {ParamSpec::String("config", "", "train config of a new base policy (\"\" = use base_policy)"),
+          ParamSpec::StringList("set", {}, "key=value overrides of that config")};
+}
+ParamSpecs DatasetSpecs() {
+  return {ParamSpec::Int("episodes", 10000, "episodes of the base policy (sampled actions) to label").Positive(),
+          ParamSpec::Int("seed", 101, "seed of the dataset's episodes").NonNegative()};
+}
+ParamSpecs RewardSpecs() {
+  return {ParamSpec::StringList("models", {"gnn_gru", "lstm"},
+                                "reward-model architectures (Table II); the first is fine-tuned with and has Table V"),
+          ParamSpec::StringList("levels", {"agent", "team"}, "feedback levels of Table II").Choices({"agent", "team"}),
+          ParamSpec::IntList("noise_percent", {0, 1, 5, 10}, "label noise levels of Table V, in %").Range(0, 100)};
+}
+ParamSpecs FinetuneSpecs() {
+  return {ParamSpec::String("config", "configs/finetune.yaml", "fine-tuning config (finetune.hpp)"),
+          ParamSpec::StringList("set", {}, "key=value overrides of it (e.g. total_env_steps=4000000)"),
+          ParamSpec::Double("lambda", 1.0, "weight of the standardised learned reward").NonNegative(),
+          ParamSpec::IntList("seeds", {1, 2, 3}, "fine-tuning seeds per criterion (Table III: mean +- std)").NonNegative()};
+}
+ParamSpecs SweepSpecs() {
+  return {ParamSpec::StringList("criteria", {"in_circle", "assignment"}, "criteria of the lambda sweep (Fig. 5)"),
+          ParamSpec::DoubleList("lambdas", {0, 1, 2, 5, 10, 25, 50}, "lambdas of the sweep").NonNegative(),
+          ParamSpec::IntList("seeds", {1}, "seeds per lambda").NonNegative(),
+          ParamSpec::StringList("set", {}, "key=value overrides of the fine-tuning config for the sweep runs")};
+}
+ParamSpecs EvaluationSpecs() {
+  return {ParamSpec::Int("episodes", 1000, "evaluation episodes of every policy, greedy and sampled").Positive(),
+          ParamSpec::Int("seed", 20260000, "seed of the evaluation episodes").NonNegative()};
+}
+ParamSpecs CorrelationSpecs() {
+  return {ParamSpec::Int("episodes", 1000, "episodes of the base policy for Table IV").Min(3),
+          ParamSpec::Int("seed", 20260000, "their seed").NonNegative(),
+          ParamSpec::Bool("greedy", false, "most likely actions instead of samples")};
+}
+
+struct Cell {
+  std::string criterion, level, model;
+  int noise = 0;
+  std::string Name() const { return fmt::format("{}_{}_{}_noise{}", criterion, level, model, noise); }
+};
+
+struct Config {
+  std::string where;
+  std::vector<std::string> criteria;
+  std::string base_policy;
+  Params base_training;
+  ComponentChoice environment;
+  Params dataset, reward, finetune, sweep, evaluation, correlation;
+  Params training;             // fit-reward's training options
+  YAML::Node model_params;     // model name -> parameters
+  YAML::Node finetune_config;  // the fine-tuning config, its overrides applied
+  std::vector<Cell> cells;
+
+  std::string FirstModel() const { return reward.GetStrings("models").front(); }
+  std::string RewardModelPath(const std::string& dir, const std::string& criterion) const {
+    return dir + "/reward/" + Cell{criterion, "agent", FirstModel(), 0}.Name() + "/reward_model.h5";
+  }
+};
+
+YAML::Node Section(const YAML::Node& config, const std::string& key) {
+  return config[key].IsDefined() ? config[key] : YAML::Node(YAML::NodeType::Map);
+}
+
+Config ReadConfig(const ReproduceOptions& options) {
+  const std::string& where = options.source;
+  const YAML::Node& root = options.config;
+  if (!root.IsMap()) throw ConfigError(where + ": expected a mapping of key: value");
+  CheckKeys(root, {"base_policy", "criteria", "base_training", "environment", "dataset", "reward", "finetune", "sweep",
+                   "evaluation", "correlation"},
+            where);
+  Config c;
+  c.where = where;
+  YAML::Node top(YAML::NodeType::Map);
+  for (const char* key : {"base_policy", "criteria"}) {
+    if (root[key].IsDefined()) top[key] = root[key];
+  }
+  const Params top_params = Params::Resolve(TopSpecs(), top, where);
+  c.criteria = top_params.GetStrings("criteria");
+  c.base_policy = top_params.GetString("base_policy");
+  c.base_training = Params::Resolve(BaseTrainingSpecs(), Section(root, "base_training"), where + ": 'base_training'");
+  c.environment = root["environment"].IsDefined()
+                      ? ReadComponentChoice(root, "environment", where)
+                      : ComponentChoice{"usv_pursuit", YAML::Load("{num_envs: 250, num_threads: 2}")};
+  c.dataset = Params::Resolve(DatasetSpecs(), Section(root, "dataset"), where + ": 'dataset'");
+  YAML::Node reward = YAML::Clone(Section(root, "reward"));
+  const YAML::Node training = Section(reward, "training"), model_params = Section(reward, "params");
+  reward.remove("training");
+  reward.remove("params");
+  c.reward = Params::Resolve(RewardSpecs(), reward, where + ": 'reward'");
+  c.training = Params::Resolve(RewardTrainingSpecs(), training, where + ": 'reward.training'");
+  c.model_params = model_params;
+  c.finetune = Params::Resolve(FinetuneSpecs(), Section(root, "finetune"), where + ": 'finetune'");
+  c.sweep = Params::Resolve(SweepSpecs(), Section(root, "sweep"), where + ": 'sweep'");
+  c.evaluation = Params::Resolve(EvaluationSpecs(), Section(root, "evaluation"), where + ": 'evaluation'");
+  c.correlation = Params::Resolve(CorrelationSpecs(), Section(root, "correlation"), where + ": 'correlation'");
+
+  // Every component and file named, checked now rather than an hour into the run.
+  Registry& registry = LoadedRegistry();
+  for (const auto& name : c.criteria) registry.Create<Evaluator>(name);
+  for (const auto& name : c.sweep.GetStrings("criteria")) {
+    if (std::find(c.criteria.begin(), c.criteria.end(), name) == c.criteria.end()) {
+      throw ConfigError(where + ": 'sweep.criteria': '" + name + "' is not one of 'criteria'");
+    }
+  }
+  for (const auto& model : c.reward.GetStrings("models")) {
+    registry.Create<RewardModel>(model, Section(c.model_params, model));
+  }
+  if (c.base_training.GetString("config").empty() && !fs::is_regular_file(c.base_policy)) {
+    throw ConfigError(where + ": 'base_policy': '" + c.base_policy + "' is not a file");
+  }
+  c.finetune_config = LoadYamlFile(c.finetune.GetString("config"));
+  ApplyOverrides(c.finetune_config, c.finetune.GetStrings("set"));
+  if (!c.finetune_config.IsMap()) throw ConfigError(c.finetune.GetString("config") + ": expected a mapping of key: value");
+
+  const auto models = c.reward.GetStrings("models");
+  for (const auto& criterion : c.criteria) {
+    for (const auto& model : models) {
+      for (const auto& level : c.reward.GetStrings("levels")) c.cells.push_back({criterion, level, model, 0});
+    }
+    for (const int64_t noise : c.reward.GetInts("noise_percent")) {
+      if (noise != 0) c.cells.push_back({criterion, "agent", models.front(), static_cast<int>(noise)});
+    }
+  }
+  // Fine-tuning needs the first model's agent-level, noise-free cell of every criterion.
+  for (const auto& criterion : c.criteria) {
+    const Cell needed{criterion, "agent", models.front(), 0};
+    if (std::none_of(c.cells.begin(), c.cells.end(), [&](const Cell& k) { return k.Name() == needed.Name(); })) {
+      c.cells.push_back(needed);
+    }
+  }
+  return c;
+}
+
+// ---- Stage records ----
+
+// A stage name as one file or folder name ("finetune/crossing_seed1" -> "finetune.crossing_seed1").
+std::string Slug(std::string name) {
+  std::replace(name.begin(), name.end(), '/', '.');
+  return name;
+}
+
+class Stages {
+ public:
+  explicit Stages(std::string dir) : dir_(std::move(dir)) { fs::create_directories(dir_ + "/stages"); }
+
+  // Runs `body(resume)` unless stage `name` finished with `key`. `folder` holds its output: removed
+  // before a fresh start, and before a restart of a stage that cannot continue (`continues`
+  // false). Returns the key, which downstream stages fold into theirs.
+  std::string Run(const std::string& name, const std::string& key, const std::string& folder, bool continues,
+                  const std::function<void(bool resume)>& body) {
+    const std::string record_path = dir_ + "/stages/" + Slug(name) + ".json";
+    Json record;
+    if (fs::exists(record_path)) record = ReadJson(record_path);
+    const bool same = record.contains("key") && record["key"] == key;
+    if (same && record.value("done", false)) {
+      Log().info("stage {}: finished earlier, skipped", name);
+      timings_.push_back({name, false, record.value("seconds", 0.0)});
+      return key;
+    }
+    const bool resume = same && continues;
+    if (!resume && !folder.empty()) fs::remove_all(folder);
+    Log().info("stage {}: {}", name, resume ? "continuing" : "running");
+    WriteFileAtomically(record_path, Json{{"stage", name}, {"key", key}, {"done", false}}.dump(2) + "\n");
+    const auto start = Clock::now();
+    body(resume);
+    const double seconds = SecondsSince(start);
+    WriteFileAtomically(record_path,
+                        Json{{"stage", name}, {"key", key}, {"done", true}, {"seconds", seconds}}.dump(2) + "\n");
+    timings_.push_back({name, true, seconds});
+    return key;
+  }
+  const std::vector<StageTiming>& Timings() const { return timings_; }
+
+ private:
+  std::string dir_;
+  std::vector<StageTiming> timings_;
+};
+
+// ---- Stage bodies ----
+
+// Plays `episodes` of `policy` into `path` (atomically) and writes one label file per criterion
+// beside it (`<criterion>.jsonl`).
+CollectSummary CollectAndLabel(const Config& c, const std::string& policy_path, const std::string& folder,
+                               int64_t episodes, uint64_t seed, bool greedy) {
+  Registry& registry = LoadedRegistry();
+  auto env = registry.Create<Environment>(c.environment.name, c.environment.params);
+  auto policy = MakePolicy(policy_path, registry);
+  std::vector<std::shared_ptr<Evaluator>> evaluators;
+  for (const auto& name : c.criteria) evaluators.push_back(registry.Create<Evaluator>(name));
+  std::vector<std::vector<LabelRecord>> labels(evaluators.size());
+  fs::create_directories(folder);
+  const std::string path = folder + "/episodes.h5";
+  EpisodeWriter writer(path, EpisodeFileHeader::ForEnvironment(*env, true));
+  CollectOptions options;
+  options.episodes = episodes;
+  options.seed = seed;
+  options.greedy = greedy;
+  options.progress = [&path](const CollectProgress& p) { Log().debug("{}: {}/{} episodes", path, p.done, p.total); };
+  const CollectSummary summary = CollectEpisodes(*env, *policy, options, [&](EpisodeRecord&& record) {
+    for (std::size_t k = 0; k < evaluators.size(); ++k) labels[k].push_back(evaluators[k]->Evaluate(record));
+    writer.Append(record);
+  });
+  writer.Close();
+  const std::string fingerprint = EpisodeReader(path).Fingerprint();
+  for (std::size_t k = 0; k < evaluators.size(); ++k) {
+    for (auto& record : labels[k]) record.dataset = fingerprint;
+    WriteLabelFile(folder + "/" + c.criteria[k] + ".jsonl", labels[k]);
+    Log().info("{} of {}: {}", c.criteria[k], path, SummarizeSatisfaction(labels[k]).BriefReport());
+  }
+  return summary;
+}
+
+// A fine-tuning (or, without a reward model, a plain continuation) config of one run.
+YAML::Node RunConfig(const Config& c, const std::string& name, int64_t seed, const std::vector<std::string>& extra) {
+  YAML::Node config = YAML::Clone(c.finetune_config);
+  ApplyOverrides(config, extra);
+  config.remove("finetune");  // the caller's to set
+  config["name"] = Slug(name);
+  config["seed"] = seed;
+  config["evaluation"] = YAML::Node(YAML::NodeType::Map);
+  config["evaluation"]["episodes"] = c.evaluation.GetInt("episodes");
+  config["evaluation"]["seed"] = c.evaluation.GetInt("seed");
+  config["evaluation"]["evaluators"] = c.criteria;
+  return config;
+}
+
+// The criterion's satisfaction and the success rate of an evaluation entry of evaluation.json.
+double Success(const Json& evaluation) { return evaluation["success_rate"].get<double>(); }
+double Satisfaction(const Json& evaluation, const std::string& criterion) {
+  for (const auto& r : evaluation["criteria"]) {
+    if (r["evaluator"] == criterion) return r["satisfaction"].get<double>();
+  }
+  throw FileError("evaluation has no criterion '" + criterion + "'");
+}
+
+std::string Pct(double share) { return fmt::format("{:.1f}", 100.0 * share); }
+std::string PctPm(const MeanStd& m) { return fmt::format("{:.1f} ± {:.1f}", 100.0 * m.mean, 100.0 * m.std); }
+
+// Table IV of one criterion: per episode of the base policy, its original return (sum over the
+// pursuers of their returns) against its learned reward (sum over the pursuers of the
+// standardised R).
+Json CorrelationOf(const Config& c, const std::string& dir, const std::string& criterion) {
+  const std::string folder = dir + "/correlation";
+  const auto model = RewardModel::Load(c.RewardModelPath(dir, criterion), LoadedRegistry());
+  const std::string labels = folder + "/" + criterion + ".jsonl";
+  const RewardData data = LoadRewardData(folder + "/episodes.h5", labels, ReadLabelFile(labels), *model);
+  const auto rewards = PredictRewards(*model, data);
+  const EpisodeReader reader(folder + "/episodes.h5");
+  std::vector<double> original, learned;
+  for (int64_t k = 0; k < reader.NumEpisodes(); ++k) {
+    const EpisodeRecord e = reader.Read(k);
+    double ret = 0.0;
+    for (float r : e.reward) ret += r;
+    double sum = 0.0;
+    for (float r : rewards[data.index.at(e.id)]) sum += (r - model->Scale().mean) / model->Scale().std;
+    original.push_back(ret);
+    learned.push_back(sum);
+  }
+  const Correlation r = PearsonCorrelation(original, learned);
+  return Json{{"criterion", criterion}, {"n", r.n}, {"r", r.r}, {"p_value", r.p_value}};
+}
+
+// Fig. 5 of one criterion: success and satisfaction (greedy) against lambda, the base as bands.
+std::string SweepFigure(const std::string& criterion, const std::vector<double>& lambdas,
+                        const std::vector<MeanStd>& success, const std::vector<MeanStd>& satisfaction,
+                        double base_success, double base_satisfaction) {
+  Series s{"task success (fine-tuned)", lambdas, {}, {}}, p{"preference satisfaction (fine-tuned)", lambdas, {}, {}};
+  for (std::size_t k = 0; k < lambdas.size(); ++k) {
+    s.y.push_back(success[k].mean);
+    p.y.push_back(satisfaction[k].mean);
+  }
+  ChartOptions chart;
+  chart.title = "Fig. 5: " + criterion + ", success and preference against lambda (greedy)";
+  chart.x_label = "lambda";
+  chart.y_label = "share";
+  chart.y_min = 0.0;
+  chart.y_max = 1.0;
+  chart.bands = {{"base policy: task success", base_success - 0.005, base_success + 0.005, 0},
+                 {"base policy: preference satisfaction", base_satisfaction - 0.005, base_satisfaction + 0.005, 1}};
+  const std::vector<Series> series = {s, p};
+  return LinePlotSvg(series, chart);
+}
+
+std::string Report(const Config& c, const std::string& dir, const std::vector<StageTiming>& timings, Json& results) {
+  std::string md = "# The paper, reproduced\n\nEvery table and figure of the paper from one `prefmarl reproduce` run "
+                   "(`config.yaml` of this folder); the paper's figures in parentheses. Episodes of the base policy: " +
+                   std::to_string(c.dataset.GetInt("episodes")) + " (sampled actions). Evaluations: " +
+                   std::to_string(c.evaluation.GetInt("episodes")) + " episodes from seed " +
+                   std::to_string(c.evaluation.GetInt("seed")) + ".\n\n";
+  const auto models = c.reward.GetStrings("models");
+  auto cell_summary = [&](const Cell& cell) { return ReadJson(dir + "/reward/" + cell.Name() + "/summary.json"); };
+  auto has = [&](const Cell& cell) {
+    return std::any_of(c.cells.begin(), c.cells.end(), [&](const Cell& k) { return k.Name() == cell.Name(); });
+  };
+  // "| a | b | <criteria> |" and its rule.
+  auto header = [&](const std::string& first_columns, std::size_t count) {
+    std::string text = "| " + first_columns + " |", rule = "|";
+    for (const auto& k : c.criteria) text += " " + k + " |";
+    for (std::size_t k = 0; k < count + c.criteria.size(); ++k) rule += "---|";
+    return text + "\n" + rule + "\n";
+  };
+  // Table II.
+  md += "## Table II: preference prediction accuracy (%), held-out agent-level pairs\n\n" + header("model | level", 2);
+  results["table2"] = Json::array();
+  for (const auto& model : models) {
+    for (const auto& level : c.reward.GetStrings("levels")) {
+      md += "| " + model + " | " + level + " |";
+      for (const auto& criterion : c.criteria) {
+        const Json s = cell_summary({criterion, level, model, 0});
+        const double acc = s["heldout_accuracy"].get<double>();
+        const auto paper = kPaperTable2.find(criterion);
+        md += " " + Pct(acc);
+        if (model == models.front() && paper != kPaperTable2.end()) {
+          md += fmt::format(" ({:.1f})", level == "team" ? paper->second.first : paper->second.second);
+        }
+        md += " |";
+        results["table2"].push_back({{"model", model}, {"level", level}, {"criterion", criterion},
+                                     {"heldout_accuracy", acc}, {"train_seconds", s["seconds"]},
+                                     {"epochs", s["epochs"]}});
+      }
+      md += "\n";
+    }
+  }
+  // Table V.
+  const auto noises = c.reward.GetInts("noise_percent");
+  if (noises.size() > 1) {
+    md += "\n## Table V: " + models.front() + " agent-level accuracy (%) under label noise\n\n" + header("noise", 1);
+    results["table5"] = Json::array();
+    for (const int64_t noise : noises) {
+      md += fmt::format("| {} % |", noise);
+      for (const auto& criterion : c.criteria) {
+        const Cell cell{criterion, "agent", models.front(), static_cast<int>(noise)};
+        if (!has(cell)) {
+          md += " |";
+          continue;
+        }
+        const double acc = cell_summary(cell)["heldout_accuracy"].get<double>();
+        const auto paper = kPaperTable5.find({criterion, static_cast<int>(noise)});
+        md += " " + Pct(acc) + (paper != kPaperTable5.end() ? fmt::format(" ({:.1f})", paper->second) : "") + " |";
+        results["table5"].push_back({{"criterion", criterion}, {"noise_percent", noise}, {"heldout_accuracy", acc}});
+      }
+      md += "\n";
+    }
+  }
+  // Table III, with the plain continuation as a control.
+  const auto seeds = c.finetune.GetInts("seeds");
+  const Json reference = ReadJson(dir + "/reference/evaluation.json");
+  md += fmt::format("\n## Table III: task success and preference satisfaction (%), base vs fine-tuned "
+                    "(lambda {}, mean ± std over {} seeds)\n\n",
+                    c.finetune.Yaml()["lambda"].as<std::string>(), seeds.size());
+  md += "Columns: success and the criterion's satisfaction, greedy then sampled actions. \"continued\" is the base "
+        "policy trained for the same steps without the learned reward (the control).\n\n"
+        "| criterion | policy | success greedy | preference greedy | success sampled | preference sampled |\n"
+        "|---|---|---|---|---|---|\n";
+  results["table3"] = Json::array();
+  for (const auto& criterion : c.criteria) {
+    std::vector<double> values[4];
+    Json base;
+    for (const int64_t seed : seeds) {
+      const Json e = ReadJson(dir + "/finetune/" + criterion + "_seed" + std::to_string(seed) + "/evaluation.json");
+      base = e["baseline_evaluations"];
+      for (int mode = 0; mode < 2; ++mode) {
+        values[2 * mode].push_back(Success(e["evaluations"][mode]));
+        values[2 * mode + 1].push_back(Satisfaction(e["evaluations"][mode], criterion));
+      }
+    }
+    const auto paper = kPaperTable3.find(criterion);
+    md += "| " + criterion + " | base |";
+    for (int mode = 0; mode < 2; ++mode) {
+      md += " " + Pct(Success(base[mode])) + " | " + Pct(Satisfaction(base[mode], criterion)) + " |";
+    }
+    md += "\n| | continued |";
+    for (int mode = 0; mode < 2; ++mode) {
+      md += " " + Pct(Success(reference["evaluations"][mode])) + " | " +
+            Pct(Satisfaction(reference["evaluations"][mode], criterion)) + " |";
+    }
+    md += "\n| | fine-tuned |";
+    Json row = {{"criterion", criterion},
+                {"base", {{"success_greedy", Success(base[0])}, {"preference_greedy", Satisfaction(base[0], criterion)},
+                          {"success_sampled", Success(base[1])}, {"preference_sampled", Satisfaction(base[1], criterion)}}},
+                {"finetuned", Json::object()}};
+    const char* names[4] = {"success_greedy", "preference_greedy", "success_sampled", "preference_sampled"};
+    for (int k = 0; k < 4; ++k) {
+      const MeanStd m = MeanAndStd(values[k]);
+      md += " " + PctPm(m) + " |";
+      row["finetuned"][names[k]] = {{"mean", m.mean}, {"std", m.std}, {"values", values[k]}};
+    }
+    md += "\n";
+    if (paper != kPaperTable3.end()) {
+      md += fmt::format("| | paper: base → fine-tuned | {:.1f} → {:.1f} | {:.1f} → {:.1f} | | |\n",
+                        paper->second.base_success, paper->second.tuned_success, paper->second.base_preference,
+                        paper->second.tuned_preference);
+    }
+    results["table3"].push_back(row);
+  }
+  // Table IV.
+  const Json correlations = ReadJson(dir + "/correlation/correlations.json");
+  md += fmt::format("\n## Table IV: Pearson correlation of the original return and the learned reward\n\n"
+                    "Per episode of the base policy ({} episodes, {} actions): the sum of the pursuers' returns "
+                    "against the sum of their standardised learned rewards ({} agent-level models).\n\n"
+                    "| criterion | r (paper) | p-value (paper) | n |\n|---|---|---|---|\n",
+                    c.correlation.GetInt("episodes"), c.correlation.GetBool("greedy") ? "greedy" : "sampled",
+                    models.front());
+  for (const auto& r : correlations) {
+    const auto paper = kPaperTable4.find(r["criterion"].get<std::string>());
+    md += fmt::format("| {} | {:+.4f}{} | {:.3g}{} | {} |\n", r["criterion"].get<std::string>(), r["r"].get<double>(),
+                      paper != kPaperTable4.end() ? fmt::format(" ({:+.4f})", paper->second.first) : "",
+                      r["p_value"].get<double>(),
+                      paper != kPaperTable4.end() ? fmt::format(" ({:.4f})", paper->second.second) : "",
+                      r["n"].get<int64_t>());
+  }
+  results["table4"] = correlations;
+  // Fig. 5.
+  const auto lambdas = c.sweep.GetDoubles("lambdas");
+  if (!c.sweep.GetStrings("criteria").empty()) {
+    md += "\n## Fig. 5: the lambda sweep (greedy; the base policy as a band)\n";
+    results["fig5"] = Json::array();
+    fs::create_directories(dir + "/figures");
+    for (const auto& criterion : c.sweep.GetStrings("criteria")) {
+      md += "\n### " + criterion + "\n\n| lambda | success | preference |\n|---|---|---|\n";
+      std::vector<MeanStd> success, satisfaction;
+      Json base;
+      for (const double lambda : lambdas) {
+        std::vector<double> s, p;
+        for (const int64_t seed : c.sweep.GetInts("seeds")) {
+          const Json e = ReadJson(dir + "/sweep/" + fmt::format("{}_lambda{}_seed{}", criterion, lambda, seed) +
+                                  "/evaluation.json");
+          base = e["baseline_evaluations"][0];
+          s.push_back(Success(e["evaluations"][0]));
+          p.push_back(Satisfaction(e["evaluations"][0], criterion));
+        }
+        success.push_back(MeanAndStd(s));
+        satisfaction.push_back(MeanAndStd(p));
+        md += fmt::format("| {} | {} | {} |\n", lambda, PctPm(success.back()), PctPm(satisfaction.back()));
+        results["fig5"].push_back({{"criterion", criterion}, {"lambda", lambda}, {"success", success.back().mean},
+                                   {"preference", satisfaction.back().mean}});
+      }
+      const std::string figure = "figures/fig5_" + criterion + ".svg";
+      WriteFileAtomically(dir + "/" + figure, SweepFigure(criterion, lambdas, success, satisfaction, Success(base),
+                                                          Satisfaction(base, criterion)));
+      md += fmt::format("| base | {} | {} |\n\n![Fig. 5, {}]({})\n", Pct(Success(base)), Pct(Satisfaction(base, criterion)),
+                        criterion, figure);
+    }
+  }
+  // Fine-tuning speed against plain training, measured in this run.
+  const double reference_rate = reference["env_steps"].get<double>() / reference["train_seconds"].get<double>();
+  std::vector<double> rates, hook_share;
+  for (const auto& criterion : c.criteria) {
+    for (const int64_t seed : seeds) {
+      const Json e = ReadJson(dir + "/finetune/" + criterion + "_seed" + std::to_string(seed) + "/evaluation.json");
+      rates.push_back(e["env_steps"].get<double>() / e["train_seconds"].get<double>());
+      double total = 0.0;
+      for (const auto& [phase, seconds] : e["phase_seconds"].items()) total += seconds.get<double>();
+      hook_share.push_back(e["phase_seconds"].value("reward_hook", 0.0) / std::max(total, 1e-9));
+    }
+  }
+  const MeanStd rate = MeanAndStd(rates), share = MeanAndStd(hook_share);
+  md += fmt::format("\n## Fine-tuning speed\n\nFine-tuning: {:.0f} ± {:.0f} env steps/s ({} runs); the same training "
+                    "without the learned reward: {:.0f} env steps/s; ratio {:.0f} %. The online reward model took "
+                    "{:.0f} % of the fine-tuning time.\n",
+                    rate.mean, rate.std, rates.size(), reference_rate, 100.0 * rate.mean / reference_rate,
+                    100.0 * share.mean);
+  results["finetune_speed"] = {{"finetune_env_steps_per_s", rate.mean},
+                               {"reference_env_steps_per_s", reference_rate},
+                               {"reward_hook_share", share.mean}};
+  // Stages.
+  md += "\n## Stages (wall time of the invocation that finished each)\n\n| stage | this invocation | seconds |\n|---|---|---|\n";
+  double total = 0.0;
+  for (const auto& t : timings) {
+    md += fmt::format("| {} | {} | {:.1f} |\n", t.stage, t.ran ? "ran" : "skipped (finished earlier)", t.seconds);
+    total += t.seconds;
+  }
+  md += fmt::format("\nSum of the stage times: {:.0f} s.\n", total);
+  results["stages"] = Json::array();
+  for (const auto& t : timings) results["stages"].push_back({{"stage", t.stage}, {"ran", t.ran}, {"seconds", t.seconds}});
+  return md;
+}
+
+}  // namespace
+
+ReproduceSummary RunReproduction(const ReproduceOptions& options) {
+  const auto start = Clock::now();
+  if (options.out_dir.empty()) throw ConfigError("reproduce: no output folder");
+  const Config c = ReadConfig(options);
+  const std::string dir = options.out_dir;
+  fs::create_directories(dir);
+  SaveYamlFile(options.config, dir + "/config.yaml");
+  Stages stages(dir);
+
+  // Base policy.
+  std::string base_policy = c.base_policy, base_key;
+  if (const std::string train_config = c.base_training.GetString("config"); !train_config.empty()) {
+    YAML::Node config = LoadYamlFile(train_config);
+    ApplyOverrides(config, c.base_training.GetStrings("set"));
+    base_policy = dir + "/base/policy.h5";
+    base_key = stages.Run("base", Hash("base " + YAML::Dump(config)), dir + "/base", true, [&](bool resume) {
+      TrainStageOptions train;
+      train.config = config;
+      train.source = train_config;
+      train.run_dir = dir + "/base";
+      train.resume = resume;
+      RunTrainStage(train);
+    });
+  } else {
+    base_key = Hash("policy " + FileBytes(base_policy));
+  }
+  const std::string criteria_text = YAML::Dump(YAML::Node(c.criteria));
+  const std::string env_text = c.environment.name + " " + YAML::Dump(c.environment.params);
+
+  // Dataset.
+  const std::string dataset_key =
+      stages.Run("dataset", Hash("dataset " + base_key + env_text + criteria_text + YAML::Dump(c.dataset.Yaml())),
+                 dir + "/dataset", false, [&](bool) {
+                   CollectAndLabel(c, base_policy, dir + "/dataset", c.dataset.GetInt("episodes"),
+                                   static_cast<uint64_t>(c.dataset.GetInt("seed")), false);
+                 });
+
+  // Reward models.
+  std::map<std::string, std::string> reward_keys;  // criterion -> key of the fine-tuning model
+  for (const Cell& cell : c.cells) {
+    const YAML::Node params = Section(c.model_params, cell.model);
+    const std::string folder = dir + "/reward/" + cell.Name();
+    const std::string key = stages.Run(
+        "reward/" + cell.Name(),
+        Hash("reward " + dataset_key + cell.Name() + YAML::Dump(params) + YAML::Dump(c.training.Yaml())), folder, false, [&](bool) {
+          FitRewardOptions fit;
+          fit.episodes_path = dir + "/dataset/episodes.h5";
+          fit.labels_path = dir + "/dataset/" + cell.criterion + ".jsonl";
+          fit.model = cell.model;
+          fit.model_params = params;
+          fit.level = cell.level;
+          fit.training = RewardTrainingOptionsFrom(c.training);
+          fit.training.noise = cell.noise / 100.0;
+          fit.out_dir = folder;
+          Log().info("{}", FitRewardStage(fit).BriefReport());
+        });
+    if (cell.level == "agent" && cell.model == c.FirstModel() && cell.noise == 0) reward_keys[cell.criterion] = key;
+  }
+
+  // The control and the speed reference: the same training without a learned reward.
+  const auto seeds = c.finetune.GetInts("seeds");
+  {
+    const YAML::Node config = RunConfig(c, "reference", seeds.front(), {});
+    stages.Run("reference", Hash("reference " + base_key + YAML::Dump(config)), dir + "/reference", true, [&](bool resume) {
+      TrainStageOptions train;
+      train.config = config;
+      train.source = c.finetune.GetString("config");
+      train.run_dir = dir + "/reference";
+      train.resume = resume;
+      train.init_policy = base_policy;
+      RunTrainStage(train);
+    });
+  }
+
+  auto finetune = [&](const std::string& name, const std::string& criterion, double lambda, int64_t seed,
+                      const std::vector<std::string>& extra) {
+    YAML::Node config = RunConfig(c, name, seed, extra);
+    config["finetune"] = YAML::Node(YAML::NodeType::Map);
+    config["finetune"]["policy"] = base_policy;
+    config["finetune"]["reward_model"] = c.RewardModelPath(dir, criterion);
+    config["finetune"]["lambda"] = lambda;
+    const std::string folder = dir + "/" + name;
+    stages.Run(name, Hash("finetune " + base_key + reward_keys.at(criterion) + YAML::Dump(config)), folder, true,
+               [&](bool resume) {
+                 FinetuneOptions ft;
+                 ft.config = config;
+                 ft.source = c.finetune.GetString("config");
+                 ft.run_dir = folder;
+                 ft.resume = resume;
+                 RunFinetuneStage(ft);
+               });
+  };
+  for (const auto& criterion : c.criteria) {
+    for (const int64_t seed : seeds) {
+      finetune("finetune/" + criterion + "_seed" + std::to_string(seed), criterion, c.finetune.GetDouble("lambda"),
+               seed, {});
+    }
+  }
+  for (const auto& criterion : c.sweep.GetStrings("criteria")) {
+    for (const double lambda : c.sweep.GetDoubles("lambdas")) {
+      for (const int64_t seed : c.sweep.GetInts("seeds")) {
+        finetune(fmt::format("sweep/{}_lambda{}_seed{}", criterion, lambda, seed), criterion, lambda, seed,
+                 c.sweep.GetStrings("set"));
+      }
+    }
+  }
+
+  // Table IV: evaluation episodes of the base policy, scored by each criterion's reward model.
+  std::string models_key;
+  for (const auto& [criterion, key] : reward_keys) models_key += key;
+  stages.Run("correlation", Hash("correlation " + base_key + models_key + env_text + YAML::Dump(c.correlation.Yaml())),
+             dir + "/correlation", false, [&](bool) {
+               CollectAndLabel(c, base_policy, dir + "/correlation", c.correlation.GetInt("episodes"),
+                               static_cast<uint64_t>(c.correlation.GetInt("seed")), c.correlation.GetBool("greedy"));
+               Json all = Json::array();
+               for (const auto& criterion : c.criteria) all.push_back(CorrelationOf(c, dir, criterion));
+               WriteFileAtomically(dir + "/correlation/correlations.json", all.dump(2) + "\n");
+             });
+
+  ReproduceSummary summary;
+  summary.stages = stages.Timings();
+  Json results = Json::object();
+  std::string md = Report(c, dir, summary.stages, results);
+  summary.seconds = SecondsSince(start);
+  md += fmt::format("Wall time of this invocation: {:.0f} s.\n", summary.seconds);
+  results["seconds"] = summary.seconds;
+  summary.report_path = dir + "/report.md";
+  WriteFileAtomically(dir + "/results.json", results.dump(2) + "\n");
+  WriteFileAtomically(summary.report_path, md);
+  return summary;
+}
+
+}  // namespace prefmarl

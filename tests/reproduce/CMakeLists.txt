@@ -1,0 +1,2 @@
+prefmarl_add_test(test_reproduce SOURCES reproduce_test.cpp)
+target_compile_definitions(test_reproduce PRIVATE PREFMARL_REPRODUCE_TEST_DIR="${CMAKE_CURRENT_SOURCE_DIR}")

@@ -1,0 +1,124 @@
+// `prefmarl reproduce` end to end on a tiny config: every table and figure in the report; a second
+// run skips every finished stage; a changed setting re-runs only what depends on it; a killed run
+// continues its interrupted training stage from the checkpoint and ends where an uninterrupted
+// run ends; bad configs are refused before anything is written.
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/process.hpp"
+#include "support/run_files.hpp"
+
+namespace prefmarl::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Dir() {
+  const fs::path dir = fs::path(PREFMARL_BINARY_DIR) / "test_tmp" / ("reproduce_" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+const std::string kArgs = "--config " + std::string(PREFMARL_REPRODUCE_TEST_DIR) + "/tiny.yaml --set base_policy=" +
+                          std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5 --set finetune.config=" +
+                          std::string(PREFMARL_SOURCE_DIR) + "/tests/finetune/tiny.yaml";
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// stage -> whether this invocation ran it, from results.json.
+std::map<std::string, bool> Ran(const std::string& dir) {
+  std::map<std::string, bool> ran;
+  const nlohmann::json results = ReadJson(dir + "/results.json");
+  for (const auto& s : results["stages"]) ran[s["stage"].get<std::string>()] = s["ran"].get<bool>();
+  return ran;
+}
+
+TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
+  const std::string dir = Dir() + "/full";
+  fs::remove_all(dir);
+  const auto first = RunCli("reproduce " + kArgs + " --out " + dir);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const std::string report = ReadText(dir + "/report.md");
+  for (const char* part : {"## Table II", "## Table V", "## Table III", "## Table IV", "## Fig. 5", "## Fine-tuning speed",
+                           "## Stages", "| lstm | team |", "| crossing | base |", "figures/fig5_in_circle.svg"}) {
+    EXPECT_NE(report.find(part), std::string::npos) << part << "\n" << report;
+  }
+  EXPECT_TRUE(fs::exists(dir + "/figures/fig5_in_circle.svg"));
+  const auto results = ReadJson(dir + "/results.json");
+  EXPECT_EQ(results["table3"].size(), 2u);
+  EXPECT_EQ(results["table4"].size(), 2u);
+  EXPECT_EQ(results["table4"][0]["n"], 20);
+  EXPECT_EQ(results["fig5"].size(), 2u);
+  const auto ran = Ran(dir);
+  // dataset, 2 x (agent, team, noise 10), reference, 4 fine-tuning, 2 sweep, correlation (the base policy is a file).
+  EXPECT_EQ(ran.size(), 1u + 6u + 1u + 4u + 2u + 1u);
+  for (const auto& [stage, did] : ran) EXPECT_TRUE(did) << stage;
+
+  const auto second = RunCli("reproduce " + kArgs + " --out " + dir);
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  for (const auto& [stage, did] : Ran(dir)) EXPECT_FALSE(did) << stage << " ran again";
+
+  // Another lambda: the fine-tuning runs again; the data, the reward models and the sweep do not.
+  const auto third = RunCli("reproduce " + kArgs + " --set finetune.lambda=4 --out " + dir);
+  ASSERT_EQ(third.exit_code, 0) << third.output;
+  for (const auto& [stage, did] : Ran(dir)) {
+    EXPECT_EQ(did, stage.rfind("finetune/", 0) == 0) << stage;
+  }
+}
+
+TEST(Reproduce, AKilledRunContinuesItsTrainingStageAndEndsAsAnUninterruptedOne) {
+  const std::string whole = Dir() + "/whole", cut = Dir() + "/cut";
+  fs::remove_all(whole);
+  fs::remove_all(cut);
+  ASSERT_EQ(RunCli("reproduce " + kArgs + " --out " + whole).exit_code, 0);
+  // Kill the second run as soon as the first fine-tuning run has written a checkpoint.
+  const std::string checkpoints = cut + "/finetune/in_circle_seed1/checkpoints";
+  const std::string pid = Dir() + "/cut.pid";
+  // Built with += alone: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string chains here.
+  std::string script = "(";
+  for (const std::string& part : {std::string(PREFMARL_CLI), std::string(" reproduce "), kArgs, std::string(" --out "),
+                                  cut, std::string(" > /dev/null 2>&1 & echo $! > "), pid,
+                                  std::string("); for i in $(seq 2000); do ls "), checkpoints,
+                                  std::string("/*.h5 > /dev/null 2>&1 && break; sleep 0.02; done; kill -9 $(cat "), pid,
+                                  std::string(")")}) {
+    script += part;
+  }
+  const auto killed = RunCommand(script);
+  ASSERT_EQ(killed.exit_code, 0) << killed.output;
+  const auto record = ReadJson(cut + "/stages/finetune.in_circle_seed1.json");
+  ASSERT_FALSE(record["done"].get<bool>()) << "the stage finished before the kill";
+  const auto resumed = RunCli("reproduce " + kArgs + " --out " + cut);
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("stage finetune/in_circle_seed1: continuing"), std::string::npos) << resumed.output;
+  EXPECT_NE(resumed.output.find("resumed from"), std::string::npos) << resumed.output;
+  EXPECT_EQ(PolicyWeights(cut + "/finetune/in_circle_seed1/policy.h5"),
+            PolicyWeights(whole + "/finetune/in_circle_seed1/policy.h5"));
+  EXPECT_EQ(ReadJson(cut + "/results.json")["table3"], ReadJson(whole + "/results.json")["table3"]);
+}
+
+TEST(Reproduce, ABadConfigIsRefusedBeforeAnythingIsWritten) {
+  const std::string out = Dir() + "/bad";
+  fs::remove_all(out);
+  ExpectRefusal("reproduce " + kArgs + " --set reward.models=[nope] --out " + out, "nope", out);
+  ExpectRefusal("reproduce " + kArgs + " --set sweep.criteria=[assignment] --out " + out,
+                "'sweep.criteria': 'assignment' is not one of 'criteria'", out);
+  ExpectRefusal("reproduce " + kArgs + " --set base_policy=/nowhere.h5 --out " + out, "'/nowhere.h5' is not a file", out);
+  ExpectRefusal("reproduce " + kArgs + " --set finetune.lambda=-1 --out " + out, "lambda", out);
+  ExpectRefusal("reproduce " + kArgs + " --set datset.episodes=3 --out " + out, "datset", out);
+}
+
+}  // namespace
+}  // namespace prefmarl::testing
