@@ -11,7 +11,8 @@
 // not retrained, so an interrupted run continues. Writes DIR/results.csv and DIR/results.md with
 // the paper's numbers beside ours. --quick: 800 episodes and at most 3 epochs, a few minutes.
 // --report-only: write the tables from the finished cells alone (the others shown as "not run"),
-// for a run that was stopped part-way.
+// for a run that was stopped part-way. --online-cost M1.h5 [M2.h5 ...]: only the online cost of
+// the given reward-model files (e.g. of the sizes one weighs for fine-tuning), as a JSON array.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -61,6 +62,7 @@ struct Args {
   int max_epochs = 8;
   int patience = 2;
   std::vector<std::string> models = {"gnn_gru", "lstm"};
+  std::vector<std::string> cost_only;  // --online-cost: model files
 };
 
 struct Cell {
@@ -304,10 +306,12 @@ int main(int argc, char** argv) {
         args.policy = value();
       } else if (a == "--seed") {
         args.seed = std::stoull(value());
+      } else if (a == "--online-cost") {
+        while (i + 1 < argc && std::string(argv[i + 1]).rfind("--", 0) != 0) args.cost_only.push_back(argv[++i]);
       } else {
         std::fprintf(stderr,
                      "usage: bench_feedback_levels [--quick] [--report-only] [--episodes N] [--max-epochs E] [--out DIR] [--policy P.h5] "
-                     "[--seed S]\n");
+                     "[--seed S] [--online-cost MODEL.h5 ...]\n");
         return 2;
       }
     } catch (const std::exception&) {
@@ -318,6 +322,15 @@ int main(int argc, char** argv) {
   if (args.quick && !episodes_given) args.episodes = 800;
   if (args.quick && !epochs_given) args.max_epochs = 3;
   try {
+    if (!args.cost_only.empty()) {
+      nlohmann::json costs = nlohmann::json::array();
+      for (const auto& path : args.cost_only) {
+        costs.push_back(prefmarl::OnlineCost(args, path));
+        costs.back()["file"] = path;
+      }
+      std::printf("%s\n", costs.dump(2).c_str());
+      return 0;
+    }
     return prefmarl::Run(args);
   } catch (const prefmarl::Error& e) {
     std::fprintf(stderr, "bench_feedback_levels: error: %s\n", e.what());

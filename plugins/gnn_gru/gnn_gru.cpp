@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <numeric>
 
 #include "prefmarl/error.hpp"
 #include "prefmarl/nn/ops.hpp"
@@ -217,68 +218,103 @@ class GnnGru final : public RewardModel {
     hidden_state_.assign(slots * gru_hidden_, 0.0f);
     embedding_.assign(slots * hidden_, 0.0f);
     alive_.assign(env.Alive().begin(), env.Alive().end());
-    x_.assign(slots * (2 * hidden_ + K_), 0.0f);
-    mask_online_.assign(slots, 0.0f);
-    step_rows_.assign(static_cast<std::size_t>(N_) * A_ * kNumStateFields, 0.0f);
-    done_rows_.reserve(slots);
-    reset_envs_.reserve(N_);
-    Embed(env.StateRows().data(), N_, nullptr);
+    // One chunk of whole games per thread, each with its own tape and buffers: one hand-over per
+    // step instead of one per operation, which is what a step of small products costs most.
+    const int chunks = std::max(1, std::min(nn::NumThreads(), N_));
+    chunks_.resize(static_cast<std::size_t>(chunks));
+    for (int c = 0; c < chunks; ++c) {
+      if (!chunks_[c]) chunks_[c] = std::make_unique<OnlineChunk>();
+      OnlineChunk& chunk = *chunks_[c];
+      chunk.first = N_ * c / chunks;
+      chunk.games = N_ * (c + 1) / chunks - chunk.first;
+      const std::size_t chunk_slots = static_cast<std::size_t>(chunk.games) * P_;
+      chunk.x.assign(chunk_slots * (2 * hidden_ + K_), 0.0f);
+      chunk.mask.assign(chunk_slots, 0.0f);
+      chunk.states.assign(static_cast<std::size_t>(chunk.games) * A_ * kNumStateFields, 0.0f);
+      chunk.done_rows.reserve(chunk_slots);
+      chunk.reset_games.resize(static_cast<std::size_t>(chunk.games));
+      std::iota(chunk.reset_games.begin(), chunk.reset_games.end(), chunk.first);
+    }
+    nn::ParallelChunks(chunks, [&](int c) {
+      OnlineChunk& chunk = *chunks_[c];
+      const std::size_t block = static_cast<std::size_t>(A_) * kNumStateFields;
+      std::copy_n(env.StateRows().begin() + static_cast<std::ptrdiff_t>(chunk.first * block), chunk.games * block,
+                  chunk.states.begin());
+      Embed(chunk, chunk.games);
+    });
   }
 
   void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal) override {
-    const std::size_t block = static_cast<std::size_t>(A_) * kNumStateFields;
-    const auto episode_done = env.EpisodeDone();
-    // The state after this step: for games that just ended, the one before the auto-reset.
-    for (int e = 0; e < N_; ++e) {
-      const auto& source = episode_done[e] ? env.FinalStateRows() : env.StateRows();
-      std::copy_n(source.begin() + static_cast<std::ptrdiff_t>(e * block), block, step_rows_.begin() + e * block);
-    }
-    const int width = 2 * hidden_ + K_;
-    std::fill(x_.begin(), x_.end(), 0.0f);
-    nn::Tape& tape = online_tape_;
-    tape.Reset();
-    const nn::Var next = Graph(tape, online_, step_rows_.data(), N_);
-    const auto next_value = tape.Value(next);
-    const std::size_t slots = static_cast<std::size_t>(N_) * P_;
-    for (std::size_t k = 0; k < slots; ++k) {
-      float* row = &x_[k * width];
-      std::copy_n(&embedding_[k * hidden_], hidden_, row);
-      std::copy_n(next_value.data() + k * hidden_, hidden_, row + hidden_);
-      mask_online_[k] = alive_[k] ? 1.0f : 0.0f;
-      if (alive_[k]) row[2 * hidden_ + actions[k]] = 1.0f;
-    }
-    const nn::Var h = network_->gru.Step(tape, tape.Constant(x_.data(), static_cast<int>(slots), width),
-                                         tape.Constant(hidden_state_.data(), static_cast<int>(slots), gru_hidden_),
-                                         tape.Constant(mask_online_.data(), static_cast<int>(slots), 1));
-    std::copy_n(tape.Value(h).data(), hidden_state_.size(), hidden_state_.begin());
-    std::copy_n(next_value.data(), embedding_.size(), embedding_.begin());
-    const auto done = env.AgentDone();
-    done_rows_.clear();
-    for (std::size_t k = 0; k < slots; ++k) {
-      if (done[k]) done_rows_.push_back(static_cast<int32_t>(k));
-    }
-    if (!done_rows_.empty()) {
-      const nn::Var last = nn::GatherRows(tape.Constant(hidden_state_.data(), static_cast<int>(slots), gru_hidden_), done_rows_);
-      const auto r = tape.Value(network_->head.Forward(tape, last));
-      for (std::size_t j = 0; j < done_rows_.size(); ++j) terminal[done_rows_[j]] = r(static_cast<int>(j), 0);
-    }
-    // Games that started a new episode: fresh recurrent state, embeddings of their state 0.
-    reset_envs_.clear();
-    for (int e = 0; e < N_; ++e) {
-      if (episode_done[e]) reset_envs_.push_back(e);
-    }
-    if (!reset_envs_.empty()) {
-      for (std::size_t j = 0; j < reset_envs_.size(); ++j) {
-        const int e = reset_envs_[j];
-        std::fill_n(hidden_state_.begin() + static_cast<std::ptrdiff_t>(e) * P_ * gru_hidden_, P_ * gru_hidden_, 0.0f);
-        std::copy_n(env.StateRows().begin() + static_cast<std::ptrdiff_t>(e * block), block, step_rows_.begin() + j * block);
-      }
-      Embed(step_rows_.data(), static_cast<int>(reset_envs_.size()), &reset_envs_);
-    }
+    nn::ParallelChunks(static_cast<int>(chunks_.size()),
+                       [&](int c) { ObserveChunk(*chunks_[c], env, actions, terminal); });
     std::copy(env.Alive().begin(), env.Alive().end(), alive_.begin());
   }
 
  private:
+  // The online state of one chunk of games [first, first + games).
+  struct OnlineChunk {
+    int first = 0, games = 0;
+    GraphBuffers graph;
+    nn::Tape tape{nn::Tape::Mode::kInference};
+    std::vector<float> x, mask, states;
+    std::vector<int32_t> done_rows;
+    std::vector<int> reset_games;  // Embed's games: every game at Begin, then those that restarted
+  };
+
+  // One step of the chunk's games (DoObserve's work; slots are (game, agent) rows).
+  void ObserveChunk(OnlineChunk& chunk, const Environment& env, std::span<const int32_t> actions,
+                    std::span<float> terminal) {
+    const std::size_t block = static_cast<std::size_t>(A_) * kNumStateFields;
+    const std::size_t base = static_cast<std::size_t>(chunk.first) * P_, slots = static_cast<std::size_t>(chunk.games) * P_;
+    const auto episode_done = env.EpisodeDone();
+    // The state after this step: for games that just ended, the one before the auto-reset.
+    for (int j = 0; j < chunk.games; ++j) {
+      const int e = chunk.first + j;
+      const auto& source = episode_done[e] ? env.FinalStateRows() : env.StateRows();
+      std::copy_n(source.begin() + static_cast<std::ptrdiff_t>(e * block), block, chunk.states.begin() + j * block);
+    }
+    const int width = 2 * hidden_ + K_;
+    std::fill(chunk.x.begin(), chunk.x.end(), 0.0f);
+    nn::Tape& tape = chunk.tape;
+    tape.Reset();
+    const nn::Var next = Graph(tape, chunk.graph, chunk.states.data(), chunk.games);
+    const auto next_value = tape.Value(next);
+    for (std::size_t k = 0; k < slots; ++k) {
+      float* row = &chunk.x[k * width];
+      std::copy_n(&embedding_[(base + k) * hidden_], hidden_, row);
+      std::copy_n(next_value.data() + k * hidden_, hidden_, row + hidden_);
+      chunk.mask[k] = alive_[base + k] ? 1.0f : 0.0f;
+      if (alive_[base + k]) row[2 * hidden_ + actions[base + k]] = 1.0f;
+    }
+    float* hidden = &hidden_state_[base * gru_hidden_];
+    const int rows = static_cast<int>(slots);
+    const nn::Var h = network_->gru.Step(tape, tape.Constant(chunk.x.data(), rows, width),
+                                         tape.Constant(hidden, rows, gru_hidden_), tape.Constant(chunk.mask.data(), rows, 1));
+    std::copy_n(tape.Value(h).data(), slots * gru_hidden_, hidden);
+    std::copy_n(next_value.data(), slots * hidden_, &embedding_[base * hidden_]);
+    const auto done = env.AgentDone();
+    chunk.done_rows.clear();
+    for (std::size_t k = 0; k < slots; ++k) {
+      if (done[base + k]) chunk.done_rows.push_back(static_cast<int32_t>(k));
+    }
+    if (!chunk.done_rows.empty()) {
+      const nn::Var last = nn::GatherRows(tape.Constant(hidden, rows, gru_hidden_), chunk.done_rows);
+      const auto r = tape.Value(network_->head.Forward(tape, last));
+      for (std::size_t j = 0; j < chunk.done_rows.size(); ++j) terminal[base + chunk.done_rows[j]] = r(static_cast<int>(j), 0);
+    }
+    // Games that started a new episode: fresh recurrent state, embeddings of their state 0.
+    int restarted = 0;
+    for (int j = 0; j < chunk.games; ++j) {
+      const int e = chunk.first + j;
+      if (!episode_done[e]) continue;
+      std::fill_n(hidden_state_.begin() + static_cast<std::ptrdiff_t>(e) * P_ * gru_hidden_, P_ * gru_hidden_, 0.0f);
+      std::copy_n(env.StateRows().begin() + static_cast<std::ptrdiff_t>(e * block), block,
+                  chunk.states.begin() + restarted * block);
+      chunk.reset_games[static_cast<std::size_t>(restarted++)] = e;
+    }
+    if (restarted > 0) Embed(chunk, restarted);
+  }
+
   // Node features of one state (A rows of F).
   void NodeFeatures(const float* state, float* out) const {
     for (int a = 0; a < A_; ++a) {
@@ -303,11 +339,14 @@ class GnnGru final : public RewardModel {
   void EdgeFeatures(const float* state, float* out) const {
     auto row = [&](int a) { return state + static_cast<std::size_t>(a) * kNumStateFields; };
     float distance[kMaxAgents * kMaxAgents], cos_theta[kMaxAgents], sin_theta[kMaxAgents];
+    // Positions are within a few km, so the plain square root needs no hypot's overflow guard.
     for (int a = 0; a < A_; ++a) {
       cos_theta[a] = std::cos(row(a)[kStateTheta]);
       sin_theta[a] = std::sin(row(a)[kStateTheta]);
-      for (int b = 0; b < A_; ++b) {
-        distance[a * kMaxAgents + b] = std::hypot(row(b)[kStateX] - row(a)[kStateX], row(b)[kStateY] - row(a)[kStateY]);
+      distance[a * kMaxAgents + a] = 0.0f;
+      for (int b = a + 1; b < A_; ++b) {
+        const float dx = row(b)[kStateX] - row(a)[kStateX], dy = row(b)[kStateY] - row(a)[kStateY];
+        distance[a * kMaxAgents + b] = distance[b * kMaxAgents + a] = std::sqrt(dx * dx + dy * dy);
       }
     }
     // Rank of `target` among the alive agents of target's team, by distance from `from`.
@@ -336,7 +375,8 @@ class GnnGru final : public RewardModel {
         const float vx = sj[kStateSpeed] * cj - si[kStateSpeed] * ci, vy = sj[kStateSpeed] * snj - si[kStateSpeed] * sn;
         const float vv = vx * vx + vy * vy;
         const float tcpa = vv > 1e-6f ? std::clamp(-(dx * vx + dy * vy) / vv, -kMaxTcpa, kMaxTcpa) : 0.0f;
-        const float dcpa = std::hypot(dx + vx * tcpa, dy + vy * tcpa);
+        const float cx = dx + vx * tcpa, cy = dy + vy * tcpa;
+        const float dcpa = std::sqrt(cx * cx + cy * cy);
         // Where the course lines cross: p_i + a_i d_i = p_j + a_j d_j.
         const float cross = ci * snj - sn * cj;
         float ai = kMaxCourseDistance, aj = kMaxCourseDistance;
@@ -408,16 +448,15 @@ class GnnGru final : public RewardModel {
     return network_->update.Forward(tape, nn::ConcatCols({r, summed}), nn::Activation::kTanh);
   }
 
-  // Online: embeddings of the states of `count` games into embedding_ (games 0..count-1, or the
-  // games listed in `games`).
-  void Embed(const float* states, int count, const std::vector<int>* games) {
-    nn::Tape& tape = online_tape_;
+  // Online: embeddings of the first `count` states of chunk.states into embedding_, for the games
+  // chunk.reset_games[0 .. count).
+  void Embed(OnlineChunk& chunk, int count) {
+    nn::Tape& tape = chunk.tape;
     tape.Reset();
-    const auto u = tape.Value(Graph(tape, online_, states, count));
+    const auto u = tape.Value(Graph(tape, chunk.graph, chunk.states.data(), count));
     for (int j = 0; j < count; ++j) {
-      const int e = games ? (*games)[j] : j;
       std::copy_n(u.data() + static_cast<std::size_t>(j) * P_ * hidden_, P_ * hidden_,
-                  embedding_.begin() + static_cast<std::ptrdiff_t>(e) * P_ * hidden_);
+                  embedding_.begin() + static_cast<std::ptrdiff_t>(chunk.reset_games[static_cast<std::size_t>(j)]) * P_ * hidden_);
     }
   }
 
@@ -431,13 +470,11 @@ class GnnGru final : public RewardModel {
   std::vector<int> state_base_;
   std::vector<float> state_rows_, mask_, onehot_, h0_;
   std::vector<int32_t> now_index_, next_index_;
-  // Online state: per (game, agent) the GRU state, the embedding of the current state, alive.
-  GraphBuffers online_;
-  nn::Tape online_tape_{nn::Tape::Mode::kInference};
-  std::vector<float> hidden_state_, embedding_, x_, step_rows_, mask_online_;
+  // Online state: per (game, agent) the GRU state, the embedding of the current state, alive;
+  // and the chunks of games the threads step.
+  std::vector<float> hidden_state_, embedding_;
   std::vector<uint8_t> alive_;
-  std::vector<int32_t> done_rows_;
-  std::vector<int> reset_envs_;
+  std::vector<std::unique_ptr<OnlineChunk>> chunks_;
 };
 
 }  // namespace
