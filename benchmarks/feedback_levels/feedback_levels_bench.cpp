@@ -31,6 +31,7 @@
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/logging.hpp"
+#include "prefmarl/paper.hpp"
 #include "prefmarl/nn/tape.hpp"
 #include "prefmarl/plot.hpp"
 #include "prefmarl/plugin_loader.hpp"
@@ -43,15 +44,6 @@ using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 const std::vector<std::string> kCriteria = {"in_circle", "crossing", "assignment"};
-// The paper's Table II (team, agent) and Table V (agent-level GNN-GRU under noise), in %.
-const std::map<std::string, std::pair<double, double>> kPaperTable2 = {
-    {"in_circle", {99.9, 99.9}}, {"crossing", {80.6, 99.3}}, {"assignment", {84.0, 94.7}}};
-const std::map<std::pair<std::string, int>, double> kPaperTable5 = {
-    {{"in_circle", 0}, 99.9}, {{"crossing", 0}, 99.3}, {{"assignment", 0}, 94.7},
-    {{"in_circle", 1}, 99.6}, {{"crossing", 1}, 97.6}, {{"assignment", 1}, 92.5},
-    {{"in_circle", 5}, 99.8}, {{"crossing", 5}, 97.2}, {{"assignment", 5}, 91.4},
-    {{"in_circle", 10}, 99.0}, {{"crossing", 10}, 95.0}, {{"assignment", 10}, 91.0}};
-
 struct Args {
   bool quick = false;
   bool report_only = false;
@@ -186,11 +178,11 @@ int Run(const Args& args) {
   for (Cell& cell : cells) {
     Log().info("== {}", cell.Name());
     cell.summary = RunCell(args, dir, cell);
-    double paper = 0.0;
+    double reported = 0.0;
     if (cell.noise_percent == 0 && cell.model == args.models.front()) {
-      paper = cell.level == "team" ? kPaperTable2.at(cell.criterion).first : kPaperTable2.at(cell.criterion).second;
+      reported = cell.level == "team" ? paper::kTable2.at(cell.criterion).first : paper::kTable2.at(cell.criterion).second;
     } else if (cell.level == "agent" && cell.model == args.models.front()) {
-      paper = kPaperTable5.at({cell.criterion, cell.noise_percent});
+      reported = paper::kTable5.at({cell.criterion, cell.noise_percent});
     }
     const auto& s = cell.summary;
     if (s.is_null()) continue;
@@ -198,7 +190,7 @@ int Run(const Args& args) {
                        cell.noise_percent, s["heldout_accuracy"].get<double>(), s["pairs"]["heldout"].get<int64_t>(),
                        s["pairs"]["train"].get<int64_t>(), s["epochs"].get<int>(), s["best_epoch"].get<int>(),
                        s["seconds"].get<double>(), s["episodes_per_second"].get<double>(),
-                       s["parameters"].get<int64_t>(), paper > 0 ? fmt::format("{:.1f}", paper) : "");
+                       s["parameters"].get<int64_t>(), reported > 0 ? fmt::format("{:.1f}", reported) : "");
   }
   WriteFileAtomically(dir + "/results.csv", csv);
 
@@ -218,9 +210,9 @@ int Run(const Args& args) {
       md += fmt::format("| {} | {} |", model, level);
       for (const auto& c : kCriteria) {
         const Cell& cell = find(c, level, model, 0);
-        const bool paper = model == args.models.front();
-        const double p = std::string(level) == "team" ? kPaperTable2.at(c).first : kPaperTable2.at(c).second;
-        md += " " + Pct(cell.summary) + (paper ? fmt::format(" ({:.1f})", p) : "") + " |";
+        const bool with_paper = model == args.models.front();
+        const double p = std::string(level) == "team" ? paper::kTable2.at(c).first : paper::kTable2.at(c).second;
+        md += " " + Pct(cell.summary) + (with_paper ? fmt::format(" ({:.1f})", p) : "") + " |";
       }
       md += "\n";
     }
@@ -230,7 +222,7 @@ int Run(const Args& args) {
     md += fmt::format("| {} % |", noise);
     for (const auto& c : kCriteria) {
       md += " " + Pct(find(c, "agent", args.models.front(), noise).summary) +
-            fmt::format(" ({:.1f}) |", kPaperTable5.at({c, noise}));
+            fmt::format(" ({:.1f}) |", paper::kTable5.at({c, noise}));
     }
     md += "\n";
   }

@@ -19,6 +19,7 @@
 #include "prefmarl/finetune.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/logging.hpp"
+#include "prefmarl/paper.hpp"
 #include "prefmarl/params.hpp"
 #include "prefmarl/plot.hpp"
 #include "prefmarl/plugin_loader.hpp"
@@ -34,23 +35,6 @@ using Clock = std::chrono::steady_clock;
 using Json = nlohmann::ordered_json;
 
 double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
-
-// The paper's figures, in %, for the report.
-const std::map<std::string, std::pair<double, double>> kPaperTable2 = {  // team, agent
-    {"in_circle", {99.9, 99.9}}, {"crossing", {80.6, 99.3}}, {"assignment", {84.0, 94.7}}};
-const std::map<std::pair<std::string, int>, double> kPaperTable5 = {
-    {{"in_circle", 0}, 99.9}, {{"crossing", 0}, 99.3}, {{"assignment", 0}, 94.7},
-    {{"in_circle", 1}, 99.6}, {{"crossing", 1}, 97.6}, {{"assignment", 1}, 92.5},
-    {{"in_circle", 5}, 99.8}, {{"crossing", 5}, 97.2}, {{"assignment", 5}, 91.4},
-    {{"in_circle", 10}, 99.0}, {{"crossing", 10}, 95.0}, {{"assignment", 10}, 91.0}};
-struct PaperTable3Row {
-  double base_success, base_preference, tuned_success, tuned_preference;
-};
-const std::map<std::string, PaperTable3Row> kPaperTable3 = {{"in_circle", {85.30, 67.73, 84.73, 72.41}},
-                                                            {"crossing", {85.30, 38.57, 89.53, 44.99}},
-                                                            {"assignment", {85.30, 51.63, 88.67, 59.86}}};
-const std::map<std::string, std::pair<double, double>> kPaperTable4 = {  // r, p
-    {"in_circle", {-0.2195, 0.0282}}, {"crossing", {0.3139, 0.0014}}, {"assignment", {0.2048, 0.0409}}};
 
 // 64-bit FNV-1a as 16 hex digits: the key of a stage's settings.
 std::string Hash(const std::string& text) {
@@ -398,10 +382,10 @@ std::string Report(const Config& c, const std::string& dir, const std::vector<St
       for (const auto& criterion : c.criteria) {
         const Json s = cell_summary({criterion, level, model, 0});
         const double acc = s["heldout_accuracy"].get<double>();
-        const auto paper = kPaperTable2.find(criterion);
+        const auto reported = paper::kTable2.find(criterion);
         md += " " + Pct(acc);
-        if (model == models.front() && paper != kPaperTable2.end()) {
-          md += fmt::format(" ({:.1f})", level == "team" ? paper->second.first : paper->second.second);
+        if (model == models.front() && reported != paper::kTable2.end()) {
+          md += fmt::format(" ({:.1f})", level == "team" ? reported->second.first : reported->second.second);
         }
         md += " |";
         results["table2"].push_back({{"model", model}, {"level", level}, {"criterion", criterion},
@@ -425,8 +409,8 @@ std::string Report(const Config& c, const std::string& dir, const std::vector<St
           continue;
         }
         const double acc = cell_summary(cell)["heldout_accuracy"].get<double>();
-        const auto paper = kPaperTable5.find({criterion, static_cast<int>(noise)});
-        md += " " + Pct(acc) + (paper != kPaperTable5.end() ? fmt::format(" ({:.1f})", paper->second) : "") + " |";
+        const auto reported = paper::kTable5.find({criterion, static_cast<int>(noise)});
+        md += " " + Pct(acc) + (reported != paper::kTable5.end() ? fmt::format(" ({:.1f})", reported->second) : "") + " |";
         results["table5"].push_back({{"criterion", criterion}, {"noise_percent", noise}, {"heldout_accuracy", acc}});
       }
       md += "\n";
@@ -454,7 +438,7 @@ std::string Report(const Config& c, const std::string& dir, const std::vector<St
         values[2 * mode + 1].push_back(Satisfaction(e["evaluations"][mode], criterion));
       }
     }
-    const auto paper = kPaperTable3.find(criterion);
+    const auto reported = paper::kTable3.find(criterion);
     md += "| " + criterion + " | base |";
     for (int mode = 0; mode < 2; ++mode) {
       md += " " + Pct(Success(base[mode])) + " | " + Pct(Satisfaction(base[mode], criterion)) + " |";
@@ -476,10 +460,10 @@ std::string Report(const Config& c, const std::string& dir, const std::vector<St
       row["finetuned"][names[k]] = {{"mean", m.mean}, {"std", m.std}, {"values", values[k]}};
     }
     md += "\n";
-    if (paper != kPaperTable3.end()) {
+    if (reported != paper::kTable3.end()) {
       md += fmt::format("| | paper: base → fine-tuned | {:.1f} → {:.1f} | {:.1f} → {:.1f} | | |\n",
-                        paper->second.base_success, paper->second.tuned_success, paper->second.base_preference,
-                        paper->second.tuned_preference);
+                        reported->second.base_success, reported->second.tuned_success, reported->second.base_preference,
+                        reported->second.tuned_preference);
     }
     results["table3"].push_back(row);
   }
@@ -492,11 +476,11 @@ std::string Report(const Config& c, const std::string& dir, const std::vector<St
                     c.correlation.GetInt("episodes"), c.correlation.GetBool("greedy") ? "greedy" : "sampled",
                     models.front());
   for (const auto& r : correlations) {
-    const auto paper = kPaperTable4.find(r["criterion"].get<std::string>());
+    const auto reported = paper::kTable4.find(r["criterion"].get<std::string>());
     md += fmt::format("| {} | {:+.4f}{} | {:.3g}{} | {} |\n", r["criterion"].get<std::string>(), r["r"].get<double>(),
-                      paper != kPaperTable4.end() ? fmt::format(" ({:+.4f})", paper->second.first) : "",
+                      reported != paper::kTable4.end() ? fmt::format(" ({:+.4f})", reported->second.first) : "",
                       r["p_value"].get<double>(),
-                      paper != kPaperTable4.end() ? fmt::format(" ({:.4f})", paper->second.second) : "",
+                      reported != paper::kTable4.end() ? fmt::format(" ({:.4f})", reported->second.second) : "",
                       r["n"].get<int64_t>());
   }
   results["table4"] = correlations;
