@@ -12,12 +12,13 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "labeling.hpp"
 #include "prefmarl/checkpoint.hpp"
 #include "prefmarl/config.hpp"
+#include "prefmarl/environment.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/evaluation.hpp"
 #include "prefmarl/feedback.hpp"
+#include "prefmarl/labeling.hpp"
 #include "prefmarl/plugin_loader.hpp"
 
 namespace prefmarl::cli {
@@ -29,7 +30,7 @@ struct EvaluateCommand {
   uint64_t seed = 0;
   bool seed_given = false;
   bool sampled = false;
-  std::string environment = "usv_pursuit";
+  std::string environment;  // empty: the only registered environment
   std::vector<std::string> env_overrides;
   std::vector<std::string> evaluators;
   std::vector<std::string> overrides;
@@ -56,7 +57,7 @@ void EvaluateDataset(const EvaluateCommand& c, const std::vector<std::shared_ptr
   nlohmann::ordered_json out;
   out["episodes"] = c.episodes;
   out["results"] = nlohmann::ordered_json::array();
-  const auto labels = LabelDataset(reader, evaluators);
+  const auto labels = LabelEpisodes(reader, evaluators);
   for (std::size_t k = 0; k < evaluators.size(); ++k) {
     const SatisfactionStats stats = SummarizeSatisfaction(labels[k]);
     if (c.json) {
@@ -77,10 +78,12 @@ void EvaluatePolicyCommand(const EvaluateCommand& c, const std::vector<std::shar
   if (!c.seed_given) throw ConfigError("with --policy, --seed is required (the evaluation episodes are seeded)");
   Registry& registry = LoadedRegistry();
   YAML::Node env_params(YAML::NodeType::Map);
-  env_params["num_envs"] = static_cast<int64_t>(std::min<long long>(250, count));
-  env_params["num_threads"] = 2;
   ApplyOverrides(env_params, c.env_overrides);
-  auto env = registry.Create<Environment>(c.environment, env_params);
+  // Up to 250 games on both cores unless --env-set asks for another batch.
+  const EnvironmentBatch batch = EnvironmentBatch::FromYaml(
+      env_params, {static_cast<int>(std::min<long long>(250, count)), 2}, "--env-set");
+  const std::string name = c.environment.empty() ? DefaultEnvironment(registry, "--env") : c.environment;
+  auto env = CreateEnvironment(registry, name, env_params, batch);
   auto policy = MakePolicy(c.policy, registry);
   PolicyEvaluationOptions options;
   options.episodes = count;
@@ -106,7 +109,7 @@ void EvaluatePolicyCommand(const EvaluateCommand& c, const std::vector<std::shar
 
 void Evaluate(const EvaluateCommand& c) {
   std::vector<std::shared_ptr<Evaluator>> evaluators;
-  for (const auto& name : c.evaluators) evaluators.push_back(MakeEvaluator(name, c.overrides, c.evaluators));
+  for (const auto& name : c.evaluators) evaluators.push_back(CreateEvaluator(name, c.overrides, c.evaluators));
   if (c.policy.empty()) {
     EvaluateDataset(c, evaluators);
   } else {
@@ -125,7 +128,7 @@ const CommandRegistration kEvaluate("evaluate", [](CLI::App& app, const GlobalOp
       ->transform(SeedValidator())
       ->each([c](const std::string&) { c->seed_given = true; });
   cmd->add_flag("--sampled", c->sampled, "With --policy: sample actions (default: greedy, the most likely)");
-  cmd->add_option("--env", c->environment, "With --policy: the environment component")->capture_default_str();
+  cmd->add_option("--env", c->environment, "With --policy: the environment component (default: the only one registered)");
   cmd->add_option("--env-set", c->env_overrides, "With --policy: environment parameter key=value (repeatable)");
   cmd->add_option("--evaluator", c->evaluators, "Evaluator (repeatable)");
   cmd->add_option("--set", c->overrides, "Evaluator parameter, e.g. crossing.crossing_window=12 (repeatable)");

@@ -7,10 +7,10 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "labeling.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/feedback.hpp"
 #include "prefmarl/label_io.hpp"
+#include "prefmarl/labeling.hpp"
 #include "prefmarl/output_file.hpp"
 
 namespace prefmarl::cli {
@@ -31,7 +31,7 @@ void Import(const ImportCommand& c) {
   }
   CheckOutputFile(c.out, FileKind::kLabelFile, {{"--episodes", c.episodes}, {"--in", c.in}});
   const EpisodeReader reader(c.episodes);
-  std::vector<LabelRecord> records = ImportLabels(c.in, DatasetShape(reader), c.criterion, c.source);
+  std::vector<LabelRecord> records = ImportLabels(c.in, PursuersByEpisode(reader), c.criterion, c.source);
   // Lines that name no dataset (a person's verdicts, an old label file) are taken as meant for
   // this one; ImportLabels warned about old label records.
   const DatasetMatch match = MatchLabelsToDataset(records, c.in, reader.Fingerprint(), c.episodes);

@@ -9,7 +9,7 @@
 
 #include "commands.hpp"
 #include "label_server.hpp"
-#include "labeling.hpp"
+#include "prefmarl/labeling.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -27,10 +27,10 @@ void Serve(const LabelServerCommand& c) {
   options.level = FeedbackLevelFromString(c.level);
   std::vector<std::string> names = {c.criterion};
   if (!c.suggest.empty() && c.suggest != c.criterion) names.push_back(c.suggest);
-  const auto criterion = MakeEvaluator(c.criterion, c.overrides, names);
+  const auto criterion = CreateEvaluator(c.criterion, c.overrides, names);
   const auto suggest = c.suggest.empty() ? nullptr
                        : c.suggest == c.criterion ? criterion
-                                                  : MakeEvaluator(c.suggest, c.overrides, names);
+                                                  : CreateEvaluator(c.suggest, c.overrides, names);
   // Ctrl-C and SIGTERM are taken by one thread that stops the server; every other thread
   // (the server's workers included, which inherit this mask) never sees them.
   sigset_t stop_signals;
@@ -72,7 +72,7 @@ const CommandRegistration kLabelServer("label-server", [](CLI::App& app, const G
   cmd->add_option("--port", c->options.port, "TCP port (0: any free port)")->capture_default_str();
   cmd->add_option("--token", c->options.token, "Secret every request must carry (open the page at /?token=...)");
   cmd->add_option("--suggest", c->suggest, "Evaluator whose verdicts and evidence pre-fill the page");
-  cmd->add_option("--set", c->overrides, "Evaluator parameter, e.g. in_circle.circle_radius=850 (repeatable)");
+  cmd->add_option("--set", c->overrides, "Evaluator parameter <evaluator>.<parameter>=<value> (repeatable)");
   cmd->callback([c] { Serve(*c); });
 });
 

@@ -1,13 +1,15 @@
-// `prefmarl render`: draw one episode of an episode file as SVG, optionally with the verdicts and
-// evidence of evaluators, optionally animated.
+// `prefmarl render`: draw one episode of an episode file as SVG, optionally with the verdicts,
+// evidence and regions of evaluators, optionally animated. The environment that played the
+// episode supplies its scene, each evaluator its overlay (scene.hpp).
 #include <cstdio>
 #include <memory>
 
 #include "commands.hpp"
-#include "labeling.hpp"
+#include "prefmarl/environment.hpp"
 #include "prefmarl/episode_io.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/evaluator.hpp"
+#include "prefmarl/labeling.hpp"
 #include "prefmarl/output_file.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/render.hpp"
@@ -21,7 +23,6 @@ struct RenderCommand {
   std::string out;
   std::vector<std::string> evaluators;
   std::vector<std::string> overrides;
-  bool circle_given = false;
   RenderOptions options;
 };
 
@@ -32,17 +33,15 @@ void Render(const RenderCommand& c) {
   CheckOutputFile(c.out, FileKind::kSvg, {{"--episodes", c.episodes}});
   const EpisodeReader reader(c.episodes);
   const EpisodeRecord record = reader.Read(c.index);
+  Scene scene = RecordedScene(LoadedRegistry(), record.environment, record.params_yaml);
   std::vector<LabelRecord> labels;
-  RenderOptions options = c.options;
   for (const auto& name : c.evaluators) {
-    const auto evaluator = MakeEvaluator(name, c.overrides, c.evaluators);
+    const auto evaluator = CreateEvaluator(name, c.overrides, c.evaluators);
     labels.push_back(evaluator->Evaluate(record));
-    // Draw the circle the verdicts were judged against, unless one was asked for.
-    if (!c.circle_given && evaluator->ResolvedParams().Has("circle_radius")) {
-      options.circle_radius = evaluator->ResolvedParams().GetDouble("circle_radius");
-    }
+    // The regions the verdicts were judged against.
+    for (SceneShape& shape : evaluator->Overlay()) scene.push_back(std::move(shape));
   }
-  WriteEpisodeSvg(c.out, record, labels, options);
+  WriteEpisodeSvg(c.out, record, scene, labels, c.options);
   std::printf("wrote %s: episode %lld of %s (%s, %d steps)\n", c.out.c_str(), static_cast<long long>(record.id),
               c.episodes.c_str(), ToString(record.outcome), record.length);
 }
@@ -55,11 +54,7 @@ const CommandRegistration kRender("render", [](CLI::App& app, const GlobalOption
   cmd->add_option("--out", c->out, "SVG file to write")->required();
   cmd->add_option("--evaluator", c->evaluators, "Label the episode with this evaluator and overlay its evidence "
                                                 "(repeatable)");
-  cmd->add_option("--set", c->overrides, "Evaluator parameter, e.g. in_circle.circle_radius=850 (repeatable)");
-  cmd->add_option("--circle-radius", c->options.circle_radius,
-                  "Circle radius (m) to draw, <= 0 for none (default: in_circle's when it is named)")
-      ->capture_default_str()
-      ->each([c](const std::string&) { c->circle_given = true; });
+  cmd->add_option("--set", c->overrides, "Evaluator parameter <evaluator>.<parameter>=<value> (repeatable)");
   cmd->add_flag("--animate", c->options.animate, "Animate the agents along their tracks");
   cmd->add_option("--seconds-per-step", c->options.seconds_per_step, "Animation speed")->capture_default_str();
   cmd->callback([c] { Render(*c); });

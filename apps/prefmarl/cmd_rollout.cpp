@@ -24,10 +24,11 @@
 namespace prefmarl::cli {
 namespace {
 
-constexpr int kDefaultNumEnvs = 16;
+// The batch when neither a flag nor the environment config sets one.
+constexpr EnvironmentBatch kDefaultBatch{16, 1};
 
 struct RolloutOptions {
-  std::string environment = "usv_pursuit";
+  std::string environment;  // empty: the only registered environment
   std::string env_config;
   std::vector<std::string> overrides;
   std::string policy;
@@ -48,15 +49,15 @@ void Rollout(const RolloutOptions& o) {
   Registry& registry = LoadedRegistry();
   YAML::Node params = o.env_config.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(o.env_config);
   ApplyOverrides(params, o.overrides);
-  // A flag wins over the config; the config (validated with the rest) over the defaults.
-  if (o.num_envs) params["num_envs"] = *o.num_envs;
-  if (!params["num_envs"]) params["num_envs"] = kDefaultNumEnvs;
-  if (o.threads) params["num_threads"] = *o.threads;
-  if (!params["num_threads"]) params["num_threads"] = 1;
-  // More games than episodes would only play episodes that are thrown away. (A value that is not
-  // a number is left for the environment's parameter check to name.)
-  if (params["num_envs"].as<int64_t>(0) > o.episodes) params["num_envs"] = o.episodes;
-  auto env = registry.Create<Environment>(o.environment, params);
+  // A flag wins over the config; the config over the defaults.
+  EnvironmentBatch batch =
+      EnvironmentBatch::FromYaml(params, kDefaultBatch, o.env_config.empty() ? "--set" : o.env_config + " / --set");
+  if (o.num_envs) batch.num_envs = *o.num_envs;
+  if (o.threads) batch.num_threads = *o.threads;
+  // More games than episodes would only play episodes that are thrown away.
+  batch.num_envs = static_cast<int>(std::min<int64_t>(batch.num_envs, o.episodes));
+  const std::string name = o.environment.empty() ? DefaultEnvironment(registry, "--env") : o.environment;
+  auto env = CreateEnvironment(registry, name, params, batch);
   auto policy = MakePolicy(o.policy, registry);
 
   EpisodeWriter writer(o.out, EpisodeFileHeader::ForEnvironment(*env, !o.no_observations));
@@ -110,12 +111,12 @@ const CommandRegistration kRollout("rollout", [](CLI::App& app, const GlobalOpti
       ->required()
       ->transform(SeedValidator());
   cmd->add_option("--out", o->out, "Episode file to write (.h5)")->required();
-  cmd->add_option("--env", o->environment, "Environment component")->capture_default_str();
+  cmd->add_option("--env", o->environment, "Environment component (default: the only one registered)");
   cmd->add_option("--env-config", o->env_config, "YAML file of environment parameters");
   cmd->add_option("--set", o->overrides, "Environment parameter override key=value (repeatable)");
   cmd->add_option("--num-envs", o->num_envs,
-                  "Games stepped together (default: num_envs of --env-config / --set, else 16)");
-  cmd->add_option("--threads", o->threads, "Threads stepping the games (default: num_threads of the config, else 1)");
+                  "Games stepped together (default: the batch of --env-config / --set, else 16)");
+  cmd->add_option("--threads", o->threads, "Threads stepping the games (default: the config's, else 1)");
   cmd->add_flag("--greedy", o->greedy, "Most likely actions instead of samples");
   cmd->add_flag("--json", o->json, "Print the summary as JSON");
   cmd->add_flag("--no-observations", o->no_observations, "Do not store the pursuers' observations");

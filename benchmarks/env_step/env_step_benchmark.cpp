@@ -14,10 +14,7 @@ namespace {
 void BM_UsvPursuitStep(benchmark::State& state) {
   const int num_envs = static_cast<int>(state.range(0));
   const int threads = static_cast<int>(state.range(1));
-  YAML::Node params;
-  params["num_envs"] = num_envs;
-  params["num_threads"] = threads;
-  auto env = prefmarl::LoadedRegistry().Create<prefmarl::Environment>("usv_pursuit", params);
+  auto env = prefmarl::CreateEnvironment(prefmarl::LoadedRegistry(), "usv_pursuit", YAML::Node(), {num_envs, threads});
   env->Reset(1);
   const auto& spec = env->Spec();
   // Pre-drawn actions, so the benchmark times the environment and not a random generator.

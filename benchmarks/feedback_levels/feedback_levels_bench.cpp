@@ -25,10 +25,10 @@
 #include "prefmarl/checkpoint.hpp"
 #include "prefmarl/collect.hpp"
 #include "prefmarl/config.hpp"
+#include "prefmarl/environment.hpp"
 #include "prefmarl/episode_io.hpp"
 #include "prefmarl/error.hpp"
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/label_io.hpp"
+#include "prefmarl/labeling.hpp"
 #include "prefmarl/logging.hpp"
 #include "prefmarl/nn/tape.hpp"
 #include "prefmarl/plot.hpp"
@@ -78,11 +78,8 @@ void MakeDataset(const Args& args, const std::string& data_dir) {
   if (complete) return;
   std::filesystem::create_directories(data_dir);
   Registry& registry = LoadedRegistry();
-  auto env = registry.Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 250, num_threads: 2}"));
+  auto env = CreateEnvironment(registry, "usv_pursuit", YAML::Node(), {250, 2});
   auto policy = MakePolicy(args.policy, registry);
-  std::vector<std::shared_ptr<Evaluator>> evaluators;
-  for (const auto& c : kCriteria) evaluators.push_back(registry.Create<Evaluator>(c));
-  std::vector<std::vector<LabelRecord>> labels(kCriteria.size());
   EpisodeWriter writer(episodes, EpisodeFileHeader::ForEnvironment(*env, true));
   CollectOptions options;
   options.episodes = args.episodes;
@@ -91,19 +88,18 @@ void MakeDataset(const Args& args, const std::string& data_dir) {
   options.progress = [](const CollectProgress& p) {
     if (p.done == p.total || p.done % 2000 < 250) Log().info("collect: {}/{} episodes", p.done, p.total);
   };
-  const auto summary = CollectEpisodes(*env, *policy, options, [&](EpisodeRecord&& record) {
-    for (std::size_t k = 0; k < evaluators.size(); ++k) labels[k].push_back(evaluators[k]->Evaluate(record));
-    writer.Append(record);
-  });
+  const auto summary =
+      CollectEpisodes(*env, *policy, options, [&](EpisodeRecord&& record) { writer.Append(record); });
   writer.Close();
-  const std::string fingerprint = EpisodeReader(episodes).Fingerprint();
-  for (auto& records : labels) {
-    for (auto& record : records) record.dataset = fingerprint;
+  LabelingOptions labeling;
+  labeling.episodes_path = episodes;
+  for (const auto& c : kCriteria) {
+    labeling.evaluators.push_back(c);
+    labeling.out_paths.push_back(data_dir + "/" + c + ".jsonl");
   }
-  for (std::size_t k = 0; k < kCriteria.size(); ++k) {
-    WriteLabelFile(data_dir + "/" + kCriteria[k] + ".jsonl", labels[k]);
-    Log().info("{}: {}", kCriteria[k], SummarizeSatisfaction(labels[k]).BriefReport());
-  }
+  const LabelingSummary labeled = LabelDatasetStage(labeling);
+  for (const auto& c : labeled.criteria) Log().info("{}: {}", c.criterion, c.clean.BriefReport());
+  Log().info("labelled in {:.1f} s", labeled.seconds);
   Log().info("dataset: {} episodes, success {:.1f} %", summary.episodes, 100.0 * summary.SuccessRate());
 }
 
@@ -133,7 +129,7 @@ nlohmann::json RunCell(const Args& args, const std::string& dir, Cell& cell) {
 // Online cost per environment step of a batch of 250 games: stepping, the policy, the model.
 nlohmann::json OnlineCost(const Args& args, const std::string& model_path) {
   Registry& registry = LoadedRegistry();
-  auto env = registry.Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 250, num_threads: 2}"));
+  auto env = CreateEnvironment(registry, "usv_pursuit", YAML::Node(), {250, 2});
   auto policy = MakePolicy(args.policy, registry);
   auto model = RewardModel::Load(model_path, registry);
   env->Reset(7);

@@ -99,10 +99,7 @@ int main(int argc, char** argv) {
   using namespace prefmarl;
   try {
     Registry& registry = LoadedRegistry();
-    YAML::Node env_params;
-    env_params["num_envs"] = 250;
-    env_params["num_threads"] = threads;
-    auto env = registry.Create<Environment>("usv_pursuit", env_params);
+    auto env = CreateEnvironment(registry, "usv_pursuit", YAML::Node(), {250, threads});
     YAML::Node algo_params;
     algo_params["threads"] = threads;
     algo_params["epochs"] = 4;

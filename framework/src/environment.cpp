@@ -1,13 +1,101 @@
 #include "prefmarl/environment.hpp"
 
 #include <algorithm>
+#include <limits>
 
 #include "prefmarl/error.hpp"
 #include "prefmarl/parallel.hpp"
 
 namespace prefmarl {
+namespace {
+
+// The batch parameters' names, here only: plugins and commands go through EnvironmentBatch.
+constexpr const char* kNumEnvsKey = "num_envs";
+constexpr const char* kNumThreadsKey = "num_threads";
+
+}  // namespace
+
+bool EnvironmentBatch::IsValid(std::string* error) const {
+  const auto fail = [&](const std::string& text) {
+    if (error) *error = text;
+    return false;
+  };
+  if (num_envs < 1) return fail("num_envs " + std::to_string(num_envs) + " must be >= 1");
+  if (num_threads < 1) return fail("num_threads " + std::to_string(num_threads) + " must be >= 1");
+  return true;
+}
+
+ParamSpecs EnvironmentBatch::Specs() {
+  const EnvironmentBatch d;
+  return {ParamSpec::Int(kNumEnvsKey, d.num_envs, "games in the batch").Min(1),
+          ParamSpec::Int(kNumThreadsKey, d.num_threads, "threads that step the batch (results do not depend on it)")
+              .Min(1)};
+}
+
+EnvironmentBatch EnvironmentBatch::FromParams(const Params& params) {
+  EnvironmentBatch batch;
+  batch.num_envs = static_cast<int>(params.GetInt(kNumEnvsKey));
+  batch.num_threads = static_cast<int>(params.GetInt(kNumThreadsKey));
+  return batch;
+}
+
+EnvironmentBatch EnvironmentBatch::FromYaml(const YAML::Node& params, const EnvironmentBatch& defaults,
+                                            const std::string& where) {
+  EnvironmentBatch batch = defaults;
+  const auto read = [&](const char* key, int* out) {
+    if (!params || !params.IsMap() || !params[key]) return;
+    const YAML::Node value = params[key];
+    long long number = 0;
+    if (!value.IsScalar() || !YAML::convert<long long>::decode(value, number) || number < 1 ||
+        number > std::numeric_limits<int>::max()) {
+      const std::string shown = value.IsScalar() ? "'" + value.Scalar() + "'" : "not a single value";
+      throw ConfigError(where + ": " + key + " is " + shown + "; expected a whole number >= 1");
+    }
+    *out = static_cast<int>(number);
+  };
+  read(kNumEnvsKey, &batch.num_envs);
+  read(kNumThreadsKey, &batch.num_threads);
+  return batch;
+}
+
+std::shared_ptr<Environment> CreateEnvironment(const Registry& registry, const std::string& name, const YAML::Node& params,
+                                               const EnvironmentBatch& batch) {
+  std::string error;
+  if (!batch.IsValid(&error)) throw ConfigError("environment '" + name + "': " + error);
+  YAML::Node given = params && params.IsMap() ? YAML::Clone(params) : YAML::Node(YAML::NodeType::Map);
+  given[kNumEnvsKey] = batch.num_envs;
+  given[kNumThreadsKey] = batch.num_threads;
+  return registry.Create<Environment>(name, given);
+}
+
+std::string DefaultEnvironment(const Registry& registry, const std::string& flag) {
+  const auto environments = registry.List(Environment::kInterfaceName);
+  if (environments.size() == 1) return environments.front()->name;
+  std::string names;
+  for (const auto* info : environments) names += (names.empty() ? "" : ", ") + info->name;
+  throw ConfigError(environments.empty() ? "no environment is registered (load a plugin that has one)"
+                                         : flag + " is required: several environments are registered (" + names + ")");
+}
+
+Scene RecordedScene(const Registry& registry, const std::string& environment, const std::string& params_yaml) {
+  YAML::Node params;
+  try {
+    params = YAML::Load(params_yaml);
+  } catch (const YAML::Exception& e) {
+    throw FileError("the recorded parameters of environment '" + environment + "' are not YAML (" + e.what() + ")");
+  }
+  return CreateEnvironment(registry, environment, params, EnvironmentBatch{})->StaticScene();
+}
 
 Environment::~Environment() = default;
+
+Scene Environment::StaticScene() const {
+  Scene scene = DoStaticScene();
+  ValidateScene(scene, "environment '" + ComponentName() + "'");
+  return scene;
+}
+
+Scene Environment::DoStaticScene() const { return {}; }
 
 void Environment::InitBatch(const EnvironmentSpec& spec) {
   if (spec.num_envs <= 0 || spec.num_learning <= 0 || spec.num_agents < spec.num_learning ||

@@ -70,6 +70,20 @@ LabelRecord Evaluator::Evaluate(const EpisodeRecord& episode) const {
   return record;
 }
 
+Scene Evaluator::Overlay() const {
+  Scene scene = DoOverlay();
+  ValidateScene(scene, "evaluator '" + ComponentName() + "'");
+  for (const SceneShape& shape : scene) {
+    if (shape.role != SceneShape::Role::kRegion) {
+      throw Error("evaluator '" + ComponentName() + "': overlay shape '" + shape.name + "' has role " +
+                  ToString(shape.role) + "; an evaluator draws regions only");
+    }
+  }
+  return scene;
+}
+
+Scene Evaluator::DoOverlay() const { return {}; }
+
 const char* ToString(FeedbackLevel level) { return level == FeedbackLevel::kAgent ? "agent" : "team"; }
 
 FeedbackLevel FeedbackLevelFromString(const std::string& text) {

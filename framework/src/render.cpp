@@ -4,10 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
-#include <optional>
 #include <sstream>
-
-#include <yaml-cpp/yaml.h>
 
 #include "prefmarl/config.hpp"
 #include "prefmarl/svg.hpp"
@@ -21,15 +18,6 @@ constexpr const char* kPalette[] = {"#2ca02c", "#ff7f0e", "#56b4e9", "#e6c700", 
                                     "#9467bd", "#8c564b", "#e377c2", "#17becf", "#7f7f7f"};
 constexpr int kPaletteSize = sizeof(kPalette) / sizeof(kPalette[0]);
 constexpr const char* kEvaderColour = "#444444";
-
-std::optional<double> ParamNumber(const YAML::Node& params, const char* key) {
-  if (!params.IsMap() || !params[key] || !params[key].IsScalar()) return std::nullopt;
-  try {
-    return params[key].as<double>();
-  } catch (const YAML::Exception&) {
-    return std::nullopt;
-  }
-}
 
 // SVG y grows downwards: world y is negated when written.
 struct Canvas {
@@ -131,6 +119,33 @@ void EvidenceOverlay(Canvas& c, const EpisodeRecord& r, const LabelRecord& label
   }
 }
 
+// One shape of the scene, styled by its role: the boundary white and outlined, a region as a
+// dashed outline, an obstacle filled.
+void Shape(Canvas& c, const SceneShape& shape) {
+  std::string style;
+  switch (shape.role) {
+    case SceneShape::Role::kBoundary:
+      style = "fill=\"#ffffff\" stroke=\"#000000\" stroke-width=\"" + SvgNumber(c.unit * 1.5) + "\"";
+      break;
+    case SceneShape::Role::kRegion:
+      style = "fill=\"none\" stroke=\"#2b8a3e\" stroke-width=\"" + SvgNumber(c.unit * 1.5) + "\" stroke-dasharray=\"" +
+              SvgNumber(10 * c.unit) + "," + SvgNumber(6 * c.unit) + "\"";
+      break;
+    case SceneShape::Role::kObstacle:
+      style = "fill=\"#d2b48c\" stroke=\"#8b5a2b\" stroke-width=\"" + SvgNumber(c.unit) + "\"";
+      break;
+  }
+  const std::string title = "<title>" + SvgEscape(shape.title) + "</title>";
+  if (shape.geometry == SceneShape::Geometry::kRectangle) {
+    c.out << "<rect class=\"" << shape.name << "\" x=\"" << SvgNumber(shape.x - shape.half_width) << "\" y=\""
+          << SvgNumber(-(shape.y + shape.half_height)) << "\" width=\"" << SvgNumber(2 * shape.half_width) << "\" height=\""
+          << SvgNumber(2 * shape.half_height) << "\" " << style << ">" << title << "</rect>\n";
+  } else {
+    c.out << "<circle class=\"" << shape.name << "\" cx=\"" << SvgNumber(shape.x) << "\" cy=\"" << SvgNumber(-shape.y)
+          << "\" r=\"" << SvgNumber(shape.radius) << "\" " << style << ">" << title << "</circle>\n";
+  }
+}
+
 void Animation(Canvas& c, const EpisodeRecord& r, const RenderOptions& options, double size, double extent) {
   const double duration = std::max(1, r.length + 1) * options.seconds_per_step;
   const std::string timing = "dur=\"" + SvgNumber(duration) + "s\" repeatCount=\"indefinite\"";
@@ -160,23 +175,25 @@ void Animation(Canvas& c, const EpisodeRecord& r, const RenderOptions& options, 
 
 }  // namespace
 
-std::string RenderEpisodeSvg(const EpisodeRecord& r, std::span<const LabelRecord> labels,
+std::string RenderEpisodeSvg(const EpisodeRecord& r, const Scene& scene, std::span<const LabelRecord> labels,
                              const RenderOptions& options) {
   r.Validate("render");
-  YAML::Node params;
-  try {
-    params = YAML::Load(r.params_yaml);
-  } catch (const YAML::Exception&) {
+  ValidateScene(scene, "render");
+  // The picture spans the boundary (or, with none, the tracks) and every other shape.
+  double reach = 0.0;
+  bool bounded = false;
+  for (const SceneShape& shape : scene) {
+    if (shape.role != SceneShape::Role::kBoundary) continue;
+    reach = std::max(reach, shape.Reach());
+    bounded = true;
   }
-  const auto half_width = ParamNumber(params, "area_half_width");
-  const auto island = ParamNumber(params, "island_radius");
-  double reach = half_width.value_or(0.0);
-  if (!half_width) {
+  if (!bounded) {
     for (std::size_t k = 0; k < r.x.size(); ++k) {
       reach = std::max({reach, std::abs(static_cast<double>(r.x[k])), std::abs(static_cast<double>(r.y[k]))});
     }
   }
-  reach = std::max({reach, options.circle_radius, 1.0});
+  for (const SceneShape& shape : scene) reach = std::max(reach, shape.Reach());
+  reach = std::max(reach, 1.0);
   // Evaders start outside the square near its corners' axes: leave room for them.
   for (int a = r.num_learning; a < r.num_agents; ++a) {
     const std::size_t k = r.StateIndex(0, a);
@@ -204,21 +221,10 @@ std::string RenderEpisodeSvg(const EpisodeRecord& r, std::span<const LabelRecord
         << "</title>\n";
   c.out << "<rect x=\"" << SvgNumber(-extent) << "\" y=\"" << SvgNumber(-extent) << "\" width=\"" << SvgNumber(2 * extent)
         << "\" height=\"" << SvgNumber(2 * extent) << "\" fill=\"#f4f8fb\"/>\n";
-  if (half_width) {
-    c.out << "<rect class=\"area\" x=\"" << SvgNumber(-*half_width) << "\" y=\"" << SvgNumber(-*half_width) << "\" width=\""
-          << SvgNumber(2 * *half_width) << "\" height=\"" << SvgNumber(2 * *half_width)
-          << "\" fill=\"#ffffff\" stroke=\"#000000\" stroke-width=\"" << SvgNumber(c.unit * 1.5)
-          << "\"><title>operating square</title></rect>\n";
-  }
-  if (options.circle_radius > 0) {
-    c.out << "<circle class=\"in-circle\" cx=\"0\" cy=\"0\" r=\"" << SvgNumber(options.circle_radius)
-          << "\" fill=\"none\" stroke=\"#2b8a3e\" stroke-width=\"" << SvgNumber(c.unit * 1.5) << "\" stroke-dasharray=\""
-          << SvgNumber(10 * c.unit) << "," << SvgNumber(6 * c.unit) << "\"><title>InCircle circle, radius "
-          << SvgNumber(options.circle_radius) << " m</title></circle>\n";
-  }
-  if (island) {
-    c.out << "<circle class=\"island\" cx=\"0\" cy=\"0\" r=\"" << SvgNumber(*island)
-          << "\" fill=\"#d2b48c\" stroke=\"#8b5a2b\" stroke-width=\"" << SvgNumber(c.unit) << "\"><title>island</title></circle>\n";
+  for (const SceneShape::Role role : {SceneShape::Role::kBoundary, SceneShape::Role::kRegion, SceneShape::Role::kObstacle}) {
+    for (const SceneShape& shape : scene) {
+      if (shape.role == role) Shape(c, shape);
+    }
   }
   for (int a = r.num_learning; a < r.num_agents; ++a) {
     Track(c, r, a, kEvaderColour, c.unit * 1.2, " stroke-dasharray=\"" + SvgNumber(4 * c.unit) + "," + SvgNumber(3 * c.unit) + "\"");
@@ -269,9 +275,9 @@ std::string RenderEpisodeSvg(const EpisodeRecord& r, std::span<const LabelRecord
   return c.out.str();
 }
 
-void WriteEpisodeSvg(const std::string& path, const EpisodeRecord& episode, std::span<const LabelRecord> labels,
-                     const RenderOptions& options) {
-  WriteFileAtomically(path, RenderEpisodeSvg(episode, labels, options));
+void WriteEpisodeSvg(const std::string& path, const EpisodeRecord& episode, const Scene& scene,
+                     std::span<const LabelRecord> labels, const RenderOptions& options) {
+  WriteFileAtomically(path, RenderEpisodeSvg(episode, scene, labels, options));
 }
 
 }  // namespace prefmarl

@@ -6,6 +6,7 @@
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/feedback.hpp"
 #include "prefmarl/plugin.hpp"
+#include "prefmarl/svg.hpp"
 
 namespace prefmarl {
 namespace {
@@ -55,6 +56,11 @@ class InCircle final : public Evaluator {
       if (farthest.step >= 0) label.evidence.push_back(farthest);
     }
     return labels;
+  }
+
+  Scene DoOverlay() const override {
+    return {SceneShape::Circle(SceneShape::Role::kRegion, "in-circle", "InCircle circle, radius " + SvgNumber(radius_) + " m",
+                               0.0, 0.0, radius_)};
   }
 
  private:

@@ -25,7 +25,7 @@ double GameConfig::Turn(double relative) const {
 
 ParamSpecs UsvPursuit::Specs() {
   const double a = kPi / 16.0;
-  return {
+  ParamSpecs specs = {
       ParamSpec::Double("area_half_width", 1700.0, "m; operating square [-L, L]^2, binding pursuers only")
           .Positive(),
       ParamSpec::Double("island_radius", 120.0, "m; island disc at the origin (obstacle and evaders' target)")
@@ -54,9 +54,9 @@ ParamSpecs UsvPursuit::Specs() {
       ParamSpec::Double("reward_intercept", 1.0, "shared, for each evader terminated on the step"),
       ParamSpec::String("evader_policy", "rush", "evader behaviour (see docs/usv_pursuit.md)")
           .Choices(EvaderBehaviourNames()),
-      ParamSpec::Int("num_envs", 1, "games in the batch").Min(1),
-      ParamSpec::Int("num_threads", 1, "threads that step the batch (results do not depend on it)").Min(1),
   };
+  for (ParamSpec& spec : EnvironmentBatch::Specs()) specs.push_back(std::move(spec));
+  return specs;
 }
 
 GameConfig GameConfig::FromParams(const Params& p) {
@@ -116,15 +116,16 @@ UsvPursuit::UsvPursuit(const Params& params)
       num_agents_(config_.NumAgents()),
       obs_size_(config_.ObsSize()),
       evader_behaviour_(FindEvaderBehaviour(config_.evader_policy)) {
+  const EnvironmentBatch batch = EnvironmentBatch::FromParams(params);
   EnvironmentSpec spec;
-  spec.num_envs = static_cast<int>(params.GetInt("num_envs"));
+  spec.num_envs = batch.num_envs;
   spec.num_learning = config_.num_pursuers;
   spec.num_agents = num_agents_;
   spec.obs_size = obs_size_;
   spec.num_actions = static_cast<int>(config_.heading_actions.size());
   spec.max_steps = config_.max_steps;
   InitBatch(spec);
-  SetNumThreads(static_cast<int>(params.GetInt("num_threads")));
+  SetNumThreads(batch.num_threads);
   for (double a : config_.heading_actions) {
     action_turn_.push_back(config_.Turn(a));
     action_cos_.push_back(std::cos(action_turn_.back()));
@@ -159,6 +160,12 @@ GameView UsvPursuit::View(int env) const {
   view.alive = &alive_[b];
   view.step = EpisodeStep(env);
   return view;
+}
+
+Scene UsvPursuit::DoStaticScene() const {
+  const double half = config_.area_half_width;
+  return {SceneShape::Rectangle(SceneShape::Role::kBoundary, "area", "operating square", 0.0, 0.0, half, half),
+          SceneShape::Circle(SceneShape::Role::kObstacle, "island", "island", 0.0, 0.0, config_.island_radius)};
 }
 
 AgentStates UsvPursuit::State(int env) const {

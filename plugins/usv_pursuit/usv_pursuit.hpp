@@ -34,6 +34,8 @@ class UsvPursuit final : public Environment {
   Outcome DoOutcome(int env) const override { return outcome_[env]; }
   void DoBeginRecord(int env, EpisodeRecord& record) const override;
   void DoWriteState(int env, float* rows) const override;
+  // The operating square (boundary) and the island (obstacle).
+  Scene DoStaticScene() const override;
 
  private:
   void StepGame(int env, const int32_t* actions);

@@ -1,5 +1,6 @@
 // The Environment conformance suite: every registered environment must pass it (OpenSpiel's
-// basic_tests in spirit). Contract checked: declared num_envs / num_threads parameters; buffer
+// basic_tests in spirit). Contract checked: the declared batch parameters (EnvironmentBatch),
+// honoured by CreateEnvironment; a valid static scene; buffer
 // shapes; masks (a dead agent observes zeros, stays dead until its episode ends, earns nothing);
 // finite outputs; episode lengths <= max_steps; reset by seed is deterministic and does not depend
 // on the batch size or the thread count; records agree with what the agents saw; replaying a
@@ -27,10 +28,7 @@ std::vector<std::string> EnvironmentNames() {
 class EnvironmentConformance : public ::testing::TestWithParam<std::string> {
  protected:
   std::shared_ptr<Environment> Make(int num_envs, int threads) const {
-    YAML::Node params;
-    params["num_envs"] = num_envs;
-    params["num_threads"] = threads;
-    return LoadedRegistry().Create<Environment>(GetParam(), params);
+    return CreateEnvironment(LoadedRegistry(), GetParam(), YAML::Node(), {num_envs, threads});
   }
   // Plays `steps` steps with the random policy; returns the finished records by episode id.
   static std::map<int64_t, EpisodeRecord> Play(Environment& env, uint64_t seed, int steps) {
@@ -48,14 +46,27 @@ class EnvironmentConformance : public ::testing::TestWithParam<std::string> {
   }
 };
 
-TEST_P(EnvironmentConformance, DeclaresBatchParameters) {
+TEST_P(EnvironmentConformance, DeclaresAndHonoursTheBatchParameters) {
   const ComponentInfo& info = LoadedRegistry().Find("environment", GetParam());
-  bool envs = false, threads = false;
-  for (const auto& p : info.params) {
-    envs |= p.name == "num_envs";
-    threads |= p.name == "num_threads";
+  for (const ParamSpec& batch : EnvironmentBatch::Specs()) {
+    const bool declared = std::any_of(info.params.begin(), info.params.end(),
+                                      [&](const ParamSpec& p) { return p.name == batch.name && p.type == batch.type; });
+    EXPECT_TRUE(declared) << "every environment declares the batch parameter " << batch.name
+                          << " (append EnvironmentBatch::Specs() to its own)";
   }
-  EXPECT_TRUE(envs && threads) << "every environment declares the parameters num_envs and num_threads";
+  const auto env = Make(3, 2);
+  EXPECT_EQ(env->Spec().num_envs, 3);
+  const EnvironmentBatch batch = EnvironmentBatch::FromParams(env->ResolvedParams());
+  EXPECT_EQ(batch.num_envs, 3);
+  EXPECT_EQ(batch.num_threads, 2);
+  EXPECT_THROW(Make(0, 1), ConfigError);
+}
+
+TEST_P(EnvironmentConformance, DrawsAValidSceneThatDoesNotDependOnTheBatch) {
+  const Scene one = Make(1, 1)->StaticScene();  // validated by StaticScene()
+  const Scene many = Make(4, 2)->StaticScene();
+  ASSERT_EQ(one.size(), many.size());
+  for (std::size_t k = 0; k < one.size(); ++k) EXPECT_EQ(one[k].ToJson(), many[k].ToJson());
 }
 
 TEST_P(EnvironmentConformance, BuffersHaveTheSpecShapes) {

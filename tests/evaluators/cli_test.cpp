@@ -1,6 +1,7 @@
 // `prefmarl label`, `evaluate` and `import-labels` end to end on a tiny heuristic dataset.
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -11,7 +12,10 @@
 
 #include "support/process.hpp"
 
+#include "prefmarl/episode_io.hpp"
+#include "prefmarl/error.hpp"
 #include "prefmarl/label_io.hpp"
+#include "prefmarl/labeling.hpp"
 
 namespace prefmarl {
 namespace {
@@ -203,6 +207,103 @@ TEST_F(LabelCliTest, OneEpisodeGivesNoIntervalRatherThanNan) {
   ASSERT_EQ(Run("evaluate --episodes " + Path("one.h5") + " --evaluator crossing"), 0) << Output();
   EXPECT_NE(Output().find("(no interval from 1 episode)"), std::string::npos) << Output();
   EXPECT_EQ(Output().find("nan"), std::string::npos) << Output();
+}
+
+// The labelling stage itself (what label, reproduce and the benchmarks call): one pass over the
+// dataset, one file per criterion, each record naming the dataset, the counts in the summary.
+TEST_F(LabelCliTest, TheLabellingStageWritesOneFilePerCriterion) {
+  LabelingOptions options;
+  options.episodes_path = Path("e.h5");
+  options.evaluators = {"in_circle", "crossing"};
+  options.overrides = {"in_circle.circle_radius=900"};
+  options.out_paths = {Path("stage_in_circle.jsonl"), Path("stage_crossing.jsonl")};
+  const LabelingSummary summary = LabelDatasetStage(options);
+  const std::string fingerprint = EpisodeReader(Path("e.h5")).Fingerprint();
+  EXPECT_EQ(summary.dataset, fingerprint);
+  EXPECT_EQ(summary.episodes, 10);
+  EXPECT_EQ(summary.train_episodes, 8u);
+  ASSERT_EQ(summary.criteria.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const CriterionLabeling& c = summary.criteria[k];
+    EXPECT_EQ(c.criterion, options.evaluators[k]);
+    const auto records = ReadLabelFile(options.out_paths[k]);
+    ASSERT_EQ(records.size(), 10u);
+    EXPECT_EQ(c.records, 10u);
+    std::size_t good = 0, agents = 0;
+    for (const auto& r : records) {
+      EXPECT_EQ(r.dataset, fingerprint);
+      EXPECT_EQ(r.criterion, options.evaluators[k]);
+      for (const auto& a : r.agents) good += a.verdict == Verdict::kGood;
+      agents += r.agents.size();
+    }
+    EXPECT_EQ(c.clean.agents, agents);
+    EXPECT_DOUBLE_EQ(c.GoodShare(), static_cast<double>(good) / static_cast<double>(agents));
+  }
+  EXPECT_EQ(summary.criteria[0].params["circle_radius"].as<double>(), 900.0);
+  EXPECT_NE(summary.BriefReport().find("wrote " + options.out_paths[1] + " (10 records)"), std::string::npos)
+      << summary.BriefReport();
+  // The CLI with two evaluators writes the same files.
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator in_circle --evaluator crossing --set "
+                "in_circle.circle_radius=900 --out " + Path("cli_in_circle.jsonl") + " --out " + Path("cli_crossing.jsonl")),
+            0)
+      << Output();
+  for (const char* name : {"in_circle", "crossing"}) {
+    std::ifstream a(Path(std::string("stage_") + name + ".jsonl")), b(Path(std::string("cli_") + name + ".jsonl"));
+    std::stringstream ta, tb;
+    ta << a.rdbuf();
+    tb << b.rdbuf();
+    EXPECT_EQ(ta.str(), tb.str()) << name;
+  }
+}
+
+TEST_F(LabelCliTest, BadLabellingOptionsAreRefusedAndNothingIsWritten) {
+  const auto invalid = [](const std::function<void(LabelingOptions&)>& change) {
+    LabelingOptions o;
+    o.episodes_path = "e.h5";
+    o.evaluators = {"in_circle"};
+    o.out_paths = {"a.jsonl"};
+    change(o);
+    std::string error;
+    EXPECT_FALSE(o.IsValid(&error));
+    return error;
+  };
+  LabelingOptions fine;
+  fine.episodes_path = "e.h5";
+  fine.evaluators = {"in_circle"};
+  fine.out_paths = {"a.jsonl"};
+  EXPECT_TRUE(fine.IsValid(nullptr));
+  EXPECT_EQ(invalid([](LabelingOptions& o) { o.evaluators.push_back("crossing"); }),
+            "out_paths has 1 entries for 2 evaluators; expected one label file per evaluator");
+  EXPECT_EQ(invalid([](LabelingOptions& o) {
+              o.evaluators.push_back("in_circle");
+              o.out_paths.push_back("b.jsonl");
+            }),
+            "evaluators names 'in_circle' twice; expected each evaluator once");
+  EXPECT_EQ(invalid([](LabelingOptions& o) {
+              o.evaluators.push_back("crossing");
+              o.out_paths.push_back("a.jsonl");
+            }),
+            "out_paths names 'a.jsonl' twice; expected one label file per evaluator");
+  EXPECT_EQ(invalid([](LabelingOptions& o) { o.evaluators.clear();
+              o.out_paths.clear(); }),
+            "evaluators is empty; expected at least one evaluator name");
+  EXPECT_EQ(invalid([](LabelingOptions& o) { o.noise = -0.5; }), "noise -0.5 is outside [0, 1]");
+
+  // An unknown evaluator among the names: the existing label file stays as it was.
+  const std::string kept = Path("kept.jsonl");
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator crossing --out " + kept), 0) << Output();
+  std::stringstream before;
+  before << std::ifstream(kept).rdbuf();
+  EXPECT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator crossing --evaluator nope --out " + kept + " --out " +
+                Path("nope.jsonl")),
+            1);
+  EXPECT_NE(Output().find("nope"), std::string::npos) << Output();
+  EXPECT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator crossing --evaluator in_circle --out " + kept), 1);
+  EXPECT_NE(Output().find("labelling: out_paths has 1 entries for 2 evaluators"), std::string::npos) << Output();
+  std::stringstream after;
+  after << std::ifstream(kept).rdbuf();
+  EXPECT_EQ(before.str(), after.str());
+  EXPECT_FALSE(fs::exists(Path("nope.jsonl")));
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include <csignal>
 
 #include "prefmarl/config.hpp"
+#include "prefmarl/environment.hpp"
 #include "prefmarl/logging.hpp"
 #include "prefmarl/temporary_file.hpp"
 #include "prefmarl/error.hpp"
@@ -105,6 +106,49 @@ TEST(ThreadPool, WakesWorkersThatWentToSleepBetweenRounds) {
       ASSERT_EQ(total.load(), 9 * (round + 1));
     }
   }
+}
+
+TEST(EnvironmentBatch, ReadsTheBatchOfAConfigAndRefusesWhatIsNoWholeNumber) {
+  const EnvironmentBatch defaults{16, 1};
+  const EnvironmentBatch given = EnvironmentBatch::FromYaml(YAML::Load("{num_envs: 3, attack_range: 5}"), defaults, "c.yaml");
+  EXPECT_EQ(given.num_envs, 3);
+  EXPECT_EQ(given.num_threads, 1);
+  EXPECT_EQ(EnvironmentBatch::FromYaml(YAML::Node(), defaults, "c.yaml").num_envs, 16);
+  const auto message = [&](const std::string& yaml) {
+    try {
+      EnvironmentBatch::FromYaml(YAML::Load(yaml), defaults, "c.yaml");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(message("{num_envs: abc}"), "c.yaml: num_envs is 'abc'; expected a whole number >= 1");
+  EXPECT_EQ(message("{num_threads: 0}"), "c.yaml: num_threads is '0'; expected a whole number >= 1");
+  EXPECT_EQ(message("{num_envs: [1, 2]}"), "c.yaml: num_envs is not a single value; expected a whole number >= 1");
+  std::string error;
+  EXPECT_FALSE((EnvironmentBatch{2, 0}).IsValid(&error));
+  EXPECT_EQ(error, "num_threads 0 must be >= 1");
+}
+
+TEST(EnvironmentBatch, TheDefaultEnvironmentIsTheOnlyOneRegistered) {
+  Registry registry;
+  const auto message = [&] {
+    try {
+      return DefaultEnvironment(registry, "--env");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+  };
+  EXPECT_EQ(message(), "no environment is registered (load a plugin that has one)");
+  for (const char* name : {"sea", "lake"}) {
+    ComponentInfo info;
+    info.interface_name = Environment::kInterfaceName;
+    info.name = name;
+    info.source = "<test>";
+    registry.Add(std::move(info));
+    if (std::string(name) == "sea") EXPECT_EQ(message(), "sea");
+  }
+  EXPECT_EQ(message(), "--env is required: several environments are registered (lake, sea)");
 }
 
 TEST(Config, OverridesSetNestedKeysAndParseValuesAsYaml) {

@@ -142,7 +142,16 @@ TEST(LabelServer, ListsEpisodesAndServesOneWithItsSuggestion) {
   const json s = json::parse(session->body);
   EXPECT_EQ(s["criterion"], "in_circle");
   EXPECT_EQ(s["source"], "human:tester");
-  EXPECT_EQ(s["circle_radius"], 700.0);
+  // The page draws the game's scene and the criterion's circle, as each plugin describes them.
+  ASSERT_EQ(s["scene"].size(), 2u) << s["scene"];
+  EXPECT_EQ(s["scene"][0]["role"], "boundary");
+  EXPECT_EQ(s["scene"][0]["shape"], "rectangle");
+  EXPECT_EQ(s["scene"][0]["half_width"], 1700.0);
+  EXPECT_EQ(s["scene"][1]["name"], "island");
+  EXPECT_EQ(s["scene"][1]["radius"], 120.0);
+  ASSERT_EQ(s["overlay"].size(), 1u) << s["overlay"];
+  EXPECT_EQ(s["overlay"][0]["role"], "region");
+  EXPECT_EQ(s["overlay"][0]["radius"], 700.0);
   EXPECT_NE(s["description"].get<std::string>().find("circle_radius = 700"), std::string::npos) << s["description"];
 
   const auto list = client.Get("/api/episodes");
@@ -163,7 +172,6 @@ TEST(LabelServer, ListsEpisodesAndServesOneWithItsSuggestion) {
   EXPECT_EQ(e["num_agents"], 2 * kPursuers);
   EXPECT_EQ(e["x"].size(), static_cast<std::size_t>((length + 1) * 2 * kPursuers));
   EXPECT_EQ(e["alive"].size(), e["x"].size());
-  EXPECT_EQ(e["area_half_width"], 1700.0);
   EXPECT_EQ(e["suggestion"]["source"], "in_circle");
   EXPECT_EQ(e["suggestion"]["agents"].size(), static_cast<std::size_t>(kPursuers));
   EXPECT_TRUE(e["label"].is_null());

@@ -1,8 +1,13 @@
-// SVG rendering of an episode: the scene of Fig. 4, the evidence overlay of hand-made label
-// records, the poor agents' style and legend, and the animated replay.
+// SVG rendering of an episode: the scene of Fig. 4 (the game's square and island, InCircle's
+// circle, each supplied by its plugin), the evidence overlay of hand-made label records, the poor
+// agents' style and legend, and the animated replay.
 
 #include <gtest/gtest.h>
 
+#include "prefmarl/environment.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/evaluator.hpp"
+#include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/render.hpp"
 #include "prefmarl/svg.hpp"
 #include "support/golden.hpp"
@@ -20,9 +25,17 @@ EpisodeRecord GoldenWithParams() {
   return r;
 }
 
+// The scene of the record's environment, then InCircle's circle of `circle_radius`.
+Scene SceneWithCircle(const EpisodeRecord& r, const std::string& circle_radius = "700") {
+  Scene scene = RecordedScene(LoadedRegistry(), r.environment, r.params_yaml);
+  const auto in_circle = LoadedRegistry().Create<Evaluator>("in_circle", YAML::Load("{circle_radius: " + circle_radius + "}"));
+  for (SceneShape& shape : in_circle->Overlay()) scene.push_back(std::move(shape));
+  return scene;
+}
+
 TEST(Render, DrawsTheSceneTracksKillsAndCollisions) {
   const EpisodeRecord r = GoldenWithParams();
-  const std::string svg = RenderEpisodeSvg(r, {}, RenderOptions{});
+  const std::string svg = RenderEpisodeSvg(r, SceneWithCircle(r), {}, RenderOptions{});
   EXPECT_TRUE(Contains(svg, "<svg xmlns=\"http://www.w3.org/2000/svg\""));
   EXPECT_TRUE(Contains(svg, "class=\"island\" cx=\"0\" cy=\"0\" r=\"120\""));
   EXPECT_TRUE(Contains(svg, "class=\"in-circle\" cx=\"0\" cy=\"0\" r=\"700\""));
@@ -38,9 +51,29 @@ TEST(Render, DrawsTheSceneTracksKillsAndCollisions) {
   EXPECT_TRUE(Contains(svg, "stroke=\"#d62728\""));
   EXPECT_FALSE(Contains(svg, "<animate"));
   EXPECT_FALSE(Contains(svg, "class=\"poor\""));
-  RenderOptions no_circle;
-  no_circle.circle_radius = 0;
-  EXPECT_FALSE(Contains(RenderEpisodeSvg(r, {}, no_circle), "in-circle"));
+  // The game's scene alone has no circle; a larger one widens the picture.
+  const std::string game_only = RenderEpisodeSvg(r, RecordedScene(LoadedRegistry(), r.environment, r.params_yaml), {}, {});
+  EXPECT_FALSE(Contains(game_only, "in-circle"));
+  EXPECT_TRUE(Contains(game_only, "class=\"island\" cx=\"0\" cy=\"0\" r=\"120\""));
+  const std::string wide = RenderEpisodeSvg(r, SceneWithCircle(r, "2500"), {}, {});
+  EXPECT_TRUE(Contains(wide, "viewBox=\"" + Num(-2500 * 1.12) + " "));
+  // Without a boundary the picture is fitted to the tracks.
+  EXPECT_FALSE(Contains(RenderEpisodeSvg(r, {}, {}, {}), "class=\"area\""));
+}
+
+TEST(Render, RefusesAnInvalidScene) {
+  const EpisodeRecord r = GoldenWithParams();
+  Scene scene = {SceneShape::Circle(SceneShape::Role::kObstacle, "rock", "rock", 0.0, 0.0, -5.0)};
+  try {
+    RenderEpisodeSvg(r, scene, {}, {});
+    FAIL() << "a circle of radius -5 was drawn";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("scene shape 0 ('rock') is a circle whose radius is not finite and > 0"),
+              std::string::npos)
+        << e.what();
+  }
+  scene = {SceneShape::Rectangle(SceneShape::Role::kBoundary, "Big Area", "area", 0.0, 0.0, 10.0, 10.0)};
+  EXPECT_THROW(RenderEpisodeSvg(r, scene, {}, {}), Error);
 }
 
 TEST(Render, OverlaysEvidenceAndMarksPoorAgents) {
@@ -60,7 +93,7 @@ TEST(Render, OverlaysEvidenceAndMarksPoorAgents) {
   no_point.kind = "assigned";
   no_point.step = 3;
   label.agents[4].evidence.push_back(no_point);
-  const std::string svg = RenderEpisodeSvg(r, std::vector<LabelRecord>{label}, RenderOptions{});
+  const std::string svg = RenderEpisodeSvg(r, SceneWithCircle(r), std::vector<LabelRecord>{label}, RenderOptions{});
   // A marker at the evidence point (its first vertex straight above it) with the tooltip.
   const std::string marker = "<title>pursuer 1: crossing step 10</title><polygon";
   const std::size_t at = svg.find(marker);
@@ -82,7 +115,7 @@ TEST(Render, AnimatesEveryAgentAlongItsTrack) {
   RenderOptions options;
   options.animate = true;
   options.seconds_per_step = 0.05;
-  const std::string svg = RenderEpisodeSvg(r, {}, options);
+  const std::string svg = RenderEpisodeSvg(r, SceneWithCircle(r), {}, options);
   std::size_t animated = 0;
   for (std::size_t at = svg.find("attributeName=\"cx\""); at != std::string::npos;
        at = svg.find("attributeName=\"cx\"", at + 1)) {

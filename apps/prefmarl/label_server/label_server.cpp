@@ -20,6 +20,7 @@
 
 #include "label_journal.hpp"
 #include "label_page.hpp"
+#include "prefmarl/environment.hpp"
 #include "prefmarl/episode_io.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/label_io.hpp"
@@ -153,7 +154,8 @@ struct LabelServer::Impl {
   std::shared_ptr<const Evaluator> criterion, suggest;
   bool team = false;
   std::string description;
-  double circle_radius = -1.0;  // m; < 0: the criterion draws none
+  // What the page draws beneath the tracks: the environment's scene, then the criterion's regions.
+  Scene scene, overlay;
 
   EpisodeReader reader;
   mutable std::mutex reader_mutex;  // HDF5 reads are not made from two threads at once
@@ -194,9 +196,8 @@ struct LabelServer::Impl {
                   YAML::Dump(criterion->ResolvedParams().Yaml()[spec.name]) + " (" + spec.doc + ")";
     }
     description += settings + (settings.empty() ? "" : ".");
-    if (criterion->ResolvedParams().Has("circle_radius")) {
-      circle_radius = criterion->ResolvedParams().GetDouble("circle_radius");
-    }
+    scene = RecordedScene(LoadedRegistry(), reader.Header().environment, reader.Header().params_yaml);
+    overlay = criterion->Overlay();
   }
 
   void LoadEpisodes() {
@@ -366,7 +367,13 @@ struct LabelServer::Impl {
     s["annotator"] = options.annotator;
     s["source"] = Source();
     s["suggest"] = suggest ? json(suggest->ComponentName()) : json(nullptr);
-    s["circle_radius"] = circle_radius > 0 ? json(circle_radius) : json(nullptr);
+    const auto shapes = [](const Scene& list) {
+      ordered_json out = ordered_json::array();
+      for (const SceneShape& shape : list) out.push_back(shape.ToJson());
+      return out;
+    };
+    s["scene"] = shapes(scene);
+    s["overlay"] = shapes(overlay);
     s["episodes_file"] = options.episodes;
     s["out"] = options.out;
     return s;
@@ -416,21 +423,6 @@ struct LabelServer::Impl {
     e["outcome"] = ToString(r.outcome);
     e["num_learning"] = r.num_learning;
     e["num_agents"] = r.num_agents;
-    YAML::Node params;
-    try {
-      params = YAML::Load(r.params_yaml);
-    } catch (const YAML::Exception&) {
-    }
-    auto param = [&](const char* key) -> json {
-      if (!params.IsMap() || !params[key] || !params[key].IsScalar()) return nullptr;
-      try {
-        return params[key].as<double>();
-      } catch (const YAML::Exception&) {
-        return nullptr;
-      }
-    };
-    e["area_half_width"] = param("area_half_width");
-    e["island_radius"] = param("island_radius");
     std::vector<double> x(r.x.size()), y(r.y.size()), theta(r.theta.size());
     for (std::size_t k = 0; k < r.x.size(); ++k) {
       x[k] = Rounded(r.x[k], 0.1);

@@ -54,7 +54,8 @@ struct LabelServerOptions {
 class LabelServer {
  public:
   // `criterion` judges nothing here: it names the criterion (records get its ComponentName()) and
-  // gives the page its description and geometry (circle_radius). `suggest`, when not null,
+  // gives the page its description and its regions (Evaluator::Overlay()); the episode file's
+  // environment gives the scene beneath them (RecordedScene). `suggest`, when not null,
   // pre-fills its verdicts and evidence. Reads the episode file and the label file; throws
   // ConfigError (bad options) or FileError (a file that does not fit, naming file and line).
   LabelServer(LabelServerOptions options, std::shared_ptr<const Evaluator> criterion,

@@ -24,6 +24,8 @@
 #include "prefmarl/component.hpp"
 #include "prefmarl/episode.hpp"
 #include "prefmarl/random.hpp"
+#include "prefmarl/registry.hpp"
+#include "prefmarl/scene.hpp"
 
 namespace prefmarl {
 
@@ -38,6 +40,43 @@ struct EnvironmentSpec {
 
 // Fields of one agent's row in Environment::StateRows() / FinalStateRows().
 enum StateField : int { kStateX = 0, kStateY, kStateTheta, kStateSpeed, kStateLife, kStateAlive, kNumStateFields };
+
+// How many games an environment steps together and on how many threads: set by whoever creates
+// it (a command, a stage) through CreateEnvironment(), never by naming a plugin's parameters.
+// Every environment declares the parameters of EnvironmentBatch::Specs() beside its own and sizes
+// its batch with FromParams(); the conformance suite checks both.
+struct EnvironmentBatch {
+  int num_envs = 1;     // games stepped together, >= 1
+  int num_threads = 1;  // threads stepping them, >= 1; results never depend on it
+
+  // False with a message naming the field, its value and the constraint.
+  bool IsValid(std::string* error) const;
+  // The two declared parameters (name, default, doc) an environment appends to its own.
+  static ParamSpecs Specs();
+  // The batch of an environment's resolved parameters.
+  static EnvironmentBatch FromParams(const Params& params);
+  // The batch a mapping of environment parameters (a config file, --set) asks for, `defaults`
+  // for what it does not name; ConfigError naming `where`, the key and the value when a value is
+  // not a whole number >= 1.
+  static EnvironmentBatch FromYaml(const YAML::Node& params, const EnvironmentBatch& defaults, const std::string& where);
+};
+
+class Environment;
+
+// Creates environment `name` through `registry` from `params` (a mapping, may be null), with
+// `batch` in place of any batch the params name. ConfigError for an invalid batch; the registry's
+// errors for an unknown name or parameter.
+std::shared_ptr<Environment> CreateEnvironment(const Registry& registry, const std::string& name, const YAML::Node& params,
+                                               const EnvironmentBatch& batch);
+
+// The environment a command plays when it is given none: the only one registered. ConfigError
+// when none or several are registered, listing them and asking for `flag` ("--env").
+std::string DefaultEnvironment(const Registry& registry, const std::string& flag);
+
+// The static scene (Environment::StaticScene()) of the environment that played an episode: the
+// component `environment` created through `registry` from the recorded parameters `params_yaml`
+// (EpisodeRecord / EpisodeFileHeader) as a batch of one game.
+Scene RecordedScene(const Registry& registry, const std::string& environment, const std::string& params_yaml);
 
 // Summary of an episode that just ended (available for envs with EpisodeDone() set).
 struct EpisodeSummary {
@@ -102,6 +141,11 @@ class Environment : public Component {
   // renderers and tests.
   virtual AgentStates State(int env) const = 0;
 
+  // What pictures of this environment's episodes draw beneath the tracks (its playing area,
+  // obstacles), from its parameters; validated (ValidateScene). Empty: the picture is fitted to
+  // the tracks.
+  Scene StaticScene() const;
+
   // Recording: when a sink is set, every game records its episodes (with observations when
   // `with_observations`) and passes each finished record to the sink, in the order episodes end
   // (game order within a step). Unset it with an empty function.
@@ -132,6 +176,9 @@ class Environment : public Component {
 
   // Sets the number of threads Step() uses (the batch is split by game ranges).
   void SetNumThreads(int num_threads);
+
+  // The shapes of StaticScene(); the default draws none.
+  virtual Scene DoStaticScene() const;
 
   std::span<float> MutableObservations() { return observations_; }
   std::span<float> MutableRewards() { return rewards_; }

@@ -8,6 +8,7 @@
 #include "prefmarl/component.hpp"
 #include "prefmarl/episode.hpp"
 #include "prefmarl/labels.hpp"
+#include "prefmarl/scene.hpp"
 
 namespace prefmarl {
 
@@ -22,9 +23,16 @@ class Evaluator : public Component {
   // step outside 0..length, an agent outside 0..num_agents-1, or half a point.
   LabelRecord Evaluate(const EpisodeRecord& episode) const;
 
+  // The regions this criterion judges against, drawn over the environment's scene in pictures
+  // of episodes (render, the label server's page) with role SceneShape::Role::kRegion; validated
+  // (ValidateScene). The verdicts' evidence is drawn from the label records themselves.
+  Scene Overlay() const;
+
  protected:
   // Fills one AgentLabel per learning agent (size num_learning).
   virtual std::vector<AgentLabel> DoEvaluate(const EpisodeRecord& episode) const = 0;
+  // The shapes of Overlay(); the default draws none.
+  virtual Scene DoOverlay() const;
 };
 
 }  // namespace prefmarl

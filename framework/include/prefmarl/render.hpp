@@ -1,5 +1,6 @@
-// SVG pictures of an episode, as in the paper's Fig. 4: the operating square, the island, the
-// InCircle circle, each pursuer's track in its own colour, the evaders, kills and collisions; with
+// SVG pictures of an episode, as in the paper's Fig. 4: the scene the components supply (the
+// environment's playing area and obstacles, the criteria's regions: scene.hpp), each pursuer's
+// track in its own colour, the evaders, kills and collisions; with
 // the evidence of label records drawn on top (markers with tooltips, dashed lines between the
 // agents involved), and poor agents' tracks dashed and named in the legend. Animated: the agents
 // move along their tracks (SMIL animation, plays in any web browser), which is how a person
@@ -11,13 +12,11 @@
 
 #include "prefmarl/episode.hpp"
 #include "prefmarl/labels.hpp"
+#include "prefmarl/scene.hpp"
 
 namespace prefmarl {
 
 struct RenderOptions {
-  // Radius (m) of the designated circle of the InCircle criterion, centred at the origin; <= 0
-  // draws none.
-  double circle_radius = 700.0;
   // Agents move along their tracks, one step per `seconds_per_step`, looping.
   bool animate = false;
   double seconds_per_step = 0.1;
@@ -25,14 +24,17 @@ struct RenderOptions {
   int size_px = 900;
 };
 
-// The picture of `episode` as SVG text. The operating square and the island come from the
-// record's parameters (area_half_width, island_radius) when present; otherwise the picture is
-// fitted to the tracks and no island is drawn. Every label record's evidence is overlaid.
-std::string RenderEpisodeSvg(const EpisodeRecord& episode, std::span<const LabelRecord> labels,
+// The picture of `episode` as SVG text. `scene` is drawn beneath the tracks, boundaries first,
+// then regions, then obstacles (within a role in the given order); typically
+// RecordedScene(...) of the episode's environment (environment.hpp) followed by the Overlay() of
+// each evaluator that made `labels`. The picture spans the boundaries, or the tracks when there
+// is none, and every shape. Every label record's evidence is overlaid. Throws Error for an
+// invalid scene (ValidateScene) and FileError for an inconsistent record.
+std::string RenderEpisodeSvg(const EpisodeRecord& episode, const Scene& scene, std::span<const LabelRecord> labels,
                              const RenderOptions& options);
 
 // Writes RenderEpisodeSvg(...) to `path` atomically.
-void WriteEpisodeSvg(const std::string& path, const EpisodeRecord& episode, std::span<const LabelRecord> labels,
-                     const RenderOptions& options);
+void WriteEpisodeSvg(const std::string& path, const EpisodeRecord& episode, const Scene& scene,
+                     std::span<const LabelRecord> labels, const RenderOptions& options);
 
 }  // namespace prefmarl

@@ -63,10 +63,23 @@ const maxLength = () => Math.max(0, ...state.shown.map((e) => e.length));
 
 // ---- Drawing ----
 
+// The environment's scene, then the criterion's regions (server: Environment::StaticScene(),
+// Evaluator::Overlay()); shapes are drawn by role, boundaries first, then regions, then obstacles.
+const sceneShapes = () => [...state.session.scene, ...state.session.overlay];
+const ROLES = ['boundary', 'region', 'obstacle'];
+
+function shapeReach(s) {
+  const w = s.shape === 'rectangle' ? s.half_width : s.radius;
+  const h = s.shape === 'rectangle' ? s.half_height : s.radius;
+  return Math.max(Math.abs(s.x) + w, Math.abs(s.y) + h);
+}
+
 function geometry(e) {
-  let reach = e.area_half_width || 0;
-  if (!e.area_half_width) for (let k = 0; k < e.x.length; ++k) reach = Math.max(reach, Math.abs(e.x[k]), Math.abs(e.y[k]));
-  reach = Math.max(reach, state.session.circle_radius || 0, 1);
+  const shapes = sceneShapes();
+  const boundaries = shapes.filter((s) => s.role === 'boundary');
+  let reach = Math.max(0, ...boundaries.map(shapeReach));
+  if (!boundaries.length) for (let k = 0; k < e.x.length; ++k) reach = Math.max(reach, Math.abs(e.x[k]), Math.abs(e.y[k]));
+  reach = Math.max(reach, ...shapes.map(shapeReach), 1);
   // Evaders start outside the square near its corners' axes: leave room for them.
   for (let a = e.num_learning; a < e.num_agents; ++a) reach = Math.max(reach, Math.abs(e.x[a]), Math.abs(e.y[a]));
   return reach * 1.12;
@@ -130,27 +143,26 @@ function draw(view) {
   const Y = (y) => (view.extent - y) * scale;
   const px = size / CANVAS_PX;  // device pixels of one CSS pixel
   ctx.clearRect(0, 0, size, size);
-  if (e.area_half_width) {
-    ctx.strokeStyle = '#999999';
-    ctx.lineWidth = px;
-    ctx.setLineDash([6 * px, 4 * px]);
-    ctx.strokeRect(X(-e.area_half_width), Y(e.area_half_width), 2 * e.area_half_width * scale, 2 * e.area_half_width * scale);
-    ctx.setLineDash([]);
-  }
-  if (state.session.circle_radius) {
-    ctx.strokeStyle = '#1f77b4';
-    ctx.lineWidth = 1.5 * px;
-    ctx.setLineDash([10 * px, 6 * px]);
-    ctx.beginPath();
-    ctx.arc(X(0), Y(0), state.session.circle_radius * scale, 0, 2 * Math.PI);
-    ctx.stroke();
-    ctx.setLineDash([]);
-  }
-  if (e.island_radius) {
-    ctx.fillStyle = '#c8b273';
-    ctx.beginPath();
-    ctx.arc(X(0), Y(0), e.island_radius * scale, 0, 2 * Math.PI);
-    ctx.fill();
+  for (const role of ROLES) {
+    for (const s of sceneShapes().filter((shape) => shape.role === role)) {
+      ctx.beginPath();
+      if (s.shape === 'rectangle') {
+        ctx.rect(X(s.x - s.half_width), Y(s.y + s.half_height), 2 * s.half_width * scale, 2 * s.half_height * scale);
+      } else {
+        ctx.arc(X(s.x), Y(s.y), s.radius * scale, 0, 2 * Math.PI);
+      }
+      if (role === 'obstacle') {
+        ctx.fillStyle = '#c8b273';
+        ctx.fill();
+        continue;
+      }
+      // A boundary thin and grey, a region bolder and blue; both dashed.
+      ctx.strokeStyle = role === 'boundary' ? '#999999' : '#1f77b4';
+      ctx.lineWidth = (role === 'boundary' ? 1 : 1.5) * px;
+      ctx.setLineDash(role === 'boundary' ? [6 * px, 4 * px] : [10 * px, 6 * px]);
+      ctx.stroke();
+      ctx.setLineDash([]);
+    }
   }
   const t = Math.min(state.step, e.length);
   const A = e.num_agents;
