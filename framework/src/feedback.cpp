@@ -167,6 +167,33 @@ EpisodeSplit SplitByEpisode(std::span<const int64_t> episode_ids, double train_f
   return split;
 }
 
+EpisodeSplit SplitByEpisodeGroup(std::span<const PreferencePair> pairs, std::span<const int64_t> episode_ids,
+                                 double train_fraction, uint64_t seed) {
+  // Union-find over the episodes; a group is named by its smallest id.
+  std::unordered_map<int64_t, int64_t> parent;
+  for (const int64_t id : episode_ids) parent.emplace(id, id);
+  const auto root = [&](int64_t id) {
+    while (parent.at(id) != id) id = parent[id] = parent.at(parent.at(id));
+    return id;
+  };
+  for (const PreferencePair& pair : pairs) {
+    if (!parent.count(pair.better_episode) || !parent.count(pair.worse_episode)) continue;
+    const int64_t a = root(pair.better_episode), b = root(pair.worse_episode);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  }
+  std::vector<int64_t> groups;
+  for (const auto& [id, up] : parent) {
+    if (id == up) groups.push_back(id);
+  }
+  const EpisodeSplit by_group = SplitByEpisode(groups, train_fraction, seed);
+  EpisodeSplit split;
+  for (const auto& [id, up] : parent) (by_group.IsTrain(root(id)) ? split.train : split.eval).push_back(id);
+  std::sort(split.train.begin(), split.train.end());
+  std::sort(split.eval.begin(), split.eval.end());
+  split.train_set.insert(split.train.begin(), split.train.end());
+  return split;
+}
+
 std::size_t NoiseFlipCount(double p, std::size_t n) {
   CheckNoiseLevel(p);
   return static_cast<std::size_t>(std::llround(p * static_cast<double>(n)));

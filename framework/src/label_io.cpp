@@ -453,4 +453,32 @@ std::vector<TeamLabelRecord> ReadTeamLabelFile(const std::string& path) {
   return records;
 }
 
+LabelFileRecords ReadAnyLabelFile(const std::string& path) {
+  const auto is_team = [&](const std::string& line, const std::string& where) {
+    const json object = ParseJsonObject(line, where);
+    return object.contains("better") || object.contains("worse");
+  };
+  int first_line = 0;
+  bool team = false;
+  ForEachLine(path, [&](const std::string& line, int number) {
+    const std::string where = path + ":" + std::to_string(number);
+    const bool this_team = is_team(line, where);
+    if (first_line == 0) {
+      first_line = number;
+      team = this_team;
+    } else if (this_team != team) {
+      const auto kind = [](bool t) { return t ? "a team-level record (better, worse)" : "an agent-level label record"; };
+      throw FileError(where + ": " + kind(this_team) + ", but line " + std::to_string(first_line) + " is " + kind(team) +
+                      "; a label file holds records of one kind");
+    }
+  });
+  LabelFileRecords records;
+  if (team) {
+    records.team = ReadTeamLabelFile(path);
+  } else {
+    records.agent = ReadLabelFile(path);
+  }
+  return records;
+}
+
 }  // namespace prefmarl

@@ -1,5 +1,6 @@
 #include "prefmarl/feedback.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -112,6 +113,30 @@ TEST(FeedbackTest, SplitIsEightyTwentyFixedAndOrderIndependent) {
   EXPECT_NE(split.train.back(), 799 * 3);
   EXPECT_NE(SplitByEpisode(ids, kTrainFraction, kSplitSeed + 1).train, split.train);
   EXPECT_THROW(SplitByEpisode(ids, 1.5), ConfigError);
+}
+
+TEST(FeedbackTest, TheGroupSplitKeepsTheEpisodesOfAPairOnOneSide) {
+  // Pairs of consecutive episodes (as label-server --level team makes them), a chain 100-101-102,
+  // and episodes in no pair.
+  std::vector<PreferencePair> pairs;
+  std::vector<int64_t> ids;
+  for (int64_t k = 0; k < 40; k += 2) pairs.push_back(PreferencePair::Teams(k + 1, k));
+  pairs.push_back(PreferencePair::Teams(100, 101));
+  pairs.push_back(PreferencePair::Teams(102, 101));
+  for (int64_t id = 0; id < 40; ++id) ids.push_back(id);
+  for (int64_t id : {100, 101, 102, 200, 201}) ids.push_back(id);
+  const EpisodeSplit split = SplitByEpisodeGroup(pairs, ids);
+  EXPECT_EQ(split.train.size() + split.eval.size(), ids.size());
+  for (const auto& p : pairs) EXPECT_EQ(split.IsTrain(p.better_episode), split.IsTrain(p.worse_episode)) << p.better_episode;
+  // 20 + 1 + 2 groups: round(0.8 x 23) = 18 of them train.
+  std::set<int64_t> train_groups;
+  for (const int64_t id : split.train) train_groups.insert(id < 40 ? id / 2 * 2 : id >= 200 ? id : 100);
+  EXPECT_EQ(train_groups.size(), 18u);
+  // Fixed by the seed, whatever the order of the pairs and ids.
+  std::reverse(pairs.begin(), pairs.end());
+  std::reverse(ids.begin(), ids.end());
+  EXPECT_EQ(SplitByEpisodeGroup(pairs, ids).train, split.train);
+  EXPECT_NE(SplitByEpisodeGroup(pairs, ids, kTrainFraction, 7).train, split.train);
 }
 
 TEST(FeedbackTest, NoiseFlipsExactlyRoundPNOfTheTrainingLabelsOnly) {

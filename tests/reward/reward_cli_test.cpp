@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "prefmarl/episode_io.hpp"
+#include "prefmarl/label_io.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl::testing {
@@ -93,6 +95,73 @@ TEST_F(RewardCli, BadInputGivesOneLineAndWritesNothing) {
       {"score-reward --model " + Dir() + "/junk.h5 --episodes " + episodes_ + " --labels " + labels_, "junk.h5"},
   };
   for (const auto& c : cases) ExpectRefusal(c.args, c.expected, out);
+}
+
+// A person's team-level records (what label-server --level team writes): episodes 2k and 2k+1
+// compared, the one with the larger InCircle share of good pursuers better; ties left out.
+std::string WriteTeamRecords(const std::string& episodes, const std::string& labels, const std::string& path) {
+  const std::vector<LabelRecord> records = ReadLabelFile(labels);
+  const std::string fingerprint = EpisodeReader(episodes).Fingerprint();
+  std::ofstream out(path);
+  for (std::size_t k = 0; k + 1 < records.size(); k += 2) {
+    const double a = records[k].TeamShare(), b = records[k + 1].TeamShare();
+    if (a == b) continue;
+    TeamLabelRecord team;
+    team.criterion = "in_circle";
+    team.source = "human:tester";
+    team.dataset = fingerprint;
+    team.better = a > b ? records[k].episode : records[k + 1].episode;
+    team.worse = a > b ? records[k + 1].episode : records[k].episode;
+    out << ToJsonLine(team) << "\n";
+  }
+  return path;
+}
+
+TEST_F(RewardCli, FitRewardTrainsOnTeamLevelRecordsAsGiven) {
+  const std::string team = WriteTeamRecords(episodes_, labels_, Dir() + "/team.jsonl");
+  const std::size_t given = ReadTeamLabelFile(team).size();
+  ASSERT_GT(given, 100u);
+  const std::string out = Dir() + "/team_fit";
+  fs::remove_all(out);
+  const CommandResult fit = RunCli("fit-reward --episodes " + episodes_ + " --labels " + team +
+                                   " --model lstm --level team --seed 3 --set max_epochs=12 --set patience=4 "
+                                   "--set learning_rate=0.004 --set batch_episodes=8 --set hidden=16 --set head_hidden=16 "
+                                   "--json --out " + out);
+  ASSERT_EQ(fit.exit_code, 0) << fit.output;
+  const auto summary = nlohmann::json::parse(fit.output.substr(fit.output.find("{\n")));
+  EXPECT_EQ(summary["feedback_level"], "team");
+  // Every given pair is used once, as given: the split keeps both episodes of a pair on one side.
+  const auto& pairs = summary["pairs"];
+  EXPECT_EQ(pairs["train"].get<std::size_t>() + pairs["validation"].get<std::size_t>() + pairs["heldout"].get<std::size_t>(),
+            given)
+      << pairs;
+  EXPECT_GT(pairs["heldout"].get<std::size_t>(), 0u);
+  EXPECT_GT(summary["heldout_accuracy"].get<double>(), 0.6) << fit.output;
+  EXPECT_FALSE(fs::exists(out + "/reward_histogram.svg"));  // no pursuer has a verdict
+  std::ifstream report(out + "/report.md");
+  const std::string text((std::istreambuf_iterator<char>(report)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("held-out team-level (the given pairs of held-out episodes)"), std::string::npos) << text;
+
+  // Team records at the agent level, and a file that mixes both kinds, are refused.
+  const std::string mixed = Dir() + "/mixed.jsonl";
+  {
+    std::ifstream agent(labels_), team_in(team);
+    std::string first_agent, first_team;
+    std::getline(agent, first_agent);
+    std::getline(team_in, first_team);
+    std::ofstream(mixed) << first_team << "\n" << first_agent << "\n";
+  }
+  const std::string refused = Dir() + "/team_refused";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"fit-reward --episodes " + episodes_ + " --labels " + team + " --model lstm --out " + refused,
+       "holds team-level records (which of two episodes did better), which train at the team level only; add --level team"},
+      {"fit-reward --episodes " + episodes_ + " --labels " + mixed + " --model lstm --level team --out " + refused,
+       "mixed.jsonl:2: an agent-level label record, but line 1 is a team-level record (better, worse); a label file holds "
+       "records of one kind"},
+      {"fit-reward --episodes " + small_ + " --labels " + team + " --model lstm --level team --out " + refused,
+       "the records judge episode dataset"},
+  };
+  for (const auto& [args, expected] : cases) ExpectRefusal(args, expected, refused);
 }
 
 }  // namespace

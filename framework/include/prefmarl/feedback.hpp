@@ -87,6 +87,14 @@ struct EpisodeSplit {
 EpisodeSplit SplitByEpisode(std::span<const int64_t> episode_ids, double train_fraction = kTrainFraction,
                             uint64_t seed = kSplitSeed);
 
+// The split for pairs given as they are (a person's team-level records, TeamLabelRecord): the
+// episodes of `episode_ids` joined by a pair of `pairs` stay on one side, so no pair spans the
+// two parts and no episode of one part is compared with the other's. The groups of episodes so
+// joined (an episode in no pair is a group of its own) are split as SplitByEpisode splits ids,
+// each group by its smallest id, so round(train_fraction * groups) groups go to training.
+EpisodeSplit SplitByEpisodeGroup(std::span<const PreferencePair> pairs, std::span<const int64_t> episode_ids,
+                                 double train_fraction = kTrainFraction, uint64_t seed = kSplitSeed);
+
 // ---- Label noise ----
 
 // round(p * n): the exact number of labels a noise level p flips among n.

@@ -53,4 +53,15 @@ TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& w
 // and on two records of the same two episodes and criterion (naming both lines).
 std::vector<TeamLabelRecord> ReadTeamLabelFile(const std::string& path);
 
+// The records of a label file of either kind: agent-level label records (a verdict per pursuer)
+// or team-level records (which of two episodes did better); a file holds one kind.
+struct LabelFileRecords {
+  std::vector<LabelRecord> agent;
+  std::vector<TeamLabelRecord> team;
+};
+// Reads `path` with ReadLabelFile() or ReadTeamLabelFile(), as its first record is an agent-level
+// or a team-level one (it has "better" and "worse"). A record of the other kind is refused
+// naming the file, both lines and both kinds.
+LabelFileRecords ReadAnyLabelFile(const std::string& path);
+
 }  // namespace prefmarl

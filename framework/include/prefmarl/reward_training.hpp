@@ -34,7 +34,12 @@ struct RewardData {
   std::string criterion;
   RewardModelInputs inputs;
   std::vector<EncodedEpisode> episodes;  // in dataset order, labelled ones only
-  std::vector<LabelRecord> labels;       // same order: labels[k] is for episodes[k]
+  std::vector<LabelRecord> labels;       // same order: labels[k] is for episodes[k]; empty with given pairs
+  // Team-level pairs as a person gave them (TeamLabelRecord: label-server --level team), used as
+  // they are instead of pairs formed from labels; the data then trains at the team level only,
+  // split so that no pair spans two parts (SplitByEpisodeGroup), and its held-out figures are
+  // those of the given pairs of the held-out part.
+  std::vector<PreferencePair> given_pairs;
   std::unordered_map<int64_t, std::size_t> index;  // episode id -> position
   const EncodedEpisode& Episode(int64_t id) const { return episodes[index.at(id)]; }
   int64_t FeatureBytes() const;
@@ -49,6 +54,12 @@ struct RewardData {
 // in messages.
 RewardData LoadRewardData(const std::string& episodes_path, const std::string& labels_path,
                           std::vector<LabelRecord> labels, RewardModel& model, uint64_t init_seed = 1);
+// The same from team-level records: encodes every episode a record names and keeps the records'
+// (better, worse) pairs in file order as `given_pairs`. Refuses, with the files named: records
+// of another dataset (by the fingerprint they carry), of more than one criterion, and an episode
+// id the file does not hold.
+RewardData LoadRewardData(const std::string& episodes_path, const std::string& labels_path,
+                          std::vector<TeamLabelRecord> records, RewardModel& model, uint64_t init_seed = 1);
 
 struct RewardTrainingOptions {
   // Agent-level pairs (good over poor within an episode) or team-level pairs (episodes by share of

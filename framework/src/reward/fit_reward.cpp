@@ -89,10 +89,20 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
                                                                                 : YAML::Node(YAML::NodeType::Map));
   RewardTrainingOptions training = options.training;
   training.level = options.level.empty() ? model->DefaultLevel() : FeedbackLevelFromString(options.level);
-  std::vector<LabelRecord> labels = ReadLabelFile(options.labels_path);
-  if (labels.empty()) throw ConfigError("fit-reward: " + options.labels_path + " holds no label records");
+  LabelFileRecords labels = ReadAnyLabelFile(options.labels_path);
+  if (labels.agent.empty() && labels.team.empty()) {
+    throw ConfigError("fit-reward: " + options.labels_path + " holds no label records");
+  }
+  // A person's team-level records are pairs already: they are used as given, at the team level.
+  if (!labels.team.empty() && training.level != FeedbackLevel::kTeam) {
+    throw ConfigError("fit-reward: " + options.labels_path + " holds team-level records (which of two episodes did "
+                      "better), which train at the team level only; add --level team");
+  }
   const auto load_start = Clock::now();
-  const RewardData data = LoadRewardData(options.episodes_path, options.labels_path, std::move(labels), *model, training.seed);
+  const RewardData data =
+      labels.team.empty()
+          ? LoadRewardData(options.episodes_path, options.labels_path, std::move(labels.agent), *model, training.seed)
+          : LoadRewardData(options.episodes_path, options.labels_path, std::move(labels.team), *model, training.seed);
   const double load_seconds = Seconds(load_start);
 
   YAML::Node config(YAML::NodeType::Map);
@@ -168,27 +178,30 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   histogram.y_label = "share of pursuers";
   const std::vector<Sample> samples = {{"good", summary.scores.heldout_good_rewards},
                                        {"poor", summary.scores.heldout_poor_rewards}};
-  WriteFileAtomically(run.File("reward_histogram.svg"), HistogramSvg(samples, histogram));
+  // Team-level records give no pursuer a verdict: there is nothing to split into good and poor.
+  const bool given_pairs = !data.given_pairs.empty();
+  if (!given_pairs) WriteFileAtomically(run.File("reward_histogram.svg"), HistogramSvg(samples, histogram));
 
   const RewardTrainingSummary& t = summary.training;
   std::string report = fmt::format(
       "# Reward model `{}` on `{}`\n\n"
       "- Data: {} ({} labelled episodes), labels {}; {}-level pairs, noise {:g} % ({} flipped).\n"
       "- Episodes: {} training, {} validation (early stopping), {} held out (the fixed 20 %).\n"
-      "- Pairs: {} training, {} validation, {} held-out agent-level.\n"
+      "- Pairs: {} training, {} validation, {} held-out {}.\n"
       "- Network: {} parameters; trained {} epochs (best {}), {:.1f} s ({:.0f} episodes/s), data loaded in {:.1f} s.\n"
       "- **Held-out accuracy {}** (NLL {:.4f}); training NLL {:.4f}, validation NLL {:.4f}.\n"
       "- Predicted reward over the training split: mean {:.4f}, std {:.4f} (fine-tuning standardises with these).\n"
       "- Bradley-Terry optimum on the training pairs (one free score per {}, Ceres): mean NLL {:.4f}, against the "
       "network's {:.4f}; {} of the {} pairs lie in {} preference cycles, the rest can be fitted with NLL -> 0.\n\n"
-      "Files: `reward_model.h5`, `metrics.csv`, `learning_curve.svg`, `reward_histogram.svg` (held-out good vs poor), "
-      "`summary.json`, `config.yaml`.\n",
+      "Files: `reward_model.h5`, `metrics.csv`, `learning_curve.svg`, {}`summary.json`, `config.yaml`.\n",
       options.model, data.criterion, options.episodes_path, data.episodes.size(), options.labels_path,
       ToString(t.level), 100.0 * t.noise, t.flipped, t.train_episodes, t.validation_episodes, t.heldout_episodes,
-      t.train_pairs, t.validation_pairs, t.heldout.pairs, summary.parameters, t.epochs, t.best_epoch, t.seconds,
+      t.train_pairs, t.validation_pairs, t.heldout.pairs,
+      given_pairs ? "team-level (the given pairs of held-out episodes)" : "agent-level", summary.parameters, t.epochs, t.best_epoch, t.seconds,
       t.episodes_per_second, load_seconds, Percent(t.heldout.accuracy), t.heldout.nll, t.train_nll, t.validation_nll,
       t.scale.mean, t.scale.std, t.level == FeedbackLevel::kAgent ? "pursuer of an episode" : "team (episode)",
-      summary.optimum.mean_nll, t.train_nll, summary.optimum.pairs_in_cycles, summary.optimum.pairs, summary.optimum.groups);
+      summary.optimum.mean_nll, t.train_nll, summary.optimum.pairs_in_cycles, summary.optimum.pairs, summary.optimum.groups,
+      given_pairs ? "" : "`reward_histogram.svg` (held-out good vs poor), ");
   WriteFileAtomically(run.File("report.md"), report);
   Log().info("fit-reward: {}", summary.BriefReport());
   return summary;

@@ -34,6 +34,15 @@ double Side(const RewardData& data, const std::vector<std::vector<float>>& rewar
   return std::accumulate(r.begin(), r.end(), 0.0);
 }
 
+// The given pairs of the held-out part (its episodes are never in a training pair).
+std::vector<PreferencePair> HeldOutGivenPairs(const RewardData& data, const EpisodeSplit& split) {
+  std::vector<PreferencePair> pairs;
+  for (const PreferencePair& pair : data.given_pairs) {
+    if (!split.IsTrain(pair.better_episode)) pairs.push_back(pair);
+  }
+  return pairs;
+}
+
 std::vector<LabelRecord> RecordsOf(const RewardData& data, std::span<const int64_t> ids) {
   std::vector<LabelRecord> out;
   out.reserve(ids.size());
@@ -164,27 +173,18 @@ int64_t RewardData::FeatureBytes() const {
   return bytes;
 }
 
-RewardData LoadRewardData(const std::string& episodes_path, const std::string& labels_path,
-                          std::vector<LabelRecord> labels, RewardModel& model, uint64_t init_seed) {
-  if (labels.empty()) throw ConfigError(labels_path + ": no label records");
+namespace {
+
+// Opens the dataset, configures `model` for its environment (or checks that it fits) and encodes
+// the episodes whose id is in `wanted`, in file order, calling `check` on each record first.
+RewardData ReadLabelledEpisodes(const std::string& episodes_path, const std::string& labels_path,
+                                const std::unordered_map<int64_t, std::size_t>& wanted, RewardModel& model,
+                                uint64_t init_seed, const std::function<void(const EpisodeRecord&)>& check) {
   const EpisodeReader reader(episodes_path);
   const EpisodeFileHeader& header = reader.Header();
   RewardData data;
   data.episodes_path = episodes_path;
   data.dataset = reader.Fingerprint();
-  RequireLabelsMatchDataset(labels, labels_path, data.dataset, episodes_path);
-  data.criterion = labels.front().criterion;
-  std::unordered_map<int64_t, std::size_t> label_of;
-  for (std::size_t k = 0; k < labels.size(); ++k) {
-    if (labels[k].criterion != data.criterion) {
-      throw ConfigError(labels_path + ": labels mix criteria '" + data.criterion + "' and '" + labels[k].criterion +
-                        "' (record " + std::to_string(k + 1) + "); train on one criterion at a time");
-    }
-    if (!label_of.emplace(labels[k].episode, k).second) {
-      throw ConfigError(labels_path + ": episode " + std::to_string(labels[k].episode) + " is labelled twice (criterion '" +
-                        data.criterion + "')");
-    }
-  }
   // The number of actions is the environment's: recreate it from the file's parameters.
   const auto env = LoadedRegistry().Create<Environment>(header.environment, YAML::Load(header.params_yaml));
   const RewardModelInputs inputs{header.environment, header.num_learning, header.num_agents, header.obs_size,
@@ -197,34 +197,86 @@ RewardData LoadRewardData(const std::string& episodes_path, const std::string& l
                       " learning agents of " + std::to_string(header.num_agents) + ")");
   }
   data.inputs = inputs;
-  std::size_t found = 0;
   for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
     const EpisodeRecord record = reader.Read(i);
-    const auto it = label_of.find(record.id);
-    if (it == label_of.end()) continue;
-    const LabelRecord& label = labels[it->second];
-    if (static_cast<int>(label.agents.size()) != record.num_learning) {
-      throw ConfigError(labels_path + ": labels of episode " + std::to_string(record.id) + " give " +
-                        std::to_string(label.agents.size()) + " agents, " + episodes_path + " has " +
-                        std::to_string(record.num_learning) + ": the labels are for another dataset");
-    }
+    if (!wanted.count(record.id)) continue;
+    check(record);
     if (data.index.count(record.id)) {
       throw FileError(episodes_path + ": episode id " + std::to_string(record.id) + " appears twice");
     }
     data.index.emplace(record.id, data.episodes.size());
     data.episodes.push_back(model.Encode(record));
-    data.labels.push_back(label);
-    ++found;
   }
-  if (found != labels.size()) {
-    for (const auto& label : labels) {
-      if (!data.index.count(label.episode)) {
-        throw ConfigError(labels_path + " names episode " + std::to_string(label.episode) + ", which " + episodes_path +
+  if (data.episodes.size() != wanted.size()) {
+    for (const auto& [id, unused] : wanted) {
+      if (!data.index.count(id)) {
+        throw ConfigError(labels_path + " names episode " + std::to_string(id) + ", which " + episodes_path +
                           " does not hold (" + std::to_string(reader.NumEpisodes()) +
                           " episodes): the labels are for another dataset");
       }
     }
   }
+  return data;
+}
+
+}  // namespace
+
+RewardData LoadRewardData(const std::string& episodes_path, const std::string& labels_path,
+                          std::vector<LabelRecord> labels, RewardModel& model, uint64_t init_seed) {
+  if (labels.empty()) throw ConfigError(labels_path + ": no label records");
+  const std::string criterion = labels.front().criterion;
+  std::unordered_map<int64_t, std::size_t> label_of;
+  for (std::size_t k = 0; k < labels.size(); ++k) {
+    if (labels[k].criterion != criterion) {
+      throw ConfigError(labels_path + ": labels mix criteria '" + criterion + "' and '" + labels[k].criterion +
+                        "' (record " + std::to_string(k + 1) + "); train on one criterion at a time");
+    }
+    if (!label_of.emplace(labels[k].episode, k).second) {
+      throw ConfigError(labels_path + ": episode " + std::to_string(labels[k].episode) + " is labelled twice (criterion '" +
+                        criterion + "')");
+    }
+  }
+  // The fingerprint check comes before any episode is encoded.
+  RequireLabelsMatchDataset(labels, labels_path, EpisodeReader(episodes_path).Fingerprint(), episodes_path);
+  std::vector<LabelRecord> ordered;
+  RewardData data = ReadLabelledEpisodes(episodes_path, labels_path, label_of, model, init_seed, [&](const EpisodeRecord& record) {
+    const LabelRecord& label = labels[label_of.at(record.id)];
+    if (static_cast<int>(label.agents.size()) != record.num_learning) {
+      throw ConfigError(labels_path + ": labels of episode " + std::to_string(record.id) + " give " +
+                        std::to_string(label.agents.size()) + " agents, " + episodes_path + " has " +
+                        std::to_string(record.num_learning) + ": the labels are for another dataset");
+    }
+    ordered.push_back(label);
+  });
+  data.criterion = criterion;
+  data.labels = std::move(ordered);
+  return data;
+}
+
+RewardData LoadRewardData(const std::string& episodes_path, const std::string& labels_path,
+                          std::vector<TeamLabelRecord> records, RewardModel& model, uint64_t init_seed) {
+  if (records.empty()) throw ConfigError(labels_path + ": no team-level records");
+  const std::string criterion = records.front().criterion;
+  const std::string fingerprint = EpisodeReader(episodes_path).Fingerprint();
+  std::unordered_map<int64_t, std::size_t> named;
+  for (std::size_t k = 0; k < records.size(); ++k) {
+    const TeamLabelRecord& r = records[k];
+    if (r.criterion != criterion) {
+      throw ConfigError(labels_path + ": records mix criteria '" + criterion + "' and '" + r.criterion + "' (record " +
+                        std::to_string(k + 1) + "); train on one criterion at a time");
+    }
+    if (!r.dataset.empty() && r.dataset != fingerprint) {
+      throw FileError(labels_path + ": the records judge episode dataset " + r.dataset + " (record " +
+                      std::to_string(k + 1) + ", episodes " + std::to_string(r.better) + " and " +
+                      std::to_string(r.worse) + "), but " + episodes_path + " is dataset " + fingerprint +
+                      "; use the episode file they were made on");
+    }
+    named.emplace(r.better, named.size());
+    named.emplace(r.worse, named.size());
+  }
+  RewardData data = ReadLabelledEpisodes(episodes_path, labels_path, named, model, init_seed, [](const EpisodeRecord&) {});
+  data.criterion = criterion;
+  for (const TeamLabelRecord& r : records) data.given_pairs.push_back(PreferencePair::Teams(r.better, r.worse));
   return data;
 }
 
@@ -308,12 +360,20 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   summary.level = options.level;
   summary.noise = options.noise;
 
-  // The fixed 80/20 split, then the validation part carved from the 80 % by the run's seed.
+  // The fixed 80/20 split, then the validation part carved from the 80 % by the run's seed. Given
+  // pairs keep the episodes they join on one side of both.
+  const bool given = !data.given_pairs.empty();
+  if (given && options.level != FeedbackLevel::kTeam) {
+    throw ConfigError("reward training: the labels of " + data.episodes_path +
+                      " are team-level records (which of two episodes did better); they train at the team level only");
+  }
   std::vector<int64_t> ids;
   for (const auto& e : data.episodes) ids.push_back(e.id);
-  const EpisodeSplit split = SplitByEpisode(ids);
-  const EpisodeSplit carve = SplitByEpisode(split.train, 1.0 - options.validation_fraction,
-                                            DeriveSeed(options.seed, kCarveStream));
+  const EpisodeSplit split = given ? SplitByEpisodeGroup(data.given_pairs, ids) : SplitByEpisode(ids);
+  const double carve_fraction = 1.0 - options.validation_fraction;
+  const uint64_t carve_seed = DeriveSeed(options.seed, kCarveStream);
+  const EpisodeSplit carve = given ? SplitByEpisodeGroup(data.given_pairs, split.train, carve_fraction, carve_seed)
+                                   : SplitByEpisode(split.train, carve_fraction, carve_seed);
   summary.train_episodes = carve.train.size();
   summary.validation_episodes = carve.eval.size();
   summary.heldout_episodes = split.eval.size();
@@ -326,6 +386,12 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     for (auto& r : training) (carve.IsTrain(r.episode) ? fit : validation).push_back(std::move(r));
     train_pairs = AgentLevelPairs(fit);
     validation_pairs = AgentLevelPairs(validation);
+  } else if (given) {
+    for (const PreferencePair& pair : data.given_pairs) {
+      if (split.IsTrain(pair.better_episode)) (carve.IsTrain(pair.better_episode) ? train_pairs : validation_pairs).push_back(pair);
+    }
+    summary.flipped = FlipTeamPairs(train_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream));
+    summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream + 1));
   } else {
     const std::vector<LabelRecord> fit = RecordsOf(data, carve.train), validation = RecordsOf(data, carve.eval);
     train_pairs = TeamLevelPairs(fit, AgentLevelPairs(fit).size(), DeriveSeed(options.seed, kTeamStream));
@@ -333,7 +399,7 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     summary.flipped = FlipTeamPairs(train_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream));
     summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream + 1));
   }
-  const std::vector<PreferencePair> heldout_pairs = AgentLevelPairs(RecordsOf(data, split.eval));
+  const std::vector<PreferencePair> heldout_pairs = given ? HeldOutGivenPairs(data, split) : AgentLevelPairs(RecordsOf(data, split.eval));
   // What each epoch scores: the validation part and the held-out split, not the training part.
   std::vector<std::size_t> watched;
   for (const int64_t id : carve.eval) watched.push_back(data.index.at(id));
@@ -477,6 +543,11 @@ RewardScores ScoreRewards(const RewardData& data, std::vector<std::vector<float>
   s.rewards = std::move(rewards);
   std::vector<int64_t> ids;
   for (const auto& e : data.episodes) ids.push_back(e.id);
+  if (!data.given_pairs.empty()) {
+    s.heldout = ScorePairs(data, s.rewards, HeldOutGivenPairs(data, SplitByEpisodeGroup(data.given_pairs, ids)));
+    s.all = ScorePairs(data, s.rewards, data.given_pairs);
+    return s;
+  }
   const EpisodeSplit split = SplitByEpisode(ids);
   const std::vector<LabelRecord> heldout = RecordsOf(data, split.eval);
   s.heldout = ScorePairs(data, s.rewards, AgentLevelPairs(heldout));
