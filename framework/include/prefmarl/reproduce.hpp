@@ -24,7 +24,9 @@
 //
 // Config (configs/reproduce/paper.yaml; every key has a default, see ReproduceSpecs()):
 //   base_policy: FILE.h5        base_training: {config: FILE, set: [key=value, ...]}  (optional)
-//   criteria: [names]           environment: {name, params}  (collection and evaluation episodes)
+//   criteria: [names]           environment: {name, params}  (collection and evaluation episodes;
+//                               default: the only registered environment, a batch of 250 games
+//                               on 2 threads unless params name another EnvironmentBatch)
 //   dataset: {episodes, seed}
 //   reward: {models: [names], levels: [agent, team], noise_percent: [0, 1, 5, 10],
 //            training: {fit-reward's training options}, params: {model: {its parameters}}}

@@ -14,10 +14,12 @@
 #include "prefmarl/checkpoint.hpp"
 #include "prefmarl/collect.hpp"
 #include "prefmarl/config.hpp"
+#include "prefmarl/environment.hpp"
 #include "prefmarl/episode_io.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/finetune.hpp"
 #include "prefmarl/label_io.hpp"
+#include "prefmarl/labeling.hpp"
 #include "prefmarl/logging.hpp"
 #include "prefmarl/params.hpp"
 #include "prefmarl/plot.hpp"
@@ -170,7 +172,8 @@ Config ReadConfig(const ReproduceOptions& options) {
   c.base_training = Params::Resolve(BaseTrainingSpecs(), Section(root, "base_training"), where + ": 'base_training'");
   c.environment = root["environment"].IsDefined()
                       ? ReadComponentChoice(root, "environment", where)
-                      : ComponentChoice{"usv_pursuit", YAML::Load("{num_envs: 250, num_threads: 2}")};
+                      : ComponentChoice{DefaultEnvironment(LoadedRegistry(), where + ": 'environment'"),
+                                        YAML::Node(YAML::NodeType::Map)};
   c.dataset = Params::Resolve(DatasetSpecs(), Section(root, "dataset"), where + ": 'dataset'");
   YAML::Node reward = YAML::Clone(Section(root, "reward"));
   const YAML::Node training = Section(reward, "training"), model_params = Section(reward, "params");
@@ -273,11 +276,10 @@ class Stages {
 CollectSummary CollectAndLabel(const Config& c, const std::string& policy_path, const std::string& folder,
                                int64_t episodes, uint64_t seed, bool greedy) {
   Registry& registry = LoadedRegistry();
-  auto env = registry.Create<Environment>(c.environment.name, c.environment.params);
+  // 250 games on both cores unless the config's environment asks for another batch.
+  const EnvironmentBatch batch = EnvironmentBatch::FromYaml(c.environment.params, {250, 2}, c.where + ": 'environment'");
+  auto env = CreateEnvironment(registry, c.environment.name, c.environment.params, batch);
   auto policy = MakePolicy(policy_path, registry);
-  std::vector<std::shared_ptr<Evaluator>> evaluators;
-  for (const auto& name : c.criteria) evaluators.push_back(registry.Create<Evaluator>(name));
-  std::vector<std::vector<LabelRecord>> labels(evaluators.size());
   fs::create_directories(folder);
   const std::string path = folder + "/episodes.h5";
   EpisodeWriter writer(path, EpisodeFileHeader::ForEnvironment(*env, true));
@@ -286,16 +288,15 @@ CollectSummary CollectAndLabel(const Config& c, const std::string& policy_path, 
   options.seed = seed;
   options.greedy = greedy;
   options.progress = [&path](const CollectProgress& p) { Log().debug("{}: {}/{} episodes", path, p.done, p.total); };
-  const CollectSummary summary = CollectEpisodes(*env, *policy, options, [&](EpisodeRecord&& record) {
-    for (std::size_t k = 0; k < evaluators.size(); ++k) labels[k].push_back(evaluators[k]->Evaluate(record));
-    writer.Append(record);
-  });
+  const CollectSummary summary =
+      CollectEpisodes(*env, *policy, options, [&](EpisodeRecord&& record) { writer.Append(record); });
   writer.Close();
-  const std::string fingerprint = EpisodeReader(path).Fingerprint();
-  for (std::size_t k = 0; k < evaluators.size(); ++k) {
-    for (auto& record : labels[k]) record.dataset = fingerprint;
-    WriteLabelFile(folder + "/" + c.criteria[k] + ".jsonl", labels[k]);
-    Log().info("{} of {}: {}", c.criteria[k], path, SummarizeSatisfaction(labels[k]).BriefReport());
+  LabelingOptions labeling;
+  labeling.episodes_path = path;
+  labeling.evaluators = c.criteria;
+  for (const auto& criterion : c.criteria) labeling.out_paths.push_back(folder + "/" + criterion + ".jsonl");
+  for (const CriterionLabeling& labeled : LabelDatasetStage(labeling).criteria) {
+    Log().info("{} of {}: {}", labeled.criterion, path, labeled.clean.BriefReport());
   }
   return summary;
 }
