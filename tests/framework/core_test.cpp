@@ -146,7 +146,9 @@ TEST(EnvironmentBatch, TheDefaultEnvironmentIsTheOnlyOneRegistered) {
     info.name = name;
     info.source = "<test>";
     registry.Add(std::move(info));
-    if (std::string(name) == "sea") EXPECT_EQ(message(), "sea");
+    if (std::string(name) == "sea") {
+      EXPECT_EQ(message(), "sea");
+    }
   }
   EXPECT_EQ(message(), "--env is required: several environments are registered (lake, sea)");
 }

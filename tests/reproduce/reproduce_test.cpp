@@ -53,10 +53,12 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
   ASSERT_EQ(first.exit_code, 0) << first.output;
   const std::string report = ReadText(dir + "/report.md");
   for (const char* part : {"## Table II", "## Table V", "## Table III", "## Table IV", "## Fig. 5", "## Fine-tuning speed",
-                           "## Stages", "| lstm | team |", "| crossing | base |", "figures/fig5_in_circle.svg"}) {
+                           "## Stages", "## Fig. 4", "| lstm | team |", "| crossing | base |", "figures/fig5_in_circle.svg"}) {
     EXPECT_NE(report.find(part), std::string::npos) << part << "\n" << report;
   }
-  EXPECT_TRUE(fs::exists(dir + "/figures/fig5_in_circle.svg"));
+  for (const char* figure : {"fig5_in_circle.svg", "fig4_base.svg", "fig4_in_circle.svg", "fig4_crossing.svg"}) {
+    EXPECT_TRUE(fs::exists(dir + "/figures/" + figure)) << figure;
+  }
   const auto results = ReadJson(dir + "/results.json");
   EXPECT_EQ(results["table3"].size(), 2u);
   EXPECT_EQ(results["table4"].size(), 2u);

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <numeric>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -25,6 +26,7 @@
 #include "prefmarl/params.hpp"
 #include "prefmarl/plot.hpp"
 #include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/render.hpp"
 #include "prefmarl/reward_training.hpp"
 #include "prefmarl/statistics.hpp"
 #include "prefmarl/train_stage.hpp"
@@ -285,6 +287,62 @@ CollectSummary CollectAndLabel(const Config& c, const std::string& policy_path, 
   return summary;
 }
 
+// Fig. 4: the same initial state played (greedy) by the base policy and by each criterion's first
+// fine-tuned policy, drawn with the criteria's evidence: the base panel with every criterion's,
+// each fine-tuned panel with its own. The state is the first of `candidates` evaluation episodes
+// on which the base policy satisfies the criteria least, so that there is something to improve.
+std::string Fig4(const Config& c, const std::string& dir, const std::string& base_policy, int64_t seed) {
+  constexpr int64_t kCandidates = 20;
+  Registry& registry = LoadedRegistry();
+  const EnvironmentBatch batch{static_cast<int>(kCandidates), 1};
+  auto env = CreateEnvironment(registry, c.environment.name, c.environment.params, batch);
+  std::vector<std::shared_ptr<Evaluator>> evaluators;
+  for (const auto& name : c.criteria) evaluators.push_back(registry.Create<Evaluator>(name));
+  auto play = [&](const std::string& policy_path) {
+    auto policy = MakePolicy(policy_path, registry);
+    CollectOptions options;
+    options.episodes = kCandidates;
+    options.seed = static_cast<uint64_t>(c.evaluation.GetInt("seed"));
+    options.greedy = true;
+    options.with_observations = false;
+    std::vector<EpisodeRecord> records;
+    CollectEpisodes(*env, *policy, options, [&](EpisodeRecord&& r) { records.push_back(std::move(r)); });
+    return records;
+  };
+  const std::vector<EpisodeRecord> base = play(base_policy);
+  std::size_t chosen = 0;
+  double lowest = 2.0;
+  for (std::size_t k = 0; k < base.size(); ++k) {
+    double share = 0.0;
+    for (const auto& evaluator : evaluators) share += evaluator->Evaluate(base[k]).TeamShare();
+    if (share < lowest - 1e-12) lowest = share, chosen = k;
+  }
+  auto draw = [&](const EpisodeRecord& record, const std::vector<std::size_t>& judged, const std::string& file) {
+    Scene scene = RecordedScene(registry, record.environment, record.params_yaml);
+    std::vector<LabelRecord> labels;
+    for (const std::size_t k : judged) {
+      labels.push_back(evaluators[k]->Evaluate(record));
+      for (SceneShape& shape : evaluators[k]->Overlay()) scene.push_back(std::move(shape));
+    }
+    WriteEpisodeSvg(dir + "/" + file, record, scene, labels, RenderOptions{});
+  };
+  fs::create_directories(dir + "/figures");
+  std::vector<std::size_t> all(evaluators.size());
+  std::iota(all.begin(), all.end(), 0);
+  std::string md = fmt::format("\n## Fig. 4: one initial state (evaluation episode {}), base and fine-tuned (greedy)\n\n"
+                               "| policy | picture |\n|---|---|\n| base (every criterion's evidence) | "
+                               "[figures/fig4_base.svg](figures/fig4_base.svg) |\n",
+                               chosen);
+  draw(base[chosen], all, "figures/fig4_base.svg");
+  for (std::size_t k = 0; k < c.criteria.size(); ++k) {
+    const std::string policy = dir + "/finetune/" + c.criteria[k] + "_seed" + std::to_string(seed) + "/policy.h5";
+    const std::string file = "figures/fig4_" + c.criteria[k] + ".svg";
+    draw(play(policy)[chosen], {k}, file);
+    md += "| fine-tuned for " + c.criteria[k] + " | [" + file + "](" + file + ") |\n";
+  }
+  return md;
+}
+
 // A fine-tuning (or, without a reward model, a plain continuation) config of one run.
 YAML::Node RunConfig(const Config& c, const std::string& name, int64_t seed, const std::vector<std::string>& extra) {
   YAML::Node config = YAML::Clone(c.finetune_config);
@@ -356,7 +414,8 @@ std::string SweepFigure(const std::string& criterion, const std::vector<double>&
   return LinePlotSvg(series, chart);
 }
 
-std::string Report(const Config& c, const std::string& dir, const std::vector<StageTiming>& timings, Json& results) {
+std::string Report(const Config& c, const std::string& dir, const std::string& base_policy,
+                   const std::vector<StageTiming>& timings, Json& results) {
   std::string md = "# The paper, reproduced\n\nEvery table and figure of the paper from one `prefmarl reproduce` run "
                    "(`config.yaml` of this folder); the paper's figures in parentheses. Episodes of the base policy: " +
                    std::to_string(c.dataset.GetInt("episodes")) + " (sampled actions). Evaluations: " +
@@ -517,6 +576,7 @@ std::string Report(const Config& c, const std::string& dir, const std::vector<St
                         criterion, figure);
     }
   }
+  md += Fig4(c, dir, base_policy, seeds.front());
   // Fine-tuning speed against plain training, measured in this run.
   const double reference_rate = reference["env_steps"].get<double>() / reference["train_seconds"].get<double>();
   std::vector<double> rates, hook_share;
@@ -675,7 +735,7 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
   ReproduceSummary summary;
   summary.stages = stages.Timings();
   Json results = Json::object();
-  std::string md = Report(c, dir, summary.stages, results);
+  std::string md = Report(c, dir, base_policy, summary.stages, results);
   summary.seconds = SecondsSince(start);
   md += fmt::format("Wall time of this invocation: {:.0f} s.\n", summary.seconds);
   results["seconds"] = summary.seconds;
