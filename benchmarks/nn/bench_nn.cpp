@@ -4,17 +4,20 @@
 //       backward and Adam; its FLOP/s over the same products, as a share of (a);
 //   (c) one Bradley-Terry training step of a GRU reward model: 64 episodes x 5 agents x 300
 //       steps, input 57, hidden 64, terminal MLP head, (good, poor) pairs within each episode;
+//       its episodes/s and FLOP/s over the GRU's matrix products;
+//   (d) the same matrix products as (c), each one large product of the NN core (no recurrence):
+//       the product rate (c) is measured against;
 //   plus the inference paths (policy on 1,250 rows, one GRU step for 250 envs x 5 agents).
-// The argument of (b), (c) and the inference benchmarks is the NN core's thread count.
+// The argument of (b), (c), (d) and the inference benchmarks is the NN core's thread count.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <vector>
 
+#include "ippo/ppo_problem.hpp"
 #include "prefmarl/nn/modules.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/optim.hpp"
-#include "prefmarl/nn/ppo.hpp"
 #include "prefmarl/nn/recurrent.hpp"
 #include "support/nn_problems.hpp"
 
@@ -43,6 +46,17 @@ double PpoStepFlops() {
     if (i % 3 != 0) flops += 2.0 * kPpoRows * in * out;
   }
   return flops;
+}
+
+// Flops of the GRU's matrix products in one Bradley-Terry step of (c): forward, the input
+// projection (rows x input by input x 3 hidden) and the recurrent one (rows x hidden by hidden x 3
+// hidden); backward, the gradient of the state through the recurrent weights and both weight
+// gradients (the inputs are constants: no input gradient). The head's products, on one row per
+// agent, are under 0.1 % and not counted.
+double GruStepFlops() {
+  const double rows = static_cast<double>(kSteps) * kEpisodes * kAgents, gates = 3.0 * kRewardHidden;
+  const double input = 2.0 * rows * kRewardInput * gates, recurrent = 2.0 * rows * kRewardHidden * gates;
+  return 2.0 * input + 3.0 * recurrent;
 }
 
 void BM_EigenPpoProducts(benchmark::State& state) {
@@ -122,9 +136,40 @@ void BM_GruBradleyTerryStep(benchmark::State& state) {
   };
   step();
   for (auto _ : state) step();
+  state.counters["FLOP/s"] = benchmark::Counter(GruStepFlops(), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["episodes/s"] = benchmark::Counter(kEpisodes, benchmark::Counter::kIsIterationInvariantRate);
   SetNumThreads(0);
 }
 BENCHMARK(BM_GruBradleyTerryStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_GruStepProducts(benchmark::State& state) {
+  SetNumThreads(static_cast<int>(state.range(0)));
+  constexpr int kRows = kSteps * kEpisodes * kAgents, kGates = 3 * kRewardHidden;
+  // The input and recurrent projections as two affine layers over all rows; their backward pass
+  // computes both weight gradients and the gradient of the previous states, the five products the
+  // GRU runs per step (GruStepFlops).
+  Parameter w_ih, w_hh, b_ih, b_hh, previous;
+  w_ih.value = RandomMatrix(kGates, kRewardInput, 12);
+  w_hh.value = RandomMatrix(kGates, kRewardHidden, 13);
+  b_ih.value = RandomMatrix(1, kGates, 14);
+  b_hh.value = RandomMatrix(1, kGates, 15);
+  previous.value = RandomMatrix(kRows, kRewardHidden, 16);
+  const Matrix x = RandomMatrix(kRows, kRewardInput, 17);
+  Tape tape;
+  const auto step = [&] {
+    tape.Reset();
+    const Var input = Affine(tape.Constant(x), tape.Param(w_ih), tape.Param(b_ih));
+    const Var recurrent = Affine(tape.Param(previous), tape.Param(w_hh), tape.Param(b_hh));
+    const Var loss = Sum(input) + Sum(recurrent);
+    tape.Backward(loss);
+    benchmark::DoNotOptimize(tape.Value(loss).data());
+  };
+  step();
+  for (auto _ : state) step();
+  state.counters["FLOP/s"] = benchmark::Counter(GruStepFlops(), benchmark::Counter::kIsIterationInvariantRate);
+  SetNumThreads(0);
+}
+BENCHMARK(BM_GruStepProducts)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_PolicyInference(benchmark::State& state) {
   SetNumThreads(static_cast<int>(state.range(0)));

@@ -23,6 +23,7 @@
 #include <numeric>
 
 #include "prefmarl/error.hpp"
+#include "prefmarl/nn/episode_batch.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/recurrent.hpp"
 #include "prefmarl/plugin.hpp"
@@ -168,48 +169,26 @@ class GnnGru final : public RewardModel {
   }
 
   nn::Var DoScore(nn::Tape& tape, std::span<const EncodedEpisode* const> batch) override {
-    const int B = static_cast<int>(batch.size()), R = B * P_;
-    int T = 0, S = 0;
-    state_base_.resize(B);
-    for (int b = 0; b < B; ++b) {
-      state_base_[b] = S;
-      S += batch[b]->length + 1;
-      T = std::max(T, batch[b]->length);
-    }
-    state_rows_.resize(static_cast<std::size_t>(S) * A_ * kNumStateFields);
-    for (int b = 0; b < B; ++b) {
+    layout_.Begin(P_);
+    for (const EncodedEpisode* e : batch) layout_.Add(e->length, e->action);
+    layout_.Finish();
+    const std::size_t block = static_cast<std::size_t>(A_) * kNumStateFields;
+    state_rows_.resize(static_cast<std::size_t>(layout_.States()) * block);
+    for (int b = 0; b < layout_.Episodes(); ++b) {
       std::copy(batch[b]->features.begin(), batch[b]->features.end(),
-                state_rows_.begin() + static_cast<std::ptrdiff_t>(state_base_[b]) * A_ * kNumStateFields);
+                state_rows_.begin() + static_cast<std::ptrdiff_t>(layout_.StateRow(b, 0) * block));
     }
-    const nn::Var u = Graph(tape, offline_, state_rows_.data(), S);
-    // Time-major GRU rows (t, b, i): embeddings of states t and t+1, the action, and the mask.
-    const std::size_t rows = static_cast<std::size_t>(T) * R;
-    now_index_.assign(rows, 0);
-    next_index_.assign(rows, 0);
-    mask_.assign(rows, 0.0f);
-    onehot_.assign(rows * K_, 0.0f);
-    for (int t = 0; t < T; ++t) {
-      for (int b = 0; b < B; ++b) {
-        const EncodedEpisode& e = *batch[b];
-        if (t >= e.length) continue;
-        for (int i = 0; i < P_; ++i) {
-          const int a = e.action[static_cast<std::size_t>(t) * P_ + i];
-          if (a < 0) continue;
-          const std::size_t row = static_cast<std::size_t>(t) * R + b * P_ + i;
-          now_index_[row] = (state_base_[b] + t) * P_ + i;
-          next_index_[row] = (state_base_[b] + t + 1) * P_ + i;
-          mask_[row] = 1.0f;
-          onehot_[row * K_ + a] = 1.0f;
-        }
-      }
-    }
+    const nn::Var u = Graph(tape, offline_, state_rows_.data(), layout_.States());
+    // GRU rows (t, b, i): embeddings of the states before and after step t, and the action.
+    const int rows = layout_.Rows(), R = layout_.Sequences();
+    onehot_.assign(static_cast<std::size_t>(rows) * K_, 0.0f);
+    layout_.ForEachValidRow(1.0, [&](int64_t row, int, int, int, int action) { onehot_[row * K_ + action] = 1.0f; });
     h0_.assign(static_cast<std::size_t>(R) * gru_hidden_, 0.0f);
-    const nn::Var x = nn::ConcatCols({nn::GatherRows(u, now_index_), nn::GatherRows(u, next_index_),
-                                      tape.Constant(onehot_.data(), static_cast<int>(rows), K_)});
-    const nn::Var h = network_->gru.Sequence(tape, x, tape.Constant(h0_.data(), R, gru_hidden_),
-                                             tape.Constant(mask_.data(), static_cast<int>(rows), 1), T);
-    // Masked steps keep the state, so the last row holds each agent's state at its last step.
-    return network_->head.Forward(tape, nn::SliceRows(h, (T - 1) * R, R));
+    const nn::Var x = nn::ConcatCols(
+        {nn::PackStates(u, layout_, 0), nn::PackStates(u, layout_, 1), tape.Constant(onehot_.data(), rows, K_)});
+    const nn::Var h = network_->gru.Sequence(tape, x, tape.Constant(h0_.data(), R, gru_hidden_), layout_.Mask(tape),
+                                             layout_.Steps());
+    return network_->head.Forward(tape, nn::LastRows(h, layout_));
   }
 
   void DoBegin(const Environment& env) override {
@@ -467,9 +446,8 @@ class GnnGru final : public RewardModel {
   std::unique_ptr<GnnGruStatistics> statistics_;
   // Offline batch buffers.
   GraphBuffers offline_;
-  std::vector<int> state_base_;
-  std::vector<float> state_rows_, mask_, onehot_, h0_;
-  std::vector<int32_t> now_index_, next_index_;
+  nn::EpisodeBatch layout_;
+  std::vector<float> state_rows_, onehot_, h0_;
   // Online state: per (game, agent) the GRU state, the embedding of the current state, alive;
   // and the chunks of games the threads step.
   std::vector<float> hidden_state_, embedding_;

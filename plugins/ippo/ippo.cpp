@@ -10,8 +10,8 @@
 #include "prefmarl/gae.hpp"
 #include "prefmarl/logging.hpp"
 #include "prefmarl/nn/io.hpp"
+#include "ppo_objective.hpp"
 #include "prefmarl/nn/ops.hpp"
-#include "prefmarl/nn/ppo.hpp"
 #include "prefmarl/run.hpp"
 
 namespace prefmarl::ippo {
@@ -296,7 +296,7 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
       }
       nn::Tape& tape = train_tape_;
       tape.Reset();
-      nn::PpoBatch batch;
+      PpoBatch batch;
       batch.observations = mb_obs_.data();
       batch.rows = static_cast<int>(mb);
       batch.obs_size = obs_size_;
@@ -304,8 +304,8 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
       batch.old_log_probs = mb_old_log_probs_.data();
       batch.advantages = mb_advantages_.data();
       batch.returns = mb_returns_.data();
-      const nn::PpoTerms terms = nn::PpoObjective(tape, networks_->actor, networks_->critic, batch,
-                                                  {settings_.clip, settings_.entropy_coef, settings_.value_coef});
+      const PpoTerms terms = PpoObjective(tape, networks_->actor, networks_->critic, batch,
+                                          {settings_.clip, settings_.entropy_coef, settings_.value_coef});
       actor_adam_->ZeroGrad();
       critic_adam_->ZeroGrad();
       tape.Backward(terms.loss);

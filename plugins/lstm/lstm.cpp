@@ -7,6 +7,7 @@
 #include <memory>
 
 #include "prefmarl/error.hpp"
+#include "prefmarl/nn/episode_batch.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/plugin.hpp"
 #include "prefmarl/reward_model.hpp"
@@ -79,33 +80,20 @@ class LstmReward final : public RewardModel {
   }
 
   nn::Var DoScore(nn::Tape& tape, std::span<const EncodedEpisode* const> batch) override {
-    const int B = static_cast<int>(batch.size()), R = B * P_, width = O_ + K_;
-    int T = 0;
-    for (const EncodedEpisode* e : batch) T = std::max(T, e->length);
-    const std::size_t rows = static_cast<std::size_t>(T) * R;
-    x_.assign(rows * width, 0.0f);
-    mask_.assign(rows, 0.0f);
-    nn::ParallelFor(T, 200.0 * R, [&](int64_t begin, int64_t end) {
-      for (int64_t t = begin; t < end; ++t) {
-        for (int b = 0; b < B; ++b) {
-          const EncodedEpisode& e = *batch[b];
-          if (t >= e.length) continue;
-          for (int i = 0; i < P_; ++i) {
-            const int a = e.action[static_cast<std::size_t>(t) * P_ + i];
-            if (a < 0) continue;
-            const std::size_t row = static_cast<std::size_t>(t) * R + b * P_ + i;
-            Input(&e.features[(static_cast<std::size_t>(t) * P_ + i) * O_], a, &x_[row * width]);
-            mask_[row] = 1.0f;
-          }
-        }
-      }
+    layout_.Begin(P_);
+    for (const EncodedEpisode* e : batch) layout_.Add(e->length, e->action);
+    layout_.Finish();
+    const int rows = layout_.Rows(), R = layout_.Sequences(), width = O_ + K_;
+    x_.assign(static_cast<std::size_t>(rows) * width, 0.0f);
+    layout_.ForEachValidRow(200.0, [&](int64_t row, int b, int t, int i, int action) {
+      Input(&batch[b]->features[(static_cast<std::size_t>(t) * P_ + i) * O_], action, &x_[row * width]);
     });
     state0_.assign(static_cast<std::size_t>(R) * 2 * hidden_, 0.0f);
-    const nn::Var states = network_->lstm.Sequence(tape, tape.Constant(x_.data(), static_cast<int>(rows), width),
-                                                   tape.Constant(state0_.data(), R, 2 * hidden_),
-                                                   tape.Constant(mask_.data(), static_cast<int>(rows), 1), T);
-    // Masked steps keep the state: the last row holds each agent's state at its last step.
-    return network_->head.Forward(tape, nn::SliceCols(nn::SliceRows(states, (T - 1) * R, R), 0, hidden_));
+    const nn::Var states = network_->lstm.Sequence(tape, tape.Constant(x_.data(), rows, width),
+                                                   tape.Constant(state0_.data(), R, 2 * hidden_), layout_.Mask(tape),
+                                                   layout_.Steps());
+    // The hidden half of each agent's state at its last step.
+    return network_->head.Forward(tape, nn::SliceCols(nn::LastRows(states, layout_), 0, hidden_));
   }
 
   void DoBegin(const Environment& env) override {
@@ -167,7 +155,8 @@ class LstmReward final : public RewardModel {
   int P_ = 0, O_ = 0, K_ = 0;
   std::unique_ptr<LstmNetwork> network_;
   std::unique_ptr<LstmStatistics> statistics_;
-  std::vector<float> x_, mask_, state0_;
+  nn::EpisodeBatch layout_;
+  std::vector<float> x_, state0_;
   nn::Tape tape_{nn::Tape::Mode::kInference};
   std::vector<float> state_, x_online_, mask_online_, observations_;
   std::vector<uint8_t> alive_;

@@ -1,5 +1,6 @@
 prefmarl_add_test(test_nn SOURCES
   gradcheck_test.cpp
+  episode_batch_test.cpp
   product_test.cpp
   parallel_test.cpp
   recurrent_test.cpp

@@ -1,82 +1,24 @@
 // A warmed-up training step (forward, backward, clipping, Adam) and an inference step allocate no
-// heap memory. The program replaces malloc and friends (glibc lets an executable interpose them),
-// so allocations by Eigen, the standard library and the worker threads are all counted.
+// heap memory, counted by replacing malloc (support/allocation_counter.hpp).
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
 #include <vector>
 
+#include "prefmarl/nn/episode_batch.hpp"
 #include "prefmarl/nn/modules.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/optim.hpp"
-#include "prefmarl/nn/ppo.hpp"
+#include "support/allocation_counter.hpp"
 #include "support/nn_problems.hpp"
-
-extern "C" {
-void* __libc_malloc(size_t size);
-void* __libc_calloc(size_t count, size_t size);
-void* __libc_realloc(void* p, size_t size);
-void* __libc_memalign(size_t alignment, size_t size);
-void __libc_free(void* p);
-}
-
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-// Not inlined, so that `break CountedAllocation` in gdb shows where an unexpected one comes from.
-[[gnu::noinline]] void CountedAllocation() { g_allocations.fetch_add(1, std::memory_order_relaxed); }
-void Count() {
-  if (g_counting.load(std::memory_order_relaxed)) CountedAllocation();
-}
-}  // namespace
-
-extern "C" {
-void* malloc(size_t size) {
-  Count();
-  return __libc_malloc(size);
-}
-void* calloc(size_t count, size_t size) {
-  Count();
-  return __libc_calloc(count, size);
-}
-void* realloc(void* p, size_t size) {
-  Count();
-  return __libc_realloc(p, size);
-}
-void* memalign(size_t alignment, size_t size) {
-  Count();
-  return __libc_memalign(alignment, size);
-}
-void* aligned_alloc(size_t alignment, size_t size) {
-  Count();
-  return __libc_memalign(alignment, size);
-}
-int posix_memalign(void** out, size_t alignment, size_t size) {
-  Count();
-  *out = __libc_memalign(alignment, size);
-  return *out ? 0 : 12;  // ENOMEM
-}
-void free(void* p) { __libc_free(p); }
-}
 
 namespace prefmarl::nn {
 namespace {
 
+using prefmarl::testing::AllocationsOfWarmedStep;
+using prefmarl::testing::g_allocations;
+using prefmarl::testing::g_counting;
 using prefmarl::testing::RandomMatrix;
-
-// Allocations made by `step` on its third run (the first two warm the buffers up).
-template <typename Step>
-long AllocationsOfWarmedStep(const Step& step) {
-  step();
-  step();
-  g_allocations = 0;
-  g_counting = true;
-  step();
-  g_counting = false;
-  return g_allocations.load();
-}
 
 TEST(Allocation, CountsAnAllocation) {
   // The counter itself works (else the zero below would prove nothing).
@@ -88,15 +30,39 @@ TEST(Allocation, CountsAnAllocation) {
   EXPECT_GE(g_allocations.load(), 2);
 }
 
-TEST(Allocation, WarmedPpoStepAllocatesNothing) {
-  // 1024 rows: enough for the kernels to split over threads.
-  prefmarl::testing::PpoProblem ppo(1024);
-  auto& actor = ppo.actor;
-  const auto step = [&] { ppo.Step(); };
+TEST(Allocation, WarmedPolicyStepAllocatesNothing) {
+  // An actor-critic update of IPPO's shapes (a policy-gradient loss weighted by advantages, the
+  // entropy, a value loss; clipping, Adam) on 1024 rows: enough for the kernels to split over
+  // threads. IPPO's own PPO step is checked in tests/ippo.
+  constexpr int kRows = 1024, kObs = 54;
+  Mlp actor({kObs, 64, 64, 3}, Activation::kTanh), critic({kObs, 64, 64, 1}, Activation::kTanh);
+  Rng rng(1);
+  actor.Init(rng, std::sqrt(2.0f), 0.01f);
+  critic.Init(rng, std::sqrt(2.0f), 1.0f);
+  Adam adam({.epsilon = 1e-5f});
+  adam.AddGroup(actor.Parameters(), 5e-4f);
+  adam.AddGroup(critic.Parameters(), 1e-3f);
+  const Matrix obs = RandomMatrix(kRows, kObs, 2), advantages = RandomMatrix(kRows, 1, 3),
+               returns = RandomMatrix(kRows, 1, 4);
+  std::vector<int32_t> actions(kRows);
+  for (int i = 0; i < kRows; ++i) actions[i] = i % 3;
+  Tape tape;
+  const auto step = [&] {
+    tape.Reset();
+    adam.ZeroGrad();
+    const Var x = tape.Constant(obs);
+    const Var logits = actor.Forward(tape, x);
+    const Var policy = Mean(MulColumn(CategoricalLogProb(logits, actions), tape.Constant(advantages)));
+    const Var loss = Scale(policy, -1.0f) + Scale(Mean(CategoricalEntropy(logits)), -0.01f) +
+                     MeanSquaredError(critic.Forward(tape, x), tape.Constant(returns));
+    tape.Backward(loss);
+    adam.ClipGradNorm(0.5f);
+    adam.Step();
+  };
   EXPECT_EQ(AllocationsOfWarmedStep(step), 0);
   // The rollout path: an inference tape.
   Tape rollout(Tape::Mode::kInference);
-  const Matrix batch = RandomMatrix(1250, 54, 6);
+  const Matrix batch = RandomMatrix(1250, kObs, 6);
   const auto act = [&] {
     rollout.Reset();
     actor.Forward(rollout, rollout.Constant(batch));
@@ -105,10 +71,13 @@ TEST(Allocation, WarmedPpoStepAllocatesNothing) {
 }
 
 TEST(Allocation, WarmedRewardModelStepAllocatesNothing) {
-  constexpr int kSteps = 20, kBatch = 64, kInput = 12, kHidden = 32, kNodes = 10;
+  // A reward model's Bradley-Terry step over an episode batch: a graph of the agents per state,
+  // packed time-major (nn/episode_batch.hpp) into a GRU and an LSTM, a head at each agent's last
+  // step. The layout is rebuilt inside the step, as DoScore does.
+  constexpr int kEpisodes = 16, kAgents = 4, kInput = 12, kHidden = 32;
   GraphLayer graph(6, 2, {16}, kInput, Activation::kRelu, Aggregation::kSum);
-  Gru gru(kInput, kHidden);
-  Lstm lstm(kInput, kHidden);
+  Gru gru(2 * kInput, kHidden);
+  Lstm lstm(2 * kInput, kHidden);
   Mlp head({kHidden, 16, 1}, Activation::kTanh);
   Rng rng(7);
   graph.Init(rng);
@@ -121,45 +90,60 @@ TEST(Allocation, WarmedRewardModelStepAllocatesNothing) {
   }
   Adam adam;
   adam.AddGroup(params, 1e-3f);
-  // One graph of kNodes entities per (step, sequence); its node rows are the sequence's inputs.
-  const int graphs = kSteps * kBatch / kNodes;
+  // Episodes of 14-20 steps; every third agent stops acting halfway.
+  std::vector<std::vector<int8_t>> actions(kEpisodes);
+  int states = 0;
+  for (int b = 0; b < kEpisodes; ++b) {
+    const int length = 20 - b % 7;
+    states += length + 1;
+    actions[b].assign(static_cast<std::size_t>(length) * kAgents, 1);
+    for (int i = 0; i < kAgents; ++i) {
+      if ((b * kAgents + i) % 3 != 0) continue;
+      for (int t = length / 2; t < length; ++t) actions[b][static_cast<std::size_t>(t) * kAgents + i] = -1;
+    }
+  }
+  // One fully connected graph of the agents per state.
   std::vector<int32_t> receivers, senders;
-  for (int g = 0; g < graphs; ++g) {
-    for (int i = 0; i < kNodes; ++i) {
-      for (int j = 0; j < kNodes; ++j) {
+  for (int g = 0; g < states; ++g) {
+    for (int i = 0; i < kAgents; ++i) {
+      for (int j = 0; j < kAgents; ++j) {
         if (i == j) continue;
-        receivers.push_back(g * kNodes + i);
-        senders.push_back(g * kNodes + j);
+        receivers.push_back(g * kAgents + i);
+        senders.push_back(g * kAgents + j);
       }
     }
   }
-  const Matrix nodes = RandomMatrix(kSteps * kBatch, 6, 8);
+  const Matrix nodes = RandomMatrix(states * kAgents, 6, 8);
   const Matrix edges = RandomMatrix(static_cast<int>(receivers.size()), 2, 9);
-  Matrix mask = Matrix::Ones(kSteps * kBatch, 1);
-  for (int b = 0; b < kBatch; b += 3) mask.bottomRows((kSteps / 2) * kBatch).row(b).setZero();
-  const Matrix h0 = Matrix::Zero(kBatch, kHidden), s0 = Matrix::Zero(kBatch, 2 * kHidden);
+  const Matrix h0 = Matrix::Zero(kEpisodes * kAgents, kHidden), s0 = Matrix::Zero(kEpisodes * kAgents, 2 * kHidden);
   std::vector<int32_t> good, poor;
-  for (int b = 0; b + 1 < kBatch; b += 2) {
-    good.push_back(b);
-    poor.push_back(b + 1);
+  for (int b = 0; b < kEpisodes; ++b) {
+    for (int i = 0; i + 1 < kAgents; ++i) {
+      good.push_back(b * kAgents + i);
+      poor.push_back(b * kAgents + i + 1);
+    }
   }
+  EpisodeBatch layout;
   Tape tape;
   const auto step = [&] {
+    layout.Begin(kAgents);
+    for (const auto& a : actions) layout.Add(static_cast<int>(a.size()) / kAgents, a);
+    layout.Finish();
     tape.Reset();
     adam.ZeroGrad();
-    const Var x = graph.Forward(tape, tape.Constant(nodes), tape.Constant(edges), receivers, senders);
-    const Var m = tape.Constant(mask);
-    const Var h = gru.Sequence(tape, x, tape.Constant(h0), m, kSteps);
-    const Var s = lstm.Sequence(tape, x, tape.Constant(s0), m, kSteps);
-    const Var last = SliceRows(h, (kSteps - 1) * kBatch, kBatch) +
-                     SliceCols(SliceRows(s, (kSteps - 1) * kBatch, kBatch), 0, kHidden);
+    const Var u = graph.Forward(tape, tape.Constant(nodes), tape.Constant(edges), receivers, senders);
+    const Var x = ConcatCols({PackStates(u, layout, 0), PackStates(u, layout, 1)});
+    const Var m = layout.Mask(tape);
+    const Var h = gru.Sequence(tape, x, tape.Constant(h0), m, layout.Steps());
+    const Var s = lstm.Sequence(tape, x, tape.Constant(s0), m, layout.Steps());
+    const Var last = LastRows(h, layout) + SliceCols(LastRows(s, layout), 0, kHidden);
     tape.Backward(BradleyTerryLoss(head.Forward(tape, last), good, poor));
     adam.Step();
   };
   EXPECT_EQ(AllocationsOfWarmedStep(step), 0);
   // Online use: one GRU step per environment step, inference only.
   Tape online(Tape::Mode::kInference);
-  const Matrix xt = RandomMatrix(1250, kInput, 10);
+  const Matrix xt = RandomMatrix(1250, 2 * kInput, 10);
   Matrix state = Matrix::Zero(1250, kHidden);
   const auto observe = [&] {
     online.Reset();

@@ -1,10 +1,12 @@
-// Finite-difference checks of every operation, module and loss (recurrent cells: recurrent_test).
+// Finite-difference checks of every operation, module and loss (recurrent cells: recurrent_test;
+// the episode-batch layout itself: episode_batch_test).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <vector>
 
 #include "prefmarl/error.hpp"
+#include "prefmarl/nn/episode_batch.hpp"
 #include "prefmarl/nn/modules.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "test_util.hpp"
@@ -83,6 +85,8 @@ TEST(GradCheck, Arithmetic) {
   EXPECT_TRUE(GradientsOk(CheckGradients({&a, &b}, [](Tape&, Leaves v) { return v[0] - v[1]; })));
   EXPECT_TRUE(GradientsOk(CheckGradients({&a, &b}, [](Tape&, Leaves v) { return v[0] * v[1]; })));
   EXPECT_TRUE(GradientsOk(CheckGradients({&a}, [](Tape&, Leaves v) { return 2.5f * v[0]; })));
+  Parameter c = Random("column", 3, 1, 25);
+  EXPECT_TRUE(GradientsOk(CheckGradients({&a, &c}, [](Tape&, Leaves v) { return MulColumn(v[0], v[1]); })));
   // A variable used twice accumulates both contributions.
   EXPECT_TRUE(GradientsOk(CheckGradients({&a}, [](Tape&, Leaves v) { return v[0] * Tanh(v[0]); })));
 }
@@ -119,20 +123,28 @@ TEST(GradCheck, Distributions) {
 }
 
 TEST(GradCheck, Losses) {
-  // Ratios exp(lp - old) spread over both sides of [0.8, 1.2] and both advantage signs, away from
-  // the clip boundaries where the surrogate has kinks.
-  Parameter lp = Random("log_prob", 8, 1, 15, -1.0, -0.2), old = Random("old_log_prob", 8, 1, 16);
-  Parameter adv = Random("advantage", 8, 1, 17, -2.0, 2.0);
-  const float offsets[8] = {-0.5f, -0.1f, 0.05f, 0.4f, -0.4f, 0.1f, -0.05f, 0.5f};
-  for (int i = 0; i < 8; ++i) old.value(i, 0) = lp.value(i, 0) - offsets[i];
-  EXPECT_TRUE(GradientsOk(CheckGradients({&lp, &old, &adv}, [](Tape&, Leaves v) {
-    return PpoClipSurrogate(v[0], v[1], v[2], 0.2f);
-  })));
   Parameter p = Random("prediction", 4, 2, 18), q = Random("target", 4, 2, 19);
   EXPECT_TRUE(GradientsOk(CheckGradients({&p, &q}, [](Tape&, Leaves v) { return MeanSquaredError(v[0], v[1]); })));
   Parameter s = Random("scores", 6, 1, 20, -3.0, 3.0);
   static const std::vector<int32_t> good{0, 2, 4, 1}, poor{1, 3, 5, 5};
   EXPECT_TRUE(GradientsOk(CheckGradients({&s}, [](Tape&, Leaves v) { return BradleyTerryLoss(v[0], good, poor); })));
+}
+
+TEST(GradCheck, EpisodeBatchOperations) {
+  // Three agents; episode 0 of 2 steps (agent 2 acts on step 1 only), episode 1 of 4 steps
+  // (agent 0 stops after step 1).
+  static const std::vector<int8_t> first{0, 1, -1, 2, 0, 1}, second{1, 1, 1, 2, 0, 0, -1, 1, 2, -1, 0, 1};
+  EpisodeBatch layout;
+  layout.Begin(3);
+  layout.Add(2, first);
+  layout.Add(4, second);
+  layout.Finish();
+  Parameter states = Random("states", layout.States() * 3, 3, 26), sequence = Random("sequence", layout.Rows(), 3, 27);
+  for (int shift : {0, 1}) {
+    EXPECT_TRUE(GradientsOk(
+        CheckGradients({&states}, [&](Tape&, Leaves v) { return PackStates(v[0], layout, shift); })));
+  }
+  EXPECT_TRUE(GradientsOk(CheckGradients({&sequence}, [&](Tape&, Leaves v) { return LastRows(v[0], layout); })));
 }
 
 TEST(Ops, ValuesMatchDefinitions) {
@@ -150,13 +162,12 @@ TEST(Ops, ValuesMatchDefinitions) {
   scores << 2.0f, -1.0f;
   static const std::vector<int32_t> good{0}, poor{1};
   EXPECT_NEAR(t.Value(BradleyTerryLoss(t.Constant(scores), good, poor))(0, 0), std::log1p(std::exp(-3.0)), 1e-6);
-  Matrix lp1(2, 1), old(2, 1), adv(2, 1);
-  lp1 << std::log(1.5f), std::log(0.5f);
-  old << 0.0f, 0.0f;
-  adv << 1.0f, 1.0f;
-  const MatrixMap surrogate = t.Value(PpoClipSurrogate(t.Constant(lp1), t.Constant(old), t.Constant(adv), 0.2f));
-  EXPECT_NEAR(surrogate(0, 0), 1.2f, 1e-6);  // clipped from above
-  EXPECT_NEAR(surrogate(1, 0), 0.5f, 1e-6);  // min picks the unclipped ratio
+  Matrix x(2, 2), column(2, 1);
+  x << 1, 2, 3, 4;
+  column << -2, 0.5f;
+  Matrix expected(2, 2);
+  expected << -2, -4, 1.5f, 2;
+  EXPECT_EQ(Matrix(t.Value(MulColumn(t.Constant(x), t.Constant(column)))), expected);
 }
 
 TEST(Tape, InputsAndGradientsOfIntermediates) {
@@ -187,6 +198,12 @@ TEST(Ops, ShapeMismatchNamesOperationAndShapes) {
   }
   static const std::vector<int32_t> bad{0, 5};
   EXPECT_THROW(GatherRows(t.Constant(a), bad), Error);
+  try {
+    MulColumn(t.Constant(a), t.Constant(b));
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "nn::MulColumn: column must be 2 x 1, got 3 x 2");
+  }
 }
 
 TEST(GradCheck, Mlp) {

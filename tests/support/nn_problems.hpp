@@ -1,14 +1,9 @@
-// Fixed random problems of the paper's shapes, shared by the NN allocation test and the NN
-// benchmark so that both measure the same computation. Header-only: the benchmark program
-// includes it without linking the test support library.
+// Fixed random inputs shared by the NN tests and the NN benchmark (tests/ippo/ppo_problem.hpp
+// builds IPPO's minibatch from them). Header-only: the benchmark program includes it without
+// linking the test support library.
 #pragma once
 
-#include <cmath>
-#include <vector>
-
-#include "prefmarl/nn/modules.hpp"
-#include "prefmarl/nn/optim.hpp"
-#include "prefmarl/nn/ppo.hpp"
+#include "prefmarl/nn/tape.hpp"
 #include "prefmarl/random.hpp"
 
 namespace prefmarl::testing {
@@ -20,46 +15,5 @@ inline nn::Matrix RandomMatrix(int rows, int cols, uint64_t seed) {
   for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = static_cast<float>(rng.Uniform(-1.0, 1.0));
   return m;
 }
-
-// One PPO minibatch of IPPO's shapes (actor and critic 54-64-64-{3,1}, Table I learning rates)
-// and the update step on it: forward, backward, gradient clipping, Adam.
-struct PpoProblem {
-  explicit PpoProblem(int rows)
-      : rows(rows),
-        actor({54, 64, 64, 3}, nn::Activation::kTanh),
-        critic({54, 64, 64, 1}, nn::Activation::kTanh),
-        adam({.epsilon = 1e-5f}),
-        obs(RandomMatrix(rows, 54, 2)),
-        old_log_probs(RandomMatrix(rows, 1, 3).array() * 0.1f - 1.1f),
-        advantages(RandomMatrix(rows, 1, 4)),
-        returns(RandomMatrix(rows, 1, 5)),
-        actions(static_cast<std::size_t>(rows)) {
-    Rng rng(1);
-    actor.Init(rng, std::sqrt(2.0f), 0.01f);
-    critic.Init(rng, std::sqrt(2.0f), 1.0f);
-    adam.AddGroup(actor.Parameters(), 5e-4f);
-    adam.AddGroup(critic.Parameters(), 1e-3f);
-    for (int i = 0; i < rows; ++i) actions[static_cast<std::size_t>(i)] = i % 3;
-  }
-
-  // Returns the loss node (valid until the next Step()).
-  nn::Var Step() {
-    tape.Reset();
-    adam.ZeroGrad();
-    const nn::PpoBatch batch{obs.data(), rows, 54, actions, old_log_probs.data(), advantages.data(), returns.data()};
-    const nn::Var loss = nn::PpoObjective(tape, actor, critic, batch, {0.2f, 0.01f, 1.0f}).loss;
-    tape.Backward(loss);
-    adam.ClipGradNorm(0.5f);
-    adam.Step();
-    return loss;
-  }
-
-  int rows;
-  nn::Mlp actor, critic;
-  nn::Adam adam;
-  nn::Matrix obs, old_log_probs, advantages, returns;
-  std::vector<int32_t> actions;
-  nn::Tape tape;
-};
 
 }  // namespace prefmarl::testing

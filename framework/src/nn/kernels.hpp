@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -118,6 +119,10 @@ inline ConstMatrixMap ValueOf(Tape& tape, int32_t id) {
   const Node& n = tape.GetNode(id);
   return ConstMatrixMap(n.value, n.rows, n.cols);
 }
+
+// out[i] = x[index[i] + offset] (index.size() x cols), a zero row where index[i] < 0; the
+// gradient flows back to the rows read. The indices plus offset must lie in x (the caller checks).
+Var GatherRowsOrZero(Var x, std::span<const int32_t> index, int32_t offset);
 
 // Throws prefmarl::Error "nn::<op>: <what> ..." for a shape mismatch.
 [[noreturn]] void ShapeError(const char* op, const std::string& what);

@@ -153,6 +153,25 @@ void MulBackward(Tape& t, int32_t id) {
   t.AddGrad(b, g.cwiseProduct(ValueOf(t, a)));
 }
 
+void MulColumnBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0], c = n.inputs[1];
+  const ConstMatrixMap g = ConstMap(t.GradOf(id)), xv = ValueOf(t, x), cv = ValueOf(t, c);
+  const int64_t cols = g.cols();
+  if (t.NeedsGrad(x)) {
+    MatrixMap dx = t.GradZeroed(x);
+    ParallelRows(g.rows(), kElementwiseCost * cols, [&](int64_t begin, int64_t end) {
+      for (int64_t r = begin; r < end; ++r) dx.row(r) += cv(r, 0) * g.row(r);
+    });
+  }
+  if (t.NeedsGrad(c)) {
+    MatrixMap dc = t.GradZeroed(c);
+    ParallelRows(g.rows(), kElementwiseCost * cols, [&](int64_t begin, int64_t end) {
+      for (int64_t r = begin; r < end; ++r) dc(r, 0) += g.row(r).dot(xv.row(r));
+    });
+  }
+}
+
 void ScaleBackward(Tape& t, int32_t id) {
   const Node& n = t.GetNode(id);
   t.AddGrad(n.inputs[0], n.attr[0] * ConstMap(t.GradOf(id)));
@@ -213,13 +232,17 @@ Var Slice(const char* op, Var x, bool columns, int begin, int count) {
   return out;
 }
 
+// Gather: out[i] = x[index[i] + int_attr[0]], zero where index[i] < 0.
 void GatherBackward(Tape& t, int32_t id) {
   const Node& n = t.GetNode(id);
   const int32_t x = n.inputs[0];
   if (!t.NeedsGrad(x)) return;
   const ConstMatrixMap g = ConstMap(t.GradOf(id));
   MatrixMap dx = t.GradZeroed(x);
-  for (std::size_t i = 0; i < n.index_a.size(); ++i) dx.row(n.index_a[i]) += g.row(static_cast<int64_t>(i));
+  const int64_t offset = n.int_attr[0];
+  for (std::size_t i = 0; i < n.index_a.size(); ++i) {
+    if (n.index_a[i] >= 0) dx.row(n.index_a[i] + offset) += g.row(static_cast<int64_t>(i));
+  }
 }
 
 // Scatter (sum, or mean when attr[0] != 0 using the counts kept in aux).
@@ -375,36 +398,6 @@ void EntropyBackward(Tape& t, int32_t id) {
 
 // ---- losses ----
 
-void PpoBackward(Tape& t, int32_t id) {
-  const Node& n = t.GetNode(id);
-  const int32_t logp = n.inputs[0], old = n.inputs[1], adv = n.inputs[2];
-  const ConstMatrixMap lp = ValueOf(t, logp), olp = ValueOf(t, old), a = ValueOf(t, adv), g = ConstMap(t.GradOf(id));
-  const float clip = n.attr[0];
-  const int64_t rows = lp.rows();
-  // Only the unclipped branch carries gradient (the clipped one is flat in the ratio); through
-  // the ratio it reaches log_prob and, with opposite sign, old_log_prob.
-  auto d_logp = [&](int64_t r) {
-    const float ratio = std::exp(lp(r, 0) - olp(r, 0));
-    const float unclipped = ratio * a(r, 0);
-    const float clipped = std::clamp(ratio, 1.0f - clip, 1.0f + clip) * a(r, 0);
-    return unclipped <= clipped ? g(r, 0) * unclipped : 0.0f;
-  };
-  for (const int32_t target : {logp, old}) {
-    if (!t.NeedsGrad(target)) continue;
-    MatrixMap d = t.GradZeroed(target);
-    const float sign = target == logp ? 1.0f : -1.0f;
-    ForEachRow(rows, RowCost(1), [&](int64_t r) { d(r, 0) += sign * d_logp(r); });
-  }
-  if (t.NeedsGrad(adv)) {
-    MatrixMap d = t.GradZeroed(adv);
-    ForEachRow(rows, RowCost(1), [&](int64_t r) {
-      const float ratio = std::exp(lp(r, 0) - olp(r, 0));
-      const float clipped_ratio = std::clamp(ratio, 1.0f - clip, 1.0f + clip);
-      d(r, 0) += g(r, 0) * (ratio * a(r, 0) <= clipped_ratio * a(r, 0) ? ratio : clipped_ratio);
-    });
-  }
-}
-
 void MseBackward(Tape& t, int32_t id) {
   const Node& n = t.GetNode(id);
   const int32_t p = n.inputs[0], q = n.inputs[1];
@@ -501,6 +494,18 @@ Var Mul(Var a, Var b) {
   return out;
 }
 
+Var MulColumn(Var x, Var column) {
+  RequireColumn("MulColumn", "column", column, x.rows());
+  Tape& t = *x.tape;
+  const Var out = t.NewNode(x.rows(), x.cols(), &MulColumnBackward, {x, column});
+  const ConstMatrixMap in = ValueOf(t, x.id), c = ValueOf(t, column.id);
+  MatrixMap y = t.Value(out);
+  ParallelRows(in.rows(), kElementwiseCost * in.cols(), [&](int64_t begin, int64_t end) {
+    for (int64_t r = begin; r < end; ++r) y.row(r) = c(r, 0) * in.row(r);
+  });
+  return out;
+}
+
 Var Scale(Var x, float factor) {
   Tape& t = *x.tape;
   const Var out = t.NewNode(x.rows(), x.cols(), &ScaleBackward, {x});
@@ -533,15 +538,32 @@ Var ConcatCols(std::initializer_list<Var> parts) {
 Var SliceCols(Var x, int begin, int count) { return Slice("SliceCols", x, true, begin, count); }
 Var SliceRows(Var x, int begin, int count) { return Slice("SliceRows", x, false, begin, count); }
 
-Var GatherRows(Var x, std::span<const int32_t> index) {
-  CheckIndices("GatherRows", index, x.rows());
+namespace internal {
+
+Var GatherRowsOrZero(Var x, std::span<const int32_t> index, int32_t offset) {
   Tape& t = *x.tape;
   const Var out = t.NewNode(static_cast<int>(index.size()), x.cols(), &GatherBackward, {x});
   t.GetNode(out).index_a = index;
+  t.GetNode(out).int_attr[0] = offset;
   MatrixMap y = t.Value(out);
   const ConstMatrixMap in = ValueOf(t, x.id);
-  for (std::size_t i = 0; i < index.size(); ++i) y.row(static_cast<int64_t>(i)) = in.row(index[i]);
+  ParallelRows(y.rows(), static_cast<double>(y.cols()), [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
+      if (index[i] >= 0) {
+        y.row(i) = in.row(index[i] + offset);
+      } else {
+        y.row(i).setZero();
+      }
+    }
+  });
   return out;
+}
+
+}  // namespace internal
+
+Var GatherRows(Var x, std::span<const int32_t> index) {
+  CheckIndices("GatherRows", index, x.rows());
+  return internal::GatherRowsOrZero(x, index, 0);
 }
 
 Var ScatterAddRows(Var x, std::span<const int32_t> index, int num_rows) {
@@ -603,22 +625,6 @@ Var CategoricalEntropy(Var logits) {
       entropy -= std::exp(log_p) * log_p;
     }
     y(r, 0) = entropy;
-  });
-  return out;
-}
-
-Var PpoClipSurrogate(Var log_prob, Var old_log_prob, Var advantage, float clip) {
-  if (log_prob.cols() != 1) ShapeError("PpoClipSurrogate", "log_prob must be n x 1, got " + ShapeText(log_prob));
-  RequireColumn("PpoClipSurrogate", "old_log_prob", old_log_prob, log_prob.rows());
-  RequireColumn("PpoClipSurrogate", "advantage", advantage, log_prob.rows());
-  Tape& t = *log_prob.tape;
-  const Var out = t.NewNode(log_prob.rows(), 1, &PpoBackward, {log_prob, old_log_prob, advantage});
-  t.GetNode(out).attr[0] = clip;
-  const ConstMatrixMap lp = ValueOf(t, log_prob.id), olp = ValueOf(t, old_log_prob.id), a = ValueOf(t, advantage.id);
-  MatrixMap y = t.Value(out);
-  ForEachRow(lp.rows(), RowCost(1), [&](int64_t r) {
-    const float ratio = std::exp(lp(r, 0) - olp(r, 0));
-    y(r, 0) = std::min(ratio * a(r, 0), std::clamp(ratio, 1.0f - clip, 1.0f + clip) * a(r, 0));
   });
   return out;
 }

@@ -35,6 +35,9 @@ Var Add(Var a, Var b);
 Var Sub(Var a, Var b);
 Var Mul(Var a, Var b);
 Var Scale(Var x, float factor);
+// Broadcast multiply: each row of x (n x c) times the matching entry of column (n x 1), e.g. a
+// per-row mask or weight; the gradient reaches both.
+Var MulColumn(Var x, Var column);
 inline Var operator+(Var a, Var b) { return Add(a, b); }
 inline Var operator-(Var a, Var b) { return Sub(a, b); }
 inline Var operator*(Var a, Var b) { return Mul(a, b); }
@@ -66,10 +69,6 @@ Var CategoricalLogProb(Var logits, std::span<const int32_t> actions);
 // Entropy of each row's categorical distribution, n x 1.
 Var CategoricalEntropy(Var logits);
 
-// PPO's clipped surrogate per sample (n x 1): min(ratio * A, clip(ratio, 1 - clip, 1 + clip) * A)
-// with ratio = exp(log_prob - old_log_prob). old_log_prob and advantage are n x 1 (usually
-// constants). Maximise its mean (minimise the negative).
-Var PpoClipSurrogate(Var log_prob, Var old_log_prob, Var advantage, float clip);
 // Mean over all elements of (prediction - target)^2, 1 x 1.
 Var MeanSquaredError(Var prediction, Var target);
 // Bradley-Terry negative log-likelihood of preferences, 1 x 1: the mean over pairs k of
