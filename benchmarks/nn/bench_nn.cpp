@@ -5,8 +5,9 @@
 //   (c) one Bradley-Terry training step of a GRU reward model: 64 episodes x 5 agents x 300
 //       steps, input 57, hidden 64, terminal MLP head, (good, poor) pairs within each episode;
 //       its episodes/s and FLOP/s over the GRU's matrix products;
-//   (d) the same matrix products as (c), each one large product of the NN core (no recurrence):
-//       the product rate (c) is measured against;
+//   (d) the same matrix products as (c), step by step (320 rows) through the NN core's affine
+//       layer without the gates, the steps shared out over the threads: the product rate on (c)'s
+//       shapes, which (c)'s FLOP/s is measured against;
 //   plus the inference paths (policy on 1,250 rows, one GRU step for 250 envs x 5 agents).
 // The argument of (b), (c), (d) and the inference benchmarks is the NN core's thread count.
 #include <benchmark/benchmark.h>
@@ -143,26 +144,39 @@ void BM_GruBradleyTerryStep(benchmark::State& state) {
 BENCHMARK(BM_GruBradleyTerryStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_GruStepProducts(benchmark::State& state) {
-  SetNumThreads(static_cast<int>(state.range(0)));
-  constexpr int kRows = kSteps * kEpisodes * kAgents, kGates = 3 * kRewardHidden;
-  // The input and recurrent projections as two affine layers over all rows; their backward pass
-  // computes both weight gradients and the gradient of the previous states, the five products the
-  // GRU runs per step (GruStepFlops).
-  Parameter w_ih, w_hh, b_ih, b_hh, previous;
-  w_ih.value = RandomMatrix(kGates, kRewardInput, 12);
-  w_hh.value = RandomMatrix(kGates, kRewardHidden, 13);
-  b_ih.value = RandomMatrix(1, kGates, 14);
-  b_hh.value = RandomMatrix(1, kGates, 15);
-  previous.value = RandomMatrix(kRows, kRewardHidden, 16);
-  const Matrix x = RandomMatrix(kRows, kRewardInput, 17);
-  Tape tape;
+  const int threads = static_cast<int>(state.range(0));
+  SetNumThreads(threads);
+  constexpr int kSequences = kEpisodes * kAgents, kGates = 3 * kRewardHidden;
+  // Per step of (c), the input and recurrent projections of its 320 rows as two affine layers;
+  // their backward pass computes both weight gradients and the gradient of the previous states:
+  // the five products of GruStepFlops, on the shapes the recurrence multiplies, without the gates.
+  // The steps are shared out over the threads, each with its own tape and weights, so that no
+  // product is handed from thread to thread (as the GRU splits its rows once per sequence).
+  struct Block {
+    Parameter w_ih, w_hh, b_ih, b_hh, previous;
+    Tape tape;
+  };
+  std::vector<Block> blocks(static_cast<std::size_t>(threads));
+  for (Block& b : blocks) {
+    b.w_ih.value = RandomMatrix(kGates, kRewardInput, 12);
+    b.w_hh.value = RandomMatrix(kGates, kRewardHidden, 13);
+    b.b_ih.value = RandomMatrix(1, kGates, 14);
+    b.b_hh.value = RandomMatrix(1, kGates, 15);
+    b.previous.value = RandomMatrix(kSequences, kRewardHidden, 16);
+  }
+  const Matrix x = RandomMatrix(kSequences, kRewardInput, 17);
   const auto step = [&] {
-    tape.Reset();
-    const Var input = Affine(tape.Constant(x), tape.Param(w_ih), tape.Param(b_ih));
-    const Var recurrent = Affine(tape.Param(previous), tape.Param(w_hh), tape.Param(b_hh));
-    const Var loss = Sum(input) + Sum(recurrent);
-    tape.Backward(loss);
-    benchmark::DoNotOptimize(tape.Value(loss).data());
+    ParallelChunks(threads, [&](int c) {
+      Block& b = blocks[static_cast<std::size_t>(c)];
+      for (int t = kSteps * c / threads; t < kSteps * (c + 1) / threads; ++t) {
+        b.tape.Reset();
+        const Var input = Affine(b.tape.Constant(x), b.tape.Param(b.w_ih), b.tape.Param(b.b_ih));
+        const Var recurrent = Affine(b.tape.Param(b.previous), b.tape.Param(b.w_hh), b.tape.Param(b.b_hh));
+        const Var loss = Sum(input) + Sum(recurrent);
+        b.tape.Backward(loss);
+        benchmark::DoNotOptimize(b.tape.Value(loss).data());
+      }
+    });
   };
   step();
   for (auto _ : state) step();
