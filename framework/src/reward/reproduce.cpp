@@ -393,10 +393,21 @@ Json CorrelationOf(const Config& c, const std::string& dir, const std::string& c
   return Json{{"criterion", criterion}, {"n", r.n}, {"r", r.r}, {"p_value", r.p_value}};
 }
 
-// Fig. 5 of one criterion: success and satisfaction (greedy) against lambda, the base as bands.
+// The 95 % interval of an evaluation entry's success rate, or of its satisfaction under `criterion`.
+std::pair<double, double> Interval(const Json& evaluation, const std::string& criterion = "") {
+  const Json* ci = &evaluation["success_ci95"];
+  for (const auto& r : evaluation["criteria"]) {
+    if (!criterion.empty() && r["evaluator"] == criterion) ci = &r["ci95"];
+  }
+  if (!(*ci)[0].is_number() || !(*ci)[1].is_number()) return {0.0, 0.0};
+  return {(*ci)[0].get<double>(), (*ci)[1].get<double>()};
+}
+
+// Fig. 5 of one criterion: success and satisfaction (greedy) against lambda, the base policy's
+// 95 % intervals as bands.
 std::string SweepFigure(const std::string& criterion, const std::vector<double>& lambdas,
                         const std::vector<MeanStd>& success, const std::vector<MeanStd>& satisfaction,
-                        double base_success, double base_satisfaction) {
+                        const Json& base) {
   Series s{"task success (fine-tuned)", lambdas, {}, {}}, p{"preference satisfaction (fine-tuned)", lambdas, {}, {}};
   for (std::size_t k = 0; k < lambdas.size(); ++k) {
     s.y.push_back(success[k].mean);
@@ -408,8 +419,10 @@ std::string SweepFigure(const std::string& criterion, const std::vector<double>&
   chart.y_label = "share";
   chart.y_min = 0.0;
   chart.y_max = 1.0;
-  chart.bands = {{"base policy: task success", base_success - 0.005, base_success + 0.005, 0},
-                 {"base policy: preference satisfaction", base_satisfaction - 0.005, base_satisfaction + 0.005, 1}};
+  const auto success_band = Interval(base), satisfaction_band = Interval(base, criterion);
+  chart.bands = {{"base policy: task success, 95 % interval", success_band.first, success_band.second, 0},
+                 {"base policy: preference satisfaction, 95 % interval", satisfaction_band.first,
+                  satisfaction_band.second, 1}};
   const std::vector<Series> series = {s, p};
   return LinePlotSvg(series, chart);
 }
@@ -443,7 +456,7 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
         const Json s = cell_summary({criterion, level, model, 0});
         const double acc = s["heldout_accuracy"].get<double>();
         const auto reported = paper::kTable2.find(criterion);
-        md += " " + Pct(acc);
+        md += fmt::format(" {}", Pct(acc));
         if (model == models.front() && reported != paper::kTable2.end()) {
           md += fmt::format(" ({:.1f})", level == "team" ? reported->second.first : reported->second.second);
         }
@@ -570,8 +583,7 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
                                    {"preference", satisfaction.back().mean}});
       }
       const std::string figure = "figures/fig5_" + criterion + ".svg";
-      WriteFileAtomically(dir + "/" + figure, SweepFigure(criterion, lambdas, success, satisfaction, Success(base),
-                                                          Satisfaction(base, criterion)));
+      WriteFileAtomically(dir + "/" + figure, SweepFigure(criterion, lambdas, success, satisfaction, base));
       md += fmt::format("| base | {} | {} |\n\n![Fig. 5, {}]({})\n", Pct(Success(base)), Pct(Satisfaction(base, criterion)),
                         criterion, figure);
     }
