@@ -84,44 +84,32 @@ EpisodeFileHeader EpisodeFileHeader::ForEnvironment(const Environment& env, bool
   return header;
 }
 
-DatasetFingerprint::DatasetFingerprint(const EpisodeFileHeader& header) : hash_(0xcbf29ce484222325ULL) {
-  Mix(header.environment.data(), header.environment.size() + 1);  // + 1: the terminating zero separates fields
-  Mix(header.params_yaml.data(), header.params_yaml.size() + 1);
+DatasetFingerprint::DatasetFingerprint(const EpisodeFileHeader& header) {
+  hash_.Mix(header.environment.data(), header.environment.size() + 1);  // + 1: the terminating zero separates fields
+  hash_.Mix(header.params_yaml.data(), header.params_yaml.size() + 1);
   const int32_t counts[] = {header.num_learning, header.num_agents};
-  Mix(counts, sizeof(counts));
-}
-
-void DatasetFingerprint::Mix(const void* data, std::size_t bytes) {
-  const auto* p = static_cast<const unsigned char*>(data);
-  for (std::size_t i = 0; i < bytes; ++i) {
-    hash_ ^= p[i];
-    hash_ *= 0x100000001b3ULL;
-  }
+  hash_.Mix(counts, sizeof(counts));
 }
 
 void DatasetFingerprint::Add(const EpisodeRecord& r) {
   const int64_t scalars[] = {r.id, static_cast<int64_t>(r.seed), r.length, static_cast<int64_t>(r.outcome),
                              static_cast<int64_t>(r.events.size())};
-  Mix(scalars, sizeof(scalars));
-  for (const auto* column : {&r.x, &r.y, &r.theta, &r.v, &r.reward}) Mix(column->data(), column->size() * sizeof(float));
-  Mix(r.life.data(), r.life.size() * sizeof(int32_t));
-  Mix(r.alive.data(), r.alive.size());
-  Mix(r.action.data(), r.action.size());
-  Mix(r.combat.data(), r.combat.size());
+  hash_.Mix(scalars, sizeof(scalars));
+  for (const auto* column : {&r.x, &r.y, &r.theta, &r.v, &r.reward}) hash_.Mix(column->data(), column->size() * sizeof(float));
+  hash_.Mix(r.life.data(), r.life.size() * sizeof(int32_t));
+  hash_.Mix(r.alive.data(), r.alive.size());
+  hash_.Mix(r.action.data(), r.action.size());
+  hash_.Mix(r.combat.data(), r.combat.size());
   for (const Event& ev : r.events) {
     const int32_t fields[] = {static_cast<int32_t>(ev.type), ev.step, ev.agent, static_cast<int32_t>(ev.others.size()),
                               static_cast<int32_t>(ev.damaged_by.size())};
-    Mix(fields, sizeof(fields));
-    Mix(ev.others.data(), ev.others.size() * sizeof(int32_t));
-    Mix(ev.damaged_by.data(), ev.damaged_by.size() * sizeof(int32_t));
+    hash_.Mix(fields, sizeof(fields));
+    hash_.Mix(ev.others.data(), ev.others.size() * sizeof(int32_t));
+    hash_.Mix(ev.damaged_by.data(), ev.damaged_by.size() * sizeof(int32_t));
   }
 }
 
-std::string DatasetFingerprint::Hex() const {
-  char text[17];
-  std::snprintf(text, sizeof(text), "%016llx", static_cast<unsigned long long>(hash_));
-  return text;
-}
+std::string DatasetFingerprint::Hex() const { return hash_.Hex(); }
 
 namespace {
 

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "prefmarl/episode.hpp"
+#include "prefmarl/hash.hpp"
 
 namespace prefmarl {
 
@@ -48,8 +49,7 @@ class DatasetFingerprint {
   std::string Hex() const;
 
  private:
-  void Mix(const void* data, std::size_t bytes);
-  uint64_t hash_;
+  Fnv1a64 hash_;
 };
 
 // Streams episodes into `path`: the file is written as `path`.tmp and moved into place by

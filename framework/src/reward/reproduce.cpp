@@ -19,6 +19,7 @@
 #include "prefmarl/episode_io.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/finetune.hpp"
+#include "prefmarl/hash.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/labeling.hpp"
 #include "prefmarl/logging.hpp"
@@ -40,14 +41,11 @@ using Json = nlohmann::ordered_json;
 
 double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
-// 64-bit FNV-1a as 16 hex digits: the key of a stage's settings.
+// The key of a stage's settings.
 std::string Hash(const std::string& text) {
-  uint64_t h = 1469598103934665603ULL;
-  for (const unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ULL;
-  }
-  return fmt::format("{:016x}", h);
+  Fnv1a64 hash;
+  hash.Mix(text);
+  return hash.Hex();
 }
 
 std::string FileBytes(const std::string& path) {

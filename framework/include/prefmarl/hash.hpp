@@ -1,0 +1,30 @@
+// 64-bit FNV-1a: a small, stable hash of bytes (the same on every platform and run), for
+// fingerprints of datasets and keys of pipeline stages; not for security.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+namespace prefmarl {
+
+class Fnv1a64 {
+ public:
+  void Mix(const void* data, std::size_t bytes) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < bytes; ++i) {
+      hash_ ^= p[i];
+      hash_ *= 0x100000001b3ULL;
+    }
+  }
+  void Mix(std::string_view text) { Mix(text.data(), text.size()); }
+  uint64_t Value() const { return hash_; }
+  // 16 lower-case hex digits.
+  std::string Hex() const;
+
+ private:
+  uint64_t hash_ = 0xcbf29ce484222325ULL;
+};
+
+}  // namespace prefmarl
