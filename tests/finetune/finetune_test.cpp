@@ -18,11 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Dir() {
-  const fs::path dir = fs::path(PREFMARL_BINARY_DIR) / "test_tmp" / ("finetune_" + std::to_string(getpid()));
-  fs::create_directories(dir);
-  return dir.string();
-}
+std::string Dir() { return ProcessTempDir("finetune"); }
 
 const std::string kConfig = std::string(PREFMARL_FINETUNE_TEST_DIR) + "/tiny.yaml";
 const std::string kBase = std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5";

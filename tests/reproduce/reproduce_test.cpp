@@ -18,11 +18,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Dir() {
-  const fs::path dir = fs::path(PREFMARL_BINARY_DIR) / "test_tmp" / ("reproduce_" + std::to_string(getpid()));
-  fs::create_directories(dir);
-  return dir.string();
-}
+std::string Dir() { return ProcessTempDir("reproduce"); }
 
 const std::string kArgs = "--config " + std::string(PREFMARL_REPRODUCE_TEST_DIR) + "/tiny.yaml --set base_policy=" +
                           std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5 --set finetune.config=" +

@@ -19,11 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // One folder per process: CTest runs the tests of this file in parallel processes.
-std::string Dir() {
-  const fs::path dir = fs::path(PREFMARL_BINARY_DIR) / "test_tmp" / ("reward_cli_" + std::to_string(getpid()));
-  fs::create_directories(dir);
-  return dir.string();
-}
+std::string Dir() { return ProcessTempDir("reward_cli"); }
 
 // 800 sampled episodes of the committed base policy with InCircle labels, made once.
 class RewardCli : public ::testing::Test {

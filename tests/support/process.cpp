@@ -1,6 +1,7 @@
 #include "support/process.hpp"
 
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -25,6 +26,13 @@ CommandResult RunCommand(const std::string& command) {
 
 CommandResult RunCli(const std::string& arguments) {
   return RunCommand(std::string("'") + PREFMARL_CLI + "' " + arguments);
+}
+
+std::string ProcessTempDir(const std::string& name) {
+  const std::filesystem::path dir =
+      std::filesystem::path(PREFMARL_BINARY_DIR) / "test_tmp" / (name + "_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  return dir.string();
 }
 
 void ExpectRefusal(const std::string& arguments, const std::string& expected, const std::string& must_not_exist) {
