@@ -8,6 +8,11 @@ target_include_directories(prefmarl_framework PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_include_directories(prefmarl_framework PRIVATE ${HDF5_INCLUDE_DIRS})
+# Eigen's alignment (and so how its containers are freed) follows the CPU flags: code that shares
+# Eigen objects with the framework, an out-of-tree plugin included, must be built with the same.
+if(PREFMARL_NATIVE)
+  target_compile_options(prefmarl_framework INTERFACE -march=native)
+endif()
 target_link_libraries(prefmarl_framework
   PUBLIC Eigen3::Eigen yaml-cpp spdlog::spdlog nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE ${HDF5_C_LIBRARIES} Ceres::ceres ${CMAKE_DL_LIBS})
@@ -21,9 +26,10 @@ install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # The neural-network core (src/nn): its own library, so that code without networks (evaluators,
 # the game) does not link it. Plugins with networks link prefmarl::nn as well.
 # The reward-model framework (src/reward: encoding, Bradley-Terry training, the online hook) is
-# built into it as well: it is written on the tape.
+# built into it as well: it is written on the tape. So are the conformance suites (src/conformance,
+# conformance.hpp), whose reward-model checks score on a tape.
 file(GLOB PREFMARL_NN_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/nn/*.cpp"
-     "${CMAKE_CURRENT_SOURCE_DIR}/src/reward/*.cpp")
+     "${CMAKE_CURRENT_SOURCE_DIR}/src/reward/*.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/src/conformance/*.cpp")
 if(PREFMARL_NN_SOURCES)
   add_library(prefmarl_nn SHARED ${PREFMARL_NN_SOURCES})
   add_library(prefmarl::nn ALIAS prefmarl_nn)
@@ -34,7 +40,8 @@ if(PREFMARL_NN_SOURCES)
   # 16-float vectors never cross a function boundary that is not inlined, so GCC's note that such
   # vectors change the calling convention without AVX-512 does not apply.
   set_source_files_properties(src/nn/gemm.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
-  install(TARGETS prefmarl_nn LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  set_target_properties(prefmarl_nn PROPERTIES EXPORT_NAME nn)
+  install(TARGETS prefmarl_nn EXPORT prefmarlTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 endif()
 
 # Package configuration, so out-of-tree plugins can build against the build tree

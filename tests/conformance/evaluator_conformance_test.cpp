@@ -1,18 +1,15 @@
-// The contract every Evaluator plugin keeps (evaluator.hpp, shared/spec/criteria.md): run over
-// every evaluator the registry knows, so a new criterion is checked without writing a test.
+// The Evaluator conformance suite (conformance.hpp) over every registered evaluator, with the
+// golden episodes besides the suite's own; Evaluate()'s refusals of broken labels; and the
+// deliberately wrong evaluators of fixtures/, which fail the check that names their fault.
 #include <algorithm>
-#include <cmath>
+#include <map>
 #include <string>
-#include <tuple>
 #include <vector>
 
-#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
 #include "prefmarl/error.hpp"
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/testing.hpp"
 #include "support/golden.hpp"
 
 namespace prefmarl {
@@ -24,21 +21,23 @@ std::vector<std::string> EvaluatorNames() {
   return names;
 }
 
-// What Evaluator::Evaluate() does not enforce and every criterion promises: a poor verdict
-// comes with evidence a person can check. (Evaluate() itself refuses a wrong number of labels
-// and evidence outside the episode: see BrokenPluginsAreRefusedByEvaluate.)
-void CheckRecord(const LabelRecord& record) {
-  for (std::size_t i = 0; i < record.agents.size(); ++i) {
-    if (record.agents[i].verdict == Verdict::kPoor) {
-      EXPECT_FALSE(record.agents[i].evidence.empty()) << "A poor verdict without evidence, pursuer " << i;
-    }
-  }
+class EvaluatorConformance : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EvaluatorConformance, PassesTheSuiteOnItsEpisodesAndTheGoldenOnes) {
+  std::vector<EpisodeRecord> golden;
+  for (const auto& episode : testing::GoldenEpisodes()) golden.push_back(episode.record);
+  ConformanceOptions options;
+  options.extra_episodes = golden;
+  EXPECT_TRUE(testing::PassesConformance("evaluator", GetParam(), options));
 }
 
-// Deliberately broken plugins: each breaks one promise of the interface.
+INSTANTIATE_TEST_SUITE_P(AllEvaluators, EvaluatorConformance, ::testing::ValuesIn(EvaluatorNames()),
+                         [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
+
+// Breaks one promise each: what Evaluate() itself refuses.
 class BrokenEvaluator final : public Evaluator {
  public:
-  enum class Fault { kOneLabelShort, kStepPastTheEnd, kUnknownOtherAgent, kHalfAPoint, kPoorWithoutEvidence };
+  enum class Fault { kOneLabelShort, kStepPastTheEnd, kUnknownOtherAgent, kHalfAPoint };
   explicit BrokenEvaluator(Fault fault) : fault_(fault) {}
 
  protected:
@@ -51,7 +50,6 @@ class BrokenEvaluator final : public Evaluator {
       case Fault::kStepPastTheEnd: evidence.step = episode.length + 1; break;
       case Fault::kUnknownOtherAgent: evidence.other = episode.num_agents; break;
       case Fault::kHalfAPoint: evidence.x = 10.0; break;
-      case Fault::kPoorWithoutEvidence: labels[1].verdict = Verdict::kPoor; return labels;
     }
     labels[1] = {Verdict::kPoor, {evidence}};
     return labels;
@@ -61,7 +59,7 @@ class BrokenEvaluator final : public Evaluator {
   Fault fault_;
 };
 
-TEST(EvaluatorConformanceTest, BrokenPluginsAreRefusedByEvaluate) {
+TEST(EvaluatorConformanceTest, BrokenLabelsAreRefusedByEvaluate) {
   const EpisodeRecord& episode = testing::GoldenEpisodes().at(0).record;
   using Fault = BrokenEvaluator::Fault;
   const std::vector<std::pair<Fault, std::string>> cases = {
@@ -79,9 +77,28 @@ TEST(EvaluatorConformanceTest, BrokenPluginsAreRefusedByEvaluate) {
       EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
     }
   }
-  // What Evaluate() lets through, the conformance check catches.
-  const LabelRecord unexplained = BrokenEvaluator(Fault::kPoorWithoutEvidence).Evaluate(episode);
-  EXPECT_NONFATAL_FAILURE(CheckRecord(unexplained), "A poor verdict without evidence, pursuer 1");
+}
+
+TEST(EvaluatorConformanceTest, WrongEvaluatorsFailTheCheckOfTheirFault) {
+  Registry registry;  // no environment: the suite's own episodes only (episode 0 has 3 pursuers, no step)
+  RegisterBuiltinComponents(registry);
+  std::map<std::string, ComponentChecks> checked;
+  for (auto& component : CheckPluginLibrary(PREFMARL_WRONG_EVALUATORS, registry)) {
+    checked.emplace(component.name, std::move(component));
+  }
+  ASSERT_EQ(checked.size(), 3u);
+  EXPECT_TRUE(testing::FailsCheck(checked.at("wrong_count"), "valid_labels", "episode 0 (3 pursuers, 3 others, 0 steps)"));
+  EXPECT_TRUE(testing::FailsCheck(checked.at("wrong_count"), "valid_labels", "returned 2 labels for 3 agents"));
+  EXPECT_TRUE(testing::FailsCheck(checked.at("evidence_past_the_end"), "valid_labels",
+                                  "evidence 'past_the_end' points at step 1, outside the episode"));
+  const ComponentChecks& unexplained = checked.at("unexplained_poor");
+  EXPECT_TRUE(testing::FailsCheck(unexplained, "poor_verdicts_have_evidence", "episode 0, pursuer 0: a poor verdict without evidence"));
+  // Its other checks pass: the suite names the one broken promise.
+  for (const CheckResult& check : unexplained.checks) {
+    if (check.name != "poor_verdicts_have_evidence") {
+      EXPECT_TRUE(check.passed) << check.name << ": " << check.reason;
+    }
+  }
 }
 
 TEST(EvaluatorConformanceTest, TheThreeCriteriaAreRegistered) {
@@ -91,60 +108,25 @@ TEST(EvaluatorConformanceTest, TheThreeCriteriaAreRegistered) {
   }
 }
 
-TEST(EvaluatorConformanceTest, GoldenEpisodesGiveValidDeterministicRecordsThatRoundTrip) {
-  const auto& golden = testing::GoldenEpisodes();
-  for (const auto& name : EvaluatorNames()) {
-    SCOPED_TRACE(name);
-    const auto evaluator = LoadedRegistry().Create<Evaluator>(name);
-    EXPECT_EQ(evaluator->InterfaceName(), "evaluator");
-    for (const auto& episode : golden) {
-      const LabelRecord record = evaluator->Evaluate(episode.record);
-      CheckRecord(record);
-      const std::string line = ToJsonLine(record);
-      EXPECT_EQ(ToJsonLine(evaluator->Evaluate(episode.record)), line) << "not deterministic";
-      EXPECT_EQ(ToJsonLine(ParseLabelLine(line, "round trip")), line);
-    }
+TEST(EvaluatorConformanceTest, TheSuiteLabelsEdgeCasesAndPlayedEpisodes) {
+  const auto built = ConformanceEpisodes();
+  const auto all = EvaluatorEpisodes(LoadedRegistry(), "usv_pursuit");
+  ASSERT_GT(all.size(), built.size());
+  for (std::size_t k = 0; k < all.size(); ++k) {
+    EXPECT_EQ(all[k].id, static_cast<int64_t>(k));
+    EXPECT_NO_THROW(all[k].Validate("conformance episode"));
   }
-}
-
-TEST(EvaluatorConformanceTest, EdgeCaseEpisodesAreLabelled) {
-  // No step at all; and n != m both ways, with dead agents.
-  std::vector<EpisodeRecord> episodes;
-  for (const auto& [pursuers, evaders, length] : {std::tuple{3, 3, 0}, std::tuple{4, 2, 3}, std::tuple{2, 5, 3}}) {
-    EpisodeRecord r;
-    r.id = static_cast<int64_t>(episodes.size());
-    r.num_learning = pursuers;
-    r.num_agents = pursuers + evaders;
-    r.Allocate(length, /*with_observations=*/false);
-    for (int t = 0; t <= length; ++t) {
-      for (int a = 0; a < r.num_agents; ++a) {
-        r.x[r.StateIndex(t, a)] = static_cast<float>(100 * a + 10 * t);
-        r.y[r.StateIndex(t, a)] = static_cast<float>(50 * a);
-        r.alive[r.StateIndex(t, a)] = !(a == 0 && t >= 2);
-      }
-    }
-    episodes.push_back(r);
-  }
-  for (const auto& name : EvaluatorNames()) {
-    SCOPED_TRACE(name);
-    const auto evaluator = LoadedRegistry().Create<Evaluator>(name);
-    for (const auto& episode : episodes) CheckRecord(evaluator->Evaluate(episode));
-  }
-}
-
-TEST(EvaluatorConformanceTest, InconsistentRecordsAndUnknownParametersAreRefused) {
-  EpisodeRecord broken = testing::GoldenEpisodes().at(0).record;
-  broken.x.pop_back();
-  for (const auto& name : EvaluatorNames()) {
-    SCOPED_TRACE(name);
-    EXPECT_THROW(LoadedRegistry().Create<Evaluator>(name)->Evaluate(broken), FileError);
-    try {
-      LoadedRegistry().Create<Evaluator>(name, YAML::Load("{no_such_parameter: 1}"));
-      ADD_FAILURE() << "unknown parameter accepted";
-    } catch (const ConfigError& e) {
-      EXPECT_NE(std::string(e.what()).find("no_such_parameter"), std::string::npos) << e.what();
-    }
-  }
+  EXPECT_EQ(all.back().environment, "usv_pursuit");
+  const auto has_event = [&](EventType type) {
+    return std::any_of(built.begin(), built.end(), [&](const EpisodeRecord& r) {
+      return std::any_of(r.events.begin(), r.events.end(), [&](const Event& e) { return e.type == type; });
+    });
+  };
+  EXPECT_TRUE(has_event(EventType::kIslandCollision));
+  EXPECT_TRUE(has_event(EventType::kBoundaryExit));
+  EXPECT_TRUE(has_event(EventType::kEvaderKilled));
+  EXPECT_TRUE(has_event(EventType::kPursuerKilled));
+  EXPECT_EQ(built.front().length, 0);
 }
 
 }  // namespace

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "evaluators/episode_builder.hpp"
+#include "prefmarl/episode_builder.hpp"
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "support/golden.hpp"
@@ -14,7 +14,6 @@
 namespace prefmarl {
 namespace {
 
-using testing::EpisodeBuilder;
 
 std::shared_ptr<Evaluator> Make(const std::string& name, const std::string& params_yaml = "{}") {
   return LoadedRegistry().Create<Evaluator>(name, YAML::Load(params_yaml));

@@ -1,5 +1,9 @@
-// Hand-built episode records for evaluator tests: every agent alive and standing still at a spot
-// of its own unless a test moves, kills or engages it.
+// Hand-built episode records for evaluator tests and the evaluator conformance suite
+// (conformance.hpp): every agent alive and standing still at a spot of its own unless a test
+// moves, kills or engages it. Agents 0..P-1 are the pursuers, P..P+E-1 the evaders; state t is
+// the state after step t (state 0 = the reset state), as in episode.hpp.
+//
+//   const EpisodeRecord episode = EpisodeBuilder(2, 1, 10).Track(0, {{0, 0}, {10, 0}}).Crash(1, 4).Record();
 #pragma once
 
 #include <utility>
@@ -7,7 +11,7 @@
 
 #include "prefmarl/episode.hpp"
 
-namespace prefmarl::testing {
+namespace prefmarl {
 
 class EpisodeBuilder {
  public:
@@ -39,6 +43,13 @@ class EpisodeBuilder {
     }
     return *this;
   }
+  // Puts `agent` at track[k] in state k, and at the track's last point after it ends; m.
+  EpisodeBuilder& Track(int agent, const std::vector<std::pair<double, double>>& track) {
+    for (std::size_t k = 0; k < track.size() && static_cast<int>(k) <= record_.length; ++k) {
+      Place(agent, static_cast<int>(k), track[k].first, track[k].second);
+    }
+    return *this;
+  }
   // Not alive from state t on (it died on step t).
   EpisodeBuilder& Kill(int agent, int t) {
     for (int s = t; s <= record_.length; ++s) {
@@ -57,10 +68,20 @@ class EpisodeBuilder {
     record_.events.push_back({type, t, p, {}, {}});
     return Kill(p, t);
   }
+  // `agent` is killed on step t by `attackers` (global indices): the kill event and Kill().
+  EpisodeBuilder& KilledBy(int agent, int t, const std::vector<int32_t>& attackers) {
+    const EventType type = agent < record_.num_learning ? EventType::kPursuerKilled : EventType::kEvaderKilled;
+    record_.events.push_back({type, t, agent, attackers, attackers});
+    return Kill(agent, t);
+  }
+  EpisodeBuilder& Id(int64_t id) {
+    record_.id = id;
+    return *this;
+  }
   const EpisodeRecord& Record() const { return record_; }
 
  private:
   EpisodeRecord record_;
 };
 
-}  // namespace prefmarl::testing
+}  // namespace prefmarl

@@ -1,0 +1,107 @@
+// The conformance suites: what every component of an interface promises beyond what its checked
+// entry points enforce, as plain functions that return named check results. `prefmarl
+// check-plugin` runs them on the components of one library; tests/conformance runs them on every
+// registered component through the GoogleTest layer of testing.hpp. Part of prefmarl::nn (the
+// reward-model suite scores on a tape), so link prefmarl::nn to call them.
+//
+// A check runs the component and never throws: an exception from the component, or a broken
+// promise, becomes a failed CheckResult whose reason names the episode, agent or value. A check
+// that needs another component (an environment to play, the built-in `random` policy) takes it
+// from the registry and says so when it is missing.
+#pragma once
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include "prefmarl/episode.hpp"
+#include "prefmarl/registry.hpp"
+
+namespace prefmarl {
+
+// The outcome of one check of a suite.
+struct CheckResult {
+  std::string name;    // snake_case, e.g. "valid_labels"; the same for every component of an interface
+  bool passed = false;
+  std::string reason;  // one line on what failed; empty when passed
+};
+
+// The checks of one component.
+struct ComponentChecks {
+  std::string interface_name;  // "evaluator", ...
+  std::string name;            // its registered name
+  std::string source;          // the library that registered it
+  std::vector<CheckResult> checks;
+  bool Passed() const;
+};
+
+bool AllPassed(std::span<const CheckResult> checks);
+
+struct ConformanceOptions {
+  // The environment that policies, reward models and algorithms are checked on and that plays
+  // the evaluators' recorded episodes; "" = the first environment of the component's own library,
+  // else the first registered one.
+  std::string environment;
+  // Episodes the evaluator suite labels besides ConformanceEpisodes() and those the environment
+  // plays (e.g. golden episodes). Not owned; must outlive the call.
+  std::span<const EpisodeRecord> extra_episodes;
+
+  // False with a message naming the field and its value when `environment` is set and is not an
+  // environment of `registry`.
+  bool IsValid(const Registry& registry, std::string* error) const;
+};
+
+// ---- One suite per interface (`name` is a component of that interface in `registry`) ----
+
+// Batch parameters declared and honoured; a valid scene independent of the batch; buffer shapes;
+// masks (a dead agent observes zeros, earns nothing, stays dead); finite outputs; lengths within
+// max_steps; episodes depend only on the seed; records agree with what the agents saw; ResetFromState
+// reproduces the game; bad actions refused. Plays the built-in `random` policy.
+std::vector<CheckResult> CheckEnvironment(const Registry& registry, const std::string& name);
+
+// Every episode labelled (one label per pursuer, evidence inside the episode: Evaluate()'s
+// checks); a poor verdict carries evidence; deterministic; the record round-trips through JSON;
+// an inconsistent record and an unknown parameter are refused; a valid overlay. `episodes` are
+// the episodes to label (see EvaluatorEpisodes()).
+std::vector<CheckResult> CheckEvaluator(const Registry& registry, const std::string& name,
+                                        std::span<const EpisodeRecord> episodes);
+
+// Created with its defaults (and, where it declares int parameters obs_size / num_actions, the
+// environment's sizes); acts on every alive agent within the action set and -1 for the others,
+// over whole episodes of `environment`.
+std::vector<CheckResult> CheckPolicy(const Registry& registry, const std::string& name, const std::string& environment);
+
+// One finite score per agent independent of the batch, not constant; online rewards equal offline
+// scores, one per agent on the step its trajectory ends; a saved model scores the same after
+// loading; a batch of another shape and an empty batch are refused. Plays `environment`.
+std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::string& name,
+                                          const std::string& environment);
+
+// Train() for 0 steps builds a policy that acts validly on `environment`; a checkpoint loaded into
+// a fresh algorithm gives the same greedy actions.
+std::vector<CheckResult> CheckAlgorithm(const Registry& registry, const std::string& name, const std::string& environment);
+
+// ---- Episodes for the evaluator suite ----
+
+// Hand-built edge cases (episode_builder.hpp): no step at all; more pursuers than evaders and
+// fewer; a crash into the island, a boundary exit; kills of a pursuer and an evader; agents
+// dead from the first step. Ids 0, 1, 2, ...
+std::vector<EpisodeRecord> ConformanceEpisodes();
+
+// ConformanceEpisodes(), then a few whole episodes of `environment` played by the `random`
+// policy (none when `environment` is ""), with ids that follow.
+std::vector<EpisodeRecord> EvaluatorEpisodes(const Registry& registry, const std::string& environment);
+
+// ---- Whole components and libraries ----
+
+// The suite of `info`'s interface, on the environment options.environment or the first
+// registered one. Invalid options (IsValid) fail the one check "suite_setup" with the message.
+ComponentChecks CheckComponent(const Registry& registry, const ComponentInfo& info, const ConformanceOptions& options = {});
+
+// Loads the plugin library `path` into `registry` (LoadPlugin: PluginError when it does not
+// load) and checks every component it registered, in the registry's order. A library already
+// loaded into `registry` is checked as it is.
+std::vector<ComponentChecks> CheckPluginLibrary(const std::string& path, Registry& registry,
+                                                const ConformanceOptions& options = {});
+
+}  // namespace prefmarl

@@ -1,0 +1,90 @@
+// The plugin author's test kit: GoogleTest helpers over the framework, header-only so that the
+// framework's libraries never link GoogleTest. A plugin's test includes this one header, links
+// prefmarl::framework, prefmarl::nn and GTest::gtest_main (what `prefmarl new-plugin` writes):
+//
+//   TEST(MyRule, PassesTheConformanceSuite) {
+//     prefmarl::testing::LoadPlugin(PLUGIN_LIBRARY);   // the path of build/plugins/prefmarl_my_rule.so
+//     EXPECT_TRUE(prefmarl::testing::PassesConformance("evaluator", "my_rule"));
+//   }
+//   TEST(MyRule, ...) {
+//     const auto episode = prefmarl::testing::EpisodeBuilder(3, 2, 10).Crash(0, 4).Record();
+//     const auto labels = prefmarl::testing::Create<prefmarl::Evaluator>("my_rule")->Evaluate(episode);
+//   }
+//
+// Everything goes through LoadedRegistry() (plugin_loader.hpp): the built-in components and the
+// plugins of the usual folders (an environment to check a policy or a reward model on) plus the
+// libraries loaded here.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <yaml-cpp/yaml.h>
+
+#include "prefmarl/algorithm.hpp"
+#include "prefmarl/conformance.hpp"
+#include "prefmarl/environment.hpp"
+#include "prefmarl/episode_builder.hpp"
+#include "prefmarl/evaluator.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/policy.hpp"
+#include "prefmarl/registry.hpp"
+#include "prefmarl/reward_model.hpp"
+
+namespace prefmarl::testing {
+
+// Episodes built by hand: agents standing still until placed on a track, crashed or killed.
+using prefmarl::EpisodeBuilder;
+
+// Loads the plugin library at `path` into LoadedRegistry() (once; a no-op after) and returns the
+// registry. Throws PluginError with the loader's message when it does not load.
+inline Registry& LoadPlugin(const std::string& path) {
+  Registry& registry = LoadedRegistry();
+  prefmarl::LoadPlugin(path, registry);
+  return registry;
+}
+
+// Creates component `name` of `Interface` from parameters given as YAML text ("{key: value}").
+template <typename Interface>
+std::shared_ptr<Interface> Create(const std::string& name, const std::string& params_yaml = "{}") {
+  return LoadedRegistry().Create<Interface>(name, YAML::Load(params_yaml));
+}
+
+// Success when every check passed; else a failure listing each failed check and its reason.
+inline ::testing::AssertionResult AllChecksPass(const ComponentChecks& component) {
+  ::testing::AssertionResult result = ::testing::AssertionSuccess();
+  bool failed = false;
+  for (const CheckResult& check : component.checks) {
+    if (check.passed) continue;
+    if (!failed) result = ::testing::AssertionFailure() << component.interface_name << " '" << component.name << "' fails";
+    failed = true;
+    result << "\n  " << check.name << ": " << check.reason;
+  }
+  return result;
+}
+
+// The conformance suite of component `name` of interface `interface_name` ("evaluator",
+// "reward_model", ...) in LoadedRegistry(), as the checks of `prefmarl check-plugin`.
+inline ::testing::AssertionResult PassesConformance(const std::string& interface_name, const std::string& name,
+                                                    const ConformanceOptions& options = {}) {
+  const Registry& registry = LoadedRegistry();
+  return AllChecksPass(CheckComponent(registry, registry.Find(interface_name, name), options));
+}
+
+// The named check's result among `component`'s checks: failed with `reason_part` in its reason.
+// For tests of deliberately broken components.
+inline ::testing::AssertionResult FailsCheck(const ComponentChecks& component, const std::string& check_name,
+                                             const std::string& reason_part = "") {
+  for (const CheckResult& check : component.checks) {
+    if (check.name != check_name) continue;
+    if (check.passed) return ::testing::AssertionFailure() << check_name << " passed";
+    if (check.reason.find(reason_part) == std::string::npos) {
+      return ::testing::AssertionFailure() << check_name << " failed for another reason: " << check.reason;
+    }
+    return ::testing::AssertionSuccess();
+  }
+  return ::testing::AssertionFailure() << "no check named " << check_name << " ran";
+}
+
+}  // namespace prefmarl::testing

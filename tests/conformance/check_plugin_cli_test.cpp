@@ -1,0 +1,102 @@
+// `prefmarl check-plugin`: a built-in plugin passes (text and JSON); the deliberately wrong
+// evaluators fail and name the check; a library that does not load gives the loader's one line.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/process.hpp"
+
+namespace prefmarl {
+namespace {
+
+using testing::RunCli;
+
+// The CLI's stdout alone (stderr dropped), for --json.
+testing::CommandResult RunCliStdout(const std::string& arguments) {
+  return testing::RunCommand("{ '" + std::string(PREFMARL_CLI) + "' " + arguments + " 2>/dev/null; }");
+}
+
+std::string BuiltPlugin(const std::string& name) {
+  return std::string(PREFMARL_BINARY_DIR) + "/plugins/prefmarl_" + name + ".so";
+}
+
+TEST(CheckPluginCli, ABuiltInPluginPassesEveryCheck) {
+  const auto r = RunCli("check-plugin " + BuiltPlugin("in_circle"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("pass  evaluator in_circle  valid_labels\n"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("pass  evaluator in_circle  poor_verdicts_have_evidence\n"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("prefmarl_in_circle.so: all 8 checks of 1 component passed"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("FAIL"), std::string::npos) << r.output;
+}
+
+TEST(CheckPluginCli, JsonListsEveryComponentAndCheck) {
+  const auto r = RunCliStdout("check-plugin --json " + BuiltPlugin("usv_pursuit"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto out = nlohmann::json::parse(r.output);
+  EXPECT_TRUE(out["passed"].get<bool>());
+  ASSERT_EQ(out["components"].size(), 2u);  // the environment and the heuristic policy
+  EXPECT_EQ(out["components"][0]["interface"], "environment");
+  EXPECT_EQ(out["components"][0]["checks"].size(), 8u);
+  EXPECT_EQ(out["components"][1]["name"], "heuristic");
+  for (const auto& check : out["components"][1]["checks"]) EXPECT_TRUE(check["passed"].get<bool>()) << check.dump();
+}
+
+TEST(CheckPluginCli, WrongEvaluatorsFailAndNameTheCheck) {
+  const auto r = RunCli("check-plugin " + std::string(PREFMARL_WRONG_EVALUATORS));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("FAIL  evaluator wrong_count  valid_labels: episode 0 (3 pursuers, 3 others, 0 steps): "
+                          "evaluator 'wrong_count' returned 2 labels for 3 agents"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("FAIL  evaluator evidence_past_the_end  valid_labels: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("FAIL  evaluator unexplained_poor  poor_verdicts_have_evidence: episode 0, pursuer 0"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("pass  evaluator unexplained_poor  deterministic"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("prefmarl: error: check-plugin: 3 of 12 checks failed"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("12 checks failed in " + std::string(PREFMARL_WRONG_EVALUATORS) +
+                          ": evidence_past_the_end/valid_labels, unexplained_poor/poor_verdicts_have_evidence, "
+                          "wrong_count/valid_labels"),
+            std::string::npos)
+      << r.output;
+  const auto json = RunCliStdout("check-plugin --json " + std::string(PREFMARL_WRONG_EVALUATORS));
+  EXPECT_EQ(json.exit_code, 1);
+  EXPECT_FALSE(nlohmann::json::parse(json.output)["passed"].get<bool>());
+}
+
+// The loader's one line, and nothing else.
+void ExpectLoaderRefusal(const std::string& library, const std::string& expected, const std::string& env = "") {
+  SCOPED_TRACE(library);
+  const auto r = testing::RunCommand(env + " '" + std::string(PREFMARL_CLI) + "' check-plugin " + library);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_EQ(r.output.rfind("prefmarl: error: ", 0), 0u) << r.output;
+  EXPECT_NE(r.output.find(expected), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+}
+
+TEST(CheckPluginCli, BrokenLibrariesGiveTheLoadersMessage) {
+  const std::string fixtures = PREFMARL_LOADER_FIXTURES;
+  ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_no_hook.so", "does not export the symbol 'prefmarl_plugin_hook'");
+  ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_unresolved.so",
+                      "undefined symbol: prefmarl_fixture_symbol_that_does_not_exist");
+  ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_wrong_version.so", "was built for plugin API version 42");
+  ExpectLoaderRefusal(fixtures + "/no_such_plugin.so", "cannot load plugin library " + fixtures + "/no_such_plugin.so");
+  // A name another loaded library has: both libraries named.
+  const std::string folder = testing::ProcessTempDir("check_plugin_duplicate");
+  std::filesystem::copy_file(fixtures + "/prefmarl_fixture_good.so", folder + "/prefmarl_fixture_good.so",
+                             std::filesystem::copy_options::overwrite_existing);
+  ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_duplicate.so", "duplicate evaluator 'fixture_share'",
+                      "PREFMARL_PLUGIN_PATH=" + folder);
+}
+
+TEST(CheckPluginCli, ALibraryThatCrashesWhileLoadingIsNamed) {
+  const auto r = RunCli("check-plugin " + std::string(PREFMARL_CRASH_FIXTURE));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("prefmarl: crashed while loading plugin library " + std::string(PREFMARL_CRASH_FIXTURE)),
+            std::string::npos)
+      << r.output;
+}
+
+}  // namespace
+}  // namespace prefmarl
