@@ -21,8 +21,19 @@ add_library(prefmarl_label_server STATIC "${label_server_dir}/label_server.cpp" 
 target_include_directories(prefmarl_label_server PUBLIC "${label_server_dir}")
 target_link_libraries(prefmarl_label_server PUBLIC prefmarl::framework PkgConfig::CPP_HTTPLIB)
 
+# The files `prefmarl new-plugin` writes, compiled in (new_plugin/plugin_templates.hpp).
+file(GLOB plugin_template_files CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/prefmarl/new_plugin/*.in")
+set(plugin_templates_source "${CMAKE_CURRENT_BINARY_DIR}/plugin_templates.cpp")
+add_custom_command(
+  OUTPUT "${plugin_templates_source}"
+  COMMAND "${CMAKE_COMMAND}" "-DOUT=${plugin_templates_source}" "-DTEMPLATE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/prefmarl/new_plugin"
+          -P "${CMAKE_CURRENT_SOURCE_DIR}/prefmarl/new_plugin/embed_templates.cmake"
+  DEPENDS ${plugin_template_files} "${CMAKE_CURRENT_SOURCE_DIR}/prefmarl/new_plugin/embed_templates.cmake"
+  COMMENT "Embedding the plugin templates")
+
 file(GLOB PREFMARL_CLI_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/prefmarl/*.cpp")
-add_executable(prefmarl_cli ${PREFMARL_CLI_SOURCES})
+add_executable(prefmarl_cli ${PREFMARL_CLI_SOURCES} "${plugin_templates_source}")
+target_include_directories(prefmarl_cli PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/prefmarl")
 set_target_properties(prefmarl_cli PROPERTIES OUTPUT_NAME prefmarl)
 target_link_libraries(prefmarl_cli PRIVATE prefmarl::framework prefmarl::nn prefmarl_label_server CLI11::CLI11)
 add_dependencies(prefmarl_cli prefmarl_all_plugins)

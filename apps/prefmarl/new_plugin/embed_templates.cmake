@@ -1,0 +1,23 @@
+# cmake -DOUT=<file.cpp> -DTEMPLATE_DIR=<apps/prefmarl/new_plugin> -P embed_templates.cmake
+# Writes the templates of `prefmarl new-plugin` (TEMPLATE_DIR/*.in) into one C++ source:
+# PluginTemplates() maps each file's name (e.g. "evaluator.cpp.in") to its text (plugin_templates.hpp).
+file(GLOB templates "${TEMPLATE_DIR}/*.in")
+list(SORT templates)
+set(delimiter "prefmarl_tmpl")
+set(body "// Generated from apps/prefmarl/new_plugin by embed_templates.cmake; edit those files.\n")
+string(APPEND body "#include \"new_plugin/plugin_templates.hpp\"\n\nnamespace prefmarl::cli {\n\n")
+string(APPEND body "const std::map<std::string, std::string>& PluginTemplates() {\n")
+string(APPEND body "  static const std::map<std::string, std::string> templates = {\n")
+foreach(file IN LISTS templates)
+  get_filename_component(name "${file}" NAME)
+  file(READ "${file}" content)
+  string(FIND "${content}" ")${delimiter}\"" clash)
+  if(NOT clash EQUAL -1)
+    message(FATAL_ERROR "${file} contains the raw-string delimiter )${delimiter}\"")
+  endif()
+  string(APPEND body "      {\"${name}\", R\"${delimiter}(${content})${delimiter}\"},\n")
+endforeach()
+string(APPEND body "  };\n  return templates;\n}\n\n}  // namespace prefmarl::cli\n")
+file(WRITE "${OUT}.new" "${body}")
+file(COPY_FILE "${OUT}.new" "${OUT}" ONLY_IF_DIFFERENT)
+file(REMOVE "${OUT}.new")
