@@ -16,7 +16,7 @@ inline constexpr double kKnot = 1852.0 / 3600.0;  // m/s
 // Wraps an angle to [-pi, pi).
 double WrapAngle(double angle);
 
-// The game's parameters (shared/spec/usv_pursuit.md), read once from the resolved Params.
+// The game's parameters (docs/usv_pursuit.md), read once from the resolved Params.
 struct GameConfig {
   double area_half_width = 0, island_radius = 0, dt = 0;
   int max_steps = 0, num_pursuers = 0, num_evaders = 0;

@@ -1,4 +1,4 @@
-// The USV pursuit-evasion game of shared/spec/usv_pursuit.md as a batch of N games.
+// The USV pursuit-evasion game of docs/usv_pursuit.md as a batch of N games.
 //
 // Pursuers (agents 0..P-1) learn; evaders (P..P+E-1) follow a named scripted behaviour
 // (evaders.hpp). Every number of the spec is a parameter (UsvPursuit::ParamSpecs()). The state of

@@ -1,8 +1,8 @@
 // The episode record: everything evaluators and reward models may know about one episode.
-// Layout follows shared/spec/usv_pursuit.md ("What an episode record holds"). Agents 0..P-1 are
-// the learning agents (pursuers), P..P+E-1 the others (evaders). State t is the state after step
-// t (state 0 is the reset state), so per-state arrays have length+1 rows and per-step arrays
-// `length` rows; step arrays at row t belong to step t+1 (chosen in state t).
+// Layout as in docs/formats.md ("Episode datasets"); docs/plugins.md reads one and builds one in a
+// test (episode_builder.hpp). Agents 0..P-1 are the learning agents (pursuers), P..P+E-1 the others
+// (evaders). State t is the state after step t (state 0 is the reset state), so per-state arrays
+// have length+1 rows and per-step arrays `length` rows; step arrays at row t belong to step t+1.
 // Arrays are row-major flat vectors; the accessors below spell out the indexing.
 #pragma once
 

@@ -1,6 +1,6 @@
 // From label records to feedback: the agent-level and team-level preference pairs, label noise,
-// the fixed 80/20 split by episode, and preference satisfaction (shared/spec/criteria.md,
-// "Feedback levels", "Label noise", "Preference prediction accuracy").
+// the fixed 80/20 split by episode, and preference satisfaction (docs/reward_models.md,
+// docs/evaluators.md).
 //
 // Also the one rule every criterion shares (a wrecked boat is poor), so that the evaluator
 // plugins apply it identically.

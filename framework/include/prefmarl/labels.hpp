@@ -65,7 +65,7 @@ void RequireLabelsMatchDataset(std::span<const LabelRecord> labels, const std::s
                                const std::string& dataset_fingerprint, const std::string& dataset_path);
 
 // A team-level judgement of a person: of two episodes of one dataset, the team of `better` did
-// better than the team of `worse` under `criterion` (shared/spec/criteria.md, "Feedback levels").
+// better than the team of `worse` under `criterion` (docs/formats.md, "Team-level records").
 // Written by `prefmarl label-server --level team`, one per line like the records above.
 struct TeamLabelRecord {
   int schema = kLabelSchemaVersion;

@@ -1,5 +1,5 @@
 // Training and scoring reward models with a Bradley-Terry loss, once for every model
-// (shared/spec/criteria.md: "Feedback levels", "Label noise", "Preference prediction accuracy").
+// (docs/reward_models.md: the split, label noise, validation and held-out accuracy).
 //
 //   RewardData data = LoadRewardData(episodes_h5, labels_jsonl, ReadLabelFile(labels_jsonl), model);
 //   RewardTrainingSummary s = TrainRewardModel(model, data, options);   // fit-reward
