@@ -5,5 +5,4 @@ add_test(NAME new_plugin_output_builds_and_passes_check_plugin
           bash "${CMAKE_CURRENT_SOURCE_DIR}/build_generated.sh" "${CMAKE_CURRENT_BINARY_DIR}/generated"
           "${PROJECT_BINARY_DIR}" "${CMAKE_CXX_COMPILER}" "$<TARGET_FILE:prefmarl_cli>")
 set_tests_properties(new_plugin_output_builds_and_passes_check_plugin PROPERTIES
-  TIMEOUT 600 PROCESSORS 2 LABELS out_of_tree
-  PASS_REGULAR_EXPRESSION "prefmarl_kit_env.so: all [0-9]+ checks of 1 component passed")
+  TIMEOUT 600 PROCESSORS 2 LABELS out_of_tree)

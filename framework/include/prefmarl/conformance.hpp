@@ -7,7 +7,8 @@
 // A check runs the component and never throws: an exception from the component, or a broken
 // promise, becomes a failed CheckResult whose reason names the episode, agent or value. A check
 // that needs another component (an environment to play, the built-in `random` policy) takes it
-// from the registry and says so when it is missing.
+// from the registry and says so when it is missing. A suite stops after a failed check that the
+// later ones build on (creating the component, labelling the episodes, configuring the model).
 #pragma once
 
 #include <span>
