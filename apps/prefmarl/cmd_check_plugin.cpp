@@ -65,8 +65,9 @@ const CommandRegistration kCheckPlugin("check-plugin", [](CLI::App& app, const G
   auto json = std::make_shared<bool>(false);
   cmd->add_option("library", *file, "The plugin library (prefmarl_<name>.so)")->required();
   cmd->add_flag("--json", *json, "Print the results as JSON");
-  cmd->footer("Exit status 0 only when every check passes. Environments, the `random` policy and the environment "
-              "that other components are checked on come from the usual plugin folders (prefmarl plugins).");
+  cmd->footer("Exit status: 0 every check passed; 1 a check failed (named on stderr) or the library does not load; "
+              "64 usage error. The other components the checks need (an environment to play, the built-in random "
+              "policy) come from the usual plugin folders (prefmarl plugins).");
   cmd->callback([=] { CheckPlugin(*file, *json); });
 });
 
