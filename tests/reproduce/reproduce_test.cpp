@@ -1,5 +1,5 @@
 // `prefmarl reproduce` end to end on a tiny config: every table and figure in the report; a second
-// run skips every finished stage; a changed setting re-runs only what depends on it; a killed run
+// run skips every finished stage, also in a moved folder; a changed setting re-runs only what depends on it; a killed run
 // continues its interrupted training stage from the checkpoint and ends where an uninterrupted
 // run ends; bad configs are refused before anything is written.
 #include <filesystem>
@@ -68,6 +68,15 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
   const auto second = RunCli("reproduce " + kArgs + " --out " + dir);
   ASSERT_EQ(second.exit_code, 0) << second.output;
   for (const auto& [stage, did] : Ran(dir)) EXPECT_FALSE(did) << stage << " ran again";
+
+  // A moved folder is still finished: no stage's key depends on where the folder is.
+  const std::string moved = Dir() + "/moved";
+  fs::remove_all(moved);
+  fs::rename(dir, moved);
+  const auto after_move = RunCli("reproduce " + kArgs + " --out " + moved);
+  fs::rename(moved, dir);
+  ASSERT_EQ(after_move.exit_code, 0) << after_move.output;
+  for (const auto& [stage, did] : Ran(dir)) EXPECT_FALSE(did) << stage << " ran again after the folder moved";
 
   // Another lambda: the fine-tuning runs again; the data, the reward models and the sweep do not.
   const auto third = RunCli("reproduce " + kArgs + " --set finetune.lambda=4 --out " + dir);

@@ -701,11 +701,14 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
                       const std::vector<std::string>& extra) {
     YAML::Node config = RunConfig(c, name, seed, extra);
     config["finetune"] = YAML::Node(YAML::NodeType::Map);
+    config["finetune"]["lambda"] = lambda;
+    // The inputs enter the key by their own keys, not by their paths, so that a moved or copied
+    // folder is still recognised as finished.
+    const std::string key = Hash("finetune " + base_key + reward_keys.at(criterion) + YAML::Dump(config));
     config["finetune"]["policy"] = base_policy;
     config["finetune"]["reward_model"] = c.RewardModelPath(dir, criterion);
-    config["finetune"]["lambda"] = lambda;
     const std::string folder = dir + "/" + name;
-    stages.Run(name, Hash("finetune " + base_key + reward_keys.at(criterion) + YAML::Dump(config)), folder, true,
+    stages.Run(name, key, folder, true,
                [&](bool resume) {
                  FinetuneOptions ft;
                  ft.config = config;
