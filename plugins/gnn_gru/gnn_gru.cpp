@@ -102,7 +102,7 @@ class GnnGru final : public RewardModel {
 
   static ParamSpecs Declare(const std::string& level) {
     return {FeedbackLevelSpec(level),
-            ParamSpec::Int("node_hidden", 32, "width of the messages and node embeddings").Min(1),
+            ParamSpec::Int("node_hidden", 64, "width of the messages and node embeddings").Min(1),
             ParamSpec::Int("message_layers", 2, "tanh layers of the per-edge message function").Min(1).Max(4),
             ParamSpec::Int("gru_hidden", 64, "GRU hidden state per agent").Min(1),
             ParamSpec::Int("head_hidden", 64, "hidden width of the reward head").Min(1),
