@@ -31,6 +31,14 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Ceres REQUIRED)
+# Open MPI (Debian's libopenmpi-dev) is optional: with it, `mpirun -n K prefmarl ...` trains
+# data-parallel and spreads sweeps over ranks; without it prefmarl runs as one process.
+find_package(MPI COMPONENTS C QUIET)
+option(PREFMARL_WITH_MPI "Build with MPI (data-parallel training, distributed sweeps)" ${MPI_C_FOUND})
+if(PREFMARL_WITH_MPI AND NOT MPI_C_FOUND)
+  message(FATAL_ERROR "PREFMARL_WITH_MPI is ON but no MPI was found: install libopenmpi-dev, or pass -DPREFMARL_WITH_MPI=OFF")
+endif()
+message(STATUS "prefmarl: MPI ${PREFMARL_WITH_MPI}")
 
 # -Wno-maybe-uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics
 # when inlining Eigen's matrix-product kernels, hundreds of lines per file.

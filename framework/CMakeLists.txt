@@ -20,6 +20,12 @@ target_compile_definitions(prefmarl_framework PRIVATE
   PREFMARL_PLUGIN_BUILD_DIR="${PREFMARL_PLUGIN_BUILD_DIR}"
   PREFMARL_PLUGIN_INSTALL_DIR="${PREFMARL_PLUGIN_INSTALL_DIR}"
   PREFMARL_VERSION="${PROJECT_VERSION}")
+# The MPI communicator (src/mpi) only in a build with MPI; MPI stays private to the framework.
+if(PREFMARL_WITH_MPI)
+  target_sources(prefmarl_framework PRIVATE src/mpi/mpi_communicator.cpp)
+  target_link_libraries(prefmarl_framework PRIVATE MPI::MPI_C)
+  target_compile_definitions(prefmarl_framework PRIVATE PREFMARL_WITH_MPI)
+endif()
 install(TARGETS prefmarl_framework EXPORT prefmarlTargets LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 

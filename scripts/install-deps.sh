@@ -11,6 +11,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-h5py python3-numpy
   libcpp-httplib-dev chromium
+  # Open MPI: optional for the build (PREFMARL_WITH_MPI), installed so CI runs the MPI tests.
+  libopenmpi-dev openmpi-bin
 )
 # node and npm are taken from wherever they are installed (Debian's nodejs and npm when neither
 # is): a node from another source brings its own npm, which Debian's npm package would conflict with.

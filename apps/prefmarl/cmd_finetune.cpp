@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "prefmarl/communicator.hpp"
 #include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/finetune.hpp"
@@ -34,8 +35,9 @@ void Finetune(const FinetuneArgs& args) {
   options.source = args.config_path;
   options.run_dir = args.out;
   options.resume = args.resume;
+  options.communicator = &WorldCommunicator();  // under mpirun / srun the ranks fine-tune together
   const FinetuneSummary summary = RunFinetuneStage(options);
-  if (args.json) std::cout << summary.train.ToJson().dump(2) << "\n";
+  if (args.json && options.communicator->Rank() == 0) std::cout << summary.train.ToJson().dump(2) << "\n";
 }
 
 const CommandRegistration kFinetune("finetune", [](CLI::App& app, const GlobalOptions&) {

@@ -1,9 +1,11 @@
 // `prefmarl train --config FILE.yaml [--set key=value ...] [--resume] [--json]`: trains a policy
 // with an Algorithm component on an Environment component and writes runs/<name>/. The config
-// keys and the run folder are those of the training stage (prefmarl/train_stage.hpp).
+// keys and the run folder are those of the training stage (prefmarl/train_stage.hpp). Under
+// `mpirun -n K` the K ranks train one policy data-parallel.
 #include <iostream>
 
 #include "commands.hpp"
+#include "prefmarl/communicator.hpp"
 #include "prefmarl/config.hpp"
 #include "prefmarl/train_stage.hpp"
 
@@ -23,8 +25,10 @@ void Train(const TrainArgs& args) {
   ApplyOverrides(options.config, args.overrides);
   options.source = args.config_path;
   options.resume = args.resume;
+  // Under mpirun / srun the ranks train together (docs/scale-out.md).
+  options.communicator = &WorldCommunicator();
   const TrainStageSummary summary = RunTrainStage(options);
-  if (args.json) std::cout << summary.ToJson().dump(2) << "\n";
+  if (args.json && options.communicator->Rank() == 0) std::cout << summary.ToJson().dump(2) << "\n";
 }
 
 const CommandRegistration kTrain("train", [](CLI::App& app, const GlobalOptions&) {

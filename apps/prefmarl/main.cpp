@@ -1,13 +1,16 @@
 // prefmarl: the command-line program, thin over the framework library.
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <iostream>
 #include <string>
+#include <thread>
 
 #include <yaml-cpp/yaml.h>
 
 #include "commands.hpp"
+#include "prefmarl/communicator.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/logging.hpp"
 #include "prefmarl/version.hpp"
@@ -104,6 +107,23 @@ int main(int argc, char** argv) {
     }
     break;
   }
+  // The job this process is a rank of (alone, or under mpirun / srun); a rank that fails ends
+  // them all, which would otherwise wait for it forever.
+  Communicator* world = nullptr;
+  try {
+    world = &WorldCommunicator();
+  } catch (const prefmarl::Error& e) {
+    std::fprintf(stderr, "prefmarl: error: %s\n", e.what());
+    return 1;
+  }
+  auto failed = [world](const char* kind, const char* what, int exit_code) {
+    // An error every rank meets (a bad config) is reported once: rank 0 ends the job before the
+    // others speak. One that only a rank > 0 meets is reported by that rank, a second later.
+    if (world->Size() > 1 && world->Rank() > 0) std::this_thread::sleep_for(std::chrono::seconds(1));
+    std::fprintf(stderr, "prefmarl: %s: %s\n", kind, what);
+    if (world->Size() > 1) world->Abort(exit_code);
+    return exit_code;
+  };
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -111,11 +131,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "prefmarl: error: %s\n", UsageMessage(app, e).c_str());
     return kUsageExitCode;
   } catch (const prefmarl::Error& e) {
-    std::fprintf(stderr, "prefmarl: error: %s\n", e.what());
-    return 1;
+    return failed("error", e.what(), 1);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "prefmarl: internal error: %s\n", e.what());
-    return 2;
+    return failed("internal error", e.what(), 2);
   }
   return 0;
 }

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include <fmt/format.h>
 
 #include "prefmarl/checkpoint.hpp"
 #include "prefmarl/config.hpp"
+#include "prefmarl/environment.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/hdf5.hpp"
 #include "prefmarl/logging.hpp"
@@ -66,6 +68,22 @@ std::string EvaluationTable(const TrainStageSummary& s, const std::string& train
     row(trained_label, s.evaluations[k]);
   }
   return table;
+}
+
+// What the algorithm is told, on every rank alike (`run_dir` made by rank 0).
+TrainOptions TrainOptionsFrom(const Params& run_params, const std::string& run_dir, const TrainStageOptions& options,
+                              Communicator& comm) {
+  TrainOptions train;
+  train.total_env_steps = run_params.GetInt("total_env_steps");
+  train.run_dir = run_dir;
+  train.checkpoint_interval = run_params.GetInt("checkpoint_interval");
+  train.keep_checkpoints = run_params.GetInt("keep_checkpoints");
+  train.resume = options.resume && !LatestCheckpoint(run_dir).empty();
+  train.seed = static_cast<uint64_t>(run_params.GetInt("seed"));
+  train.reward_hook = options.reward_hook;
+  train.init_policy = options.init_policy;
+  train.communicator = &comm;
+  return train;
 }
 
 }  // namespace
@@ -143,7 +161,10 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
   const YAML::Node evaluation_given =
       config["evaluation"].IsDefined() ? config["evaluation"] : YAML::Node(YAML::NodeType::Map);
   const Params evaluation = Params::Resolve(TrainEvaluationSpecs(), evaluation_given, where + ": 'evaluation'");
-  SetLogLevel(run_params.GetString("log_level"));
+  Communicator& comm = options.communicator != nullptr ? *options.communicator : ThisProcessOnly();
+  // One progress log for the job: ranks > 0 say only what goes wrong.
+  const std::string level = run_params.GetString("log_level");
+  SetLogLevel(comm.Rank() > 0 && (level == "trace" || level == "debug" || level == "info") ? "warn" : level);
   const std::string name = run_params.GetString("name");
   // One folder name, so that the run lands in runs_dir and nowhere else.
   if (name.empty() || name == "." || name == ".." || name.find('/') != std::string::npos) {
@@ -161,6 +182,18 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
   const ComponentChoice env_choice = ReadComponentChoice(config, "environment", where);
   const ComponentChoice algo_choice = ReadComponentChoice(config, "algorithm", where);
   auto env = registry.Create<Environment>(env_choice.name, env_choice.params);
+  // The config's environment, with every default, is the job's; each rank steps its share of it.
+  const Params env_params = env->ResolvedParams();
+  if (comm.Size() > 1) {
+    const EnvironmentBatch job = EnvironmentBatch::FromParams(env_params);
+    const RankShare share = ShareOf(job.num_envs, comm.Rank(), comm.Size());
+    if (share.count < 1) {
+      throw ConfigError(where + ": 'environment.params.num_envs' is " + std::to_string(job.num_envs) + ", fewer than the " +
+                        std::to_string(comm.Size()) + " ranks; every rank needs at least one game");
+    }
+    env = CreateEnvironment(registry, env_choice.name, env_choice.params,
+                            {static_cast<int>(share.count), job.num_threads});
+  }
   auto algorithm = registry.Create<Algorithm>(algo_choice.name, algo_choice.params);
   if (options.reward_hook) options.reward_hook->CheckEnvironment(*env);
   std::shared_ptr<Policy> baseline;
@@ -171,7 +204,7 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
   resolved["evaluation"] = YAML::Clone(evaluation.Yaml());
   resolved["environment"] = YAML::Node(YAML::NodeType::Map);
   resolved["environment"]["name"] = env_choice.name;
-  resolved["environment"]["params"] = YAML::Clone(env->ResolvedParams().Yaml());
+  resolved["environment"]["params"] = YAML::Clone(env_params.Yaml());
   resolved["algorithm"] = YAML::Node(YAML::NodeType::Map);
   resolved["algorithm"]["name"] = algo_choice.name;
   resolved["algorithm"]["params"] = YAML::Clone(algorithm->ResolvedParams().Yaml());
@@ -180,20 +213,26 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
   }
   const std::string run_path =
       options.run_dir.empty() ? run_params.GetString("runs_dir") + "/" + name : options.run_dir;
-  const RunDirectory run = RunDirectory::Open(run_path, resolved, options.resume);
+  // Rank 0 makes (or checks) the folder before any rank reads it.
+  std::optional<RunDirectory> run_folder;
+  if (comm.Rank() == 0) run_folder = RunDirectory::Open(run_path, resolved, options.resume);
+  comm.Barrier();
   const int64_t total = run_params.GetInt("total_env_steps");
+  if (comm.Rank() > 0) {
+    TrainOptions train = TrainOptionsFrom(run_params, run_path, options, comm);
+    const TrainSummary trained = algorithm->Train(*env, train);
+    TrainStageSummary summary;
+    summary.run_dir = run_path;
+    summary.env_steps = trained.env_steps;
+    summary.train_seconds = trained.seconds;
+    summary.phase_seconds = trained.phase_seconds;
+    return summary;
+  }
+  const RunDirectory& run = *run_folder;
   Log().info("run {}: {} on {} for {} env steps (seed {})", run.Root(), algo_choice.name, env_choice.name, total, seed);
   if (!options.report_notes.empty()) Log().info("{}", options.report_notes);
 
-  TrainOptions train;
-  train.total_env_steps = total;
-  train.run_dir = run.Root();
-  train.checkpoint_interval = run_params.GetInt("checkpoint_interval");
-  train.keep_checkpoints = run_params.GetInt("keep_checkpoints");
-  train.resume = options.resume && run.Started();
-  train.seed = seed;
-  train.reward_hook = options.reward_hook;
-  train.init_policy = options.init_policy;
+  const TrainOptions train = TrainOptionsFrom(run_params, run.Root(), options, comm);
   const TrainSummary trained = algorithm->Train(*env, train);
 
   TrainStageSummary summary;

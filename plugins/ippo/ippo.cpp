@@ -5,9 +5,12 @@
 #include <cmath>
 #include <numeric>
 
+#include <fmt/format.h>
+
 #include "prefmarl/checkpoint.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/gae.hpp"
+#include "prefmarl/hash.hpp"
 #include "prefmarl/logging.hpp"
 #include "prefmarl/nn/io.hpp"
 #include "ppo_objective.hpp"
@@ -41,7 +44,7 @@ struct Ippo::IterationStats {
   double return_sum = 0.0;
   double policy_loss = 0, value_loss = 0, entropy = 0, approx_kl = 0, clip_fraction = 0;
   int64_t minibatches = 0;
-  double step_s = 0, inference_s = 0, reward_hook_s = 0, update_s = 0;
+  double step_s = 0, inference_s = 0, reward_hook_s = 0, update_s = 0, allreduce_s = 0;
 };
 
 ParamSpecs Ippo::Specs() {
@@ -259,9 +262,13 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
     if (valid_[i]) sample_order_.push_back(static_cast<int32_t>(i));
   }
   stats.samples = static_cast<int64_t>(sample_order_.size());
+  Communicator& comm = *comm_;
   const int64_t mb = settings_.minibatch_size;
-  const int64_t num_minibatches = static_cast<int64_t>(sample_order_.size()) / mb;
-  Rng rng(shuffle_seed);
+  // This rank's rows of every minibatch (all of them alone), drawn from its own samples; as many
+  // minibatches as the rank with the fewest samples fills.
+  const int64_t rows = ShareOf(mb, comm.Rank(), comm.Size()).count;
+  const int64_t num_minibatches = comm.AllreduceMin(static_cast<int64_t>(sample_order_.size()) / rows);
+  Rng rng(RankSeed(shuffle_seed, comm.Rank()));
   auto actor_params = networks_->actor.Parameters();
   auto critic_params = networks_->critic.Parameters();
   for (int epoch = 0; epoch < settings_.epochs; ++epoch) {
@@ -271,9 +278,9 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
     }
     for (int64_t b = 0; b < num_minibatches; ++b) {
       // Rows sit anywhere in the rollout buffers: the copy waits on memory, so both cores share it.
-      nn::ParallelFor(mb, 4.0 * obs_size_, [&](int64_t begin, int64_t end) {
+      nn::ParallelFor(rows, 4.0 * obs_size_, [&](int64_t begin, int64_t end) {
         for (int64_t j = begin; j < end; ++j) {
-          const int32_t i = sample_order_[static_cast<std::size_t>(b * mb + j)];
+          const int32_t i = sample_order_[static_cast<std::size_t>(b * rows + j)];
           std::copy_n(obs_.begin() + static_cast<std::size_t>(i) * obs_size_, obs_size_,
                       mb_obs_.begin() + static_cast<std::size_t>(j) * obs_size_);
           mb_actions_[j] = actions_[i];
@@ -282,15 +289,21 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
           mb_returns_[j] = returns_[i];
         }
       });
-      double adv_mean = 0.0, adv_sq = 0.0;
-      for (int64_t j = 0; j < mb; ++j) {
-        adv_mean += mb_advantages_[j];
-        adv_sq += static_cast<double>(mb_advantages_[j]) * mb_advantages_[j];
-      }
       if (settings_.normalize_advantages) {
-        adv_mean /= static_cast<double>(mb);
-        const double std = std::sqrt(std::max(0.0, adv_sq / static_cast<double>(mb) - adv_mean * adv_mean));
-        for (int64_t j = 0; j < mb; ++j) {
+        // Sum and sum of squares over the whole minibatch: every rank normalises alike.
+        double moments[2] = {0.0, 0.0};
+        for (int64_t j = 0; j < rows; ++j) {
+          moments[0] += mb_advantages_[j];
+          moments[1] += static_cast<double>(mb_advantages_[j]) * mb_advantages_[j];
+        }
+        if (comm.Size() > 1) {
+          const auto start = Clock::now();
+          comm.AllreduceSum(moments);
+          stats.allreduce_s += Seconds(start);
+        }
+        const double adv_mean = moments[0] / static_cast<double>(mb);
+        const double std = std::sqrt(std::max(0.0, moments[1] / static_cast<double>(mb) - adv_mean * adv_mean));
+        for (int64_t j = 0; j < rows; ++j) {
           mb_advantages_[j] = static_cast<float>((mb_advantages_[j] - adv_mean) / (std + 1e-8));
         }
       }
@@ -298,9 +311,9 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
       tape.Reset();
       PpoBatch batch;
       batch.observations = mb_obs_.data();
-      batch.rows = static_cast<int>(mb);
+      batch.rows = static_cast<int>(rows);
       batch.obs_size = obs_size_;
-      batch.actions = mb_actions_;
+      batch.actions = std::span<const int32_t>(mb_actions_.data(), static_cast<std::size_t>(rows));
       batch.old_log_probs = mb_old_log_probs_.data();
       batch.advantages = mb_advantages_.data();
       batch.returns = mb_returns_.data();
@@ -309,6 +322,7 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
       actor_adam_->ZeroGrad();
       critic_adam_->ZeroGrad();
       tape.Backward(terms.loss);
+      if (comm.Size() > 1) SumGradients(static_cast<float>(rows) / static_cast<float>(mb), stats);
       if (settings_.max_grad_norm > 0.0f) {
         nn::ClipGradNorm(actor_params, settings_.max_grad_norm);
         nn::ClipGradNorm(critic_params, settings_.max_grad_norm);
@@ -318,7 +332,7 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
 
       // Diagnostics from the values the forward pass already computed.
       const auto new_log_prob = tape.Value(terms.log_prob);
-      nn::ParallelFor(mb, 40.0, [&](int64_t begin, int64_t end) {
+      nn::ParallelFor(rows, 40.0, [&](int64_t begin, int64_t end) {
         for (int64_t j = begin; j < end; ++j) {
           const double log_ratio = static_cast<double>(new_log_prob(j, 0)) - mb_old_log_probs_[j];
           mb_ratios_[j] = std::exp(log_ratio);
@@ -327,12 +341,12 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
       });
       double kl = 0.0;
       int64_t clipped = 0;
-      for (int64_t j = 0; j < mb; ++j) {
+      for (int64_t j = 0; j < rows; ++j) {
         kl += mb_kl_[j];
         clipped += std::abs(mb_ratios_[j] - 1.0) > settings_.clip;
       }
-      stats.approx_kl += kl / static_cast<double>(mb);
-      stats.clip_fraction += static_cast<double>(clipped) / static_cast<double>(mb);
+      stats.approx_kl += kl / static_cast<double>(rows);
+      stats.clip_fraction += static_cast<double>(clipped) / static_cast<double>(rows);
       stats.policy_loss += -tape.Value(terms.surrogate)(0, 0);
       stats.value_loss += tape.Value(terms.value_loss)(0, 0);
       stats.entropy += tape.Value(terms.entropy)(0, 0);
@@ -341,8 +355,71 @@ void Ippo::Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor
   }
 }
 
+void Ippo::SumGradients(float share, IterationStats& stats) {
+  const auto start = Clock::now();
+  if (all_parameters_.empty()) {
+    all_parameters_ = networks_->actor.Parameters();
+    for (nn::Parameter* p : networks_->critic.Parameters()) all_parameters_.push_back(p);
+  }
+  std::size_t total = 0;
+  for (const nn::Parameter* p : all_parameters_) total += static_cast<std::size_t>(p->grad.size());
+  if (gradient_buffer_.size() != total) gradient_buffer_.assign(total, 0.0f);
+  std::size_t at = 0;
+  for (const nn::Parameter* p : all_parameters_) {
+    for (Eigen::Index k = 0; k < p->grad.size(); ++k) gradient_buffer_[at++] = share * p->grad.data()[k];
+  }
+  comm_->AllreduceSum(std::span<float>(gradient_buffer_));
+  at = 0;
+  for (nn::Parameter* p : all_parameters_) {
+    std::copy_n(gradient_buffer_.begin() + static_cast<std::ptrdiff_t>(at), p->grad.size(), p->grad.data());
+    at += static_cast<std::size_t>(p->grad.size());
+  }
+  stats.allreduce_s += Seconds(start);
+}
+
+void Ippo::ReduceStats(double share, IterationStats& stats) {
+  const auto start = Clock::now();
+  double values[] = {static_cast<double>(stats.episodes), static_cast<double>(stats.successes),
+                     static_cast<double>(stats.length_sum), static_cast<double>(stats.samples), stats.return_sum,
+                     share * stats.policy_loss, share * stats.value_loss, share * stats.entropy,
+                     share * stats.approx_kl, share * stats.clip_fraction};
+  comm_->AllreduceSum(values);
+  stats.episodes = static_cast<int64_t>(values[0]);
+  stats.successes = static_cast<int64_t>(values[1]);
+  stats.length_sum = static_cast<int64_t>(values[2]);
+  stats.samples = static_cast<int64_t>(values[3]);
+  stats.return_sum = values[4];
+  stats.policy_loss = values[5];
+  stats.value_loss = values[6];
+  stats.entropy = values[7];
+  stats.approx_kl = values[8];
+  stats.clip_fraction = values[9];
+  stats.allreduce_s += Seconds(start);
+}
+
+void Ippo::CheckRanksAgree() {
+  Fnv1a64 hash;
+  for (nn::Mlp* network : {&networks_->actor, &networks_->critic}) {
+    for (const nn::Parameter* p : network->Parameters()) {
+      hash.Mix(p->value.data(), static_cast<std::size_t>(p->value.size()) * sizeof(float));
+    }
+  }
+  uint64_t reference = hash.Value();
+  comm_->Broadcast(std::as_writable_bytes(std::span<uint64_t>(&reference, 1)), 0);
+  int64_t differing[1] = {hash.Value() != reference ? 1 : 0};
+  comm_->AllreduceSum(differing);
+  if (differing[0] > 0) {
+    throw Error(fmt::format("algorithm 'ippo': ranks diverged after iteration {} ({} env steps): {} of {} ranks hold "
+                            "parameters whose checksum differs from rank 0's ({:016x}, this rank {:016x}); every "
+                            "rank must run the same build, config and checkpoint",
+                            iteration_, env_steps_, differing[0], comm_->Size(), reference, hash.Value()));
+  }
+}
+
 TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
   const auto& spec = env.Spec();
+  comm_ = options.communicator != nullptr ? options.communicator : &ThisProcessOnly();
+  Communicator& comm = *comm_;
   EnsureNetworks(shape_.obs_size > 0 ? shape_.obs_size : spec.obs_size,
                  shape_.num_actions > 0 ? shape_.num_actions : spec.num_actions);
   if (spec.obs_size != networks_->shape.obs_size || spec.num_actions != networks_->shape.num_actions) {
@@ -351,10 +428,17 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
                       env.ComponentName() + "' has " + std::to_string(spec.obs_size) + " and " +
                       std::to_string(spec.num_actions) + " (set obs_size / num_actions)");
   }
-  const int slots = spec.num_envs * spec.num_learning;
+  // The games of every rank together: the batch and the steps per iteration are the job's.
+  int64_t games[1] = {spec.num_envs};
+  comm.AllreduceSum(games);
+  if (settings_.minibatch_size < comm.Size()) {
+    throw ConfigError("algorithm 'ippo': minibatch_size " + std::to_string(settings_.minibatch_size) + " is below the " +
+                      std::to_string(comm.Size()) + " ranks; every rank needs rows of every minibatch");
+  }
+  const int64_t slots = games[0] * spec.num_learning;
   const int steps = static_cast<int>(std::max<int64_t>(1, settings_.batch_size / slots));
   EnsureBuffers(spec, steps);
-  const int64_t env_steps_per_iteration = static_cast<int64_t>(steps) * spec.num_envs;
+  const int64_t env_steps_per_iteration = static_cast<int64_t>(steps) * games[0];
   const int64_t total_iterations = (options.total_env_steps + env_steps_per_iteration - 1) / env_steps_per_iteration;
   // Checkpoints fall on iteration boundaries where every game is reset from a seed derived from
   // the iteration, so a resumed run continues exactly as an uninterrupted one would.
@@ -385,7 +469,8 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
     }
     if (!loaded.empty()) Log().info("resumed from {} at {} env steps", loaded, env_steps_);
   }
-  if (!options.run_dir.empty()) {
+  const bool writes = !options.run_dir.empty() && comm.Rank() == 0;
+  if (writes) {
     metrics = std::make_unique<MetricsCsv>(options.run_dir + "/metrics.csv", kMetricColumns, options.resume, env_steps_);
   }
 
@@ -395,7 +480,7 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
   IterationStats phases;  // the time columns summed over the iterations
   while (iteration_ < total_iterations) {
     if (iteration_ % checkpoint_every == 0) {
-      env.Reset(DeriveSeed(options.seed, static_cast<uint64_t>(iteration_)));
+      env.Reset(RankSeed(DeriveSeed(options.seed, static_cast<uint64_t>(iteration_)), comm.Rank()));
       if (options.reward_hook) options.reward_hook->OnReset(env);
     }
     if (settings_.linear_lr) {
@@ -411,14 +496,21 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
     const auto update_start = Clock::now();
     const bool train_actor = env_steps_ >= settings_.freeze_actor_steps;
     Update(stats, DeriveSeed(DeriveSeed(options.seed, kShuffleStream), static_cast<uint64_t>(iteration_)), train_actor);
-    stats.update_s = Seconds(update_start);
+    stats.update_s = Seconds(update_start) - stats.allreduce_s;
+    if (comm.Size() > 1) {
+      ReduceStats(static_cast<double>(ShareOf(settings_.minibatch_size, comm.Rank(), comm.Size()).count) /
+                      static_cast<double>(settings_.minibatch_size),
+                  stats);
+    }
     env_steps_ += env_steps_per_iteration;
     ++iteration_;
+    if (comm.Size() > 1 && iteration_ % std::max<int64_t>(1, options.rank_check_interval) == 0) CheckRanksAgree();
     const double seconds = Seconds(iteration_start);
     phases.step_s += stats.step_s;
     phases.inference_s += stats.inference_s;
     phases.reward_hook_s += stats.reward_hook_s;
     phases.update_s += stats.update_s;
+    phases.allreduce_s += stats.allreduce_s;
 
     const double mb = std::max<int64_t>(1, stats.minibatches);
     const double episodes = static_cast<double>(stats.episodes);
@@ -436,13 +528,18 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
     const double elapsed = Seconds(train_start);
     const double rate = static_cast<double>(env_steps_ - start_steps) / std::max(elapsed, 1e-9);
     const double left = static_cast<double>(total_iterations * env_steps_per_iteration - env_steps_) / std::max(rate, 1e-9);
+    // Where the iteration's time went (this rank's; the rest is GAE and bookkeeping).
+    std::string split = fmt::format("step {:.0f}% infer {:.0f}% update {:.0f}%", 100.0 * stats.step_s / seconds,
+                                    100.0 * (stats.inference_s + stats.reward_hook_s) / seconds,
+                                    100.0 * stats.update_s / seconds);
+    if (comm.Size() > 1) split += fmt::format(" allreduce {:.0f}% ({} ranks)", 100.0 * stats.allreduce_s / seconds, comm.Size());
     Log().info("{:>11} env steps | {:6.0f} steps/s | success {:5.1f}% over {:4.0f} episodes | length {:5.1f} | "
-               "entropy {:.3f} | kl {:.4f} | {:.0f} s left",
+               "entropy {:.3f} | kl {:.4f} | {} | {:.0f} s left",
                env_steps_, steps_per_s, 100.0 * success, episodes,
                episodes > 0 ? static_cast<double>(stats.length_sum) / episodes : 0.0, stats.entropy / mb,
-               stats.approx_kl / mb, left);
+               stats.approx_kl / mb, split, left);
     const bool at_boundary = iteration_ % checkpoint_every == 0 || iteration_ == total_iterations;
-    if (at_boundary && !options.run_dir.empty()) {
+    if (at_boundary && writes) {
       SaveCheckpoint(CheckpointPath(options.run_dir, env_steps_));
       PruneCheckpoints(options.run_dir, options.keep_checkpoints);
     }
@@ -451,6 +548,7 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
   summary.seconds = Seconds(train_start);
   summary.phase_seconds = {{"stepping", phases.step_s}, {"inference", phases.inference_s},
                            {"reward_hook", phases.reward_hook_s}, {"update", phases.update_s}};
+  if (comm.Size() > 1) summary.phase_seconds.emplace_back("allreduce", phases.allreduce_s);
   return summary;
 }
 

@@ -36,6 +36,14 @@ class Ippo final : public Algorithm {
 
   void Rollout(Environment& env, int steps, IterationStats& stats, const TrainOptions& options);
   void Update(IterationStats& stats, uint64_t shuffle_seed, bool train_actor);
+  // With several ranks: scales this rank's gradients by `share` (its rows / the minibatch's) and
+  // sums them over the ranks, so every rank holds the gradient of the whole minibatch's mean loss.
+  void SumGradients(float share, IterationStats& stats);
+  // With several ranks: the iteration's episode counts summed and the loss diagnostics averaged
+  // over the ranks (`share` as above), for rank 0's metrics.
+  void ReduceStats(double share, IterationStats& stats);
+  // With several ranks: throws Error when a rank's parameters differ from rank 0's (checksums).
+  void CheckRanksAgree();
   void EnsureBuffers(const EnvironmentSpec& spec, int steps);
   // Builds the networks, optimisers and policy once the sizes are known (from the parameters,
   // or from the first environment when they are 0).
@@ -49,6 +57,9 @@ class Ippo final : public Algorithm {
   std::shared_ptr<IppoPolicy> policy_;
   nn::AdamOptions adam_options_;
   std::unique_ptr<nn::Adam> actor_adam_, critic_adam_;
+  Communicator* comm_ = &ThisProcessOnly();     // the ranks of the current Train(); not owned
+  std::vector<nn::Parameter*> all_parameters_;  // actor's then critic's, listed once (no allocation per step)
+  std::vector<float> gradient_buffer_;          // every gradient, packed for one allreduce
   int64_t env_steps_ = 0;
   int64_t iteration_ = 0;
 

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "prefmarl/communicator.hpp"
 #include "prefmarl/component.hpp"
 #include "prefmarl/environment.hpp"
 #include "prefmarl/policy.hpp"
@@ -57,6 +58,14 @@ struct TrainOptions {
   // policy of a fine-tuning run ("" = the algorithm's own initialisation). A resumed run
   // continues from its checkpoint instead.
   std::string init_policy;
+  // The ranks training together, data-parallel (not owned; null = this process alone). Every rank
+  // calls Train() with the same options on its own share of the games (an environment of its own);
+  // the algorithm keeps their parameters identical. Rank 0 alone writes run_dir; every rank reads
+  // it to resume, so it must be one folder all ranks see (a shared file system across nodes).
+  Communicator* communicator = nullptr;
+  // Iterations between checks that every rank holds the same parameters (a checksum compared
+  // across ranks; a mismatch stops the run with an Error). Unused alone.
+  int64_t rank_check_interval = 1;
 };
 
 struct TrainSummary {
@@ -64,7 +73,7 @@ struct TrainSummary {
   double seconds = 0.0;
   double final_success_rate = 0.0;
   // Where this invocation's time went, by phase in the algorithm's own words (IPPO: stepping,
-  // inference, reward_hook, update), for reports; may be empty.
+  // inference, reward_hook, update, and allreduce with several ranks), for reports; may be empty.
   std::vector<std::pair<std::string, double>> phase_seconds;
 };
 

@@ -29,6 +29,9 @@ struct FinetuneOptions {
   std::string source = "config";  // names the config in messages
   std::string run_dir;            // "" = <runs_dir>/<name> of the config
   bool resume = false;
+  // The ranks fine-tuning together, data-parallel (TrainStageOptions::communicator; not owned,
+  // null = this process alone); each rank runs the learned reward on its own games.
+  Communicator* communicator = nullptr;
 };
 
 struct FinetuneSummary {

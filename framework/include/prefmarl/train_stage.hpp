@@ -23,6 +23,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "prefmarl/algorithm.hpp"
+#include "prefmarl/communicator.hpp"
 #include "prefmarl/evaluation.hpp"
 #include "prefmarl/params.hpp"
 
@@ -50,6 +51,10 @@ struct TrainStageOptions {
   std::string baseline_label = "baseline";
   // Markdown put under report.md's heading (e.g. what a fine-tuning run added to the reward).
   std::string report_notes;
+  // The ranks training together, data-parallel (not owned; null = this process alone): each
+  // steps its share of environment.params.num_envs games; rank 0 alone writes the run folder and
+  // scores the policy (the other ranks return after training, with an empty evaluation).
+  Communicator* communicator = nullptr;
 
   // Empty when valid; otherwise the first problem, naming the field and its value.
   std::string Validate() const;

@@ -44,6 +44,7 @@ FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
   train.source = where;
   train.run_dir = options.run_dir;
   train.resume = options.resume;
+  train.communicator = options.communicator;
   train.sections = {"finetune"};
   train.reward_hook = &hook;
   train.init_policy = summary.policy;
