@@ -1,10 +1,11 @@
 // `prefmarl reproduce --config configs/reproduce/paper.yaml --out DIR [--set key=value ...]`: the
 // paper's whole pipeline as resumable stages (prefmarl/reproduce.hpp); DIR/report.md holds every
 // table and figure beside the paper's numbers. Run it again to continue or to re-run what a
-// changed setting affects.
+// changed setting affects. Under `mpirun -n K` the ranks share the independent stages.
 #include <iostream>
 
 #include "commands.hpp"
+#include "prefmarl/communicator.hpp"
 #include "prefmarl/config.hpp"
 #include "prefmarl/reproduce.hpp"
 
@@ -28,8 +29,10 @@ const CommandRegistration kReproduce("reproduce", [](CLI::App& app, const Global
     ApplyOverrides(options.config, args->overrides);
     options.source = args->config_path;
     options.out_dir = args->out;
+    // Under mpirun / srun the ranks share the independent stages (docs/scale-out.md).
+    options.communicator = &WorldCommunicator();
     const ReproduceSummary summary = RunReproduction(options);
-    std::cout << "report: " << summary.report_path << " (" << static_cast<int>(summary.seconds) << " s)\n";
+    if (options.communicator->Rank() == 0) std::cout << "report: " << summary.report_path << " (" << static_cast<int>(summary.seconds) << " s)\n";
   });
 });
 

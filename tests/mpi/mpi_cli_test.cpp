@@ -1,9 +1,11 @@
 // The CLI under `mpiexec -n K` (docs/scale-out.md): one rank equals a single process bit for bit;
-// two ranks write one run folder, resume exactly and learn.
+// two ranks write one run folder, resume exactly and learn; `reproduce` shares its runs over two
+// ranks, skips them on a rerun, and completes after one rank was killed.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <filesystem>
+#include <map>
 
 #include "prefmarl/checkpoint.hpp"
 #include "prefmarl/collect.hpp"
@@ -19,6 +21,8 @@ namespace fs = std::filesystem;
 using testing::DeterministicMetrics;
 using testing::Lines;
 using testing::PolicyWeights;
+using testing::ReadJson;
+using testing::StagesRan;
 using testing::RunCli;
 using testing::RunCommand;
 
@@ -105,6 +109,61 @@ TEST(MpiCli, TwoRanksLearn) {
   const CollectSummary learned = CollectEpisodes(*env, *MakePolicy(runs + "/learning/policy.h5", registry), options, {});
   EXPECT_GT(learned.SuccessRate(), baseline.SuccessRate() + 0.08) << learned.SuccessRate() << " vs " << baseline.SuccessRate();
   EXPECT_GT(learned.mean_return, baseline.mean_return + 2.0) << learned.mean_return << " vs " << baseline.mean_return;
+}
+
+// The tiny pipeline of tests/reproduce with one reward model per criterion: its runs (reference, four
+// fine-tuning runs, two sweep points) are the stages the ranks share.
+const std::string kReproduce = "reproduce --config " + std::string(PREFMARL_SOURCE_DIR) +
+                               "/tests/reproduce/tiny.yaml --set base_policy=" + std::string(PREFMARL_SOURCE_DIR) +
+                               "/models/base/policy.h5 --set finetune.config=" + std::string(PREFMARL_SOURCE_DIR) +
+                               "/tests/finetune/tiny.yaml --set reward.levels=[agent] --set reward.noise_percent=[0]";
+const std::vector<std::string> kRuns = {"reference", "finetune/in_circle_seed1", "finetune/in_circle_seed2",
+                                        "finetune/crossing_seed1", "finetune/crossing_seed2",
+                                        "sweep/in_circle_lambda0_seed1", "sweep/in_circle_lambda3_seed1"};
+
+TEST(MpiCli, ReproduceSharesItsRunsOverTwoRanksSkipsThemOnARerunAndSurvivesAKilledRank) {
+  const std::string whole = Runs("reproduce_whole"), cut = Runs("reproduce_cut");
+  const auto first = RunRanks(2, kReproduce + " --out " + whole);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  // Both ranks ran some of the runs; rank 0's report has every one.
+  EXPECT_NE(first.output.find("stage finetune/in_circle_seed1: running on rank 1 of 2"), std::string::npos) << first.output;
+  EXPECT_NE(first.output.find("stage finetune/in_circle_seed2: running on rank 0 of 2"), std::string::npos) << first.output;
+  std::map<std::string, bool> ran = StagesRan(whole);
+  for (const auto& run : kRuns) {
+    EXPECT_TRUE(ran.count(run) && ran[run]) << run;
+    EXPECT_TRUE(fs::exists(whole + "/" + run + "/evaluation.json")) << run;
+  }
+  EXPECT_EQ(ReadJson(whole + "/results.json")["table3"].size(), 2u);
+  const auto again = RunRanks(2, kReproduce + " --out " + whole);
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  ran = StagesRan(whole);
+  EXPECT_EQ(ran.size(), kRuns.size() + 4u);  // dataset, two reward models, correlation
+  for (const auto& [stage, ran_again] : ran) EXPECT_FALSE(ran_again) << stage << " ran again";
+
+  // Kill rank 1 (SIGKILL) once its first run, finetune/in_circle_seed1, has written a checkpoint:
+  // mpiexec ends the job; the next start redoes what was cut and ends as the uninterrupted run.
+  const std::string checkpoints = cut + "/finetune/in_circle_seed1/checkpoints";
+  std::string script = "(";
+  for (const std::string& part :
+       {std::string(PREFMARL_MPIEXEC), std::string(" -n 2 '"), std::string(PREFMARL_CLI), std::string("' "), kReproduce,
+        std::string(" --out "), cut, std::string(" > /dev/null 2>&1 & launcher=$!; for i in $(seq 3000); do ls "),
+        checkpoints,
+        std::string("/*.h5 > /dev/null 2>&1 && break; sleep 0.02; done; for p in $(pgrep -P $launcher); do "
+                    "tr '\\0' '\\n' < /proc/$p/environ | grep -qx OMPI_COMM_WORLD_RANK=1 && kill -9 $p; done; "
+                    "wait $launcher; echo launcher exit $?)")}) {
+    script += part;
+  }
+  const auto killed = RunCommand(script);
+  EXPECT_EQ(killed.output.find("launcher exit 0"), std::string::npos) << "the job was not cut: " << killed.output;
+  ASSERT_FALSE(ReadJson(cut + "/stages/finetune.in_circle_seed1.json")["done"].get<bool>())
+      << "the run finished before the kill";
+  const auto resumed = RunRanks(2, kReproduce + " --out " + cut);
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("stage finetune/in_circle_seed1: continuing"), std::string::npos) << resumed.output;
+  for (const auto& run : kRuns) {
+    EXPECT_EQ(PolicyWeights(cut + "/" + run + "/policy.h5"), PolicyWeights(whole + "/" + run + "/policy.h5")) << run;
+  }
+  EXPECT_EQ(ReadJson(cut + "/results.json")["table3"], ReadJson(whole + "/results.json")["table3"]);
 }
 
 }  // namespace

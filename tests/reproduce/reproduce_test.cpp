@@ -24,22 +24,9 @@ const std::string kArgs = "--config " + std::string(PREFMARL_REPRODUCE_TEST_DIR)
                           std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5 --set finetune.config=" +
                           std::string(PREFMARL_SOURCE_DIR) + "/tests/finetune/tiny.yaml";
 
-nlohmann::json ReadJson(const std::string& path) {
-  std::ifstream in(path);
-  return nlohmann::json::parse(in);
-}
-
 std::string ReadText(const std::string& path) {
   std::ifstream in(path);
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-
-// stage -> whether this invocation ran it, from results.json.
-std::map<std::string, bool> Ran(const std::string& dir) {
-  std::map<std::string, bool> ran;
-  const nlohmann::json results = ReadJson(dir + "/results.json");
-  for (const auto& s : results["stages"]) ran[s["stage"].get<std::string>()] = s["ran"].get<bool>();
-  return ran;
 }
 
 TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
@@ -60,14 +47,14 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
   EXPECT_EQ(results["table4"].size(), 2u);
   EXPECT_EQ(results["table4"][0]["n"], 20);
   EXPECT_EQ(results["fig5"].size(), 2u);
-  const auto ran = Ran(dir);
+  const auto ran = StagesRan(dir);
   // dataset, 2 x (agent, team, noise 10), reference, 4 fine-tuning, 2 sweep, correlation (the base policy is a file).
   EXPECT_EQ(ran.size(), 1u + 6u + 1u + 4u + 2u + 1u);
   for (const auto& [stage, did] : ran) EXPECT_TRUE(did) << stage;
 
   const auto second = RunCli("reproduce " + kArgs + " --out " + dir);
   ASSERT_EQ(second.exit_code, 0) << second.output;
-  for (const auto& [stage, did] : Ran(dir)) EXPECT_FALSE(did) << stage << " ran again";
+  for (const auto& [stage, did] : StagesRan(dir)) EXPECT_FALSE(did) << stage << " ran again";
 
   // A moved folder is still finished: no stage's key depends on where the folder is.
   const std::string moved = Dir() + "/moved";
@@ -76,12 +63,12 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
   const auto after_move = RunCli("reproduce " + kArgs + " --out " + moved);
   fs::rename(moved, dir);
   ASSERT_EQ(after_move.exit_code, 0) << after_move.output;
-  for (const auto& [stage, did] : Ran(dir)) EXPECT_FALSE(did) << stage << " ran again after the folder moved";
+  for (const auto& [stage, did] : StagesRan(dir)) EXPECT_FALSE(did) << stage << " ran again after the folder moved";
 
   // Another lambda: the fine-tuning runs again; the data, the reward models and the sweep do not.
   const auto third = RunCli("reproduce " + kArgs + " --set finetune.lambda=4 --out " + dir);
   ASSERT_EQ(third.exit_code, 0) << third.output;
-  for (const auto& [stage, did] : Ran(dir)) {
+  for (const auto& [stage, did] : StagesRan(dir)) {
     EXPECT_EQ(did, stage.rfind("finetune/", 0) == 0) << stage;
   }
 }

@@ -40,4 +40,16 @@ std::map<std::string, std::vector<float>> PolicyWeights(const std::string& path)
   return weights;
 }
 
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+std::map<std::string, bool> StagesRan(const std::string& dir) {
+  std::map<std::string, bool> ran;
+  const nlohmann::json results = ReadJson(dir + "/results.json");
+  for (const auto& s : results["stages"]) ran[s["stage"].get<std::string>()] = s["ran"].get<bool>();
+  return ran;
+}
+
 }  // namespace prefmarl::testing

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 namespace prefmarl::testing {
 
 // The lines of a text file.
@@ -13,5 +15,10 @@ std::vector<std::string> Lines(const std::string& path);
 std::vector<std::string> DeterministicMetrics(const std::string& path);
 // Every weight of a policy file (`/policy/actor/*`, `/policy/critic/*`), by name.
 std::map<std::string, std::vector<float>> PolicyWeights(const std::string& path);
+// A JSON file (evaluation.json, results.json, a stage record).
+nlohmann::json ReadJson(const std::string& path);
+// Stage -> whether the invocation of `prefmarl reproduce` that wrote `dir`/results.json ran it
+// (false: skipped, finished earlier).
+std::map<std::string, bool> StagesRan(const std::string& dir);
 
 }  // namespace prefmarl::testing

@@ -14,6 +14,7 @@
 
 #include "prefmarl/checkpoint.hpp"
 #include "prefmarl/collect.hpp"
+#include "prefmarl/communicator.hpp"
 #include "prefmarl/config.hpp"
 #include "prefmarl/environment.hpp"
 #include "prefmarl/episode_io.hpp"
@@ -216,40 +217,101 @@ std::string Slug(std::string name) {
   return name;
 }
 
+// One stage: `body(resume)` writes its output into `folder`, which is removed before a fresh start
+// and before a restart of a stage that cannot continue (`continues` false).
+struct Stage {
+  std::string name, key, folder;
+  bool continues = false;
+  std::function<void(bool resume)> body;
+};
+
+// Message tag of the stage timings the ranks send rank 0.
+constexpr int kTimingsTag = 14;
+
 class Stages {
  public:
-  explicit Stages(std::string dir) : dir_(std::move(dir)) { fs::create_directories(dir_ + "/stages"); }
+  // `comm`: the ranks that share the stages (not owned); rank 0 made `dir`.
+  Stages(std::string dir, Communicator& comm) : dir_(std::move(dir)), comm_(comm) {
+    if (comm_.Rank() == 0) fs::create_directories(dir_ + "/stages");
+    comm_.Barrier();
+  }
 
-  // Runs `body(resume)` unless stage `name` finished with `key`. `folder` holds its output: removed
-  // before a fresh start, and before a restart of a stage that cannot continue (`continues`
-  // false). Returns the key, which downstream stages fold into theirs.
+  // Runs stage {name, key, folder, continues, body} unless it finished with `key` (with several
+  // ranks, on rank 0 while the others wait). Returns the key, which downstream stages fold into theirs.
   std::string Run(const std::string& name, const std::string& key, const std::string& folder, bool continues,
                   const std::function<void(bool resume)>& body) {
-    const std::string record_path = dir_ + "/stages/" + Slug(name) + ".json";
-    Json record;
-    if (fs::exists(record_path)) record = ReadJson(record_path);
-    const bool same = record.contains("key") && record["key"] == key;
-    if (same && record.value("done", false)) {
-      Log().info("stage {}: finished earlier, skipped", name);
-      timings_.push_back({name, false, record.value("seconds", 0.0)});
-      return key;
-    }
-    const bool resume = same && continues;
-    if (!resume && !folder.empty()) fs::remove_all(folder);
-    Log().info("stage {}: {}", name, resume ? "continuing" : "running");
-    WriteFileAtomically(record_path, Json{{"stage", name}, {"key", key}, {"done", false}}.dump(2) + "\n");
-    const auto start = Clock::now();
-    body(resume);
-    const double seconds = SecondsSince(start);
-    WriteFileAtomically(record_path,
-                        Json{{"stage", name}, {"key", key}, {"done", true}, {"seconds", seconds}}.dump(2) + "\n");
-    timings_.push_back({name, true, seconds});
+    RunIndependent({Stage{name, key, folder, continues, body}});
     return key;
   }
+
+  // Runs the stages that did not finish with their key; none of them reads another's output. Alone,
+  // in order; with K ranks, the unfinished ones are dealt out in order, the j-th to rank j mod K,
+  // and every rank returns once rank 0 has every rank's timings. A rank that dies interrupts only
+  // the stages it was running: their records stay unfinished, and the next start redoes them (a
+  // training stage continues from its newest checkpoint).
+  void RunIndependent(const std::vector<Stage>& stages) {
+    std::vector<const Stage*> pending;
+    std::map<std::string, StageTiming> timings;
+    for (const Stage& stage : stages) {
+      const Json record = Record(stage.name);
+      if (record.value("key", "") == stage.key && record.value("done", false)) {
+        Log().info("stage {}: finished earlier, skipped", stage.name);
+        timings[stage.name] = {stage.name, false, record.value("seconds", 0.0)};
+      } else {
+        pending.push_back(&stage);
+      }
+    }
+    comm_.Barrier();  // every rank has read the records before any rank rewrites one
+    const int rank = comm_.Rank(), size = comm_.Size();
+    Json mine = Json::array();
+    for (std::size_t j = 0; j < pending.size(); ++j) {
+      if (static_cast<int>(j % static_cast<std::size_t>(size)) != rank) continue;
+      const double seconds = Execute(*pending[j]);
+      timings[pending[j]->name] = {pending[j]->name, true, seconds};
+      mine.push_back({{"stage", pending[j]->name}, {"seconds", seconds}});
+    }
+    if (size > 1 && rank > 0) comm_.Send(0, kTimingsTag, mine.dump());
+    if (size > 1 && rank == 0) {
+      for (int from = 1; from < size; ++from) {
+        for (const Json& t : Json::parse(comm_.Receive(from, kTimingsTag))) {
+          timings[t["stage"]] = {t["stage"].get<std::string>(), true, t["seconds"].get<double>()};
+        }
+      }
+    }
+    for (const Stage& stage : stages) {
+      if (const auto it = timings.find(stage.name); it != timings.end()) timings_.push_back(it->second);
+    }
+  }
+  // Rank 0: every stage; another rank: those it ran or found finished.
   const std::vector<StageTiming>& Timings() const { return timings_; }
 
  private:
+  Json Record(const std::string& name) const {
+    const std::string path = RecordPath(name);
+    return fs::exists(path) ? ReadJson(path) : Json::object();
+  }
+  std::string RecordPath(const std::string& name) const { return dir_ + "/stages/" + Slug(name) + ".json"; }
+
+  // Runs one stage between its two records; returns its seconds.
+  double Execute(const Stage& stage) {
+    const Json record = Record(stage.name);
+    const bool resume = record.value("key", "") == stage.key && stage.continues;
+    if (!resume && !stage.folder.empty()) fs::remove_all(stage.folder);
+    const std::string where = comm_.Size() > 1 ? fmt::format(" on rank {} of {}", comm_.Rank(), comm_.Size()) : "";
+    Log().info("stage {}: {}{}", stage.name, resume ? "continuing" : "running", where);
+    WriteFileAtomically(RecordPath(stage.name),
+                        Json{{"stage", stage.name}, {"key", stage.key}, {"done", false}}.dump(2) + "\n");
+    const auto start = Clock::now();
+    stage.body(resume);
+    const double seconds = SecondsSince(start);
+    WriteFileAtomically(
+        RecordPath(stage.name),
+        Json{{"stage", stage.name}, {"key", stage.key}, {"done", true}, {"seconds", seconds}}.dump(2) + "\n");
+    return seconds;
+  }
+
   std::string dir_;
+  Communicator& comm_;
   std::vector<StageTiming> timings_;
 };
 
@@ -626,11 +688,14 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
 ReproduceSummary RunReproduction(const ReproduceOptions& options) {
   const auto start = Clock::now();
   if (options.out_dir.empty()) throw ConfigError("reproduce: no output folder");
+  Communicator& comm = options.communicator != nullptr ? *options.communicator : ThisProcessOnly();
   const Config c = ReadConfig(options);
   const std::string dir = options.out_dir;
-  fs::create_directories(dir);
-  SaveYamlFile(options.config, dir + "/config.yaml");
-  Stages stages(dir);
+  if (comm.Rank() == 0) {
+    fs::create_directories(dir);
+    SaveYamlFile(options.config, dir + "/config.yaml");
+  }
+  Stages stages(dir, comm);
 
   // Base policy.
   std::string base_policy = c.base_policy, base_key;
@@ -660,14 +725,15 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
                                    static_cast<uint64_t>(c.dataset.GetInt("seed")), false);
                  });
 
-  // Reward models.
+  // Reward models, independent of one another.
   std::map<std::string, std::string> reward_keys;  // criterion -> key of the fine-tuning model
+  std::vector<Stage> reward_stages;
   for (const Cell& cell : c.cells) {
     const YAML::Node params = Section(c.model_params, cell.model);
     const std::string folder = dir + "/reward/" + cell.Name();
-    const std::string key = stages.Run(
-        "reward/" + cell.Name(),
-        Hash("reward " + dataset_key + cell.Name() + YAML::Dump(params) + YAML::Dump(c.training.Yaml())), folder, false, [&](bool) {
+    const std::string key =
+        Hash("reward " + dataset_key + cell.Name() + YAML::Dump(params) + YAML::Dump(c.training.Yaml()));
+    reward_stages.push_back({"reward/" + cell.Name(), key, folder, false, [&c, &dir, cell, params, folder](bool) {
           FitRewardOptions fit;
           fit.episodes_path = dir + "/dataset/episodes.h5";
           fit.labels_path = dir + "/dataset/" + cell.criterion + ".jsonl";
@@ -678,15 +744,19 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
           fit.training.noise = cell.noise / 100.0;
           fit.out_dir = folder;
           Log().info("{}", FitRewardStage(fit).BriefReport());
-        });
+        }});
     if (cell.level == "agent" && cell.model == c.FirstModel() && cell.noise == 0) reward_keys[cell.criterion] = key;
   }
+  stages.RunIndependent(reward_stages);
 
-  // The control and the speed reference: the same training without a learned reward.
+  // The training runs, independent of one another: the control and speed reference (the same
+  // training without a learned reward), fine-tuning per criterion and seed, the lambda sweep.
+  std::vector<Stage> runs;
   const auto seeds = c.finetune.GetInts("seeds");
   {
     const YAML::Node config = RunConfig(c, "reference", seeds.front(), {});
-    stages.Run("reference", Hash("reference " + base_key + YAML::Dump(config)), dir + "/reference", true, [&](bool resume) {
+    runs.push_back({"reference", Hash("reference " + base_key + YAML::Dump(config)), dir + "/reference", true,
+                    [&c, &dir, &base_policy, config](bool resume) {
       TrainStageOptions train;
       train.config = config;
       train.source = c.finetune.GetString("config");
@@ -694,7 +764,7 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
       train.resume = resume;
       train.init_policy = base_policy;
       RunTrainStage(train);
-    });
+    }});
   }
 
   auto finetune = [&](const std::string& name, const std::string& criterion, double lambda, int64_t seed,
@@ -708,15 +778,15 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
     config["finetune"]["policy"] = base_policy;
     config["finetune"]["reward_model"] = c.RewardModelPath(dir, criterion);
     const std::string folder = dir + "/" + name;
-    stages.Run(name, key, folder, true,
-               [&](bool resume) {
-                 FinetuneOptions ft;
-                 ft.config = config;
-                 ft.source = c.finetune.GetString("config");
-                 ft.run_dir = folder;
-                 ft.resume = resume;
-                 RunFinetuneStage(ft);
-               });
+    runs.push_back({name, key, folder, true,
+                    [&c, config, folder](bool resume) {
+                      FinetuneOptions ft;
+                      ft.config = config;
+                      ft.source = c.finetune.GetString("config");
+                      ft.run_dir = folder;
+                      ft.resume = resume;
+                      RunFinetuneStage(ft);
+                    }});
   };
   for (const auto& criterion : c.criteria) {
     for (const int64_t seed : seeds) {
@@ -732,6 +802,7 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
       }
     }
   }
+  stages.RunIndependent(runs);
 
   // Table IV: evaluation episodes of the base policy, scored by each criterion's reward model.
   std::string models_key;
@@ -747,6 +818,7 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
 
   ReproduceSummary summary;
   summary.stages = stages.Timings();
+  if (comm.Rank() > 0) return summary;  // rank 0 writes the report
   Json results = Json::object();
   std::string md = Report(c, dir, base_policy, summary.stages, results);
   summary.seconds = SecondsSince(start);
