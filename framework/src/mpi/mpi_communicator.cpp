@@ -1,7 +1,9 @@
 #include "mpi_communicator.hpp"
 
+#include <chrono>
 #include <climits>
 #include <cstdlib>
+#include <thread>
 
 // The C API only: Open MPI's deprecated C++ bindings would need libmpi_cxx.
 #define OMPI_SKIP_MPICXX 1
@@ -27,6 +29,18 @@ void Check(int code, const char* what) {
   int length = 0;
   MPI_Error_string(code, text, &length);
   throw Error(std::string("MPI ") + what + " failed: " + std::string(text, static_cast<std::size_t>(length)));
+}
+
+// Barrier and Receive wait for other ranks' whole runs (a sweep's), so they poll every millisecond
+// rather than spin: a spinning rank would take a core from the ranks still working.
+constexpr auto kPoll = std::chrono::milliseconds(1);
+
+void WaitFor(MPI_Request& request, const char* what) {
+  for (int done = 0;;) {
+    Check(MPI_Test(&request, &done, MPI_STATUS_IGNORE), what);
+    if (done) return;
+    std::this_thread::sleep_for(kPoll);
+  }
 }
 
 class MpiWorld final : public Communicator {
@@ -66,13 +80,20 @@ class MpiWorld final : public Communicator {
   void Broadcast(std::span<std::byte> data, int root) override {
     Check(MPI_Bcast(data.data(), Count(data.size(), "broadcast"), MPI_BYTE, root, MPI_COMM_WORLD), "MPI_Bcast");
   }
-  void Barrier() override { Check(MPI_Barrier(MPI_COMM_WORLD), "MPI_Barrier"); }
+  void Barrier() override {
+    MPI_Request request;
+    Check(MPI_Ibarrier(MPI_COMM_WORLD, &request), "MPI_Ibarrier");
+    WaitFor(request, "MPI_Ibarrier");
+  }
   void Send(int to, int tag, std::string_view message) override {
     Check(MPI_Send(message.data(), Count(message.size(), "send"), MPI_BYTE, to, tag, MPI_COMM_WORLD), "MPI_Send");
   }
   std::string Receive(int from, int tag) override {
     MPI_Status status;
-    Check(MPI_Probe(from, tag, MPI_COMM_WORLD, &status), "MPI_Probe");
+    for (int arrived = 0; !arrived;) {
+      Check(MPI_Iprobe(from, tag, MPI_COMM_WORLD, &arrived, &status), "MPI_Iprobe");
+      if (!arrived) std::this_thread::sleep_for(kPoll);
+    }
     int bytes = 0;
     MPI_Get_count(&status, MPI_BYTE, &bytes);
     std::string message(static_cast<std::size_t>(bytes), '\0');
