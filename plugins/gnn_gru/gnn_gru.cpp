@@ -3,15 +3,23 @@
 // before and after each of its steps, with its action, through a GRU over the episode, and an MLP
 // head on the hidden state at its last step: R(tau^i, tau^-i).
 //
-// Nodes (per agent): x, y, cos theta, sin theta, v, life, alive, learning-agent flag and, with
-// `index_features`, a one-hot of the agent's index (so messages can say which evader is where).
-// Edges (learning agent i <- every other agent j): the relative position in the world frame and in
-// i's heading frame, the distance, the relative heading (cos, sin), whether both are alive; the
+// Nodes (per agent): with `polar_features` (the default) the distance from the origin, the larger
+// of |x| and |y| (how near the walls of a square about the origin), the heading against the
+// outward bearing (cos, sin); otherwise x, y, cos theta, sin theta. Then v, life, alive,
+// learning-agent flag and, with `index_features`, a one-hot of the agent's index (so messages can
+// say which evader is where). Edges (learning agent i <- every other agent j): the relative
+// position along and across i's bearing from the origin (polar) or in the world frame, and in i's
+// heading frame, the distance, the relative heading (cos, sin), whether both are alive; the
 // mariner's closest point of approach under constant velocities (time TCPA and distance DCPA), the
 // signed distances along both courses to where the two course lines cross; and the rank of j among
 // i's alive neighbours of j's team by distance, and of i among j's of i's team (who is whose
 // nearest), scaled to [0, 1]. Features are standardised with statistics fitted on the training
-// split (saved with the model).
+// split (saved with the model). With polar features no feature changes when the world turns about
+// the origin, which in usv_pursuit (island and square area centred there) changes no outcome.
+//
+// Training (RewardModel::Augment) scores each episode with the evaders' indices shuffled (they are
+// interchangeable; one shuffle per episode, so identities still hold across its steps) and the
+// world reflected or turned by a symmetry of the square: more episodes for the same labels.
 //
 // Messages m_ij = tanh(W_r n_i + W_s n_j + W_e e_ij + b), then `message_layers` - 1 more tanh
 // layers per edge, summed over j, then u_i = tanh(W_u [n_i, sum_j m_ij] + b_u). The first layer is
@@ -38,6 +46,18 @@ constexpr float kMaxTcpa = 120.0f, kMaxCourseDistance = 3000.0f;
 constexpr int kBaseNodeFeatures = 8;
 // Agents per game the edge features handle (their distance matrix lives on the stack).
 constexpr int kMaxAgents = 32;
+constexpr float kPi = 3.14159265358979f, kHalfPi = 0.5f * kPi;
+
+// An agent's distance from the origin and the unit vector of its bearing from it (the x axis for
+// an agent at the origin).
+struct Bearing {
+  float r, ux, uy;
+};
+Bearing BearingOf(const float* state_row) {
+  constexpr float kMinRadius = 1e-3f;  // m
+  const float x = state_row[kStateX], y = state_row[kStateY], r = std::sqrt(x * x + y * y);
+  return r > kMinRadius ? Bearing{r, x / r, y / r} : Bearing{r, 1.0f, 0.0f};
+}
 
 class GnnGruNetwork final : public nn::Module {
  public:
@@ -98,7 +118,10 @@ class GnnGru final : public RewardModel {
         message_layers_(static_cast<int>(p.GetInt("message_layers"))),
         gru_hidden_(static_cast<int>(p.GetInt("gru_hidden"))),
         head_hidden_(static_cast<int>(p.GetInt("head_hidden"))),
-        index_features_(p.GetBool("index_features")) {}
+        index_features_(p.GetBool("index_features")),
+        permute_others_(p.GetBool("augment_permute_others")),
+        square_symmetry_(p.GetBool("augment_square_symmetry")),
+        polar_features_(p.GetBool("polar_features")) {}
 
   static ParamSpecs Declare(const std::string& level) {
     return {FeedbackLevelSpec(level),
@@ -106,7 +129,16 @@ class GnnGru final : public RewardModel {
             ParamSpec::Int("message_layers", 2, "tanh layers of the per-edge message function").Min(1).Max(4),
             ParamSpec::Int("gru_hidden", 64, "GRU hidden state per agent").Min(1),
             ParamSpec::Int("head_hidden", 64, "hidden width of the reward head").Min(1),
-            ParamSpec::Bool("index_features", true, "one-hot agent index in the node features")};
+            ParamSpec::Bool("index_features", true, "one-hot agent index in the node features"),
+            ParamSpec::Bool("augment_permute_others", true,
+                            "training: shuffle the indices of the agents that do not learn (interchangeable in "
+                            "usv_pursuit: the evaders), the same shuffle over a whole episode"),
+            ParamSpec::Bool("augment_square_symmetry", true,
+                            "training: turn the world by a random one of the 8 symmetries of a square centred "
+                            "on the origin (usv_pursuit's area and island; off for a game without them)"),
+            ParamSpec::Bool("polar_features", true,
+                            "positions and headings against the bearing from the origin, so that turning the world "
+                            "about it changes no feature (usv_pursuit's island is there); false: world axes")};
   }
 
  protected:
@@ -166,6 +198,37 @@ class GnnGru final : public RewardModel {
     }
     statistics_->nodes.Finish();
     statistics_->edges.Finish();
+  }
+
+  bool DoAugment(const EncodedEpisode& in, EncodedEpisode& out, Rng& rng) const override {
+    if (!permute_others_ && !square_symmetry_) return false;
+    int order[kMaxAgents];
+    std::iota(order, order + A_, 0);
+    if (permute_others_) std::shuffle(order + P_, order + A_, rng);
+    // g = 4 * reflect + quarter turns: reflect in the x axis first, then turn.
+    const int g = square_symmetry_ ? static_cast<int>(rng() % 8) : 0;
+    const int turns = g % 4;
+    const bool reflect = g >= 4;
+    out.features.resize(in.features.size());
+    const std::size_t states = in.features.size() / (static_cast<std::size_t>(A_) * kNumStateFields);
+    for (std::size_t t = 0; t < states; ++t) {
+      for (int a = 0; a < A_; ++a) {
+        const float* from = &in.features[(t * A_ + order[a]) * kNumStateFields];
+        float* to = &out.features[(t * A_ + a) * kNumStateFields];
+        std::copy_n(from, kNumStateFields, to);
+        float x = from[kStateX], y = reflect ? -from[kStateY] : from[kStateY];
+        float theta = reflect ? -from[kStateTheta] : from[kStateTheta];
+        for (int k = 0; k < turns; ++k) {
+          const float turned_x = -y;
+          y = x;
+          x = turned_x;
+        }
+        to[kStateX] = x;
+        to[kStateY] = y;
+        to[kStateTheta] = std::remainder(theta + static_cast<float>(turns) * kHalfPi, 2.0f * kPi);
+      }
+    }
+    return true;
   }
 
   nn::Var DoScore(nn::Tape& tape, std::span<const EncodedEpisode* const> batch) override {
@@ -299,10 +362,21 @@ class GnnGru final : public RewardModel {
     for (int a = 0; a < A_; ++a) {
       const float* s = state + static_cast<std::size_t>(a) * kNumStateFields;
       float* f = out + static_cast<std::size_t>(a) * F_;
-      f[0] = s[kStateX];
-      f[1] = s[kStateY];
-      f[2] = std::cos(s[kStateTheta]);
-      f[3] = std::sin(s[kStateTheta]);
+      if (polar_features_) {
+        // The heading against the outward bearing from the origin, and the distance to the origin
+        // and (as the larger coordinate) to the walls of a square about it.
+        const Bearing b = BearingOf(s);
+        const float c = std::cos(s[kStateTheta]), sn = std::sin(s[kStateTheta]);
+        f[0] = b.r;
+        f[1] = std::max(std::abs(s[kStateX]), std::abs(s[kStateY]));
+        f[2] = c * b.ux + sn * b.uy;
+        f[3] = sn * b.ux - c * b.uy;
+      } else {
+        f[0] = s[kStateX];
+        f[1] = s[kStateY];
+        f[2] = std::cos(s[kStateTheta]);
+        f[3] = std::sin(s[kStateTheta]);
+      }
       f[4] = s[kStateSpeed];
       f[5] = s[kStateLife];
       f[6] = s[kStateAlive];
@@ -344,6 +418,7 @@ class GnnGru final : public RewardModel {
     for (int i = 0; i < P_; ++i) {
       const float* si = row(i);
       const float ci = cos_theta[i], sn = sin_theta[i];
+      const Bearing bi = BearingOf(si);
       for (int j = 0; j < A_; ++j) {
         if (j == i) continue;
         const float* sj = row(j);
@@ -365,8 +440,14 @@ class GnnGru final : public RewardModel {
         }
         const bool both = si[kStateAlive] != 0.0f && sj[kStateAlive] != 0.0f;
         float* f = out + static_cast<std::size_t>(k++) * kEdgeFeatures;
-        f[0] = dx;
-        f[1] = dy;
+        if (polar_features_) {
+          // The offset along and across the receiver's bearing from the origin.
+          f[0] = dx * bi.ux + dy * bi.uy;
+          f[1] = -dx * bi.uy + dy * bi.ux;
+        } else {
+          f[0] = dx;
+          f[1] = dy;
+        }
         f[2] = distance[i * kMaxAgents + j];
         f[3] = dx * ci + dy * sn;
         f[4] = -dx * sn + dy * ci;
@@ -440,7 +521,7 @@ class GnnGru final : public RewardModel {
   }
 
   int hidden_, message_layers_, gru_hidden_, head_hidden_;
-  bool index_features_;
+  bool index_features_, permute_others_, square_symmetry_, polar_features_;
   int P_ = 0, A_ = 0, K_ = 0, F_ = 0, E_ = 0, N_ = 0;
   std::unique_ptr<GnnGruNetwork> network_;
   std::unique_ptr<GnnGruStatistics> statistics_;

@@ -71,6 +71,14 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
   for (const auto& [stage, did] : StagesRan(dir)) {
     EXPECT_EQ(did, stage.rfind("finetune/", 0) == 0) << stage;
   }
+  // A lambda of its own for one criterion: only that criterion's runs again.
+  const auto fourth =
+      RunCli("reproduce " + kArgs + " --set finetune.lambda=4 --set finetune.criterion_lambdas=[crossing=1] --out " + dir);
+  ASSERT_EQ(fourth.exit_code, 0) << fourth.output;
+  for (const auto& [stage, did] : StagesRan(dir)) {
+    EXPECT_EQ(did, stage.rfind("finetune/crossing", 0) == 0) << stage;
+  }
+  EXPECT_NE(ReadText(dir + "/report.md").find("(lambda: in_circle 4, crossing 1;"), std::string::npos);
 }
 
 TEST(Reproduce, AKilledRunContinuesItsTrainingStageAndEndsAsAnUninterruptedOne) {
@@ -111,6 +119,10 @@ TEST(Reproduce, ABadConfigIsRefusedBeforeAnythingIsWritten) {
                 "'sweep.criteria': 'assignment' is not one of 'criteria'", out);
   ExpectRefusal("reproduce " + kArgs + " --set base_policy=/nowhere.h5 --out " + out, "'/nowhere.h5' is not a file", out);
   ExpectRefusal("reproduce " + kArgs + " --set finetune.lambda=-1 --out " + out, "lambda", out);
+  ExpectRefusal("reproduce " + kArgs + " --set finetune.criterion_lambdas=[assignment=5] --out " + out,
+                "'finetune.criterion_lambdas': 'assignment=5' is not criterion=lambda with one of 'criteria'", out);
+  ExpectRefusal("reproduce " + kArgs + " --set finetune.criterion_lambdas=[in_circle=-2] --out " + out,
+                "'in_circle=-2' is not criterion=lambda", out);
   ExpectRefusal("reproduce " + kArgs + " --set datset.episodes=3 --out " + out, "datset", out);
 }
 

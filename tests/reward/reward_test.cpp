@@ -4,11 +4,13 @@
 // trajectory ends.
 #include <cmath>
 #include <map>
+#include <set>
 
 #include <gtest/gtest.h>
 
 #include "prefmarl/bradley_terry.hpp"
 #include "prefmarl/error.hpp"
+#include "prefmarl/evaluator.hpp"
 #include "prefmarl/nn/gradcheck.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/policy.hpp"
@@ -60,6 +62,99 @@ void ExpectGradientsOk(const std::string& model_name, const std::string& params)
 TEST(RewardModels, GradientsOfEveryNetworkMatchFiniteDifferences) {
   ExpectGradientsOk("gnn_gru", "{node_hidden: 3, message_layers: 2, gru_hidden: 3, head_hidden: 3}");
   ExpectGradientsOk("lstm", "{hidden: 3, head_hidden: 3}");
+}
+
+// gnn_gru's training symmetries: the evaders' indices shuffled (one shuffle for the whole episode)
+// and the world turned by one of the square's symmetries about the origin. Every distance (between
+// agents, to the island) and every heading relative to the agents stays as recorded, so the
+// criteria's verdicts, and with them the pairs, hold for the transformed episode too.
+TEST(RewardModels, GnnGruAugmentsTrainingEpisodesWithSymmetriesOfTheGame) {
+  auto model = LoadedRegistry().Create<RewardModel>("gnn_gru");
+  model->Configure(UsvInputs(80), 1);
+  auto plain = LoadedRegistry().Create<RewardModel>("action_mix");
+  plain->Configure(UsvInputs(80), 1);
+  const auto in_circle = LoadedRegistry().Create<Evaluator>("in_circle", YAML::Load("{circle_radius: 300}"));
+  const auto crossing = LoadedRegistry().Create<Evaluator>("crossing");
+  const int P = 5, A = 10;
+  Rng rng(5);
+  std::set<std::vector<float>> orientations;  // where pursuer 1 starts (at 72 degrees): one per symmetry
+  int shuffled = 0;
+  for (const EpisodeRecord& record : RandomEpisodes(3, 11, 80)) {
+    const EncodedEpisode in = model->Encode(record);
+    EncodedEpisode ignored;
+    EXPECT_FALSE(plain->Augment(plain->Encode(record), ignored, rng)) << "action_mix declares no symmetry";
+    for (int draw = 0; draw < 12; ++draw) {
+      EncodedEpisode out;
+      ASSERT_TRUE(model->Augment(in, out, rng));
+      ASSERT_EQ(out.id, in.id);
+      ASSERT_EQ(out.action, in.action) << "the learning agents keep their indices and actions";
+      ASSERT_EQ(out.last_step, in.last_step);
+      ASSERT_EQ(out.features.size(), in.features.size());
+      auto row = [&](const EncodedEpisode& e, int t, int a) { return &e.features[(static_cast<std::size_t>(t) * A + a) * kNumStateFields]; };
+      // In double, where squares of floats are exact: no fused multiply-add can make the sums of
+      // swapped or negated coordinates differ.
+      auto norm2 = [](double x, double y) { return x * x + y * y; };
+      auto radius2 = [&](const float* s) { return norm2(s[kStateX], s[kStateY]); };
+      // Which recorded agent each transformed one is: pursuers themselves, evaders by their track.
+      std::vector<int> source(A, -1);
+      for (int a = 0; a < A; ++a) {
+        for (int b = a < P ? a : P; b < (a < P ? a + 1 : A); ++b) {
+          bool same = true;
+          for (int t = 0; t <= in.length && same; ++t) {
+            const float *o = row(out, t, a), *i = row(in, t, b);
+            same = radius2(o) == radius2(i) && o[kStateSpeed] == i[kStateSpeed] && o[kStateLife] == i[kStateLife] &&
+                   o[kStateAlive] == i[kStateAlive];
+          }
+          if (same) source[a] = b;
+        }
+        ASSERT_GE(source[a], 0) << "transformed agent " << a << " matches no recorded one";
+      }
+      ASSERT_EQ(std::set<int>(source.begin(), source.end()).size(), static_cast<std::size_t>(A)) << "a permutation";
+      shuffled += !std::is_sorted(source.begin(), source.end());
+      orientations.insert({row(out, 0, 1)[kStateX], row(out, 0, 1)[kStateY]});
+      // Distances between agents are kept exactly (quarter turns and reflections only swap and
+      // negate coordinates); headings keep their angle to the agent's bearing from the origin, the
+      // same way round for every agent (a reflection reverses them all).
+      double turn_sign = 0.0;
+      for (int t = 0; t <= in.length; ++t) {
+        for (int a = 0; a < A; ++a) {
+          const float *o = row(out, t, a), *i = row(in, t, source[a]);
+          for (int b = a + 1; b < A; ++b) {
+            const float *ob = row(out, t, b), *ib = row(in, t, source[b]);
+            ASSERT_EQ(norm2(ob[kStateX] - o[kStateX], ob[kStateY] - o[kStateY]),
+                      norm2(ib[kStateX] - i[kStateX], ib[kStateY] - i[kStateY]));
+          }
+          const double along_o = o[kStateX] * std::cos(o[kStateTheta]) + o[kStateY] * std::sin(o[kStateTheta]);
+          const double along_i = i[kStateX] * std::cos(i[kStateTheta]) + i[kStateY] * std::sin(i[kStateTheta]);
+          const double across_o = o[kStateX] * std::sin(o[kStateTheta]) - o[kStateY] * std::cos(o[kStateTheta]);
+          const double across_i = i[kStateX] * std::sin(i[kStateTheta]) - i[kStateY] * std::cos(i[kStateTheta]);
+          ASSERT_NEAR(along_o, along_i, 1e-3);
+          if (std::abs(across_i) > 1.0) {
+            const double sign = across_o * across_i > 0 ? 1.0 : -1.0;
+            if (turn_sign == 0.0) turn_sign = sign;
+            ASSERT_EQ(sign, turn_sign);
+            ASSERT_NEAR(std::abs(across_o), std::abs(across_i), 1e-3);
+          }
+        }
+      }
+      // What InCircle and Crossing read of the pursuers gives the same verdicts after the turn.
+      EpisodeRecord turned = record;
+      for (int t = 0; t <= record.length; ++t) {
+        for (int a = 0; a < P; ++a) {
+          const std::size_t k = record.StateIndex(t, a);
+          turned.x[k] = row(out, t, a)[kStateX];
+          turned.y[k] = row(out, t, a)[kStateY];
+          turned.theta[k] = row(out, t, a)[kStateTheta];
+        }
+      }
+      for (const Evaluator* evaluator : {in_circle.get(), crossing.get()}) {
+        const LabelRecord before = evaluator->Evaluate(record), after = evaluator->Evaluate(turned);
+        for (int a = 0; a < P; ++a) ASSERT_EQ(after.agents[a].verdict, before.agents[a].verdict) << evaluator->ComponentName();
+      }
+    }
+  }
+  EXPECT_GE(orientations.size(), 6u) << "the draws cover the square's symmetries";
+  EXPECT_GE(shuffled, 30) << "the draws shuffle the evaders";
 }
 
 // A planted preference a linear model of action shares can express: the data are random

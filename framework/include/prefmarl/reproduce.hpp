@@ -31,7 +31,7 @@
 //   dataset: {episodes, seed}
 //   reward: {models: [names], levels: [agent, team], noise_percent: [0, 1, 5, 10],
 //            training: {fit-reward's training options}, params: {model: {its parameters}}}
-//   finetune: {config: FILE, set: [key=value], lambda, seeds: [..]}
+//   finetune: {config: FILE, set: [key=value], lambda, criterion_lambdas: [criterion=lambda], seeds: [..]}
 //   sweep: {criteria: [names], lambdas: [..], seeds: [..], set: [key=value]}
 //   evaluation: {episodes, seed}           correlation: {episodes, seed, greedy}
 #pragma once

@@ -29,6 +29,7 @@
 #include "prefmarl/episode.hpp"
 #include "prefmarl/feedback.hpp"
 #include "prefmarl/nn/modules.hpp"
+#include "prefmarl/random.hpp"
 #include "prefmarl/registry.hpp"
 
 namespace prefmarl {
@@ -98,6 +99,11 @@ class RewardModel : public Component {
   // b*P + i is R(tau^i, tau^-i) of episode b. On a training tape gradients reach Network().
   // The episodes must stay alive and unchanged until the tape is reset.
   nn::Var Score(nn::Tape& tape, std::span<const EncodedEpisode* const> batch);
+  // Training only: writes into `out` a transformed copy of `in`, drawn with `rng`, that the same
+  // preferences hold for (the learning agents keep their indices and their verdicts): a symmetry
+  // of the game that the model's inputs do not already ignore. False when the model declares
+  // none, and `out` is then untouched; the trainer scores `in` itself.
+  bool Augment(const EncodedEpisode& in, EncodedEpisode& out, Rng& rng) const;
 
   // The trainable parameters, and the fixed ones (input statistics) saved beside them.
   nn::Module& Network() { return DoNetwork(); }
@@ -137,6 +143,9 @@ class RewardModel : public Component {
   virtual void DoEncode(const EpisodeRecord& episode, EncodedEpisode& out) const = 0;
   virtual void DoFitInputStatistics(std::span<const EncodedEpisode* const> training) = 0;
   virtual nn::Var DoScore(nn::Tape& tape, std::span<const EncodedEpisode* const> batch) = 0;
+  // Writes `out.features` (as many floats as `in`'s) and returns true, or returns false without
+  // touching `out`: the default, no symmetry. Augment() copies the rest of `in`.
+  virtual bool DoAugment(const EncodedEpisode&, EncodedEpisode&, Rng&) const { return false; }
   virtual nn::Module& DoNetwork() = 0;
   virtual nn::Module& DoStatistics() = 0;
   // Online: start every game afresh / advance one step and write R into `terminal` ([env][agent],

@@ -86,6 +86,10 @@ struct RewardTrainingOptions {
   double validation_fraction = 0.1;
   // Threads of the NN core (0 = all cores).
   int threads = 0;
+  // Score every training episode through a random symmetry of the game (RewardModel::Augment),
+  // drawn afresh each time it is seen, for models that declare one; validation and held-out
+  // episodes are always scored as recorded.
+  bool augment = true;
   // Called after every epoch (for a progress line and metrics.csv); may be empty.
   std::function<void(const nlohmann::ordered_json& epoch)> on_epoch;
 

@@ -42,7 +42,9 @@ ParamSpecs RewardTrainingSpecs() {
                             "share of the training split held back for early stopping")
               .Positive()
               .Max(0.5),
-          ParamSpec::Int("threads", d.threads, "threads of the NN core (0 = all cores)").NonNegative()};
+          ParamSpec::Int("threads", d.threads, "threads of the NN core (0 = all cores)").NonNegative(),
+          ParamSpec::Bool("augment", d.augment,
+                          "score training episodes through random symmetries of the game the model declares")};
 }
 
 RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
@@ -55,6 +57,7 @@ RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
   o.max_grad_norm = p.GetDouble("max_grad_norm");
   o.validation_fraction = p.GetDouble("validation_fraction");
   o.threads = static_cast<int>(p.GetInt("threads"));
+  o.augment = p.GetBool("augment");
   return o;
 }
 
@@ -68,6 +71,7 @@ YAML::Node RewardTrainingOptionsYaml(const RewardTrainingOptions& o) {
   node["max_grad_norm"] = o.max_grad_norm;
   node["validation_fraction"] = o.validation_fraction;
   node["threads"] = o.threads;
+  node["augment"] = o.augment;
   return node;
 }
 

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <cstdlib>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -92,6 +93,7 @@ ParamSpecs FinetuneSpecs() {
   return {ParamSpec::String("config", "configs/finetune.yaml", "fine-tuning config (finetune.hpp)"),
           ParamSpec::StringList("set", {}, "key=value overrides of it (e.g. total_env_steps=4000000)"),
           ParamSpec::Double("lambda", 1.0, "weight of the standardised learned reward").NonNegative(),
+          ParamSpec::StringList("criterion_lambdas", {}, "criterion=lambda: another lambda for that criterion"),
           ParamSpec::IntList("seeds", {1, 2, 3}, "fine-tuning seeds per criterion (Table III: mean +- std)").NonNegative()};
 }
 ParamSpecs SweepSpecs() {
@@ -127,6 +129,7 @@ struct Config {
   YAML::Node model_params;     // model name -> parameters
   YAML::Node finetune_config;  // the fine-tuning config, its overrides applied
   std::vector<Cell> cells;
+  std::map<std::string, double> lambdas;  // Table III's lambda per criterion
 
   std::string FirstModel() const { return reward.GetStrings("models").front(); }
   std::string RewardModelPath(const std::string& dir, const std::string& criterion) const {
@@ -185,6 +188,19 @@ Config ReadConfig(const ReproduceOptions& options) {
   }
   if (c.base_training.GetString("config").empty() && !fs::is_regular_file(c.base_policy)) {
     throw ConfigError(where + ": 'base_policy': '" + c.base_policy + "' is not a file");
+  }
+  for (const auto& criterion : c.criteria) c.lambdas[criterion] = c.finetune.GetDouble("lambda");
+  for (const auto& entry : c.finetune.GetStrings("criterion_lambdas")) {
+    const std::size_t eq = entry.find('=');
+    const std::string criterion = entry.substr(0, eq);
+    char* end = nullptr;
+    const double lambda = eq == std::string::npos ? -1.0 : std::strtod(entry.c_str() + eq + 1, &end);
+    if (eq == std::string::npos || end == entry.c_str() + eq + 1 || *end != '\0' || !(lambda >= 0.0) ||
+        !c.lambdas.contains(criterion)) {
+      throw ConfigError(where + ": 'finetune.criterion_lambdas': '" + entry +
+                        "' is not criterion=lambda with one of 'criteria' and a lambda >= 0");
+    }
+    c.lambdas[criterion] = lambda;
   }
   c.finetune_config = LoadYamlFile(c.finetune.GetString("config"));
   ApplyOverrides(c.finetune_config, c.finetune.GetStrings("set"));
@@ -552,9 +568,13 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
   // Table III, with the plain continuation as a control.
   const auto seeds = c.finetune.GetInts("seeds");
   const Json reference = ReadJson(dir + "/reference/evaluation.json");
+  std::string table3_lambdas;
+  for (const auto& criterion : c.criteria) {
+    table3_lambdas += fmt::format("{}{} {:g}", table3_lambdas.empty() ? "" : ", ", criterion, c.lambdas.at(criterion));
+  }
   md += fmt::format("\n## Table III: task success and preference satisfaction (%), base vs fine-tuned "
-                    "(lambda {}, mean ± std over {} seeds)\n\n",
-                    c.finetune.Yaml()["lambda"].as<std::string>(), seeds.size());
+                    "(lambda: {}; mean ± std over {} seeds)\n\n",
+                    table3_lambdas, seeds.size());
   md += "Columns: success and the criterion's satisfaction, greedy then sampled actions. \"continued\" is the base "
         "policy trained for the same steps without the learned reward (the control).\n\n"
         "| criterion | policy | success greedy | preference greedy | success sampled | preference sampled |\n"
@@ -790,8 +810,7 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
   };
   for (const auto& criterion : c.criteria) {
     for (const int64_t seed : seeds) {
-      finetune("finetune/" + criterion + "_seed" + std::to_string(seed), criterion, c.finetune.GetDouble("lambda"),
-               seed, {});
+      finetune("finetune/" + criterion + "_seed" + std::to_string(seed), criterion, c.lambdas.at(criterion), seed, {});
     }
   }
   for (const auto& criterion : c.sweep.GetStrings("criteria")) {

@@ -85,6 +85,21 @@ void RewardModel::FitInputStatistics(std::span<const EncodedEpisode* const> trai
   DoFitInputStatistics(training);
 }
 
+bool RewardModel::Augment(const EncodedEpisode& in, EncodedEpisode& out, Rng& rng) const {
+  RequireConfigured("Augment()");
+  if (!DoAugment(in, out, rng)) return false;
+  if (out.features.size() != in.features.size()) {
+    throw Error("reward model '" + ComponentName() + "' augmented episode " + std::to_string(in.id) + " into " +
+                std::to_string(out.features.size()) + " features instead of " + std::to_string(in.features.size()));
+  }
+  out.id = in.id;
+  out.length = in.length;
+  out.num_learning = in.num_learning;
+  out.action = in.action;
+  out.last_step = in.last_step;
+  return true;
+}
+
 nn::Var RewardModel::Score(nn::Tape& tape, std::span<const EncodedEpisode* const> batch) {
   RequireConfigured("Score()");
   if (batch.empty()) throw ConfigError("reward model '" + ComponentName() + "': Score() of an empty batch");

@@ -23,7 +23,8 @@ using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 // Streams of the run's seed, so that noise, carve-out, order and initialisation are independent.
-constexpr uint64_t kNoiseStream = 0x401, kCarveStream = 0xca7e, kOrderStream = 0x0de7, kTeamStream = 0x7ea3;
+constexpr uint64_t kNoiseStream = 0x401, kCarveStream = 0xca7e, kOrderStream = 0x0de7, kTeamStream = 0x7ea3,
+                   kAugmentStream = 0xa097;
 
 double Softplus(double x) { return x > 0 ? x + std::log1p(std::exp(-x)) : std::log1p(std::exp(x)); }
 
@@ -422,7 +423,9 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   nn::Adam adam;
   adam.AddGroup(params, static_cast<float>(options.learning_rate));
   BatchMaker batches(data, train_pairs, options.level, options.batch_episodes);
-  Rng order_rng(DeriveSeed(options.seed, kOrderStream));
+  Rng order_rng(DeriveSeed(options.seed, kOrderStream)), augment_rng(DeriveSeed(options.seed, kAugmentStream));
+  std::vector<EncodedEpisode> augmented;  // grow-only: copies reuse their buffers
+  std::vector<const EncodedEpisode*> scored;
   nn::Tape tape;
   std::vector<nn::Matrix> best = CopyValues(params);
   double best_nll = std::numeric_limits<double>::infinity();
@@ -442,7 +445,14 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
       const double progress = static_cast<double>(total_steps) / static_cast<double>(steps_per_epoch * options.max_epochs);
       adam.SetLearningRate(0, static_cast<float>(options.learning_rate * (1.0 - (1.0 - options.final_lr_fraction) * progress)));
       tape.Reset();
-      nn::Var scores = model.Score(tape, batch.episodes);
+      scored.assign(batch.episodes.begin(), batch.episodes.end());
+      if (options.augment) {
+        if (augmented.size() < scored.size()) augmented.resize(scored.size());
+        for (std::size_t j = 0; j < scored.size(); ++j) {
+          if (model.Augment(*scored[j], augmented[j], augment_rng)) scored[j] = &augmented[j];
+        }
+      }
+      nn::Var scores = model.Score(tape, scored);
       if (options.level == FeedbackLevel::kTeam) {
         scores = nn::ScatterAddRows(scores, batch.team_of_row, static_cast<int>(batch.episodes.size()));
       }
