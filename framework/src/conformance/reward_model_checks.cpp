@@ -129,6 +129,30 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::s
     Require(early_deaths > 0, "no agent died before its episode ended in the online pass (play longer)");
   });
 
+  checks.Run("augmentation_is_seeded_and_scores", [&] {
+    // Augment() may declare no symmetry; one that does transforms every episode, the same way
+    // from the same seed (training is reproducible), into episodes the model can score.
+    Rng first_rng(7), second_rng(7);
+    std::vector<EncodedEpisode> first(encoded.size()), second(encoded.size());
+    std::size_t augmented = 0;
+    for (std::size_t k = 0; k < encoded.size(); ++k) {
+      const std::string where = "episode " + std::to_string(encoded[k].id);
+      const bool a = model->Augment(encoded[k], first[k], first_rng), b = model->Augment(encoded[k], second[k], second_rng);
+      Require(a == b, where + ": Augment() declared a symmetry once and not the second time");
+      if (!a) continue;
+      ++augmented;
+      Require(first[k].features == second[k].features, where + ": two augmentations from the same seed differ");
+      Require(first[k].action == encoded[k].action && first[k].last_step == encoded[k].last_step,
+              where + ": the augmented episode has other actions or trajectory ends");
+    }
+    Require(augmented == 0 || augmented == encoded.size(),
+            "Augment() transformed " + std::to_string(augmented) + " of " + std::to_string(encoded.size()) + " episodes");
+    if (augmented == 0) return;
+    for (const float score : Scores(*model, Pointers(first), P)) {
+      Require(std::isfinite(score), "an augmented episode has a score that is not finite");
+    }
+  });
+
   checks.Run("saved_model_scores_the_same", [&] {
     conformance::ScratchFile file("reward_model.h5");
     model->SetScale({0.25, 2.0});
