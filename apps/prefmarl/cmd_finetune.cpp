@@ -3,36 +3,24 @@
 // run folder like train's, with the result scored beside the starting policy. The stage and its
 // config are in prefmarl/finetune.hpp; the flags fill the config's `finetune` section.
 #include <iostream>
-#include <optional>
 
 #include "commands.hpp"
 #include "prefmarl/communicator.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
 #include "prefmarl/finetune.hpp"
+#include "prefmarl/stage_commands.hpp"
 
 namespace prefmarl::cli {
 namespace {
 
 struct FinetuneArgs {
-  std::string config_path = "configs/finetune.yaml";
-  std::string policy, reward_model, out;
-  std::optional<double> lambda;
-  std::vector<std::string> overrides;
+  FinetuneFlags flags;
+  std::string out;
   bool resume = false;
   bool json = false;
 };
 
 void Finetune(const FinetuneArgs& args) {
-  FinetuneOptions options;
-  options.config = LoadYamlFile(args.config_path);
-  ApplyOverrides(options.config, args.overrides);
-  if (!options.config.IsMap()) throw ConfigError(args.config_path + ": expected a mapping of key: value");
-  YAML::Node section = options.config["finetune"];
-  if (!args.policy.empty()) section["policy"] = args.policy;
-  if (!args.reward_model.empty()) section["reward_model"] = args.reward_model;
-  if (args.lambda) section["lambda"] = *args.lambda;
-  options.source = args.config_path;
+  FinetuneOptions options = FinetuneOptionsFrom(args.flags);
   options.run_dir = args.out;
   options.resume = args.resume;
   options.communicator = &WorldCommunicator();  // under mpirun / srun the ranks fine-tune together
@@ -43,11 +31,11 @@ void Finetune(const FinetuneArgs& args) {
 const CommandRegistration kFinetune("finetune", [](CLI::App& app, const GlobalOptions&) {
   auto* cmd = app.add_subcommand("finetune", "Fine-tune a policy with a learned reward (writes a run folder)");
   auto args = std::make_shared<FinetuneArgs>();
-  cmd->add_option("--policy", args->policy, "Policy to fine-tune (default: the config's finetune.policy)");
-  cmd->add_option("--reward-model", args->reward_model, "Learned reward model (.h5 of fit-reward)");
-  cmd->add_option("--lambda", args->lambda, "Weight of the standardised learned reward (>= 0)");
-  cmd->add_option("--config", args->config_path, "Fine-tuning config (default configs/finetune.yaml)");
-  cmd->add_option("--set", args->overrides, "key=value override of the config (repeatable)");
+  cmd->add_option("--policy", args->flags.policy, "Policy to fine-tune (default: the config's finetune.policy)");
+  cmd->add_option("--reward-model", args->flags.reward_model, "Learned reward model (.h5 of fit-reward)");
+  cmd->add_option("--lambda", args->flags.lambda, "Weight of the standardised learned reward (>= 0)");
+  cmd->add_option("--config", args->flags.config, "Fine-tuning config (default configs/finetune.yaml)");
+  cmd->add_option("--set", args->flags.overrides, "key=value override of the config (repeatable)");
   cmd->add_option("--out", args->out, "Run folder (default: <runs_dir>/<name> of the config)");
   cmd->add_flag("--resume", args->resume, "Continue the run from its last checkpoint");
   cmd->add_flag("--json", args->json, "Print a JSON summary at the end");

@@ -6,24 +6,20 @@
 
 #include "commands.hpp"
 #include "prefmarl/communicator.hpp"
-#include "prefmarl/config.hpp"
+#include "prefmarl/stage_commands.hpp"
 #include "prefmarl/train_stage.hpp"
 
 namespace prefmarl::cli {
 namespace {
 
 struct TrainArgs {
-  std::string config_path;
-  std::vector<std::string> overrides;
+  TrainFlags flags;
   bool resume = false;
   bool json = false;
 };
 
 void Train(const TrainArgs& args) {
-  TrainStageOptions options;
-  options.config = LoadYamlFile(args.config_path);
-  ApplyOverrides(options.config, args.overrides);
-  options.source = args.config_path;
+  TrainStageOptions options = TrainStageOptionsFrom(args.flags);
   options.resume = args.resume;
   // Under mpirun / srun the ranks train together (docs/scale-out.md).
   options.communicator = &WorldCommunicator();
@@ -34,8 +30,8 @@ void Train(const TrainArgs& args) {
 const CommandRegistration kTrain("train", [](CLI::App& app, const GlobalOptions&) {
   auto* cmd = app.add_subcommand("train", "Train a policy (writes runs/<name>/: config, log, metrics.csv, checkpoints)");
   auto args = std::make_shared<TrainArgs>();
-  cmd->add_option("--config", args->config_path, "Experiment YAML, e.g. configs/base.yaml")->required();
-  cmd->add_option("--set", args->overrides, "key=value override of the config (repeatable), e.g. seed=2");
+  cmd->add_option("--config", args->flags.config, "Experiment YAML, e.g. configs/base.yaml")->required();
+  cmd->add_option("--set", args->flags.overrides, "key=value override of the config (repeatable), e.g. seed=2");
   cmd->add_flag("--resume", args->resume, "Continue the run from its last checkpoint");
   cmd->add_flag("--json", args->json, "Print a JSON summary at the end");
   cmd->callback([args] { Train(*args); });

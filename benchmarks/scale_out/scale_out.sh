@@ -7,6 +7,9 @@
 #                       SWEEP_STEPS, default 100K, env steps of each of the 8 runs)
 #   sweep-serial OUT    its 8 runs (reference, 3 fine-tuning seeds, 4 sweep lambdas), one after another
 #   sweep-ranks OUT     the same 8 runs under `mpirun -n 2`
+#   sweep-command-serial OUT  8 fine-tuning runs as a `prefmarl sweep` (benchmarks/scale_out/sweep.yaml,
+#                       with sweep-prepare's reward model; SWEEP_STEPS env steps each), one after another
+#   sweep-command-ranks OUT   the same sweep under `mpirun -n 2`
 #   figures OUT         env steps/s and the time split of each train run's evaluation.json
 # OUT is a scratch folder; every call but figures starts its run anew.
 set -euo pipefail
@@ -26,6 +29,9 @@ sweep=(reproduce --config tests/reproduce/tiny.yaml --set base_policy=models/bas
 runs=(reference finetune/in_circle_seed1 finetune/in_circle_seed2 finetune/in_circle_seed3
       sweep/in_circle_lambda0_seed1 sweep/in_circle_lambda1_seed1 sweep/in_circle_lambda2_seed1
       sweep/in_circle_lambda3_seed1)
+reward_model=$out/prepared/reward/in_circle_agent_lstm_noise0/reward_model.h5
+sweep_command=(sweep --config benchmarks/scale_out/sweep.yaml --set "base.reward-model=$reward_model"
+               --set "base.set.total_env_steps=${SWEEP_STEPS:-100000}" --out "$out/sweep-command")
 # A copy of the prepared folder without the 8 runs, their stage records and the report.
 fresh_sweep() {
   rm -rf "$out/sweep"
@@ -48,6 +54,10 @@ case $mode in
   sweep-ranks)
     fresh_sweep
     "${mpirun[@]}" $B "${sweep[@]}" --out "$out/sweep" ;;
+  sweep-command-serial|sweep-command-ranks)
+    [ -f "$reward_model" ] || { echo "scale_out.sh: no $reward_model; run 'scale_out.sh sweep-prepare $out' first" >&2; exit 1; }
+    rm -rf "$out/sweep-command"
+    if [ "$mode" = sweep-command-ranks ]; then "${mpirun[@]}" $B "${sweep_command[@]}"; else $B "${sweep_command[@]}"; fi ;;
   figures)
     for f in "$out"/threads/evaluation.json "$out"/ranks/evaluation.json; do
       [ -f "$f" ] && python3 -c "

@@ -52,4 +52,11 @@ std::map<std::string, bool> StagesRan(const std::string& dir) {
   return ran;
 }
 
+std::map<std::string, nlohmann::json> SweepRows(const std::string& dir) {
+  std::map<std::string, nlohmann::json> rows;
+  const nlohmann::json summary = ReadJson(dir + "/summary.json");
+  for (const auto& run : summary["runs"]) rows[run["name"].get<std::string>()] = run;
+  return rows;
+}
+
 }  // namespace prefmarl::testing

@@ -20,5 +20,8 @@ nlohmann::json ReadJson(const std::string& path);
 // Stage -> whether the invocation of `prefmarl reproduce` that wrote `dir`/results.json ran it
 // (false: skipped, finished earlier).
 std::map<std::string, bool> StagesRan(const std::string& dir);
+// Run name -> its row of `dir`/summary.json, what `prefmarl sweep` wrote (name, status, rank,
+// seconds, settings, figures, ...).
+std::map<std::string, nlohmann::json> SweepRows(const std::string& dir);
 
 }  // namespace prefmarl::testing

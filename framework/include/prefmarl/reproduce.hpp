@@ -16,7 +16,7 @@
 //   report       DIR/report.md (every table and figure beside the paper's numbers, the wall time of
 //                each stage), DIR/results.json, DIR/figures/*.svg; made anew every time
 //
-// Under mpirun (ReproduceOptions::communicator) the independent stages are dealt out over the ranks.
+// Under mpirun (ReproduceOptions::communicator) the independent stages go to free ranks (stages.hpp).
 // Each stage writes its own folder under DIR and a record DIR/stages/<stage>.json: a key (a hash of
 // its settings and of the keys of the stages it reads) and whether it finished. A finished stage
 // with the same key is skipped; one with another key (a setting of it, or of a stage it reads,
@@ -42,6 +42,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "prefmarl/communicator.hpp"
+#include "prefmarl/stages.hpp"
 
 namespace prefmarl {
 
@@ -50,16 +51,10 @@ struct ReproduceOptions {
   std::string source = "config";  // names the config in messages
   std::string out_dir;
   // The ranks that share the stages (not owned; null = this process alone). Independent stages
-  // (the reward models; the reference, fine-tuning and sweep runs) are dealt out over the ranks,
-  // each run on one rank as one process; the others run on rank 0. Rank 0 writes the report. DIR
-  // must be one folder every rank sees.
+  // (the reward models; the reference, fine-tuning and sweep runs) go to whichever rank is free
+  // (StageRunner::RunIndependent), each run on one rank as one process; the others run on rank 0.
+  // Rank 0 writes the report. DIR must be one folder every rank sees.
   Communicator* communicator = nullptr;
-};
-
-struct StageTiming {
-  std::string stage;
-  bool ran = false;      // false: finished earlier with the same key, skipped
-  double seconds = 0.0;  // of the invocation that finished it
 };
 
 struct ReproduceSummary {

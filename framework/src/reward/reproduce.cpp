@@ -30,6 +30,7 @@
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/render.hpp"
 #include "prefmarl/reward_training.hpp"
+#include "prefmarl/stages.hpp"
 #include "prefmarl/statistics.hpp"
 #include "prefmarl/train_stage.hpp"
 
@@ -43,11 +44,7 @@ using Json = nlohmann::ordered_json;
 double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 // The key of a stage's settings.
-std::string Hash(const std::string& text) {
-  Fnv1a64 hash;
-  hash.Mix(text);
-  return hash.Hex();
-}
+std::string Hash(const std::string& text) { return StageKey(text); }
 
 std::string FileBytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -208,112 +205,6 @@ Config ReadConfig(const ReproduceOptions& options) {
   }
   return c;
 }
-
-// ---- Stage records ----
-
-// A stage name as one file or folder name ("finetune/crossing_seed1" -> "finetune.crossing_seed1").
-std::string Slug(std::string name) {
-  std::replace(name.begin(), name.end(), '/', '.');
-  return name;
-}
-
-// One stage: `body(resume)` writes its output into `folder`, which is removed before a fresh start
-// and before a restart of a stage that cannot continue (`continues` false).
-struct Stage {
-  std::string name, key, folder;
-  bool continues = false;
-  std::function<void(bool resume)> body;
-};
-
-// Message tag of the stage timings the ranks send rank 0.
-constexpr int kTimingsTag = 14;
-
-class Stages {
- public:
-  // `comm`: the ranks that share the stages (not owned); rank 0 made `dir`.
-  Stages(std::string dir, Communicator& comm) : dir_(std::move(dir)), comm_(comm) {
-    if (comm_.Rank() == 0) fs::create_directories(dir_ + "/stages");
-    comm_.Barrier();
-  }
-
-  // Runs stage {name, key, folder, continues, body} unless it finished with `key` (with several
-  // ranks, on rank 0 while the others wait). Returns the key, which downstream stages fold into theirs.
-  std::string Run(const std::string& name, const std::string& key, const std::string& folder, bool continues,
-                  const std::function<void(bool resume)>& body) {
-    RunIndependent({Stage{name, key, folder, continues, body}});
-    return key;
-  }
-
-  // Runs the stages that did not finish with their key; none of them reads another's output. Alone,
-  // in order; with K ranks, the unfinished ones are dealt out in order, the j-th to rank j mod K,
-  // and every rank returns once rank 0 has every rank's timings. A rank that dies interrupts only
-  // the stages it was running: their records stay unfinished, and the next start redoes them (a
-  // training stage continues from its newest checkpoint).
-  void RunIndependent(const std::vector<Stage>& stages) {
-    std::vector<const Stage*> pending;
-    std::map<std::string, StageTiming> timings;
-    for (const Stage& stage : stages) {
-      const Json record = Record(stage.name);
-      if (record.value("key", "") == stage.key && record.value("done", false)) {
-        Log().info("stage {}: finished earlier, skipped", stage.name);
-        timings[stage.name] = {stage.name, false, record.value("seconds", 0.0)};
-      } else {
-        pending.push_back(&stage);
-      }
-    }
-    comm_.Barrier();  // every rank has read the records before any rank rewrites one
-    const int rank = comm_.Rank(), size = comm_.Size();
-    Json mine = Json::array();
-    for (std::size_t j = 0; j < pending.size(); ++j) {
-      if (static_cast<int>(j % static_cast<std::size_t>(size)) != rank) continue;
-      const double seconds = Execute(*pending[j]);
-      timings[pending[j]->name] = {pending[j]->name, true, seconds};
-      mine.push_back({{"stage", pending[j]->name}, {"seconds", seconds}});
-    }
-    if (size > 1 && rank > 0) comm_.Send(0, kTimingsTag, mine.dump());
-    if (size > 1 && rank == 0) {
-      for (int from = 1; from < size; ++from) {
-        for (const Json& t : Json::parse(comm_.Receive(from, kTimingsTag))) {
-          timings[t["stage"]] = {t["stage"].get<std::string>(), true, t["seconds"].get<double>()};
-        }
-      }
-    }
-    for (const Stage& stage : stages) {
-      if (const auto it = timings.find(stage.name); it != timings.end()) timings_.push_back(it->second);
-    }
-  }
-  // Rank 0: every stage; another rank: those it ran or found finished.
-  const std::vector<StageTiming>& Timings() const { return timings_; }
-
- private:
-  Json Record(const std::string& name) const {
-    const std::string path = RecordPath(name);
-    return fs::exists(path) ? ReadJson(path) : Json::object();
-  }
-  std::string RecordPath(const std::string& name) const { return dir_ + "/stages/" + Slug(name) + ".json"; }
-
-  // Runs one stage between its two records; returns its seconds.
-  double Execute(const Stage& stage) {
-    const Json record = Record(stage.name);
-    const bool resume = record.value("key", "") == stage.key && stage.continues;
-    if (!resume && !stage.folder.empty()) fs::remove_all(stage.folder);
-    const std::string where = comm_.Size() > 1 ? fmt::format(" on rank {} of {}", comm_.Rank(), comm_.Size()) : "";
-    Log().info("stage {}: {}{}", stage.name, resume ? "continuing" : "running", where);
-    WriteFileAtomically(RecordPath(stage.name),
-                        Json{{"stage", stage.name}, {"key", stage.key}, {"done", false}}.dump(2) + "\n");
-    const auto start = Clock::now();
-    stage.body(resume);
-    const double seconds = SecondsSince(start);
-    WriteFileAtomically(
-        RecordPath(stage.name),
-        Json{{"stage", stage.name}, {"key", stage.key}, {"done", true}, {"seconds", seconds}}.dump(2) + "\n");
-    return seconds;
-  }
-
-  std::string dir_;
-  Communicator& comm_;
-  std::vector<StageTiming> timings_;
-};
 
 // ---- Stage bodies ----
 
@@ -695,7 +586,7 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
     fs::create_directories(dir);
     SaveYamlFile(options.config, dir + "/config.yaml");
   }
-  Stages stages(dir, comm);
+  StageRunner stages(dir, comm);
 
   // Base policy.
   std::string base_policy = c.base_policy, base_key;

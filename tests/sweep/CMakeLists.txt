@@ -1,0 +1,1 @@
+prefmarl_add_test(test_sweep SOURCES sweep_test.cpp)
