@@ -178,7 +178,9 @@ TEST(MpiCli, ReproduceSharesItsRunsOverTwoRanksSkipsThemOnARerunAndSurvivesAKill
   const auto again = RunRanks(2, kReproduce + " --out " + whole);
   ASSERT_EQ(again.exit_code, 0) << again.output;
   ran = StagesRan(whole);
-  EXPECT_EQ(ran.size(), kRuns.size() + 4u);  // dataset, two reward models, correlation
+  // dataset, four reward models (Table II's two and the fine-tuning two of tiny.yaml's
+  // reward.finetune_training), correlation
+  EXPECT_EQ(ran.size(), kRuns.size() + 6u);
   for (const auto& [stage, ran_again] : ran) EXPECT_FALSE(ran_again) << stage << " ran again";
   // Each skip is said once (by rank 0), not by every rank.
   EXPECT_EQ(Count(again.output, "finished earlier, skipped"), ran.size()) << again.output;

@@ -48,9 +48,16 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
   EXPECT_EQ(results["table4"][0]["n"], 20);
   EXPECT_EQ(results["fig5"].size(), 2u);
   const auto ran = StagesRan(dir);
-  // dataset, 2 x (agent, team, noise 10), reference, 4 fine-tuning, 2 sweep, correlation (the base policy is a file).
-  EXPECT_EQ(ran.size(), 1u + 6u + 1u + 4u + 2u + 1u);
+  // dataset, 2 x (agent, team, noise 10, the fine-tuning model), reference, 4 fine-tuning, 2 sweep,
+  // correlation (the base policy is a file).
+  EXPECT_EQ(ran.size(), 1u + 8u + 1u + 4u + 2u + 1u);
   for (const auto& [stage, did] : ran) EXPECT_TRUE(did) << stage;
+  // The fine-tuning models train with reward.finetune_training, Table II's with reward.training.
+  EXPECT_EQ(ReadJson(dir + "/reward/crossing_agent_lstm_noise0_finetune/summary.json")["epochs"], 2);
+  EXPECT_EQ(ReadJson(dir + "/reward/crossing_agent_lstm_noise0/summary.json")["epochs"], 1);
+  EXPECT_NE(ReadText(dir + "/finetune/crossing_seed1/config.yaml").find("crossing_agent_lstm_noise0_finetune/reward_model.h5"),
+            std::string::npos);
+  EXPECT_NE(report.find("trained apart (`reward.finetune_training`)"), std::string::npos);
 
   const auto second = RunCli("reproduce " + kArgs + " --out " + dir);
   ASSERT_EQ(second.exit_code, 0) << second.output;

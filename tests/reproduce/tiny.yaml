@@ -10,6 +10,7 @@ reward:
   levels: [agent, team]
   noise_percent: [0, 10]
   training: {max_epochs: 1, patience: 1, threads: 1, validation_fraction: 0.3}
+  finetune_training: {max_epochs: 2}   # the fine-tuning models apart from Table II's
   params:
     lstm: {hidden: 8, head_hidden: 8}
 finetune:

@@ -15,12 +15,13 @@ finetune:
   config: configs/finetune.yaml
   set: [total_env_steps=4000000, algorithm.params.freeze_actor_steps=1000000, checkpoint_interval=1000000]
   lambda: 2
+  criterion_lambdas: [assignment=5]
   seeds: [1, 2, 3]
 sweep:
   criteria: [in_circle, assignment]
   lambdas: [0, 2, 5, 10, 25]
   seeds: [1]
-  set: [total_env_steps=2000000, algorithm.params.freeze_actor_steps=500000]
+  set: [total_env_steps=1500000, algorithm.params.freeze_actor_steps=500000]
 evaluation:
   episodes: 1000
   seed: 20260000

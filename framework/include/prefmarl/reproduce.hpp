@@ -30,7 +30,9 @@
 //                               on 2 threads unless params name another EnvironmentBatch)
 //   dataset: {episodes, seed}
 //   reward: {models: [names], levels: [agent, team], noise_percent: [0, 1, 5, 10],
-//            training: {fit-reward's training options}, params: {model: {its parameters}}}
+//            training: {fit-reward's training options}, params: {model: {its parameters}},
+//            finetune_training: {options over training}}  (optional: the models fine-tuning
+//            uses are then trained apart, one more per criterion, e.g. for more epochs)
 //   finetune: {config: FILE, set: [key=value], lambda, criterion_lambdas: [criterion=lambda], seeds: [..]}
 //   sweep: {criteria: [names], lambdas: [..], seeds: [..], set: [key=value]}
 //   evaluation: {episodes, seed}           correlation: {episodes, seed, greedy}

@@ -112,7 +112,11 @@ ParamSpecs CorrelationSpecs() {
 struct Cell {
   std::string criterion, level, model;
   int noise = 0;
-  std::string Name() const { return fmt::format("{}_{}_{}_noise{}", criterion, level, model, noise); }
+  // A model of its own for fine-tuning (trained with reward.finetune_training), not a table's.
+  bool finetune = false;
+  std::string Name() const {
+    return fmt::format("{}_{}_{}_noise{}{}", criterion, level, model, noise, finetune ? "_finetune" : "");
+  }
 };
 
 struct Config {
@@ -123,14 +127,18 @@ struct Config {
   ComponentChoice environment;
   Params dataset, reward, finetune, sweep, evaluation, correlation;
   Params training;             // fit-reward's training options
+  Params finetune_training;    // those of the models fine-tuning uses
   YAML::Node model_params;     // model name -> parameters
   YAML::Node finetune_config;  // the fine-tuning config, its overrides applied
   std::vector<Cell> cells;
   std::map<std::string, double> lambdas;  // Table III's lambda per criterion
 
   std::string FirstModel() const { return reward.GetStrings("models").front(); }
+  bool separate_finetune_models = false;  // reward.finetune_training given
+
   std::string RewardModelPath(const std::string& dir, const std::string& criterion) const {
-    return dir + "/reward/" + Cell{criterion, "agent", FirstModel(), 0}.Name() + "/reward_model.h5";
+    return dir + "/reward/" + Cell{criterion, "agent", FirstModel(), 0, separate_finetune_models}.Name() +
+           "/reward_model.h5";
   }
 };
 
@@ -162,10 +170,18 @@ Config ReadConfig(const ReproduceOptions& options) {
   c.dataset = Params::Resolve(DatasetSpecs(), Section(root, "dataset"), where + ": 'dataset'");
   YAML::Node reward = YAML::Clone(Section(root, "reward"));
   const YAML::Node training = Section(reward, "training"), model_params = Section(reward, "params");
+  // The fine-tuning models' options, when they are trained apart from Table II's: reward.training
+  // with reward.finetune_training's keys over it.
+  c.separate_finetune_models = reward["finetune_training"].IsDefined();
+  YAML::Node finetune_training = YAML::Clone(training);
+  for (const auto& entry : Section(reward, "finetune_training")) finetune_training[entry.first.as<std::string>()] = entry.second;
   reward.remove("training");
+  reward.remove("finetune_training");
   reward.remove("params");
   c.reward = Params::Resolve(RewardSpecs(), reward, where + ": 'reward'");
   c.training = Params::Resolve(RewardTrainingSpecs(), training, where + ": 'reward.training'");
+  c.finetune_training =
+      Params::Resolve(RewardTrainingSpecs(), finetune_training, where + ": 'reward.finetune_training'");
   c.model_params = model_params;
   c.finetune = Params::Resolve(FinetuneSpecs(), Section(root, "finetune"), where + ": 'finetune'");
   c.sweep = Params::Resolve(SweepSpecs(), Section(root, "sweep"), where + ": 'sweep'");
@@ -214,7 +230,7 @@ Config ReadConfig(const ReproduceOptions& options) {
   }
   // Fine-tuning needs the first model's agent-level, noise-free cell of every criterion.
   for (const auto& criterion : c.criteria) {
-    const Cell needed{criterion, "agent", models.front(), 0};
+    const Cell needed{criterion, "agent", models.front(), 0, c.separate_finetune_models};
     if (std::none_of(c.cells.begin(), c.cells.end(), [&](const Cell& k) { return k.Name() == needed.Name(); })) {
       c.cells.push_back(needed);
     }
@@ -456,6 +472,17 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
       md += "\n";
     }
   }
+  if (c.separate_finetune_models) {
+    md += "\nThe reward models fine-tuning uses were trained apart (`reward.finetune_training`); held-out accuracy:";
+    for (const auto& criterion : c.criteria) {
+      const Cell cell{criterion, "agent", models.front(), 0, true};
+      const Json summary = cell_summary(cell);
+      md += fmt::format(" {} {} (best epoch {} of {});", criterion, Pct(summary["heldout_accuracy"].get<double>()),
+                        summary["best_epoch"].get<int>(), summary["epochs"].get<int>());
+      results["finetune_models"].push_back({{"criterion", criterion}, {"heldout_accuracy", summary["heldout_accuracy"]}});
+    }
+    md.back() = '\n';
+  }
   // Table III, with the plain continuation as a control.
   const auto seeds = c.finetune.GetInts("seeds");
   const Json reference = ReadJson(dir + "/reference/evaluation.json");
@@ -642,21 +669,24 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
   for (const Cell& cell : c.cells) {
     const YAML::Node params = Section(c.model_params, cell.model);
     const std::string folder = dir + "/reward/" + cell.Name();
+    const bool for_finetuning = cell.level == "agent" && cell.model == c.FirstModel() && cell.noise == 0 &&
+                                cell.finetune == c.separate_finetune_models;
+    const Params& training = cell.finetune ? c.finetune_training : c.training;
     const std::string key =
-        Hash("reward " + dataset_key + cell.Name() + YAML::Dump(params) + YAML::Dump(c.training.Yaml()));
-    reward_stages.push_back({"reward/" + cell.Name(), key, folder, false, [&c, &dir, cell, params, folder](bool) {
+        Hash("reward " + dataset_key + cell.Name() + YAML::Dump(params) + YAML::Dump(training.Yaml()));
+    reward_stages.push_back({"reward/" + cell.Name(), key, folder, false, [&dir, &training, cell, params, folder](bool) {
           FitRewardOptions fit;
           fit.episodes_path = dir + "/dataset/episodes.h5";
           fit.labels_path = dir + "/dataset/" + cell.criterion + ".jsonl";
           fit.model = cell.model;
           fit.model_params = params;
           fit.level = cell.level;
-          fit.training = RewardTrainingOptionsFrom(c.training);
+          fit.training = RewardTrainingOptionsFrom(training);
           fit.training.noise = cell.noise / 100.0;
           fit.out_dir = folder;
           Log().info("{}", FitRewardStage(fit).BriefReport());
         }});
-    if (cell.level == "agent" && cell.model == c.FirstModel() && cell.noise == 0) reward_keys[cell.criterion] = key;
+    if (for_finetuning) reward_keys[cell.criterion] = key;
   }
   stages.RunIndependent(reward_stages);
 
