@@ -32,16 +32,6 @@ constexpr int kTimingsTag = 14;
 
 double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
-Json ReadJson(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw FileError(path + ": cannot open");
-  try {
-    return Json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw FileError(path + ": not JSON (" + std::string(e.what()) + ")");
-  }
-}
-
 // The log files a stage adds (its run folder's log.txt) are dropped when it ends, so the next
 // stage of the process does not write into them, and the log level it set (a run's log_level)
 // is undone.
@@ -61,6 +51,16 @@ class LogScope {
 };
 
 }  // namespace
+
+nlohmann::ordered_json ReadJsonFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw FileError(path + ": cannot open");
+  try {
+    return nlohmann::ordered_json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw FileError(path + ": not JSON (" + std::string(e.what()) + ")");
+  }
+}
 
 std::string Slug(std::string name) {
   std::replace(name.begin(), name.end(), '/', '.');
@@ -140,7 +140,7 @@ std::string StageRunner::RecordPath(const std::string& name) const { return dir_
 
 Json StageRunner::Record(const std::string& name) const {
   const std::string path = RecordPath(name);
-  return fs::exists(path) ? ReadJson(path) : Json::object();
+  return fs::exists(path) ? ReadJsonFile(path) : Json::object();
 }
 
 std::optional<double> StageRunner::Finished(const Stage& stage) const {

@@ -35,6 +35,9 @@ namespace prefmarl {
 
 // A key of a stage's settings: 16 hex digits of a stable hash of `text`.
 std::string StageKey(std::string_view text);
+// The JSON file at `path` (a stage's record or summary). FileError names the file when it cannot
+// be opened or is not JSON.
+nlohmann::ordered_json ReadJsonFile(const std::string& path);
 // A stage name as one file name: '/' becomes '.' ("finetune/crossing_seed1" -> "finetune.crossing_seed1").
 std::string Slug(std::string name);
 

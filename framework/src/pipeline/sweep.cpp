@@ -494,21 +494,11 @@ Plan MakePlan(const YAML::Node& spec, const std::string& where, const std::strin
 
 // ---- Results ----
 
-Json ReadJson(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw FileError(path + ": cannot open");
-  try {
-    return Json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw FileError(path + ": not JSON (" + std::string(e.what()) + ")");
-  }
-}
-
 // A run's headline figures, from what its command wrote.
 Json Figures(const std::string& command, const std::string& folder) {
   Json f = Json::object();
   if (command == "fit-reward") {
-    const Json s = ReadJson(folder + "/summary.json");
+    const Json s = ReadJsonFile(folder + "/summary.json");
     f["criterion"] = s["criterion"];
     for (const char* key : {"heldout_accuracy", "heldout_nll", "train_nll", "validation_nll", "epochs", "best_epoch"}) {
       f[key] = s[key];
@@ -516,7 +506,7 @@ Json Figures(const std::string& command, const std::string& folder) {
     f["train_seconds"] = s["seconds"];
     return f;
   }
-  const Json e = ReadJson(folder + "/evaluation.json");
+  const Json e = ReadJsonFile(folder + "/evaluation.json");
   f["env_steps"] = e["env_steps"];
   f["env_steps_per_s"] = e["env_steps"].get<double>() / std::max(e["train_seconds"].get<double>(), 1e-9);
   auto scores = [&](const Json& evaluations, const std::string& prefix) {

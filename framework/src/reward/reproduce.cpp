@@ -55,16 +55,6 @@ std::string FileBytes(const std::string& path) {
   return s.str();
 }
 
-Json ReadJson(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw FileError(path + ": cannot open");
-  try {
-    return Json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw FileError(path + ": not JSON (" + std::string(e.what()) + ")");
-  }
-}
-
 // ---- The config ----
 
 ParamSpecs TopSpecs() {
@@ -418,7 +408,7 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
                    std::to_string(c.evaluation.GetInt("episodes")) + " episodes from seed " +
                    std::to_string(c.evaluation.GetInt("seed")) + ".\n\n";
   const auto models = c.reward.GetStrings("models");
-  auto cell_summary = [&](const Cell& cell) { return ReadJson(dir + "/reward/" + cell.Name() + "/summary.json"); };
+  auto cell_summary = [&](const Cell& cell) { return ReadJsonFile(dir + "/reward/" + cell.Name() + "/summary.json"); };
   auto has = [&](const Cell& cell) {
     return std::any_of(c.cells.begin(), c.cells.end(), [&](const Cell& k) { return k.Name() == cell.Name(); });
   };
@@ -485,7 +475,7 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
   }
   // Table III, with the plain continuation as a control.
   const auto seeds = c.finetune.GetInts("seeds");
-  const Json reference = ReadJson(dir + "/reference/evaluation.json");
+  const Json reference = ReadJsonFile(dir + "/reference/evaluation.json");
   std::string table3_lambdas;
   for (const auto& criterion : c.criteria) {
     table3_lambdas += fmt::format("{}{} {:g}", table3_lambdas.empty() ? "" : ", ", criterion, c.lambdas.at(criterion));
@@ -502,7 +492,7 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
     std::vector<double> values[4];
     Json base;
     for (const int64_t seed : seeds) {
-      const Json e = ReadJson(dir + "/finetune/" + criterion + "_seed" + std::to_string(seed) + "/evaluation.json");
+      const Json e = ReadJsonFile(dir + "/finetune/" + criterion + "_seed" + std::to_string(seed) + "/evaluation.json");
       base = e["baseline_evaluations"];
       for (int mode = 0; mode < 2; ++mode) {
         values[2 * mode].push_back(Success(e["evaluations"][mode]));
@@ -539,7 +529,7 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
     results["table3"].push_back(row);
   }
   // Table IV.
-  const Json correlations = ReadJson(dir + "/correlation/correlations.json");
+  const Json correlations = ReadJsonFile(dir + "/correlation/correlations.json");
   md += fmt::format("\n## Table IV: Pearson correlation of the original return and the learned reward\n\n"
                     "Per episode of the base policy ({} episodes, {} actions): the sum of the pursuers' returns "
                     "against the sum of their standardised learned rewards ({} agent-level models).\n\n"
@@ -568,7 +558,7 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
       for (const double lambda : lambdas) {
         std::vector<double> s, p;
         for (const int64_t seed : c.sweep.GetInts("seeds")) {
-          const Json e = ReadJson(dir + "/sweep/" + fmt::format("{}_lambda{}_seed{}", criterion, lambda, seed) +
+          const Json e = ReadJsonFile(dir + "/sweep/" + fmt::format("{}_lambda{}_seed{}", criterion, lambda, seed) +
                                   "/evaluation.json");
           base = e["baseline_evaluations"][0];
           s.push_back(Success(e["evaluations"][0]));
@@ -592,7 +582,7 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
   std::vector<double> rates, hook_share;
   for (const auto& criterion : c.criteria) {
     for (const int64_t seed : seeds) {
-      const Json e = ReadJson(dir + "/finetune/" + criterion + "_seed" + std::to_string(seed) + "/evaluation.json");
+      const Json e = ReadJsonFile(dir + "/finetune/" + criterion + "_seed" + std::to_string(seed) + "/evaluation.json");
       rates.push_back(e["env_steps"].get<double>() / e["train_seconds"].get<double>());
       double total = 0.0;
       for (const auto& [phase, seconds] : e["phase_seconds"].items()) total += seconds.get<double>();
