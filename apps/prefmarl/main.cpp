@@ -118,8 +118,9 @@ int main(int argc, char** argv) {
   }
   auto failed = [world](const char* kind, const char* what, int exit_code) {
     // An error every rank meets (a bad config) is reported once: rank 0 ends the job before the
-    // others speak. One that only a rank > 0 meets is reported by that rank, a second later.
-    if (world->Size() > 1 && world->Rank() > 0) std::this_thread::sleep_for(std::chrono::seconds(1));
+    // others speak. One that only a rank > 0 meets is reported by that rank, 5 s later: the ranks
+    // may reach the same error seconds apart when other work starves them of the cores.
+    if (world->Size() > 1 && world->Rank() > 0) std::this_thread::sleep_for(std::chrono::seconds(5));
     std::fprintf(stderr, "prefmarl: %s: %s\n", kind, what);
     if (world->Size() > 1) world->Abort(exit_code);
     return exit_code;
