@@ -190,8 +190,10 @@ TEST(MpiCli, ReproduceSharesItsRunsOverTwoRanksSkipsThemOnARerunAndSurvivesAKill
   const std::string victim = KillRankOneMidRun(kReproduce + " --out " + cut, cut, "$(echo $name | sed 's|\\.|/|')");
   ASSERT_FALSE(victim.empty()) << "rank 1 was not caught in a training run";
   ASSERT_FALSE(ReadJson(cut + "/stages/" + victim + ".json")["done"].get<bool>()) << victim << " finished before the kill";
+  // The record's name back to the stage's ("finetune.crossing_seed1" -> "finetune/crossing_seed1";
+  // "reference" has no folder part).
   std::string stage = victim;
-  stage[stage.find('.')] = '/';
+  if (const auto dot = stage.find('.'); dot != std::string::npos) stage[dot] = '/';
   const auto resumed = RunRanks(2, kReproduce + " --out " + cut);
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
   EXPECT_NE(resumed.output.find("stage " + stage + ": continuing"), std::string::npos) << resumed.output;
