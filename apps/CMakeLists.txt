@@ -36,5 +36,8 @@ add_executable(prefmarl_cli ${PREFMARL_CLI_SOURCES} "${plugin_templates_source}"
 target_include_directories(prefmarl_cli PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/prefmarl")
 set_target_properties(prefmarl_cli PROPERTIES OUTPUT_NAME prefmarl)
 target_link_libraries(prefmarl_cli PRIVATE prefmarl::framework prefmarl::nn prefmarl_label_server CLI11::CLI11)
+# Every command instantiates and optimises the same CLI11 and JSON templates, most of its 10 s of
+# compilation: built as a few unity sources, they are compiled once per batch instead.
+set_target_properties(prefmarl_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 add_dependencies(prefmarl_cli prefmarl_all_plugins)
 install(TARGETS prefmarl_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -3,7 +3,8 @@
 file(GLOB PREFMARL_FRAMEWORK_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
 add_library(prefmarl_framework SHARED ${PREFMARL_FRAMEWORK_SOURCES})
 add_library(prefmarl::framework ALIAS prefmarl_framework)
-set_target_properties(prefmarl_framework PROPERTIES OUTPUT_NAME prefmarl VERSION ${PROJECT_VERSION})
+set_target_properties(prefmarl_framework PROPERTIES OUTPUT_NAME prefmarl VERSION ${PROJECT_VERSION}
+                      UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 target_include_directories(prefmarl_framework PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -42,7 +43,8 @@ file(GLOB PREFMARL_NN_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src
 if(PREFMARL_NN_SOURCES)
   add_library(prefmarl_nn SHARED ${PREFMARL_NN_SOURCES})
   add_library(prefmarl::nn ALIAS prefmarl_nn)
-  set_target_properties(prefmarl_nn PROPERTIES OUTPUT_NAME prefmarl_nn VERSION ${PROJECT_VERSION})
+  set_target_properties(prefmarl_nn PROPERTIES OUTPUT_NAME prefmarl_nn VERSION ${PROJECT_VERSION}
+                        UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
   target_link_libraries(prefmarl_nn PUBLIC prefmarl_framework PRIVATE ${HDF5_C_LIBRARIES})
   target_include_directories(prefmarl_nn PRIVATE ${HDF5_INCLUDE_DIRS})
   # The product kernels rely on a += x * p becoming one fused multiply-add (src/nn/gemm.cpp); their

@@ -36,12 +36,11 @@
 #include "prefmarl/plot.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/reward_training.hpp"
+#include "prefmarl/stopwatch.hpp"
 
 namespace prefmarl {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 const std::vector<std::string> kCriteria = {"in_circle", "crossing", "assignment"};
 struct Args {

@@ -16,12 +16,11 @@
 #include "ppo_objective.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/run.hpp"
+#include "prefmarl/stopwatch.hpp"
 
 namespace prefmarl::ippo {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 nn::AdamOptions AdamOptionsFrom(const Params& p) {
   nn::AdamOptions options;

@@ -13,12 +13,11 @@
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/reward_training.hpp"
 #include "prefmarl/run.hpp"
+#include "prefmarl/stopwatch.hpp"
 
 namespace prefmarl {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 const std::vector<std::string> kMetricColumns = {"epoch", "train_nll", "validation_nll", "validation_accuracy",
                                                  "heldout_accuracy", "learning_rate", "seconds"};

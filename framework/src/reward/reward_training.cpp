@@ -15,12 +15,11 @@
 #include "prefmarl/nn/optim.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/random.hpp"
+#include "prefmarl/stopwatch.hpp"
 
 namespace prefmarl {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point since) { return std::chrono::duration<double>(Clock::now() - since).count(); }
 
 // Streams of the run's seed, so that noise, carve-out, order and initialisation are independent.
 constexpr uint64_t kNoiseStream = 0x401, kCarveStream = 0xca7e, kOrderStream = 0x0de7, kTeamStream = 0x7ea3,
