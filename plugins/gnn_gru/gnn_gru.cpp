@@ -501,8 +501,8 @@ class GnnGru final : public RewardModel {
     const nn::Var r = tape.Constant(g.receivers.data(), static_cast<int>(receivers), F_);
     const nn::Var e = tape.Constant(g.edges.data(), static_cast<int>(edges), kEdgeFeatures);
     const std::span<const int32_t> to(g.edge_receiver.data(), edges), from(g.edge_sender.data(), edges);
-    nn::Var messages = nn::Tanh(nn::GatherRows(network_->receiver.Forward(tape, r), to) +
-                                nn::GatherRows(network_->sender.Forward(tape, n), from) + network_->edge.Forward(tape, e));
+    nn::Var messages = nn::TanhOfGatheredSum(network_->receiver.Forward(tape, r), to, network_->sender.Forward(tape, n),
+                                             from, network_->edge.Forward(tape, e));
     for (auto& layer : network_->message) messages = layer->Forward(tape, messages, nn::Activation::kTanh);
     const nn::Var summed = nn::ScatterAddRows(messages, to, static_cast<int>(receivers));
     return network_->update.Forward(tape, nn::ConcatCols({r, summed}), nn::Activation::kTanh);

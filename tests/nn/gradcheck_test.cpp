@@ -107,6 +107,36 @@ TEST(GradCheck, GatherAndScatter) {
   EXPECT_TRUE(GradientsOk(CheckGradients({&e}, [](Tape&, Leaves v) { return ScatterMeanRows(v[0], index, 5); })));
 }
 
+TEST(GradCheck, TanhOfGatheredSumIsTheComposedOpsBitwise) {
+  // Rows of 64 like gnn_gru's messages, so that both versions take Eigen's vectorised tanh.
+  Parameter a = Random("a", 4, 64, 13), b = Random("b", 7, 64, 14), c = Random("c", 9, 64, 15);
+  static const std::vector<int32_t> to{0, 0, 1, 3, 3, 2, 1, 0, 3}, from{6, 1, 2, 0, 5, 5, 4, 3, 6};
+  Parameter small_a = Random("a", 4, 2, 16), small_b = Random("b", 6, 2, 17), small_c = Random("c", 5, 2, 18);
+  EXPECT_TRUE(GradientsOk(CheckGradients({&small_a, &small_b, &small_c}, [](Tape&, Leaves v) {
+    return TanhOfGatheredSum(v[0], std::span(to).first(5), v[1], std::span(from).subspan(1, 5), v[2]);
+  })));
+  // Value and every gradient equal the unfused expression's exactly (gnn_gru's results did not change).
+  std::vector<Matrix> values, grads;
+  for (const bool fused : {false, true}) {
+    Tape t;
+    a.grad.setZero();
+    b.grad.setZero();
+    c.grad.setZero();
+    const Var va = Tanh(t.Param(a)), vb = Tanh(t.Param(b)), vc = Tanh(t.Param(c));  // inputs with gradients of their own
+    const Var y = fused ? TanhOfGatheredSum(va, to, vb, from, vc) : Tanh(GatherRows(va, to) + GatherRows(vb, from) + vc);
+    const Var weights = t.Constant(c.value.data(), 9, 64);
+    t.Backward(Sum(y * weights));
+    values.push_back(t.Value(y));
+    for (const Parameter* p : {&a, &b, &c}) grads.push_back(p->grad);
+  }
+  EXPECT_TRUE(values[0] == values[1]);
+  for (int k = 0; k < 3; ++k) EXPECT_TRUE(grads[k] == grads[k + 3]) << "gradient " << k;
+  Tape t;
+  const std::vector<int32_t> outside{0, 0, 1, 3, 4, 2, 1, 0, 3};
+  EXPECT_THROW(TanhOfGatheredSum(t.Param(a), outside, t.Param(b), from, t.Param(c)), Error);
+  EXPECT_THROW(TanhOfGatheredSum(t.Param(a), std::span(to).first(8), t.Param(b), from, t.Param(c)), Error);
+}
+
 TEST(GradCheck, Reductions) {
   Parameter x = Random("x", 3, 4, 13);
   EXPECT_TRUE(GradientsOk(CheckGradients({&x}, [](Tape&, Leaves v) { return Sum(v[0]); })));

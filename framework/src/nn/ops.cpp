@@ -16,6 +16,7 @@ std::string ShapeText(Var v) { return std::to_string(v.rows()) + " x " + std::to
 }  // namespace internal
 
 using internal::ConstMap;
+using internal::Grow;
 using internal::ParallelRows;
 using internal::ShapeError;
 using internal::ShapeText;
@@ -242,6 +243,25 @@ void GatherBackward(Tape& t, int32_t id) {
   const int64_t offset = n.int_attr[0];
   for (std::size_t i = 0; i < n.index_a.size(); ++i) {
     if (n.index_a[i] >= 0) dx.row(n.index_a[i] + offset) += g.row(static_cast<int64_t>(i));
+  }
+}
+
+// out[k] = tanh(a[index_a[k]] + b[index_b[k]] + c[k]); index_a / index_b kept in the node.
+void TanhOfGatheredSumBackward(Tape& t, int32_t id) {
+  const Node& n = t.GetNode(id);
+  const int32_t a = n.inputs[0], b = n.inputs[1], c = n.inputs[2];
+  const ConstMatrixMap y = ValueOf(t, id), g = ConstMap(t.GradOf(id));
+  const int64_t rows = y.rows(), cols = y.cols();
+  MatrixMap d_pre(Grow(t.GetNode(id).scratch, static_cast<std::size_t>(rows * cols)), rows, cols);
+  ParallelRows(rows, kElementwiseCost * cols, [&](int64_t begin, int64_t end) {
+    d_pre.middleRows(begin, end - begin).array() =
+        (1.0f - y.middleRows(begin, end - begin).array().square()) * g.middleRows(begin, end - begin).array();
+  });
+  if (t.NeedsGrad(c)) t.AddGrad(c, d_pre);
+  for (const auto& [input, index] : {std::pair{a, n.index_a}, std::pair{b, n.index_b}}) {
+    if (!t.NeedsGrad(input)) continue;
+    MatrixMap dx = t.GradZeroed(input);
+    for (int64_t k = 0; k < rows; ++k) dx.row(index[k]) += d_pre.row(k);
   }
 }
 
@@ -564,6 +584,28 @@ Var GatherRowsOrZero(Var x, std::span<const int32_t> index, int32_t offset) {
 Var GatherRows(Var x, std::span<const int32_t> index) {
   CheckIndices("GatherRows", index, x.rows());
   return internal::GatherRowsOrZero(x, index, 0);
+}
+
+Var TanhOfGatheredSum(Var a, std::span<const int32_t> index_a, Var b, std::span<const int32_t> index_b, Var c) {
+  const char* op = "TanhOfGatheredSum";
+  if (a.cols() != c.cols() || b.cols() != c.cols() || static_cast<int>(index_a.size()) != c.rows() ||
+      static_cast<int>(index_b.size()) != c.rows()) {
+    ShapeError(op, "a " + ShapeText(a) + " and b " + ShapeText(b) + " gathered by " + std::to_string(index_a.size()) +
+                       " and " + std::to_string(index_b.size()) + " indices do not match c " + ShapeText(c));
+  }
+  CheckIndices(op, index_a, a.rows());
+  CheckIndices(op, index_b, b.rows());
+  Tape& t = *c.tape;
+  const Var out = t.NewNode(c.rows(), c.cols(), &TanhOfGatheredSumBackward, {a, b, c});
+  t.GetNode(out).index_a = index_a;
+  t.GetNode(out).index_b = index_b;
+  MatrixMap y = t.Value(out);
+  const ConstMatrixMap av = ValueOf(t, a.id), bv = ValueOf(t, b.id), cv = ValueOf(t, c.id);
+  ParallelRows(y.rows(), 2.0 * kElementwiseCost * y.cols(), [&](int64_t begin, int64_t end) {
+    for (int64_t k = begin; k < end; ++k) y.row(k) = av.row(index_a[k]) + bv.row(index_b[k]) + cv.row(k);
+    y.middleRows(begin, end - begin).array() = y.middleRows(begin, end - begin).array().tanh();
+  });
+  return out;
 }
 
 Var ScatterAddRows(Var x, std::span<const int32_t> index, int num_rows) {

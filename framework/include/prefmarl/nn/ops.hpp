@@ -56,6 +56,11 @@ Var SliceRows(Var x, int begin, int count);
 Var GatherRows(Var x, std::span<const int32_t> index);
 Var ScatterAddRows(Var x, std::span<const int32_t> index, int num_rows);
 Var ScatterMeanRows(Var x, std::span<const int32_t> index, int num_rows);
+// The first layer of a message function in one pass: out[k] = tanh(a[index_a[k]] + b[index_b[k]]
+// + c[k]), e.g. the receiver's and the sender's node terms and the edge's own. Bitwise the value
+// and gradients of Tanh(GatherRows(a, index_a) + GatherRows(b, index_b) + c), without its four
+// intermediate matrices (per edge: most of a graph layer's memory traffic).
+Var TanhOfGatheredSum(Var a, std::span<const int32_t> index_a, Var b, std::span<const int32_t> index_b, Var c);
 
 // Reductions: all elements to 1 x 1, or each row to one column (n x 1).
 Var Sum(Var x);
