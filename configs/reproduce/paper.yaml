@@ -16,6 +16,9 @@ reward:
   levels: [agent, team]
   noise_percent: [0, 1, 5, 10]    # Table V
   training: {max_epochs: 6, patience: 2}
+  # The models fine-tuning uses (agent-level gnn_gru, noise 0) are trained apart with more epochs:
+  # Assignment's was still improving at epoch 6 (Table II's cells keep one budget for every model).
+  finetune_training: {max_epochs: 12, patience: 3}
 finetune:
   config: configs/finetune.yaml
   # paper: 2M steps of critic warm-up, then 10M
