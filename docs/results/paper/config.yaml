@@ -11,6 +11,7 @@ reward:
   levels: [agent, team]
   noise_percent: [0, 1, 5, 10]
   training: {max_epochs: 6, patience: 2}
+  finetune_training: {max_epochs: 12, patience: 3}
 finetune:
   config: configs/finetune.yaml
   set: [total_env_steps=4000000, algorithm.params.freeze_actor_steps=1000000, checkpoint_interval=1000000]
