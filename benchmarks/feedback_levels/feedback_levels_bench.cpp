@@ -41,7 +41,6 @@
 namespace prefmarl {
 namespace {
 
-
 const std::vector<std::string> kCriteria = {"in_circle", "crossing", "assignment"};
 struct Args {
   bool quick = false;

@@ -21,7 +21,6 @@
 namespace prefmarl::ippo {
 namespace {
 
-
 nn::AdamOptions AdamOptionsFrom(const Params& p) {
   nn::AdamOptions options;
   options.epsilon = static_cast<float>(p.GetDouble("adam_eps"));

@@ -18,7 +18,6 @@
 namespace prefmarl {
 namespace {
 
-
 const std::vector<std::string> kMetricColumns = {"epoch", "train_nll", "validation_nll", "validation_accuracy",
                                                  "heldout_accuracy", "learning_rate", "seconds"};
 

@@ -20,7 +20,6 @@
 namespace prefmarl {
 namespace {
 
-
 // Streams of the run's seed, so that noise, carve-out, order and initialisation are independent.
 constexpr uint64_t kNoiseStream = 0x401, kCarveStream = 0xca7e, kOrderStream = 0x0de7, kTeamStream = 0x7ea3,
                    kAugmentStream = 0xa097;
