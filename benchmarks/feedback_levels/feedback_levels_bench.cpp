@@ -3,13 +3,16 @@
 // GNN-GRU under label noise 0 / 1 / 5 / 10 % (Table V), training times, the reward histograms of
 // good and poor pursuers (Fig. 3), and the online cost of each architecture per environment step.
 //
-//   bench_feedback_levels [--quick] [--episodes N] [--out DIR] [--policy models/base/policy.h5]
+//   bench_feedback_levels [--quick] [--episodes N] [--max-epochs E] [--patience P] [--out DIR]
+//                         [--policy models/base/policy.h5]
 //
 // It collects N episodes of the base policy's sampled actions (DIR/data/episodes.h5), labels them
 // with every criterion, then runs the framework's fit-reward stage for each cell into
 // DIR/runs/<criterion>_<level>_<model>_noise<p>/. Finished cells (summary.json present) are read,
 // not retrained, so an interrupted run continues. Writes DIR/results.csv and DIR/results.md with
 // the paper's numbers beside ours. --quick: 800 episodes and at most 3 epochs, a few minutes.
+// --max-epochs (default 8) and --patience (epochs without a better validation NLL before early
+// stopping, default 2) are every cell's budget; a finished cell is read whatever its budget was.
 // --report-only: write the tables from the finished cells alone (the others shown as "not run"),
 // for a run that was stopped part-way. --online-cost M1.h5 [M2.h5 ...]: only the online cost of
 // the given reward-model files (e.g. of the sizes one weighs for fine-tuning), as a JSON array.
@@ -206,7 +209,7 @@ int Run(const Args& args) {
         const Cell& cell = find(c, level, model, 0);
         const bool with_paper = model == args.models.front();
         const double p = std::string(level) == "team" ? paper::kTable2.at(c).first : paper::kTable2.at(c).second;
-        md += " " + Pct(cell.summary) + (with_paper ? fmt::format(" ({:.1f})", p) : "") + " |";
+        md += fmt::format(" {}{} |", Pct(cell.summary), with_paper ? fmt::format(" ({:.1f})", p) : "");
       }
       md += "\n";
     }
@@ -215,8 +218,8 @@ int Run(const Args& args) {
   for (const int noise : {0, 1, 5, 10}) {
     md += fmt::format("| {} % |", noise);
     for (const auto& c : kCriteria) {
-      md += " " + Pct(find(c, "agent", args.models.front(), noise).summary) +
-            fmt::format(" ({:.1f}) |", paper::kTable5.at({c, noise}));
+      md += fmt::format(" {} ({:.1f}) |", Pct(find(c, "agent", args.models.front(), noise).summary),
+                        paper::kTable5.at({c, noise}));
     }
     md += "\n";
   }
@@ -286,6 +289,8 @@ int main(int argc, char** argv) {
       } else if (a == "--max-epochs") {
         args.max_epochs = std::stoi(value());
         epochs_given = true;
+      } else if (a == "--patience") {
+        args.patience = std::stoi(value());
       } else if (a == "--out") {
         args.out = value();
       } else if (a == "--policy") {
@@ -296,7 +301,8 @@ int main(int argc, char** argv) {
         while (i + 1 < argc && std::string(argv[i + 1]).rfind("--", 0) != 0) args.cost_only.push_back(argv[++i]);
       } else {
         std::fprintf(stderr,
-                     "usage: bench_feedback_levels [--quick] [--report-only] [--episodes N] [--max-epochs E] [--out DIR] [--policy P.h5] "
+                     "usage: bench_feedback_levels [--quick] [--report-only] [--episodes N] [--max-epochs E] [--patience P] "
+                     "[--out DIR] [--policy P.h5] "
                      "[--seed S] [--online-cost MODEL.h5 ...]\n");
         return 2;
       }

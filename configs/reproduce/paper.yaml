@@ -11,20 +11,28 @@ environment:
 dataset:
   episodes: 4000                  # paper: 10,000 (bench_feedback_levels runs Tables II and V on 10,000)
   seed: 101
+# The models fine-tuning uses train on the paper's 10,000 episodes: Assignment's gain follows its
+# model's accuracy, which 4,000 episodes hold near 80 % (docs/results/paper/README.md).
+finetune_dataset:
+  episodes: 10000
+  seed: 101
 reward:
   models: [gnn_gru, lstm]
   levels: [agent, team]
   noise_percent: [0, 1, 5, 10]    # Table V
   training: {max_epochs: 6, patience: 2}
-  # The models fine-tuning uses (agent-level gnn_gru, noise 0) are trained apart with more epochs:
-  # Assignment's was still improving at epoch 6 (Table II's cells keep one budget for every model).
-  finetune_training: {max_epochs: 12, patience: 3}
+  # The models fine-tuning uses (agent-level gnn_gru, noise 0) are trained apart, on
+  # finetune_dataset, with more epochs: Assignment's was still improving at epoch 6 (Table II's
+  # cells keep one budget for every model).
+  finetune_training: {max_epochs: 12, patience: 2}
 finetune:
   config: configs/finetune.yaml
   # paper: 2M steps of critic warm-up, then 10M
   set: [total_env_steps=4000000, algorithm.params.freeze_actor_steps=1000000, checkpoint_interval=1000000]
   lambda: 2
-  criterion_lambdas: [assignment=5]  # Fig. 5: Assignment keeps its success up to lambda 5, InCircle does not
+  # Fig. 5 with the 10,000-episode models: Assignment keeps its success up to lambda 10 and gains
+  # most there; InCircle loses success above lambda 2
+  criterion_lambdas: [assignment=10]
   seeds: [1, 2, 3]
 sweep:
   criteria: [in_circle, assignment]  # the paper's Fig. 5 panels

@@ -86,6 +86,25 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
     EXPECT_EQ(did, stage.rfind("finetune/crossing", 0) == 0) << stage;
   }
   EXPECT_NE(ReadText(dir + "/report.md").find("(lambda: in_circle 4, crossing 1;"), std::string::npos);
+
+  // A dataset of their own for the fine-tuning models: it, they and what reads them run again; the
+  // tables' dataset and models and the reference do not.
+  const std::string own_data = " --set finetune.lambda=4 --set finetune.criterion_lambdas=[crossing=1] "
+                               "--set finetune_dataset.episodes=300 --set finetune_dataset.seed=8";
+  const auto fifth = RunCli("reproduce " + kArgs + own_data + " --out " + dir);
+  ASSERT_EQ(fifth.exit_code, 0) << fifth.output;
+  for (const auto& [stage, did] : StagesRan(dir)) {
+    const bool reads_finetune_models = stage == "finetune_dataset" || stage.ends_with("_finetune") ||
+                                       stage.rfind("finetune/", 0) == 0 || stage.rfind("sweep/", 0) == 0 ||
+                                       stage == "correlation";
+    EXPECT_EQ(did, reads_finetune_models) << stage;
+  }
+  const auto own = ReadJson(dir + "/reward/crossing_agent_lstm_noise0_finetune/summary.json")["episodes"];
+  EXPECT_EQ(own["train"].get<int>() + own["validation"].get<int>() + own["heldout"].get<int>(), 300);
+  const auto table = ReadJson(dir + "/reward/crossing_agent_lstm_noise0/summary.json")["episodes"];
+  EXPECT_EQ(table["train"].get<int>() + table["validation"].get<int>() + table["heldout"].get<int>(), 200);
+  EXPECT_NE(ReadText(dir + "/report.md").find("on 300 episodes of their own (`finetune_dataset`, seed 8)"),
+            std::string::npos);
 }
 
 TEST(Reproduce, AKilledRunContinuesItsTrainingStageAndEndsAsAnUninterruptedOne) {
@@ -131,6 +150,17 @@ TEST(Reproduce, ABadConfigIsRefusedBeforeAnythingIsWritten) {
   ExpectRefusal("reproduce " + kArgs + " --set finetune.criterion_lambdas=[in_circle=-2] --out " + out,
                 "'in_circle=-2' is not criterion=lambda", out);
   ExpectRefusal("reproduce " + kArgs + " --set datset.episodes=3 --out " + out, "datset", out);
+  ExpectRefusal("reproduce " + kArgs + " --set finetune_dataset.episodes=-5 --out " + out, "finetune_dataset", out);
+  // tiny.yaml without reward.finetune_training: the fine-tuning models are Table II's.
+  const std::string tiny = ReadText(std::string(PREFMARL_REPRODUCE_TEST_DIR) + "/tiny.yaml");
+  const std::size_t line = tiny.find("  finetune_training:");
+  ASSERT_NE(line, std::string::npos);
+  const std::string not_apart = Dir() + "/not_apart.yaml";
+  std::ofstream(not_apart) << tiny.substr(0, line) << tiny.substr(tiny.find('\n', line) + 1);
+  std::string args = kArgs;
+  args.replace(0, args.find(" --set"), "--config " + not_apart);
+  ExpectRefusal("reproduce " + args + " --set finetune_dataset.episodes=300 --out " + out,
+                "'finetune_dataset' needs 'reward.finetune_training'", out);
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 //   base         the committed base policy (`base_policy`), or a new one (`base_training`)
 //   dataset      `dataset.episodes` episodes of the base policy (sampled actions, as the paper),
 //                labelled by every criterion
+//   finetune_dataset  (with `finetune_dataset.episodes` > 0) the same for the fine-tuning models
 //   reward/...   one reward model per criterion x model x level (Table II) and, for the first
 //                model at agent level, per noise level (Table V)
 //   reference    the base policy trained on for the fine-tuning budget without a learned reward
@@ -29,6 +30,8 @@
 //                               default: the only registered environment, a batch of 250 games
 //                               on 2 threads unless params name another EnvironmentBatch)
 //   dataset: {episodes, seed}
+//   finetune_dataset: {episodes, seed}  (optional, with reward.finetune_training: the fine-tuning
+//                               models train on a dataset of their own, e.g. larger than the tables')
 //   reward: {models: [names], levels: [agent, team], noise_percent: [0, 1, 5, 10],
 //            training: {fit-reward's training options}, params: {model: {its parameters}},
 //            finetune_training: {options over training}}  (optional: the models fine-tuning

@@ -70,6 +70,12 @@ ParamSpecs DatasetSpecs() {
   return {ParamSpec::Int("episodes", 10000, "episodes of the base policy (sampled actions) to label").Positive(),
           ParamSpec::Int("seed", 101, "seed of the dataset's episodes").NonNegative()};
 }
+ParamSpecs FinetuneDatasetSpecs() {
+  return {ParamSpec::Int("episodes", 0,
+                         "episodes of a dataset of their own for the fine-tuning models (0: they train on 'dataset')")
+              .NonNegative(),
+          ParamSpec::Int("seed", 101, "seed of its episodes").NonNegative()};
+}
 ParamSpecs RewardSpecs() {
   return {ParamSpec::StringList("models", {"gnn_gru", "lstm"},
                                 "reward-model architectures (Table II); the first is fine-tuned with and has Table V"),
@@ -115,7 +121,7 @@ struct Config {
   std::string base_policy;
   Params base_training;
   ComponentChoice environment;
-  Params dataset, reward, finetune, sweep, evaluation, correlation;
+  Params dataset, finetune_dataset, reward, finetune, sweep, evaluation, correlation;
   Params training;             // fit-reward's training options
   Params finetune_training;    // those of the models fine-tuning uses
   YAML::Node model_params;     // model name -> parameters
@@ -125,6 +131,7 @@ struct Config {
 
   std::string FirstModel() const { return reward.GetStrings("models").front(); }
   bool separate_finetune_models = false;  // reward.finetune_training given
+  bool HasFinetuneDataset() const { return finetune_dataset.GetInt("episodes") > 0; }
 
   std::string RewardModelPath(const std::string& dir, const std::string& criterion) const {
     return dir + "/reward/" + Cell{criterion, "agent", FirstModel(), 0, separate_finetune_models}.Name() +
@@ -140,8 +147,8 @@ Config ReadConfig(const ReproduceOptions& options) {
   const std::string& where = options.source;
   const YAML::Node& root = options.config;
   if (!root.IsMap()) throw ConfigError(where + ": expected a mapping of key: value");
-  CheckKeys(root, {"base_policy", "criteria", "base_training", "environment", "dataset", "reward", "finetune", "sweep",
-                   "evaluation", "correlation"},
+  CheckKeys(root, {"base_policy", "criteria", "base_training", "environment", "dataset", "finetune_dataset", "reward",
+                   "finetune", "sweep", "evaluation", "correlation"},
             where);
   Config c;
   c.where = where;
@@ -158,6 +165,8 @@ Config ReadConfig(const ReproduceOptions& options) {
                       : ComponentChoice{DefaultEnvironment(LoadedRegistry(), where + ": 'environment'"),
                                         YAML::Node(YAML::NodeType::Map)};
   c.dataset = Params::Resolve(DatasetSpecs(), Section(root, "dataset"), where + ": 'dataset'");
+  c.finetune_dataset =
+      Params::Resolve(FinetuneDatasetSpecs(), Section(root, "finetune_dataset"), where + ": 'finetune_dataset'");
   YAML::Node reward = YAML::Clone(Section(root, "reward"));
   const YAML::Node training = Section(reward, "training"), model_params = Section(reward, "params");
   // The fine-tuning models' options, when they are trained apart from Table II's: reward.training
@@ -172,6 +181,10 @@ Config ReadConfig(const ReproduceOptions& options) {
   c.training = Params::Resolve(RewardTrainingSpecs(), training, where + ": 'reward.training'");
   c.finetune_training =
       Params::Resolve(RewardTrainingSpecs(), finetune_training, where + ": 'reward.finetune_training'");
+  if (c.HasFinetuneDataset() && !c.separate_finetune_models) {
+    throw ConfigError(where + ": 'finetune_dataset' needs 'reward.finetune_training': without it the fine-tuning "
+                      "models are Table II's, trained on 'dataset'");
+  }
   c.model_params = model_params;
   c.finetune = Params::Resolve(FinetuneSpecs(), Section(root, "finetune"), where + ": 'finetune'");
   c.sweep = Params::Resolve(SweepSpecs(), Section(root, "sweep"), where + ": 'sweep'");
@@ -463,7 +476,12 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
     }
   }
   if (c.separate_finetune_models) {
-    md += "\nThe reward models fine-tuning uses were trained apart (`reward.finetune_training`); held-out accuracy:";
+    md += "\nThe reward models fine-tuning uses were trained apart (`reward.finetune_training`)";
+    if (c.HasFinetuneDataset()) {
+      md += fmt::format(", on {} episodes of their own (`finetune_dataset`, seed {})",
+                        c.finetune_dataset.GetInt("episodes"), c.finetune_dataset.GetInt("seed"));
+    }
+    md += "; held-out accuracy:";
     for (const auto& criterion : c.criteria) {
       const Cell cell{criterion, "agent", models.front(), 0, true};
       const Json summary = cell_summary(cell);
@@ -595,9 +613,16 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
                     "{:.0f} % of the fine-tuning time.\n",
                     rate.mean, rate.std, rates.size(), reference_rate, 100.0 * rate.mean / reference_rate,
                     100.0 * share.mean);
+  // The machine's speed drifts between runs (shared cores); within one run every phase sees the
+  // same machine, and the phases other than the hook are those of plain training.
+  md += fmt::format("Within each run, where the machine's drift between runs does not enter, the phases other than the "
+                    "reward model (those of plain training) took {:.0f} % of the time: the ratio against plain "
+                    "training at the same moment.\n",
+                    100.0 * (1.0 - share.mean));
   results["finetune_speed"] = {{"finetune_env_steps_per_s", rate.mean},
                                {"reference_env_steps_per_s", reference_rate},
-                               {"reward_hook_share", share.mean}};
+                               {"reward_hook_share", share.mean},
+                               {"within_run_ratio", 1.0 - share.mean}};
   // Stages.
   md += "\n## Stages (wall time of the invocation that finished each)\n\n| stage | this invocation | seconds |\n|---|---|---|\n";
   double total = 0.0;
@@ -653,6 +678,19 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
                                    static_cast<uint64_t>(c.dataset.GetInt("seed")), false);
                  });
 
+  // The fine-tuning models' own dataset, when they have one (more episodes than the tables' models).
+  const std::string finetune_dataset_dir = dir + (c.HasFinetuneDataset() ? "/finetune_dataset" : "/dataset");
+  const std::string finetune_dataset_key =
+      !c.HasFinetuneDataset()
+          ? dataset_key
+          : stages.Run("finetune_dataset",
+                       Hash("finetune_dataset " + base_key + env_text + criteria_text +
+                            YAML::Dump(c.finetune_dataset.Yaml())),
+                       finetune_dataset_dir, false, [&](bool) {
+                         CollectAndLabel(c, base_policy, finetune_dataset_dir, c.finetune_dataset.GetInt("episodes"),
+                                         static_cast<uint64_t>(c.finetune_dataset.GetInt("seed")), false);
+                       });
+
   // Reward models, independent of one another.
   std::map<std::string, std::string> reward_keys;  // criterion -> key of the fine-tuning model
   std::vector<Stage> reward_stages;
@@ -662,12 +700,13 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
     const bool for_finetuning = cell.level == "agent" && cell.model == c.FirstModel() && cell.noise == 0 &&
                                 cell.finetune == c.separate_finetune_models;
     const Params& training = cell.finetune ? c.finetune_training : c.training;
-    const std::string key =
-        Hash("reward " + dataset_key + cell.Name() + YAML::Dump(params) + YAML::Dump(training.Yaml()));
-    reward_stages.push_back({"reward/" + cell.Name(), key, folder, false, [&dir, &training, cell, params, folder](bool) {
+    const std::string data = cell.finetune ? finetune_dataset_dir : dir + "/dataset";
+    const std::string key = Hash("reward " + (cell.finetune ? finetune_dataset_key : dataset_key) + cell.Name() +
+                                 YAML::Dump(params) + YAML::Dump(training.Yaml()));
+    reward_stages.push_back({"reward/" + cell.Name(), key, folder, false, [data, &training, cell, params, folder](bool) {
           FitRewardOptions fit;
-          fit.episodes_path = dir + "/dataset/episodes.h5";
-          fit.labels_path = dir + "/dataset/" + cell.criterion + ".jsonl";
+          fit.episodes_path = data + "/episodes.h5";
+          fit.labels_path = data + "/" + cell.criterion + ".jsonl";
           fit.model = cell.model;
           fit.model_params = params;
           fit.level = cell.level;
