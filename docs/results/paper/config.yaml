@@ -6,17 +6,20 @@ environment:
 dataset:
   episodes: 4000
   seed: 101
+finetune_dataset:
+  episodes: 10000
+  seed: 101
 reward:
   models: [gnn_gru, lstm]
   levels: [agent, team]
   noise_percent: [0, 1, 5, 10]
   training: {max_epochs: 6, patience: 2}
-  finetune_training: {max_epochs: 12, patience: 3}
+  finetune_training: {max_epochs: 12, patience: 2}
 finetune:
   config: configs/finetune.yaml
   set: [total_env_steps=4000000, algorithm.params.freeze_actor_steps=1000000, checkpoint_interval=1000000]
   lambda: 2
-  criterion_lambdas: [assignment=5]
+  criterion_lambdas: [assignment=10]
   seeds: [1, 2, 3]
 sweep:
   criteria: [in_circle, assignment]
