@@ -568,8 +568,8 @@ std::pair<std::string, std::string> Tables(const SweepSummary& summary, const st
     for (const auto& key : settings) row.push_back(run.settings.contains(key) ? run.settings[key] : Json());
     for (const auto& key : figures) row.push_back(run.figures.contains(key) ? run.figures[key] : Json());
     for (std::size_t i = 0; i < row.size(); ++i) {
-      csv += (i ? "," : "") + CsvField(ValueText(row[i], false));
-      md += "| " + (i == 3 ? fmt::format("{:.1f}", run.seconds) : ValueText(row[i], true)) + " ";
+      csv += fmt::format("{}{}", i ? "," : "", CsvField(ValueText(row[i], false)));
+      md += fmt::format("| {} ", i == 3 ? fmt::format("{:.1f}", run.seconds) : ValueText(row[i], true));
     }
     csv += "\n";
     md += "|\n";

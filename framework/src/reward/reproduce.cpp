@@ -670,26 +670,21 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
   const std::string criteria_text = YAML::Dump(YAML::Node(c.criteria));
   const std::string env_text = c.environment.name + " " + YAML::Dump(c.environment.params);
 
-  // Dataset.
-  const std::string dataset_key =
-      stages.Run("dataset", Hash("dataset " + base_key + env_text + criteria_text + YAML::Dump(c.dataset.Yaml())),
-                 dir + "/dataset", false, [&](bool) {
-                   CollectAndLabel(c, base_policy, dir + "/dataset", c.dataset.GetInt("episodes"),
-                                   static_cast<uint64_t>(c.dataset.GetInt("seed")), false);
-                 });
-
+  // The datasets: episodes of the base policy labelled by every criterion, in DIR/<name>; the
+  // stage's key is that of the base policy, the environment, the criteria and `settings`.
+  auto dataset_stage = [&](const std::string& name, const Params& settings) {
+    const std::string folder = dir + "/" + name;
+    return stages.Run(name, Hash(name + " " + base_key + env_text + criteria_text + YAML::Dump(settings.Yaml())), folder,
+                      false, [&](bool) {
+                        CollectAndLabel(c, base_policy, folder, settings.GetInt("episodes"),
+                                        static_cast<uint64_t>(settings.GetInt("seed")), false);
+                      });
+  };
+  const std::string dataset_key = dataset_stage("dataset", c.dataset);
   // The fine-tuning models' own dataset, when they have one (more episodes than the tables' models).
   const std::string finetune_dataset_dir = dir + (c.HasFinetuneDataset() ? "/finetune_dataset" : "/dataset");
   const std::string finetune_dataset_key =
-      !c.HasFinetuneDataset()
-          ? dataset_key
-          : stages.Run("finetune_dataset",
-                       Hash("finetune_dataset " + base_key + env_text + criteria_text +
-                            YAML::Dump(c.finetune_dataset.Yaml())),
-                       finetune_dataset_dir, false, [&](bool) {
-                         CollectAndLabel(c, base_policy, finetune_dataset_dir, c.finetune_dataset.GetInt("episodes"),
-                                         static_cast<uint64_t>(c.finetune_dataset.GetInt("seed")), false);
-                       });
+      c.HasFinetuneDataset() ? dataset_stage("finetune_dataset", c.finetune_dataset) : dataset_key;
 
   // Reward models, independent of one another.
   std::map<std::string, std::string> reward_keys;  // criterion -> key of the fine-tuning model
