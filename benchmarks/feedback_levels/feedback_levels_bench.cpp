@@ -11,8 +11,9 @@
 // DIR/runs/<criterion>_<level>_<model>_noise<p>/. Finished cells (summary.json present) are read,
 // not retrained, so an interrupted run continues. Writes DIR/results.csv and DIR/results.md with
 // the paper's numbers beside ours. --quick: 800 episodes and at most 3 epochs, a few minutes.
-// --max-epochs (default 8) and --patience (epochs without a better validation NLL before early
-// stopping, default 2) are every cell's budget; a finished cell is read whatever its budget was.
+// --max-epochs and --patience (epochs without a better validation NLL before early stopping;
+// defaults: fit-reward's, 12 and 3) are every cell's budget; a finished cell is read whatever its
+// budget was.
 // --report-only: write the tables from the finished cells alone (the others shown as "not run"),
 // for a run that was stopped part-way. --online-cost M1.h5 [M2.h5 ...]: only the online cost of
 // the given reward-model files (e.g. of the sizes one weighs for fine-tuning), as a JSON array.
@@ -52,8 +53,8 @@ struct Args {
   std::string out = "bench_feedback_levels";
   std::string policy = "models/base/policy.h5";
   uint64_t seed = 101;
-  int max_epochs = 8;
-  int patience = 2;
+  int max_epochs = RewardTrainingOptions{}.max_epochs;
+  int patience = RewardTrainingOptions{}.patience;
   std::vector<std::string> models = {"gnn_gru", "lstm"};
   std::vector<std::string> cost_only;  // --online-cost: model files
 };

@@ -20,11 +20,13 @@ reward:
   models: [gnn_gru, lstm]
   levels: [agent, team]
   noise_percent: [0, 1, 5, 10]    # Table V
-  training: {max_epochs: 6, patience: 2}
+  # weight_average 0: the committed reproduction (docs/results/paper) was made before fit-reward
+  # kept a moving average of the weights; this keeps it reproducible as committed.
+  training: {max_epochs: 6, patience: 2, weight_average: 0}
   # The models fine-tuning uses (agent-level gnn_gru, noise 0) are trained apart, on
   # finetune_dataset, with more epochs: Assignment's was still improving at epoch 6 (Table II's
   # cells keep one budget for every model).
-  finetune_training: {max_epochs: 12, patience: 2}
+  finetune_training: {max_epochs: 12, patience: 2, weight_average: 0}
 finetune:
   config: configs/finetune.yaml
   # paper: 2M steps of critic warm-up, then 10M

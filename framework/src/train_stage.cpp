@@ -59,8 +59,8 @@ std::string EvaluationTable(const TrainStageSummary& s, const std::string& train
   }
   table += "\n" + rule + "\n";
   auto row = [&](const std::string& label, const PolicyEvaluation& e) {
-    table += "| " + label + " | " + (e.greedy ? "greedy" : "sampled") + " | " + Percent(e.outcome.SuccessRate()) + " |";
-    for (const auto& c : e.criteria) table += " " + Percent(c.stats.satisfaction) + " |";
+    table += fmt::format("| {} | {} | {} |", label, e.greedy ? "greedy" : "sampled", Percent(e.outcome.SuccessRate()));
+    for (const auto& c : e.criteria) table += fmt::format(" {} |", Percent(c.stats.satisfaction));
     table += "\n";
   };
   for (std::size_t k = 0; k < s.evaluations.size(); ++k) {

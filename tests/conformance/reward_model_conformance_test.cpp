@@ -22,5 +22,14 @@ TEST_P(RewardModelConformance, PassesTheSuite) { EXPECT_TRUE(testing::PassesConf
 INSTANTIATE_TEST_SUITE_P(AllRewardModels, RewardModelConformance, ::testing::ValuesIn(RewardModelNames()),
                          [](const auto& info) { return info.param; });
 
+// gnn_gru's other feature sets pass the suite too (world-frame positions, no index one-hots, one
+// message layer): their online steps must give the offline scores as well.
+TEST(RewardModelConformanceWithParameters, GnnGruWithOtherFeatures) {
+  ComponentChecks checks{"reward_model", "gnn_gru", "", {}};
+  checks.checks = CheckRewardModel(LoadedRegistry(), "gnn_gru", "usv_pursuit",
+                                   YAML::Load("{polar_features: false, index_features: false, message_layers: 1}"));
+  EXPECT_TRUE(testing::AllChecksPass(checks));
+}
+
 }  // namespace
 }  // namespace prefmarl

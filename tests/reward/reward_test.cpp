@@ -193,17 +193,23 @@ RewardData InMemoryData(RewardModel& model, const std::vector<EpisodeRecord>& re
   return data;
 }
 
+// The linear model's training on these small problems: every epoch run, large steps, one thread.
+RewardTrainingOptions SmallProblemOptions(int epochs) {
+  RewardTrainingOptions options;
+  options.max_epochs = epochs;
+  options.patience = epochs;
+  options.batch_episodes = 8;
+  options.learning_rate = 0.05;
+  options.threads = 1;
+  return options;
+}
+
 TEST(RewardTraining, ALinearModelLearnsAPlantedPreferenceAndTeamPairsUseTheSameBudget) {
   const std::vector<EpisodeRecord> records = RandomEpisodes(200, 4);
   auto model = LoadedRegistry().Create<RewardModel>("action_mix");
   model->Configure(UsvInputs(), 1);
   const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
-  RewardTrainingOptions options;
-  options.max_epochs = 40;
-  options.patience = 40;
-  options.batch_episodes = 8;
-  options.learning_rate = 0.05;
-  options.threads = 1;
+  RewardTrainingOptions options = SmallProblemOptions(40);
   const RewardTrainingSummary agent = TrainRewardModel(*model, data, options);
   // Left minus right turns separates the labels; a linear model of the shares finds it.
   EXPECT_GT(agent.heldout.accuracy, 0.95) << agent.BriefReport();
@@ -222,6 +228,35 @@ TEST(RewardTraining, ALinearModelLearnsAPlantedPreferenceAndTeamPairsUseTheSameB
   // Scored, like every model, on the held-out agent-level pairs.
   EXPECT_EQ(team.heldout.pairs, agent.heldout.pairs);
   EXPECT_GT(team.heldout.accuracy, 0.5);
+}
+
+// The moving average of the weights is what validation scores and the model keeps; the training
+// steps themselves go on from the trained weights, so their losses are those of a run without it.
+TEST(RewardTraining, WeightAveragingScoresTheAverageAndLeavesTrainingAsItWas) {
+  const std::vector<EpisodeRecord> records = RandomEpisodes(120, 6);
+  const auto train = [&](double weight_average) {
+    auto model = LoadedRegistry().Create<RewardModel>("action_mix");
+    model->Configure(UsvInputs(), 1);
+    const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
+    RewardTrainingOptions options = SmallProblemOptions(3);
+    options.weight_average = weight_average;
+    return TrainRewardModel(*model, data, options);
+  };
+  const RewardTrainingSummary plain = train(0.0), averaged = train(0.9);
+  ASSERT_EQ(plain.history.size(), 3u);
+  ASSERT_EQ(averaged.history.size(), 3u);
+  for (std::size_t e = 0; e < 3; ++e) {
+    EXPECT_EQ(averaged.history[e]["train_nll"].get<double>(), plain.history[e]["train_nll"].get<double>()) << "epoch " << e + 1;
+    EXPECT_NE(averaged.history[e]["validation_nll"].get<double>(), plain.history[e]["validation_nll"].get<double>())
+        << "epoch " << e + 1;
+  }
+  EXPECT_NE(averaged.rewards, plain.rewards);
+  EXPECT_GT(averaged.heldout.accuracy, 0.8) << averaged.BriefReport();
+  RewardTrainingOptions options;
+  options.weight_average = 1.0;
+  std::string error;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("weight_average 1"), std::string::npos) << error;
 }
 
 TEST(RewardTraining, NoiseFlipsTrainingLabelsOnlyAndBadOptionsAreRefused) {

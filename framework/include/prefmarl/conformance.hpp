@@ -74,9 +74,11 @@ std::vector<CheckResult> CheckPolicy(const Registry& registry, const std::string
 
 // One finite score per agent independent of the batch, not constant; online rewards equal offline
 // scores, one per agent on the step its trajectory ends; a saved model scores the same after
-// loading; a batch of another shape and an empty batch are refused. Plays `environment`.
+// loading; a batch of another shape and an empty batch are refused. Plays `environment`. The
+// model is created with `params` (its defaults where null or missing), so that parts a parameter
+// switches on are checked too.
 std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::string& name,
-                                          const std::string& environment);
+                                          const std::string& environment, const YAML::Node& params = YAML::Node());
 
 // Train() for 0 steps builds a policy that acts validly on `environment`; a checkpoint loaded into
 // a fresh algorithm gives the same greedy actions.

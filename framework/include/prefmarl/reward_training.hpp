@@ -82,6 +82,10 @@ struct RewardTrainingOptions {
   double final_lr_fraction = 0.1;
   // Global-norm clipping of the gradient (0 = none).
   double max_grad_norm = 1.0;
+  // Per-step decay of an exponential moving average of the weights (0 = none): with it, the
+  // average is what validation scores, early stopping keeps and the model saves, smoothing the
+  // noise of single minibatch steps. In [0, 1).
+  double weight_average = 0.998;
   // Share of the training split's episodes held back for early stopping, in (0, 0.5].
   double validation_fraction = 0.1;
   // Threads of the NN core (0 = all cores).
@@ -145,6 +149,7 @@ struct RewardScores {
   PairScores heldout, all;
   std::vector<double> heldout_good_rewards, heldout_poor_rewards;
   std::vector<std::vector<float>> rewards;  // [episode][agent], data order
+  std::vector<uint8_t> heldout_episode;      // [episode], data order: 1 if in the held-out split
   nlohmann::ordered_json ToJson(const RewardData& data, bool with_rewards) const;
 };
 RewardScores ScoreRewardModel(RewardModel& model, const RewardData& data);

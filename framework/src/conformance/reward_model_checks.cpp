@@ -67,7 +67,7 @@ std::vector<float> Scores(RewardModel& model, std::span<const EncodedEpisode* co
 }  // namespace
 
 std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::string& name,
-                                          const std::string& environment) {
+                                          const std::string& environment, const YAML::Node& params) {
   conformance::CheckList checks;
   const auto env = CreateEnvironment(registry, environment, YAML::Node(), {6, 1});
   const auto policy = registry.Create<Policy>("random");
@@ -77,7 +77,7 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::s
   std::shared_ptr<RewardModel> model;
   std::vector<EncodedEpisode> encoded;
   checks.Run("configures_and_fits_input_statistics", [&] {
-    model = registry.Create<RewardModel>(name);
+    model = registry.Create<RewardModel>(name, params);
     model->Configure(inputs, 5);
     const FeedbackLevel level = model->DefaultLevel();
     Require(level == FeedbackLevel::kAgent || level == FeedbackLevel::kTeam, "no feedback level");
@@ -170,7 +170,7 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::s
     RewardModelInputs other = model->Inputs();
     other.num_learning += 1;
     other.num_agents += 1;
-    auto mismatched = registry.Create<RewardModel>(name);
+    auto mismatched = registry.Create<RewardModel>(name, params);
     mismatched->Configure(other, 5);
     conformance::RequireThrows<ConfigError>([&] { mismatched->Begin(*env); }, "a batch of another shape");
     const OnlinePass pass = Play(*env, *policy, nullptr, 3, 120);
@@ -179,7 +179,7 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::s
     conformance::RequireThrows<FileError>([&] { mismatched->Encode(episode); }, "an episode of another shape");
     nn::Tape tape;
     conformance::RequireThrows<ConfigError>([&] { model->Score(tape, {}); }, "an empty batch");
-    auto unconfigured = registry.Create<RewardModel>(name);
+    auto unconfigured = registry.Create<RewardModel>(name, params);
     conformance::RequireThrows<ConfigError>([&] { unconfigured->Encode(episode); }, "Encode() before Configure()");
     conformance::RequireThrows<ConfigError>([&] { model->Observe(*env, std::vector<int32_t>(3)); },
                                             "Observe() with 3 actions");

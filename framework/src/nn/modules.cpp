@@ -145,7 +145,10 @@ Mlp::Mlp(std::vector<int> sizes, Activation activation)
 
 std::string Mlp::ShapeText() const {
   std::string text;
-  for (int s : sizes_) text += (text.empty() ? "" : "-") + std::to_string(s);
+  for (int s : sizes_) {
+    if (!text.empty()) text += '-';
+    text += std::to_string(s);
+  }
   return text + "/" + ToString(activation_);
 }
 

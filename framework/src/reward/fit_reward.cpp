@@ -36,6 +36,11 @@ ParamSpecs RewardTrainingSpecs() {
               .Positive()
               .Max(1.0),
           ParamSpec::Double("max_grad_norm", d.max_grad_norm, "global-norm gradient clipping (0 = none)").NonNegative(),
+          ParamSpec::Double("weight_average", d.weight_average,
+                            "per-step decay of a moving average of the weights that validation scores and the "
+                            "model keeps (0 = the weights as trained)")
+              .NonNegative()
+              .Max(0.9999),
           ParamSpec::Double("validation_fraction", d.validation_fraction,
                             "share of the training split held back for early stopping")
               .Positive()
@@ -53,6 +58,7 @@ RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
   o.learning_rate = p.GetDouble("learning_rate");
   o.final_lr_fraction = p.GetDouble("final_lr_fraction");
   o.max_grad_norm = p.GetDouble("max_grad_norm");
+  o.weight_average = p.GetDouble("weight_average");
   o.validation_fraction = p.GetDouble("validation_fraction");
   o.threads = static_cast<int>(p.GetInt("threads"));
   o.augment = p.GetBool("augment");
@@ -67,6 +73,7 @@ YAML::Node RewardTrainingOptionsYaml(const RewardTrainingOptions& o) {
   node["learning_rate"] = o.learning_rate;
   node["final_lr_fraction"] = o.final_lr_fraction;
   node["max_grad_norm"] = o.max_grad_norm;
+  node["weight_average"] = o.weight_average;
   node["validation_fraction"] = o.validation_fraction;
   node["threads"] = o.threads;
   node["augment"] = o.augment;

@@ -42,6 +42,13 @@ std::vector<PreferencePair> HeldOutGivenPairs(const RewardData& data, const Epis
   return pairs;
 }
 
+// Per episode of data, in its order: 1 if it is in the split's held-out part.
+std::vector<uint8_t> HeldOutFlags(const RewardData& data, const EpisodeSplit& split) {
+  std::vector<uint8_t> flags(data.episodes.size());
+  for (std::size_t k = 0; k < flags.size(); ++k) flags[k] = split.IsTrain(data.episodes[k].id) ? 0 : 1;
+  return flags;
+}
+
 std::vector<LabelRecord> RecordsOf(const RewardData& data, std::span<const int64_t> ids) {
   std::vector<LabelRecord> out;
   out.reserve(ids.size());
@@ -293,6 +300,9 @@ bool RewardTrainingOptions::IsValid(std::string* error) const {
     return fail(fmt::format("final_lr_fraction {} must lie in (0, 1]", final_lr_fraction));
   }
   if (!(max_grad_norm >= 0.0)) return fail(fmt::format("max_grad_norm {} must be >= 0", max_grad_norm));
+  if (!(weight_average >= 0.0 && weight_average < 1.0)) {
+    return fail(fmt::format("weight_average {} must lie in [0, 1)", weight_average));
+  }
   if (!(validation_fraction > 0.0 && validation_fraction <= 0.5)) {
     return fail(fmt::format("validation_fraction {} must lie in (0, 0.5]", validation_fraction));
   }
@@ -425,7 +435,8 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   std::vector<EncodedEpisode> augmented;  // grow-only: copies reuse their buffers
   std::vector<const EncodedEpisode*> scored;
   nn::Tape tape;
-  std::vector<nn::Matrix> best = CopyValues(params);
+  std::vector<nn::Matrix> best = CopyValues(params), average, trained;
+  if (options.weight_average > 0.0) average = best;
   double best_nll = std::numeric_limits<double>::infinity();
   int since_best = 0;
   int64_t episodes_seen = 0;
@@ -459,12 +470,22 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
       tape.Backward(loss);
       if (options.max_grad_norm > 0.0) adam.ClipGradNorm(static_cast<float>(options.max_grad_norm));
       adam.Step();
+      if (!average.empty()) {
+        // The decay ramps up over the first steps, so the average soon forgets the initial weights.
+        const float decay = static_cast<float>(
+            std::min(options.weight_average, (1.0 + static_cast<double>(total_steps)) / (10.0 + static_cast<double>(total_steps))));
+        for (std::size_t k = 0; k < params.size(); ++k) average[k] = decay * average[k] + (1.0f - decay) * params[k]->value;
+      }
       loss_sum += tape.Value(loss)(0, 0) * static_cast<double>(batch.better.size());
       loss_pairs += batch.better.size();
       episodes_seen += static_cast<int64_t>(batch.episodes.size());
       ++total_steps;
     }
     train_seconds += Seconds(epoch_start);
+    if (!average.empty()) {
+      trained = CopyValues(params);
+      for (std::size_t k = 0; k < params.size(); ++k) params[k]->value = average[k];
+    }
     const auto rewards = PredictRewards(model, data, options.batch_episodes * 4, watched);
     const PairScores validation = ScorePairs(data, rewards, validation_pairs);
     const PairScores heldout = ScorePairs(data, rewards, heldout_pairs);
@@ -488,6 +509,9 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
       since_best = 0;
     } else if (++since_best >= options.patience) {
       break;
+    }
+    if (!average.empty()) {
+      for (std::size_t k = 0; k < params.size(); ++k) params[k]->value = trained[k];
     }
   }
   for (std::size_t k = 0; k < params.size(); ++k) params[k]->value = best[k];
@@ -552,11 +576,14 @@ RewardScores ScoreRewards(const RewardData& data, std::vector<std::vector<float>
   std::vector<int64_t> ids;
   for (const auto& e : data.episodes) ids.push_back(e.id);
   if (!data.given_pairs.empty()) {
-    s.heldout = ScorePairs(data, s.rewards, HeldOutGivenPairs(data, SplitByEpisodeGroup(data.given_pairs, ids)));
+    const EpisodeSplit split = SplitByEpisodeGroup(data.given_pairs, ids);
+    s.heldout_episode = HeldOutFlags(data, split);
+    s.heldout = ScorePairs(data, s.rewards, HeldOutGivenPairs(data, split));
     s.all = ScorePairs(data, s.rewards, data.given_pairs);
     return s;
   }
   const EpisodeSplit split = SplitByEpisode(ids);
+  s.heldout_episode = HeldOutFlags(data, split);
   const std::vector<LabelRecord> heldout = RecordsOf(data, split.eval);
   s.heldout = ScorePairs(data, s.rewards, AgentLevelPairs(heldout));
   s.all = ScorePairs(data, s.rewards, AgentLevelPairs(data.labels));
@@ -582,7 +609,7 @@ nlohmann::ordered_json RewardScores::ToJson(const RewardData& data, bool with_re
   if (with_rewards) {
     nlohmann::ordered_json rows = nlohmann::ordered_json::array();
     for (std::size_t k = 0; k < data.episodes.size(); ++k) {
-      rows.push_back({{"episode", data.episodes[k].id}, {"rewards", rewards[k]}});
+      rows.push_back({{"episode", data.episodes[k].id}, {"heldout", heldout_episode[k] != 0}, {"rewards", rewards[k]}});
     }
     j["rewards"] = rows;
   }
