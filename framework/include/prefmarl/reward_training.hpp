@@ -61,6 +61,9 @@ RewardData LoadRewardData(const std::string& episodes_path, const std::string& l
 RewardData LoadRewardData(const std::string& episodes_path, const std::string& labels_path,
                           std::vector<TeamLabelRecord> records, RewardModel& model, uint64_t init_seed = 1);
 
+// The largest weight_average: closer to 1 the average would hardly move within a run.
+inline constexpr double kMaxWeightAverage = 0.9999;
+
 struct RewardTrainingOptions {
   // Agent-level pairs (good over poor within an episode) or team-level pairs (episodes by share of
   // good agents, as many as the agent-level pairs of the same episodes).
@@ -84,7 +87,7 @@ struct RewardTrainingOptions {
   double max_grad_norm = 1.0;
   // Per-step decay of an exponential moving average of the weights (0 = none): with it, the
   // average is what validation scores, early stopping keeps and the model saves, smoothing the
-  // noise of single minibatch steps. In [0, 1).
+  // noise of single minibatch steps. In [0, kMaxWeightAverage].
   double weight_average = 0.998;
   // Share of the training split's episodes held back for early stopping, in (0, 0.5].
   double validation_fraction = 0.1;

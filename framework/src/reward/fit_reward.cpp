@@ -40,7 +40,7 @@ ParamSpecs RewardTrainingSpecs() {
                             "per-step decay of a moving average of the weights that validation scores and the "
                             "model keeps (0 = the weights as trained)")
               .NonNegative()
-              .Max(0.9999),
+              .Max(kMaxWeightAverage),
           ParamSpec::Double("validation_fraction", d.validation_fraction,
                             "share of the training split held back for early stopping")
               .Positive()

@@ -300,8 +300,8 @@ bool RewardTrainingOptions::IsValid(std::string* error) const {
     return fail(fmt::format("final_lr_fraction {} must lie in (0, 1]", final_lr_fraction));
   }
   if (!(max_grad_norm >= 0.0)) return fail(fmt::format("max_grad_norm {} must be >= 0", max_grad_norm));
-  if (!(weight_average >= 0.0 && weight_average < 1.0)) {
-    return fail(fmt::format("weight_average {} must lie in [0, 1)", weight_average));
+  if (!(weight_average >= 0.0 && weight_average <= kMaxWeightAverage)) {
+    return fail(fmt::format("weight_average {} must lie in [0, {}]", weight_average, kMaxWeightAverage));
   }
   if (!(validation_fraction > 0.0 && validation_fraction <= 0.5)) {
     return fail(fmt::format("validation_fraction {} must lie in (0, 0.5]", validation_fraction));
@@ -435,7 +435,7 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   std::vector<EncodedEpisode> augmented;  // grow-only: copies reuse their buffers
   std::vector<const EncodedEpisode*> scored;
   nn::Tape tape;
-  std::vector<nn::Matrix> best = CopyValues(params), average, trained;
+  std::vector<nn::Matrix> best = CopyValues(params), average;
   if (options.weight_average > 0.0) average = best;
   double best_nll = std::numeric_limits<double>::infinity();
   int since_best = 0;
@@ -482,10 +482,8 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
       ++total_steps;
     }
     train_seconds += Seconds(epoch_start);
-    if (!average.empty()) {
-      trained = CopyValues(params);
-      for (std::size_t k = 0; k < params.size(); ++k) params[k]->value = average[k];
-    }
+    // Validation scores the average: swapped in here, swapped back out below for the next epoch.
+    for (std::size_t k = 0; k < average.size(); ++k) params[k]->value.swap(average[k]);
     const auto rewards = PredictRewards(model, data, options.batch_episodes * 4, watched);
     const PairScores validation = ScorePairs(data, rewards, validation_pairs);
     const PairScores heldout = ScorePairs(data, rewards, heldout_pairs);
@@ -510,9 +508,7 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     } else if (++since_best >= options.patience) {
       break;
     }
-    if (!average.empty()) {
-      for (std::size_t k = 0; k < params.size(); ++k) params[k]->value = trained[k];
-    }
+    for (std::size_t k = 0; k < average.size(); ++k) params[k]->value.swap(average[k]);
   }
   for (std::size_t k = 0; k < params.size(); ++k) params[k]->value = best[k];
 
