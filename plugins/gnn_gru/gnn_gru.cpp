@@ -13,7 +13,11 @@
 // mariner's closest point of approach under constant velocities (time TCPA and distance DCPA), the
 // signed distances along both courses to where the two course lines cross; and the rank of j among
 // i's alive neighbours of j's team by distance, and of i among j's of i's team (who is whose
-// nearest), scaled to [0, 1]. Features are standardised with statistics fitted on the training
+// nearest), scaled to [0, 1]. With `trail_steps` W > 0, two more: how near i comes to where j was
+// over the last W states, and j to where i was (the least distance from one's position now to the
+// other's recorded positions while alive, capped at kMaxTrailDistance): a message sees one state,
+// and the sum of messages keeps no memory per neighbour, so without them a GRU cannot tell that a
+// boat crossed another's wake. Features are standardised with statistics fitted on the training
 // split (saved with the model). With polar features no feature changes when the world turns about
 // the origin, which in usv_pursuit (island and square area centred there) changes no outcome.
 //
@@ -40,7 +44,11 @@
 namespace prefmarl {
 namespace {
 
-constexpr int kEdgeFeatures = 14;
+constexpr int kBaseEdgeFeatures = 14, kTrailFeatures = 2;
+// Past states the trail features read, at most; and the distance they are capped at (a wake
+// farther away than that is no nearer to a crossing than one never seen).
+constexpr int kMaxTrailSteps = 32;
+constexpr float kMaxTrailDistance = 200.0f;
 // Clips of the kinematic features: parallel courses have no crossing and no finite CPA.
 constexpr float kMaxTcpa = 120.0f, kMaxCourseDistance = 3000.0f;
 constexpr int kBaseNodeFeatures = 8;
@@ -61,11 +69,12 @@ Bearing BearingOf(const float* state_row) {
 
 class GnnGruNetwork final : public nn::Module {
  public:
-  GnnGruNetwork(int node_features, int hidden, int message_layers, int gru_input, int gru_hidden, int head_hidden)
+  GnnGruNetwork(int node_features, int edge_features, int hidden, int message_layers, int gru_input, int gru_hidden,
+                int head_hidden)
       : nn::Module("gnn_gru"),
         receiver(node_features, hidden),
         sender(node_features, hidden),
-        edge(kEdgeFeatures, hidden),
+        edge(edge_features, hidden),
         update(node_features + hidden, hidden),
         gru(gru_input, gru_hidden),
         head({gru_hidden, head_hidden, 1}, nn::Activation::kTanh) {
@@ -97,12 +106,19 @@ class GnnGruNetwork final : public nn::Module {
 
 class GnnGruStatistics final : public nn::Module {
  public:
-  explicit GnnGruStatistics(int node_features) : nn::Module("gnn_gru_statistics"), nodes(node_features), edges(kEdgeFeatures) {
+  GnnGruStatistics(int node_features, int edge_features)
+      : nn::Module("gnn_gru_statistics"), nodes(node_features), edges(edge_features) {
     AddChild("nodes", nodes);
     AddChild("edges", edges);
   }
   std::string ShapeText() const override { return nodes.ShapeText() + "/" + edges.ShapeText(); }
   nn::Standardizer nodes, edges;
+};
+
+// The states before one state that its trail features read, most recent first.
+struct PastStates {
+  const float* state[kMaxTrailSteps];
+  int count = 0;
 };
 
 // Buffers of one graph pass over S states (grow-only, so a warmed-up pass allocates nothing).
@@ -121,7 +137,9 @@ class GnnGru final : public RewardModel {
         index_features_(p.GetBool("index_features")),
         permute_others_(p.GetBool("augment_permute_others")),
         square_symmetry_(p.GetBool("augment_square_symmetry")),
-        polar_features_(p.GetBool("polar_features")) {}
+        polar_features_(p.GetBool("polar_features")),
+        trail_steps_(static_cast<int>(p.GetInt("trail_steps"))),
+        edge_features_(kBaseEdgeFeatures + (trail_steps_ > 0 ? kTrailFeatures : 0)) {}
 
   static ParamSpecs Declare(const std::string& level) {
     return {FeedbackLevelSpec(level),
@@ -138,7 +156,12 @@ class GnnGru final : public RewardModel {
                             "on the origin (usv_pursuit's area and island; off for a game without them)"),
             ParamSpec::Bool("polar_features", true,
                             "positions and headings against the bearing from the origin, so that turning the world "
-                            "about it changes no feature (usv_pursuit's island is there); false: world axes")};
+                            "about it changes no feature (usv_pursuit's island is there); false: world axes"),
+            ParamSpec::Int("trail_steps", 10,
+                           "past states whose positions the trail features of each edge read (how near each "
+                           "boat comes to the other's recent track; 0 = no trail features)")
+                .Min(0)
+                .Max(kMaxTrailSteps)};
   }
 
  protected:
@@ -154,8 +177,9 @@ class GnnGru final : public RewardModel {
     K_ = inputs.num_actions;
     F_ = kBaseNodeFeatures + (index_features_ ? A_ : 0);
     E_ = P_ * (A_ - 1);
-    network_ = std::make_unique<GnnGruNetwork>(F_, hidden_, message_layers_, 2 * hidden_ + K_, gru_hidden_, head_hidden_);
-    statistics_ = std::make_unique<GnnGruStatistics>(F_);
+    network_ = std::make_unique<GnnGruNetwork>(F_, edge_features_, hidden_, message_layers_, 2 * hidden_ + K_, gru_hidden_,
+                                               head_hidden_);
+    statistics_ = std::make_unique<GnnGruStatistics>(F_, edge_features_);
     Rng rng(seed);
     network_->Init(rng);
   }
@@ -183,17 +207,18 @@ class GnnGru final : public RewardModel {
   void DoFitInputStatistics(std::span<const EncodedEpisode* const> training) override {
     statistics_->nodes.Begin();
     statistics_->edges.Begin();
-    std::vector<float> nodes(static_cast<std::size_t>(A_) * F_), edges(static_cast<std::size_t>(E_) * kEdgeFeatures);
+    std::vector<float> nodes(static_cast<std::size_t>(A_) * F_), edges(static_cast<std::size_t>(E_) * edge_features_);
+    const std::size_t block = static_cast<std::size_t>(A_) * kNumStateFields;
     // Every state of up to 2,000 episodes spread over the split: plenty for means and spreads.
     const std::size_t stride = std::max<std::size_t>(1, training.size() / 2000);
     for (std::size_t k = 0; k < training.size(); k += stride) {
       const EncodedEpisode& e = *training[k];
       for (int t = 0; t <= e.length; ++t) {
-        const float* state = &e.features[static_cast<std::size_t>(t) * A_ * kNumStateFields];
+        const float* state = &e.features[static_cast<std::size_t>(t) * block];
         NodeFeatures(state, nodes.data());
-        EdgeFeatures(state, edges.data());
+        EdgeFeatures(state, PastInEpisode(state, t, block), edges.data());
         for (int a = 0; a < A_; ++a) statistics_->nodes.Add(&nodes[static_cast<std::size_t>(a) * F_]);
-        for (int j = 0; j < E_; ++j) statistics_->edges.Add(&edges[static_cast<std::size_t>(j) * kEdgeFeatures]);
+        for (int j = 0; j < E_; ++j) statistics_->edges.Add(&edges[static_cast<std::size_t>(j) * edge_features_]);
       }
     }
     statistics_->nodes.Finish();
@@ -241,7 +266,15 @@ class GnnGru final : public RewardModel {
       std::copy(batch[b]->features.begin(), batch[b]->features.end(),
                 state_rows_.begin() + static_cast<std::ptrdiff_t>(layout_.StateRow(b, 0) * block));
     }
-    const nn::Var u = Graph(tape, offline_, state_rows_.data(), layout_.States());
+    // Each state's step in its episode, so that trail features read no other episode's states.
+    state_step_.resize(static_cast<std::size_t>(layout_.States()));
+    for (int b = 0; b < layout_.Episodes(); ++b) {
+      std::iota(state_step_.begin() + layout_.StateRow(b, 0), state_step_.begin() + layout_.StateRow(b, batch[b]->length) + 1, 0);
+    }
+    const nn::Var u = Graph(tape, offline_, state_rows_.data(), layout_.States(), [&](int64_t s) {
+      const float* state = state_rows_.data() + static_cast<std::size_t>(s) * block;
+      return PastInEpisode(state, state_step_[static_cast<std::size_t>(s)], block);
+    });
     // GRU rows (t, b, i): embeddings of the states before and after step t, and the action.
     const int rows = layout_.Rows(), R = layout_.Sequences();
     onehot_.assign(static_cast<std::size_t>(rows) * K_, 0.0f);
@@ -276,6 +309,9 @@ class GnnGru final : public RewardModel {
       chunk.done_rows.reserve(chunk_slots);
       chunk.reset_games.resize(static_cast<std::size_t>(chunk.games));
       std::iota(chunk.reset_games.begin(), chunk.reset_games.end(), chunk.first);
+      chunk.trail.assign(static_cast<std::size_t>(chunk.games) * trail_steps_ * A_ * kNumStateFields, 0.0f);
+      chunk.trail_count.assign(static_cast<std::size_t>(chunk.games), 0);
+      chunk.trail_head.assign(static_cast<std::size_t>(chunk.games), 0);
     }
     nn::ParallelChunks(chunks, [&](int c) {
       OnlineChunk& chunk = *chunks_[c];
@@ -301,7 +337,40 @@ class GnnGru final : public RewardModel {
     std::vector<float> x, mask, states;
     std::vector<int32_t> done_rows;
     std::vector<int> reset_games;  // Embed's games: every game at Begin, then those that restarted
+    // Per game its last trail_steps states, a ring: trail_head is the slot written next.
+    std::vector<float> trail;
+    std::vector<int> trail_count, trail_head;
   };
+
+  // Online: the recorded past states of the chunk's game j, most recent first.
+  PastStates PastInTrail(const OnlineChunk& chunk, int j) const {
+    PastStates past;
+    past.count = chunk.trail_count[static_cast<std::size_t>(j)];
+    const std::size_t block = static_cast<std::size_t>(A_) * kNumStateFields;
+    for (int k = 0; k < past.count; ++k) {
+      const int slot = (chunk.trail_head[static_cast<std::size_t>(j)] - 1 - k + trail_steps_) % trail_steps_;
+      past.state[k] = &chunk.trail[(static_cast<std::size_t>(j) * trail_steps_ + slot) * block];
+    }
+    return past;
+  }
+  void PushTrail(OnlineChunk& chunk, int j, const float* state) const {
+    if (trail_steps_ == 0) return;
+    const std::size_t block = static_cast<std::size_t>(A_) * kNumStateFields;
+    int& head = chunk.trail_head[static_cast<std::size_t>(j)];
+    std::copy_n(state, block, &chunk.trail[(static_cast<std::size_t>(j) * trail_steps_ + head) * block]);
+    head = (head + 1) % trail_steps_;
+    int& count = chunk.trail_count[static_cast<std::size_t>(j)];
+    count = std::min(count + 1, trail_steps_);
+  }
+
+  // Offline: the states before `state`, the state of step `step` of an episode whose states lie
+  // one after another.
+  PastStates PastInEpisode(const float* state, int step, std::size_t block) const {
+    PastStates past;
+    past.count = std::min(step, trail_steps_);
+    for (int k = 0; k < past.count; ++k) past.state[k] = state - static_cast<std::size_t>(k + 1) * block;
+    return past;
+  }
 
   // One step of the chunk's games (DoObserve's work; slots are (game, agent) rows).
   void ObserveChunk(OnlineChunk& chunk, const Environment& env, std::span<const int32_t> actions,
@@ -319,8 +388,10 @@ class GnnGru final : public RewardModel {
     std::fill(chunk.x.begin(), chunk.x.end(), 0.0f);
     nn::Tape& tape = chunk.tape;
     tape.Reset();
-    const nn::Var next = Graph(tape, chunk.graph, chunk.states.data(), chunk.games);
+    const nn::Var next =
+        Graph(tape, chunk.graph, chunk.states.data(), chunk.games, [&](int64_t j) { return PastInTrail(chunk, static_cast<int>(j)); });
     const auto next_value = tape.Value(next);
+    for (int j = 0; j < chunk.games; ++j) PushTrail(chunk, j, chunk.states.data() + j * block);
     for (std::size_t k = 0; k < slots; ++k) {
       float* row = &chunk.x[k * width];
       std::copy_n(&embedding_[(base + k) * hidden_], hidden_, row);
@@ -350,6 +421,8 @@ class GnnGru final : public RewardModel {
       const int e = chunk.first + j;
       if (!episode_done[e]) continue;
       std::fill_n(hidden_state_.begin() + static_cast<std::ptrdiff_t>(e) * P_ * gru_hidden_, P_ * gru_hidden_, 0.0f);
+      chunk.trail_count[static_cast<std::size_t>(j)] = 0;
+      chunk.trail_head[static_cast<std::size_t>(j)] = 0;
       std::copy_n(env.StateRows().begin() + static_cast<std::ptrdiff_t>(e * block), block,
                   chunk.states.begin() + restarted * block);
       chunk.reset_games[static_cast<std::size_t>(restarted++)] = e;
@@ -388,8 +461,9 @@ class GnnGru final : public RewardModel {
     }
   }
 
-  // Edge features of one state (E rows: receiver i = 0..P-1, then sender j != i ascending).
-  void EdgeFeatures(const float* state, float* out) const {
+  // Edge features of one state (E rows: receiver i = 0..P-1, then sender j != i ascending), with
+  // `past` the states before it that the trail features read.
+  void EdgeFeatures(const float* state, const PastStates& past, float* out) const {
     auto row = [&](int a) { return state + static_cast<std::size_t>(a) * kNumStateFields; };
     float distance[kMaxAgents * kMaxAgents], cos_theta[kMaxAgents], sin_theta[kMaxAgents];
     // Positions are within a few km, so the plain square root needs no hypot's overflow guard.
@@ -413,6 +487,18 @@ class GnnGru final : public RewardModel {
         closer += k != target && distance[from * kMaxAgents + k] < d;
       }
       return team > 1 ? static_cast<float>(closer) / static_cast<float>(team - 1) : 0.0f;
+    };
+    // How near agent `now` (alive) is to where `owner` was, alive, in the past states.
+    auto trail_distance = [&](int now, int owner) {
+      float nearest = kMaxTrailDistance * kMaxTrailDistance;
+      const float x = row(now)[kStateX], y = row(now)[kStateY];
+      for (int k = 0; k < past.count; ++k) {
+        const float* then = past.state[k] + static_cast<std::size_t>(owner) * kNumStateFields;
+        if (then[kStateAlive] == 0.0f) continue;
+        const float dx = then[kStateX] - x, dy = then[kStateY] - y;
+        nearest = std::min(nearest, dx * dx + dy * dy);
+      }
+      return std::sqrt(nearest);
     };
     int k = 0;
     for (int i = 0; i < P_; ++i) {
@@ -439,7 +525,7 @@ class GnnGru final : public RewardModel {
           aj = std::clamp((dx * sn - dy * ci) / cross, -kMaxCourseDistance, kMaxCourseDistance);
         }
         const bool both = si[kStateAlive] != 0.0f && sj[kStateAlive] != 0.0f;
-        float* f = out + static_cast<std::size_t>(k++) * kEdgeFeatures;
+        float* f = out + static_cast<std::size_t>(k++) * edge_features_;
         if (polar_features_) {
           // The offset along and across the receiver's bearing from the origin.
           f[0] = dx * bi.ux + dy * bi.uy;
@@ -460,17 +546,23 @@ class GnnGru final : public RewardModel {
         f[11] = aj;
         f[12] = both ? rank(i, j) : 1.0f;
         f[13] = both ? rank(j, i) : 1.0f;
+        if (trail_steps_ > 0) {
+          f[14] = si[kStateAlive] != 0.0f ? trail_distance(i, j) : kMaxTrailDistance;
+          f[15] = sj[kStateAlive] != 0.0f ? trail_distance(j, i) : kMaxTrailDistance;
+        }
       }
     }
   }
 
-  // Node embeddings u of the learning agents of S states (S*P x hidden; row s*P + i).
-  nn::Var Graph(nn::Tape& tape, GraphBuffers& g, const float* states, int S) {
+  // Node embeddings u of the learning agents of S states (S*P x hidden; row s*P + i); past_of(s)
+  // gives the PastStates of state s.
+  template <typename PastOf>
+  nn::Var Graph(nn::Tape& tape, GraphBuffers& g, const float* states, int S, const PastOf& past_of) {
     const std::size_t nodes = static_cast<std::size_t>(S) * A_, receivers = static_cast<std::size_t>(S) * P_,
                       edges = static_cast<std::size_t>(S) * E_;
     g.nodes.resize(nodes * F_);
     g.receivers.resize(receivers * F_);
-    g.edges.resize(edges * kEdgeFeatures);
+    g.edges.resize(edges * edge_features_);
     if (g.edge_receiver.size() < edges) {
       g.edge_receiver.resize(edges);
       g.edge_sender.resize(edges);
@@ -489,9 +581,9 @@ class GnnGru final : public RewardModel {
       for (int64_t s = begin; s < end; ++s) {
         const float* state = states + static_cast<std::size_t>(s) * A_ * kNumStateFields;
         float* node_rows = &g.nodes[static_cast<std::size_t>(s) * A_ * F_];
-        float* edge_rows = &g.edges[static_cast<std::size_t>(s) * E_ * kEdgeFeatures];
+        float* edge_rows = &g.edges[static_cast<std::size_t>(s) * E_ * edge_features_];
         NodeFeatures(state, node_rows);
-        EdgeFeatures(state, edge_rows);
+        EdgeFeatures(state, past_of(s), edge_rows);
         statistics_->nodes.Apply(node_rows, A_);
         statistics_->edges.Apply(edge_rows, E_);
         std::copy_n(node_rows, static_cast<std::size_t>(P_) * F_, &g.receivers[static_cast<std::size_t>(s) * P_ * F_]);
@@ -499,7 +591,7 @@ class GnnGru final : public RewardModel {
     });
     const nn::Var n = tape.Constant(g.nodes.data(), static_cast<int>(nodes), F_);
     const nn::Var r = tape.Constant(g.receivers.data(), static_cast<int>(receivers), F_);
-    const nn::Var e = tape.Constant(g.edges.data(), static_cast<int>(edges), kEdgeFeatures);
+    const nn::Var e = tape.Constant(g.edges.data(), static_cast<int>(edges), edge_features_);
     const std::span<const int32_t> to(g.edge_receiver.data(), edges), from(g.edge_sender.data(), edges);
     nn::Var messages = nn::TanhOfGatheredSum(network_->receiver.Forward(tape, r), to, network_->sender.Forward(tape, n),
                                              from, network_->edge.Forward(tape, e));
@@ -509,12 +601,14 @@ class GnnGru final : public RewardModel {
   }
 
   // Online: embeddings of the first `count` states of chunk.states into embedding_, for the games
-  // chunk.reset_games[0 .. count).
+  // chunk.reset_games[0 .. count), whose trails are empty (a state 0); the states join the trails.
   void Embed(OnlineChunk& chunk, int count) {
     nn::Tape& tape = chunk.tape;
     tape.Reset();
-    const auto u = tape.Value(Graph(tape, chunk.graph, chunk.states.data(), count));
+    const auto u = tape.Value(Graph(tape, chunk.graph, chunk.states.data(), count, [](int64_t) { return PastStates{}; }));
+    const std::size_t block = static_cast<std::size_t>(A_) * kNumStateFields;
     for (int j = 0; j < count; ++j) {
+      PushTrail(chunk, chunk.reset_games[static_cast<std::size_t>(j)] - chunk.first, chunk.states.data() + j * block);
       std::copy_n(u.data() + static_cast<std::size_t>(j) * P_ * hidden_, P_ * hidden_,
                   embedding_.begin() + static_cast<std::ptrdiff_t>(chunk.reset_games[static_cast<std::size_t>(j)]) * P_ * hidden_);
     }
@@ -522,6 +616,7 @@ class GnnGru final : public RewardModel {
 
   int hidden_, message_layers_, gru_hidden_, head_hidden_;
   bool index_features_, permute_others_, square_symmetry_, polar_features_;
+  int trail_steps_, edge_features_;
   int P_ = 0, A_ = 0, K_ = 0, F_ = 0, E_ = 0, N_ = 0;
   std::unique_ptr<GnnGruNetwork> network_;
   std::unique_ptr<GnnGruStatistics> statistics_;
@@ -529,6 +624,7 @@ class GnnGru final : public RewardModel {
   GraphBuffers offline_;
   nn::EpisodeBatch layout_;
   std::vector<float> state_rows_, onehot_, h0_;
+  std::vector<int> state_step_;
   // Online state: per (game, agent) the GRU state, the embedding of the current state, alive;
   // and the chunks of games the threads step.
   std::vector<float> hidden_state_, embedding_;

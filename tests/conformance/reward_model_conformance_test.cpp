@@ -23,12 +23,17 @@ INSTANTIATE_TEST_SUITE_P(AllRewardModels, RewardModelConformance, ::testing::Val
                          [](const auto& info) { return info.param; });
 
 // gnn_gru's other feature sets pass the suite too (world-frame positions, no index one-hots, one
-// message layer): their online steps must give the offline scores as well.
+// message layer, no trail features; and a trail of one state): their online steps must give the
+// offline scores as well.
 TEST(RewardModelConformanceWithParameters, GnnGruWithOtherFeatures) {
   ComponentChecks checks{"reward_model", "gnn_gru", "", {}};
   checks.checks = CheckRewardModel(LoadedRegistry(), "gnn_gru", "usv_pursuit",
-                                   YAML::Load("{polar_features: false, index_features: false, message_layers: 1}"));
+                                   YAML::Load("{polar_features: false, index_features: false, message_layers: 1, "
+                                              "trail_steps: 0}"));
   EXPECT_TRUE(testing::AllChecksPass(checks));
+  ComponentChecks short_trail{"reward_model", "gnn_gru", "", {}};
+  short_trail.checks = CheckRewardModel(LoadedRegistry(), "gnn_gru", "usv_pursuit", YAML::Load("{trail_steps: 1}"));
+  EXPECT_TRUE(testing::AllChecksPass(short_trail));
 }
 
 }  // namespace
