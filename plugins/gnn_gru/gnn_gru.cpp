@@ -488,18 +488,8 @@ class GnnGru final : public RewardModel {
       }
       return team > 1 ? static_cast<float>(closer) / static_cast<float>(team - 1) : 0.0f;
     };
-    // How near agent `now` (alive) is to where `owner` was, alive, in the past states.
-    auto trail_distance = [&](int now, int owner) {
-      float nearest = kMaxTrailDistance * kMaxTrailDistance;
-      const float x = row(now)[kStateX], y = row(now)[kStateY];
-      for (int k = 0; k < past.count; ++k) {
-        const float* then = past.state[k] + static_cast<std::size_t>(owner) * kNumStateFields;
-        if (then[kStateAlive] == 0.0f) continue;
-        const float dx = then[kStateX] - x, dy = then[kStateY] - y;
-        nearest = std::min(nearest, dx * dx + dy * dy);
-      }
-      return std::sqrt(nearest);
-    };
+    float trail[kMaxAgents * kMaxAgents];
+    if (trail_steps_ > 0) TrailDistances(state, past, trail);
     int k = 0;
     for (int i = 0; i < P_; ++i) {
       const float* si = row(i);
@@ -547,8 +537,35 @@ class GnnGru final : public RewardModel {
         f[12] = both ? rank(i, j) : 1.0f;
         f[13] = both ? rank(j, i) : 1.0f;
         if (trail_steps_ > 0) {
-          f[14] = si[kStateAlive] != 0.0f ? trail_distance(i, j) : kMaxTrailDistance;
-          f[15] = sj[kStateAlive] != 0.0f ? trail_distance(j, i) : kMaxTrailDistance;
+          f[14] = si[kStateAlive] != 0.0f ? std::sqrt(trail[i * kMaxAgents + j]) : kMaxTrailDistance;
+          f[15] = sj[kStateAlive] != 0.0f ? std::sqrt(trail[j * kMaxAgents + i]) : kMaxTrailDistance;
+        }
+      }
+    }
+  }
+
+  // trail[now * kMaxAgents + owner]: the squared distance from agent `now`'s position in `state` to
+  // the nearest of `owner`'s positions in `past` where it was alive, capped at kMaxTrailDistance.
+  // One pass per past state over every pair, on positions gathered first (a dead owner's placed
+  // too far to count), so that the inner loop over owners vectorises.
+  void TrailDistances(const float* state, const PastStates& past, float* trail) const {
+    constexpr float kFar = 1e9f;  // m: farther than the cap from every position in the area
+    std::fill_n(trail, static_cast<std::size_t>(A_) * kMaxAgents, kMaxTrailDistance * kMaxTrailDistance);
+    float then_x[kMaxAgents], then_y[kMaxAgents];
+    for (int k = 0; k < past.count; ++k) {
+      for (int b = 0; b < A_; ++b) {
+        const float* then = past.state[k] + static_cast<std::size_t>(b) * kNumStateFields;
+        const bool alive = then[kStateAlive] != 0.0f;
+        then_x[b] = alive ? then[kStateX] : kFar;
+        then_y[b] = alive ? then[kStateY] : kFar;
+      }
+      for (int a = 0; a < A_; ++a) {
+        const float x = state[static_cast<std::size_t>(a) * kNumStateFields + kStateX],
+                    y = state[static_cast<std::size_t>(a) * kNumStateFields + kStateY];
+        float* nearest = trail + static_cast<std::size_t>(a) * kMaxAgents;
+        for (int b = 0; b < A_; ++b) {
+          const float dx = then_x[b] - x, dy = then_y[b] - y;
+          nearest[b] = std::min(nearest[b], dx * dx + dy * dy);
         }
       }
     }
