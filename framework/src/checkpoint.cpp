@@ -27,8 +27,17 @@ ComponentIdentity ReadComponentIdentity(const h5::Group& group) {
   return identity;
 }
 
+YAML::Node StoredParams(const ComponentIdentity& identity, const Registry& registry) {
+  YAML::Node params = identity.params.IsNull() ? YAML::Node(YAML::NodeType::Map) : YAML::Clone(identity.params);
+  if (!params.IsMap()) return params;  // creating the component names what is wrong with it
+  for (const ParamSpec& spec : registry.Find(identity.interface_name, identity.component).params) {
+    if (spec.in_older_files && !static_cast<const YAML::Node&>(params)[spec.name]) params[spec.name] = *spec.in_older_files;
+  }
+  return params;
+}
+
 std::shared_ptr<Component> CreateFromIdentity(const ComponentIdentity& identity, const Registry& registry) {
-  return registry.CreateComponent(identity.interface_name, identity.component, identity.params);
+  return registry.CreateComponent(identity.interface_name, identity.component, StoredParams(identity, registry));
 }
 
 std::shared_ptr<Policy> MakePolicy(const std::string& name_or_path, const Registry& registry,
@@ -52,7 +61,7 @@ std::shared_ptr<Policy> MakePolicy(const std::string& name_or_path, const Regist
   if (identity.interface_name != Policy::kInterfaceName) {
     throw FileError(group.Where() + ": holds a " + identity.interface_name + ", not a policy");
   }
-  auto policy = registry.Create<Policy>(identity.component, identity.params);
+  auto policy = registry.Create<Policy>(identity.component, StoredParams(identity, registry));
   policy->LoadState(group);
   return policy;
 }

@@ -237,6 +237,10 @@ ParamSpec& ParamSpec::Positive() { min = 0.0; min_exclusive = true; return *this
 ParamSpec& ParamSpec::NonNegative() { return Min(0.0); }
 ParamSpec& ParamSpec::Choices(std::vector<std::string> values) { choices = std::move(values); return *this; }
 ParamSpec& ParamSpec::Size(std::size_t n) { list_size = n; return *this; }
+ParamSpec& ParamSpec::InOlderFiles(YAML::Node value) {
+  in_older_files = std::move(value);
+  return *this;
+}
 
 std::string ParamSpec::ConstraintText() const {
   if (!choices.empty()) {

@@ -29,6 +29,10 @@
 // layers per edge, summed over j, then u_i = tanh(W_u [n_i, sum_j m_ij] + b_u). The first layer is
 // split by input so that the node terms are computed once per node, not once per edge: the online
 // cost per step stays small.
+//
+// The GRU's update gates start chrono-initialised (`gru_memory_steps`): with the usual biases a unit
+// halves what it holds every step, so what a pursuer saw at step 0 (Assignment's matching) has to
+// be learnt to be kept over a hundred steps, which some seeds took most of the training to find.
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -92,10 +96,11 @@ class GnnGruNetwork final : public nn::Module {
   std::string ShapeText() const override {
     return receiver.ShapeText() + "/" + edge.ShapeText() + "/" + gru.ShapeText() + "/" + head.ShapeText();
   }
-  void Init(Rng& rng) {
+  void Init(Rng& rng, int gru_memory_steps) {
     for (nn::Linear* l : {&receiver, &sender, &edge, &update}) l->Init(rng, std::sqrt(2.0f));
     for (auto& l : message) l->Init(rng, std::sqrt(2.0f));
     gru.Init(rng);
+    if (gru_memory_steps > 0) gru.InitMemory(rng, gru_memory_steps);
     head.Init(rng, std::sqrt(2.0f), 1.0f);
   }
   nn::Linear receiver, sender, edge, update;
@@ -139,6 +144,7 @@ class GnnGru final : public RewardModel {
         square_symmetry_(p.GetBool("augment_square_symmetry")),
         polar_features_(p.GetBool("polar_features")),
         trail_steps_(static_cast<int>(p.GetInt("trail_steps"))),
+        gru_memory_steps_(static_cast<int>(p.GetInt("gru_memory_steps"))),
         edge_features_(kBaseEdgeFeatures + (trail_steps_ > 0 ? kTrailFeatures : 0)) {}
 
   static ParamSpecs Declare(const std::string& level) {
@@ -161,7 +167,15 @@ class GnnGru final : public RewardModel {
                            "past states whose positions the trail features of each edge read (how near each "
                            "boat comes to the other's recent track; 0 = no trail features)")
                 .Min(0)
-                .Max(kMaxTrailSteps)};
+                .Max(kMaxTrailSteps)
+                .InOlderFiles(YAML::Node(0)),
+            ParamSpec::Int("gru_memory_steps", 300,
+                           "initialisation: the GRU's update gates start keeping their state for 1 to this many "
+                           "steps (chrono initialisation; usv_pursuit's episodes last at most 300; 0 = the usual "
+                           "uniform biases)")
+                .Min(0)
+                .Max(100000)
+                .InOlderFiles(YAML::Node(0))};
   }
 
  protected:
@@ -181,7 +195,7 @@ class GnnGru final : public RewardModel {
                                                head_hidden_);
     statistics_ = std::make_unique<GnnGruStatistics>(F_, edge_features_);
     Rng rng(seed);
-    network_->Init(rng);
+    network_->Init(rng, gru_memory_steps_);
   }
 
   nn::Module& DoNetwork() override { return *network_; }
@@ -633,7 +647,7 @@ class GnnGru final : public RewardModel {
 
   int hidden_, message_layers_, gru_hidden_, head_hidden_;
   bool index_features_, permute_others_, square_symmetry_, polar_features_;
-  int trail_steps_, edge_features_;
+  int trail_steps_, gru_memory_steps_, edge_features_;
   int P_ = 0, A_ = 0, K_ = 0, F_ = 0, E_ = 0, N_ = 0;
   std::unique_ptr<GnnGruNetwork> network_;
   std::unique_ptr<GnnGruStatistics> statistics_;

@@ -2,9 +2,12 @@
 // mask semantics and independence of the thread count.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 
+#include "prefmarl/error.hpp"
 #include "prefmarl/nn/modules.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/recurrent.hpp"
@@ -89,6 +92,38 @@ TEST(GradCheck, GruModuleWithTerminalHeadAndBradleyTerry) {
 TEST(GradCheck, LstmModuleWithTerminalHeadAndBradleyTerry) {
   Lstm lstm(kInput, kHidden);
   ExpectModuleWithHeadGradientsOk(lstm, 2 * kHidden, 15);
+}
+
+// Chrono initialisation: only the update gate's biases change, to log(u) with u in [1, T], so that
+// with no input the gate keeps most of the state (sigmoid(log u) = u / (1 + u)).
+TEST(Recurrent, GruInitMemorySetsOnlyTheUpdateGateBiases) {
+  constexpr int kWide = 16, kMemory = 100;
+  Gru gru(kInput, kWide);
+  Rng rng(21);
+  gru.Init(rng);
+  std::map<std::string, Matrix> before;
+  for (auto& [name, p] : gru.NamedParameters()) before[name] = p->value;
+  gru.InitMemory(rng, kMemory);
+  double kept = 0.0;
+  for (auto& [name, p] : gru.NamedParameters()) {
+    for (Eigen::Index k = 0; k < p->value.size(); ++k) {
+      const int column = static_cast<int>(k % p->value.cols());
+      const bool update_gate_bias = p->value.rows() == 1 && column >= kWide && column < 2 * kWide;
+      const float now = p->value.data()[k], was = before[name].data()[k];
+      if (!update_gate_bias) {
+        EXPECT_EQ(now, was) << name << "[" << k << "]";
+      } else if (name == "bias_hh") {
+        EXPECT_EQ(now, 0.0f) << name << "[" << k << "]";
+      } else {
+        EXPECT_GE(now, 0.0f);
+        EXPECT_LE(now, std::log(static_cast<float>(kMemory)) + 1e-6f);
+        kept += 1.0 / (1.0 + std::exp(-static_cast<double>(now)));
+      }
+    }
+  }
+  // E[u / (1 + u)] for u uniform in [1, 100] is about 0.95; the usual init gives about 0.5.
+  EXPECT_GT(kept / kWide, 0.85);
+  EXPECT_THROW(gru.InitMemory(rng, 0), Error);
 }
 
 TEST(Recurrent, MaskedStepsPassTheStateThroughAndCarryNoGradient) {

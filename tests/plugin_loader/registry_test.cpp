@@ -1,6 +1,7 @@
 // The registry on its own: built-in components, duplicates, typed creation.
 #include <gtest/gtest.h>
 
+#include "prefmarl/checkpoint.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/plugin.hpp"
@@ -49,6 +50,24 @@ TEST(Registry, SameNameInAnotherInterfaceIsFine) {
   EXPECT_NO_THROW(registry.Add(std::move(policy)));
   EXPECT_EQ(registry.List().size(), 2u);
   EXPECT_EQ(registry.List("policy").size(), 1u);
+}
+
+// A parameter added after files were written: a file without it rebuilds the component with the
+// value it was made with, a file with it keeps its own, and a fresh component takes the default.
+TEST(Registry, StoredParamsGiveParametersAddedLaterTheirValueInOlderFiles) {
+  Registry registry;
+  ComponentInfo info = Info("x", "libA.so");
+  info.params.push_back(ParamSpec::Int("window", 10, "added later").Min(0).InOlderFiles(YAML::Node(0)));
+  registry.Add(std::move(info));
+  const ComponentIdentity older{Evaluator::kInterfaceName, "x", YAML::Load("{threshold: 2}")};
+  const auto rebuilt = CreateFromIdentity(older, registry);
+  EXPECT_EQ(rebuilt->ResolvedParams().GetInt("window"), 0);
+  EXPECT_EQ(rebuilt->ResolvedParams().GetDouble("threshold"), 2.0);
+  const ComponentIdentity newer{Evaluator::kInterfaceName, "x", YAML::Load("{threshold: 2, window: 7}")};
+  EXPECT_EQ(StoredParams(newer, registry)["window"].as<int>(), 7);
+  const ComponentIdentity bare{Evaluator::kInterfaceName, "x", YAML::Node()};
+  EXPECT_EQ(StoredParams(bare, registry)["window"].as<int>(), 0);
+  EXPECT_EQ(registry.Create<Evaluator>("x")->ResolvedParams().GetInt("window"), 10);
 }
 
 TEST(Registry, CreateValidatesParametersAgainstTheDeclaration) {

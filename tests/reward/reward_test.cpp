@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "prefmarl/bradley_terry.hpp"
+#include "prefmarl/checkpoint.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/nn/gradcheck.hpp"
@@ -68,6 +69,15 @@ TEST(RewardModels, GradientsOfEveryNetworkMatchFiniteDifferences) {
 // and the world turned by one of the square's symmetries about the origin. Every distance (between
 // agents, to the island) and every heading relative to the agents stays as recorded, so the
 // criteria's verdicts, and with them the pairs, hold for the transformed episode too.
+// gnn_gru files written before the trail features existed hold no trail_steps: they were made
+// without them, so they are rebuilt with trail_steps 0 and load; new models read trails.
+TEST(RewardModels, GnnGruFilesFromBeforeTrailFeaturesRebuildWithout) {
+  const ComponentIdentity older{RewardModel::kInterfaceName, "gnn_gru", YAML::Load("{node_hidden: 64, polar_features: true}")};
+  const YAML::Node params = StoredParams(older, LoadedRegistry());
+  EXPECT_EQ(LoadedRegistry().Create<RewardModel>("gnn_gru", params)->ResolvedParams().GetInt("trail_steps"), 0);
+  EXPECT_EQ(LoadedRegistry().Create<RewardModel>("gnn_gru")->ResolvedParams().GetInt("trail_steps"), 10);
+}
+
 TEST(RewardModels, GnnGruAugmentsTrainingEpisodesWithSymmetriesOfTheGame) {
   auto model = LoadedRegistry().Create<RewardModel>("gnn_gru");
   model->Configure(UsvInputs(80), 1);

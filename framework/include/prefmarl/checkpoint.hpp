@@ -28,6 +28,10 @@ struct ComponentIdentity {
 void WriteComponentIdentity(h5::Group& group, const Component& component);
 // Reads them back; FileError names the file and the missing attribute.
 ComponentIdentity ReadComponentIdentity(const h5::Group& group);
+// The parameters to rebuild a stored component with: those its file holds, and for a declared
+// parameter the file lacks (added after the file was written) its ParamSpec::in_older_files where
+// it declares one; the others take their defaults when the component is created.
+YAML::Node StoredParams(const ComponentIdentity& identity, const Registry& registry);
 
 // Creates the component a checkpoint group names, through `registry`, and returns it.
 std::shared_ptr<Component> CreateFromIdentity(const ComponentIdentity& identity, const Registry& registry);

@@ -38,6 +38,10 @@ struct ParamSpec {
   std::vector<std::string> choices;
   // For lists: required length (0 = any non-empty length).
   std::size_t list_size = 0;
+  // For a parameter added after files holding the component were written, what those files were
+  // made with when it is not the default (so that they keep loading and behave as they did):
+  // StoredParams (checkpoint.hpp) gives it to a component rebuilt from a file without the key.
+  std::optional<YAML::Node> in_older_files;
 
   static ParamSpec Bool(std::string name, bool value, std::string doc);
   static ParamSpec Int(std::string name, int64_t value, std::string doc);
@@ -55,6 +59,7 @@ struct ParamSpec {
   ParamSpec& NonNegative();  // >= 0
   ParamSpec& Choices(std::vector<std::string> values);
   ParamSpec& Size(std::size_t n);
+  ParamSpec& InOlderFiles(YAML::Node value);
 
   // The range/choice constraint as text ("> 0", "in [0, 1]", "one of a, b"), empty when none.
   std::string ConstraintText() const;

@@ -186,6 +186,15 @@ void RecurrentLayer::Init(Rng& rng) {
   for (Parameter* p : {w_ih_, w_hh_, b_ih_, b_hh_}) UniformInit(p->value, bound, rng);
 }
 
+void Gru::InitMemory(Rng& rng, int max_steps) {
+  if (max_steps < 1) throw Error("nn::Gru::InitMemory: max_steps " + std::to_string(max_steps) + " must be >= 1");
+  const int H = Hidden();
+  for (int k = 0; k < H; ++k) {
+    b_ih_->value(0, H + k) = static_cast<float>(std::log(rng.Uniform(1.0, static_cast<double>(max_steps))));
+    b_hh_->value(0, H + k) = 0.0f;
+  }
+}
+
 Var Gru::Sequence(Tape& tape, Var x, Var h0, Var mask, int steps) {
   return GruSequence(x, h0, tape.Param(*w_ih_), tape.Param(*w_hh_), tape.Param(*b_ih_), tape.Param(*b_hh_), mask,
                      steps);

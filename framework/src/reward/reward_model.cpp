@@ -186,7 +186,7 @@ std::shared_ptr<RewardModel> RewardModel::Load(const std::string& path, const Re
   if (identity.interface_name != kInterfaceName) {
     throw FileError(path + ": holds a " + identity.interface_name + ", not a reward model");
   }
-  auto model = registry.Create<RewardModel>(identity.component, identity.params);
+  auto model = registry.Create<RewardModel>(identity.component, StoredParams(identity, registry));
   RewardModelInputs inputs;
   inputs.environment = root.GetStringAttribute("input_environment");
   inputs.num_learning = static_cast<int>(root.GetIntAttribute("input_num_learning"));
