@@ -12,7 +12,7 @@
 // not retrained, so an interrupted run continues. Writes DIR/results.csv and DIR/results.md with
 // the paper's numbers beside ours. --quick: 800 episodes and at most 3 epochs, a few minutes.
 // --max-epochs and --patience (epochs without a better validation NLL before early stopping;
-// defaults: fit-reward's, 12 and 3) are every cell's budget; a finished cell is read whatever its
+// defaults: fit-reward's, 12 and 12) are every cell's budget; a finished cell is read whatever its
 // budget was.
 // --report-only: write the tables from the finished cells alone (the others shown as "not run"),
 // for a run that was stopped part-way. --online-cost M1.h5 [M2.h5 ...]: only the online cost of

@@ -94,8 +94,8 @@ TEST(GradCheck, LstmModuleWithTerminalHeadAndBradleyTerry) {
   ExpectModuleWithHeadGradientsOk(lstm, 2 * kHidden, 15);
 }
 
-// Chrono initialisation: only the update gate's biases change, to log(u) with u in [1, T], so that
-// with no input the gate keeps most of the state (sigmoid(log u) = u / (1 + u)).
+// Chrono initialisation: only the update gate's biases change, to log(u) with u log-uniform in
+// [1, T], so that with no input the gate keeps most of the state (sigmoid(log u) = u / (1 + u)).
 TEST(Recurrent, GruInitMemorySetsOnlyTheUpdateGateBiases) {
   constexpr int kWide = 16, kMemory = 100;
   Gru gru(kInput, kWide);
@@ -121,8 +121,9 @@ TEST(Recurrent, GruInitMemorySetsOnlyTheUpdateGateBiases) {
       }
     }
   }
-  // E[u / (1 + u)] for u uniform in [1, 100] is about 0.95; the usual init gives about 0.5.
-  EXPECT_GT(kept / kWide, 0.85);
+  // E[u / (1 + u)] for log u uniform in [0, log 100] is (log 101 - log 2) / log 100, about 0.85;
+  // the usual init gives about 0.5.
+  EXPECT_GT(kept / kWide, 0.75);
   EXPECT_THROW(gru.InitMemory(rng, 0), Error);
 }
 

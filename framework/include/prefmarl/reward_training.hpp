@@ -73,10 +73,12 @@ struct RewardTrainingOptions {
   double noise = 0.0;
   // Seeds the noise, the validation carve-out, the batch order and the network's initialisation.
   uint64_t seed = 1;
-  // Upper bound on passes over the training pairs; early stopping usually ends sooner.
+  // Upper bound on passes over the training pairs.
   int max_epochs = 12;
   // Stop after this many epochs without a lower validation NLL; the best epoch's weights are kept.
-  int patience = 3;
+  // The default lets the 12 epochs of the learning-rate decay run out: the validation NLL of a
+  // Crossing fit can rise for six epochs and then fall below its early best (reward_models.md).
+  int patience = 12;
   // Episodes per gradient step (agent level); team level takes batch_episodes / 2 pairs per step.
   int batch_episodes = 16;
   // Adam's step size, and its decay: the learning rate falls linearly to final_lr_fraction times

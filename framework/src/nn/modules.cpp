@@ -190,7 +190,7 @@ void Gru::InitMemory(Rng& rng, int max_steps) {
   if (max_steps < 1) throw Error("nn::Gru::InitMemory: max_steps " + std::to_string(max_steps) + " must be >= 1");
   const int H = Hidden();
   for (int k = 0; k < H; ++k) {
-    b_ih_->value(0, H + k) = static_cast<float>(std::log(rng.Uniform(1.0, static_cast<double>(max_steps))));
+    b_ih_->value(0, H + k) = static_cast<float>(rng.Uniform(0.0, std::log(static_cast<double>(max_steps))));
     b_hh_->value(0, H + k) = 0.0f;
   }
 }
