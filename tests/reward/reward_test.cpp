@@ -3,6 +3,7 @@
 // planted preference), and the reward hook adding exactly lambda x standardised R where each
 // trajectory ends.
 #include <cmath>
+#include <functional>
 #include <map>
 #include <set>
 
@@ -240,17 +241,22 @@ TEST(RewardTraining, ALinearModelLearnsAPlantedPreferenceAndTeamPairsUseTheSameB
   EXPECT_GT(team.heldout.accuracy, 0.5);
 }
 
+// Three epochs of action_mix on 120 random episodes with planted labels, options adjusted.
+RewardTrainingSummary TrainSmallProblem(const std::function<void(RewardTrainingOptions&)>& adjust) {
+  const std::vector<EpisodeRecord> records = RandomEpisodes(120, 6);
+  auto model = LoadedRegistry().Create<RewardModel>("action_mix");
+  model->Configure(UsvInputs(), 1);
+  const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
+  RewardTrainingOptions options = SmallProblemOptions(3);
+  adjust(options);
+  return TrainRewardModel(*model, data, options);
+}
+
 // The moving average of the weights is what validation scores and the model keeps; the training
 // steps themselves go on from the trained weights, so their losses are those of a run without it.
 TEST(RewardTraining, WeightAveragingScoresTheAverageAndLeavesTrainingAsItWas) {
-  const std::vector<EpisodeRecord> records = RandomEpisodes(120, 6);
-  const auto train = [&](double weight_average) {
-    auto model = LoadedRegistry().Create<RewardModel>("action_mix");
-    model->Configure(UsvInputs(), 1);
-    const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
-    RewardTrainingOptions options = SmallProblemOptions(3);
-    options.weight_average = weight_average;
-    return TrainRewardModel(*model, data, options);
+  const auto train = [](double weight_average) {
+    return TrainSmallProblem([&](RewardTrainingOptions& o) { o.weight_average = weight_average; });
   };
   const RewardTrainingSummary plain = train(0.0), averaged = train(0.9);
   ASSERT_EQ(plain.history.size(), 3u);
@@ -267,6 +273,27 @@ TEST(RewardTraining, WeightAveragingScoresTheAverageAndLeavesTrainingAsItWas) {
   std::string error;
   EXPECT_FALSE(options.IsValid(&error));
   EXPECT_NE(error.find("weight_average 1"), std::string::npos) << error;
+}
+
+// The per-epoch held-out curve is a diagnostic: off by default, and with it on the run trains,
+// validates and keeps exactly what it does without it.
+TEST(RewardTraining, HeldOutCurveIsOnlyADiagnostic) {
+  const auto train = [](bool heldout_curve) {
+    return TrainSmallProblem([&](RewardTrainingOptions& o) { o.heldout_curve = heldout_curve; });
+  };
+  EXPECT_FALSE(RewardTrainingOptions{}.heldout_curve);
+  const RewardTrainingSummary plain = train(false), curved = train(true);
+  ASSERT_EQ(plain.history.size(), 3u);
+  ASSERT_EQ(curved.history.size(), 3u);
+  for (std::size_t e = 0; e < 3; ++e) {
+    EXPECT_FALSE(plain.history[e].contains("heldout_accuracy")) << "epoch " << e + 1;
+    ASSERT_TRUE(curved.history[e].contains("heldout_accuracy")) << "epoch " << e + 1;
+    EXPECT_EQ(curved.history[e]["train_nll"].get<double>(), plain.history[e]["train_nll"].get<double>());
+    EXPECT_EQ(curved.history[e]["validation_nll"].get<double>(), plain.history[e]["validation_nll"].get<double>());
+  }
+  EXPECT_EQ(curved.rewards, plain.rewards);
+  // The kept epoch's point on the curve is the final model's score.
+  EXPECT_DOUBLE_EQ(curved.history.at(curved.best_epoch - 1)["heldout_accuracy"].get<double>(), curved.heldout.accuracy);
 }
 
 TEST(RewardTraining, NoiseFlipsTrainingLabelsOnlyAndBadOptionsAreRefused) {

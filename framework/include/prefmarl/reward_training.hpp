@@ -99,6 +99,10 @@ struct RewardTrainingOptions {
   // drawn afresh each time it is seen, for models that declare one; validation and held-out
   // episodes are always scored as recorded.
   bool augment = true;
+  // Also score the held-out split after every epoch (heldout_accuracy in each epoch's entry): a
+  // diagnostic, never what chooses the epoch, that costs a forward pass over the 20 % each epoch
+  // (about a tenth of a gnn_gru run). Off by default: the held-out split scores the final model.
+  bool heldout_curve = false;
   // Called after every epoch (for a progress line and metrics.csv); may be empty.
   std::function<void(const nlohmann::ordered_json& epoch)> on_epoch;
 

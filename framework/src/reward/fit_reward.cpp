@@ -18,8 +18,13 @@
 namespace prefmarl {
 namespace {
 
-const std::vector<std::string> kMetricColumns = {"epoch", "train_nll", "validation_nll", "validation_accuracy",
-                                                 "heldout_accuracy", "learning_rate", "seconds"};
+// metrics.csv's columns; heldout_accuracy only with the heldout_curve diagnostic.
+std::vector<std::string> MetricColumns(bool heldout_curve) {
+  std::vector<std::string> columns = {"epoch", "train_nll", "validation_nll", "validation_accuracy"};
+  if (heldout_curve) columns.push_back("heldout_accuracy");
+  columns.insert(columns.end(), {"learning_rate", "seconds"});
+  return columns;
+}
 
 std::string Percent(double x) { return fmt::format("{:.2f} %", 100.0 * x); }
 
@@ -47,7 +52,10 @@ ParamSpecs RewardTrainingSpecs() {
               .Max(0.5),
           ParamSpec::Int("threads", d.threads, "threads of the NN core (0 = all cores)").NonNegative(),
           ParamSpec::Bool("augment", d.augment,
-                          "score training episodes through random symmetries of the game the model declares")};
+                          "score training episodes through random symmetries of the game the model declares"),
+          ParamSpec::Bool("heldout_curve", d.heldout_curve,
+                          "also score the held-out split after every epoch (metrics.csv's heldout_accuracy; a "
+                          "diagnostic, never what chooses the epoch)")};
 }
 
 RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
@@ -62,6 +70,7 @@ RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
   o.validation_fraction = p.GetDouble("validation_fraction");
   o.threads = static_cast<int>(p.GetInt("threads"));
   o.augment = p.GetBool("augment");
+  o.heldout_curve = p.GetBool("heldout_curve");
   return o;
 }
 
@@ -77,6 +86,7 @@ YAML::Node RewardTrainingOptionsYaml(const RewardTrainingOptions& o) {
   node["validation_fraction"] = o.validation_fraction;
   node["threads"] = o.threads;
   node["augment"] = o.augment;
+  node["heldout_curve"] = o.heldout_curve;
   return node;
 }
 
@@ -133,19 +143,19 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
              options.episodes_path, ToString(training.level), 100.0 * training.noise, data.FeatureBytes() / 1e6,
              load_seconds);
 
-  MetricsCsv metrics(run.File("metrics.csv"), kMetricColumns);
+  const std::vector<std::string> columns = MetricColumns(training.heldout_curve);
+  MetricsCsv metrics(run.File("metrics.csv"), columns);
   const auto train_start = Clock::now();
   training.on_epoch = [&](const nlohmann::ordered_json& row) {
     std::vector<double> values;
-    for (const auto& column : kMetricColumns) values.push_back(row[column].get<double>());
+    for (const auto& column : columns) values.push_back(row[column].get<double>());
     metrics.Write(values);
     const int epoch = row["epoch"];
     const double per_epoch = Seconds(train_start) / epoch;
-    Log().info("epoch {:>3}/{} | train NLL {:.4f} | validation NLL {:.4f}, accuracy {} | held-out accuracy {} | "
-               "{:.1f} s/epoch, at most {:.0f} s left",
+    const std::string heldout = row.contains("heldout_accuracy") ? " | held-out accuracy " + Percent(row["heldout_accuracy"]) : "";
+    Log().info("epoch {:>3}/{} | train NLL {:.4f} | validation NLL {:.4f}, accuracy {}{} | {:.1f} s/epoch, at most {:.0f} s left",
                epoch, training.max_epochs, row["train_nll"].get<double>(), row["validation_nll"].get<double>(),
-               Percent(row["validation_accuracy"]), Percent(row["heldout_accuracy"]), per_epoch,
-               per_epoch * (training.max_epochs - epoch));
+               Percent(row["validation_accuracy"]), heldout, per_epoch, per_epoch * (training.max_epochs - epoch));
   };
   FitRewardSummary summary;
   summary.training = TrainRewardModel(*model, data, training);

@@ -409,10 +409,12 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream + 1));
   }
   const std::vector<PreferencePair> heldout_pairs = given ? HeldOutGivenPairs(data, split) : AgentLevelPairs(RecordsOf(data, split.eval));
-  // What each epoch scores: the validation part and the held-out split, not the training part.
+  // What each epoch scores: the validation part (and, for the diagnostic curve, the held-out split).
   std::vector<std::size_t> watched;
   for (const int64_t id : carve.eval) watched.push_back(data.index.at(id));
-  for (const int64_t id : split.eval) watched.push_back(data.index.at(id));
+  if (options.heldout_curve) {
+    for (const int64_t id : split.eval) watched.push_back(data.index.at(id));
+  }
   summary.train_pairs = train_pairs.size();
   summary.validation_pairs = validation_pairs.size();
   if (train_pairs.empty() || validation_pairs.empty() || heldout_pairs.empty()) {
@@ -486,13 +488,12 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     for (std::size_t k = 0; k < average.size(); ++k) params[k]->value.swap(average[k]);
     const auto rewards = PredictRewards(model, data, options.batch_episodes * 4, watched);
     const PairScores validation = ScorePairs(data, rewards, validation_pairs);
-    const PairScores heldout = ScorePairs(data, rewards, heldout_pairs);
     nlohmann::ordered_json row;
     row["epoch"] = epoch;
     row["train_nll"] = loss_sum / static_cast<double>(std::max<std::size_t>(1, loss_pairs));
     row["validation_nll"] = validation.nll;
     row["validation_accuracy"] = validation.accuracy;
-    row["heldout_accuracy"] = heldout.accuracy;
+    if (options.heldout_curve) row["heldout_accuracy"] = ScorePairs(data, rewards, heldout_pairs).accuracy;
     row["learning_rate"] = adam.LearningRate(0);
     row["seconds"] = Seconds(start);
     summary.history.push_back(row);
