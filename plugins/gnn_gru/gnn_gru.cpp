@@ -171,7 +171,7 @@ class GnnGru final : public RewardModel {
                 .InOlderFiles(YAML::Node(0)),
             ParamSpec::Int("gru_memory_steps", 300,
                            "initialisation: the GRU's update gates start keeping their state for 1 to this many "
-                           "steps (chrono initialisation; usv_pursuit's episodes last at most 300; 0 = the usual "
+                           "steps, spread log-uniformly (chrono initialisation; usv_pursuit's episodes last at most 300; 0 = the usual "
                            "uniform biases)")
                 .Min(0)
                 .Max(100000)

@@ -66,10 +66,6 @@ TEST(RewardModels, GradientsOfEveryNetworkMatchFiniteDifferences) {
   ExpectGradientsOk("lstm", "{hidden: 3, head_hidden: 3}");
 }
 
-// gnn_gru's training symmetries: the evaders' indices shuffled (one shuffle for the whole episode)
-// and the world turned by one of the square's symmetries about the origin. Every distance (between
-// agents, to the island) and every heading relative to the agents stays as recorded, so the
-// criteria's verdicts, and with them the pairs, hold for the transformed episode too.
 // gnn_gru files written before the trail features existed hold no trail_steps: they were made
 // without them, so they are rebuilt with trail_steps 0 and load; new models read trails.
 TEST(RewardModels, GnnGruFilesFromBeforeTrailFeaturesRebuildWithout) {
@@ -79,6 +75,10 @@ TEST(RewardModels, GnnGruFilesFromBeforeTrailFeaturesRebuildWithout) {
   EXPECT_EQ(LoadedRegistry().Create<RewardModel>("gnn_gru")->ResolvedParams().GetInt("trail_steps"), 10);
 }
 
+// gnn_gru's training symmetries: the evaders' indices shuffled (one shuffle for the whole episode)
+// and the world turned by one of the square's symmetries about the origin. Every distance (between
+// agents, to the island) and every heading relative to the agents stays as recorded, so the
+// criteria's verdicts, and with them the pairs, hold for the transformed episode too.
 TEST(RewardModels, GnnGruAugmentsTrainingEpisodesWithSymmetriesOfTheGame) {
   auto model = LoadedRegistry().Create<RewardModel>("gnn_gru");
   model->Configure(UsvInputs(80), 1);

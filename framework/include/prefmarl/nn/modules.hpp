@@ -116,7 +116,7 @@ class Gru : public RecurrentLayer {
   // After Init: a chrono initialisation (Tallec and Ollivier, 2018) of the update gate, biases
   // log(u) (b_hh's part 0), so that from the start each unit keeps its state for about 1 + u
   // steps, where the default (z near 1/2) halves it every step. u is log-uniform in
-  // [1, max_steps] (the paper's is uniform): the timescales spread evenly from a step to
+  // [1, max_steps] (Tallec and Ollivier's is uniform): the timescales spread evenly from a step to
   // max_steps, so fast units remain for short events beside the slow ones. max_steps >= 1.
   void InitMemory(Rng& rng, int max_steps);
   // x: steps*B x I time-major; h0: B x H; mask: steps*B x 1 or invalid. Returns steps*B x H.
