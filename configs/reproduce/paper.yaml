@@ -20,11 +20,12 @@ reward:
   models: [gnn_gru, lstm]
   levels: [agent, team]
   noise_percent: [0, 1, 5, 10]    # Table V
-  # weight_average 0, trail_steps 0 and gru_memory_steps 0: the committed reproduction
-  # (docs/results/paper) was made before fit-reward kept a moving average of the weights and before
-  # gnn_gru read trails and chrono-initialised its GRU; these keep it reproducible as committed.
+  # weight_average 0, trail_steps 0, gru_memory_steps 0, max_readout false and feedforward_lr_scale
+  # 1: the committed reproduction (docs/results/paper) was made before fit-reward kept a moving
+  # average of the weights and before gnn_gru read trails, chrono-initialised its GRU, had its max
+  # readout and a faster rate for its feed-forward layers; these keep it reproducible as committed.
   training: {max_epochs: 6, patience: 2, weight_average: 0}
-  params: {gnn_gru: {trail_steps: 0, gru_memory_steps: 0}}
+  params: {gnn_gru: {trail_steps: 0, gru_memory_steps: 0, max_readout: false, feedforward_lr_scale: 1}}
   # The models fine-tuning uses (agent-level gnn_gru, noise 0) are trained apart, on
   # finetune_dataset, with more epochs: Assignment's was still improving at epoch 6 (Table II's
   # cells keep one budget for every model).

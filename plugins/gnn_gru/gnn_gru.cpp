@@ -30,11 +30,18 @@
 // split by input so that the node terms are computed once per node, not once per edge: the online
 // cost per step stays small.
 //
+// With `max_readout` the head reads, beside the GRU's last hidden state, each embedding unit's
+// largest value over the pursuer's states: a threshold on something the whole episode must stay
+// under (InCircle's 700 m) is then exact to the metre, where a GRU's memory of a running maximum
+// blurs it (session 10's InCircle model got wrong only pairs whose two pursuers came within 10 m
+// of each other's farthest point; reward_models.md, "The max readout").
+//
 // The GRU's update gates start chrono-initialised (`gru_memory_steps`): with the usual biases a unit
 // halves what it holds every step, so what a pursuer saw at step 0 (Assignment's matching) has to
 // be learnt to be kept over a hundred steps, which some seeds took most of the training to find.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numeric>
 
@@ -74,14 +81,14 @@ Bearing BearingOf(const float* state_row) {
 class GnnGruNetwork final : public nn::Module {
  public:
   GnnGruNetwork(int node_features, int edge_features, int hidden, int message_layers, int gru_input, int gru_hidden,
-                int head_hidden)
+                int head_input, int head_hidden)
       : nn::Module("gnn_gru"),
         receiver(node_features, hidden),
         sender(node_features, hidden),
         edge(edge_features, hidden),
         update(node_features + hidden, hidden),
         gru(gru_input, gru_hidden),
-        head({gru_hidden, head_hidden, 1}, nn::Activation::kTanh) {
+        head({head_input, head_hidden, 1}, nn::Activation::kTanh) {
     AddChild("receiver", receiver);
     AddChild("sender", sender);
     AddChild("edge", edge);
@@ -145,6 +152,8 @@ class GnnGru final : public RewardModel {
         polar_features_(p.GetBool("polar_features")),
         trail_steps_(static_cast<int>(p.GetInt("trail_steps"))),
         gru_memory_steps_(static_cast<int>(p.GetInt("gru_memory_steps"))),
+        max_readout_(p.GetBool("max_readout")),
+        feedforward_lr_scale_(p.GetDouble("feedforward_lr_scale")),
         edge_features_(kBaseEdgeFeatures + (trail_steps_ > 0 ? kTrailFeatures : 0)) {}
 
   static ParamSpecs Declare(const std::string& level) {
@@ -175,7 +184,17 @@ class GnnGru final : public RewardModel {
                            "uniform biases)")
                 .Min(0)
                 .Max(100000)
-                .InOlderFiles(YAML::Node(0))};
+                .InOlderFiles(YAML::Node(0)),
+            ParamSpec::Bool("max_readout", true,
+                            "the head also reads the largest value each embedding unit took over the agent's states "
+                            "(what was most extreme over an episode, kept exactly rather than in the GRU's memory)")
+                .InOlderFiles(YAML::Node(false)),
+            ParamSpec::Double("feedforward_lr_scale", 2.0,
+                              "training: the message-passing layers and the head learn at this multiple of the "
+                              "learning rate, the GRU at the rate itself (its memory over a whole episode is "
+                              "upset by steps that suit the layers of one state)")
+                .Positive()
+                .InOlderFiles(YAML::Node(1.0))};
   }
 
  protected:
@@ -192,13 +211,19 @@ class GnnGru final : public RewardModel {
     F_ = kBaseNodeFeatures + (index_features_ ? A_ : 0);
     E_ = P_ * (A_ - 1);
     network_ = std::make_unique<GnnGruNetwork>(F_, edge_features_, hidden_, message_layers_, 2 * hidden_ + K_, gru_hidden_,
-                                               head_hidden_);
+                                               gru_hidden_ + (max_readout_ ? 2 * hidden_ : 0), head_hidden_);
     statistics_ = std::make_unique<GnnGruStatistics>(F_, edge_features_);
     Rng rng(seed);
     network_->Init(rng, gru_memory_steps_);
   }
 
   nn::Module& DoNetwork() override { return *network_; }
+  double DoLearningRateScale(const nn::Parameter& parameter) const override {
+    for (const nn::Parameter* recurrent : network_->gru.Parameters()) {
+      if (recurrent == &parameter) return 1.0;
+    }
+    return feedforward_lr_scale_;
+  }
   nn::Module& DoStatistics() override { return *statistics_; }
 
   void DoEncode(const EpisodeRecord& e, EncodedEpisode& out) const override {
@@ -294,11 +319,12 @@ class GnnGru final : public RewardModel {
     onehot_.assign(static_cast<std::size_t>(rows) * K_, 0.0f);
     layout_.ForEachValidRow(1.0, [&](int64_t row, int, int, int, int action) { onehot_[row * K_ + action] = 1.0f; });
     h0_.assign(static_cast<std::size_t>(R) * gru_hidden_, 0.0f);
-    const nn::Var x = nn::ConcatCols(
-        {nn::PackStates(u, layout_, 0), nn::PackStates(u, layout_, 1), tape.Constant(onehot_.data(), rows, K_)});
+    const nn::Var embeddings = nn::ConcatCols({nn::PackStates(u, layout_, 0), nn::PackStates(u, layout_, 1)});
+    const nn::Var x = nn::ConcatCols({embeddings, tape.Constant(onehot_.data(), rows, K_)});
     const nn::Var h = network_->gru.Sequence(tape, x, tape.Constant(h0_.data(), R, gru_hidden_), layout_.Mask(tape),
                                              layout_.Steps());
-    return network_->head.Forward(tape, nn::LastRows(h, layout_));
+    const nn::Var last = nn::LastRows(h, layout_);
+    return network_->head.Forward(tape, max_readout_ ? nn::ConcatCols({last, nn::MaxOverSteps(embeddings, layout_)}) : last);
   }
 
   void DoBegin(const Environment& env) override {
@@ -306,6 +332,7 @@ class GnnGru final : public RewardModel {
     const std::size_t slots = static_cast<std::size_t>(N_) * P_;
     hidden_state_.assign(slots * gru_hidden_, 0.0f);
     embedding_.assign(slots * hidden_, 0.0f);
+    if (max_readout_) largest_.assign(slots * 2 * hidden_, kNoneYet);
     alive_.assign(env.Alive().begin(), env.Alive().end());
     // One chunk of whole games per thread, each with its own tape and buffers: one hand-over per
     // step instead of one per operation, which is what a step of small products costs most.
@@ -419,13 +446,25 @@ class GnnGru final : public RewardModel {
                                          tape.Constant(hidden, rows, gru_hidden_), tape.Constant(chunk.mask.data(), rows, 1));
     std::copy_n(tape.Value(h).data(), slots * gru_hidden_, hidden);
     std::copy_n(next_value.data(), slots * hidden_, &embedding_[base * hidden_]);
+    float* largest = max_readout_ ? &largest_[base * 2 * hidden_] : nullptr;
+    if (max_readout_) {
+      for (std::size_t k = 0; k < slots; ++k) {
+        if (chunk.mask[k] == 0.0f) continue;
+        const float* row = &chunk.x[k * width];
+        float* l = largest + k * 2 * hidden_;
+        for (int c = 0; c < 2 * hidden_; ++c) l[c] = std::max(l[c], row[c]);
+      }
+    }
     const auto done = env.AgentDone();
     chunk.done_rows.clear();
     for (std::size_t k = 0; k < slots; ++k) {
       if (done[base + k]) chunk.done_rows.push_back(static_cast<int32_t>(k));
     }
     if (!chunk.done_rows.empty()) {
-      const nn::Var last = nn::GatherRows(tape.Constant(hidden, rows, gru_hidden_), chunk.done_rows);
+      nn::Var last = nn::GatherRows(tape.Constant(hidden, rows, gru_hidden_), chunk.done_rows);
+      if (max_readout_) {
+        last = nn::ConcatCols({last, nn::GatherRows(tape.Constant(largest, rows, 2 * hidden_), chunk.done_rows)});
+      }
       const auto r = tape.Value(network_->head.Forward(tape, last));
       for (std::size_t j = 0; j < chunk.done_rows.size(); ++j) terminal[base + chunk.done_rows[j]] = r(static_cast<int>(j), 0);
     }
@@ -435,6 +474,9 @@ class GnnGru final : public RewardModel {
       const int e = chunk.first + j;
       if (!episode_done[e]) continue;
       std::fill_n(hidden_state_.begin() + static_cast<std::ptrdiff_t>(e) * P_ * gru_hidden_, P_ * gru_hidden_, 0.0f);
+      if (max_readout_) {
+        std::fill_n(largest_.begin() + static_cast<std::ptrdiff_t>(e) * P_ * 2 * hidden_, P_ * 2 * hidden_, kNoneYet);
+      }
       chunk.trail_count[static_cast<std::size_t>(j)] = 0;
       chunk.trail_head[static_cast<std::size_t>(j)] = 0;
       std::copy_n(env.StateRows().begin() + static_cast<std::ptrdiff_t>(e * block), block,
@@ -647,7 +689,10 @@ class GnnGru final : public RewardModel {
 
   int hidden_, message_layers_, gru_hidden_, head_hidden_;
   bool index_features_, permute_others_, square_symmetry_, polar_features_;
-  int trail_steps_, gru_memory_steps_, edge_features_;
+  int trail_steps_, gru_memory_steps_;
+  bool max_readout_;
+  double feedforward_lr_scale_;
+  int edge_features_;
   int P_ = 0, A_ = 0, K_ = 0, F_ = 0, E_ = 0, N_ = 0;
   std::unique_ptr<GnnGruNetwork> network_;
   std::unique_ptr<GnnGruStatistics> statistics_;
@@ -656,9 +701,11 @@ class GnnGru final : public RewardModel {
   nn::EpisodeBatch layout_;
   std::vector<float> state_rows_, onehot_, h0_;
   std::vector<int> state_step_;
-  // Online state: per (game, agent) the GRU state, the embedding of the current state, alive;
-  // and the chunks of games the threads step.
-  std::vector<float> hidden_state_, embedding_;
+  // Online state: per (game, agent) the GRU state, the embedding of the current state, the
+  // largest embeddings before and after its steps so far (max_readout), alive; and the chunks of
+  // games the threads step.
+  static constexpr float kNoneYet = -std::numeric_limits<float>::infinity();
+  std::vector<float> hidden_state_, embedding_, largest_;
   std::vector<uint8_t> alive_;
   std::vector<std::unique_ptr<OnlineChunk>> chunks_;
 };

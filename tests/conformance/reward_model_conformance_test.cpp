@@ -29,7 +29,7 @@ TEST(RewardModelConformanceWithParameters, GnnGruWithOtherFeatures) {
   ComponentChecks checks{"reward_model", "gnn_gru", "", {}};
   checks.checks = CheckRewardModel(LoadedRegistry(), "gnn_gru", "usv_pursuit",
                                    YAML::Load("{polar_features: false, index_features: false, message_layers: 1, "
-                                              "trail_steps: 0}"));
+                                              "trail_steps: 0, max_readout: false}"));
   EXPECT_TRUE(testing::AllChecksPass(checks));
   ComponentChecks short_trail{"reward_model", "gnn_gru", "", {}};
   short_trail.checks = CheckRewardModel(LoadedRegistry(), "gnn_gru", "usv_pursuit", YAML::Load("{trail_steps: 1}"));

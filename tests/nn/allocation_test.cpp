@@ -73,12 +73,13 @@ TEST(Allocation, WarmedPolicyStepAllocatesNothing) {
 TEST(Allocation, WarmedRewardModelStepAllocatesNothing) {
   // A reward model's Bradley-Terry step over an episode batch: a graph of the agents per state,
   // packed time-major (nn/episode_batch.hpp) into a GRU and an LSTM, a head at each agent's last
-  // step. The layout is rebuilt inside the step, as DoScore does.
+  // step that also reads the inputs' maxima over its steps. The layout is rebuilt inside the step,
+  // as DoScore does.
   constexpr int kEpisodes = 16, kAgents = 4, kInput = 12, kHidden = 32;
   GraphLayer graph(6, 2, {16}, kInput, Activation::kRelu, Aggregation::kSum);
   Gru gru(2 * kInput, kHidden);
   Lstm lstm(2 * kInput, kHidden);
-  Mlp head({kHidden, 16, 1}, Activation::kTanh);
+  Mlp head({kHidden + 2 * kInput, 16, 1}, Activation::kTanh);
   Rng rng(7);
   graph.Init(rng);
   gru.Init(rng);
@@ -137,7 +138,8 @@ TEST(Allocation, WarmedRewardModelStepAllocatesNothing) {
     const Var h = gru.Sequence(tape, x, tape.Constant(h0), m, layout.Steps());
     const Var s = lstm.Sequence(tape, x, tape.Constant(s0), m, layout.Steps());
     const Var last = LastRows(h, layout) + SliceCols(LastRows(s, layout), 0, kHidden);
-    tape.Backward(BradleyTerryLoss(head.Forward(tape, last), good, poor));
+    const Var readout = ConcatCols({last, MaxOverSteps(x, layout)});
+    tape.Backward(BradleyTerryLoss(head.Forward(tape, readout), good, poor));
     adam.Step();
   };
   EXPECT_EQ(AllocationsOfWarmedStep(step), 0);

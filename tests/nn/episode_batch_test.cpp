@@ -83,6 +83,25 @@ TEST(EpisodeBatch, PackStatesAndLastRowsValues) {
   EXPECT_EQ(Matrix(t.Value(LastRows(t.Constant(sequence), layout))), last);
 }
 
+TEST(EpisodeBatch, MaxOverStepsReadsOnlyValidRows) {
+  EpisodeBatch layout;
+  Lay(layout);
+  Tape t(Tape::Mode::kInference);
+  // Column 0 rises with the row, column 1 falls: the maxima lie at each sequence's last and first
+  // valid rows. The invalid rows hold values above every valid one, and must not count.
+  Matrix sequence(12, 2);
+  for (int r = 0; r < 12; ++r) {
+    sequence(r, 0) = static_cast<float>(r);
+    sequence(r, 1) = static_cast<float>(-r);
+  }
+  for (int r : {3, 5, 7, 9, 10, 11}) sequence.row(r).setConstant(100.0f);
+  // Valid rows: sequence 0 (episode 0, agent 0): 0, 4, 8; sequence 1: 1; sequence 2: 2, 6;
+  // sequence 3 (episode 1, agent 1) none.
+  Matrix expected(4, 2);
+  expected << 8, 0, 1, -1, 6, -2, 0, 0;
+  EXPECT_EQ(Matrix(t.Value(MaxOverSteps(t.Constant(sequence), layout))), expected);
+}
+
 TEST(EpisodeBatch, LastRowsOfARecurrentSequenceAreItsFinalStates) {
   // Masked steps keep the state, so each sequence's last valid row equals its row at step T - 1.
   EpisodeBatch layout;
@@ -119,6 +138,7 @@ TEST(EpisodeBatch, BadShapesNameTheOperation) {
   }
   EXPECT_THROW(PackStates(t.Constant(Matrix::Zero(14, 2)), layout, 2), Error);
   EXPECT_THROW(LastRows(t.Constant(states), layout), Error);
+  EXPECT_THROW(MaxOverSteps(t.Constant(states), layout), Error);
 }
 
 }  // namespace

@@ -175,6 +175,8 @@ TEST(GradCheck, EpisodeBatchOperations) {
         CheckGradients({&states}, [&](Tape&, Leaves v) { return PackStates(v[0], layout, shift); })));
   }
   EXPECT_TRUE(GradientsOk(CheckGradients({&sequence}, [&](Tape&, Leaves v) { return LastRows(v[0], layout); })));
+  // Random values have no ties, so the maximum is differentiable at them.
+  EXPECT_TRUE(GradientsOk(CheckGradients({&sequence}, [&](Tape&, Leaves v) { return MaxOverSteps(v[0], layout); })));
 }
 
 TEST(Ops, ValuesMatchDefinitions) {

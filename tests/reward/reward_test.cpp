@@ -43,7 +43,7 @@ RewardModelInputs UsvInputs(int max_steps = 300) {
   return {"usv_pursuit", env->Spec().num_learning, env->Spec().num_agents, env->Spec().obs_size, env->Spec().num_actions};
 }
 
-void ExpectGradientsOk(const std::string& model_name, const std::string& params) {
+void ExpectGradientsOk(const std::string& model_name, const std::string& params, double step = 1e-2) {
   SCOPED_TRACE(model_name);
   auto model = LoadedRegistry().Create<RewardModel>(model_name, YAML::Load(params));
   model->Configure(UsvInputs(12), 3);
@@ -54,7 +54,7 @@ void ExpectGradientsOk(const std::string& model_name, const std::string& params)
   model->FitInputStatistics(batch);
   auto params_list = model->Network().Parameters();
   nn::GradCheckOptions options;
-  options.step = 1e-2;
+  options.step = step;
   const nn::GradCheckResult result = nn::CheckGradients(
       params_list, [&](nn::Tape& tape, std::span<const nn::Var>) { return model->Score(tape, batch); }, options);
   EXPECT_TRUE(result.ok) << result.worst << " (" << result.checked << " elements)";
@@ -62,7 +62,9 @@ void ExpectGradientsOk(const std::string& model_name, const std::string& params)
 }
 
 TEST(RewardModels, GradientsOfEveryNetworkMatchFiniteDifferences) {
-  ExpectGradientsOk("gnn_gru", "{node_hidden: 3, message_layers: 2, gru_hidden: 3, head_hidden: 3}");
+  ExpectGradientsOk("gnn_gru", "{node_hidden: 3, message_layers: 2, gru_hidden: 3, head_hidden: 3, max_readout: false}");
+  // The max readout is smooth only away from ties between steps: a smaller step stays off them.
+  ExpectGradientsOk("gnn_gru", "{node_hidden: 3, message_layers: 2, gru_hidden: 3, head_hidden: 3}", 1e-3);
   ExpectGradientsOk("lstm", "{hidden: 3, head_hidden: 3}");
 }
 
@@ -294,6 +296,33 @@ TEST(RewardTraining, HeldOutCurveIsOnlyADiagnostic) {
   EXPECT_EQ(curved.rewards, plain.rewards);
   // The kept epoch's point on the curve is the final model's score.
   EXPECT_DOUBLE_EQ(curved.history.at(curved.best_epoch - 1)["heldout_accuracy"].get<double>(), curved.heldout.accuracy);
+}
+
+// gnn_gru's feed-forward layers learn at feedforward_lr_scale times the learning rate and its GRU
+// at the rate itself. Adam's first step moves each weight by about its group's rate (the gradient
+// over its own magnitude), so one step shows which rate each parameter got.
+TEST(RewardTraining, EachParameterLearnsAtTheRateItsModelGivesIt) {
+  const std::vector<EpisodeRecord> records = RandomEpisodes(40, 7, 12);
+  auto model = LoadedRegistry().Create<RewardModel>(
+      "gnn_gru", YAML::Load("{node_hidden: 4, gru_hidden: 4, head_hidden: 4, feedforward_lr_scale: 3}"));
+  model->Configure(UsvInputs(12), 2);
+  const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
+  const auto named = model->Network().NamedParameters();
+  std::vector<nn::Matrix> before;
+  for (const auto& [name, p] : named) before.push_back(p->value);
+  RewardTrainingOptions options = SmallProblemOptions(1);
+  options.batch_episodes = 100;  // the whole training part in one step
+  options.weight_average = 0.0;  // the model keeps the weights that step left
+  options.learning_rate = 1e-3;
+  TrainRewardModel(*model, data, options);
+  for (std::size_t k = 0; k < named.size(); ++k) {
+    const bool recurrent = named[k].first.rfind("gru.", 0) == 0;
+    EXPECT_EQ(model->LearningRateScale(*named[k].second), recurrent ? 1.0 : 3.0) << named[k].first;
+    // The head's output bias shifts every reward alike, which no preference sees: no gradient.
+    if (named[k].first == "head.layers.1.bias") continue;
+    const double moved = (named[k].second->value - before[k]).cwiseAbs().maxCoeff();
+    EXPECT_NEAR(moved, (recurrent ? 1.0 : 3.0) * options.learning_rate, 1e-5) << named[k].first;
+  }
 }
 
 TEST(RewardTraining, NoiseFlipsTrainingLabelsOnlyAndBadOptionsAreRefused) {

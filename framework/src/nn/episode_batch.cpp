@@ -1,6 +1,7 @@
 #include "prefmarl/nn/episode_batch.hpp"
 
 #include <algorithm>
+#include <bit>
 
 #include "kernels.hpp"
 #include "prefmarl/error.hpp"
@@ -8,7 +9,10 @@
 
 namespace prefmarl::nn {
 
+using internal::ConstMap;
+using internal::ParallelRows;
 using internal::ShapeError;
+using internal::ValueOf;
 using internal::ShapeText;
 
 void EpisodeBatch::Begin(int agents) {
@@ -69,6 +73,61 @@ Var LastRows(Var sequence, const EpisodeBatch& layout) {
                                std::to_string(layout.Rows()) + " rows");
   }
   return GatherRows(sequence, layout.LastRowIndex());
+}
+
+namespace {
+
+// The node keeps, per output entry, the packed row its maximum came from (-1: a sequence with no
+// valid row), as the bits of an int32 in its aux buffer.
+void MaxOverStepsBackward(Tape& t, int32_t id) {
+  Node& n = t.GetNode(id);
+  const int32_t x = n.inputs[0];
+  if (!t.NeedsGrad(x)) return;
+  const ConstMatrixMap g = ConstMap(t.GradOf(id));
+  MatrixMap dx = t.GradZeroed(x);
+  const float* argmax = n.aux.data();
+  for (int64_t s = 0; s < g.rows(); ++s) {
+    for (int64_t c = 0; c < g.cols(); ++c) {
+      const int32_t row = std::bit_cast<int32_t>(argmax[s * g.cols() + c]);
+      if (row >= 0) dx(row, c) += g(s, c);
+    }
+  }
+}
+
+}  // namespace
+
+Var MaxOverSteps(Var sequence, const EpisodeBatch& layout) {
+  if (sequence.rows() != layout.Rows()) {
+    ShapeError("MaxOverSteps", "sequence " + ShapeText(sequence) + " must have the layout's " +
+                                   std::to_string(layout.Rows()) + " rows");
+  }
+  Tape& t = *sequence.tape;
+  const int64_t sequences = layout.Sequences(), cols = sequence.cols();
+  const Var out = t.NewNode(static_cast<int>(sequences), static_cast<int>(cols), &MaxOverStepsBackward, {sequence});
+  float* argmax = t.Aux(out, static_cast<std::size_t>(sequences * cols));
+  MatrixMap y = t.Value(out);
+  const ConstMatrixMap x = ValueOf(t, sequence.id);
+  const std::span<const int32_t> state_index = layout.StateIndex();  // -1 on invalid rows
+  ParallelRows(sequences, static_cast<double>(layout.Steps() * cols), [&](int64_t begin, int64_t end) {
+    for (int64_t s = begin; s < end; ++s) {
+      float* arg = argmax + s * cols;
+      std::fill_n(arg, cols, std::bit_cast<float>(int32_t{-1}));
+      y.row(s).setZero();
+      bool seen = false;
+      for (int64_t step = 0; step < layout.Steps(); ++step) {
+        const int64_t row = step * sequences + s;
+        if (state_index[static_cast<std::size_t>(row)] < 0) continue;
+        for (int64_t c = 0; c < cols; ++c) {
+          if (!seen || x(row, c) > y(s, c)) {
+            y(s, c) = x(row, c);
+            arg[c] = std::bit_cast<float>(static_cast<int32_t>(row));
+          }
+        }
+        seen = true;
+      }
+    }
+  });
+  return out;
 }
 
 }  // namespace prefmarl::nn

@@ -1,6 +1,7 @@
 #include "prefmarl/reward_model.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 #include "prefmarl/checkpoint.hpp"
 #include "prefmarl/error.hpp"
@@ -83,6 +84,16 @@ void RewardModel::FitInputStatistics(std::span<const EncodedEpisode* const> trai
   RequireConfigured("FitInputStatistics()");
   if (training.empty()) throw ConfigError("reward model '" + ComponentName() + "': no training episodes to fit inputs to");
   DoFitInputStatistics(training);
+}
+
+double RewardModel::LearningRateScale(const nn::Parameter& parameter) const {
+  RequireConfigured("LearningRateScale()");
+  const double scale = DoLearningRateScale(parameter);
+  if (!(scale > 0.0 && std::isfinite(scale))) {
+    throw Error("reward model '" + ComponentName() + "' gives parameter '" + parameter.name +
+                "' a learning-rate scale of " + std::to_string(scale) + ", expected a finite value > 0");
+  }
+  return scale;
 }
 
 bool RewardModel::Augment(const EncodedEpisode& in, EncodedEpisode& out, Rng& rng) const {

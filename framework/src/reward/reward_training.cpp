@@ -430,8 +430,23 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   model.FitInputStatistics(fit_episodes);
 
   auto params = model.Network().Parameters();
+  // One Adam group per learning-rate scale the model gives its parameters, in order of appearance.
+  std::vector<double> group_scales;
+  std::vector<std::vector<nn::Parameter*>> groups;
+  for (nn::Parameter* p : params) {
+    const double scale = model.LearningRateScale(*p);
+    const auto g = static_cast<std::size_t>(std::find(group_scales.begin(), group_scales.end(), scale) - group_scales.begin());
+    if (g == group_scales.size()) {
+      group_scales.push_back(scale);
+      groups.emplace_back();
+    }
+    groups[g].push_back(p);
+  }
   nn::Adam adam;
-  adam.AddGroup(params, static_cast<float>(options.learning_rate));
+  for (std::size_t g = 0; g < groups.size(); ++g) {
+    adam.AddGroup(groups[g], static_cast<float>(options.learning_rate * group_scales[g]));
+  }
+  double learning_rate = options.learning_rate;
   BatchMaker batches(data, train_pairs, options.level, options.batch_episodes);
   Rng order_rng(DeriveSeed(options.seed, kOrderStream)), augment_rng(DeriveSeed(options.seed, kAugmentStream));
   std::vector<EncodedEpisode> augmented;  // grow-only: copies reuse their buffers
@@ -454,7 +469,10 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     std::size_t loss_pairs = 0;
     for (const Batch& batch : epoch_batches) {
       const double progress = static_cast<double>(total_steps) / static_cast<double>(steps_per_epoch * options.max_epochs);
-      adam.SetLearningRate(0, static_cast<float>(options.learning_rate * (1.0 - (1.0 - options.final_lr_fraction) * progress)));
+      learning_rate = options.learning_rate * (1.0 - (1.0 - options.final_lr_fraction) * progress);
+      for (std::size_t g = 0; g < groups.size(); ++g) {
+        adam.SetLearningRate(static_cast<int>(g), static_cast<float>(learning_rate * group_scales[g]));
+      }
       tape.Reset();
       scored.assign(batch.episodes.begin(), batch.episodes.end());
       if (options.augment) {
@@ -494,7 +512,7 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     row["validation_nll"] = validation.nll;
     row["validation_accuracy"] = validation.accuracy;
     if (options.heldout_curve) row["heldout_accuracy"] = ScorePairs(data, rewards, heldout_pairs).accuracy;
-    row["learning_rate"] = adam.LearningRate(0);
+    row["learning_rate"] = static_cast<float>(learning_rate);
     row["seconds"] = Seconds(start);
     summary.history.push_back(row);
     if (options.on_epoch) options.on_epoch(row);

@@ -16,6 +16,7 @@
 //   const nn::Var x = nn::PackStates(per_state_rows, layout, 0);  // Rows() x C
 //   const nn::Var h = gru.Sequence(tape, x, h0, layout.Mask(tape), layout.Steps());
 //   const nn::Var final_states = nn::LastRows(h, layout);         // Sequences() x H
+//   const nn::Var extremes = nn::MaxOverSteps(x, layout);         // Sequences() x C
 //
 // The layout refers to the action arrays given to Add() and the operations to the layout's own
 // index arrays: both must stay alive and unchanged until the tape's Backward() has run.
@@ -105,5 +106,10 @@ Var PackStates(Var states, const EpisodeBatch& layout, int shift);
 // Each sequence's row at its last valid step (layout.LastRowIndex()) of a packed Rows() x C
 // sequence: Sequences() x C, row b * P + i for agent i of episode b.
 Var LastRows(Var sequence, const EpisodeBatch& layout);
+
+// Each sequence's elementwise maximum over its valid rows of a packed Rows() x C sequence:
+// Sequences() x C (zero rows for a sequence with none), for a readout of what was most extreme
+// over an episode. The gradient flows to the first row holding each maximum.
+Var MaxOverSteps(Var sequence, const EpisodeBatch& layout);
 
 }  // namespace prefmarl::nn
