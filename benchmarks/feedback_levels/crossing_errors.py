@@ -12,9 +12,9 @@ of `prefmarl score-reward --json --rewards`:
 
 By default only the held-out episodes count; --all takes every episode (the training split too).
 """
-import argparse
 import collections
-import json
+
+import scored_labels
 
 
 def group(agent):
@@ -27,25 +27,13 @@ def group(agent):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("labels", help="Crossing label records (JSON Lines)")
-    parser.add_argument("scores", help="output of score-reward --json --rewards")
-    parser.add_argument("--all", action="store_true", help="every episode, not only the held-out ones")
-    args = parser.parse_args()
-    with open(args.scores) as f:
-        rewards = {row["episode"]: row for row in json.load(f)["rewards"]}
+    args = scored_labels.parse_args(__doc__, "Crossing")
     pairs, wrong = collections.Counter(), collections.Counter()
-    with open(args.labels) as f:
-        for line in f:
-            record = json.loads(line)
-            row = rewards[record["episode"]]
-            if not (args.all or row["heldout"]):
-                continue
-            for good in (a for a in record["agents"] if a["verdict"] == "good"):
-                for poor in (a for a in record["agents"] if a["verdict"] == "poor"):
-                    key = group(poor)
-                    pairs[key] += 1
-                    wrong[key] += not row["rewards"][good["agent"]] > row["rewards"][poor["agent"]]
+    for record, rewards in scored_labels.scored_records(args):
+        for good, poor in scored_labels.agent_pairs(record):
+            key = group(poor)
+            pairs[key] += 1
+            wrong[key] += not rewards[good["agent"]] > rewards[poor["agent"]]
     total, total_wrong = sum(pairs.values()), sum(wrong.values())
     print(f"{total} pairs, {total_wrong} wrong ({100 * total_wrong / max(1, total):.2f} %)")
     print(f"{'poor pursuer':20s} {'pairs':>7s} {'wrong':>6s} {'wrong %':>8s} {'of errors %':>12s}")

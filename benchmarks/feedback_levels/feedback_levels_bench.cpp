@@ -152,8 +152,10 @@ nlohmann::json OnlineCost(const Args& args, const std::string& model_path) {
           {"reward_model_us_per_env_step", reward * per}};
 }
 
+// Two decimals: a 10,000-episode held-out split has 6,000-9,500 pairs, and the paper's targets are
+// a tenth of a point apart from what a few pairs move.
 std::string Pct(const nlohmann::json& s) {
-  return s.is_null() ? "not run" : fmt::format("{:.1f}", 100.0 * s["heldout_accuracy"].get<double>());
+  return s.is_null() ? "not run" : fmt::format("{:.2f}", 100.0 * s["heldout_accuracy"].get<double>());
 }
 
 int Run(const Args& args) {
