@@ -446,14 +446,13 @@ class GnnGru final : public RewardModel {
                                          tape.Constant(hidden, rows, gru_hidden_), tape.Constant(chunk.mask.data(), rows, 1));
     std::copy_n(tape.Value(h).data(), slots * gru_hidden_, hidden);
     std::copy_n(next_value.data(), slots * hidden_, &embedding_[base * hidden_]);
+    // The largest embeddings before and after the steps each agent acted on (MaxOverSteps offline).
     float* largest = max_readout_ ? &largest_[base * 2 * hidden_] : nullptr;
-    if (max_readout_) {
-      for (std::size_t k = 0; k < slots; ++k) {
-        if (chunk.mask[k] == 0.0f) continue;
-        const float* row = &chunk.x[k * width];
-        float* l = largest + k * 2 * hidden_;
-        for (int c = 0; c < 2 * hidden_; ++c) l[c] = std::max(l[c], row[c]);
-      }
+    for (std::size_t k = 0; largest != nullptr && k < slots; ++k) {
+      if (chunk.mask[k] == 0.0f) continue;
+      const float* row = &chunk.x[k * width];
+      float* l = largest + k * 2 * hidden_;
+      for (int c = 0; c < 2 * hidden_; ++c) l[c] = std::max(l[c], row[c]);
     }
     const auto done = env.AgentDone();
     chunk.done_rows.clear();

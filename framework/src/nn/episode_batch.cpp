@@ -12,8 +12,8 @@ namespace prefmarl::nn {
 using internal::ConstMap;
 using internal::ParallelRows;
 using internal::ShapeError;
-using internal::ValueOf;
 using internal::ShapeText;
+using internal::ValueOf;
 
 void EpisodeBatch::Begin(int agents) {
   if (agents < 1) throw Error("nn::EpisodeBatch: agents must be >= 1, got " + std::to_string(agents));
