@@ -154,6 +154,7 @@ class GnnGru final : public RewardModel {
         gru_memory_steps_(static_cast<int>(p.GetInt("gru_memory_steps"))),
         max_readout_(p.GetBool("max_readout")),
         feedforward_lr_scale_(p.GetDouble("feedforward_lr_scale")),
+        team_feedforward_lr_scale_(p.GetDouble("team_feedforward_lr_scale")),
         edge_features_(kBaseEdgeFeatures + (trail_steps_ > 0 ? kTrailFeatures : 0)) {}
 
   static ParamSpecs Declare(const std::string& level) {
@@ -190,9 +191,14 @@ class GnnGru final : public RewardModel {
                             "(what was most extreme over an episode, kept exactly rather than in the GRU's memory)")
                 .InOlderFiles(YAML::Node(false)),
             ParamSpec::Double("feedforward_lr_scale", 2.0,
-                              "training: the message-passing layers and the head learn at this multiple of the "
-                              "learning rate, the GRU at the rate itself (its memory over a whole episode is "
-                              "upset by steps that suit the layers of one state)")
+                              "training on agent-level pairs: the message-passing layers and the head learn at this "
+                              "multiple of the learning rate, the GRU at the rate itself (its memory over a whole "
+                              "episode is upset by steps that suit the layers of one state)")
+                .Positive()
+                .InOlderFiles(YAML::Node(1.0)),
+            ParamSpec::Double("team_feedforward_lr_scale", 1.0,
+                              "the same on team-level pairs, whose sums over a team's pursuers stalled at larger "
+                              "feed-forward steps (docs/reward_models.md)")
                 .Positive()
                 .InOlderFiles(YAML::Node(1.0))};
   }
@@ -218,11 +224,11 @@ class GnnGru final : public RewardModel {
   }
 
   nn::Module& DoNetwork() override { return *network_; }
-  double DoLearningRateScale(const nn::Parameter& parameter) const override {
+  double DoLearningRateScale(const nn::Parameter& parameter, FeedbackLevel level) const override {
     for (const nn::Parameter* recurrent : network_->gru.Parameters()) {
       if (recurrent == &parameter) return 1.0;
     }
-    return feedforward_lr_scale_;
+    return level == FeedbackLevel::kTeam ? team_feedforward_lr_scale_ : feedforward_lr_scale_;
   }
   nn::Module& DoStatistics() override { return *statistics_; }
 
@@ -690,7 +696,7 @@ class GnnGru final : public RewardModel {
   bool index_features_, permute_others_, square_symmetry_, polar_features_;
   int trail_steps_, gru_memory_steps_;
   bool max_readout_;
-  double feedforward_lr_scale_;
+  double feedforward_lr_scale_, team_feedforward_lr_scale_;
   int edge_features_;
   int P_ = 0, A_ = 0, K_ = 0, F_ = 0, E_ = 0, N_ = 0;
   std::unique_ptr<GnnGruNetwork> network_;

@@ -298,31 +298,44 @@ TEST(RewardTraining, HeldOutCurveIsOnlyADiagnostic) {
   EXPECT_DOUBLE_EQ(curved.history.at(curved.best_epoch - 1)["heldout_accuracy"].get<double>(), curved.heldout.accuracy);
 }
 
-// gnn_gru's feed-forward layers learn at feedforward_lr_scale times the learning rate and its GRU
-// at the rate itself. Adam's first step moves each weight by about its group's rate (the gradient
-// over its own magnitude), so one step shows which rate each parameter got.
+// gnn_gru's feed-forward layers learn at feedforward_lr_scale times the learning rate on agent-level
+// pairs (at team_feedforward_lr_scale times it on team-level ones) and its GRU at the rate itself,
+// once the scales have warmed up (scale_warmup_epochs): they start at 1. Adam's
+// first step moves each weight by about its group's rate (the gradient over its own magnitude), so
+// one step shows which rate each parameter got.
 TEST(RewardTraining, EachParameterLearnsAtTheRateItsModelGivesIt) {
   const std::vector<EpisodeRecord> records = RandomEpisodes(40, 7, 12);
-  auto model = LoadedRegistry().Create<RewardModel>(
-      "gnn_gru", YAML::Load("{node_hidden: 4, gru_hidden: 4, head_hidden: 4, feedforward_lr_scale: 3}"));
-  model->Configure(UsvInputs(12), 2);
-  const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
-  const auto named = model->Network().NamedParameters();
-  std::vector<nn::Matrix> before;
-  for (const auto& [name, p] : named) before.push_back(p->value);
-  RewardTrainingOptions options = SmallProblemOptions(1);
-  options.batch_episodes = 100;  // the whole training part in one step
-  options.weight_average = 0.0;  // the model keeps the weights that step left
-  options.learning_rate = 1e-3;
-  TrainRewardModel(*model, data, options);
-  for (std::size_t k = 0; k < named.size(); ++k) {
-    const bool recurrent = named[k].first.rfind("gru.", 0) == 0;
-    EXPECT_EQ(model->LearningRateScale(*named[k].second), recurrent ? 1.0 : 3.0) << named[k].first;
-    // The head's output bias shifts every reward alike, which no preference sees: no gradient.
-    if (named[k].first == "head.layers.1.bias") continue;
-    const double moved = (named[k].second->value - before[k]).cwiseAbs().maxCoeff();
-    EXPECT_NEAR(moved, (recurrent ? 1.0 : 3.0) * options.learning_rate, 1e-5) << named[k].first;
+  for (const double warmup : {0.0, 2.0}) {
+    auto model = LoadedRegistry().Create<RewardModel>(
+        "gnn_gru", YAML::Load("{node_hidden: 4, gru_hidden: 4, head_hidden: 4, feedforward_lr_scale: 3}"));
+    model->Configure(UsvInputs(12), 2);
+    const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
+    const auto named = model->Network().NamedParameters();
+    std::vector<nn::Matrix> before;
+    for (const auto& [name, p] : named) before.push_back(p->value);
+    RewardTrainingOptions options = SmallProblemOptions(1);
+    options.batch_episodes = 100;  // the whole training part in one step
+    options.weight_average = 0.0;  // the model keeps the weights that step left
+    options.learning_rate = 1e-3;
+    options.scale_warmup_epochs = warmup;
+    TrainRewardModel(*model, data, options);
+    for (std::size_t k = 0; k < named.size(); ++k) {
+      const bool recurrent = named[k].first.rfind("gru.", 0) == 0;
+      EXPECT_EQ(model->LearningRateScale(*named[k].second, FeedbackLevel::kAgent), recurrent ? 1.0 : 3.0) << named[k].first;
+      // On team-level pairs every layer keeps the rate itself (team_feedforward_lr_scale 1).
+      EXPECT_EQ(model->LearningRateScale(*named[k].second, FeedbackLevel::kTeam), 1.0) << named[k].first;
+      // The head's output bias shifts every reward alike, which no preference sees: no gradient.
+      if (named[k].first == "head.layers.1.bias") continue;
+      const double moved = (named[k].second->value - before[k]).cwiseAbs().maxCoeff();
+      const double scale = recurrent || warmup > 0.0 ? 1.0 : 3.0;
+      EXPECT_NEAR(moved, scale * options.learning_rate, 1e-5) << named[k].first << ", warm-up " << warmup;
+    }
   }
+  RewardTrainingOptions options;
+  options.scale_warmup_epochs = -1.0;
+  std::string error;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("scale_warmup_epochs -1"), std::string::npos) << error;
 }
 
 TEST(RewardTraining, NoiseFlipsTrainingLabelsOnlyAndBadOptionsAreRefused) {

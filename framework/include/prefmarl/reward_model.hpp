@@ -108,11 +108,12 @@ class RewardModel : public Component {
   // The trainable parameters, and the fixed ones (input statistics) saved beside them.
   nn::Module& Network() { return DoNetwork(); }
   nn::Module& Statistics() { return DoStatistics(); }
-  // The multiple of the training learning rate that `parameter` (one of Network()'s) learns at:
-  // 1 unless the model declares otherwise (parts of a network that want a smaller or larger step,
-  // e.g. a recurrent cell's memory against feed-forward layers). Throws Error for a value that is
-  // not finite and > 0, naming the model and the parameter.
-  double LearningRateScale(const nn::Parameter& parameter) const;
+  // The multiple of the training learning rate that `parameter` (one of Network()'s) learns at
+  // when trained on pairs of `level`: 1 unless the model declares otherwise (parts of a network
+  // that want a smaller or larger step, e.g. a recurrent cell's memory against feed-forward
+  // layers, which may differ between the levels). Throws Error for a value that is not finite and
+  // > 0, naming the model and the parameter.
+  double LearningRateScale(const nn::Parameter& parameter, FeedbackLevel level) const;
 
   const RewardScale& Scale() const { return scale_; }
   void SetScale(const RewardScale& scale) { scale_ = scale; }
@@ -153,7 +154,7 @@ class RewardModel : public Component {
   virtual bool DoAugment(const EncodedEpisode&, EncodedEpisode&, Rng&) const { return false; }
   virtual nn::Module& DoNetwork() = 0;
   virtual nn::Module& DoStatistics() = 0;
-  virtual double DoLearningRateScale(const nn::Parameter&) const { return 1.0; }
+  virtual double DoLearningRateScale(const nn::Parameter&, FeedbackLevel) const { return 1.0; }
   // Online: start every game afresh / advance one step and write R into `terminal` ([env][agent],
   // zeroed by the caller) for the agents with AgentDone set.
   virtual void DoBegin(const Environment& env) = 0;

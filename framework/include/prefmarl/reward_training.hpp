@@ -85,6 +85,10 @@ struct RewardTrainingOptions {
   // itself over max_epochs.
   double learning_rate = 2e-3;
   double final_lr_fraction = 0.1;
+  // Over this many epochs from the start, the learning-rate scales a model gives its parameters
+  // (RewardModel::LearningRateScale) grow linearly from 1 to their full value (0 = full from the
+  // first step): a larger rate that sharpens a trained model can stall or collapse an untrained one.
+  double scale_warmup_epochs = 3.0;
   // Global-norm clipping of the gradient (0 = none).
   double max_grad_norm = 1.0;
   // Per-step decay of an exponential moving average of the weights (0 = none): with it, the

@@ -40,6 +40,10 @@ ParamSpecs RewardTrainingSpecs() {
           ParamSpec::Double("final_lr_fraction", d.final_lr_fraction, "learning rate at the end, as a fraction")
               .Positive()
               .Max(1.0),
+          ParamSpec::Double("scale_warmup_epochs", d.scale_warmup_epochs,
+                            "epochs over which the model's per-parameter learning-rate scales grow from 1 to "
+                            "their value (0 = at once)")
+              .NonNegative(),
           ParamSpec::Double("max_grad_norm", d.max_grad_norm, "global-norm gradient clipping (0 = none)").NonNegative(),
           ParamSpec::Double("weight_average", d.weight_average,
                             "per-step decay of a moving average of the weights that validation scores and the "
@@ -65,6 +69,7 @@ RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
   o.batch_episodes = static_cast<int>(p.GetInt("batch_episodes"));
   o.learning_rate = p.GetDouble("learning_rate");
   o.final_lr_fraction = p.GetDouble("final_lr_fraction");
+  o.scale_warmup_epochs = p.GetDouble("scale_warmup_epochs");
   o.max_grad_norm = p.GetDouble("max_grad_norm");
   o.weight_average = p.GetDouble("weight_average");
   o.validation_fraction = p.GetDouble("validation_fraction");
@@ -81,6 +86,7 @@ YAML::Node RewardTrainingOptionsYaml(const RewardTrainingOptions& o) {
   node["batch_episodes"] = o.batch_episodes;
   node["learning_rate"] = o.learning_rate;
   node["final_lr_fraction"] = o.final_lr_fraction;
+  node["scale_warmup_epochs"] = o.scale_warmup_epochs;
   node["max_grad_norm"] = o.max_grad_norm;
   node["weight_average"] = o.weight_average;
   node["validation_fraction"] = o.validation_fraction;

@@ -86,9 +86,9 @@ void RewardModel::FitInputStatistics(std::span<const EncodedEpisode* const> trai
   DoFitInputStatistics(training);
 }
 
-double RewardModel::LearningRateScale(const nn::Parameter& parameter) const {
+double RewardModel::LearningRateScale(const nn::Parameter& parameter, FeedbackLevel level) const {
   RequireConfigured("LearningRateScale()");
-  const double scale = DoLearningRateScale(parameter);
+  const double scale = DoLearningRateScale(parameter, level);
   if (!(scale > 0.0 && std::isfinite(scale))) {
     throw Error("reward model '" + ComponentName() + "' gives parameter '" + parameter.name +
                 "' a learning-rate scale of " + std::to_string(scale) + ", expected a finite value > 0");

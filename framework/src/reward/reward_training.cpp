@@ -299,6 +299,9 @@ bool RewardTrainingOptions::IsValid(std::string* error) const {
   if (!(final_lr_fraction > 0.0 && final_lr_fraction <= 1.0)) {
     return fail(fmt::format("final_lr_fraction {} must lie in (0, 1]", final_lr_fraction));
   }
+  if (!(scale_warmup_epochs >= 0.0 && std::isfinite(scale_warmup_epochs))) {
+    return fail(fmt::format("scale_warmup_epochs {} must be >= 0", scale_warmup_epochs));
+  }
   if (!(max_grad_norm >= 0.0)) return fail(fmt::format("max_grad_norm {} must be >= 0", max_grad_norm));
   if (!(weight_average >= 0.0 && weight_average <= kMaxWeightAverage)) {
     return fail(fmt::format("weight_average {} must lie in [0, {}]", weight_average, kMaxWeightAverage));
@@ -434,7 +437,7 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   std::vector<double> group_scales;
   std::vector<std::vector<nn::Parameter*>> groups;
   for (nn::Parameter* p : params) {
-    const double scale = model.LearningRateScale(*p);
+    const double scale = model.LearningRateScale(*p, options.level);
     const auto g = static_cast<std::size_t>(std::find(group_scales.begin(), group_scales.end(), scale) - group_scales.begin());
     if (g == group_scales.size()) {
       group_scales.push_back(scale);
@@ -470,8 +473,12 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     for (const Batch& batch : epoch_batches) {
       const double progress = static_cast<double>(total_steps) / static_cast<double>(steps_per_epoch * options.max_epochs);
       learning_rate = options.learning_rate * (1.0 - (1.0 - options.final_lr_fraction) * progress);
+      const double warmed = options.scale_warmup_epochs > 0.0
+                                ? std::min(1.0, progress * options.max_epochs / options.scale_warmup_epochs)
+                                : 1.0;
       for (std::size_t g = 0; g < groups.size(); ++g) {
-        adam.SetLearningRate(static_cast<int>(g), static_cast<float>(learning_rate * group_scales[g]));
+        const double scale = 1.0 + (group_scales[g] - 1.0) * warmed;
+        adam.SetLearningRate(static_cast<int>(g), static_cast<float>(learning_rate * scale));
       }
       tape.Reset();
       scored.assign(batch.episodes.begin(), batch.episodes.end());
