@@ -25,7 +25,8 @@
 #include "prefmarl/registry.hpp"
 
 // Bump whenever an interface, the registrar or any type crossing the plugin boundary changes.
-#define PREFMARL_PLUGIN_API_VERSION 1
+// 2: RewardModel's DoLearningRateScale(parameter, level) (a new virtual, so a new vtable).
+#define PREFMARL_PLUGIN_API_VERSION 2
 
 extern "C" {
 // The descriptor a plugin hook returns. Plain C: the loader can read `api_version` from a
