@@ -15,7 +15,8 @@
 // defaults: fit-reward's, 12 and 12) are every cell's budget; a finished cell is read whatever its
 // budget was.
 // --report-only: write the tables from the finished cells alone (the others shown as "not run"),
-// for a run that was stopped part-way. --online-cost M1.h5 [M2.h5 ...]: only the online cost of
+// for a run that was stopped part-way; the online cost is read from online_cost.json where it
+// holds the model. --online-cost M1.h5 [M2.h5 ...]: only the online cost of
 // the given reward-model files (e.g. of the sizes one weighs for fine-tuning), as a JSON array.
 #include <chrono>
 #include <cstdio>
@@ -242,11 +243,23 @@ int Run(const Args& args) {
     md += "\n";
   }
   md += "\n## Online cost per environment step (batch of 250 games, base policy, sampled)\n\n| model | parameters | reward model µs | policy µs | environment µs |\n|---|---|---|---|---|\n";
+  // --report-only keeps the costs the bench measured (the committed figures are the bench's own);
+  // only a model the file lacks is measured.
+  const std::string cost_path = dir + "/online_cost.json";
+  nlohmann::json measured = nlohmann::json::array();
+  if (args.report_only && std::filesystem::exists(cost_path)) {
+    std::ifstream in(cost_path);
+    measured = nlohmann::json::parse(in);
+  }
   nlohmann::json costs = nlohmann::json::array();
   for (const auto& model : args.models) {
     const std::string model_path = dir + "/runs/" + find("crossing", "agent", model, 0).Name() + "/reward_model.h5";
     if (!std::filesystem::exists(model_path)) continue;
-    const auto cost = OnlineCost(args, model_path);
+    nlohmann::json cost;
+    for (const auto& entry : measured) {
+      if (entry.value("model", "") == model) cost = entry;
+    }
+    if (cost.is_null()) cost = OnlineCost(args, model_path);
     costs.push_back(cost);
     md += fmt::format("| {} | {} | {:.2f} | {:.2f} | {:.2f} |\n", model, cost["parameters"].get<int64_t>(),
                       cost["reward_model_us_per_env_step"].get<double>(), cost["policy_us_per_env_step"].get<double>(),
