@@ -24,6 +24,7 @@ reward:
   # 1: the committed reproduction (docs/results/paper) was made before fit-reward kept a moving
   # average of the weights and before gnn_gru read trails, chrono-initialised its GRU, had its max
   # readout and a faster rate for its feed-forward layers; these keep it reproducible as committed.
+  # Without them (docs/results/paper-current-models): better Tables II and V, no better Table III.
   training: {max_epochs: 6, patience: 2, weight_average: 0}
   params: {gnn_gru: {trail_steps: 0, gru_memory_steps: 0, max_readout: false, feedforward_lr_scale: 1}}
   # The models fine-tuning uses (agent-level gnn_gru, noise 0) are trained apart, on

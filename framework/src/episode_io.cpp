@@ -111,7 +111,8 @@ void DatasetFingerprint::Add(const EpisodeRecord& r) {
 
 std::string DatasetFingerprint::Hex() const { return hash_.Hex(); }
 
-namespace {
+// Not an anonymous namespace: EpisodeWriter::State, which has external linkage, holds these.
+namespace internal {
 
 // Rows waiting for one extendible dataset, appended a whole chunk at a time: appending less than a
 // chunk makes HDF5 decompress and recompress the partial chunk on every call.
@@ -151,12 +152,15 @@ class Column final : public ColumnBase {
   std::vector<T> pending_;
 };
 
-}  // namespace
+}  // namespace internal
 
 struct EpisodeWriter::State {
+  template <typename T>
+  using Column = internal::Column<T>;
+
   std::optional<h5::File> file;
   std::optional<h5::Group> index, states, steps, events;
-  std::vector<std::unique_ptr<ColumnBase>> columns;
+  std::vector<std::unique_ptr<internal::ColumnBase>> columns;
 
   template <typename T>
   Column<T>* Make(h5::Group& group, const char* name, const std::vector<uint64_t>& inner, uint64_t chunk_rows) {

@@ -302,33 +302,43 @@ TEST(RewardTraining, HeldOutCurveIsOnlyADiagnostic) {
 // pairs (at team_feedforward_lr_scale times it on team-level ones) and its GRU at the rate itself,
 // once the scales have warmed up (scale_warmup_epochs): they start at 1. Adam's
 // first step moves each weight by about its group's rate (the gradient over its own magnitude), so
-// one step shows which rate each parameter got.
+// one step shows which rate each parameter got, and so which feedback level the trainer asked for.
 TEST(RewardTraining, EachParameterLearnsAtTheRateItsModelGivesIt) {
-  const std::vector<EpisodeRecord> records = RandomEpisodes(40, 7, 12);
-  for (const double warmup : {0.0, 2.0}) {
+  // Enough episodes that the validation part also gives team-level pairs.
+  const std::vector<EpisodeRecord> records = RandomEpisodes(200, 7, 12);
+  struct Case {
+    FeedbackLevel level;
+    double warmup, feedforward_moves;  // the feed-forward layers' first step, in learning rates
+  };
+  for (const Case& c : {Case{FeedbackLevel::kAgent, 0.0, 3.0}, Case{FeedbackLevel::kAgent, 2.0, 1.0},
+                        Case{FeedbackLevel::kTeam, 0.0, 2.0}}) {
     auto model = LoadedRegistry().Create<RewardModel>(
-        "gnn_gru", YAML::Load("{node_hidden: 4, gru_hidden: 4, head_hidden: 4, feedforward_lr_scale: 3}"));
+        "gnn_gru", YAML::Load("{node_hidden: 4, gru_hidden: 4, head_hidden: 4, feedforward_lr_scale: 3, "
+                              "team_feedforward_lr_scale: 2}"));
     model->Configure(UsvInputs(12), 2);
     const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
     const auto named = model->Network().NamedParameters();
     std::vector<nn::Matrix> before;
     for (const auto& [name, p] : named) before.push_back(p->value);
     RewardTrainingOptions options = SmallProblemOptions(1);
-    options.batch_episodes = 100;  // the whole training part in one step
+    // The whole training part in one step (a team-level step takes batch_episodes / 2 pairs).
+    options.batch_episodes = 400;
     options.weight_average = 0.0;  // the model keeps the weights that step left
     options.learning_rate = 1e-3;
-    options.scale_warmup_epochs = warmup;
+    options.scale_warmup_epochs = c.warmup;
+    options.level = c.level;
     TrainRewardModel(*model, data, options);
+    const std::string label = std::string(c.level == FeedbackLevel::kTeam ? "team" : "agent") + " level, warm-up " +
+                              std::to_string(c.warmup);
     for (std::size_t k = 0; k < named.size(); ++k) {
       const bool recurrent = named[k].first.rfind("gru.", 0) == 0;
       EXPECT_EQ(model->LearningRateScale(*named[k].second, FeedbackLevel::kAgent), recurrent ? 1.0 : 3.0) << named[k].first;
-      // On team-level pairs every layer keeps the rate itself (team_feedforward_lr_scale 1).
-      EXPECT_EQ(model->LearningRateScale(*named[k].second, FeedbackLevel::kTeam), 1.0) << named[k].first;
+      EXPECT_EQ(model->LearningRateScale(*named[k].second, FeedbackLevel::kTeam), recurrent ? 1.0 : 2.0) << named[k].first;
       // The head's output bias shifts every reward alike, which no preference sees: no gradient.
       if (named[k].first == "head.layers.1.bias") continue;
       const double moved = (named[k].second->value - before[k]).cwiseAbs().maxCoeff();
-      const double scale = recurrent || warmup > 0.0 ? 1.0 : 3.0;
-      EXPECT_NEAR(moved, scale * options.learning_rate, 1e-5) << named[k].first << ", warm-up " << warmup;
+      EXPECT_NEAR(moved, (recurrent ? 1.0 : c.feedforward_moves) * options.learning_rate, 1e-5)
+          << named[k].first << ", " << label;
     }
   }
   RewardTrainingOptions options;
