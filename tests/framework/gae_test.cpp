@@ -38,7 +38,9 @@ TEST(Gae, HandComputedTerminationTruncationAndDeath) {
   EXPECT_FLOAT_EQ(adv[1 * K + 1], 3.0f);
   EXPECT_FLOAT_EQ(adv[0 * K + 1], -0.75f);
   for (int i = 0; i < T * K; ++i) {
-    if (valid[i]) EXPECT_FLOAT_EQ(ret[i], adv[i] + v[i]) << i;
+    if (valid[i]) {
+      EXPECT_FLOAT_EQ(ret[i], adv[i] + v[i]) << i;
+    }
   }
   EXPECT_FLOAT_EQ(ret[3 * K + 1], 0.0f);
 }
