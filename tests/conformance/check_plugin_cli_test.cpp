@@ -81,7 +81,8 @@ TEST(CheckPluginCli, BrokenLibrariesGiveTheLoadersMessage) {
   ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_no_hook.so", "does not export the symbol 'prefmarl_plugin_hook'");
   ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_unresolved.so",
                       "undefined symbol: prefmarl_fixture_symbol_that_does_not_exist");
-  ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_wrong_version.so", "was built for plugin API version " + std::to_string(PREFMARL_PLUGIN_API_VERSION + 41));
+  ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_wrong_version.so",
+                      "was built for plugin API version " + std::to_string(PREFMARL_PLUGIN_API_VERSION + 41));
   ExpectLoaderRefusal(fixtures + "/no_such_plugin.so", "cannot load plugin library " + fixtures + "/no_such_plugin.so");
   // A name another loaded library has: both libraries named.
   const std::string folder = testing::ProcessTempDir("check_plugin_duplicate");
