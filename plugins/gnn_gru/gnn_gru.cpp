@@ -33,8 +33,9 @@
 // With `max_readout` the head reads, beside the GRU's last hidden state, each embedding unit's
 // largest value over the pursuer's states: a threshold on something the whole episode must stay
 // under (InCircle's 700 m) is then exact to the metre, where a GRU's memory of a running maximum
-// blurs it (session 10's InCircle model got wrong only pairs whose two pursuers came within 10 m
-// of each other's farthest point; reward_models.md, "The max readout").
+// blurs it (the InCircle model of commit 8410a6c got wrong only pairs whose two pursuers came
+// within 10 m of each other's farthest point; docs/results/reward_models/README.md, "The max
+// readout").
 //
 // The GRU's update gates start chrono-initialised (`gru_memory_steps`): with the usual biases a unit
 // halves what it holds every step, so what a pursuer saw at step 0 (Assignment's matching) has to

@@ -77,7 +77,8 @@ struct RewardTrainingOptions {
   int max_epochs = 12;
   // Stop after this many epochs without a lower validation NLL; the best epoch's weights are kept.
   // The default lets the 12 epochs of the learning-rate decay run out: the validation NLL of a
-  // Crossing fit can rise for six epochs and then fall below its early best (reward_models.md).
+  // Crossing fit can rise for six epochs and then fall below its early best
+  // (docs/results/reward_models/README.md, "The GRU's memory").
   int patience = 12;
   // Episodes per gradient step (agent level); team level takes batch_episodes / 2 pairs per step.
   int batch_episodes = 16;
