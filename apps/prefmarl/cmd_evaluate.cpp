@@ -129,9 +129,11 @@ const CommandRegistration kEvaluate("evaluate", [](CLI::App& app, const GlobalOp
       ->each([c](const std::string&) { c->seed_given = true; });
   cmd->add_flag("--sampled", c->sampled, "With --policy: sample actions (default: greedy, the most likely)");
   cmd->add_option("--env", c->environment, "With --policy: the environment component (default: the only one registered)");
-  cmd->add_option("--env-set", c->env_overrides, "With --policy: environment parameter key=value (repeatable)");
+  cmd->add_option("--env-set", c->env_overrides, "With --policy: environment parameter key=value (repeatable)")
+      ->check(OverrideValidator());
   cmd->add_option("--evaluator", c->evaluators, "Evaluator (repeatable)");
-  cmd->add_option("--set", c->overrides, "Evaluator parameter, e.g. crossing.crossing_window=12 (repeatable)");
+  cmd->add_option("--set", c->overrides, "Evaluator parameter, e.g. crossing.crossing_window=12 (repeatable)")
+      ->check(OverrideValidator());
   cmd->add_flag("--json", c->json, "Print JSON");
   cmd->callback([c] { Evaluate(*c); });
 });

@@ -35,7 +35,8 @@ const CommandRegistration kFinetune("finetune", [](CLI::App& app, const GlobalOp
   cmd->add_option("--reward-model", args->flags.reward_model, "Learned reward model (.h5 of fit-reward)");
   cmd->add_option("--lambda", args->flags.lambda, "Weight of the standardised learned reward (>= 0)");
   cmd->add_option("--config", args->flags.config, "Fine-tuning config (default configs/finetune.yaml)");
-  cmd->add_option("--set", args->flags.overrides, "key=value override of the config (repeatable)");
+  cmd->add_option("--set", args->flags.overrides, "key=value override of the config (repeatable)")
+      ->check(OverrideValidator());
   cmd->add_option("--out", args->out, "Run folder (default: <runs_dir>/<name> of the config)");
   cmd->add_flag("--resume", args->resume, "Continue the run from its last checkpoint");
   cmd->add_flag("--json", args->json, "Print a JSON summary at the end");

@@ -45,7 +45,8 @@ const CommandRegistration kFitReward("fit-reward", [](CLI::App& app, const Globa
   cmd->add_option("--set", args->flags.overrides,
                   "key=value: a training option (max_epochs, patience, batch_episodes, learning_rate, "
                   "final_lr_fraction, scale_warmup_epochs, max_grad_norm, weight_average, validation_fraction, "
-                  "threads, augment, heldout_curve) or a model parameter");
+                  "threads, augment, heldout_curve) or a model parameter")
+      ->check(OverrideValidator());
   cmd->add_option("--out", args->out, "Run folder to create")->required();
   cmd->add_flag("--json", args->json, "Print a JSON summary");
   cmd->callback([args] { FitReward(*args); });

@@ -32,7 +32,8 @@ const CommandRegistration kLabel("label", [](CLI::App& app, const GlobalOptions&
   cmd->add_option("--evaluator", c->options.evaluators,
                   "Evaluator: in_circle, crossing, assignment, ... (repeatable, one --out each)")
       ->required();
-  cmd->add_option("--set", c->options.overrides, "Evaluator parameter, e.g. crossing.crossing_window=12 (repeatable)");
+  cmd->add_option("--set", c->options.overrides, "Evaluator parameter, e.g. crossing.crossing_window=12 (repeatable)")
+      ->check(OverrideValidator());
   cmd->add_option("--noise", c->options.noise, "Label noise: flip round(p N) of the N training-split agent labels")
       ->capture_default_str();
   cmd->add_option("--seed", c->options.noise_seed, "Seed of the noise")->capture_default_str()->transform(SeedValidator());

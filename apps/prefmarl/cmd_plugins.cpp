@@ -144,7 +144,8 @@ const CommandRegistration kDescribe("describe", [](CLI::App& app, const GlobalOp
       ->required();
   cmd->add_option("name", *name, "Component name")->required();
   cmd->add_option("--params", *params_file, "YAML file of parameters to validate; prints the resolved values");
-  cmd->add_option("--set", *overrides, "key=value parameter override (repeatable); prints the resolved values");
+  cmd->add_option("--set", *overrides, "key=value parameter override (repeatable); prints the resolved values")
+      ->check(OverrideValidator());
   cmd->add_flag("--json", *json, "Print JSON");
   cmd->callback([=] { Describe(*interface_name, *name, *params_file, *overrides, *json); });
 });

@@ -54,7 +54,8 @@ const CommandRegistration kRender("render", [](CLI::App& app, const GlobalOption
   cmd->add_option("--out", c->out, "SVG file to write")->required();
   cmd->add_option("--evaluator", c->evaluators, "Label the episode with this evaluator and overlay its evidence "
                                                 "(repeatable)");
-  cmd->add_option("--set", c->overrides, "Evaluator parameter <evaluator>.<parameter>=<value> (repeatable)");
+  cmd->add_option("--set", c->overrides, "Evaluator parameter <evaluator>.<parameter>=<value> (repeatable)")
+      ->check(OverrideValidator());
   cmd->add_flag("--animate", c->options.animate, "Animate the agents along their tracks");
   cmd->add_option("--seconds-per-step", c->options.seconds_per_step, "Animation speed")->capture_default_str();
   cmd->callback([c] { Render(*c); });

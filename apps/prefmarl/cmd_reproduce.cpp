@@ -22,7 +22,8 @@ const CommandRegistration kReproduce("reproduce", [](CLI::App& app, const Global
   auto args = std::make_shared<ReproduceArgs>();
   cmd->add_option("--config", args->config_path, "Pipeline YAML, e.g. configs/reproduce/quick.yaml")->required();
   cmd->add_option("--out", args->out, "Output folder (run again with the same folder to continue)")->required();
-  cmd->add_option("--set", args->overrides, "key=value override of the config (repeatable), e.g. finetune.lambda=2");
+  cmd->add_option("--set", args->overrides, "key=value override of the config (repeatable), e.g. finetune.lambda=2")
+      ->check(OverrideValidator());
   cmd->callback([args] {
     ReproduceOptions options;
     options.config = LoadYamlFile(args->config_path);

@@ -113,7 +113,8 @@ const CommandRegistration kRollout("rollout", [](CLI::App& app, const GlobalOpti
   cmd->add_option("--out", o->out, "Episode file to write (.h5)")->required();
   cmd->add_option("--env", o->environment, "Environment component (default: the only one registered)");
   cmd->add_option("--env-config", o->env_config, "YAML file of environment parameters");
-  cmd->add_option("--set", o->overrides, "Environment parameter override key=value (repeatable)");
+  cmd->add_option("--set", o->overrides, "Environment parameter override key=value (repeatable)")
+      ->check(OverrideValidator());
   cmd->add_option("--num-envs", o->num_envs,
                   "Games stepped together (default: the batch of --env-config / --set, else 16)");
   cmd->add_option("--threads", o->threads, "Threads stepping the games (default: the config's, else 1)");

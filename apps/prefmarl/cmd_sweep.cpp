@@ -72,7 +72,8 @@ const CommandRegistration kSweep("sweep", [](CLI::App& app, const GlobalOptions&
   cmd->add_option("--config", args->config_path, "Sweep YAML, e.g. configs/sweep/lambdas.yaml")->required();
   cmd->add_option("--out", args->out, "Sweep folder (run again with the same folder to continue)")->required();
   cmd->add_option("--set", args->overrides,
-                  "key=value override of the sweep file (repeatable), e.g. base.set.total_env_steps=100000");
+                  "key=value override of the sweep file (repeatable), e.g. base.set.total_env_steps=100000")
+      ->check(OverrideValidator());
   cmd->add_flag("--list", args->list, "Print each run's name and command line, run nothing, write nothing");
   cmd->add_flag("--json", args->json, "Print the summary (with --list: the plan) as JSON");
   cmd->footer(kSweepFileHelp);

@@ -31,7 +31,8 @@ const CommandRegistration kTrain("train", [](CLI::App& app, const GlobalOptions&
   auto* cmd = app.add_subcommand("train", "Train a policy (writes runs/<name>/: config, log, metrics.csv, checkpoints)");
   auto args = std::make_shared<TrainArgs>();
   cmd->add_option("--config", args->flags.config, "Experiment YAML, e.g. configs/base.yaml")->required();
-  cmd->add_option("--set", args->flags.overrides, "key=value override of the config (repeatable), e.g. seed=2");
+  cmd->add_option("--set", args->flags.overrides, "key=value override of the config (repeatable), e.g. seed=2")
+      ->check(OverrideValidator());
   cmd->add_flag("--resume", args->resume, "Continue the run from its last checkpoint");
   cmd->add_flag("--json", args->json, "Print a JSON summary at the end");
   cmd->callback([args] { Train(*args); });

@@ -30,4 +30,8 @@ const std::vector<std::pair<std::string, CommandSetup>>& Commands();
 // 2^64 - 1, a number past the range as the largest one, and "010" as octal.)
 CLI::Validator SeedValidator();
 
+// For --set options: "a.b.c=value" (config.hpp's OverrideProblem()), so that a malformed one is a
+// usage error like any flag value that does not parse.
+CLI::Validator OverrideValidator();
+
 }  // namespace prefmarl::cli

@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "prefmarl/communicator.hpp"
+#include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/logging.hpp"
 #include "prefmarl/version.hpp"
@@ -41,6 +42,15 @@ CLI::Validator SeedValidator() {
         return "'" + text + "' is not a seed; expected a whole number from 0 to " + max;
       },
       "SEED");
+}
+
+CLI::Validator OverrideValidator() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        const std::string problem = OverrideProblem(text);
+        return problem.empty() ? "" : "'" + text + "': " + problem;
+      },
+      "KEY=VALUE");
 }
 
 }  // namespace prefmarl::cli

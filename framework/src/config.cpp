@@ -1,10 +1,14 @@
 #include "prefmarl/config.hpp"
 
+#include <algorithm>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <unistd.h>
+#include <utility>
 
 #include "prefmarl/error.hpp"
 #include "prefmarl/temporary_file.hpp"
@@ -56,6 +60,64 @@ YAML::Node WithoutPositions(const YAML::Node& node) {
   }
 }
 
+// yaml-cpp's complaint about a text as one phrase.
+std::string YamlSyntaxProblem(const YAML::Exception& e) {
+  return "not valid YAML at line " + std::to_string(e.mark.line + 1) + ", column " + std::to_string(e.mark.column + 1) +
+         ": " + e.msg;
+}
+
+// The keys of an override's "a.b.c" (an empty one where two dots meet).
+std::vector<std::string> KeyPath(const std::string& path) {
+  std::vector<std::string> keys;
+  std::size_t start = 0;
+  while (true) {
+    const auto dot = path.find('.', start);
+    keys.push_back(path.substr(start, dot - start));
+    if (dot == std::string::npos) return keys;
+    start = dot + 1;
+  }
+}
+
+// The nodes overrides made, each with its override, for Origin(): yaml-cpp gives a node a
+// position only when it parses a file, and has no room for another note. The newest
+// kOverrideNodesNoted are kept (each keeps its config alive): a command applies a handful of
+// overrides, and the bound keeps a caller that applies them without end (a fuzz driver) from
+// growing the list.
+constexpr std::size_t kOverrideNodesNoted = 1024;
+struct OverrideNodes {
+  std::mutex mutex;
+  std::deque<std::pair<YAML::Node, std::string>> nodes;
+};
+OverrideNodes& NotedOverrideNodes() {
+  static OverrideNodes noted;
+  return noted;
+}
+
+void NoteOverrideNodes(const YAML::Node& node, const std::string& item, OverrideNodes& noted) {
+  noted.nodes.emplace_back(node, item);
+  if (noted.nodes.size() > kOverrideNodesNoted) noted.nodes.pop_front();
+  if (node.IsSequence()) {
+    for (const auto& element : node) NoteOverrideNodes(element, item, noted);
+  } else if (node.IsMap()) {
+    for (const auto& entry : node) {
+      NoteOverrideNodes(entry.first, item, noted);
+      NoteOverrideNodes(entry.second, item, noted);
+    }
+  }
+}
+
+// Notes the entry `key` of the mapping `map` (its key and all of its value) as the override's.
+void NoteEntryOf(const YAML::Node& map, const std::string& key, const std::string& item) {
+  OverrideNodes& noted = NotedOverrideNodes();
+  const std::lock_guard<std::mutex> lock(noted.mutex);
+  for (const auto& entry : map) {
+    if (entry.first.IsScalar() && entry.first.Scalar() == key) {
+      NoteOverrideNodes(entry.first, item, noted);
+      NoteOverrideNodes(entry.second, item, noted);
+    }
+  }
+}
+
 }  // namespace
 
 YAML::Node LoadYamlFile(const std::string& path) {
@@ -77,46 +139,68 @@ YAML::Node ParseYamlText(const std::string& text, const std::string& what) {
   try {
     return YAML::Load(text);
   } catch (const YAML::Exception& e) {
-    throw ConfigError(what + ": not valid YAML at line " + std::to_string(e.mark.line + 1) + ", column " +
-                      std::to_string(e.mark.column + 1) + ": " + e.msg);
+    throw ConfigError(what + ": " + YamlSyntaxProblem(e));
   }
+}
+
+std::string OverrideProblem(const std::string& item) {
+  const auto eq = item.find('=');
+  if (eq == std::string::npos) return "expected key=value (give '" + item + "' a value: " + item + "=<value>)";
+  if (eq == 0) return "expected key=value (the key is empty)";
+  const std::string path = item.substr(0, eq);
+  for (const auto& key : KeyPath(path)) {
+    if (key.empty()) return "empty key in '" + path + "'";
+  }
+  try {
+    YAML::Load(item.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    return YamlSyntaxProblem(e);
+  }
+  return "";
 }
 
 void ApplyOverrides(YAML::Node& config, const std::vector<std::string>& overrides) {
   for (const auto& item : overrides) {
-    const auto eq = item.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      throw ConfigError("--set '" + item + "': expected key=value" +
-                        (eq == std::string::npos ? " (give '" + item + "' a value: " + item + "=<value>)" : " (the key is empty)"));
+    if (const std::string problem = OverrideProblem(item); !problem.empty()) {
+      throw ConfigError("--set '" + item + "': " + problem);
     }
-    const std::string path = item.substr(0, eq);
+    const auto eq = item.find('=');
+    const std::vector<std::string> keys = KeyPath(item.substr(0, eq));
     const YAML::Node value = WithoutPositions(ParseYamlText(item.substr(eq + 1), "--set '" + item + "'"));
     // Walk a.b.c, creating maps as needed. yaml-cpp nodes are references, so reassigning the
     // cursor moves down without copying.
-    std::vector<std::string> keys;
-    std::size_t start = 0;
-    while (true) {
-      const auto dot = path.find('.', start);
-      keys.push_back(path.substr(start, dot - start));
-      if (dot == std::string::npos) break;
-      start = dot + 1;
-    }
     if (!config.IsDefined() || config.IsNull()) config = YAML::Node(YAML::NodeType::Map);
     YAML::Node cursor = config;
     for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
-      if (keys[i].empty()) throw ConfigError("--set '" + item + "': empty key in '" + path + "'");
       YAML::Node child = cursor[keys[i]];
       if (!child.IsDefined() || child.IsNull()) {
         cursor[keys[i]] = YAML::Node(YAML::NodeType::Map);
         child = cursor[keys[i]];
+        NoteEntryOf(cursor, keys[i], item);
       } else if (!child.IsMap()) {
         throw ConfigError("--set '" + item + "': '" + keys[i] + "' is not a mapping");
       }
       cursor.reset(child);
     }
-    if (keys.back().empty()) throw ConfigError("--set '" + item + "': empty key in '" + path + "'");
     cursor[keys.back()] = value;
+    NoteEntryOf(cursor, keys.back(), item);
   }
+}
+
+std::string Origin(const YAML::Node& node) {
+  if (!node.IsDefined()) return "";
+  if (node.Mark().line >= 0) return "line " + std::to_string(node.Mark().line + 1);
+  OverrideNodes& noted = NotedOverrideNodes();
+  const std::lock_guard<std::mutex> lock(noted.mutex);
+  for (auto it = noted.nodes.rbegin(); it != noted.nodes.rend(); ++it) {
+    if (it->first.is(node)) return "--set '" + it->second + "'";
+  }
+  return "";
+}
+
+std::string OriginNote(const YAML::Node& node) {
+  const std::string origin = Origin(node);
+  return origin.empty() ? "" : " (" + origin + ")";
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& text) {
@@ -169,10 +253,48 @@ void CheckKeys(const YAML::Node& config, const std::vector<std::string>& allowed
     if (!ok) {
       std::string valid;
       for (const auto& a : allowed) valid += (valid.empty() ? "" : ", ") + a;
-      throw ConfigError(where + ": unknown key '" + key + "' (line " + std::to_string(item.first.Mark().line + 1) +
-                        "); valid keys: " + valid);
+      throw ConfigError(where + ": unknown key '" + key + "'" + UnknownKeyDetail(item.first, item.second, allowed) +
+                        "; valid keys: " + valid);
     }
   }
+}
+
+std::string NearestName(const std::string& name, const std::vector<std::string>& candidates) {
+  // Up to a third of the letters may differ, one at least; names under three letters are too
+  // short to tell a typo from another name.
+  const std::size_t limit = name.size() < 3 ? 0 : std::max<std::size_t>(1, name.size() / 3);
+  std::string nearest;
+  std::size_t best = limit + 1;
+  for (const auto& candidate : candidates) {
+    // Optimal string alignment distance: insertions, deletions, substitutions, adjacent swaps.
+    const std::size_t n = name.size(), m = candidate.size();
+    std::vector<std::vector<std::size_t>> d(n + 1, std::vector<std::size_t>(m + 1));
+    for (std::size_t i = 0; i <= n; ++i) d[i][0] = i;
+    for (std::size_t j = 0; j <= m; ++j) d[0][j] = j;
+    for (std::size_t i = 1; i <= n; ++i) {
+      for (std::size_t j = 1; j <= m; ++j) {
+        const std::size_t change = name[i - 1] == candidate[j - 1] ? 0 : 1;
+        d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + change});
+        if (i > 1 && j > 1 && name[i - 1] == candidate[j - 2] && name[i - 2] == candidate[j - 1]) {
+          d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+        }
+      }
+    }
+    if (d[n][m] > 0 && d[n][m] < best) {
+      best = d[n][m];
+      nearest = candidate;
+    }
+  }
+  return nearest;
+}
+
+std::string UnknownKeyDetail(const YAML::Node& key, const YAML::Node& value, const std::vector<std::string>& valid) {
+  std::string origin = Origin(key);
+  if (origin.empty()) origin = Origin(value);
+  const std::string nearest = NearestName(key.IsScalar() ? key.Scalar() : "", valid);
+  const std::string guess = nearest.empty() ? "" : "did you mean '" + nearest + "'?";
+  if (origin.empty() && guess.empty()) return "";
+  return " (" + origin + (origin.empty() || guess.empty() ? "" : "; ") + guess + ")";
 }
 
 }  // namespace prefmarl

@@ -4,9 +4,9 @@
 #include <charconv>
 #include <limits>
 #include <cmath>
-#include <set>
 #include <sstream>
 
+#include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
 
 namespace prefmarl {
@@ -17,12 +17,6 @@ std::string Describe(const YAML::Node& node) {
   YAML::Emitter out;
   out << YAML::Flow << node;
   return out.c_str();
-}
-
-std::string Location(const YAML::Node& node) {
-  const YAML::Mark mark = node.Mark();
-  if (mark.line < 0) return "";
-  return " (line " + std::to_string(mark.line + 1) + ")";
 }
 
 bool ParseBool(const YAML::Node& node, bool* out) {
@@ -75,7 +69,7 @@ YAML::Node DoubleNode(double value) {
 YAML::Node Canonical(const ParamSpec& spec, const YAML::Node& given, const std::string& context) {
   auto wrong_type = [&]() -> ConfigError {
     return ConfigError(context + ": parameter '" + spec.name + "' expects " + ToString(spec.type) +
-                       ", got " + Describe(given) + Location(given));
+                       ", got " + Describe(given) + OriginNote(given));
   };
   auto check_number = [&](double value) {
     const bool below = spec.min && (spec.min_exclusive ? value <= *spec.min : value < *spec.min);
@@ -86,7 +80,7 @@ YAML::Node Canonical(const ParamSpec& spec, const YAML::Node& given, const std::
                         (above && constraint.find(FormatNumber(*spec.max)) == std::string::npos
                              ? "<= " + FormatNumber(*spec.max)
                              : constraint) +
-                        ", got " + Describe(given) + Location(given));
+                        ", got " + Describe(given) + OriginNote(given));
     }
   };
   YAML::Node out;
@@ -119,7 +113,7 @@ YAML::Node Canonical(const ParamSpec& spec, const YAML::Node& given, const std::
         for (const auto& c : spec.choices) ok = ok || c == text;
         if (!ok) {
           throw ConfigError(context + ": parameter '" + spec.name + "' must be " +
-                            spec.ConstraintText() + ", got '" + text + "'" + Location(given));
+                            spec.ConstraintText() + ", got '" + text + "'" + OriginNote(given));
         }
       }
       out = text;
@@ -131,7 +125,7 @@ YAML::Node Canonical(const ParamSpec& spec, const YAML::Node& given, const std::
       if (spec.list_size != 0 && given.size() != spec.list_size) {
         throw ConfigError(context + ": parameter '" + spec.name + "' must have " +
                           std::to_string(spec.list_size) + " elements, got " +
-                          std::to_string(given.size()) + Location(given));
+                          std::to_string(given.size()) + OriginNote(given));
       }
       out = YAML::Node(YAML::NodeType::Sequence);
       for (const auto& element : given) {
@@ -158,7 +152,7 @@ YAML::Node Canonical(const ParamSpec& spec, const YAML::Node& given, const std::
         if (!spec.choices.empty() &&
             std::find(spec.choices.begin(), spec.choices.end(), element.Scalar()) == spec.choices.end()) {
           throw ConfigError(context + ": every element of parameter '" + spec.name + "' must be " +
-                            spec.ConstraintText() + ", got '" + element.Scalar() + "'" + Location(element));
+                            spec.ConstraintText() + ", got '" + element.Scalar() + "'" + OriginNote(element));
         }
         out.push_back(element.Scalar());
       }
@@ -265,17 +259,17 @@ std::string ParamSpec::ConstraintText() const {
 Params Params::Resolve(const ParamSpecs& specs, const YAML::Node& given, const std::string& context) {
   if (given.IsDefined() && !given.IsNull() && !given.IsMap()) {
     throw ConfigError(context + ": parameters must be a mapping of key: value, got " +
-                      Describe(given) + Location(given));
+                      Describe(given) + OriginNote(given));
   }
-  std::set<std::string> known;
-  for (const auto& spec : specs) known.insert(spec.name);
+  std::vector<std::string> known;
+  for (const auto& spec : specs) known.push_back(spec.name);
   if (given.IsMap()) {
     for (const auto& item : given) {
       const std::string key = item.first.as<std::string>();
-      if (!known.count(key)) {
+      if (std::find(known.begin(), known.end(), key) == known.end()) {
         std::string valid;
         for (const auto& spec : specs) valid += (valid.empty() ? "" : ", ") + spec.name;
-        throw ConfigError(context + ": unknown parameter '" + key + "'" + Location(item.first) +
+        throw ConfigError(context + ": unknown parameter '" + key + "'" + UnknownKeyDetail(item.first, item.second, known) +
                           "; valid parameters: " + (valid.empty() ? "(none)" : valid));
       }
     }

@@ -86,6 +86,25 @@ TrainOptions TrainOptionsFrom(const Params& run_params, const std::string& run_d
   return train;
 }
 
+// " (did you mean 'total_env_step' at line 4?)" for a required key that `config` lacks: the key
+// of `config` nearest to it among those not in `valid`, where a typo of it would be.
+std::string NearMiss(const YAML::Node& config, const std::string& key, const std::vector<std::string>& valid) {
+  std::vector<std::string> unknown;
+  for (const auto& item : config) {
+    if (item.first.IsScalar() && std::find(valid.begin(), valid.end(), item.first.Scalar()) == valid.end()) {
+      unknown.push_back(item.first.Scalar());
+    }
+  }
+  const std::string nearest = NearestName(key, unknown);
+  if (nearest.empty()) return "";
+  std::string origin;
+  for (const auto& item : config) {
+    if (item.first.IsScalar() && item.first.Scalar() == nearest) origin = Origin(item.first);
+  }
+  if (origin.empty()) return " (did you mean '" + nearest + "'?)";
+  return " (did you mean '" + nearest + "'" + (origin.rfind("line ", 0) == 0 ? " at " : " in ") + origin + "?)";
+}
+
 }  // namespace
 
 std::string TrainStageOptions::Validate() const {
@@ -147,15 +166,19 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
   const YAML::Node& config = options.config;
   // The scalar keys are declared parameters, so they get the same checks and messages as a
   // component's; the component sections are checked by their components.
+  std::vector<std::string> sections = {"environment", "algorithm", "evaluation"};
+  sections.insert(sections.end(), options.sections.begin(), options.sections.end());
+  std::vector<std::string> valid_keys;
+  for (const auto& spec : TrainConfigSpecs()) valid_keys.push_back(spec.name);
+  valid_keys.insert(valid_keys.end(), sections.begin(), sections.end());
+  for (const char* key : {"name", "seed", "total_env_steps"}) {
+    if (!config[key].IsDefined()) throw ConfigError(where + ": missing '" + key + "'" + NearMiss(config, key, valid_keys));
+  }
+  CheckKeys(config, valid_keys, where);
   YAML::Node scalars(YAML::NodeType::Map);
   for (const auto& item : config) {
     const std::string key = item.first.as<std::string>();
-    const bool section = key == "environment" || key == "algorithm" || key == "evaluation" ||
-                         std::find(options.sections.begin(), options.sections.end(), key) != options.sections.end();
-    if (!section) scalars[key] = item.second;
-  }
-  for (const char* key : {"name", "seed", "total_env_steps"}) {
-    if (!scalars[key].IsDefined()) throw ConfigError(where + ": missing '" + std::string(key) + "'");
+    if (std::find(sections.begin(), sections.end(), key) == sections.end()) scalars[key] = item.second;
   }
   const Params run_params = Params::Resolve(TrainConfigSpecs(), scalars, where);
   const YAML::Node evaluation_given =

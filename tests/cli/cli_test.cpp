@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -90,7 +92,48 @@ TEST(Cli, UnknownParameterNamesTheValidOnes) {
 }
 
 TEST(Cli, MalformedOverrideIsNamed) {
-  ExpectOneErrorLine(RunCli("describe policy random --set novalue"), "--set 'novalue': expected key=value");
+  ExpectOneErrorLine(RunCli("describe policy random --set novalue"), "--set: 'novalue': expected key=value", kUsageError);
+}
+
+// A --set without '=' is a flag value that does not parse: a usage error, in every command that
+// takes --set (found from the commands' --help, so that a new one is covered too).
+TEST(Cli, AMalformedOverrideIsAUsageErrorInEveryCommand) {
+  const std::string help = RunCli("--help").output;
+  std::vector<std::string> commands;
+  for (std::size_t at = help.find("Subcommands:"); at != std::string::npos;) {
+    const std::size_t start = help.find_first_not_of(' ', help.find('\n', at) + 1);
+    if (start == std::string::npos || help[start] == '\n' || help.compare(start, 5, "Exit ") == 0) break;
+    commands.push_back(help.substr(start, help.find(' ', start) - start));
+    at = start;
+  }
+  ASSERT_GT(commands.size(), 10u) << help;
+  int with_set = 0;
+  for (const auto& command : commands) {
+    const std::string command_help = RunCli(command + " --help").output;
+    for (const std::string flag : {"--set", "--env-set"}) {
+      if (command_help.find("  " + flag + " ") == std::string::npos) continue;
+      SCOPED_TRACE(command + " " + flag);
+      ++with_set;
+      ExpectOneErrorLine(RunCli(command + " " + flag + " seed"),
+                         flag + ": 'seed': expected key=value (give 'seed' a value: seed=<value>)", kUsageError);
+      ExpectOneErrorLine(RunCli(command + " " + flag + " a..b=1"), flag + ": 'a..b=1': empty key in 'a..b'", kUsageError);
+    }
+  }
+  EXPECT_GE(with_set, 11) << help;
+}
+
+TEST(Cli, AMissingConfigKeyNamesItsNearMiss) {
+  const std::string path = WriteTemp("near_miss.yaml", "name: a\nseed: 1\nruns_dir: runs\ntotal_env_step: 100\n");
+  ExpectOneErrorLine(RunCli("train --config " + path),
+                     path + ": missing 'total_env_steps' (did you mean 'total_env_step' at line 4?)");
+  const std::string no_path = WriteTemp("no_near_miss.yaml", "name: a\nseed: 1\n");
+  ExpectOneErrorLine(RunCli("train --config " + no_path + " --set total_env_step=100"),
+                     no_path + ": missing 'total_env_steps' (did you mean 'total_env_step' in --set 'total_env_step=100'?)");
+  const std::string section = WriteTemp("section.yaml", "name: a\nseed: 1\ntotal_env_steps: 100\nenviroment: usv_pursuit\n");
+  ExpectOneErrorLine(RunCli("train --config " + section),
+                     section + ": unknown key 'enviroment' (line 4; did you mean 'environment'?); valid keys: name, "
+                               "runs_dir, seed, total_env_steps, checkpoint_interval, keep_checkpoints, log_level, "
+                               "environment, algorithm, evaluation");
 }
 
 TEST(Cli, UnknownCommandIsNamedWithTheCommands) {
@@ -139,7 +182,7 @@ TEST(Cli, APluginPathThatIsNotAFolderIsWarnedAbout) {
 
 TEST(Cli, AnOverrideWithoutAValueSaysWhichKeyLacksOne) {
   ExpectOneErrorLine(RunCli("describe policy random --set seed"),
-                     "--set 'seed': expected key=value (give 'seed' a value: seed=<value>)");
+                     "--set: 'seed': expected key=value (give 'seed' a value: seed=<value>)", kUsageError);
 }
 
 TEST(Cli, PlotOfABinaryFileSaysSoWithoutPrintingItsBytes) {

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/params.hpp"
 
@@ -63,6 +64,56 @@ TEST(Params, RejectsOutOfRange) {
 TEST(Params, ReportsLineOfOffendingValue) {
   const std::string message = ErrorOf("speed: 1\nagents: x\n");
   EXPECT_NE(message.find("line 2"), std::string::npos) << message;
+}
+
+TEST(Params, AnUnknownKeyNamesTheNearestValidOne) {
+  EXPECT_EQ(ErrorOf("speed: 1\nagnets: 2\n"),
+            "environment 'x': unknown parameter 'agnets' (line 2; did you mean 'agents'?); valid parameters: speed, "
+            "agents, attack, mode, actions");
+  // Nothing near: no guess.
+  EXPECT_EQ(ErrorOf("{colour: red}").find("did you mean"), std::string::npos);
+}
+
+TEST(Params, NearestNameTakesTyposOnly) {
+  const std::vector<std::string> keys = {"name", "seed", "total_env_steps", "checkpoint_interval"};
+  EXPECT_EQ(NearestName("total_env_step", keys), "total_env_steps");
+  EXPECT_EQ(NearestName("sede", keys), "seed");  // two letters swapped
+  EXPECT_EQ(NearestName("checkpoint_intervals", keys), "checkpoint_interval");
+  EXPECT_EQ(NearestName("lambda", keys), "");
+  EXPECT_EQ(NearestName("seed", keys), "");  // a name is no typo of itself
+  EXPECT_EQ(NearestName("x", {"y"}), "");     // too short to tell
+}
+
+// A key or value that an override gave is named by the override, never by a line of the file
+// (yaml-cpp reports line -1 for a node it did not read from text).
+TEST(Params, AnErrorInAnOverrideNamesTheOverride) {
+  YAML::Node config = YAML::Load("dataset: {episodes: 10}\nreward: {}\n");
+  ApplyOverrides(config, {"datset.episodes=3", "reward.noise=-1"});
+  try {
+    CheckKeys(config, {"dataset", "reward"}, "tiny.yaml");
+    ADD_FAILURE() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "tiny.yaml: unknown key 'datset' (--set 'datset.episodes=3'; did you mean "
+                                     "'dataset'?); valid keys: dataset, reward");
+  }
+  try {
+    Params::Resolve({ParamSpec::Double("noise", 0.0, "share").NonNegative()}, config["reward"], "tiny.yaml: 'reward'");
+    ADD_FAILURE() << "expected a ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "tiny.yaml: 'reward': parameter 'noise' must be >= 0, got -1 (--set 'reward.noise=-1')");
+  }
+  // What the file gave keeps its line.
+  EXPECT_EQ(Origin(config["dataset"]["episodes"]), "line 1");
+  EXPECT_EQ(Origin(config["datset"]["episodes"]), "--set 'datset.episodes=3'");
+  EXPECT_EQ(Origin(YAML::Node(3)), "");
+}
+
+TEST(Params, AMalformedOverrideIsNamedWithWhatIsWrong) {
+  EXPECT_EQ(OverrideProblem("seed"), "expected key=value (give 'seed' a value: seed=<value>)");
+  EXPECT_EQ(OverrideProblem("=2"), "expected key=value (the key is empty)");
+  EXPECT_EQ(OverrideProblem("a..b=2"), "empty key in 'a..b'");
+  EXPECT_NE(OverrideProblem("tags=[a, b").find("not valid YAML at line 1"), std::string::npos);
+  EXPECT_EQ(OverrideProblem("a.b=[1, 2]"), "");
 }
 
 TEST(Params, PrintsResolvedValuesInDeclarationOrder) {

@@ -2,6 +2,7 @@
 // run skips every finished stage, also in a moved folder; a changed setting re-runs only what depends on it; a killed run
 // continues its interrupted training stage from the checkpoint and ends where an uninterrupted
 // run ends; bad configs are refused before anything is written.
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -161,6 +162,35 @@ TEST(Reproduce, ABadConfigIsRefusedBeforeAnythingIsWritten) {
   args.replace(0, args.find(" --set"), "--config " + not_apart);
   ExpectRefusal("reproduce " + args + " --set finetune_dataset.episodes=300 --out " + out,
                 "'finetune_dataset' needs 'reward.finetune_training'", out);
+}
+
+// An error in a --set names the override; one in the file names the file's line.
+TEST(Reproduce, AnErrorNamesTheOverrideOrTheLineThatGaveIt) {
+  const std::string out = Dir() + "/origin";
+  fs::remove_all(out);
+  const std::string config = std::string(PREFMARL_REPRODUCE_TEST_DIR) + "/tiny.yaml";
+  ExpectRefusal("reproduce " + kArgs + " --set datset.episodes=3 --out " + out,
+                config + ": unknown key 'datset' (--set 'datset.episodes=3'; did you mean 'dataset'?); valid keys: "
+                         "base_policy, criteria, base_training, environment, dataset, finetune_dataset, reward, "
+                         "finetune, sweep, evaluation, correlation",
+                out);
+  ExpectRefusal("reproduce " + kArgs + " --set finetune_dataset.episodes=-5 --out " + out,
+                config + ": 'finetune_dataset': parameter 'episodes' must be >= 0, got -5 (--set "
+                         "'finetune_dataset.episodes=-5')",
+                out);
+  ExpectRefusal("reproduce " + kArgs + " --set reward.training.max_epoch=3 --out " + out,
+                config + ": 'reward.training': unknown parameter 'max_epoch' (--set 'reward.training.max_epoch=3'; did "
+                         "you mean 'max_epochs'?)",
+                out);
+  const std::string tiny = ReadText(config);
+  const std::string typo = Dir() + "/typo.yaml";
+  std::ofstream(typo) << tiny << "datset: {episodes: 3}\n";
+  std::string args = kArgs;
+  args.replace(0, args.find(" --set"), "--config " + typo);
+  ExpectRefusal("reproduce " + args + " --out " + out,
+                typo + ": unknown key 'datset' (line " + std::to_string(std::count(tiny.begin(), tiny.end(), '\n') + 1) +
+                    "; did you mean 'dataset'?)",
+                out);
 }
 
 }  // namespace

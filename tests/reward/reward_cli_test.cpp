@@ -160,5 +160,24 @@ TEST_F(RewardCli, FitRewardTrainsOnTeamLevelRecordsAsGiven) {
   for (const auto& [args, expected] : cases) ExpectRefusal(args, expected, refused);
 }
 
+// fit-reward's --set takes the training options and the model's parameters: a key that is neither
+// is refused naming them all.
+TEST_F(RewardCli, AnUnknownSetKeyListsTheTrainingOptionsAndTheModelParameters) {
+  const std::string out = Dir() + "/unknown_set";
+  ExpectRefusal("fit-reward --episodes " + episodes_ + " --labels " + labels_ + " --model lstm --set hiden=8 --out " + out,
+                "fit-reward: unknown --set key 'hiden' (--set 'hiden=8'; did you mean 'hidden'?); valid keys: the "
+                "training options max_epochs, patience, batch_episodes, learning_rate, final_lr_fraction, "
+                "scale_warmup_epochs, max_grad_norm, weight_average, validation_fraction, threads, augment, "
+                "heldout_curve; the parameters of reward model 'lstm' ",
+                out);
+  const std::string message =
+      RunCli("fit-reward --episodes " + episodes_ + " --labels " + labels_ + " --model lstm --set hiden=8 --out " + out).output;
+  ASSERT_NE(message.find("reward model 'lstm' "), std::string::npos) << message;
+  const std::string model_keys = message.substr(message.find("reward model 'lstm' "));
+  for (const char* key : {"hidden", "head_hidden"}) EXPECT_NE(model_keys.find(key), std::string::npos) << message;
+  ExpectRefusal("fit-reward --episodes " + episodes_ + " --labels " + labels_ + " --model lstm --set max_epoch=8 --out " + out,
+                "(--set 'max_epoch=8'; did you mean 'max_epochs'?)", out);
+}
+
 }  // namespace
 }  // namespace prefmarl::testing

@@ -200,10 +200,11 @@ TEST(Sweep, BadSweepFilesAreRefusedInOneLineNamingTheFileKeyAndValue) {
       {"command: evaluate\n", "bad.yaml: 'command': 'evaluate' (line 1) is not a command a sweep runs; expected one of "
                               "train, fit-reward, finetune"},
       {"base: {config: x.yaml}\n", "bad.yaml: missing 'command' (train, fit-reward, finetune)"},
-      {"command: train\ngird: {seed: [1]}\n", "bad.yaml: unknown key 'gird' (line 2); valid keys: command, base, grid, runs"},
+      {"command: train\ngird: {seed: [1]}\n", "bad.yaml: unknown key 'gird' (line 2; did you mean 'grid'?); valid keys: command, base, grid, runs"},
       {"command: train\nbase:\n" + tiny + "  lamda: 2\n", "bad.yaml: 'base': unknown key 'lamda' (line 4); valid keys: config, set"},
       {"command: finetune\ngrid: {lamda: [1]}\n",
-       "bad.yaml: 'grid': unknown key 'lamda' (line 2); valid keys: config, policy, reward-model, lambda, set"},
+       "bad.yaml: 'grid': unknown key 'lamda' (line 2; did you mean 'lambda'?); valid keys: config, policy, reward-model, "
+       "lambda, set"},
       {"command: train\nbase:\n" + tiny + "grid: {set: {seed: []}}\n",
        "bad.yaml: 'grid.set.seed' is an empty list (line 4); give it at least one value, or leave the key out"},
       {"command: train\nbase:\n" + tiny + "runs: []\n",

@@ -43,12 +43,13 @@ struct FitRewardFlags {
   std::string level;  // "" = the model's feedback_level
   double noise = 0.0;
   uint64_t seed = 1;
-  // key=value: a training option (a key of RewardTrainingSpecs()) goes to the training, every
-  // other key to the model, whose parameters refuse unknown keys naming the valid ones.
+  // key=value: a training option (a key of RewardTrainingSpecs()) goes to the training, a
+  // parameter of the model to the model.
   std::vector<std::string> overrides;
 };
-// The overrides split and checked (a training option's type and range, as ConfigError naming
-// "--set"); the model parameters are checked by FitRewardStage.
+// The overrides split and checked: a key that is neither is refused naming every training option
+// and every parameter of the model, a training option's type and range as ConfigError naming
+// "--set"; the model parameters' values are checked by FitRewardStage.
 FitRewardOptions FitRewardOptionsFrom(const FitRewardFlags& flags);
 
 }  // namespace prefmarl

@@ -1,8 +1,13 @@
 #include "prefmarl/stage_commands.hpp"
 
+#include <algorithm>
+
 #include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/params.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/registry.hpp"
+#include "prefmarl/reward_model.hpp"
 
 namespace prefmarl {
 
@@ -31,11 +36,27 @@ FitRewardOptions FitRewardOptionsFrom(const FitRewardFlags& flags) {
   YAML::Node given(YAML::NodeType::Map);
   ApplyOverrides(given, flags.overrides);
   const ParamSpecs training_specs = RewardTrainingSpecs();
+  const ParamSpecs& model_specs = LoadedRegistry().Find(RewardModel::kInterfaceName, flags.model).params;
+  std::vector<std::string> training_keys, model_keys;
+  for (const auto& spec : training_specs) training_keys.push_back(spec.name);
+  for (const auto& spec : model_specs) model_keys.push_back(spec.name);
   YAML::Node training(YAML::NodeType::Map), model(YAML::NodeType::Map);
   for (const auto& item : given) {
     const std::string key = item.first.as<std::string>();
-    bool is_training = false;
-    for (const auto& spec : training_specs) is_training = is_training || spec.name == key;
+    const bool is_training = std::find(training_keys.begin(), training_keys.end(), key) != training_keys.end();
+    if (!is_training && std::find(model_keys.begin(), model_keys.end(), key) == model_keys.end()) {
+      // Both kinds of key, so that a typo of either finds its match.
+      std::vector<std::string> valid = training_keys;
+      valid.insert(valid.end(), model_keys.begin(), model_keys.end());
+      auto join = [](const std::vector<std::string>& names) {
+        std::string text;
+        for (const auto& name : names) text += (text.empty() ? "" : ", ") + name;
+        return names.empty() ? std::string("(none)") : text;
+      };
+      throw ConfigError("fit-reward: unknown --set key '" + key + "'" + UnknownKeyDetail(item.first, item.second, valid) +
+                        "; valid keys: the training options " + join(training_keys) + "; the parameters of reward model '" +
+                        flags.model + "' " + join(model_keys));
+    }
     (is_training ? training : model)[key] = item.second;
   }
   FitRewardOptions options;

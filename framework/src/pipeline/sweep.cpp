@@ -60,10 +60,6 @@ std::string Joined(const std::vector<std::string>& items) {
   return text;
 }
 
-std::string Line(const YAML::Node& node) {
-  return node.Mark().line >= 0 ? fmt::format(" (line {})", node.Mark().line + 1) : "";
-}
-
 // A value as YAML text on one line: what `--set key=<text>` reads back as the same value.
 std::string YamlText(const YAML::Node& value) {
   if (value.IsScalar()) return value.Scalar();
@@ -109,7 +105,7 @@ class SweepFile {
     }
     const auto& commands = SweepCommands();
     if (!node.IsScalar() || std::find(commands.begin(), commands.end(), node.Scalar()) == commands.end()) {
-      throw ConfigError(where_ + ": 'command': '" + YamlText(node) + "'" + Line(node) +
+      throw ConfigError(where_ + ": 'command': '" + YamlText(node) + "'" + OriginNote(node) +
                         " is not a command a sweep runs; expected one of " + Joined(commands));
     }
     command = node.Scalar();
@@ -170,10 +166,10 @@ class SweepFile {
   std::vector<YAML::Node> ListOf(const YAML::Node& node, const std::string& what) const {
     if (!node.IsSequence()) {
       throw ConfigError(where_ + ": '" + what + "' must be a list of values (every combination of the grid's lists is a run), got " +
-                        (node.IsMap() ? std::string("a mapping") : "'" + YamlText(node) + "'") + Line(node));
+                        (node.IsMap() ? std::string("a mapping") : "'" + YamlText(node) + "'") + OriginNote(node));
     }
     if (node.size() == 0) {
-      throw ConfigError(where_ + ": '" + what + "' is an empty list" + Line(node) +
+      throw ConfigError(where_ + ": '" + what + "' is an empty list" + OriginNote(node) +
                         "; give it at least one value, or leave the key out");
     }
     return std::vector<YAML::Node>(node.begin(), node.end());
@@ -183,7 +179,7 @@ class SweepFile {
     const YAML::Node level = flags["level"];
     if (command == "fit-reward" && level.IsDefined() && level.Scalar() != "agent" && level.Scalar() != "team") {
       throw ConfigError(where_ + ": '" + what + "': 'level' must be agent or team, got '" + YamlText(level) + "'" +
-                        Line(level));
+                        OriginNote(level));
     }
   }
 
@@ -196,7 +192,7 @@ class SweepFile {
         const std::string text = item.IsScalar() ? item.Scalar() : "";
         const auto eq = text.find('=');
         if (eq == std::string::npos || eq == 0) {
-          throw ConfigError(where_ + ": '" + what + "': '" + YamlText(item) + "'" + Line(item) +
+          throw ConfigError(where_ + ": '" + what + "': '" + YamlText(item) + "'" + OriginNote(item) +
                             " is not key=value (or give 'set' as a mapping of key: value)");
         }
         Put(settings, {std::string(kSetPrefix) + text.substr(0, eq),
@@ -206,7 +202,7 @@ class SweepFile {
     }
     if (!node.IsMap()) {
       throw ConfigError(where_ + ": '" + what + "' must be a mapping of config key: value or a list of key=value, got '" +
-                        YamlText(node) + "'" + Line(node));
+                        YamlText(node) + "'" + OriginNote(node));
     }
     for (const auto& item : node) {
       const std::string key = prefix + item.first.as<std::string>();
@@ -222,7 +218,7 @@ class SweepFile {
                          std::vector<std::pair<std::string, std::vector<YAML::Node>>>& grid) const {
     if (!node.IsMap()) {
       throw ConfigError(where_ + ": 'grid.set" + (prefix.empty() ? "" : "." + prefix.substr(0, prefix.size() - 1)) +
-                        "' must be a mapping of config key: [values], got '" + YamlText(node) + "'" + Line(node));
+                        "' must be a mapping of config key: [values], got '" + YamlText(node) + "'" + OriginNote(node));
     }
     for (const auto& item : node) {
       const std::string key = prefix + item.first.as<std::string>();
@@ -400,22 +396,22 @@ Plan MakePlan(const YAML::Node& spec, const std::string& where, const std::strin
   if (root["runs"].IsDefined() && !root["runs"].IsNull()) {
     const YAML::Node runs = root["runs"];
     if (!runs.IsSequence()) {
-      throw ConfigError(where + ": 'runs' must be a list of runs (each a mapping of settings)" + Line(runs));
+      throw ConfigError(where + ": 'runs' must be a list of runs (each a mapping of settings)" + OriginNote(runs));
     }
     if (runs.size() == 0) {
-      throw ConfigError(where + ": 'runs' is an empty list" + Line(runs) + "; give at least one run, or leave 'runs' out");
+      throw ConfigError(where + ": 'runs' is an empty list" + OriginNote(runs) + "; give at least one run, or leave 'runs' out");
     }
     for (std::size_t i = 0; i < runs.size(); ++i) {
       const std::string what = fmt::format("runs[{}]", i);
       if (!runs[i].IsMap()) {
         throw ConfigError(where + ": '" + what + "' must be a mapping of settings, got '" + YamlText(runs[i]) + "'" +
-                          Line(runs[i]));
+                          OriginNote(runs[i]));
       }
       std::string name;
       if (const YAML::Node n = runs[i]["name"]; n.IsDefined()) {
         name = n.IsScalar() ? n.Scalar() : "";
         if (!IsFolderName(name)) {
-          throw ConfigError(where + ": '" + what + ".name': '" + YamlText(n) + "'" + Line(n) +
+          throw ConfigError(where + ": '" + what + ".name': '" + YamlText(n) + "'" + OriginNote(n) +
                             " is not a folder name (letters, digits, '.', '_', '-', '+'; at most 200)");
         }
       }

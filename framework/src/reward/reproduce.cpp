@@ -167,16 +167,24 @@ Config ReadConfig(const ReproduceOptions& options) {
   c.dataset = Params::Resolve(DatasetSpecs(), Section(root, "dataset"), where + ": 'dataset'");
   c.finetune_dataset =
       Params::Resolve(FinetuneDatasetSpecs(), Section(root, "finetune_dataset"), where + ": 'finetune_dataset'");
-  YAML::Node reward = YAML::Clone(Section(root, "reward"));
-  const YAML::Node training = Section(reward, "training"), model_params = Section(reward, "params");
+  // Copies of the sections that share their values, so that messages name each value's line or
+  // --set.
+  const YAML::Node reward_given = Section(root, "reward");
+  if (!reward_given.IsMap() && !reward_given.IsNull()) {
+    throw ConfigError(where + ": 'reward' must be a mapping of key: value" + OriginNote(reward_given));
+  }
+  const YAML::Node training = Section(reward_given, "training"), model_params = Section(reward_given, "params");
   // The fine-tuning models' options, when they are trained apart from Table II's: reward.training
   // with reward.finetune_training's keys over it.
-  c.separate_finetune_models = reward["finetune_training"].IsDefined();
-  YAML::Node finetune_training = YAML::Clone(training);
-  for (const auto& entry : Section(reward, "finetune_training")) finetune_training[entry.first.as<std::string>()] = entry.second;
-  reward.remove("training");
-  reward.remove("finetune_training");
-  reward.remove("params");
+  c.separate_finetune_models = reward_given["finetune_training"].IsDefined();
+  YAML::Node finetune_training(YAML::NodeType::Map), reward(YAML::NodeType::Map);
+  for (const YAML::Node& section : {training, Section(reward_given, "finetune_training")}) {
+    for (const auto& entry : section) finetune_training[entry.first.as<std::string>()] = entry.second;
+  }
+  for (const auto& entry : reward_given) {
+    const std::string key = entry.first.as<std::string>();
+    if (key != "training" && key != "finetune_training" && key != "params") reward[key] = entry.second;
+  }
   c.reward = Params::Resolve(RewardSpecs(), reward, where + ": 'reward'");
   c.training = Params::Resolve(RewardTrainingSpecs(), training, where + ": 'reward.training'");
   c.finetune_training =
