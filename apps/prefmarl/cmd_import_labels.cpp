@@ -20,13 +20,13 @@ struct ImportCommand {
   std::string episodes;
   std::string in;
   std::string criterion;
-  std::string source = "import";
+  std::string source;  // "" = each label record's own, "import" for verdict lines
   std::string out;
   bool json = false;
 };
 
 void Import(const ImportCommand& c) {
-  if (c.source != "import" && (c.source.rfind("human:", 0) != 0 || c.source.size() == 6)) {
+  if (!c.source.empty() && c.source != "import" && (c.source.rfind("human:", 0) != 0 || c.source.size() == 6)) {
     throw ConfigError("--source '" + c.source + "': expected 'import' or 'human:<name>'");
   }
   CheckOutputFile(c.out, FileKind::kLabelFile, {{"--episodes", c.episodes}, {"--in", c.in}});
@@ -41,7 +41,8 @@ void Import(const ImportCommand& c) {
   if (c.json) {
     nlohmann::ordered_json out = {{"out", c.out},           {"records", records.size()},
                                   {"episodes", reader.NumEpisodes()}, {"in", c.in},
-                                  {"criterion", c.criterion}, {"source", c.source}};
+                                  {"criterion", c.criterion}};
+    if (!c.source.empty()) out["source"] = c.source;
     out["satisfaction"] = SummarizeSatisfaction(records).ToJson();
     std::cout << out.dump(2) << "\n";
     return;
@@ -58,7 +59,9 @@ const CommandRegistration kImport("import-labels", [](CLI::App& app, const Globa
   cmd->add_option("--in", c->in, "Labels: JSON Lines of label records or {episode, pursuer, verdict} lines")
       ->required();
   cmd->add_option("--criterion", c->criterion, "Criterion the labels judge, e.g. crossing")->required();
-  cmd->add_option("--source", c->source, "Who labelled: import or human:<name>")->capture_default_str();
+  cmd->add_option("--source", c->source,
+                  "Who labelled, import or human:<name>, for every record (default: a label record's own source, "
+                  "import for verdict lines)");
   cmd->add_option("--out", c->out, "Label file to write (.jsonl)")->required();
   cmd->add_flag("--json", c->json, "Print the summary as JSON");
   cmd->callback([c] { Import(*c); });

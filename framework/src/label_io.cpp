@@ -37,8 +37,25 @@ void CheckKeys(const json& object, std::initializer_list<const char*> allowed, c
     bool known = false;
     for (const char* name : allowed) known = known || item.key() == name;
     if (!known) {
-      throw FileError(where + ": unknown key '" + item.key() + "' in " + what + "; valid keys are " + Join(allowed));
+      const std::string nearest = NearestName(item.key(), std::vector<std::string>(allowed.begin(), allowed.end()));
+      throw FileError(where + ": unknown key '" + item.key() + "' in " + what +
+                      (nearest.empty() ? "" : " (did you mean '" + nearest + "'?)") + "; valid keys are " + Join(allowed));
     }
+  }
+}
+
+// A record of the other level is named as such, rather than by the first key it has that this
+// level lacks.
+void RefuseTeamLevelRecord(const json& object, const std::string& where) {
+  if (object.contains("better") || object.contains("worse")) {
+    throw FileError(where + ": a team-level record (keys 'better'/'worse') where agent-level records are expected; "
+                    "team-level files are read by fit-reward and label-server with --level team");
+  }
+}
+void RefuseAgentLevelRecord(const json& object, const std::string& where) {
+  if (object.contains("agents") || object.contains("episode")) {
+    throw FileError(where + ": an agent-level record (keys 'episode'/'agents') where team-level records are expected; "
+                    "agent-level files are read without --level team");
   }
 }
 
@@ -194,6 +211,7 @@ std::string ToJsonLine(const LabelRecord& record) {
 
 LabelRecord ParseLabelLine(const std::string& line, const std::string& where) {
   const json object = ParseJsonObject(line, where);
+  RefuseTeamLevelRecord(object, where);
   CheckKeys(object, {"schema", "episode", "criterion", "source", "dataset", "team_share", "agents"}, where,
             "a label record");
   LabelRecord record;
@@ -245,6 +263,7 @@ std::vector<LabelRecord> ReadLabelFile(const std::string& path) {
   ForEachLine(path, [&](const std::string& line, int number) {
     const std::string where = path + ":" + std::to_string(number);
     LabelRecord record = ParseLabelLine(line, where);
+    record.line = number;
     const auto [it, added] = first_line.emplace(std::make_pair(record.episode, record.criterion), number);
     if (!added) {
       throw FileError(where + ": a second record for episode " + std::to_string(record.episode) + " and criterion '" +
@@ -265,6 +284,7 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
   struct Pending {
     std::vector<Slot> agents;
     int first_line = 0;
+    std::string source;  // of the label record that gave the episode ("" = verdict lines only)
   };
   std::map<int64_t, Pending> episodes;
   // The one dataset the lines name (optional per line), with the first line that named it.
@@ -330,8 +350,11 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
       for (std::size_t i = 0; i < record.agents.size(); ++i) {
         add(record.episode, static_cast<int64_t>(i), record.agents[i].verdict, record.agents[i].evidence, where, number);
       }
+      std::string& episode_source = episodes[record.episode].source;
+      if (episode_source.empty()) episode_source = record.source;
       return;
     }
+    RefuseTeamLevelRecord(object, where);
     CheckKeys(object, {"episode", "pursuer", "verdict", "criterion", "dataset", "evidence"}, where,
               "an agent verdict (or give a full label record with 'agents')");
     if (object.contains("dataset")) note_dataset(GetText(object.at("dataset"), where, "dataset"), where, number);
@@ -362,7 +385,7 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
     LabelRecord record;
     record.episode = episode;
     record.criterion = criterion;
-    record.source = source;
+    record.source = !source.empty() ? source : !pending.source.empty() ? pending.source : "import";
     record.dataset = dataset;
     for (auto& slot : pending.agents) record.agents.push_back({*slot.verdict, std::move(slot.evidence)});
     records.push_back(std::move(record));
@@ -419,6 +442,7 @@ std::string ToJsonLine(const TeamLabelRecord& record) {
 
 TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& where) {
   const json object = ParseJsonObject(line, where);
+  RefuseAgentLevelRecord(object, where);
   CheckKeys(object, {"schema", "criterion", "source", "dataset", "better", "worse"}, where, "a team-level label record");
   TeamLabelRecord record;
   record.schema = GetSchema(object, where);
@@ -440,6 +464,7 @@ std::vector<TeamLabelRecord> ReadTeamLabelFile(const std::string& path) {
   ForEachLine(path, [&](const std::string& line, int number) {
     const std::string where = path + ":" + std::to_string(number);
     TeamLabelRecord record = ParseTeamLabelLine(line, where);
+    record.line = number;
     const auto key = std::make_tuple(std::min(record.better, record.worse), std::max(record.better, record.worse),
                                      record.criterion);
     const auto [it, added] = first_line.emplace(key, number);

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -118,6 +119,25 @@ TEST_F(LabelCliTest, ImportIsAllOrNothing) {
             1);
   EXPECT_NE(Output().find(Path("bad.jsonl") + ":2: episode 10 is not in the dataset"), std::string::npos) << Output();
   EXPECT_FALSE(fs::exists(Path("never.jsonl")));
+}
+
+// A person's records keep their name through an import unless --source gives another.
+TEST_F(LabelCliTest, ImportKeepsTheSourceOfARecordUnlessToldAnother) {
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator crossing --out " + Path("by_crossing.jsonl")), 0)
+      << Output();
+  std::vector<LabelRecord> records = ReadLabelFile(Path("by_crossing.jsonl"));
+  for (auto& record : records) record.source = "human:ana";
+  WriteLabelFile(Path("by_ana.jsonl"), records);
+  ASSERT_EQ(Run("import-labels --episodes " + Path("e.h5") + " --in " + Path("by_ana.jsonl") +
+                " --criterion crossing --out " + Path("kept.jsonl")),
+            0)
+      << Output();
+  for (const auto& record : ReadLabelFile(Path("kept.jsonl"))) EXPECT_EQ(record.source, "human:ana");
+  ASSERT_EQ(Run("import-labels --episodes " + Path("e.h5") + " --in " + Path("by_ana.jsonl") +
+                " --criterion crossing --source human:bo --out " + Path("renamed.jsonl")),
+            0)
+      << Output();
+  for (const auto& record : ReadLabelFile(Path("renamed.jsonl"))) EXPECT_EQ(record.source, "human:bo");
 }
 
 // Labels name the dataset they judge: made on one file, they are refused for another of the

@@ -141,6 +141,30 @@ TEST_F(LabelIoTest, ReaderRefusesTwoRecordsForOneEpisodeAndCriterion) {
   EXPECT_NE(ErrorOf([&] { ReadLabelFile((dir_ / "missing.jsonl").string()); }).find("cannot open"), std::string::npos);
 }
 
+// A file of the other level is named by its level, not by the first key that level lacks.
+TEST_F(LabelIoTest, ARecordOfTheOtherLevelIsNamedByItsLevel) {
+  const std::string team = R"({"schema":1,"criterion":"crossing","source":"human:ana","better":1,"worse":0})";
+  const std::string path = Write("team.jsonl", "\n" + team + "\n");
+  EXPECT_EQ(ErrorOf([&] { ReadLabelFile(path); }),
+            path + ":2: a team-level record (keys 'better'/'worse') where agent-level records are expected; "
+                   "team-level files are read by fit-reward and label-server with --level team");
+  EXPECT_EQ(ErrorOf([&] { ImportLabels(path, {{0, 3}, {1, 3}}, "crossing"); }),
+            path + ":2: a team-level record (keys 'better'/'worse') where agent-level records are expected; "
+                   "team-level files are read by fit-reward and label-server with --level team");
+  const std::string agent = Write("agent.jsonl", ToJsonLine(Sample(0)) + "\n");
+  EXPECT_EQ(ErrorOf([&] { ReadTeamLabelFile(agent); }),
+            agent + ":1: an agent-level record (keys 'episode'/'agents') where team-level records are expected; "
+                    "agent-level files are read without --level team");
+}
+
+TEST_F(LabelIoTest, AnUnknownKeyNamesTheNearestValidOne) {
+  const std::string path =
+      Write("typo.jsonl", R"({"schema":1,"episode":0,"criterion":"c","source":"s","team_share":1,"agnets":[]})" "\n");
+  EXPECT_EQ(ErrorOf([&] { ReadLabelFile(path); }),
+            path + ":1: unknown key 'agnets' in a label record (did you mean 'agents'?); valid keys are schema, episode, "
+                   "criterion, source, dataset, team_share, agents");
+}
+
 // A dataset of three episodes (ids 0, 1, 2) with three pursuers each.
 const std::map<int64_t, int> kDataset = {{0, 3}, {1, 3}, {2, 3}};
 
@@ -165,6 +189,22 @@ TEST_F(LabelIoTest, ImportMergesAgentLinesAndRecords) {
   EXPECT_EQ(records[1].agents[0].verdict, Verdict::kGood);
   EXPECT_EQ(records[1].agents[1].verdict, Verdict::kPoor);
   EXPECT_EQ(records[1].agents[2].evidence.at(0).step, 4);
+}
+
+// An import keeps who labelled a record unless --source says otherwise; verdict lines name no one.
+TEST_F(LabelIoTest, ImportKeepsTheSourceOfEachRecord) {
+  LabelRecord ana = Sample(0);
+  ana.source = "human:ana";
+  const std::string path = Write("sources.jsonl", ToJsonLine(ana) + "\n" + ToJsonLine(Sample(1)) + "\n" +
+                                                      R"({"episode": 2, "pursuer": 0, "verdict": "good"})" "\n"
+                                                      R"({"episode": 2, "pursuer": 1, "verdict": "good"})" "\n"
+                                                      R"({"episode": 2, "pursuer": 2, "verdict": "poor"})" "\n");
+  const auto own = ImportLabels(path, kDataset, "crossing");
+  ASSERT_EQ(own.size(), 3u);
+  EXPECT_EQ(own[0].source, "human:ana");
+  EXPECT_EQ(own[1].source, "crossing");
+  EXPECT_EQ(own[2].source, "import");
+  for (const auto& record : ImportLabels(path, kDataset, "crossing", "human:bo")) EXPECT_EQ(record.source, "human:bo");
 }
 
 TEST_F(LabelIoTest, ImportRefusesEveryInconsistencyWithFileAndLine) {

@@ -480,7 +480,8 @@ TEST(LabelServer, TheCommandRefusesBadInputWithOneLine) {
   record.agents.resize(kPursuers);
   WriteLabelFile(out, std::vector<LabelRecord>{record});
   expect("--criterion in_circle --level team --out " + out,
-         out + ":1: unknown key 'agents' in a team-level label record; valid keys are schema, criterion, source, dataset, better, worse");
+         out + ":1: an agent-level record (keys 'episode'/'agents') where team-level records are expected; agent-level "
+               "files are read without --level team");
 }
 
 // The CLI, killed with SIGKILL right after its last answer: no destructor, no flush runs.

@@ -160,6 +160,48 @@ TEST_F(RewardCli, FitRewardTrainsOnTeamLevelRecordsAsGiven) {
   for (const auto& [args, expected] : cases) ExpectRefusal(args, expected, refused);
 }
 
+// A record that names this dataset and an episode it lacks, or another number of pursuers, is
+// wrong itself: the message names its line and what is wrong, not another dataset.
+TEST_F(RewardCli, AWrongRecordIsNamedByItsLineNotBlamedOnAnotherDataset) {
+  std::vector<LabelRecord> records = ReadLabelFile(labels_);
+  records.resize(10);
+  records[2].episode = 100000;
+  records[4].agents.pop_back();
+  const std::string wrong = Dir() + "/wrong_records.jsonl";
+  {
+    std::ofstream out(wrong);
+    for (const auto& record : records) out << ToJsonLine(record) << "\n";
+  }
+  const std::string out = Dir() + "/wrong_records_fit";
+  const std::string fit = "fit-reward --episodes " + episodes_ + " --labels " + wrong + " --model lstm --out " + out;
+  ExpectRefusal(fit, wrong + ":5: the record of episode " + std::to_string(records[4].episode) + " gives verdicts of " +
+                         std::to_string(records[4].agents.size()) + " pursuers; the episode in " + episodes_ + " has " +
+                         std::to_string(records[4].agents.size() + 1),
+                out);
+  records[4].agents.push_back({});
+  {
+    std::ofstream out_file(wrong);
+    for (const auto& record : records) out_file << ToJsonLine(record) << "\n";
+  }
+  ExpectRefusal(fit, wrong + ":3: episode 100000 is not in " + episodes_ + " (800 episodes)", out);
+  const CommandResult refused = RunCli(fit);
+  EXPECT_EQ(refused.output.find("another dataset"), std::string::npos) << refused.output;
+  // A record that names no dataset may be another dataset's: the message says so (after the
+  // warning that such labels get).
+  for (auto& record : records) record.dataset.clear();
+  {
+    std::ofstream out_file(wrong);
+    for (const auto& record : records) out_file << ToJsonLine(record) << "\n";
+  }
+  const CommandResult unbound = RunCli(fit);
+  EXPECT_EQ(unbound.exit_code, 1) << unbound.output;
+  EXPECT_NE(unbound.output.find("prefmarl: error: " + wrong + ":3: episode 100000 is not in " + episodes_ +
+                                " (800 episodes); the labels name no episode dataset, so they may be another dataset's"),
+            std::string::npos)
+      << unbound.output;
+  EXPECT_FALSE(fs::exists(out));
+}
+
 // fit-reward's --set takes the training options and the model's parameters: a key that is neither
 // is refused naming them all.
 TEST_F(RewardCli, AnUnknownSetKeyListsTheTrainingOptionsAndTheModelParameters) {

@@ -20,7 +20,7 @@ Verdict VerdictFromString(const std::string& text, const std::string& where);
 // One record as one line of JSON (no newline). Unset evidence fields (-1, NaN) are left out.
 std::string ToJsonLine(const LabelRecord& record);
 // Parses and validates one line; `where` ("labels.jsonl:7") prefixes every message. A key given
-// twice in one object is refused.
+// twice in one object is refused, and so is a team-level record, named as one.
 LabelRecord ParseLabelLine(const std::string& line, const std::string& where);
 
 // Writes the records to `path` (temporary file, then rename).
@@ -39,15 +39,17 @@ std::vector<LabelRecord> ReadLabelFile(const std::string& path);
 // id that is not a key of `pursuers_by_episode`, a pursuer index outside [0, P), an unknown
 // verdict, two different verdicts for one agent, and an episode with some pursuers unlabelled.
 // Returns one record per labelled episode (ascending id), criterion `criterion`, source `source`
-// ("import" or "human:<name>").
+// ("import" or "human:<name>"), or with `source` empty the source of the label record that gave
+// the episode, and "import" for an episode of verdict lines.
 std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<int64_t, int>& pursuers_by_episode,
-                                      const std::string& criterion, const std::string& source = "import");
+                                      const std::string& criterion, const std::string& source = "");
 
 // Team-level records (labels.hpp), JSON Lines like the agent-level ones:
 //   {"schema":1,"criterion":"in_circle","source":"human:ana","dataset":"<fingerprint>","better":4,"worse":5}
 // ("dataset" optional, as in label records).
 std::string ToJsonLine(const TeamLabelRecord& record);
-// Parses and validates one line (better != worse, both >= 0); `where` prefixes every message.
+// Parses and validates one line (better != worse, both >= 0); `where` prefixes every message. An
+// agent-level record is refused, named as one.
 TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& where);
 // Reads every record of `path` (empty lines skipped). Refuses the file on the first invalid line
 // and on two records of the same two episodes and criterion (naming both lines).

@@ -41,6 +41,7 @@ struct LabelRecord {
   // episode_io.hpp); empty for records written before datasets had one.
   std::string dataset;
   std::vector<AgentLabel> agents;  // one per learning agent, in index order
+  int line = 0;  // the line of the label file it was read from, for messages (0: not read from one)
   double TeamShare() const;  // share of agents labelled good
 };
 
@@ -74,6 +75,7 @@ struct TeamLabelRecord {
   std::string criterion;
   std::string source;   // "human:<name>", or another tool's name
   std::string dataset;  // fingerprint of the episode dataset, as in LabelRecord
+  int line = 0;         // as in LabelRecord
 };
 
 }  // namespace prefmarl

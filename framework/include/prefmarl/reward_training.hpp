@@ -49,7 +49,8 @@ struct RewardData {
 // that has a label record. Refuses, with the files named: labels made on another dataset (by the
 // fingerprint the records carry; records without one are taken with a warning), labels of more
 // than one criterion, a record whose episode id is not in the file or appears twice, a record with
-// another number of agents than the episode. Configures `model` for the dataset's environment
+// another number of agents than the episode (these two naming the record's line, and suggesting
+// another dataset only for records that name none). Configures `model` for the dataset's environment
 // when it is not configured yet, else checks the dataset fits it. `labels_path` names the labels
 // in messages.
 RewardData LoadRewardData(const std::string& episodes_path, const std::string& labels_path,

@@ -183,9 +183,9 @@ namespace {
 
 // Opens the dataset, configures `model` for its environment (or checks that it fits) and encodes
 // the episodes whose id is in `wanted`, in file order, calling `check` on each record first.
-RewardData ReadLabelledEpisodes(const std::string& episodes_path, const std::string& labels_path,
-                                const std::unordered_map<int64_t, std::size_t>& wanted, RewardModel& model,
-                                uint64_t init_seed, const std::function<void(const EpisodeRecord&)>& check) {
+RewardData ReadLabelledEpisodes(const std::string& episodes_path, const std::unordered_map<int64_t, std::size_t>& wanted,
+                                RewardModel& model, uint64_t init_seed,
+                                const std::function<void(const EpisodeRecord&)>& check) {
   const EpisodeReader reader(episodes_path);
   const EpisodeFileHeader& header = reader.Header();
   RewardData data;
@@ -213,16 +213,21 @@ RewardData ReadLabelledEpisodes(const std::string& episodes_path, const std::str
     data.index.emplace(record.id, data.episodes.size());
     data.episodes.push_back(model.Encode(record));
   }
-  if (data.episodes.size() != wanted.size()) {
-    for (const auto& [id, unused] : wanted) {
-      if (!data.index.count(id)) {
-        throw ConfigError(labels_path + " names episode " + std::to_string(id) + ", which " + episodes_path +
-                          " does not hold (" + std::to_string(reader.NumEpisodes()) +
-                          " episodes): the labels are for another dataset");
-      }
-    }
-  }
   return data;
+}
+
+// "L.jsonl:7" for a record read from line 7 of the label file, else the file.
+std::string RecordWhere(const std::string& labels_path, int line) {
+  return line > 0 ? labels_path + ":" + std::to_string(line) : labels_path;
+}
+
+// The refusal of a record that names episode `id`, which the dataset does not hold. Only a record
+// that names no dataset may be of another one: one that names this dataset is wrong itself.
+void RefuseUnheldEpisode(const RewardData& data, const std::string& labels_path, int line, int64_t id,
+                         bool names_dataset) {
+  throw ConfigError(RecordWhere(labels_path, line) + ": episode " + std::to_string(id) + " is not in " +
+                    data.episodes_path + " (" + std::to_string(EpisodeReader(data.episodes_path).NumEpisodes()) + " episodes)" +
+                    (names_dataset ? "" : "; the labels name no episode dataset, so they may be another dataset's"));
 }
 
 }  // namespace
@@ -245,15 +250,22 @@ RewardData LoadRewardData(const std::string& episodes_path, const std::string& l
   // The fingerprint check comes before any episode is encoded.
   RequireLabelsMatchDataset(labels, labels_path, EpisodeReader(episodes_path).Fingerprint(), episodes_path);
   std::vector<LabelRecord> ordered;
-  RewardData data = ReadLabelledEpisodes(episodes_path, labels_path, label_of, model, init_seed, [&](const EpisodeRecord& record) {
+  RewardData data = ReadLabelledEpisodes(episodes_path, label_of, model, init_seed, [&](const EpisodeRecord& record) {
     const LabelRecord& label = labels[label_of.at(record.id)];
     if (static_cast<int>(label.agents.size()) != record.num_learning) {
-      throw ConfigError(labels_path + ": labels of episode " + std::to_string(record.id) + " give " +
-                        std::to_string(label.agents.size()) + " agents, " + episodes_path + " has " +
-                        std::to_string(record.num_learning) + ": the labels are for another dataset");
+      throw ConfigError(RecordWhere(labels_path, label.line) + ": the record of episode " + std::to_string(record.id) +
+                        " gives verdicts of " + std::to_string(label.agents.size()) + " pursuers; the episode in " +
+                        episodes_path + " has " + std::to_string(record.num_learning) +
+                        (label.dataset.empty() ? "; the labels name no episode dataset, so they may be another dataset's"
+                                               : ""));
     }
     ordered.push_back(label);
   });
+  for (const LabelRecord& label : labels) {
+    if (!data.index.count(label.episode)) {
+      RefuseUnheldEpisode(data, labels_path, label.line, label.episode, !label.dataset.empty());
+    }
+  }
   data.criterion = criterion;
   data.labels = std::move(ordered);
   return data;
@@ -280,7 +292,12 @@ RewardData LoadRewardData(const std::string& episodes_path, const std::string& l
     named.emplace(r.better, named.size());
     named.emplace(r.worse, named.size());
   }
-  RewardData data = ReadLabelledEpisodes(episodes_path, labels_path, named, model, init_seed, [](const EpisodeRecord&) {});
+  RewardData data = ReadLabelledEpisodes(episodes_path, named, model, init_seed, [](const EpisodeRecord&) {});
+  for (const TeamLabelRecord& r : records) {
+    for (const int64_t id : {r.better, r.worse}) {
+      if (!data.index.count(id)) RefuseUnheldEpisode(data, labels_path, r.line, id, !r.dataset.empty());
+    }
+  }
   data.criterion = criterion;
   for (const TeamLabelRecord& r : records) data.given_pairs.push_back(PreferencePair::Teams(r.better, r.worse));
   return data;
