@@ -40,4 +40,10 @@ target_link_libraries(prefmarl_cli PRIVATE prefmarl::framework prefmarl::nn pref
 # compilation: built as a few unity sources, they are compiled once per batch instead.
 set_target_properties(prefmarl_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 add_dependencies(prefmarl_cli prefmarl_all_plugins)
+# Where `prefmarl new-plugin` finds prefmarlConfig.cmake, relative to the running executable: in
+# the build tree, or in the installed package.
+file(RELATIVE_PATH package_config_from_build_bin "${CMAKE_RUNTIME_OUTPUT_DIRECTORY}" "${CMAKE_BINARY_DIR}")
+file(RELATIVE_PATH package_config_from_install_bin "${CMAKE_INSTALL_FULL_BINDIR}" "${CMAKE_INSTALL_FULL_LIBDIR}/cmake/prefmarl")
+target_compile_definitions(prefmarl_cli PRIVATE PREFMARL_PACKAGE_CONFIG_FROM_BUILD_BIN="${package_config_from_build_bin}"
+                                                PREFMARL_PACKAGE_CONFIG_FROM_INSTALL_BIN="${package_config_from_install_bin}")
 install(TARGETS prefmarl_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

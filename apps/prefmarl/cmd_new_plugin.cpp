@@ -48,6 +48,20 @@ std::string Substitute(std::string text, const std::vector<std::pair<std::string
   return text;
 }
 
+// The folder of the prefmarlConfig.cmake that belongs to this executable: the build tree's when
+// it runs from one, the installed package's when installed; empty for a binary copied elsewhere.
+std::string PackageConfigFolder() {
+  std::error_code ec;
+  const fs::path executable = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return "";
+  for (const char* relative : {PREFMARL_PACKAGE_CONFIG_FROM_BUILD_BIN, PREFMARL_PACKAGE_CONFIG_FROM_INSTALL_BIN}) {
+    fs::path folder = (executable.parent_path() / relative).lexically_normal();
+    if (!folder.has_filename()) folder = folder.parent_path();  // "bin/.." normalises to "build/"
+    if (fs::is_regular_file(folder / "prefmarlConfig.cmake", ec)) return folder.string();
+  }
+  return "";
+}
+
 void NewPlugin(const std::string& kind, const std::string& name, const std::string& out) {
   if (!IsIdentifier(name)) {
     throw ConfigError("new-plugin: NAME '" + name +
@@ -80,11 +94,13 @@ void NewPlugin(const std::string& kind, const std::string& name, const std::stri
     fs::remove_all(staging, ec);
     throw FileError("new-plugin: cannot write " + dir.string() + ": " + e.what());
   }
+  const std::string package_config = PackageConfigFolder();
   std::cout << "wrote the " << kind << " plugin '" << name << "' to " << dir.string() << ": CMakeLists.txt, " << name
             << ".cpp, " << name << "_test.cpp\n"
             << "build and check it (docs/plugins.md):\n"
             << "  cmake -S " << dir.string() << " -B " << (dir / "build").string()
-            << " -Dprefmarl_DIR=<prefmarl build folder, or <prefix>/lib/cmake/prefmarl>\n"
+            << " -Dprefmarl_DIR="
+            << (package_config.empty() ? "<prefmarl build folder, or <prefix>/lib/cmake/prefmarl>" : package_config) << "\n"
             << "  cmake --build " << (dir / "build").string() << " && ctest --test-dir " << (dir / "build").string() << "\n"
             << "  prefmarl check-plugin " << (dir / "build" / "plugins" / ("prefmarl_" + name + ".so")).string() << "\n";
 }

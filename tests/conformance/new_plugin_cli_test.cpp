@@ -28,6 +28,13 @@ TEST(NewPluginCli, WritesThePluginItsBuildAndItsTest) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("prefmarl check-plugin " + (dir / "build/plugins/prefmarl_my_rule.so").string()), std::string::npos)
       << r.output;
+  // The printed configure command names this build's package configuration, ready to paste.
+  const std::string option = "-Dprefmarl_DIR=";
+  const auto at = r.output.find(option);
+  ASSERT_NE(at, std::string::npos) << r.output;
+  const fs::path package(r.output.substr(at + option.size(), r.output.find_first_of(" \n", at) - at - option.size()));
+  EXPECT_TRUE(fs::is_regular_file(package / "prefmarlConfig.cmake")) << r.output;
+  EXPECT_EQ(fs::canonical(package), fs::canonical(PREFMARL_BINARY_DIR)) << r.output;
   std::vector<std::string> files;
   for (const auto& entry : fs::directory_iterator(dir)) files.push_back(entry.path().filename().string());
   std::sort(files.begin(), files.end());
