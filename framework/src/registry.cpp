@@ -55,6 +55,7 @@ const ComponentInfo& Registry::Find(const std::string& interface_name, const std
   std::string folders;
   for (const auto& f : searched_folders_) folders += (folders.empty() ? "" : ", ") + f;
   message += folders.empty() ? "(none; no plugins were loaded)" : folders;
+  message += "; search another folder too with PREFMARL_PLUGIN_PATH=<folder>[:<folder>...]";
   for (const auto& failure : load_failures_) message += ". Not loaded: " + failure;
   throw PluginError(message);
 }

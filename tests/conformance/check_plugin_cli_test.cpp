@@ -1,11 +1,14 @@
 // `prefmarl check-plugin`: a built-in plugin passes (text and JSON); the deliberately wrong
 // evaluators fail and name the check; a library that does not load gives the loader's one line.
 #include <filesystem>
+#include <regex>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "prefmarl/plugin.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/reward_model.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl {
@@ -64,6 +67,42 @@ TEST(CheckPluginCli, WrongEvaluatorsFailAndNameTheCheck) {
   const auto json = RunCliStdout("check-plugin --json " + std::string(PREFMARL_WRONG_EVALUATORS));
   EXPECT_EQ(json.exit_code, 1);
   EXPECT_FALSE(nlohmann::json::parse(json.output)["passed"].get<bool>());
+}
+
+// A reward model whose online path reads the observation after the step: the check says where the
+// online rewards first differ from the offline scores and names the convention it broke.
+TEST(CheckPluginCli, AnOnlinePathOnTheCurrentObservationFailsAndSaysWhere) {
+  const auto r = RunCli("check-plugin " + std::string(PREFMARL_CURRENT_OBSERVATION_REWARD));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("pass  reward_model current_observation  finite_scores_independent_of_the_batch"), std::string::npos)
+      << r.output;
+  const std::regex failure(
+      "FAIL  reward_model current_observation  online_rewards_equal_offline_scores: online rewards differ from offline "
+      "scores for [0-9]+ of [0-9]+ agents; first at episode [0-9]+ agent [0-9], step [0-9]+ \\(its trajectory's last, where "
+      "the online reward is given\\): online reward -?[0-9.]+, offline score -?[0-9.]+\\. A likely cause: the online path "
+      "read env.Observations\\(\\) after the step, the current step's observation, where an agent's step t pairs its "
+      "action with the observation it acted on, the previous step's \\(EpisodeRecord::Observation\\(t, p\\)\\)");
+  EXPECT_TRUE(std::regex_search(r.output, failure)) << r.output;
+}
+
+// A model file whose reward model is not loaded: the file is named, and how to load its plugin.
+TEST(CheckPluginCli, AModelFileOfARewardModelNotLoadedIsNamed) {
+  Registry registry;
+  LoadPlugin(PREFMARL_CURRENT_OBSERVATION_REWARD, registry);
+  const auto model = registry.Create<RewardModel>("current_observation", YAML::Node(YAML::NodeType::Map));
+  model->Configure({"usv_pursuit", 3, 6, 10, 5}, 1);
+  const std::string path = testing::ProcessTempDir("check_plugin_unloaded") + "/reward_model.h5";
+  model->Save(path, {});
+  const auto r = RunCli("score-reward --model " + path + " --episodes episodes.h5 --labels labels.jsonl");
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_EQ(r.output.rfind("prefmarl: error: " + path + ": unknown reward_model 'current_observation'. Available reward_model "
+                           "components: ",
+                           0),
+            0u)
+      << r.output;
+  EXPECT_NE(r.output.find("; search another folder too with PREFMARL_PLUGIN_PATH=<folder>[:<folder>...]"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
 }
 
 // The loader's one line, and nothing else.

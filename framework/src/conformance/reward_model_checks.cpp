@@ -113,19 +113,29 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::s
     std::vector<EncodedEpisode> episodes;
     for (const auto& [id, record] : pass.records) episodes.push_back(model->Encode(record));
     const std::vector<float> offline = Scores(*model, Pointers(episodes), P);
-    int early_deaths = 0;
+    int early_deaths = 0, differing = 0;
+    std::string first_difference;
     for (std::size_t k = 0; k < episodes.size(); ++k) {
       for (int i = 0; i < P; ++i) {
         const std::string agent = "episode " + std::to_string(episodes[k].id) + " agent " + std::to_string(i);
         const auto it = pass.rewards.find({episodes[k].id, i});
         Require(it != pass.rewards.end(), agent + " got no online reward");
         Require(it->second.size() == 1, agent + " got " + std::to_string(it->second.size()) + " online rewards");
-        Require(std::abs(it->second[0] - offline[k * P + i]) <= 1e-5f,
-                agent + ": online reward " + std::to_string(it->second[0]) + ", offline score " +
-                    std::to_string(offline[k * P + i]));
+        if (std::abs(it->second[0] - offline[k * P + i]) > 1e-5f && differing++ == 0) {
+          first_difference = agent + ", step " + std::to_string(episodes[k].last_step[i]) +
+                             " (its trajectory's last, where the online reward is given): online reward " +
+                             std::to_string(it->second[0]) + ", offline score " + std::to_string(offline[k * P + i]);
+        }
         early_deaths += episodes[k].last_step[i] >= 0 && episodes[k].last_step[i] < episodes[k].length - 1;
       }
     }
+    Require(differing == 0,
+            "online rewards differ from offline scores for " + std::to_string(differing) + " of " +
+                std::to_string(episodes.size() * P) + " agents; first at " + first_difference +
+                ". A likely cause: the online path read env.Observations() after the step, the current step's "
+                "observation, where an agent's step t pairs its action with the observation it acted on, the "
+                "previous step's (EpisodeRecord::Observation(t, p)); keep each observation for the next Observe() "
+                "(docs/plugins.md, \"A reward-model plugin\")");
     Require(early_deaths > 0, "no agent died before its episode ended in the online pass (play longer)");
   });
 

@@ -197,7 +197,14 @@ std::shared_ptr<RewardModel> RewardModel::Load(const std::string& path, const Re
   if (identity.interface_name != kInterfaceName) {
     throw FileError(path + ": holds a " + identity.interface_name + ", not a reward model");
   }
-  auto model = registry.Create<RewardModel>(identity.component, StoredParams(identity, registry));
+  std::shared_ptr<RewardModel> model;
+  try {
+    model = registry.Create<RewardModel>(identity.component, StoredParams(identity, registry));
+  } catch (const PluginError& e) {
+    // A component that is not loaded: which file needs it is the first thing to know.
+    if (registry.Contains(kInterfaceName, identity.component)) throw;
+    throw PluginError(path + ": " + e.what());
+  }
   RewardModelInputs inputs;
   inputs.environment = root.GetStringAttribute("input_environment");
   inputs.num_learning = static_cast<int>(root.GetIntAttribute("input_num_learning"));
