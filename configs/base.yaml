@@ -13,7 +13,7 @@ environment:
   name: usv_pursuit
   params:
     num_envs: 250                 # Table I
-    num_threads: 2
+    num_threads: 0                # the process's share of its cores: all alone, half each on two ranks
 algorithm:
   name: ippo
   params:

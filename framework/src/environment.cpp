@@ -21,15 +21,18 @@ bool EnvironmentBatch::IsValid(std::string* error) const {
     return false;
   };
   if (num_envs < 1) return fail("num_envs " + std::to_string(num_envs) + " must be >= 1");
-  if (num_threads < 1) return fail("num_threads " + std::to_string(num_threads) + " must be >= 1");
+  if (num_threads < 0) {
+    return fail("num_threads " + std::to_string(num_threads) + " must be >= 0 (0 = the process's share of its cores)");
+  }
   return true;
 }
 
 ParamSpecs EnvironmentBatch::Specs() {
   const EnvironmentBatch d;
   return {ParamSpec::Int(kNumEnvsKey, d.num_envs, "games in the batch").Min(1),
-          ParamSpec::Int(kNumThreadsKey, d.num_threads, "threads that step the batch (results do not depend on it)")
-              .Min(1)};
+          ParamSpec::Int(kNumThreadsKey, d.num_threads,
+                         "threads that step the batch, 0 = the process's share of its cores (results do not depend on it)")
+              .Min(0)};
 }
 
 EnvironmentBatch EnvironmentBatch::FromParams(const Params& params) {
@@ -42,19 +45,19 @@ EnvironmentBatch EnvironmentBatch::FromParams(const Params& params) {
 EnvironmentBatch EnvironmentBatch::FromYaml(const YAML::Node& params, const EnvironmentBatch& defaults,
                                             const std::string& where) {
   EnvironmentBatch batch = defaults;
-  const auto read = [&](const char* key, int* out) {
+  const auto read = [&](const char* key, int minimum, int* out) {
     if (!params || !params.IsMap() || !params[key]) return;
     const YAML::Node value = params[key];
     long long number = 0;
-    if (!value.IsScalar() || !YAML::convert<long long>::decode(value, number) || number < 1 ||
+    if (!value.IsScalar() || !YAML::convert<long long>::decode(value, number) || number < minimum ||
         number > std::numeric_limits<int>::max()) {
       const std::string shown = value.IsScalar() ? "'" + value.Scalar() + "'" : "not a single value";
-      throw ConfigError(where + ": " + key + " is " + shown + "; expected a whole number >= 1");
+      throw ConfigError(where + ": " + key + " is " + shown + "; expected a whole number >= " + std::to_string(minimum));
     }
     *out = static_cast<int>(number);
   };
-  read(kNumEnvsKey, &batch.num_envs);
-  read(kNumThreadsKey, &batch.num_threads);
+  read(kNumEnvsKey, 1, &batch.num_envs);
+  read(kNumThreadsKey, 0, &batch.num_threads);
   return batch;
 }
 
@@ -125,7 +128,8 @@ void Environment::InitBatch(const EnvironmentSpec& spec) {
 }
 
 void Environment::SetNumThreads(int num_threads) {
-  pool_ = std::make_shared<ThreadPool>(std::max(1, std::min(num_threads, spec_.num_envs > 0 ? spec_.num_envs : num_threads)));
+  const int threads = ResolveThreadCount(num_threads);
+  pool_ = std::make_shared<ThreadPool>(std::max(1, std::min(threads, spec_.num_envs > 0 ? spec_.num_envs : threads)));
 }
 
 void Environment::DoWriteState(int env, float* rows) const {

@@ -1,8 +1,14 @@
 #include "prefmarl/parallel.hpp"
 
+#include <sched.h>
+
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <mutex>
 #include <utility>
+
+#include "prefmarl/logging.hpp"
 
 namespace prefmarl {
 namespace {
@@ -36,9 +42,43 @@ std::pair<int64_t, int64_t> Chunk(int64_t n, int parts, int index) {
 
 }  // namespace
 
+ProcessCores ThisProcessCores() {
+  ProcessCores cores;
+  cpu_set_t mask;
+  CPU_ZERO(&mask);
+  cores.in_affinity_mask = sched_getaffinity(0, sizeof(mask), &mask) == 0
+                               ? CPU_COUNT(&mask)
+                               : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (const char* local = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE")) {
+    char* end = nullptr;
+    const long ranks = std::strtol(local, &end, 10);
+    if (end != local && *end == '\0' && ranks >= 1 && ranks <= 1 << 20) cores.local_ranks = static_cast<int>(ranks);
+  }
+  return cores;
+}
+
+int ResolveThreadCount(int requested, const ProcessCores& cores) {
+  if (requested > 0) return requested;
+  return std::max(1, cores.in_affinity_mask / std::max(1, cores.local_ranks));
+}
+
+int ResolveThreadCount(int requested) {
+  const ProcessCores cores = ThisProcessCores();
+  const int threads = ResolveThreadCount(requested, cores);
+  if (requested <= 0 && cores.local_ranks > 1) {
+    static std::once_flag said;
+    std::call_once(said, [&] {
+      Log().info("threads: {} per rank by default, its share of the {} cores of its affinity mask among the {} ranks "
+                 "on this node (OMPI_COMM_WORLD_LOCAL_SIZE); set algorithm.params.threads and "
+                 "environment.params.num_threads to choose",
+                 threads, cores.in_affinity_mask, cores.local_ranks);
+    });
+  }
+  return threads;
+}
+
 ThreadPool::ThreadPool(int num_threads) {
-  if (num_threads <= 0) num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  num_threads_ = num_threads;
+  num_threads_ = ResolveThreadCount(num_threads);
   for (int i = 1; i < num_threads_; ++i) workers_.emplace_back([this, i] { WorkerLoop(i); });
 }
 

@@ -70,7 +70,7 @@ ParamSpecs Ippo::Specs() {
           .NonNegative(),
       ParamSpec::String("init_from", "", "policy checkpoint (.h5) to start from, e.g. for fine-tuning; empty = fresh"),
       ParamSpec::Int("init_seed", 0, "seed of the weight initialisation (fresh networks)").NonNegative(),
-      ParamSpec::Int("threads", 0, "threads of the network kernels (0 = all cores)").NonNegative(),
+      ParamSpec::Int("threads", 0, "threads of the network kernels (0 = the process's share of its cores)").NonNegative(),
   };
   for (auto& spec : NetworkParamSpecs()) specs.push_back(spec);
   return specs;

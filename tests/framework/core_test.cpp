@@ -1,14 +1,17 @@
 // Random streams, the thread pool, configuration overrides and atomic writes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <thread>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <stdexcept>
 
+#include <sched.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -108,6 +111,48 @@ TEST(ThreadPool, WakesWorkersThatWentToSleepBetweenRounds) {
   }
 }
 
+TEST(ThreadCount, TheDefaultIsTheProcesssShareOfItsCoresAndAnExplicitCountWins) {
+  EXPECT_EQ(ResolveThreadCount(0, {2, 2}), 1);  // two ranks on two cores: one thread each
+  EXPECT_EQ(ResolveThreadCount(0, {2, 1}), 2);
+  EXPECT_EQ(ResolveThreadCount(0, {16, 3}), 5);
+  EXPECT_EQ(ResolveThreadCount(0, {1, 4}), 1);  // never none
+  EXPECT_EQ(ResolveThreadCount(-1, {8, 2}), 4);
+  EXPECT_EQ(ResolveThreadCount(2, {2, 2}), 2);  // an explicit setting wins
+  EXPECT_EQ(ResolveThreadCount(3, {1, 1}), 3);
+}
+
+// The cores come from the affinity mask and the ranks from Open MPI's local size.
+TEST(ThreadCount, ReadsTheAffinityMaskAndTheLocalRanks) {
+  cpu_set_t saved;
+  ASSERT_EQ(sched_getaffinity(0, sizeof(saved), &saved), 0);
+  std::thread([&] {
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {
+      if (!CPU_ISSET(cpu, &saved)) continue;
+      CPU_SET(cpu, &one);
+      break;
+    }
+    ASSERT_EQ(sched_setaffinity(0, sizeof(one), &one), 0);
+    EXPECT_EQ(ThisProcessCores().in_affinity_mask, 1);
+    EXPECT_EQ(ResolveThreadCount(0), 1);
+  }).join();
+  EXPECT_EQ(ThisProcessCores().in_affinity_mask, CPU_COUNT(&saved));
+  const char* previous = std::getenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+  const std::string kept = previous ? previous : "";
+  setenv("OMPI_COMM_WORLD_LOCAL_SIZE", "2", 1);
+  EXPECT_EQ(ThisProcessCores().local_ranks, 2);
+  EXPECT_EQ(ResolveThreadCount(0), std::max(1, CPU_COUNT(&saved) / 2));
+  EXPECT_EQ(ResolveThreadCount(3), 3);
+  setenv("OMPI_COMM_WORLD_LOCAL_SIZE", "two", 1);
+  EXPECT_EQ(ThisProcessCores().local_ranks, 1);
+  if (previous) {
+    setenv("OMPI_COMM_WORLD_LOCAL_SIZE", kept.c_str(), 1);
+  } else {
+    unsetenv("OMPI_COMM_WORLD_LOCAL_SIZE");
+  }
+}
+
 TEST(EnvironmentBatch, ReadsTheBatchOfAConfigAndRefusesWhatIsNoWholeNumber) {
   const EnvironmentBatch defaults{16, 1};
   const EnvironmentBatch given = EnvironmentBatch::FromYaml(YAML::Load("{num_envs: 3, attack_range: 5}"), defaults, "c.yaml");
@@ -123,11 +168,14 @@ TEST(EnvironmentBatch, ReadsTheBatchOfAConfigAndRefusesWhatIsNoWholeNumber) {
     return std::string("accepted");
   };
   EXPECT_EQ(message("{num_envs: abc}"), "c.yaml: num_envs is 'abc'; expected a whole number >= 1");
-  EXPECT_EQ(message("{num_threads: 0}"), "c.yaml: num_threads is '0'; expected a whole number >= 1");
+  EXPECT_EQ(message("{num_envs: 0}"), "c.yaml: num_envs is '0'; expected a whole number >= 1");
+  EXPECT_EQ(message("{num_threads: -1}"), "c.yaml: num_threads is '-1'; expected a whole number >= 0");
+  EXPECT_EQ(EnvironmentBatch::FromYaml(YAML::Load("{num_threads: 0}"), defaults, "c.yaml").num_threads, 0);
   EXPECT_EQ(message("{num_envs: [1, 2]}"), "c.yaml: num_envs is not a single value; expected a whole number >= 1");
   std::string error;
-  EXPECT_FALSE((EnvironmentBatch{2, 0}).IsValid(&error));
-  EXPECT_EQ(error, "num_threads 0 must be >= 1");
+  EXPECT_TRUE((EnvironmentBatch{2, 0}).IsValid(&error));
+  EXPECT_FALSE((EnvironmentBatch{2, -1}).IsValid(&error));
+  EXPECT_EQ(error, "num_threads -1 must be >= 0 (0 = the process's share of its cores)");
 }
 
 TEST(EnvironmentBatch, TheDefaultEnvironmentIsTheOnlyOneRegistered) {

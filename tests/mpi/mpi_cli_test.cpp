@@ -54,6 +54,16 @@ TEST(MpiCli, OneRankEqualsASingleProcessBitForBit) {
   EXPECT_EQ(DeterministicMetrics(alone + "/tiny/metrics.csv"), DeterministicMetrics(one_rank + "/tiny/metrics.csv"));
 }
 
+// Threads left to the default: each rank takes its share of the cores and says so.
+TEST(MpiCli, EachRanksDefaultThreadsAreItsShareOfTheCores) {
+  const auto r = RunRanks(2, "train --config " + kIppoTests +
+                                 "tiny.yaml --set evaluation.episodes=0 --set algorithm.params.threads=0 "
+                                 "--set environment.params.num_threads=0 --set runs_dir=" + Runs("default_threads"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find(" per rank by default, its share of the "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" among the 2 ranks on this node (OMPI_COMM_WORLD_LOCAL_SIZE)"), std::string::npos) << r.output;
+}
+
 TEST(MpiCli, TwoRanksWriteOneRunFolderAndResumeExactly) {
   const std::string whole = Runs("whole"), parts = Runs("parts");
   const std::string args = "train --config " + kIppoTests + "tiny.yaml --set evaluation.episodes=0 --set runs_dir=";

@@ -47,7 +47,7 @@ enum StateField : int { kStateX = 0, kStateY, kStateTheta, kStateSpeed, kStateLi
 // its batch with FromParams(); the conformance suite checks both.
 struct EnvironmentBatch {
   int num_envs = 1;     // games stepped together, >= 1
-  int num_threads = 1;  // threads stepping them, >= 1; results never depend on it
+  int num_threads = 1;  // threads stepping them, >= 0 (0: ResolveThreadCount); results never depend on it
 
   // False with a message naming the field, its value and the constraint.
   bool IsValid(std::string* error) const;
@@ -174,7 +174,8 @@ class Environment : public Component {
   // not allocate overrides it.
   virtual void DoWriteState(int env, float* rows) const;
 
-  // Sets the number of threads Step() uses (the batch is split by game ranges).
+  // Sets the number of threads Step() uses (the batch is split by game ranges); 0 = the process's
+  // share of its cores (ResolveThreadCount, parallel.hpp).
   void SetNumThreads(int num_threads);
 
   // The shapes of StaticScene(); the default draws none.

@@ -15,10 +15,27 @@
 
 namespace prefmarl {
 
+// The cores a process has to itself: those of its affinity mask (a launcher or taskset may have
+// narrowed it), shared with the other ranks on this node (Open MPI's OMPI_COMM_WORLD_LOCAL_SIZE;
+// 1 when started alone).
+struct ProcessCores {
+  int in_affinity_mask = 1;
+  int local_ranks = 1;
+};
+ProcessCores ThisProcessCores();
+
+// `requested` threads when > 0, else the process's share of its cores: in_affinity_mask /
+// local_ranks, at least 1. Two ranks on two cores get one thread each, not two.
+int ResolveThreadCount(int requested, const ProcessCores& cores);
+
+// ResolveThreadCount(requested, ThisProcessCores()). When the default is taken with several ranks
+// on the node, the log says so once, and how to choose another.
+int ResolveThreadCount(int requested);
+
 class ThreadPool {
  public:
-  // `num_threads` <= 0 means std::thread::hardware_concurrency(). One of the threads is the
-  // caller's: a pool of 1 runs everything inline.
+  // `num_threads` <= 0 means the process's share of its cores (ResolveThreadCount). One of the
+  // threads is the caller's: a pool of 1 runs everything inline.
   explicit ThreadPool(int num_threads = 0);
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;

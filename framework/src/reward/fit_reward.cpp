@@ -54,7 +54,7 @@ ParamSpecs RewardTrainingSpecs() {
                             "share of the training split held back for early stopping")
               .Positive()
               .Max(0.5),
-          ParamSpec::Int("threads", d.threads, "threads of the NN core (0 = all cores)").NonNegative(),
+          ParamSpec::Int("threads", d.threads, "threads of the NN core (0 = the process's share of its cores)").NonNegative(),
           ParamSpec::Bool("augment", d.augment,
                           "score training episodes through random symmetries of the game the model declares"),
           ParamSpec::Bool("heldout_curve", d.heldout_curve,
