@@ -70,6 +70,30 @@ std::string EvaluationTable(const TrainStageSummary& s, const std::string& train
   return table;
 }
 
+// One row per criterion: its satisfaction under the baseline and the trained policy and the change,
+// greedy then sampled, so that what training for one criterion did to the others shows at a glance.
+std::string BeforeAndAfterTable(const TrainStageSummary& s, const std::string& trained_label,
+                                const std::string& baseline_label) {
+  if (s.evaluations.empty() || s.baseline_evaluations.size() != s.evaluations.size()) return "";
+  std::string table = "| criterion |", rule = "|---|";
+  for (const auto& e : s.evaluations) {
+    const char* actions = e.greedy ? "greedy" : "sampled";
+    table += fmt::format(" {} {} % | {} {} % | change |", baseline_label, actions, trained_label, actions);
+    rule += "---|---|---|";
+  }
+  table += "\n" + rule + "\n";
+  for (std::size_t j = 0; j < s.evaluations.front().criteria.size(); ++j) {
+    table += "| " + s.evaluations.front().criteria[j].evaluator + " |";
+    for (std::size_t k = 0; k < s.evaluations.size(); ++k) {
+      const double before = s.baseline_evaluations[k].criteria[j].stats.satisfaction;
+      const double after = s.evaluations[k].criteria[j].stats.satisfaction;
+      table += fmt::format(" {} | {} | {:+.1f} |", Percent(before), Percent(after), 100.0 * (after - before));
+    }
+    table += "\n";
+  }
+  return table;
+}
+
 // What the algorithm is told, on every rank alike (`run_dir` made by rank 0).
 TrainOptions TrainOptionsFrom(const Params& run_params, const std::string& run_dir, const TrainStageOptions& options,
                               Communicator& comm) {
@@ -283,6 +307,10 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
     report += fmt::format("Evaluation: {} episodes from seed {}.\n\n", eval_episodes, evaluation.GetInt("seed"));
     report += EvaluationTable(summary, "trained", options.baseline_label);
     report += "\n";
+    const std::string before_and_after = BeforeAndAfterTable(summary, "trained", options.baseline_label);
+    if (!before_and_after.empty()) {
+      report += "Every criterion's satisfaction before and after (change in percentage points):\n\n" + before_and_after + "\n";
+    }
     for (const auto& e : summary.evaluations) report += "- " + e.BriefReport() + "\n";
   }
   WriteFileAtomically(run.File("report.md"), report);

@@ -2,6 +2,7 @@
 // reward changes what is learned, the result is scored beside the starting policy, and bad input
 // is refused in one line with nothing written.
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -78,6 +79,28 @@ TEST_F(Finetune, LambdaZeroIsPlainContinuationAndALearnedRewardChangesTheResult)
   std::ifstream report(five + "/report.md");
   const std::string text((std::istreambuf_iterator<char>(report)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("| base | greedy |"), std::string::npos) << text;
+  // Every evaluator's satisfaction before and after, greedy then sampled, and the change.
+  EXPECT_NE(text.find("| criterion | base greedy % | trained greedy % | change | base sampled % | trained sampled % | change |"),
+            std::string::npos)
+      << text;
+  const auto percent = [](double share) {
+    char out[32];
+    std::snprintf(out, sizeof(out), "%.1f", 100.0 * share);
+    return std::string(out);
+  };
+  ASSERT_EQ(evaluation["evaluations"][0]["criteria"].size(), 3u);
+  for (std::size_t j = 0; j < 3; ++j) {
+    const std::string evaluator = evaluation["evaluations"][0]["criteria"][j]["evaluator"];
+    std::string row = "| " + evaluator + " |";
+    for (std::size_t k = 0; k < 2; ++k) {
+      const double before = evaluation["baseline_evaluations"][k]["criteria"][j]["satisfaction"].get<double>();
+      const double after = evaluation["evaluations"][k]["criteria"][j]["satisfaction"].get<double>();
+      char change[32];
+      std::snprintf(change, sizeof(change), "%+.1f", 100.0 * (after - before));
+      row.append(" ").append(percent(before)).append(" | ").append(percent(after)).append(" | ").append(change).append(" |");
+    }
+    EXPECT_NE(text.find(row + "\n"), std::string::npos) << row << "\n" << text;
+  }
   EXPECT_NE(text.find("at lambda 5"), std::string::npos) << text;
 }
 

@@ -2,6 +2,7 @@
 // run skips every finished stage, also in a moved folder; a changed setting re-runs only what depends on it; a killed run
 // continues its interrupted training stage from the checkpoint and ends where an uninterrupted
 // run ends; bad configs are refused before anything is written.
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -44,6 +45,24 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
   }
   const auto results = ReadJson(dir + "/results.json");
   EXPECT_EQ(results["table3"].size(), 2u);
+  // Beside Table III, every evaluator's satisfaction before and after each fine-tuning.
+  EXPECT_NE(report.find("Every criterion's satisfaction (%, greedy actions), base → fine-tuned"), std::string::npos) << report;
+  const auto percent = [](double share) {
+    char out[32];
+    std::snprintf(out, sizeof(out), "%.1f", 100.0 * share);
+    return std::string(out);
+  };
+  for (const auto& row : results["table3"]) {
+    ASSERT_GE(row["every_criterion"].size(), 2u) << row.dump();
+    const std::string criterion = row["criterion"];
+    std::string expected = "| " + criterion + " |";
+    for (const auto& e : row["every_criterion"]) {
+      expected.append(" ").append(percent(e["base_greedy"].get<double>())).append(" → ");
+      expected.append(percent(e["finetuned_greedy"]["mean"].get<double>())).append(" ± ");
+      expected.append(percent(e["finetuned_greedy"]["std"].get<double>())).append(" |");
+    }
+    EXPECT_NE(report.find(expected + "\n"), std::string::npos) << expected << "\n" << report;
+  }
   EXPECT_EQ(results["table4"].size(), 2u);
   EXPECT_EQ(results["table4"][0]["n"], 20);
   EXPECT_EQ(results["fig5"].size(), 2u);

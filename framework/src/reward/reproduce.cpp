@@ -506,8 +506,11 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
         "| criterion | policy | success greedy | preference greedy | success sampled | preference sampled |\n"
         "|---|---|---|---|---|---|\n";
   results["table3"] = Json::array();
+  // Fine-tuning for one criterion moves the others: every evaluator's satisfaction, before and after.
+  std::string every_criterion;
   for (const auto& criterion : c.criteria) {
     std::vector<double> values[4];
+    std::map<std::string, std::vector<double>> tuned_greedy;  // per evaluator, one value per seed
     Json base;
     for (const int64_t seed : seeds) {
       const Json e = ReadJsonFile(dir + "/finetune/" + criterion + "_seed" + std::to_string(seed) + "/evaluation.json");
@@ -516,7 +519,29 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
         values[2 * mode].push_back(Success(e["evaluations"][mode]));
         values[2 * mode + 1].push_back(Satisfaction(e["evaluations"][mode], criterion));
       }
+      for (const auto& r : e["evaluations"][0]["criteria"]) {
+        tuned_greedy[r["evaluator"].get<std::string>()].push_back(r["satisfaction"].get<double>());
+      }
     }
+    if (every_criterion.empty()) {
+      every_criterion = "| fine-tuned for |";
+      std::string rule = "|---|";
+      for (const auto& r : base[0]["criteria"]) {
+        every_criterion += " " + r["evaluator"].get<std::string>() + " |";
+        rule += "---|";
+      }
+      every_criterion += "\n" + rule + "\n";
+    }
+    every_criterion += "| " + criterion + " |";
+    Json trade = Json::array();
+    for (const auto& r : base[0]["criteria"]) {
+      const std::string evaluator = r["evaluator"].get<std::string>();
+      const MeanStd tuned = MeanAndStd(tuned_greedy.at(evaluator));
+      every_criterion += " " + Pct(r["satisfaction"].get<double>()) + " → " + PctPm(tuned) + " |";
+      trade.push_back({{"evaluator", evaluator}, {"base_greedy", r["satisfaction"]},
+                       {"finetuned_greedy", {{"mean", tuned.mean}, {"std", tuned.std}}}});
+    }
+    every_criterion += "\n";
     const auto reported = paper::kTable3.find(criterion);
     md += "| " + criterion + " | base |";
     for (int mode = 0; mode < 2; ++mode) {
@@ -544,8 +569,13 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
                         reported->second.base_success, reported->second.tuned_success, reported->second.base_preference,
                         reported->second.tuned_preference);
     }
+    row["every_criterion"] = trade;
     results["table3"].push_back(row);
   }
+  md += fmt::format("\nEvery criterion's satisfaction (%, greedy actions), base → fine-tuned (mean ± std over {} seeds): "
+                    "what fine-tuning for one criterion does to the others.\n\n",
+                    seeds.size()) +
+        every_criterion;
   // Table IV.
   const Json correlations = ReadJsonFile(dir + "/correlation/correlations.json");
   md += fmt::format("\n## Table IV: Pearson correlation of the original return and the learned reward\n\n"
