@@ -1,5 +1,6 @@
 // `prefmarl score-reward --model RM.h5 --episodes E.h5 --labels L.jsonl [--json] [--rewards]`:
-// held-out accuracy and NLL of a trained reward model, and optionally every agent's reward.
+// held-out accuracy and NLL of a trained reward model (on a dataset it was not trained on, the
+// accuracy over every pair, all unseen), and optionally every agent's reward.
 #include <iostream>
 
 #include <fmt/format.h>
@@ -21,21 +22,36 @@ void ScoreReward(const ScoreRewardArgs& args) {
   auto model = RewardModel::Load(args.model_path, LoadedRegistry());
   const RewardData data = LoadRewardData(args.episodes_path, args.labels_path, ReadLabelFile(args.labels_path), *model);
   const RewardScores scores = ScoreRewardModel(*model, data);
+  // On a dataset the model was not trained on every pair is unseen: its own 20 % split is no
+  // held-out part of anything. A model file from before the fingerprint was recorded counts as trained here.
+  const std::string trained_on = RewardModel::ReadAttribute(args.model_path, "dataset");
+  const bool unseen = !trained_on.empty() && trained_on != data.dataset;
   if (args.json) {
     nlohmann::ordered_json j = scores.ToJson(data, args.rewards);
     j["model"] = args.model_path;
+    j["dataset"] = data.dataset;
+    j["trained_on"] = trained_on;
+    j["unseen_dataset"] = unseen;
+    if (unseen) j["unseen"] = j["all"];
     std::cout << j.dump(2) << "\n";
     return;
   }
-  const auto summary = scores.ToJson(data, false);
-  std::cout << fmt::format("{} on {} ('{}', {} episodes): held-out accuracy {:.2f} % over {} pairs (NLL {:.4f}); "
-                           "all labelled episodes {:.2f} % over {} pairs; mean reward of held-out good / poor "
-                           "pursuers {:.3f} / {:.3f}\n",
-                           args.model_path, args.episodes_path, data.criterion, data.episodes.size(),
-                           100.0 * scores.heldout.accuracy, scores.heldout.pairs, scores.heldout.nll,
-                           100.0 * scores.all.accuracy, scores.all.pairs,
-                           summary["heldout_reward_mean"]["good"].get<double>(),
-                           summary["heldout_reward_mean"]["poor"].get<double>());
+  if (unseen) {
+    std::cout << fmt::format("{} on {} ('{}', {} episodes): the model was trained on another dataset ({} is {}, the model's "
+                             "{}), so every pair is unseen: accuracy on unseen data {:.2f} % over {} pairs (NLL {:.4f})\n",
+                             args.model_path, args.episodes_path, data.criterion, data.episodes.size(), args.episodes_path,
+                             data.dataset, trained_on, 100.0 * scores.all.accuracy, scores.all.pairs, scores.all.nll);
+  } else {
+    const auto summary = scores.ToJson(data, false);
+    std::cout << fmt::format("{} on {} ('{}', {} episodes): held-out accuracy {:.2f} % over {} pairs (NLL {:.4f}); "
+                             "all labelled episodes {:.2f} % over {} pairs; mean reward of held-out good / poor "
+                             "pursuers {:.3f} / {:.3f}\n",
+                             args.model_path, args.episodes_path, data.criterion, data.episodes.size(),
+                             100.0 * scores.heldout.accuracy, scores.heldout.pairs, scores.heldout.nll,
+                             100.0 * scores.all.accuracy, scores.all.pairs,
+                             summary["heldout_reward_mean"]["good"].get<double>(),
+                             summary["heldout_reward_mean"]["poor"].get<double>());
+  }
   if (args.rewards) {
     for (std::size_t k = 0; k < data.episodes.size(); ++k) {
       std::cout << "episode " << data.episodes[k].id << ":";
@@ -46,7 +62,8 @@ void ScoreReward(const ScoreRewardArgs& args) {
 }
 
 const CommandRegistration kScoreReward("score-reward", [](CLI::App& app, const GlobalOptions&) {
-  auto* cmd = app.add_subcommand("score-reward", "Held-out accuracy of a reward model, and per-agent rewards");
+  auto* cmd = app.add_subcommand(
+      "score-reward", "Held-out accuracy of a reward model (on another dataset: over every pair), and per-agent rewards");
   auto args = std::make_shared<ScoreRewardArgs>();
   cmd->add_option("--model", args->model_path, "Reward model file (reward_model.h5 of fit-reward)")->required();
   cmd->add_option("--episodes", args->episodes_path, "Episode dataset (HDF5)")->required();

@@ -34,10 +34,12 @@ class RewardCli : public ::testing::Test {
     ASSERT_EQ(RunCli("rollout --policy " + base + " --episodes 800 --seed 5 --num-envs 100 --out " + episodes_).exit_code, 0);
     ASSERT_EQ(RunCli("label --episodes " + episodes_ + " --evaluator in_circle --out " + labels_).exit_code, 0);
     ASSERT_EQ(RunCli("rollout --policy " + base + " --episodes 40 --seed 6 --num-envs 40 --out " + small_).exit_code, 0);
+    small_labels_ = Dir() + "/small_in_circle.jsonl";
+    ASSERT_EQ(RunCli("label --episodes " + small_ + " --evaluator in_circle --out " + small_labels_).exit_code, 0);
   }
-  static std::string episodes_, labels_, small_;
+  static std::string episodes_, labels_, small_, small_labels_;
 };
-std::string RewardCli::episodes_, RewardCli::labels_, RewardCli::small_;
+std::string RewardCli::episodes_, RewardCli::labels_, RewardCli::small_, RewardCli::small_labels_;
 
 TEST_F(RewardCli, FitRewardBeatsChanceAndScoreRewardAgreesWithIt) {
   const std::string out = Dir() + "/fit";
@@ -62,6 +64,42 @@ TEST_F(RewardCli, FitRewardBeatsChanceAndScoreRewardAgreesWithIt) {
   const auto scored = nlohmann::json::parse(score.output.substr(score.output.find("{\n")));
   EXPECT_NEAR(scored["heldout"]["accuracy"].get<double>(), summary["heldout_accuracy"].get<double>(), 1e-9);
   EXPECT_GT(scored["heldout_reward_mean"]["good"].get<double>(), scored["heldout_reward_mean"]["poor"].get<double>());
+  EXPECT_FALSE(scored["unseen_dataset"].get<bool>());
+  EXPECT_EQ(scored["trained_on"], scored["dataset"]);
+  EXPECT_FALSE(scored.contains("unseen"));
+  const CommandResult score_text =
+      RunCli("score-reward --model " + out + "/reward_model.h5 --episodes " + episodes_ + " --labels " + labels_);
+  ASSERT_EQ(score_text.exit_code, 0) << score_text.output;
+  EXPECT_NE(score_text.output.find("held-out accuracy"), std::string::npos) << score_text.output;
+  // Labels judged by one criterion and pursuers only ever good or poor: no pair can lie in a cycle.
+  std::ifstream report(out + "/report.md");
+  const std::string report_text((std::istreambuf_iterator<char>(report)), std::istreambuf_iterator<char>());
+  EXPECT_NE(report_text.find("pairs hold no preference cycles, so all of them can be fitted with NLL -> 0"), std::string::npos)
+      << report_text;
+  EXPECT_EQ(report_text.find("lie in 0 preference cycles"), std::string::npos) << report_text;
+
+  // On a dataset the model was not trained on, every pair is unseen and said to be.
+  const std::string other_dataset = EpisodeReader(small_).Fingerprint();
+  const CommandResult other =
+      RunCli("score-reward --model " + out + "/reward_model.h5 --episodes " + small_ + " --labels " + small_labels_ + " --json");
+  ASSERT_EQ(other.exit_code, 0) << other.output;
+  const auto unseen = nlohmann::json::parse(other.output.substr(other.output.find("{\n")));
+  EXPECT_TRUE(unseen["unseen_dataset"].get<bool>());
+  EXPECT_EQ(unseen["dataset"], other_dataset);
+  EXPECT_EQ(unseen["trained_on"], scored["dataset"]);
+  EXPECT_EQ(unseen["unseen"], unseen["all"]);
+  const CommandResult other_text =
+      RunCli("score-reward --model " + out + "/reward_model.h5 --episodes " + small_ + " --labels " + small_labels_);
+  ASSERT_EQ(other_text.exit_code, 0) << other_text.output;
+  EXPECT_NE(other_text.output.find("the model was trained on another dataset (" + small_ + " is " + other_dataset +
+                                   ", the model's " + scored["dataset"].get<std::string>() +
+                                   "), so every pair is unseen: accuracy on unseen data "),
+            std::string::npos)
+      << other_text.output;
+  EXPECT_NE(other_text.output.find(" % over " + std::to_string(unseen["all"]["pairs"].get<int64_t>()) + " pairs"),
+            std::string::npos)
+      << other_text.output;
+  EXPECT_EQ(other_text.output.find("held-out"), std::string::npos) << other_text.output;
   // Fitting into a folder that holds a run is refused.
   const CommandResult again = RunCli("fit-reward --episodes " + episodes_ + " --labels " + labels_ +
                                      " --model gnn_gru --out " + out);

@@ -14,8 +14,8 @@
 // gives the same reward as Score() on the recorded episode (tests/reward, 1e-5).
 //
 // The public entry points check their inputs and then call the protected Do* virtuals, so a
-// plugin writes only the behaviour. Plugins in this repository: gnn_gru, team_level, lstm,
-// constant_reward (the conformance suite's trivial model).
+// plugin writes only the behaviour. Reward models in this repository: gnn_gru and team_level
+// (plugins/gnn_gru), lstm, action_mix (the smallest).
 #pragma once
 
 #include <cstdint>

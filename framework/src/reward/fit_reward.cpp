@@ -28,6 +28,15 @@ std::vector<std::string> MetricColumns(bool heldout_curve) {
 
 std::string Percent(double x) { return fmt::format("{:.2f} %", 100.0 * x); }
 
+// Where the optimum's NLL above 0 comes from: the pairs inside preference cycles.
+std::string CyclesSentence(const PairOptimum& optimum) {
+  if (optimum.pairs_in_cycles == 0) {
+    return fmt::format("the {} pairs hold no preference cycles, so all of them can be fitted with NLL -> 0", optimum.pairs);
+  }
+  return fmt::format("{} of the {} pairs lie in {} preference cycles, the rest can be fitted with NLL -> 0",
+                     optimum.pairs_in_cycles, optimum.pairs, optimum.groups);
+}
+
 }  // namespace
 
 ParamSpecs RewardTrainingSpecs() {
@@ -217,7 +226,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
       "- **Held-out accuracy {}** (NLL {:.4f}); training NLL {:.4f}, validation NLL {:.4f}.\n"
       "- Predicted reward over the training split: mean {:.4f}, std {:.4f} (fine-tuning standardises with these).\n"
       "- Bradley-Terry optimum on the training pairs (one free score per {}, Ceres): mean NLL {:.4f}, against the "
-      "network's {:.4f}; {} of the {} pairs lie in {} preference cycles, the rest can be fitted with NLL -> 0.\n\n"
+      "network's {:.4f}; {}.\n\n"
       "Files: `reward_model.h5`, `metrics.csv`, `learning_curve.svg`, {}`summary.json`, `config.yaml`.\n",
       options.model, data.criterion, options.episodes_path, data.episodes.size(), options.labels_path,
       ToString(t.level), 100.0 * t.noise, t.flipped, t.train_episodes, t.validation_episodes, t.heldout_episodes,
@@ -225,7 +234,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
       given_pairs ? "team-level (the given pairs of held-out episodes)" : "agent-level", summary.parameters, t.epochs, t.best_epoch, t.seconds,
       t.episodes_per_second, load_seconds, Percent(t.heldout.accuracy), t.heldout.nll, t.train_nll, t.validation_nll,
       t.scale.mean, t.scale.std, t.level == FeedbackLevel::kAgent ? "pursuer of an episode" : "team (episode)",
-      summary.optimum.mean_nll, t.train_nll, summary.optimum.pairs_in_cycles, summary.optimum.pairs, summary.optimum.groups,
+      summary.optimum.mean_nll, t.train_nll, CyclesSentence(summary.optimum),
       given_pairs ? "" : "`reward_histogram.svg` (held-out good vs poor), ");
   WriteFileAtomically(run.File("report.md"), report);
   Log().info("fit-reward: {}", summary.BriefReport());
