@@ -68,8 +68,8 @@ int ResolveThreadCount(int requested) {
   if (requested <= 0 && cores.local_ranks > 1) {
     static std::once_flag said;
     std::call_once(said, [&] {
-      Log().info("threads: {} per rank by default, its share of the {} cores of its affinity mask among the {} ranks "
-                 "on this node (OMPI_COMM_WORLD_LOCAL_SIZE); set algorithm.params.threads and "
+      Log().info("threads: {} per rank by default, the cores of its affinity mask ({}) shared among the ranks on "
+                 "this node ({}, OMPI_COMM_WORLD_LOCAL_SIZE); set algorithm.params.threads and "
                  "environment.params.num_threads to choose",
                  threads, cores.in_affinity_mask, cores.local_ranks);
     });

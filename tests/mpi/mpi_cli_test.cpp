@@ -60,8 +60,8 @@ TEST(MpiCli, EachRanksDefaultThreadsAreItsShareOfTheCores) {
                                  "tiny.yaml --set evaluation.episodes=0 --set algorithm.params.threads=0 "
                                  "--set environment.params.num_threads=0 --set runs_dir=" + Runs("default_threads"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find(" per rank by default, its share of the "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find(" among the 2 ranks on this node (OMPI_COMM_WORLD_LOCAL_SIZE)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" per rank by default, the cores of its affinity mask ("), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(") shared among the ranks on this node (2, OMPI_COMM_WORLD_LOCAL_SIZE)"), std::string::npos) << r.output;
 }
 
 TEST(MpiCli, TwoRanksWriteOneRunFolderAndResumeExactly) {
