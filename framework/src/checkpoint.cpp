@@ -4,21 +4,48 @@
 
 #include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
+#include "prefmarl/hash.hpp"
 
 namespace prefmarl {
+namespace {
+
+constexpr const char* kIdentityChecksum = "identity_fnv1a64";
+
+// The checksum of what recreates the component (docs/formats.md, "Checksums"): each text followed
+// by a zero byte, so that no two identities run together into the same bytes.
+std::string IdentityChecksum(const std::string& interface_name, const std::string& component, const std::string& params) {
+  Fnv1a64 hash;
+  for (const std::string* text : {&interface_name, &component, &params}) hash.Mix(text->c_str(), text->size() + 1);
+  return hash.Hex();
+}
+
+}  // namespace
 
 void WriteComponentIdentity(h5::Group& group, const Component& component) {
+  const std::string params = component.ResolvedParams().ToYamlString();
   group.SetAttribute("interface", component.InterfaceName());
   group.SetAttribute("component", component.ComponentName());
-  group.SetAttribute("params", component.ResolvedParams().ToYamlString());
+  group.SetAttribute("params", params);
   group.SetAttribute("format_version", int64_t{kCheckpointFormatVersion});
+  group.SetAttribute(kIdentityChecksum, IdentityChecksum(component.InterfaceName(), component.ComponentName(), params));
 }
 
 ComponentIdentity ReadComponentIdentity(const h5::Group& group) {
   ComponentIdentity identity;
   identity.interface_name = group.GetStringAttribute("interface");
   identity.component = group.GetStringAttribute("component");
-  identity.params = ParseYamlText(group.GetStringAttribute("params"), group.Where() + " attribute 'params'");
+  const std::string params = group.GetStringAttribute("params");
+  // Files from before identities carried a checksum have none; their arrays' checks still apply.
+  if (group.HasAttribute(kIdentityChecksum)) {
+    const std::string stored = group.GetStringAttribute(kIdentityChecksum);
+    const std::string computed = IdentityChecksum(identity.interface_name, identity.component, params);
+    if (stored != computed) {
+      throw FileError(group.Where() + ": the component's identity (interface, component, params) does not match its "
+                      "checksum (fnv1a64 " + stored + " stored, " + computed + " computed); the file is corrupt or was "
+                      "changed");
+    }
+  }
+  identity.params = ParseYamlText(params, group.Where() + " attribute 'params'");
   const int64_t version = group.GetIntAttribute("format_version");
   if (version != kCheckpointFormatVersion) {
     throw FileError(group.Where() + ": checkpoint format version " + std::to_string(version) +

@@ -2,10 +2,16 @@
 
 #include <hdf5.h>
 
+#include <bit>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
+#include <set>
 
 #include "prefmarl/error.hpp"
+#include "prefmarl/hash.hpp"
+#include "prefmarl/logging.hpp"
 
 namespace prefmarl::h5 {
 namespace {
@@ -216,16 +222,69 @@ Handle CreateAttribute(hid_t owner, const std::string& name, hid_t type, const s
   return Handle(Check(H5Acreate2(owner, name.c_str(), type, space.id(), H5P_DEFAULT, H5P_DEFAULT),
                       where + ": cannot create attribute '" + name + "'"));
 }
-}  // namespace
 
-void Group::SetAttribute(const std::string& name, const std::string& value) {
+// A string attribute of a group or a dataset; `where` names the owner in messages.
+void WriteStringAttribute(hid_t owner, const std::string& name, const std::string& value, const std::string& where) {
   // Variable-length UTF-8 strings: h5py reads them as str.
   Handle type(Check(H5Tcopy(H5T_C_S1), "HDF5 string type"));
   H5Tset_size(type.id(), H5T_VARIABLE);
   H5Tset_cset(type.id(), H5T_CSET_UTF8);
-  Handle attr = CreateAttribute(id(), name, type.id(), Where());
+  Handle attr = CreateAttribute(owner, name, type.id(), where);
   const char* text = value.c_str();
-  CheckStatus(H5Awrite(attr.id(), type.id(), &text), Where() + ": cannot write attribute '" + name + "'");
+  CheckStatus(H5Awrite(attr.id(), type.id(), &text), where + ": cannot write attribute '" + name + "'");
+}
+
+std::string ReadStringAttribute(hid_t owner, const std::string& name, const std::string& where) {
+  if (H5Aexists(owner, name.c_str()) <= 0) throw FileError(where + ": missing attribute '" + name + "'");
+  Handle attr(Check(H5Aopen(owner, name.c_str(), H5P_DEFAULT), where + ": cannot open attribute '" + name + "'"));
+  Handle stored(Check(H5Aget_type(attr.id()), where + ": attribute type"));
+  if (H5Tget_class(stored.id()) != H5T_STRING) {
+    throw FileError(where + ": attribute '" + name + "' is not a string");
+  }
+  Handle type(Check(H5Tcopy(H5T_C_S1), "HDF5 string type"));
+  if (H5Tis_variable_str(stored.id()) > 0) {
+    H5Tset_size(type.id(), H5T_VARIABLE);
+    H5Tset_cset(type.id(), H5Tget_cset(stored.id()));
+    char* text = nullptr;
+    CheckStatus(H5Aread(attr.id(), type.id(), &text), where + ": cannot read attribute '" + name + "'");
+    std::string value = text ? text : "";
+    Handle space(H5Aget_space(attr.id()));
+    H5Dvlen_reclaim(type.id(), space.id(), H5P_DEFAULT, &text);
+    return value;
+  }
+  const std::size_t size = H5Tget_size(stored.id());
+  std::string value(size, '\0');
+  H5Tset_size(type.id(), size);
+  CheckStatus(H5Aread(attr.id(), type.id(), value.data()), where + ": cannot read attribute '" + name + "'");
+  while (!value.empty() && value.back() == '\0') value.pop_back();
+  return value;
+}
+
+constexpr const char* kChecksumAttribute = "fnv1a64";
+
+std::string ChecksumOf(const float* data, uint64_t count) {
+  // The bytes as stored: HDF5's native float32 on a little-endian machine.
+  static_assert(std::endian::native == std::endian::little, "checksums are defined over little-endian bytes");
+  Fnv1a64 hash;
+  hash.Mix(data, count * sizeof(float));
+  return hash.Hex();
+}
+
+// Files already warned about, so that a file without checksums is reported once, not per array.
+void WarnWithoutChecksum(const std::string& file) {
+  static std::mutex mutex;
+  static std::set<std::string> warned;
+  const std::lock_guard<std::mutex> lock(mutex);
+  if (!warned.insert(file).second) return;
+  Log().warn("{}: its arrays carry no checksums (written before prefmarl stored them), so only non-finite values "
+             "are refused; docs/formats.md, 'Checksums', says how to add them",
+             file);
+}
+
+}  // namespace
+
+void Group::SetAttribute(const std::string& name, const std::string& value) {
+  WriteStringAttribute(id(), name, value, Where());
 }
 
 void Group::SetAttribute(const std::string& name, int64_t value) {
@@ -241,29 +300,7 @@ void Group::SetAttribute(const std::string& name, double value) {
 bool Group::HasAttribute(const std::string& name) const { return H5Aexists(id(), name.c_str()) > 0; }
 
 std::string Group::GetStringAttribute(const std::string& name) const {
-  if (!HasAttribute(name)) throw FileError(Where() + ": missing attribute '" + name + "'");
-  Handle attr(Check(H5Aopen(id(), name.c_str(), H5P_DEFAULT), Where() + ": cannot open attribute '" + name + "'"));
-  Handle stored(Check(H5Aget_type(attr.id()), Where() + ": attribute type"));
-  if (H5Tget_class(stored.id()) != H5T_STRING) {
-    throw FileError(Where() + ": attribute '" + name + "' is not a string");
-  }
-  Handle type(Check(H5Tcopy(H5T_C_S1), "HDF5 string type"));
-  if (H5Tis_variable_str(stored.id()) > 0) {
-    H5Tset_size(type.id(), H5T_VARIABLE);
-    H5Tset_cset(type.id(), H5Tget_cset(stored.id()));
-    char* text = nullptr;
-    CheckStatus(H5Aread(attr.id(), type.id(), &text), Where() + ": cannot read attribute '" + name + "'");
-    std::string value = text ? text : "";
-    Handle space(H5Aget_space(attr.id()));
-    H5Dvlen_reclaim(type.id(), space.id(), H5P_DEFAULT, &text);
-    return value;
-  }
-  const std::size_t size = H5Tget_size(stored.id());
-  std::string value(size, '\0');
-  H5Tset_size(type.id(), size);
-  CheckStatus(H5Aread(attr.id(), type.id(), value.data()), Where() + ": cannot read attribute '" + name + "'");
-  while (!value.empty() && value.back() == '\0') value.pop_back();
-  return value;
+  return ReadStringAttribute(id(), name, Where());
 }
 
 int64_t Group::GetIntAttribute(const std::string& name) const {
@@ -280,6 +317,38 @@ double Group::GetDoubleAttribute(const std::string& name) const {
   double value = 0;
   CheckStatus(H5Aread(attr.id(), H5T_NATIVE_DOUBLE, &value), Where() + ": cannot read attribute '" + name + "'");
   return value;
+}
+
+void Group::WriteChecked(const std::string& name, const std::vector<uint64_t>& shape, const float* data) {
+  Write(name, shape, data);
+  uint64_t count = 1;
+  for (auto d : shape) count *= d;
+  Handle dset(Check(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), Where(name) + ": cannot open dataset"));
+  WriteStringAttribute(dset.id(), kChecksumAttribute, ChecksumOf(data, count), Where(name));
+}
+
+std::vector<float> Group::ReadChecked(const std::string& name, std::vector<uint64_t>* shape) const {
+  std::vector<uint64_t> dims;
+  std::vector<float> values = Read<float>(name, &dims);
+  Handle dset(Check(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), Where(name) + ": cannot open dataset"));
+  if (H5Aexists(dset.id(), kChecksumAttribute) > 0) {
+    const std::string stored = ReadStringAttribute(dset.id(), kChecksumAttribute, Where(name));
+    const std::string computed = ChecksumOf(values.data(), values.size());
+    if (stored != computed) {
+      throw FileError(Where(name) + ": the array does not match its checksum (fnv1a64 " + stored + " stored, " +
+                      computed + " computed); the file is corrupt or was changed");
+    }
+  } else {
+    WarnWithoutChecksum(file_);
+  }
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    if (std::isfinite(values[i])) continue;
+    const uint64_t cols = dims.size() == 2 && dims[1] > 0 ? dims[1] : 1;
+    throw FileError(Where(name) + ": element [" + std::to_string(i / cols) + ", " + std::to_string(i % cols) + "] is " +
+                    (std::isnan(values[i]) ? "nan" : "infinite") + "; a model's arrays must hold finite values");
+  }
+  if (shape) *shape = dims;
+  return values;
 }
 
 File File::Create(const std::string& path) {

@@ -1,9 +1,12 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "prefmarl/error.hpp"
 #include "prefmarl/nn/io.hpp"
+#include "support/file_damage.hpp"
 
 namespace prefmarl::nn {
 namespace {
@@ -79,6 +82,70 @@ TEST(Parameters, MismatchNamesParameterAndBothShapes) {
   const std::string error = LoadError(path, small);
   EXPECT_NE(error.find("parameter 'weight' has shape [2, 4] in the file, the module expects [3, 4]"), std::string::npos)
       << error;
+  std::filesystem::remove(path);
+}
+
+TEST(Parameters, AnArrayChangedInTheFileIsRefusedNamingFileAndArray) {
+  Mlp saved({54, 64, 3}, Activation::kTanh);
+  Rng rng(2);
+  saved.Init(rng, 1.4f, 0.5f);
+  const Matrix& largest = saved.NamedParameters()[0].second->value;  // layers.0.weight, [64, 54]
+  const std::string path = TempPath("flipped");
+  SaveParameters(path, saved);
+  Mlp loaded({54, 64, 3}, Activation::kTanh);
+  EXPECT_EQ(LoadError(path, loaded), "");
+  EXPECT_EQ(loaded.NamedParameters()[0].second->value, largest);
+
+  // 16 bytes flipped in the middle of the largest array.
+  testing::FlipArrayMiddle(path, largest.data(), static_cast<std::size_t>(largest.size()));
+  Mlp untouched({54, 64, 3}, Activation::kTanh);
+  const Matrix before = untouched.NamedParameters()[0].second->value;
+  const std::string error = LoadError(path, untouched);
+  EXPECT_EQ(error.rfind(path + ":/layers.0.weight: the array does not match its checksum", 0), 0u) << error;
+  EXPECT_EQ(error.find('\n'), std::string::npos) << error;
+  EXPECT_EQ(untouched.NamedParameters()[0].second->value, before);  // a refused load changes nothing
+
+  // One weight set to NaN in place.
+  SaveParameters(path, saved);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const Matrix& second = saved.NamedParameters()[2].second->value;  // layers.1.weight
+  testing::PatchArrayInFile(path, second.data(), static_cast<std::size_t>(second.size()), 4,
+                            std::string(reinterpret_cast<const char*>(&nan), sizeof(nan)));
+  EXPECT_EQ(LoadError(path, loaded).rfind(path + ":/layers.1.weight: the array does not match its checksum", 0), 0u)
+      << LoadError(path, loaded);
+  std::filesystem::remove(path);
+}
+
+TEST(Parameters, NonFiniteWeightsAreRefusedAlsoWithAMatchingChecksum) {
+  Linear saved(4, 3);
+  saved.NamedParameters()[0].second->value(1, 2) = std::numeric_limits<float>::infinity();
+  const std::string path = TempPath("infinite");
+  SaveParameters(path, saved);
+  Linear loaded(4, 3);
+  EXPECT_EQ(LoadError(path, loaded), path + ":/weight: element [1, 2] is infinite; a model's arrays must hold finite values");
+  std::filesystem::remove(path);
+}
+
+// A file from before arrays carried checksums loads; its arrays are still checked for NaN.
+TEST(Parameters, AFileWithoutChecksumsLoadsButNotWithNan) {
+  const std::string path = TempPath("unchecked");
+  const auto write = [&](float bias) {
+    h5::File file = h5::File::Create(path);
+    file.Root().SetAttribute("format", std::string("prefmarl.nn.parameters"));
+    file.Root().SetAttribute("version", int64_t{1});
+    file.Root().SetAttribute("kind", std::string("linear"));
+    file.Root().SetAttribute("shape", std::string("2-1"));
+    const std::vector<float> w = {0.5f, -0.25f};
+    file.Root().Write<float>("weight", {1, 2}, w.data());
+    file.Root().Write<float>("bias", {1, 1}, &bias);
+    file.Commit();
+  };
+  write(0.125f);
+  Linear loaded(2, 1);
+  EXPECT_EQ(LoadError(path, loaded), "");
+  EXPECT_EQ(loaded.NamedParameters()[1].second->value(0, 0), 0.125f);
+  write(std::nanf(""));
+  EXPECT_EQ(LoadError(path, loaded), path + ":/bias: element [0, 0] is nan; a model's arrays must hold finite values");
   std::filesystem::remove(path);
 }
 

@@ -74,6 +74,15 @@ class Group {
     return out;
   }
   std::vector<uint64_t> Shape(const std::string& name) const;
+
+  // A float32 array of a model file (network parameters, optimizer state) with its checksum: the
+  // dataset's attribute `fnv1a64`, 16 hex digits of the 64-bit FNV-1a hash of its raw bytes
+  // (docs/formats.md, "Checksums").
+  void WriteChecked(const std::string& name, const std::vector<uint64_t>& shape, const float* data);
+  // Reads it back, refusing (FileError naming the file and the dataset) a non-finite value or
+  // bytes that do not match the checksum. A dataset without a checksum (a file written before they
+  // were stored) is checked for non-finite values only, with a warning logged once per file.
+  std::vector<float> ReadChecked(const std::string& name, std::vector<uint64_t>* shape = nullptr) const;
   // Reads rows [first, first + count) along the first dimension (the whole trailing extent).
   // Throws FileError naming the dataset when the rows are not all there.
   template <typename T>

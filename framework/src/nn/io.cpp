@@ -20,7 +20,7 @@ void SaveParameters(h5::Group& group, Module& module) {
   group.SetAttribute("kind", module.Kind());
   group.SetAttribute("shape", module.ShapeText());
   for (const auto& [name, p] : module.NamedParameters()) {
-    group.Write<float>(name, {static_cast<uint64_t>(p->value.rows()), static_cast<uint64_t>(p->value.cols())},
+    group.WriteChecked(name, {static_cast<uint64_t>(p->value.rows()), static_cast<uint64_t>(p->value.cols())},
                        p->value.data());
   }
 }
@@ -57,10 +57,12 @@ void LoadParameters(const h5::Group& group, Module& module) {
                       ShapeString(rows, cols));
     }
   }
-  // Only after everything matched, so a failed load leaves the module unchanged.
-  for (const auto& [name, p] : named) {
-    const std::vector<float> data = group.Read<float>(name);
-    p->value = ConstMatrixMap(data.data(), p->value.rows(), p->value.cols());
+  // Every array read and checked before any is set, so a failed load leaves the module unchanged.
+  std::vector<std::vector<float>> arrays;
+  for (const auto& [name, p] : named) arrays.push_back(group.ReadChecked(name));
+  for (std::size_t i = 0; i < named.size(); ++i) {
+    Parameter& p = *named[i].second;
+    p.value = ConstMatrixMap(arrays[i].data(), p.value.rows(), p.value.cols());
   }
 }
 

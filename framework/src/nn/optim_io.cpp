@@ -11,8 +11,8 @@ void Adam::SaveState(h5::Group& group) const {
   for (std::size_t i = 0; i < slots_.size(); ++i) {
     const Slot& slot = slots_[i];
     const std::vector<uint64_t> shape{static_cast<uint64_t>(slot.m.rows()), static_cast<uint64_t>(slot.m.cols())};
-    group.Write("m." + std::to_string(i), shape, slot.m.data());
-    group.Write("v." + std::to_string(i), shape, slot.v.data());
+    group.WriteChecked("m." + std::to_string(i), shape, slot.m.data());
+    group.WriteChecked("v." + std::to_string(i), shape, slot.v.data());
   }
 }
 
@@ -27,7 +27,7 @@ void Adam::LoadState(const h5::Group& group) {
     for (const char* which : {"m.", "v."}) {
       const std::string name = which + std::to_string(i);
       std::vector<uint64_t> shape;
-      const std::vector<float> data = group.Read<float>(name, &shape);
+      const std::vector<float> data = group.ReadChecked(name, &shape);
       Matrix& target = which[0] == 'm' ? slot.m : slot.v;
       if (shape.size() != 2 || shape[0] != static_cast<uint64_t>(target.rows()) ||
           shape[1] != static_cast<uint64_t>(target.cols())) {
