@@ -1,5 +1,6 @@
 #include "prefmarl/episode_io.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -84,9 +85,35 @@ EpisodeFileHeader EpisodeFileHeader::ForEnvironment(const Environment& env, bool
   return header;
 }
 
+namespace {
+
+// The parameters' text without the lines of the batch (`num_envs: 16`, `num_threads: 2`): how many
+// games were stepped together and on how many threads changes how fast episodes are played, never
+// what they hold, so copies of one collection made with other batches share a fingerprint.
+std::string ContentParamsText(const std::string& params_yaml) {
+  const ParamSpecs batch = EnvironmentBatch::Specs();
+  std::string kept;
+  std::size_t begin = 0;
+  while (begin <= params_yaml.size()) {
+    std::size_t end = params_yaml.find('\n', begin);
+    if (end == std::string::npos) end = params_yaml.size();
+    const std::string_view line(params_yaml.data() + begin, end - begin);
+    const bool batch_line = std::any_of(batch.begin(), batch.end(), [&](const ParamSpec& spec) {
+      return line.substr(0, spec.name.size() + 1) == spec.name + ":";
+    });
+    if (!batch_line) kept.append(line).push_back('\n');
+    begin = end + 1;
+  }
+  if (!kept.empty()) kept.pop_back();
+  return kept;
+}
+
+}  // namespace
+
 DatasetFingerprint::DatasetFingerprint(const EpisodeFileHeader& header) {
   hash_.Mix(header.environment.data(), header.environment.size() + 1);  // + 1: the terminating zero separates fields
-  hash_.Mix(header.params_yaml.data(), header.params_yaml.size() + 1);
+  const std::string params = ContentParamsText(header.params_yaml);
+  hash_.Mix(params.data(), params.size() + 1);
   const int32_t counts[] = {header.num_learning, header.num_agents};
   hash_.Mix(counts, sizeof(counts));
 }

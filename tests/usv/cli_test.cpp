@@ -44,6 +44,34 @@ TEST(RolloutCommand, WritesTheSameEpisodesWhateverTheBatchAndThreads) {
   }
 }
 
+// The batch and the threads change how fast episodes are played, not what they hold: copies of one
+// collection share a fingerprint, so labels made on one are accepted on the other.
+TEST(RolloutCommand, CopiesMadeWithOtherBatchesAndThreadsShareAFingerprintAndLabels) {
+  const std::string base = std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5";
+  const std::string one = TempPath("copy_one.h5"), two = TempPath("copy_two.h5"), labels = TempPath("copy_one.jsonl");
+  ASSERT_EQ(RunCli("rollout --policy " + base + " --episodes 6 --seed 9 --num-envs 1 --threads 1 --out " + one).exit_code,
+            0);
+  ASSERT_EQ(RunCli("rollout --policy " + base + " --episodes 6 --seed 9 --num-envs 4 --threads 2 --out " + two).exit_code,
+            0);
+  const EpisodeReader a(one), b(two);
+  ASSERT_EQ(a.NumEpisodes(), 6);
+  ASSERT_EQ(b.NumEpisodes(), 6);
+  for (int k = 0; k < 6; ++k) {  // sampled actions: bit for bit the same episodes
+    const EpisodeRecord x = a.Read(k), y = b.Read(k);
+    EXPECT_EQ(x.x, y.x);
+    EXPECT_EQ(x.theta, y.theta);
+    EXPECT_EQ(x.action, y.action);
+    EXPECT_EQ(x.reward, y.reward);
+    EXPECT_EQ(x.outcome, y.outcome);
+  }
+  EXPECT_NE(a.Header().params_yaml, b.Header().params_yaml);  // the batch is still recorded
+  EXPECT_EQ(a.Fingerprint(), b.Fingerprint());
+  ASSERT_EQ(RunCli("label --episodes " + one + " --evaluator in_circle --out " + labels).exit_code, 0);
+  const CommandResult imported = RunCli("import-labels --episodes " + two + " --in " + labels +
+                                        " --criterion in_circle --out " + TempPath("copy_two.jsonl"));
+  EXPECT_EQ(imported.exit_code, 0) << imported.output;
+}
+
 TEST(RolloutCommand, AppliesEnvironmentOverrides) {
   const std::string path = TempPath("short.h5");
   const CommandResult run = RunCli("rollout --policy random --episodes 2 --seed 1 --set max_steps=4 --out " + path);

@@ -38,9 +38,10 @@ struct EpisodeFileHeader {
 };
 
 // The identity of an episode dataset: 16 hex digits of a 64-bit FNV-1a hash of the environment,
-// its parameters and every episode in file order (id, seed, length, outcome, every state,
-// action, reward, combat flag and event; not the observations, which follow from the states).
-// Files with equal fingerprints hold the same episodes. Label records carry the fingerprint of
+// its parameters but the batch (num_envs, num_threads: how the games were stepped, never what they
+// played) and every episode in file order (id, seed, length, outcome, every state, action,
+// reward, combat flag and event; not the observations, which follow from the states). Files with
+// equal fingerprints hold the same episodes. Label records carry the fingerprint of
 // the dataset they judge (labels.hpp), so labels are never applied to other episodes.
 class DatasetFingerprint {
  public:
