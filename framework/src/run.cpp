@@ -14,6 +14,7 @@
 
 #include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
+#include "prefmarl/hash.hpp"
 #include "prefmarl/logging.hpp"
 
 namespace prefmarl {
@@ -89,11 +90,47 @@ std::shared_ptr<const int> LockRun(const std::string& path) {
   });
 }
 
+// inputs.yaml: what -> {path, fnv1a64} of each file the run reads.
+YAML::Node InputRecord(const std::vector<RunInput>& inputs) {
+  YAML::Node record(YAML::NodeType::Map);
+  for (const RunInput& input : inputs) {
+    record[input.what]["path"] = input.path;
+    record[input.what]["fnv1a64"] = FileFingerprint(input.path);
+  }
+  return record;
+}
+
+// Refuses a resume whose inputs are not the files the run started from.
+void CheckInputs(const std::string& run, const std::string& record_path, const std::vector<RunInput>& inputs) {
+  const YAML::Node record = LoadYamlFile(record_path);
+  for (const RunInput& input : inputs) {
+    const YAML::Node saved = record[input.what];
+    if (!saved.IsMap() || !saved["fnv1a64"].IsScalar()) {
+      throw ConfigError(run + ": cannot resume: " + input.what + " (" + input.path + ") is not among the inputs the run "
+                        "started with (" + record_path + "); start a new run");
+    }
+    const std::string path = saved["path"].IsScalar() ? saved["path"].Scalar() : "";
+    if (path != input.path) {
+      throw ConfigError(run + ": cannot resume: " + input.what + " is " + input.path + ", the run started from " + path +
+                        " (" + record_path + "); resume with that file, or start a new run");
+    }
+    const std::string now = FileFingerprint(input.path), then = saved["fnv1a64"].Scalar();
+    if (now != then) {
+      throw ConfigError(run + ": cannot resume: " + input.what + " " + input.path +
+                        " is not the file the run started from: its content changed (fingerprint " + then +
+                        " recorded in " + record_path + ", " + now + " now); put the original back, or start a new run");
+    }
+  }
+}
+
 }  // namespace
 
-RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& config, bool resume) {
+RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& config, bool resume,
+                                const std::vector<RunInput>& inputs) {
   std::error_code ec;
   const std::string config_path = path + "/config.yaml";
+  const std::string inputs_path = path + "/inputs.yaml";
+  bool record_inputs = true;
   if (resume && !fs::is_regular_file(config_path, ec)) {
     throw ConfigError(path + ": --resume needs an existing run folder with config.yaml");
   }
@@ -123,9 +160,18 @@ RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& confi
                         " env steps the run has already trained (" + latest + "); give at least " +
                         std::to_string(done) + " to resume it");
     }
+    if (fs::exists(inputs_path, ec)) {
+      CheckInputs(path, inputs_path, inputs);
+      record_inputs = false;
+    } else {
+      Log().warn("{}: no record of the files the run started from (a run from before they were recorded), so they "
+                 "cannot be checked; recording them now in {}",
+                 path, inputs_path);
+    }
   } else if (fs::exists(config_path, ec)) {
     throw ConfigError(path + ": a run already exists there; pass --resume to continue it or choose another name");
   }
+  if (record_inputs) SaveYamlFile(InputRecord(inputs), inputs_path);
   SaveYamlFile(config, config_path);
   AddLogFile(path + "/log.txt");
   return RunDirectory(path, std::move(lock));

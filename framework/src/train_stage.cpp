@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <optional>
 
 #include <fmt/format.h>
@@ -84,6 +85,41 @@ TrainOptions TrainOptionsFrom(const Params& run_params, const std::string& run_d
   train.init_policy = options.init_policy;
   train.communicator = &comm;
   return train;
+}
+
+// The files the run reads, for RunDirectory to record and a resume to check: every value of the
+// resolved config that names a file (finetune.reward_model, algorithm.params.init_from, ...), then
+// the starting and the baseline policy where no config key gave them.
+void ConfigFiles(const YAML::Node& node, const std::string& key, std::vector<RunInput>& found) {
+  if (node.IsMap()) {
+    for (const auto& item : node) {
+      const std::string child = item.first.as<std::string>();
+      ConfigFiles(item.second, key.empty() ? child : key + "." + child, found);
+    }
+    return;
+  }
+  std::error_code ec;
+  if (node.IsScalar() && !node.Scalar().empty() && std::filesystem::is_regular_file(node.Scalar(), ec)) {
+    found.push_back({key, node.Scalar()});
+  }
+}
+
+std::vector<RunInput> RunInputs(const YAML::Node& resolved, const TrainStageOptions& options) {
+  std::vector<RunInput> inputs;
+  const ParamSpecs run_keys = TrainConfigSpecs();  // the run's own scalars (name, runs_dir, ...) name no input
+  for (const auto& item : resolved) {
+    const std::string key = item.first.as<std::string>();
+    const bool run_key = std::any_of(run_keys.begin(), run_keys.end(), [&](const ParamSpec& s) { return s.name == key; });
+    if (!run_key) ConfigFiles(item.second, key, inputs);
+  }
+  const auto add = [&](const std::string& what, const std::string& path) {
+    std::error_code ec;
+    const bool known = std::any_of(inputs.begin(), inputs.end(), [&](const RunInput& i) { return i.path == path; });
+    if (!path.empty() && !known && std::filesystem::is_regular_file(path, ec)) inputs.push_back({what, path});
+  };
+  add("init_policy", options.init_policy);
+  add("baseline_policy", options.baseline_policy);
+  return inputs;
 }
 
 }  // namespace
@@ -215,7 +251,7 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
       options.run_dir.empty() ? run_params.GetString("runs_dir") + "/" + name : options.run_dir;
   // Rank 0 makes (or checks) the folder before any rank reads it.
   std::optional<RunDirectory> run_folder;
-  if (comm.Rank() == 0) run_folder = RunDirectory::Open(run_path, resolved, options.resume);
+  if (comm.Rank() == 0) run_folder = RunDirectory::Open(run_path, resolved, options.resume, RunInputs(resolved, options));
   comm.Barrier();
   const int64_t total = run_params.GetInt("total_env_steps");
   if (comm.Rank() > 0) {

@@ -81,6 +81,37 @@ TEST_F(Finetune, LambdaZeroIsPlainContinuationAndALearnedRewardChangesTheResult)
   EXPECT_NE(text.find("at lambda 5"), std::string::npos) << text;
 }
 
+// A resumed run reads the files it started from: a reward model replaced under the same name is
+// refused, naming it; with the original put back the run resumes.
+TEST_F(Finetune, AResumeRefusesARewardModelReplacedUnderTheSameName) {
+  const std::string out = Dir() + "/replaced", rm = Dir() + "/replaced_rm.h5", other = Dir() + "/other_rm";
+  fs::remove_all(out);
+  fs::remove_all(other);
+  fs::copy_file(model_, rm, fs::copy_options::overwrite_existing);
+  const std::string command = "finetune --config " + kConfig + " --policy " + kBase + " --reward-model " + rm +
+                              " --lambda 1 --out " + out;
+  const auto first = RunCli(command + " --set total_env_steps=2000");
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  const auto fit = RunCli("fit-reward --episodes " + Dir() + "/episodes.h5 --labels " + Dir() +
+                          "/in_circle.jsonl --model lstm --set hidden=8 --set head_hidden=8 --set max_epochs=1 --seed 2 "
+                          "--out " + other);
+  ASSERT_EQ(fit.exit_code, 0) << fit.output;
+  fs::copy_file(other + "/reward_model.h5", rm, fs::copy_options::overwrite_existing);
+  const auto config_before = Lines(out + "/config.yaml");
+
+  const auto refused = RunCli(command + " --resume");
+  EXPECT_EQ(refused.exit_code, 1) << refused.output;
+  EXPECT_NE(refused.output.find("cannot resume: finetune.reward_model " + rm +
+                                " is not the file the run started from: its content changed"),
+            std::string::npos)
+      << refused.output;
+  EXPECT_EQ(Lines(out + "/config.yaml"), config_before);
+
+  fs::copy_file(model_, rm, fs::copy_options::overwrite_existing);
+  const auto resumed = RunCli(command + " --resume");
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.output;
+}
+
 TEST_F(Finetune, BadInputGivesOneLineAndWritesNothing) {
   const std::string out = Dir() + "/bad", junk = Dir() + "/junk.h5";
   {

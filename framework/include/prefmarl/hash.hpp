@@ -1,5 +1,6 @@
 // 64-bit FNV-1a: a small, stable hash of bytes (the same on every platform and run), for
-// fingerprints of datasets and keys of pipeline stages; not for security.
+// fingerprints of datasets and of a run's input files, checksums of model arrays and keys of
+// pipeline stages; it finds corruption and replaced files, it is not for security.
 #pragma once
 
 #include <cstddef>
@@ -26,5 +27,10 @@ class Fnv1a64 {
  private:
   uint64_t hash_ = 0xcbf29ce484222325ULL;
 };
+
+// 16 hex digits of the FNV-1a hash of a file's bytes: what a run records of each file it reads, so
+// that a resume notices a file replaced under the same name. Throws FileError naming the file
+// when it cannot be read.
+std::string FileFingerprint(const std::string& path);
 
 }  // namespace prefmarl

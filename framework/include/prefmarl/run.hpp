@@ -26,6 +26,13 @@ int64_t CheckpointSteps(const std::string& checkpoint_path);
 // reads. Returns how many were removed.
 int PruneCheckpoints(const std::string& run_dir, int64_t keep);
 
+// A file a run reads (a policy, a reward model, an episode dataset): `what` names it in messages,
+// e.g. the config key that gave it ("finetune.reward_model").
+struct RunInput {
+  std::string what;
+  std::string path;
+};
+
 class RunDirectory {
  public:
   // Creates `path` (and checkpoints/), takes the run's lock (`path`/lock, holding the pid) for the
@@ -37,7 +44,12 @@ class RunDirectory {
   // name), and with `resume` config.yaml must equal `config` except for
   // total_env_steps, which may grow (config.yaml is updated) but not fall below the env steps of
   // the newest checkpoint. Refusals are ConfigError naming the keys that differ.
-  static RunDirectory Open(const std::string& path, const YAML::Node& config, bool resume);
+  // A run that starts records the content fingerprint (FileFingerprint) of each of `inputs` in
+  // inputs.yaml; a resume refuses (ConfigError naming the input and its file) when one of them is
+  // not the file the run started from. A run from before inputs were recorded is resumed with a
+  // warning, and its inputs are recorded then.
+  static RunDirectory Open(const std::string& path, const YAML::Node& config, bool resume,
+                           const std::vector<RunInput>& inputs = {});
 
   const std::string& Root() const { return root_; }
   std::string File(const std::string& name) const { return root_ + "/" + name; }

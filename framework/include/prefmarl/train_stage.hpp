@@ -11,8 +11,9 @@
 // A caller may add sections of its own (TrainStageOptions::sections); they are saved in
 // config.yaml with the rest, so a resume with other values is refused like any other change.
 //
-// The run folder: config.yaml (every default written out), log.txt, metrics.csv, checkpoints/,
-// policy.h5, evaluation.json, learning_curve.svg, report.md.
+// The run folder: config.yaml (every default written out), inputs.yaml (the files the config and
+// the options name, with their content fingerprints, which a resume checks), log.txt, metrics.csv,
+// checkpoints/, policy.h5, evaluation.json, learning_curve.svg, report.md.
 #pragma once
 
 #include <cstdint>

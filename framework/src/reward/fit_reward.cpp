@@ -142,7 +142,8 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   config["noise"] = training.noise;
   config["seed"] = training.seed;
   config["training"] = RewardTrainingOptionsYaml(training);
-  const RunDirectory run = RunDirectory::Open(options.out_dir, config, false);
+  const RunDirectory run = RunDirectory::Open(options.out_dir, config, false,
+                                              {{"episodes", options.episodes_path}, {"labels", options.labels_path}});
   Log().info("fit-reward: {} ({} parameters) on {} episodes of '{}' from {}, {}-level pairs, noise {:g} %; features {:.1f} MB, "
              "loaded in {:.1f} s",
              options.model, model->Network().NumParameters(), data.episodes.size(), data.criterion,
