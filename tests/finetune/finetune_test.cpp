@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "prefmarl/hdf5.hpp"
+#include "support/file_damage.hpp"
 #include "support/process.hpp"
 #include "support/run_files.hpp"
 
@@ -110,6 +112,26 @@ TEST_F(Finetune, AResumeRefusesARewardModelReplacedUnderTheSameName) {
   fs::copy_file(model_, rm, fs::copy_options::overwrite_existing);
   const auto resumed = RunCli(command + " --resume");
   EXPECT_EQ(resumed.exit_code, 0) << resumed.output;
+}
+
+// A reward model damaged on disk is refused before anything is trained, naming the file and the
+// array, instead of rewarding what its damaged weights happen to prefer.
+TEST_F(Finetune, ARewardModelWithFlippedBytesIsRefused) {
+  const std::string damaged = Dir() + "/flipped_rm.h5", out = Dir() + "/flipped";
+  fs::copy_file(model_, damaged, fs::copy_options::overwrite_existing);
+  std::string largest;
+  std::vector<float> values;
+  {
+    const h5::File file = h5::File::OpenReadOnly(model_);
+    const h5::Group network = file.Root().OpenGroup("network");
+    for (const std::string& name : network.Children()) {
+      std::vector<float> array = network.Read<float>(name);
+      if (array.size() > values.size()) largest = name, values = std::move(array);
+    }
+  }
+  FlipArrayMiddle(damaged, values.data(), values.size());
+  ExpectRefusal("finetune --config " + kConfig + " --policy " + kBase + " --reward-model " + damaged + " --out " + out,
+                damaged + ":/network/" + largest + ": the array does not match its checksum", out);
 }
 
 TEST_F(Finetune, BadInputGivesOneLineAndWritesNothing) {
