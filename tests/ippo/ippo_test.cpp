@@ -15,6 +15,7 @@
 #include "prefmarl/collect.hpp"
 #include "prefmarl/hdf5.hpp"
 #include "prefmarl/plugin_loader.hpp"
+#include "support/file_damage.hpp"
 #include "support/process.hpp"
 #include "support/run_files.hpp"
 
@@ -145,6 +146,45 @@ TEST(Ippo, ResumeSkipsACheckpointThatDoesNotRead) {
             std::string::npos)
       << resumed.output;
   EXPECT_EQ(PolicyWeights(runs + "/full/policy.h5"), PolicyWeights(runs + "/cut/policy.h5"));
+}
+
+// A checkpoint whose bytes changed on disk (16 flipped in the middle of its largest array) is
+// refused by its checksum, reported, and the run resumes from the one before it.
+TEST(Ippo, ResumeSkipsACheckpointWhoseArraysDoNotMatchTheirChecksums) {
+  const std::string runs = RunsDir("flipped");
+  const std::string train = "train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs +
+                            " --set total_env_steps=2000 --set name=flipped";
+  ASSERT_EQ(testing::RunCli(train).exit_code, 0);
+  const std::string newest = runs + "/flipped/checkpoints/step_000000002000.h5";
+  const std::vector<float> weights = h5::File::OpenReadOnly(newest).Root().Read<float>("policy/actor/layers.0.weight");
+  testing::FlipArrayMiddle(newest, weights.data(), weights.size());
+  const auto resumed = testing::RunCli(train + " --resume");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("checkpoint " + newest + " does not read (" + newest +
+                                ":/policy/actor/layers.0.weight: the array does not match its checksum"),
+            std::string::npos)
+      << resumed.output;
+  EXPECT_NE(resumed.output.find("resumed from " + runs + "/flipped/checkpoints/step_000000001000.h5"),
+            std::string::npos)
+      << resumed.output;
+}
+
+// A resume starts from the files the run started from: the policy given as init_from, replaced
+// under the same name by another policy of the same shape, is refused, naming the key and the file.
+TEST(Ippo, ResumeRefusesAStartingPolicyReplacedUnderTheSameName) {
+  const std::string runs = RunsDir("replaced_init"), init = runs + "/init.h5";
+  fs::create_directories(runs);
+  fs::copy_file(std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5", init);
+  const std::string train = "train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs +
+                            " --set algorithm.params.init_from=" + init;
+  ASSERT_EQ(testing::RunCli(train + " --set total_env_steps=2000").exit_code, 0);
+  fs::copy_file(runs + "/tiny/policy.h5", init, fs::copy_options::overwrite_existing);
+  const auto r = testing::RunCli(train + " --resume");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(runs + "/tiny: cannot resume: algorithm.params.init_from " + init +
+                          " is not the file the run started from: its content changed"),
+            std::string::npos)
+      << r.output;
 }
 
 // Found before anything is created: a bad init_from leaves no folder behind. A folder without
