@@ -1,14 +1,18 @@
 // `prefmarl label-server`: a person labels episodes in a browser (label_server/label_server.hpp);
 // the labels are written as label records that import-labels and the pipeline read unchanged.
-#include <pthread.h>
+#include <fcntl.h>
 #include <signal.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <thread>
 
 #include "commands.hpp"
 #include "label_server.hpp"
+#include "prefmarl/error.hpp"
 #include "prefmarl/labeling.hpp"
 
 namespace prefmarl::cli {
@@ -22,6 +26,18 @@ struct LabelServerCommand {
   std::vector<std::string> overrides;
 };
 
+// Ctrl-C and SIGTERM write a byte here, whichever thread the kernel gives them to: a process-wide
+// handler works whatever threads exist, where a signal mask does not reach the threads that
+// libraries start before it is set (OpenBLAS's pool, started when the library loads).
+int stop_pipe[2] = {-1, -1};
+
+void OnStopSignal(int) {
+  const int saved = errno;
+  const char byte = 1;
+  [[maybe_unused]] const ssize_t written = ::write(stop_pipe[1], &byte, 1);
+  errno = saved;
+}
+
 void Serve(const LabelServerCommand& c) {
   LabelServerOptions options = c.options;
   options.level = FeedbackLevelFromString(c.level);
@@ -31,26 +47,27 @@ void Serve(const LabelServerCommand& c) {
   const auto suggest = c.suggest.empty() ? nullptr
                        : c.suggest == c.criterion ? criterion
                                                   : CreateEvaluator(c.suggest, c.overrides, names);
-  // Ctrl-C and SIGTERM are taken by one thread that stops the server; every other thread
-  // (the server's workers included, which inherit this mask) never sees them.
-  sigset_t stop_signals;
-  sigemptyset(&stop_signals);
-  sigaddset(&stop_signals, SIGINT);
-  sigaddset(&stop_signals, SIGTERM);
-  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
-
   LabelServer server(options, criterion, suggest);
   server.Bind();
-  std::printf("label-server: serving %s (%s); Ctrl-C stops\n", server.Url().c_str(), server.Summary().c_str());
-  std::fflush(stdout);
+
+  if (::pipe2(stop_pipe, O_CLOEXEC) != 0) throw Error(std::string("label-server: cannot create a pipe: ") + std::strerror(errno));
+  struct sigaction action = {};
+  action.sa_handler = OnStopSignal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESTART;
+  ::sigaction(SIGINT, &action, nullptr);
+  ::sigaction(SIGTERM, &action, nullptr);
   std::thread stopper([&] {
-    int signal_number = 0;
-    sigwait(&stop_signals, &signal_number);
+    char byte = 0;
+    while (::read(stop_pipe[0], &byte, 1) < 0 && errno == EINTR) {
+    }
     server.Stop();
   });
+  std::printf("label-server: serving %s (%s); Ctrl-C stops\n", server.Url().c_str(), server.Summary().c_str());
+  std::fflush(stdout);
   server.Serve();
   // Serve() also returns when listening fails; wake the stopper so that it can be joined.
-  pthread_kill(stopper.native_handle(), SIGTERM);
+  OnStopSignal(0);
   stopper.join();
   std::printf("label-server: stopped (%s)\n", server.Summary().c_str());
 }
@@ -61,7 +78,7 @@ const CommandRegistration kLabelServer("label-server", [](CLI::App& app, const G
   cmd->add_option("--episodes", c->options.episodes, "Episode file (.h5) written by rollout")->required();
   cmd->add_option("--criterion", c->criterion, "Criterion the labels judge (an evaluator name, e.g. in_circle)")
       ->required();
-  cmd->add_option("--out", c->options.out, "Label file (.jsonl); appended to, and resumed from when it exists")
+  cmd->add_option("--out", c->options.out, "Label file (.jsonl); appended to, and resumed from when it exists; locked while serving")
       ->required();
   cmd->add_option("--annotator", c->options.annotator, "Your name; records get source human:<name>")
       ->capture_default_str();
@@ -69,7 +86,7 @@ const CommandRegistration kLabelServer("label-server", [](CLI::App& app, const G
       ->capture_default_str();
   cmd->add_option("--bind", c->options.bind, "Address to listen on; a non-loopback one needs --token")
       ->capture_default_str();
-  cmd->add_option("--port", c->options.port, "TCP port (0: any free port)")->capture_default_str();
+  cmd->add_option("--port", c->options.port, "TCP port (0: any free port; one in use is refused)")->capture_default_str();
   cmd->add_option("--token", c->options.token, "Secret every request must carry (open the page at /?token=...)");
   cmd->add_option("--suggest", c->suggest, "Evaluator whose verdicts and evidence pre-fill the page");
   cmd->add_option("--set", c->overrides, "Evaluator parameter <evaluator>.<parameter>=<value> (repeatable)");

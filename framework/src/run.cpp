@@ -63,33 +63,31 @@ bool HasMetricRows(const std::string& path) {
   return lines >= 2;
 }
 
-// Takes an exclusive lock on `path`/lock and writes this process's pid into it; refuses when
-// another process holds it, naming that process.
-std::shared_ptr<const int> LockRun(const std::string& path) {
-  const std::string lock_path = path + "/lock";
+}  // namespace
+
+std::shared_ptr<const int> LockFile(const std::string& lock_path, const std::string& subject,
+                                    const std::string& advice) {
   const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0) throw FileError(lock_path + ": cannot open the run's lock file: " + std::strerror(errno));
+  if (fd < 0) throw FileError(lock_path + ": cannot open the lock file: " + std::strerror(errno));
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     char pid[32] = {};
     const ssize_t got = ::pread(fd, pid, sizeof(pid) - 1, 0);
     ::close(fd);
     std::string holder = got > 0 ? std::string(pid, static_cast<std::size_t>(got)) : "";
     while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
-    throw ConfigError(path + ": the run is in use by process " + (holder.empty() ? "(unknown)" : holder) + " (lock " +
-                      lock_path + "); wait for it to finish or stop it");
+    throw ConfigError(subject + " is in use by process " + (holder.empty() ? "(unknown)" : holder) + " (lock " +
+                      lock_path + "); " + advice);
   }
   const std::string pid = std::to_string(::getpid()) + "\n";
   if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
     ::close(fd);
-    throw FileError(lock_path + ": cannot write the run's lock file: " + std::strerror(errno));
+    throw FileError(lock_path + ": cannot write the lock file: " + std::strerror(errno));
   }
   return std::shared_ptr<const int>(new int(fd), [](const int* held) {
     ::close(*held);
     delete held;
   });
 }
-
-}  // namespace
 
 RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& config, bool resume) {
   std::error_code ec;
@@ -99,7 +97,7 @@ RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& confi
   }
   fs::create_directories(path + "/checkpoints", ec);
   if (ec) throw FileError(path + ": cannot create the run folder: " + ec.message());
-  std::shared_ptr<const int> lock = LockRun(path);
+  std::shared_ptr<const int> lock = LockFile(path + "/lock", path + ": the run", "wait for it to finish or stop it");
   const std::string latest = prefmarl::LatestCheckpoint(path);
   if (fs::exists(config_path, ec) && latest.empty() && !HasMetricRows(path + "/metrics.csv")) {
     Log().info("{}: no checkpoint yet, so the run starts from the beginning", path);

@@ -1,7 +1,9 @@
 // End-to-end test of the labelling page in headless chromium: open the page, play the replay,
 // click pursuer 3 to poor, press Enter; the label file must hold that record (and import-labels
-// must accept it) and the page must show the next episode. Then team level: B is better, Enter,
-// and the file holds that pair.
+// must accept it) and the page must show the next episode. Then two tabs on one server (each
+// is given its own episode, neither saves nor undoes the other's), undo (the episode comes back
+// with the verdicts removed) and a change to a labelled episode (refused, with a message). Then
+// team level: B is better, Enter, and the file holds that pair.
 // Usage: node browser_test.mjs <prefmarl CLI> <scratch folder>
 import assert from 'node:assert/strict';
 import {execFileSync} from 'node:child_process';
@@ -12,7 +14,7 @@ import {launchBrowser, rollout, startServer, stopServer} from './page_driver.mjs
 
 const [cli, dir] = process.argv.slice(2);
 // A hung browser must fail the test, not stall the suite.
-setTimeout(() => { console.error('FAILED: the browser test did not finish in 50 s'); process.exit(1); }, 50000).unref();
+setTimeout(() => { console.error('FAILED: the browser test did not finish in 100 s'); process.exit(1); }, 100000).unref();
 
 mkdirSync(dir, {recursive: true});
 const episodes = join(dir, 'browser_episodes.h5');
@@ -68,6 +70,68 @@ try {
   assert.match(imported.toString(), /imported 1 episodes of 3/);
 } finally {
   assert.equal(await stopServer(server), 0);
+}
+
+// Two tabs on one server, undo, and a change to a labelled episode.
+const tabsOut = join(dir, 'browser_tabs_labels.jsonl');
+rmSync(tabsOut, {force: true});
+const tabsServer = await startServer(cli, ['--episodes', episodes, '--criterion', 'in_circle', '--out', tabsOut,
+                                           '--annotator', 'browser']);
+const records = () => readFileSync(tabsOut, 'utf8').split('\n').filter((line) => line.trim()).map((line) => JSON.parse(line));
+const statusMatches = (page, pattern) =>
+  page.waitForFunction((source) => new RegExp(source).test(document.getElementById('status').textContent), pattern.source);
+try {
+  const first = await browser.newPage();
+  await first.goto(tabsServer.url);
+  await first.waitForSelector('body[data-ready="true"]');
+  assert.equal(await first.getAttribute('body', 'data-shown-id'), '0');
+  // A second tab is given another episode; sent to the first tab's, it is told and cannot save it.
+  const second = await browser.newPage();
+  await second.goto(tabsServer.url);
+  await second.waitForSelector('body[data-ready="true"]');
+  assert.equal(await second.getAttribute('body', 'data-shown-id'), '1');
+  await second.keyboard.press('p');
+  await second.waitForSelector('body[data-shown-id="0"]');
+  await statusMatches(second, /^episode 0 is being labelled in another tab/);
+  await second.keyboard.press('Enter');
+  await statusMatches(second, /^not saved: episode 0 is being labelled in another tab; this label is not saved/);
+  assert.deepEqual(records(), []);
+
+  // The first tab saves it (pursuer 3 poor) and is shown episode 2, as the second tab has 1.
+  await first.keyboard.press('4');
+  await first.keyboard.press('Enter');
+  await first.waitForSelector('body[data-shown-id="2"]');
+  assert.deepEqual(records().map((r) => [r.episode, r.agents[3].verdict]), [[0, 'poor']]);
+  // The second tab cannot undo the first tab's record.
+  await second.keyboard.press('u');
+  await statusMatches(second, /^undo failed: the last record \(episode 0\) was saved in another tab; it is undone only there/);
+  assert.equal(records().length, 1);
+
+  // Undo in the first tab shows the episode with the verdicts it removed.
+  await first.keyboard.press('u');
+  await first.waitForSelector('body[data-shown-id="0"]');
+  await statusMatches(first, /^undone: episode 0/);
+  assert.equal(await first.locator('button.agent[data-agent="3"] .verdict').textContent(), 'poor');
+  assert.deepEqual(records(), []);
+  await first.keyboard.press('Enter');
+  await first.waitForSelector('body[data-shown-id="2"]');
+  assert.deepEqual(records().map((r) => [r.episode, r.agents[3].verdict]), [[0, 'poor']]);
+
+  // A change to a labelled episode is refused, visibly, and the record stays as it was.
+  await first.keyboard.press('p');
+  await first.waitForSelector('body[data-shown-id="1"]');
+  await first.keyboard.press('p');
+  await first.waitForSelector('body[data-shown-id="0"]');
+  assert.match(await first.textContent('#episode-title'), /^episode 0 \(1 of 3\) \(labelled\)/);
+  await first.keyboard.press('2');
+  await first.keyboard.press('Enter');
+  await statusMatches(first, /^not saved: episode 0 is labelled already and its record is kept/);
+  assert.equal(await first.getAttribute('body', 'data-shown-id'), '0');
+  assert.deepEqual(records().map((r) => r.agents.map((a) => a.verdict)), [['good', 'good', 'good', 'poor', 'good']]);
+  await first.close();
+  await second.close();
+} finally {
+  assert.equal(await stopServer(tabsServer), 0);
 }
 
 const teamOut = join(dir, 'browser_team_labels.jsonl');

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <thread>
 
 #include <httplib.h>
@@ -79,6 +80,7 @@ class RunningServer {
     client.set_read_timeout(30);
     return client;
   }
+  int Port() const { return server_.Port(); }
 
  private:
   LabelServer server_;
@@ -275,7 +277,7 @@ TEST(LabelServer, EveryBadRequestGetsA4xxWithAMessageAndTheFileStaysWhole) {
   json no_agents = Submission(1, kOnePoor);
   no_agents.erase("agents");
   ExpectRefused(Post(client, "/api/labels", no_agents), 400, "the body has no 'agents'");
-  ExpectRefused(Post(client, "/api/labels", Submission(0, kOnePoor)), 409, "episode 0 is already labelled; undo it first");
+  ExpectRefused(Post(client, "/api/labels", Submission(0, kOnePoor)), 409, "episode 0 is labelled already; this label is not saved");
   ExpectRefused(client.Post("/api/labels", std::string(5000, ' '), "application/json"), 413,
                 "the request body is larger than 4096 bytes");
   ExpectRefused(client.Get("/api/episodes", {{"Host", "attacker.example:80"}}), 403,
@@ -299,7 +301,14 @@ TEST(LabelServer, ATokenGuardsEveryRequest) {
             std::string::npos);
   EXPECT_EQ(client.Get("/label.js", {{"Cookie", "a=b; prefmarl_token=s3cret-token"}})->status, 200);
   ExpectRefused(client.Post("/api/labels", Submission(0, kOnePoor).dump(), "application/json"), 401, "token");
-  EXPECT_FALSE(std::filesystem::exists(options.out));
+  // The query string opens the page; it does not allow a write.
+  ExpectRefused(client.Post("/api/labels?token=s3cret-token", Submission(0, kOnePoor).dump(), "application/json"), 401,
+                "a token in the query string does not allow a POST; send the X-Prefmarl-Token header");
+  ExpectRefused(client.Post("/api/undo?token=s3cret-token", "{}", "application/json"), 401, "query string");
+  EXPECT_EQ(ReadText(options.out), "");
+  EXPECT_EQ(client.Post("/api/labels", {{"X-Prefmarl-Token", "s3cret-token"}}, Submission(0, kOnePoor).dump(),
+                        "application/json")->status, 200);
+  EXPECT_EQ(client.Post("/api/undo", {{"Cookie", "prefmarl_token=s3cret-token"}}, "{}", "application/json")->status, 200);
 }
 
 TEST(LabelServer, OptionsAreCheckedBeforeAnythingIsOpened) {
@@ -348,7 +357,7 @@ TEST(LabelServer, ARestartResumesWhereThePersonStopped) {
   EXPECT_TRUE(list["episodes"][0]["labelled"].get<bool>());
   EXPECT_FALSE(list["episodes"][1]["labelled"].get<bool>());
   EXPECT_TRUE(list["episodes"][3]["labelled"].get<bool>());
-  ExpectRefused(Post(client, "/api/labels", Submission(3, kOnePoor)), 409, "episode 3 is already labelled");
+  ExpectRefused(Post(client, "/api/labels", Submission(3, kOnePoor)), 409, "episode 3 is labelled already");
   ASSERT_EQ(Post(client, "/api/labels", Submission(1, kOnePoor))->status, 200);
   const auto records = ReadLabelFile(options.out);
   ASSERT_EQ(records.size(), 3u);
@@ -407,7 +416,7 @@ TEST(LabelServer, TeamLevelWritesWhichOfAPairIsBetter) {
     const json choice = {{"criterion", "in_circle"}, {"better", 3}, {"worse", 2}};
     const auto answer = Post(client, "/api/labels", choice);
     ASSERT_EQ(answer->status, 200) << answer->body;
-    ExpectRefused(Post(client, "/api/labels", choice), 409, "the pair of episodes 3 and 2 is already labelled");
+    ExpectRefused(Post(client, "/api/labels", choice), 409, "the pair of episodes 2 and 3 is labelled already");
     ExpectRefused(Post(client, "/api/labels", {{"criterion", "in_circle"}, {"better", 1}, {"worse", 2}}), 400,
                   "episodes 1 and 2 are not a pair of this server");
     ExpectRefused(Post(client, "/api/labels", Submission(0, kOnePoor)), 400,
@@ -483,33 +492,68 @@ TEST(LabelServer, TheCommandRefusesBadInputWithOneLine) {
          out + ":1: unknown key 'agents' in a team-level label record; valid keys are schema, criterion, source, dataset, better, worse");
 }
 
+// `prefmarl label-server` in a child process on a free loopback port, its stdout on a pipe.
+class CliServer {
+ public:
+  CliServer(const std::string& out, const std::string& annotator) {
+    const std::string episodes = Episodes();  // made here: the child only execs
+    int pipe_fds[2];
+    if (::pipe(pipe_fds) != 0) throw std::runtime_error("pipe failed");
+    pid_ = ::fork();
+    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ == 0) {
+      ::dup2(pipe_fds[1], STDOUT_FILENO);
+      ::close(pipe_fds[0]);
+      ::execl(PREFMARL_CLI, PREFMARL_CLI, "label-server", "--episodes", episodes.c_str(), "--criterion", "in_circle",
+              "--out", out.c_str(), "--annotator", annotator.c_str(), "--port", "0", static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    ::close(pipe_fds[1]);
+    stdout_ = pipe_fds[0];
+    banner_ = ReadLine();
+    const std::string marker = "http://127.0.0.1:";
+    const std::size_t at = banner_.find(marker);
+    if (at != std::string::npos) port_ = std::stoi(banner_.substr(at + marker.size()));
+  }
+  ~CliServer() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+    ::close(stdout_);
+  }
+  // The next line the server prints ("" at the end of its output).
+  std::string ReadLine() {
+    std::string line;
+    char c;
+    while (::read(stdout_, &c, 1) == 1 && c != '\n') line += c;
+    return line;
+  }
+  // Sends `signal` and waits for the process; its wait status.
+  int SignalAndWait(int signal) {
+    ::kill(pid_, signal);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return status;
+  }
+  const std::string& Banner() const { return banner_; }
+  int Port() const { return port_; }
+
+ private:
+  pid_t pid_ = -1;
+  int stdout_ = -1;
+  std::string banner_;
+  int port_ = -1;
+};
+
 // The CLI, killed with SIGKILL right after its last answer: no destructor, no flush runs.
 TEST(LabelServer, AKilledServerKeepsEveryAcknowledgedRecord) {
   const std::string out = Path("killed.jsonl");
   std::filesystem::remove(out);
-  const std::string episodes = Episodes();  // made here: the child only execs
-  int pipe_fds[2];
-  ASSERT_EQ(::pipe(pipe_fds), 0);
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    ::dup2(pipe_fds[1], STDOUT_FILENO);
-    ::close(pipe_fds[0]);
-    ::execl(PREFMARL_CLI, PREFMARL_CLI, "label-server", "--episodes", episodes.c_str(), "--criterion", "in_circle",
-            "--out", out.c_str(), "--annotator", "killed", "--port", "0", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
-  ::close(pipe_fds[1]);
-  std::string banner;
-  char c;
-  while (::read(pipe_fds[0], &c, 1) == 1 && c != '\n') banner += c;
-  ::close(pipe_fds[0]);
-  const std::string marker = "http://127.0.0.1:";
-  const std::size_t at = banner.find(marker);
-  ASSERT_NE(at, std::string::npos) << banner;
-  const int port = std::stoi(banner.substr(at + marker.size()));
-
-  httplib::Client client("127.0.0.1", port);
+  CliServer server(out, "killed");
+  ASSERT_GT(server.Port(), 0) << server.Banner();
+  httplib::Client client("127.0.0.1", server.Port());
   const std::vector<std::vector<std::string>> submitted = {
       kOnePoor, {"poor", "poor", "good", "good", "good"}, {"good", "good", "good", "good", "good"}};
   for (std::size_t k = 0; k < submitted.size(); ++k) {
@@ -517,9 +561,7 @@ TEST(LabelServer, AKilledServerKeepsEveryAcknowledgedRecord) {
     ASSERT_TRUE(r);
     ASSERT_EQ(r->status, 200) << r->body;
   }
-  ASSERT_EQ(::kill(pid, SIGKILL), 0);
-  int status = 0;
-  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  const int status = server.SignalAndWait(SIGKILL);
   EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
 
   const auto records = ReadLabelFile(out);
@@ -529,6 +571,169 @@ TEST(LabelServer, AKilledServerKeepsEveryAcknowledgedRecord) {
     EXPECT_EQ(records[k].source, "human:killed");
     for (int i = 0; i < kPursuers; ++i) EXPECT_EQ(ToString(records[k].agents[i].verdict), submitted[k][i]);
   }
+}
+
+// SIGTERM and Ctrl-C stop the server cleanly (exit 0, its "stopped" line) whatever threads the
+// process has: a library's threads started before the command runs (OpenBLAS's pool, when
+// libblas.so.3 is OpenBLAS) would take a signal that only a mask set later keeps from them.
+TEST(LabelServer, TheCommandStopsOnSigtermAndSigintWithItsStoppedLine) {
+  const std::string out = Path("stopped.jsonl");
+  for (const int signal : {SIGTERM, SIGINT}) {
+    std::filesystem::remove(out);
+    CliServer server(out, "stopper");
+    ASSERT_GT(server.Port(), 0) << server.Banner();
+    httplib::Client client("127.0.0.1", server.Port());
+    ASSERT_EQ(Post(client, "/api/labels", Submission(0, kOnePoor))->status, 200);
+    const int status = server.SignalAndWait(signal);
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0)
+        << "signal " << signal << ": " << (WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
+                                                               : "exit " + std::to_string(WEXITSTATUS(status)));
+    EXPECT_EQ(server.ReadLine(), "label-server: stopped (in_circle, agent level: 1 of 4 episodes labelled, writing " +
+                                     out + ")");
+  }
+}
+
+// One server per port: cpp-httplib's default socket options (SO_REUSEPORT) would let a second
+// one listen beside the first and take every other request.
+TEST(LabelServer, APortInUseIsRefused) {
+  RunningServer first(Options("port_first.jsonl"));
+  auto options = Options("port_second.jsonl");
+  options.port = first.Port();
+  LabelServer second(options, InCircle(), nullptr);
+  try {
+    second.Bind();
+    ADD_FAILURE() << "a second server listens on port " << options.port;
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "label-server: cannot listen on 127.0.0.1:" + std::to_string(options.port) +
+                                         ": the port is in use (by another label-server or another program); give "
+                                         "another --port (0 picks a free one)");
+  }
+}
+
+// One writer per label file: a second server on it is refused, naming the process that holds it.
+TEST(LabelServer, ASecondServerOnTheSameLabelFileIsRefused) {
+  const auto options = Options("shared.jsonl");
+  RunningServer first(options);
+  auto client = first.Client();
+  ASSERT_EQ(Post(client, "/api/labels", Submission(0, kOnePoor))->status, 200);
+  try {
+    LabelServer second(options, InCircle(), nullptr);
+    ADD_FAILURE() << "a second server opened " << options.out;
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), options.out + " is in use by process " + std::to_string(::getpid()) + " (lock " +
+                                         options.out + ".lock); stop the label-server writing it, or give another --out");
+  }
+  EXPECT_EQ(ReadLabelFile(options.out).size(), 1u);
+  // The lock goes with the server.
+  EXPECT_EQ(Post(client, "/api/undo", json::object())->status, 200);
+}
+
+TEST(LabelServer, ALabelFileThatCannotBeWrittenIsRefusedAtStart) {
+  auto options = Options("unused.jsonl");
+  options.out = Path("no_such_folder/labels.jsonl");
+  try {
+    LabelServer server(options, InCircle(), nullptr);
+    ADD_FAILURE() << "an unwritable label file was accepted";
+  } catch (const FileError& e) {
+    EXPECT_EQ(std::string(e.what()), options.out + ": cannot open for appending: No such file or directory");
+  }
+  options.out = kDir;  // a folder
+  try {
+    LabelServer server(options, InCircle(), nullptr);
+    ADD_FAILURE() << "a folder was accepted as the label file";
+  } catch (const FileError& e) {
+    EXPECT_EQ(std::string(e.what()), kDir + ": cannot open for appending: Is a directory");
+  }
+  const std::string out = Path("cli_unwritable/labels.jsonl");
+  // Bounded: a server that accepted the file would serve until stopped.
+  const auto r = testing::RunCommand("timeout 60 " + std::string(PREFMARL_CLI) + " label-server --episodes " + Episodes() +
+                                     " --port 0 --criterion in_circle --out " + out);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_EQ(r.output, "prefmarl: error: " + out + ": cannot open for appending: No such file or directory\n");
+}
+
+// A chunked body has no Content-Length for cpp-httplib to check; its limit is the same.
+TEST(LabelServer, AChunkedBodyHasTheSameLimit) {
+  auto options = Options("chunked.jsonl");
+  options.max_body_bytes = 4096;
+  RunningServer server(options);
+  auto client = server.Client();
+  const auto chunked = [&](const std::string& body) {
+    return client.Post(
+        "/api/labels",
+        [body](std::size_t offset, httplib::DataSink& sink) {
+          if (offset < body.size()) {
+            const std::size_t n = std::min<std::size_t>(1000, body.size() - offset);
+            sink.write(body.data() + offset, n);
+          } else {
+            sink.done();
+          }
+          return true;
+        },
+        "application/json");
+  };
+  // 200 kB of blanks, sent in 200 chunks, then a record: refused without being kept.
+  ExpectRefused(chunked(std::string(200000, ' ') + Submission(1, kOnePoor).dump()), 413,
+                "the request body is larger than 4096 bytes");
+  // The connection is still in step: a chunked body within the limit is read and saved.
+  const auto saved = chunked(Submission(1, kOnePoor).dump());
+  ASSERT_TRUE(saved);
+  EXPECT_EQ(saved->status, 200) << saved->body;
+  EXPECT_EQ(ReadLabelFile(options.out).size(), 1u);
+}
+
+// A page of another site cannot save or undo, whatever it sends; a script (no Origin) can.
+TEST(LabelServer, WritesFromAnotherOriginAreRefused) {
+  const auto options = Options("origin.jsonl");
+  RunningServer server(options);
+  auto client = server.Client();
+  const std::string own = "http://127.0.0.1:" + std::to_string(server.Port());
+  const std::string body = Submission(0, kOnePoor).dump();
+  ExpectRefused(client.Post("/api/labels", {{"Origin", "http://attacker.example"}}, body, "application/json"), 403,
+                "Origin 'http://attacker.example' is not this server's (" + own + "); label on this server's page");
+  ExpectRefused(client.Post("/api/labels", {{"Origin", "null"}}, body, "application/json"), 403, "Origin 'null'");
+  ExpectRefused(client.Post("/api/labels", {{"Sec-Fetch-Site", "cross-site"}}, body, "application/json"), 403,
+                "a request from another site (Sec-Fetch-Site: cross-site) may not write");
+  ExpectRefused(client.Post("/api/undo", {{"Origin", "http://localhost:1"}}, "{}", "application/json"), 403,
+                "Origin 'http://localhost:1' is not this server's");
+  EXPECT_EQ(ReadText(options.out), "");
+  EXPECT_EQ(client.Post("/api/labels", {{"Origin", own}, {"Sec-Fetch-Site", "same-origin"}}, body, "application/json")->status,
+            200);
+  EXPECT_EQ(ReadLabelFile(options.out).size(), 1u);
+}
+
+// Two tabs on one server: the episode one tab shows is taken for the other, which is shown it
+// as taken, cannot save it, and cannot undo the first tab's record.
+TEST(LabelServer, AnEpisodeOneTabLabelsIsTakenForAnother) {
+  const auto options = Options("tabs.jsonl");
+  RunningServer server(options);
+  auto client = server.Client();
+  const httplib::Headers tab_a = {{"X-Prefmarl-Tab", "tab-a"}}, tab_b = {{"X-Prefmarl-Tab", "tab-b"}};
+  const auto post = [&](const httplib::Headers& tab, const std::string& path, const json& body) {
+    return client.Post(path.c_str(), tab, body.dump(), "application/json");
+  };
+  ASSERT_EQ(post(tab_a, "/api/claim", {{"episode", 0}})->status, 200);
+  const json seen_by_b = json::parse(client.Get("/api/episodes", tab_b)->body);
+  EXPECT_TRUE(seen_by_b["episodes"][0]["taken"].get<bool>());
+  EXPECT_FALSE(seen_by_b["episodes"][1]["taken"].get<bool>());
+  EXPECT_FALSE(json::parse(client.Get("/api/episodes", tab_a)->body)["episodes"][0]["taken"].get<bool>());
+  ExpectRefused(post(tab_b, "/api/claim", {{"episode", 0}}), 409, "episode 0 is being labelled in another tab");
+  ExpectRefused(post(tab_b, "/api/labels", Submission(0, kOnePoor)), 409,
+                "episode 0 is being labelled in another tab; this label is not saved");
+  EXPECT_EQ(post(tab_b, "/api/claim", {{"episode", 1}})->status, 200);
+
+  ASSERT_EQ(post(tab_a, "/api/labels", Submission(0, kOnePoor))->status, 200);
+  ExpectRefused(post(tab_b, "/api/labels", Submission(0, kOnePoor)), 409, "episode 0 is labelled already; this label is not saved");
+  // Neither the other tab nor a script undoes the record a tab saved.
+  ExpectRefused(post(tab_b, "/api/undo", json::object()), 409,
+                "the last record (episode 0) was saved in another tab; it is undone only there");
+  ExpectRefused(Post(client, "/api/undo", json::object()), 409, "saved in another tab");
+  EXPECT_EQ(ReadLabelFile(options.out).size(), 1u);
+  const auto undone = post(tab_a, "/api/undo", json::object());
+  ASSERT_EQ(undone->status, 200) << undone->body;
+  EXPECT_EQ(json::parse(undone->body)["undone"]["agents"][3]["verdict"], "poor");
+  ExpectRefused(client.Get("/api/episodes", {{"X-Prefmarl-Tab", "a tab"}}), 400,
+                "X-Prefmarl-Tab 'a tab' is not a tab id (at most 64 letters, digits, '-' or '_')");
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "prefmarl/error.hpp"
+#include "prefmarl/run.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -52,17 +53,24 @@ void SyncFolderOf(const std::string& path) {
 }  // namespace
 
 LabelJournal::LabelJournal(std::string path) : path_(std::move(path)) {
-  if (!std::filesystem::exists(path_)) return;
-  std::istringstream text(ReadAll(path_));
-  std::string line;
-  while (std::getline(text, line)) {
-    if (text.eof()) {
-      unfinished_line_ = line;  // getline hit the end before a newline
-    } else {
-      finished_lines_.push_back(line);
-    }
-  }
+  // Opened first (created when new), so that an output that cannot be written is refused before
+  // anything is labelled rather than at the first save.
   OpenForAppend();
+  try {
+    lock_ = LockFile(path_ + ".lock", path_, "stop the label-server writing it, or give another --out");
+    std::istringstream text(ReadAll(path_));
+    std::string line;
+    while (std::getline(text, line)) {
+      if (text.eof()) {
+        unfinished_line_ = line;  // getline hit the end before a newline
+      } else {
+        finished_lines_.push_back(line);
+      }
+    }
+  } catch (...) {
+    ::close(fd_);  // no destructor runs for an object whose constructor throws
+    throw;
+  }
 }
 
 void LabelJournal::DropUnfinishedLine() {
@@ -93,12 +101,11 @@ void LabelJournal::OpenForAppend() {
 
 void LabelJournal::Append(const std::string& line) {
   if (!unfinished_line_.empty()) throw FileError(path_ + ": ends in an unfinished line; nothing is appended after it");
-  if (fd_ < 0) OpenForAppend();
   WriteAll(fd_, line + "\n", path_);
 }
 
 void LabelJournal::RemoveLast() {
-  std::string text = fd_ >= 0 ? ReadAll(path_) : std::string();
+  std::string text = ReadAll(path_);
   while (!text.empty() && (text.back() == '\n' || text.back() == ' ' || text.back() == '\r')) text.pop_back();
   if (text.empty()) throw FileError(path_ + ": holds no record to remove");
   const std::size_t cut = text.rfind('\n');

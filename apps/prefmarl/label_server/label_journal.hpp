@@ -3,6 +3,7 @@
 // when the file was new), so a server killed right after answering still has the line.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -10,7 +11,10 @@ namespace prefmarl::cli {
 
 class LabelJournal {
  public:
-  // Opens `path` when it exists (it is created by the first Append otherwise); changes nothing.
+  // Opens `path` for appending, creating it (empty) when it does not exist, and takes its lock
+  // (`path`.lock, holding the pid) for the journal's life: one writer per file. Throws FileError
+  // naming the file and the system's reason when it cannot be opened or created, and
+  // ConfigError naming the process that holds the lock.
   explicit LabelJournal(std::string path);
   ~LabelJournal();
   LabelJournal(const LabelJournal&) = delete;
@@ -40,6 +44,7 @@ class LabelJournal {
   std::vector<std::string> finished_lines_;
   std::string unfinished_line_;
   int fd_ = -1;
+  std::shared_ptr<const int> lock_;
 };
 
 }  // namespace prefmarl::cli

@@ -4,9 +4,13 @@
 #include <sys/socket.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cctype>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -36,6 +40,12 @@ using nlohmann::ordered_json;
 constexpr std::size_t kMinTokenLength = 8;
 constexpr const char* kTokenHeader = "X-Prefmarl-Token";
 constexpr const char* kTokenCookie = "prefmarl_token";
+// The page names its tab in this header, so that two tabs never label one episode at once.
+constexpr const char* kTabHeader = "X-Prefmarl-Tab";
+constexpr std::size_t kMaxTabIdLength = 64;
+// A tab's claim on what it shows lapses when the tab has not renewed it for this long (the page
+// renews it every 20 s while it is open), so a closed tab holds nothing for long.
+constexpr std::chrono::seconds kClaimLease{60};
 
 // A request that is answered with `status` and {"error": message}.
 struct RequestError {
@@ -55,6 +65,19 @@ bool IsAnnotatorName(const std::string& name) {
   return !name.empty() && std::all_of(name.begin(), name.end(), [](unsigned char c) {
     return std::isalnum(c) || c == '.' || c == '_' || c == '-';
   });
+}
+
+// The tab a request comes from ("" when it names none: a script).
+std::string TabOf(const httplib::Request& request) {
+  const std::string tab = request.get_header_value(kTabHeader);
+  const bool valid = tab.size() <= kMaxTabIdLength && std::all_of(tab.begin(), tab.end(), [](unsigned char c) {
+                       return std::isalnum(c) || c == '_' || c == '-';
+                     });
+  if (!valid) {
+    throw RequestError{400, std::string(kTabHeader) + " '" + tab + "' is not a tab id (at most " +
+                                std::to_string(kMaxTabIdLength) + " letters, digits, '-' or '_')"};
+  }
+  return tab;
 }
 
 // Compares without an early exit, so the answer time does not tell how much of a guess was right.
@@ -79,11 +102,11 @@ std::string CookieValue(const httplib::Request& request, const std::string& name
 
 double Rounded(double value, double unit) { return std::round(value / unit) * unit; }
 
-json ParseBody(const httplib::Request& request) {
-  if (request.body.empty()) throw RequestError{400, "the request has no body; expected a JSON object"};
+json ParseBody(const std::string& text) {
+  if (text.empty()) throw RequestError{400, "the request has no body; expected a JSON object"};
   json body;
   try {
-    body = json::parse(request.body);
+    body = json::parse(text);
   } catch (const json::parse_error& e) {
     throw RequestError{400, std::string("the body is not valid JSON (") + e.what() + ")"};
   }
@@ -170,10 +193,21 @@ struct LabelServer::Impl {
   LabelJournal journal;
   std::vector<LabelRecord> records;
   std::vector<TeamLabelRecord> team_records;
+  // The tab that saved each record, in file order ("" for records read at start or sent by a
+  // script): undo removes a record only for the tab that saved it.
+  std::vector<std::string> record_tabs;
+  // What each open tab is labelling (an episode's position, or a pair at team level).
+  struct Claim {
+    std::size_t item;
+    std::chrono::steady_clock::time_point renewed;
+  };
+  std::map<std::string, Claim> claims;
 
   httplib::Server http;
   int port = -1;
-  int listen_socket = -1;
+  // Taken (-1) by the first Stop(), or by Serve() when listening ends, so that the socket is shut
+  // down once and never after cpp-httplib closed it.
+  std::atomic<int> listen_socket{-1};
 
   Impl(LabelServerOptions o, std::shared_ptr<const Evaluator> c, std::shared_ptr<const Evaluator> s)
       : options(std::move(o)), criterion(std::move(c)), suggest(std::move(s)), team(options.level == FeedbackLevel::kTeam),
@@ -247,7 +281,6 @@ struct LabelServer::Impl {
   }
 
   void LoadRecords() {
-    if (!std::filesystem::exists(options.out)) return;
     SettleUnfinishedLine();
     auto where = [&](std::size_t k) { return options.out + ": record " + std::to_string(k + 1); };
     if (team) {
@@ -265,9 +298,11 @@ struct LabelServer::Impl {
                           " are not a pair of " + options.episodes + " (pairs are its episodes 2k and 2k+1)");
         }
       }
+      record_tabs.assign(team_records.size(), "");
       return;
     }
     records = ReadLabelFile(options.out);
+    record_tabs.assign(records.size(), "");
     RequireLabelsMatchDataset(records, options.out, fingerprint, options.episodes);
     for (std::size_t k = 0; k < records.size(); ++k) {
       const auto& r = records[k];
@@ -295,6 +330,49 @@ struct LabelServer::Impl {
   std::size_t PairOf(int64_t id) const {
     const auto it = entry_of_id.find(id);
     return it == entry_of_id.end() ? SIZE_MAX : it->second / 2;
+  }
+
+  // What one tab labels at a time: an episode (its position) or, at team level, a pair.
+  std::size_t ItemOf(int64_t id) const { return team ? PairOf(id) : entry_of_id.at(id); }
+  std::string ItemName(std::size_t item) const {
+    return team ? "the pair of episodes " + std::to_string(entries[2 * item].id) + " and " +
+                      std::to_string(entries[2 * item + 1].id)
+                : "episode " + std::to_string(entries[item].id);
+  }
+  bool Labelled(std::size_t item) const {
+    return team ? TeamLabelOf(item) != nullptr : AgentLabelOf(entries[item].id) != nullptr;
+  }
+
+  // Caller holds `mutex`. Whether a tab other than `tab` holds a live claim on `item`.
+  bool TakenByAnotherTab(std::size_t item, const std::string& tab) const {
+    const auto now = std::chrono::steady_clock::now();
+    return std::any_of(claims.begin(), claims.end(), [&](const auto& claim) {
+      return claim.first != tab && claim.second.item == item && now - claim.second.renewed < kClaimLease;
+    });
+  }
+
+  // Caller holds `mutex`. Refuses a save of `item` that another tab is labelling or that is
+  // labelled already: the person is told, and nothing that is saved changes.
+  void CheckUnlabelledAndFree(std::size_t item, const std::string& tab) const {
+    if (Labelled(item)) {
+      throw RequestError{409, ItemName(item) + " is labelled already; this label is not saved"};
+    }
+    if (TakenByAnotherTab(item, tab)) {
+      throw RequestError{409, ItemName(item) + " is being labelled in another tab; this label is not saved"};
+    }
+  }
+
+  // A tab claims what it shows; another tab is then shown something else.
+  ordered_json ClaimItem(const std::string& tab, const json& body) {
+    CheckKeys(body, {"episode"});
+    if (tab.empty()) throw RequestError{400, std::string("a claim needs the ") + kTabHeader + " header naming the tab"};
+    const std::size_t item = ItemOf(EntryOf(IntegerField(Field(body, "episode"), "episode")).id);
+    std::lock_guard lock(mutex);
+    if (TakenByAnotherTab(item, tab)) {
+      throw RequestError{409, ItemName(item) + " is being labelled in another tab"};
+    }
+    claims[tab] = {item, std::chrono::steady_clock::now()};
+    return {{"claimed", ItemName(item)}};
   }
 
   const Entry& EntryOf(int64_t id) const {
@@ -379,7 +457,7 @@ struct LabelServer::Impl {
     return s;
   }
 
-  ordered_json EpisodeList() const {
+  ordered_json EpisodeList(const std::string& tab) const {
     std::lock_guard lock(mutex);
     ordered_json list;
     list["progress"] = Progress();
@@ -391,7 +469,8 @@ struct LabelServer::Impl {
                                  {"a", entries[2 * k].id},
                                  {"b", entries[2 * k + 1].id},
                                  {"labelled", label != nullptr},
-                                 {"better", label ? json(label->better) : json(nullptr)}});
+                                 {"better", label ? json(label->better) : json(nullptr)},
+                                 {"taken", TakenByAnotherTab(k, tab)}});
       }
       return list;
     }
@@ -402,7 +481,8 @@ struct LabelServer::Impl {
                                   {"length", e.length},
                                   {"outcome", ToString(e.outcome)},
                                   {"pursuers", e.pursuers},
-                                  {"labelled", AgentLabelOf(e.id) != nullptr}});
+                                  {"labelled", AgentLabelOf(e.id) != nullptr},
+                                  {"taken", TakenByAnotherTab(static_cast<std::size_t>(e.index), tab)}});
     }
     return list;
   }
@@ -457,7 +537,7 @@ struct LabelServer::Impl {
     }
   }
 
-  ordered_json SubmitAgentLevel(const json& body) {
+  ordered_json SubmitAgentLevel(const std::string& tab, const json& body) {
     CheckKeys(body, {"episode", "criterion", "agents"});
     CheckRequestCriterion(body);
     const Entry& entry = EntryOf(IntegerField(Field(body, "episode"), "episode"));
@@ -494,15 +574,15 @@ struct LabelServer::Impl {
     for (const auto& v : verdicts) record.agents.push_back({*v, {}});
     const std::string line = ToJsonLine(record);
     std::lock_guard lock(mutex);
-    if (AgentLabelOf(entry.id)) {
-      throw RequestError{409, "episode " + std::to_string(entry.id) + " is already labelled; undo it first"};
-    }
+    CheckUnlabelledAndFree(ItemOf(entry.id), tab);
     journal.Append(line);
     records.push_back(std::move(record));
+    record_tabs.push_back(tab);
+    claims.erase(tab);
     return {{"record", json::parse(line)}, {"progress", Progress()}};
   }
 
-  ordered_json SubmitTeamLevel(const json& body) {
+  ordered_json SubmitTeamLevel(const std::string& tab, const json& body) {
     CheckKeys(body, {"criterion", "better", "worse"});
     CheckRequestCriterion(body);
     const Entry& better = EntryOf(IntegerField(Field(body, "better"), "better"));
@@ -519,19 +599,25 @@ struct LabelServer::Impl {
     record.dataset = fingerprint;
     const std::string line = ToJsonLine(record);
     std::lock_guard lock(mutex);
-    if (TeamLabelOf(PairOf(better.id))) {
-      throw RequestError{409, "the pair of episodes " + std::to_string(better.id) + " and " + std::to_string(worse.id) +
-                                  " is already labelled; undo it first"};
-    }
+    CheckUnlabelledAndFree(PairOf(better.id), tab);
     journal.Append(line);
     team_records.push_back(record);
+    record_tabs.push_back(tab);
+    claims.erase(tab);
     return {{"record", json::parse(line)}, {"progress", Progress()}};
   }
 
-  ordered_json Undo() {
+  ordered_json Undo(const std::string& tab) {
     std::lock_guard lock(mutex);
     if (team ? team_records.empty() : records.empty()) throw RequestError{409, "nothing to undo: no records yet"};
+    const std::string& writer = record_tabs.back();
+    if (!writer.empty() && writer != tab) {
+      const std::size_t item = team ? PairOf(team_records.back().better) : entry_of_id.at(records.back().episode);
+      throw RequestError{409, "the last record (" + ItemName(item) +
+                                  ") was saved in another tab; it is undone only there"};
+    }
     journal.RemoveLast();
+    record_tabs.pop_back();
     ordered_json undone;
     if (team) {
       undone = json::parse(ToJsonLine(team_records.back()));
@@ -543,11 +629,30 @@ struct LabelServer::Impl {
     return {{"undone", undone}, {"progress", Progress()}};
   }
 
+  // The query string (?token=, how the page is opened) counts for reading only: a URL is kept in
+  // histories and logs, and a link is all another site needs to make a browser send one.
   bool Authorised(const httplib::Request& request) const {
     if (options.token.empty()) return true;
     if (request.has_header(kTokenHeader)) return SameToken(request.get_header_value(kTokenHeader), options.token);
-    if (request.has_param("token")) return SameToken(request.get_param_value("token"), options.token);
+    if (request.method == "GET" && request.has_param("token")) {
+      return SameToken(request.get_param_value("token"), options.token);
+    }
     return SameToken(CookieValue(request, kTokenCookie), options.token);
+  }
+
+  // Anything that writes must come from this server's own page. A browser names the page that
+  // sends a request (Origin, and Sec-Fetch-Site in current browsers); a script sends neither.
+  // Returns the refusal, or "" when the request may write.
+  std::string ForeignOrigin(const httplib::Request& request) const {
+    const std::string site = request.get_header_value("Sec-Fetch-Site");
+    if (!site.empty() && site != "same-origin" && site != "none") {
+      return "a request from another site (Sec-Fetch-Site: " + site + ") may not write; label on this server's page";
+    }
+    if (!request.has_header("Origin")) return "";
+    const std::string origin = request.get_header_value("Origin");
+    const std::string own = "http://" + request.get_header_value("Host");
+    if (origin == own) return "";
+    return "Origin '" + origin + "' is not this server's (" + own + "); label on this server's page";
   }
 
   // Without a token the server is reachable from this machine only; a page of another site could
@@ -588,6 +693,38 @@ struct LabelServer::Impl {
     };
   }
 
+  // The body, whatever its transfer encoding, up to max_body_bytes: cpp-httplib refuses a longer
+  // body that states its Content-Length, but would read a chunked one into memory whole. The
+  // rest of a longer one is read and dropped, so that the connection stays in step.
+  std::string ReadBody(const httplib::ContentReader& read, const httplib::Response& response) const {
+    std::string body;
+    bool too_large = false;
+    const bool whole = read([&](const char* data, std::size_t size) {
+      too_large = too_large || body.size() + size > options.max_body_bytes;
+      if (!too_large) body.append(data, size);
+      return true;
+    });
+    if (too_large || response.status == 413) {
+      throw RequestError{413, "the request body is larger than " + std::to_string(options.max_body_bytes) + " bytes"};
+    }
+    if (!whole) throw RequestError{400, "the request body was cut short or is not well chunked"};
+    return body;
+  }
+
+  // A POST handler: `body(tab, parsed body)` answers.
+  template <typename Body>
+  httplib::Server::HandlerWithContentReader PostApi(Body body) {
+    return [this, body](const httplib::Request& request, httplib::Response& response,
+                        const httplib::ContentReader& read) {
+      try {
+        const std::string text = ReadBody(read, response);
+        Reply(response, 200, body(TabOf(request), text));
+      } catch (const RequestError& e) {
+        ReplyError(response, e.status, e.message);
+      }
+    };
+  }
+
   void Routes() {
     http.new_task_queue = [threads = options.threads] { return new httplib::ThreadPool(threads); };
     http.set_payload_max_length(options.max_body_bytes);
@@ -595,7 +732,11 @@ struct LabelServer::Impl {
     // when the library was built): in a burst, connections beyond it time out. Bind() listens
     // again on this socket with the system's largest queue.
     http.set_socket_options([this](socket_t socket) {
-      httplib::default_socket_options(socket);
+      // Not cpp-httplib's default, SO_REUSEPORT, with which a second server on the port starts
+      // and takes every other request; SO_REUSEADDR only lets a restart bind while the last
+      // one's connections linger.
+      const int yes = 1;
+      ::setsockopt(socket, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof(yes));
       listen_socket = socket;
     });
     http.set_pre_routing_handler([this](const httplib::Request& request, httplib::Response& response) {
@@ -605,9 +746,19 @@ struct LabelServer::Impl {
         return httplib::Server::HandlerResponse::Handled;
       }
       if (!Authorised(request)) {
-        ReplyError(response, 401, "missing or wrong token; open the page at http://<host>:" + std::to_string(port) +
-                                      "/?token=<token> or send the " + kTokenHeader + " header");
+        ReplyError(response, 401,
+                   request.method != "GET" && request.has_param("token")
+                       ? std::string("a token in the query string does not allow a ") + request.method +
+                             "; send the " + kTokenHeader + " header (the page sends its cookie)"
+                       : "missing or wrong token; open the page at http://<host>:" + std::to_string(port) +
+                             "/?token=<token> or send the " + kTokenHeader + " header");
         return httplib::Server::HandlerResponse::Handled;
+      }
+      if (request.method != "GET") {
+        if (const std::string refusal = ForeignOrigin(request); !refusal.empty()) {
+          ReplyError(response, 403, refusal);
+          return httplib::Server::HandlerResponse::Handled;
+        }
       }
       if (request.method == "POST" && request.get_header_value("Content-Type").rfind("application/json", 0) != 0) {
         // A page of another site cannot send this content type without the browser asking first.
@@ -655,20 +806,23 @@ struct LabelServer::Impl {
     page("/label.css", kLabelPageStyle, "text/css; charset=utf-8");
 
     http.Get("/api/session", Api([this](const httplib::Request&) { return Session(); }));
-    http.Get("/api/episodes", Api([this](const httplib::Request&) { return EpisodeList(); }));
+    http.Get("/api/episodes", Api([this](const httplib::Request& request) { return EpisodeList(TabOf(request)); }));
     http.Get(R"(/api/episodes/(-?\d{1,18}))", Api([this](const httplib::Request& request) {
                return EpisodeJson(std::stoll(request.matches[1].str()));
              }));
     http.Get(R"(/api/episodes/(.*))", Api([](const httplib::Request& request) -> ordered_json {
                throw RequestError{400, "episode '" + request.matches[1].str() + "' is not an episode id (an integer)"};
              }));
-    http.Post("/api/labels", Api([this](const httplib::Request& request) {
-                const json body = ParseBody(request);
-                return team ? SubmitTeamLevel(body) : SubmitAgentLevel(body);
+    http.Post("/api/labels", PostApi([this](const std::string& tab, const std::string& text) {
+                const json body = ParseBody(text);
+                return team ? SubmitTeamLevel(tab, body) : SubmitAgentLevel(tab, body);
               }));
-    http.Post("/api/undo", Api([this](const httplib::Request& request) {
-                if (!request.body.empty()) CheckKeys(ParseBody(request), {});
-                return Undo();
+    http.Post("/api/undo", PostApi([this](const std::string& tab, const std::string& text) {
+                if (!text.empty()) CheckKeys(ParseBody(text), {});
+                return Undo(tab);
+              }));
+    http.Post("/api/claim", PostApi([this](const std::string& tab, const std::string& text) {
+                return ClaimItem(tab, ParseBody(text));
               }));
   }
 
@@ -692,10 +846,17 @@ LabelServer::~LabelServer() = default;
 
 int LabelServer::Bind() {
   const auto& o = impl_->options;
+  errno = 0;
   const int port = o.port == 0 ? impl_->http.bind_to_any_port(o.bind) : (impl_->http.bind_to_port(o.bind, o.port) ? o.port : -1);
   if (port < 0) {
-    throw ConfigError("label-server: cannot listen on " + o.bind + ":" + std::to_string(o.port) +
-                      " (address in use or not of this machine); give another --port or --bind");
+    const int error = errno;
+    const std::string where = "label-server: cannot listen on " + o.bind + ":" + std::to_string(o.port);
+    if (error == EADDRINUSE) {
+      throw ConfigError(where + ": the port is in use (by another label-server or another program); give another --port "
+                                "(0 picks a free one)");
+    }
+    throw ConfigError(where + " (" + (error != 0 ? std::strerror(error) : "not an address of this machine") +
+                      "); give another --port or --bind");
   }
   if (::listen(impl_->listen_socket, SOMAXCONN) != 0) {
     throw ConfigError("label-server: cannot listen on " + o.bind + ":" + std::to_string(port));
@@ -707,9 +868,15 @@ int LabelServer::Bind() {
 void LabelServer::Serve() {
   if (impl_->port < 0) throw Error("label-server: Serve() before Bind()");
   impl_->http.listen_after_bind();
+  impl_->listen_socket = -1;
 }
 
-void LabelServer::Stop() { impl_->http.stop(); }
+// Shutting the listening socket down ends Serve() whether or not it has started listening
+// (cpp-httplib's stop() does nothing before then, so a signal right after Bind() would be lost).
+void LabelServer::Stop() {
+  const int socket = impl_->listen_socket.exchange(-1);
+  if (socket >= 0) ::shutdown(socket, SHUT_RDWR);
+}
 
 int LabelServer::Port() const { return impl_->port; }
 

@@ -9,7 +9,10 @@
 //                              and the progress (labelled count, agreement with the suggestion)
 //   GET  /api/episodes/<id>    one episode's states, events, suggestion and label
 //   POST /api/labels           submit one record; answered once it is on disk (flushed, synced)
-//   POST /api/undo             remove the last record of the file
+//   POST /api/undo             remove the last record of the file (only for the tab that saved it)
+//   POST /api/claim            the tab (header X-Prefmarl-Tab) labels this episode or pair now;
+//                              other tabs are refused it, and see it as taken
+// Every POST must come from the server's own page (Origin, Sec-Fetch-Site) or from a script.
 // Every bad request gets a 4xx and {"error": "<one line naming the value and what was expected>"}.
 #pragma once
 
@@ -38,8 +41,9 @@ struct LabelServerOptions {
   std::string bind = "127.0.0.1";
   // TCP port; 0 picks a free one (Port() tells which).
   int port = 8080;
-  // When not empty every request must carry it: header X-Prefmarl-Token, query ?token=, or the
-  // cookie the page gets when opened with ?token=. At least 8 characters.
+  // When not empty every request must carry it: header X-Prefmarl-Token, the cookie the page gets
+  // when opened with ?token=, or (GET only, nothing that writes) the query ?token=. At least 8
+  // characters.
   std::string token;
   // Requests with a larger body are refused with 413.
   std::size_t max_body_bytes = 64 * 1024;
@@ -64,10 +68,12 @@ class LabelServer {
   LabelServer(const LabelServer&) = delete;
   LabelServer& operator=(const LabelServer&) = delete;
 
-  // Binds the socket; throws ConfigError naming the address when that fails. Returns the port.
+  // Binds the socket (not shared: a port in use is refused); throws ConfigError naming the address
+  // when that fails. Returns the port.
   int Bind();
   // Answers requests until Stop(). Bind() first.
   void Serve();
+  // Ends Serve(), whether it has started listening yet or not. From any thread.
   void Stop();
 
   int Port() const;

@@ -26,6 +26,13 @@ int64_t CheckpointSteps(const std::string& checkpoint_path);
 // reads. Returns how many were removed.
 int PruneCheckpoints(const std::string& run_dir, int64_t keep);
 
+// Takes an exclusive lock (flock) on `lock_path`, creating it, and writes this process's pid into
+// it; the lock is held until the last copy of the result is gone (or the process ends, however
+// it ends). When another process holds it, throws ConfigError "<subject> is in use by process
+// <pid> (lock <lock_path>); <advice>".
+std::shared_ptr<const int> LockFile(const std::string& lock_path, const std::string& subject,
+                                    const std::string& advice);
+
 class RunDirectory {
  public:
   // Creates `path` (and checkpoints/), takes the run's lock (`path`/lock, holding the pid) for the

@@ -9,6 +9,18 @@ const PALETTE = ['#2ca02c', '#ff7f0e', '#56b4e9', '#e6c700', '#d62728',
 const EVADER_COLOUR = '#444444';
 const STEPS_PER_SECOND = 10;  // at speed 1x: render's default of 0.1 s a step
 const CANVAS_PX = 600;
+const CLAIM_RENEWAL_MS = 20000;  // the server lets a claim lapse after 60 s without renewal
+
+// This tab's id, sent with every request: the server gives two tabs different episodes, and undoes
+// a record only for the tab that saved it. Kept for the tab's life, so a reload is the same tab.
+const TAB = (() => {
+  let id = sessionStorage.getItem('prefmarl_tab');
+  if (!id) {
+    id = Array.from(crypto.getRandomValues(new Uint8Array(16)), (b) => b.toString(16).padStart(2, '0')).join('');
+    sessionStorage.setItem('prefmarl_tab', id);
+  }
+  return id;
+})();
 
 const state = {
   session: null,
@@ -35,8 +47,8 @@ function element(tag, text, className) {
 }
 
 async function api(path, body) {
-  const init = body === undefined ? {} : {
-    method: 'POST', headers: {'Content-Type': 'application/json'}, body: JSON.stringify(body)};
+  const init = body === undefined ? {headers: {'X-Prefmarl-Tab': TAB}} : {
+    method: 'POST', headers: {'Content-Type': 'application/json', 'X-Prefmarl-Tab': TAB}, body: JSON.stringify(body)};
   const response = await fetch(path, init);
   const data = await response.json().catch(() => ({error: 'HTTP ' + response.status}));
   if (!response.ok) throw new Error(data.error || 'HTTP ' + response.status);
@@ -58,6 +70,7 @@ function episode(id) {
 }
 
 const team = () => state.session.level === 'team';
+const itemName = (item) => team() ? `pair ${item.pair}` : `episode ${item.id}`;
 const itemIds = (item) => team() ? [item.a, item.b] : [item.id];
 const maxLength = () => Math.max(0, ...state.shown.map((e) => e.length));
 
@@ -327,6 +340,7 @@ function renderPanel() {
   $('episode-title').textContent = team()
     ? `pair ${item.pair}: A = episode ${ids[0]}, B = episode ${ids[1]}` + (item.labelled ? ' (labelled)' : '')
     : `episode ${ids[0]} (${state.position + 1} of ${state.items.length})` + (item.labelled ? ' (labelled)' : '');
+  if (!item.labelled && item.taken) $('episode-title').textContent += ' (being labelled in another tab)';
   renderAgents();
   renderTeamChoice();
   renderEvidence();
@@ -355,13 +369,34 @@ function choose(which) {
   renderTeamChoice();
 }
 
-// Shows item `position`; `note` goes before the time it took in the status line.
-async function show(position, note) {
+// Claims `item` for this tab; false (and the item marked taken) when another tab labels it.
+async function claim(item) {
+  try {
+    await api('/api/claim', {episode: itemIds(item)[0]});
+    item.taken = false;
+  } catch (error) {
+    item.taken = true;
+  }
+  return !item.taken;
+}
+
+// The list again: labelled and taken as the server sees them now.
+async function refreshList() {
+  const list = await api('/api/episodes');
+  const fresh = team() ? list.pairs : list.episodes;
+  fresh.forEach((item, k) => Object.assign(state.items[k], item));
+  state.progress = list.progress;
+}
+
+// Shows item `position`; `note` goes before the time it took in the status line. `restored`, a
+// record just undone, gives the verdicts (or the choice) to show instead of the suggestion's.
+async function show(position, note, restored) {
   const started = performance.now();
   state.position = position;
   const item = state.items[position];
-  const episodes = await Promise.all(itemIds(item).map(episode));
+  const [free, ...episodes] = await Promise.all([item.labelled || claim(item), ...itemIds(item).map(episode)]);
   if (state.position !== position) return;  // another episode was asked for meanwhile
+  if (!free) note = `${itemName(item)} is being labelled in another tab` + (note ? ' · ' + note : '');
   state.shown = episodes;
   state.step = 0;
   state.hover = -1;
@@ -378,13 +413,13 @@ async function show(position, note) {
   });
   const first = episodes[0];
   if (team()) {
-    state.better = item.labelled ? item.better : null;
+    state.better = item.labelled ? item.better : restored ? restored.better : null;
     if (state.better === null && first.suggestion && episodes[1].suggestion &&
         first.suggestion.team_share !== episodes[1].suggestion.team_share) {
       state.better = first.suggestion.team_share > episodes[1].suggestion.team_share ? first.id : episodes[1].id;
     }
   } else {
-    const source = first.label || first.suggestion;
+    const source = first.label || restored || first.suggestion;
     state.verdicts = Array.from({length: first.num_learning}, (_, i) => source ? source.agents[i].verdict : 'good');
   }
   $('scrubber').max = String(maxLength());
@@ -394,26 +429,51 @@ async function show(position, note) {
     const ms = performance.now() - started;
     document.body.dataset.shownId = String(first.id);
     document.body.dataset.shownMs = ms.toFixed(1);
-    setStatus((note ? note + ' · ' : '') + `shown in ${ms.toFixed(0)} ms`);
+    setStatus((note ? note + ' · ' : '') + `shown in ${ms.toFixed(0)} ms`, !free);
   });
   const upcoming = nextUnlabelled(position);
   if (upcoming >= 0) itemIds(state.items[upcoming]).forEach(episode);  // ready for Enter
 }
 
-// The first unlabelled item after `position` (wrapping), or -1 when every one is labelled.
+// The first item after `position` (wrapping) that is unlabelled and not being labelled in another
+// tab, or -1 when there is none.
 function nextUnlabelled(position) {
   for (let k = 1; k <= state.items.length; ++k) {
     const candidate = (position + k) % state.items.length;
-    if (!state.items[candidate].labelled) return candidate;
+    if (!state.items[candidate].labelled && !state.items[candidate].taken) return candidate;
   }
   return -1;
+}
+
+// Shows the next item that is unlabelled and that no other tab is labelling (the list is fetched
+// again first: other tabs may have taken some meanwhile). False when there is none.
+async function showNext() {
+  await refreshList();
+  for (let next = nextUnlabelled(state.position); next >= 0; next = nextUnlabelled(state.position)) {
+    if (await claim(state.items[next])) {
+      await show(next);
+      return true;
+    }
+  }
+  return false;
+}
+
+// Whether what the page shows for a labelled item differs from its record.
+function differsFromLabel(item) {
+  if (team()) return state.better !== item.better;
+  const label = state.shown[0].label;
+  return !label || label.agents.some((agent, i) => agent.verdict !== state.verdicts[i]);
 }
 
 async function save() {
   const item = state.items[state.position];
   if (item.labelled) {
-    const next = nextUnlabelled(state.position);
-    if (next >= 0) await show(next); else setStatus(`every ${team() ? 'pair' : 'episode'} is labelled`);
+    if (differsFromLabel(item)) {
+      setStatus(`not saved: ${itemName(item)} is labelled already and its record is kept; ` +
+                'U undoes the last record, in the tab that saved it', true);
+      return;
+    }
+    if (!(await showNext())) setStatus(`every ${team() ? 'pair' : 'episode'} is labelled or being labelled in another tab`);
     return;
   }
   let body;
@@ -431,15 +491,16 @@ async function save() {
     if (team()) item.better = state.better;
     state.progress = answer.progress;
     for (const id of itemIds(item)) state.cache.delete(id);  // its label changed
-    const next = nextUnlabelled(state.position);
-    if (next >= 0) {
-      await show(next);
-    } else {
+    if (!(await showNext())) {
       renderPanel();
-      setStatus(`saved; all ${state.items.length} ${team() ? 'pairs' : 'episodes'} are labelled`);
+      const unit = team() ? 'pairs' : 'episodes';
+      setStatus(state.progress.labelled === state.progress.total ? `saved; all ${state.items.length} ${unit} are labelled`
+                                                                 : `saved; the other ${unit} are being labelled in other tabs`);
     }
   } catch (error) {
     setStatus('not saved: ' + error.message, true);
+    await refreshList().catch(() => {});
+    renderPanel();
   }
 }
 
@@ -452,7 +513,7 @@ async function undo() {
       ? (item.a === undone.better || item.b === undone.better) : item.id === undone.episode);
     state.items[position].labelled = false;
     for (const id of itemIds(state.items[position])) state.cache.delete(id);
-    await show(position, team() ? `undone: pair ${state.items[position].pair}` : `undone: episode ${undone.episode}`);
+    await show(position, `undone: ${itemName(state.items[position])}`, undone);
   } catch (error) {
     setStatus('undo failed: ' + error.message, true);
   }
@@ -533,6 +594,10 @@ async function start() {
     $('choose-a').addEventListener('click', () => choose(0));
     $('choose-b').addEventListener('click', () => choose(1));
     document.addEventListener('keydown', onKey);
+    setInterval(() => {
+      const item = state.items[state.position];
+      if (item && !item.labelled && !item.taken) claim(item);
+    }, CLAIM_RENEWAL_MS);
     const first = nextUnlabelled(state.items.length - 1);
     await show(first >= 0 ? first : 0);
     document.body.dataset.ready = 'true';
