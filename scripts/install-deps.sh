@@ -11,6 +11,11 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-h5py python3-numpy
   libcpp-httplib-dev chromium
+  # OpenBLAS's pthread build, which becomes libblas.so.3 (its update-alternatives priority is the
+  # highest): its thread pool starts when the library loads, before main, as on machines that
+  # have it beside python3-torch or numpy, so the suite checks that label-server still stops
+  # cleanly on SIGTERM there. The suite takes as long with it as with the reference BLAS.
+  libopenblas0-pthread
   # Open MPI: optional for the build (PREFMARL_WITH_MPI), installed so CI runs the MPI tests.
   libopenmpi-dev openmpi-bin
 )
