@@ -1,5 +1,5 @@
 // `prefmarl fit-reward --episodes E.h5 --labels L.jsonl --model NAME [--level agent|team] [--noise P]
-// [--seed S] [--set key=value ...] --out DIR`: trains a reward model with the Bradley-Terry loss
+// [--seed S] [--set key=value ...] --out DIR [--resume]`: trains a reward model with the Bradley-Terry loss
 // (the framework's FitRewardStage) and writes a run folder.
 #include <iostream>
 
@@ -13,12 +13,14 @@ namespace {
 struct FitRewardArgs {
   FitRewardFlags flags;
   std::string out;
+  bool resume = false;
   bool json = false;
 };
 
 void FitReward(FitRewardArgs& args) {
   FitRewardOptions options = FitRewardOptionsFrom(args.flags);
   options.out_dir = args.out;
+  options.resume = args.resume;
   const FitRewardSummary summary = FitRewardStage(options);
   if (args.json) {
     nlohmann::ordered_json j = summary.training.ToJson();
@@ -47,6 +49,8 @@ const CommandRegistration kFitReward("fit-reward", [](CLI::App& app, const Globa
                   "final_lr_fraction, scale_warmup_epochs, max_grad_norm, weight_average, validation_fraction, "
                   "threads, augment, heldout_curve) or a model parameter");
   cmd->add_option("--out", args->out, "Run folder to create")->required();
+  cmd->add_flag("--resume", args->resume,
+                "Fit the unfinished run of --out (stopped or failed) again from the start, same settings");
   cmd->add_flag("--json", args->json, "Print a JSON summary");
   cmd->callback([args] { FitReward(*args); });
 });

@@ -1,5 +1,6 @@
 #include "prefmarl/output_file.hpp"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 
@@ -33,6 +34,27 @@ std::optional<FileKind> DetectHdf5Kind(const std::string& path) {
   } catch (const FileError&) {
   }
   return std::nullopt;
+}
+
+// `path` made absolute and normal, its symbolic links resolved as far as it exists, without a
+// trailing separator: two paths of one file compare equal.
+fs::path Resolved(const std::string& path) {
+  std::error_code ec;
+  fs::path resolved = fs::weakly_canonical(fs::absolute(path, ec), ec);
+  if (ec) resolved = fs::absolute(path, ec).lexically_normal();
+  if (resolved.filename().empty()) resolved = resolved.parent_path();
+  return resolved;
+}
+
+// Whether `a` and `b` are one file: the same resolved path, or the same inode (a hard link).
+bool SameFile(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  return Resolved(a) == Resolved(b) || fs::equivalent(a, b, ec);
+}
+
+// Whether the resolved `path` is `folder` or lies in it.
+bool IsWithin(const fs::path& path, const fs::path& folder) {
+  return std::mismatch(folder.begin(), folder.end(), path.begin(), path.end()).first == folder.end();
 }
 
 std::string WithArticle(FileKind kind) {
@@ -77,7 +99,7 @@ void CheckOutputFile(const std::string& output, FileKind kind, const std::vector
   std::error_code ec;
   if (!fs::exists(output, ec)) return;
   for (const auto& input : inputs) {
-    if (!input.path.empty() && fs::equivalent(output, input.path, ec)) {
+    if (!input.path.empty() && SameFile(output, input.path)) {
       throw ConfigError(flag + " " + output + " is the same file as " + input.flag + " " + input.path +
                         "; writing it would replace the input: choose another " + flag);
     }
@@ -91,6 +113,47 @@ void CheckOutputFile(const std::string& output, FileKind kind, const std::vector
                       " (or remove the file first)");
   }
   Log().info("{} {}: replacing the existing {}", flag, output, ToString(kind));
+}
+
+void CheckOutputFolder(const std::string& folder, const std::vector<NamedInput>& inputs,
+                       const std::vector<std::string>& owned, const std::string& flag) {
+  const fs::path root = Resolved(folder);
+  const std::string advice = ", an input of the command; a folder a command writes never holds its inputs: choose "
+                             "another " + flag + " (or move the input out of " + folder + ")";
+  std::error_code ec;
+  for (const auto& input : inputs) {
+    if (input.path.empty() || !fs::exists(input.path, ec)) continue;
+    const std::string named = input.flag + " " + input.path;
+    if (SameFile(folder, input.path)) {
+      throw ConfigError(flag + " " + folder + " is the same file as " + named +
+                        "; writing the folder would replace the input: choose another " + flag);
+    }
+    const fs::path resolved = Resolved(input.path);
+    if (IsWithin(resolved, root)) {
+      const fs::path inside = resolved.lexically_relative(root);
+      if (std::find(owned.begin(), owned.end(), inside.begin()->string()) == owned.end()) {
+        throw ConfigError(flag + " " + folder + " holds " + named + advice);
+      }
+      throw ConfigError(flag + " " + folder + ": writing " + (fs::path(folder) / inside).string() + " would replace " +
+                        named + advice);
+    }
+    // A link to the input under a name the command writes: appending to it (log.txt, metrics.csv)
+    // would change the input.
+    for (const auto& name : owned) {
+      const fs::path path = fs::path(folder) / name;
+      std::vector<fs::path> files = {path};
+      if (fs::is_directory(path, ec)) {
+        files.clear();
+        for (const auto& entry : fs::recursive_directory_iterator(path, ec)) files.push_back(entry.path());
+      }
+      for (const auto& file : files) {
+        if (fs::equivalent(file, input.path, ec)) {
+          throw ConfigError(flag + " " + folder + ": writing " + file.string() + " would replace " + named +
+                            " (the same file, through a link)" + advice);
+        }
+      }
+    }
+  }
 }
 
 }  // namespace prefmarl

@@ -1,6 +1,7 @@
 #include "prefmarl/run.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/file.h>
 #include <unistd.h>
 
@@ -63,33 +64,67 @@ bool HasMetricRows(const std::string& path) {
   return lines >= 2;
 }
 
-// Takes an exclusive lock on `path`/lock and writes this process's pid into it; refuses when
-// another process holds it, naming that process.
-std::shared_ptr<const int> LockRun(const std::string& path) {
-  const std::string lock_path = path + "/lock";
+// Whether `name` is a temporary a killed writer left: FILE.h5.tmp (h5::File::Create; only the
+// holder of the run's lock writes HDF5 files there) or FILE.tmp.PID (WriteFileAtomically) of a
+// process that is gone.
+bool IsLeftoverTemporary(const std::string& name) {
+  if (name.size() > 7 && name.compare(name.size() - 7, 7, ".h5.tmp") == 0) return true;
+  const std::size_t marker = name.rfind(".tmp.");
+  if (marker == std::string::npos || marker == 0) return false;
+  const std::string pid = name.substr(marker + 5);
+  if (pid.empty() || pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos) return false;
+  return ::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH;
+}
+
+void RemoveLeftoverTemporaries(const std::string& folder) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    if (!entry.is_regular_file(ec) || !IsLeftoverTemporary(entry.path().filename().string())) continue;
+    if (fs::remove(entry.path(), ec)) Log().info("{}: removed, left by a writer that was stopped", entry.path().string());
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> RunFolderNames(const std::vector<std::string>& command_files) {
+  std::vector<std::string> names = {"config.yaml", "log.txt", "metrics.csv", "lock", "checkpoints"};
+  names.insert(names.end(), command_files.begin(), command_files.end());
+  return names;
+}
+
+void CreateOutputFolder(const std::string& folder) {
+  std::error_code ec;
+  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec)) {
+    throw FileError(folder + ": exists and is not a folder; give a folder (new or one this command wrote)");
+  }
+  fs::create_directories(folder, ec);
+  if (ec) throw FileError(folder + ": cannot create the folder: " + ec.message());
+}
+
+FolderLock::FolderLock(const std::string& folder) {
+  const std::string lock_path = folder + "/lock";
   const int fd = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (fd < 0) throw FileError(lock_path + ": cannot open the run's lock file: " + std::strerror(errno));
+  if (fd < 0) throw FileError(lock_path + ": cannot open the folder's lock file: " + std::strerror(errno));
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     char pid[32] = {};
     const ssize_t got = ::pread(fd, pid, sizeof(pid) - 1, 0);
     ::close(fd);
     std::string holder = got > 0 ? std::string(pid, static_cast<std::size_t>(got)) : "";
     while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
-    throw ConfigError(path + ": the run is in use by process " + (holder.empty() ? "(unknown)" : holder) + " (lock " +
+    throw ConfigError(folder + ": the run is in use by process " + (holder.empty() ? "(unknown)" : holder) + " (lock " +
                       lock_path + "); wait for it to finish or stop it");
   }
   const std::string pid = std::to_string(::getpid()) + "\n";
   if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+    const int error = errno;
     ::close(fd);
-    throw FileError(lock_path + ": cannot write the run's lock file: " + std::strerror(errno));
+    throw FileError(lock_path + ": cannot write the folder's lock file: " + std::strerror(error));
   }
-  return std::shared_ptr<const int>(new int(fd), [](const int* held) {
+  fd_ = std::shared_ptr<const int>(new int(fd), [](const int* held) {
     ::close(*held);
     delete held;
   });
 }
-
-}  // namespace
 
 RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& config, bool resume) {
   std::error_code ec;
@@ -97,9 +132,9 @@ RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& confi
   if (resume && !fs::is_regular_file(config_path, ec)) {
     throw ConfigError(path + ": --resume needs an existing run folder with config.yaml");
   }
-  fs::create_directories(path + "/checkpoints", ec);
-  if (ec) throw FileError(path + ": cannot create the run folder: " + ec.message());
-  std::shared_ptr<const int> lock = LockRun(path);
+  CreateOutputFolder(path);
+  CreateOutputFolder(path + "/checkpoints");
+  FolderLock lock(path);
   const std::string latest = prefmarl::LatestCheckpoint(path);
   if (fs::exists(config_path, ec) && latest.empty() && !HasMetricRows(path + "/metrics.csv")) {
     Log().info("{}: no checkpoint yet, so the run starts from the beginning", path);
@@ -118,7 +153,7 @@ RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& confi
     }
     const int64_t done = CheckpointSteps(latest);
     const YAML::Node total = config["total_env_steps"];
-    if (total.IsScalar() && total.as<int64_t>(0) < done) {
+    if (total.IsDefined() && total.IsScalar() && total.as<int64_t>(0) < done) {
       throw ConfigError(path + ": total_env_steps " + total.Scalar() + " is below the " + std::to_string(done) +
                         " env steps the run has already trained (" + latest + "); give at least " +
                         std::to_string(done) + " to resume it");
@@ -126,6 +161,8 @@ RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& confi
   } else if (fs::exists(config_path, ec)) {
     throw ConfigError(path + ": a run already exists there; pass --resume to continue it or choose another name");
   }
+  RemoveLeftoverTemporaries(path);
+  RemoveLeftoverTemporaries(path + "/checkpoints");
   SaveYamlFile(config, config_path);
   AddLogFile(path + "/log.txt");
   return RunDirectory(path, std::move(lock));

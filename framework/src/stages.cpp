@@ -76,9 +76,13 @@ std::string StageKey(std::string_view text) {
 StageRunner::StageRunner(std::string dir, Communicator& comm, std::string noun)
     : dir_(std::move(dir)), comm_(comm), noun_(std::move(noun)) {
   if (comm_.Rank() == 0) {
-    fs::create_directories(dir_ + "/stages");
+    CreateOutputFolder(dir_);
+    lock_.emplace(dir_);
+    CreateOutputFolder(dir_ + "/stages");
     // Claims of an earlier job (one that was cut) mean nothing now.
-    fs::remove_all(dir_ + "/claims");
+    std::error_code ec;
+    fs::remove_all(dir_ + "/claims", ec);
+    if (ec) throw FileError(dir_ + "/claims: cannot remove the claims of an earlier job: " + ec.message());
   }
   comm_.Barrier();
 }

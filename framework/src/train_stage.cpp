@@ -19,6 +19,9 @@
 namespace prefmarl {
 namespace {
 
+// What a training run writes besides RunDirectory's files.
+const std::vector<std::string> kRunFiles = {"policy.h5", "evaluation.json", "learning_curve.svg", "report.md"};
+
 // learning_curve.svg: the success rate of the training episodes against env steps, from
 // metrics.csv (an algorithm whose metrics lack those columns gets no curve).
 void WriteLearningCurve(const RunDirectory& run) {
@@ -171,6 +174,11 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
     throw ConfigError(where + ": 'name' is '" + name +
                       "'; a run name is one folder name (not empty, no '/', not '.' or '..')");
   }
+  const std::string run_path =
+      options.run_dir.empty() ? run_params.GetString("runs_dir") + "/" + name : options.run_dir;
+  std::vector<NamedInput> inputs = options.inputs;
+  inputs.insert(inputs.end(), {{"--config", where}, {"--policy", options.init_policy}, {"--policy", options.baseline_policy}});
+  CheckOutputFolder(run_path, inputs, RunFolderNames(kRunFiles), options.run_dir.empty() ? "run folder" : "--out");
   const uint64_t seed = static_cast<uint64_t>(run_params.GetInt("seed"));
   const int64_t eval_episodes = evaluation.GetInt("episodes");
 
@@ -211,8 +219,6 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
   for (const auto& section : options.sections) {
     if (config[section].IsDefined()) resolved[section] = YAML::Clone(config[section]);
   }
-  const std::string run_path =
-      options.run_dir.empty() ? run_params.GetString("runs_dir") + "/" + name : options.run_dir;
   // Rank 0 makes (or checks) the folder before any rank reads it.
   std::optional<RunDirectory> run_folder;
   if (comm.Rank() == 0) run_folder = RunDirectory::Open(run_path, resolved, options.resume);

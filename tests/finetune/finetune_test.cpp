@@ -103,5 +103,40 @@ TEST_F(Finetune, BadInputGivesOneLineAndWritesNothing) {
   for (const auto& c : cases) ExpectRefusal(c.args, c.expected, out);
 }
 
+std::string Bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// A run folder is never shared with the run's inputs: a policy under a name the run writes
+// (policy.h5), one elsewhere in the folder, or the reward model there, is refused before anything
+// is written, and the input is left as it was.
+TEST_F(Finetune, AnOutFolderThatHoldsAnInputIsRefusedAndTheInputKept) {
+  const std::string out = Dir() + "/holds";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  fs::copy_file(kBase, out + "/policy.h5");
+  fs::copy_file(kBase, out + "/start.h5");
+  fs::copy_file(model_, out + "/rm.h5");
+  const std::string policy = Bytes(kBase);
+  const std::string common = "finetune --config " + kConfig + " --out " + out;
+  ExpectRefusal(common + " --policy " + out + "/policy.h5 --reward-model " + model_,
+                "--out " + out + ": writing " + out + "/policy.h5 would replace --policy " + out +
+                    "/policy.h5, an input of the command; a folder a command writes never holds its inputs",
+                out + "/config.yaml");
+  ExpectRefusal(common + " --resume --policy " + out + "/policy.h5 --reward-model " + model_,
+                "writing " + out + "/policy.h5 would replace --policy", out + "/config.yaml");
+  ExpectRefusal(common + " --policy " + out + "/start.h5 --reward-model " + model_,
+                "--out " + out + " holds --policy " + out + "/start.h5, an input of the command", out + "/config.yaml");
+  ExpectRefusal(common + " --policy " + kBase + " --reward-model " + out + "/rm.h5",
+                "--out " + out + " holds --reward-model " + out + "/rm.h5", out + "/config.yaml");
+  // Through another spelling of the folder.
+  ExpectRefusal("finetune --config " + kConfig + " --out " + out + "/../holds/ --policy " + out + "/policy.h5 --reward-model " +
+                    model_,
+                "would replace --policy " + out + "/policy.h5", out + "/config.yaml");
+  EXPECT_EQ(Bytes(out + "/policy.h5"), policy);
+  EXPECT_FALSE(fs::exists(out + "/log.txt"));
+}
+
 }  // namespace
 }  // namespace prefmarl::testing

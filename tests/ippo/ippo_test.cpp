@@ -1,8 +1,6 @@
 // IPPO through the CLI: a run folder, exact resume after an interruption, and learning.
 #include <gtest/gtest.h>
 
-#include <fcntl.h>
-#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -198,16 +196,10 @@ TEST(Ippo, ARunNameIsOneFolderName) {
 // The lock is held here as a second `train` would hold it; the command must not run beside it.
 TEST(Ippo, ASecondProcessOnARunIsRefusedWithTheHoldersPid) {
   const std::string runs = RunsDir("locked");
-  fs::create_directories(runs + "/tiny");
-  const int fd = ::open((runs + "/tiny/lock").c_str(), O_RDWR | O_CREAT, 0644);
-  ASSERT_GE(fd, 0);
-  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
-  const std::string pid = std::to_string(::getpid());
-  ASSERT_EQ(::write(fd, pid.data(), pid.size()), static_cast<ssize_t>(pid.size()));
+  const testing::HeldFolderLock lock(runs + "/tiny");
   const auto r = testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs);
-  ::close(fd);
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.output.find(runs + "/tiny: the run is in use by process " + pid), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(runs + "/tiny: the run is in use by process " + lock.Pid()), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(runs + "/tiny/config.yaml"));
 }
 

@@ -163,5 +163,37 @@ TEST(Reproduce, ABadConfigIsRefusedBeforeAnythingIsWritten) {
                 "'finetune_dataset' needs 'reward.finetune_training'", out);
 }
 
+// One job per folder: a second reproduction on a folder whose lock is held (here by this test, as
+// a running reproduction holds it) is refused naming the folder and the holder, and writes nothing.
+TEST(Reproduce, ASecondJobOnALockedFolderIsRefusedWithTheHoldersPid) {
+  const std::string out = Dir() + "/locked";
+  fs::remove_all(out);
+  const HeldFolderLock lock(out);
+  const auto r = RunCli("reproduce " + kArgs + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(out + ": the run is in use by process " + lock.Pid()), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out + "/config.yaml"));
+  EXPECT_FALSE(fs::exists(out + "/stages"));
+}
+
+// An --out that cannot be a folder is one line naming it, exit 1 (bad input), not an internal error.
+TEST(Reproduce, AnOutThatCannotBeAFolderIsOneLineNamingIt) { ExpectUnusableOutFolderRefused("reproduce " + kArgs, Dir()); }
+
+// The folder's own config.yaml given as --config: the reproduction would write over its input.
+TEST(Reproduce, AConfigInsideTheOutFolderIsRefusedAndKept) {
+  const std::string out = Dir() + "/own_config";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  const std::string tiny = ReadText(std::string(PREFMARL_REPRODUCE_TEST_DIR) + "/tiny.yaml");
+  std::ofstream(out + "/config.yaml") << tiny;
+  std::string args = kArgs;
+  args.replace(0, args.find(" --set"), "--config " + out + "/config.yaml");
+  ExpectRefusal("reproduce " + args + " --out " + out,
+                "--out " + out + ": writing " + out + "/config.yaml would replace --config " + out +
+                    "/config.yaml, an input of the command",
+                out + "/stages");
+  EXPECT_EQ(ReadText(out + "/config.yaml"), tiny);
+}
+
 }  // namespace
 }  // namespace prefmarl::testing

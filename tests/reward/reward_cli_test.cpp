@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <gtest/gtest.h>
@@ -12,6 +13,7 @@
 #include "prefmarl/episode_io.hpp"
 #include "prefmarl/label_io.hpp"
 #include "support/process.hpp"
+#include "support/run_files.hpp"
 
 namespace prefmarl::testing {
 namespace {
@@ -91,6 +93,87 @@ TEST_F(RewardCli, BadInputGivesOneLineAndWritesNothing) {
       {"score-reward --model " + Dir() + "/junk.h5 --episodes " + episodes_ + " --labels " + labels_, "junk.h5"},
   };
   for (const auto& c : cases) ExpectRefusal(c.args, c.expected, out);
+}
+
+std::string Bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+// A run folder is never shared with its inputs: labels or episodes under a name fit-reward writes
+// (metrics.csv, reward_model.h5), elsewhere in the folder, or linked there under such a name
+// (log.txt, appended to), are refused before anything is written, and the inputs are kept.
+TEST_F(RewardCli, AnOutFolderThatHoldsAnInputIsRefusedAndTheInputKept) {
+  const std::string out = Dir() + "/holds", linked = Dir() + "/holds_linked";
+  for (const auto& dir : {out, linked}) {
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+  }
+  fs::copy_file(labels_, out + "/metrics.csv");
+  fs::copy_file(labels_, out + "/labels.jsonl");
+  fs::copy_file(small_, out + "/reward_model.h5");
+  const std::string outside = Dir() + "/linked.jsonl";
+  fs::remove(outside);
+  fs::copy_file(labels_, outside);
+  fs::create_hard_link(outside, linked + "/log.txt");
+  const std::string labels = Bytes(labels_), episodes = Bytes(small_);
+  const std::string fit = "fit-reward --model lstm --set max_epochs=1 ";
+  ExpectRefusal(fit + "--episodes " + episodes_ + " --labels " + out + "/metrics.csv --out " + out,
+                "--out " + out + ": writing " + out + "/metrics.csv would replace --labels " + out +
+                    "/metrics.csv, an input of the command; a folder a command writes never holds its inputs: choose "
+                    "another --out (or move the input out of " + out + ")",
+                out + "/config.yaml");
+  ExpectRefusal(fit + "--episodes " + out + "/reward_model.h5 --labels " + labels_ + " --out " + out,
+                "writing " + out + "/reward_model.h5 would replace --episodes " + out + "/reward_model.h5", out + "/config.yaml");
+  ExpectRefusal(fit + "--episodes " + episodes_ + " --labels " + out + "/labels.jsonl --out " + out,
+                "--out " + out + " holds --labels " + out + "/labels.jsonl, an input of the command", out + "/config.yaml");
+  ExpectRefusal(fit + "--episodes " + episodes_ + " --labels " + outside + " --out " + linked,
+                "--out " + linked + ": writing " + linked + "/log.txt would replace --labels " + outside +
+                    " (the same file, through a link)",
+                linked + "/config.yaml");
+  EXPECT_EQ(Bytes(out + "/metrics.csv"), labels);
+  EXPECT_EQ(Bytes(out + "/reward_model.h5"), episodes);
+  EXPECT_EQ(Bytes(outside), labels);
+}
+
+// What a fit-reward stopped by kill -9 leaves (config.yaml and some epochs in metrics.csv, no
+// report.md, a temporary of the dead process): a rerun says the run is unfinished and offers
+// --resume, which fits it again from the start into what an unstopped run writes.
+TEST_F(RewardCli, AStoppedFitIsCalledUnfinishedAndResumeFitsItAgain) {
+  const std::string out = Dir() + "/stopped";
+  fs::remove_all(out);
+  const std::string fit = "fit-reward --episodes " + episodes_ + " --labels " + labels_ +
+                          " --model lstm --set max_epochs=2 --set hidden=8 --set head_hidden=8 --out " + out;
+  const CommandResult first = RunCli(fit);
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  // metrics.csv without its last column, the seconds.
+  auto epochs = [&] {
+    std::vector<std::string> rows;
+    for (const auto& line : Lines(out + "/metrics.csv")) rows.push_back(line.substr(0, line.rfind(',')));
+    return rows;
+  };
+  const std::vector<std::string> unstopped = epochs();
+  ASSERT_EQ(unstopped.size(), 3u);
+  fs::remove(out + "/report.md");
+  fs::remove(out + "/reward_model.h5");
+  const pid_t gone = ::fork();
+  if (gone == 0) ::_exit(0);
+  ASSERT_EQ(::waitpid(gone, nullptr, 0), gone);
+  const std::string leftover = out + "/config.yaml.tmp." + std::to_string(gone);
+  auto leave_temporary = [&] { std::ofstream(leftover) << "episodes: half written"; };
+  leave_temporary();
+
+  ExpectRefusal(fit, "fit-reward: " + out + " already holds a run, unfinished (config.yaml but no report.md: it was "
+                     "stopped or failed); pass --resume to fit it again from the start with the same settings",
+                out + "/report.md");
+  ExpectRefusal(fit + " --seed 9 --resume", "seed (saved 1, given 9)", out + "/report.md");
+  leave_temporary();
+  const CommandResult resumed = RunCli(fit + " --resume");
+  ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_TRUE(fs::exists(out + "/report.md"));
+  EXPECT_FALSE(fs::exists(leftover));
+  EXPECT_EQ(epochs(), unstopped);
+  ExpectRefusal(fit + " --resume", "fit-reward: " + out + " already holds a run, finished (report.md)", Dir() + "/never_made");
 }
 
 // A person's team-level records (what label-server --level team writes): episodes 2k and 2k+1

@@ -1,5 +1,7 @@
 #include "support/process.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -7,6 +9,7 @@
 #include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 
 #include <gtest/gtest.h>
 
@@ -26,6 +29,29 @@ CommandResult RunCommand(const std::string& command) {
 
 CommandResult RunCli(const std::string& arguments) {
   return RunCommand(std::string("'") + PREFMARL_CLI + "' " + arguments);
+}
+
+void ExpectUnusableOutFolderRefused(const std::string& command, const std::string& temp_dir) {
+  const std::string file = temp_dir + "/a_file";
+  std::ofstream(file) << "not a folder\n";
+  const std::string unmakeable = "/proc/prefmarl-test-" + std::to_string(::getpid());
+  for (const auto& [out, expected] : {std::pair<std::string, std::string>{file, file + ": exists and is not a folder"},
+                                      {unmakeable, unmakeable + ": cannot create the folder: "}}) {
+    ExpectRefusal(command + " --out " + out, expected, out + "/lock");
+    EXPECT_EQ(RunCli(command + " --out " + out).exit_code, 1) << command << " --out " << out;
+  }
+}
+
+HeldFolderLock::HeldFolderLock(const std::string& folder) : pid_(std::to_string(::getpid())) {
+  std::filesystem::create_directories(folder);
+  fd_ = ::open((folder + "/lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  EXPECT_GE(fd_, 0) << folder;
+  EXPECT_EQ(::flock(fd_, LOCK_EX | LOCK_NB), 0) << folder;
+  EXPECT_EQ(::write(fd_, pid_.data(), pid_.size()), static_cast<ssize_t>(pid_.size())) << folder;
+}
+
+HeldFolderLock::~HeldFolderLock() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 std::string ProcessTempDir(const std::string& name) {

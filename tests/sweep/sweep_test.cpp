@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "support/process.hpp"
@@ -225,6 +227,31 @@ TEST(Sweep, BadSweepFilesAreRefusedInOneLineNamingTheFileKeyAndValue) {
     const std::string path = SweepFile("bad", text);
     ExpectRefusal("sweep --config " + path + " --out " + Dir() + "/bad", expected, Dir() + "/bad");
   }
+}
+
+// One job per sweep folder: a second sweep on a folder whose lock is held (here by this test, as a
+// running sweep holds it) is refused naming the folder and the holder, and writes nothing.
+TEST(Sweep, ASecondJobOnALockedFolderIsRefusedWithTheHoldersPid) {
+  SweepFile("locked", kTrainSweep);
+  const std::string out = Dir() + "/locked";
+  const HeldFolderLock lock(out);
+  const auto r = RunCli(Sweep("locked"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(out + ": the run is in use by process " + lock.Pid()), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out + "/sweep.yaml"));
+  EXPECT_FALSE(fs::exists(out + "/runs"));
+}
+
+// An --out that cannot be a folder is one line naming it, exit 1 (bad input), not an internal error;
+// so is a sweep file kept in the sweep folder under a name the sweep writes.
+TEST(Sweep, AnOutThatCannotBeAFolderOrHoldsTheSweepFileIsOneLine) {
+  ExpectUnusableOutFolderRefused("sweep --config " + SweepFile("plain", kTrainSweep), Dir());
+  const std::string out = Dir() + "/holds";
+  fs::remove_all(out);
+  fs::create_directories(out);
+  std::ofstream(out + "/sweep.yaml") << kTrainSweep;
+  ExpectRefusal("sweep --config " + out + "/sweep.yaml --out " + out,
+                "--out " + out + ": writing " + out + "/sweep.yaml would replace --config " + out + "/sweep.yaml", out + "/runs");
 }
 
 // The sweep files in configs/sweep plan (their paths are relative to the repository).

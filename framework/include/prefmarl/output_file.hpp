@@ -1,6 +1,7 @@
 // Guards for the files a command writes: an output must not be one of the command's own inputs,
 // and must not replace a file of another kind (an episode dataset with labels, a policy with
-// episodes). Commands call CheckOutputFile() before they read or write anything.
+// episodes); a folder a command writes (a run, a reproduction, a sweep) must not hold any of its
+// inputs. Commands call CheckOutputFile() / CheckOutputFolder() before they read or write anything.
 #pragma once
 
 #include <optional>
@@ -34,5 +35,15 @@ struct NamedInput {
 // existing `kind` file is allowed and logged.
 void CheckOutputFile(const std::string& output, FileKind kind, const std::vector<NamedInput>& inputs,
                      const std::string& flag = "--out");
+
+// Refuses (ConfigError) writing into the folder `folder` (given with `flag`) when it holds one of
+// `inputs`: a folder a command writes is made fresh or resumed, never shared with the command's
+// inputs. `owned` are the names (files and subfolders) the command writes in it. Refused: an
+// input that is the folder, one whose path lies in the folder, and one that is the same file
+// (through a hard or symbolic link) as a file under an owned name. The message names the input
+// and the file that would be written over it (the folder when the input is under a name the
+// command does not write). Inputs that do not exist are skipped (their readers report them).
+void CheckOutputFolder(const std::string& folder, const std::vector<NamedInput>& inputs,
+                       const std::vector<std::string>& owned, const std::string& flag = "--out");
 
 }  // namespace prefmarl

@@ -213,8 +213,13 @@ struct FitRewardOptions {
   std::string level;
   RewardTrainingOptions training;
   // Run folder: config.yaml, log.txt, metrics.csv, reward_model.h5, summary.json, report.md,
-  // learning_curve.svg, reward_histogram.svg. Must not hold a run already.
+  // learning_curve.svg, reward_histogram.svg. Must not hold a finished run (one with report.md,
+  // the file written last) nor the episodes or labels.
   std::string out_dir;
+  // Fit the unfinished run of out_dir (stopped or failed before report.md) again, from the start:
+  // its config.yaml must equal this run's (fit-reward keeps no checkpoints, and with the same
+  // settings the model equals that of a run never stopped).
+  bool resume = false;
 };
 
 struct FitRewardSummary {
@@ -229,8 +234,9 @@ struct FitRewardSummary {
   std::string BriefReport() const;
 };
 
-// Validates everything (files, model name and parameters, options) before it creates out_dir, then
-// loads, trains, scores and writes the run folder.
+// Validates everything (files, model name and parameters, options, that out_dir holds neither a
+// finished run nor an input, CheckOutputFolder) before it creates out_dir, then loads, trains,
+// scores and writes the run folder.
 FitRewardSummary FitRewardStage(const FitRewardOptions& options);
 
 // The training options as declared parameters (the keys `fit-reward --set` accepts besides the

@@ -26,11 +26,34 @@ int64_t CheckpointSteps(const std::string& checkpoint_path);
 // reads. Returns how many were removed.
 int PruneCheckpoints(const std::string& run_dir, int64_t keep);
 
+// The names RunDirectory writes in a run folder (config.yaml, log.txt, metrics.csv, lock,
+// checkpoints) followed by `command_files`, those the command adds: what a run folder owns, for
+// CheckOutputFolder (output_file.hpp).
+std::vector<std::string> RunFolderNames(const std::vector<std::string>& command_files);
+
+// Creates `folder` (and its parents) for a command's output. FileError naming the folder and why
+// when it cannot: a file of that name exists, or what the system says (a read-only file system,
+// no permission).
+void CreateOutputFolder(const std::string& folder);
+
+// The exclusive lock of a folder that one process writes at a time (a run, a reproduction, a
+// sweep): `folder`/lock, holding the holder's pid. Held for the life of the object and its copies.
+class FolderLock {
+ public:
+  // Takes the lock of the existing `folder`. A second process is refused (ConfigError) naming the
+  // folder and the holder's pid.
+  explicit FolderLock(const std::string& folder);
+
+ private:
+  std::shared_ptr<const int> fd_;  // the locked file descriptor, closed (unlocked) with the last copy
+};
+
 class RunDirectory {
  public:
-  // Creates `path` (and checkpoints/), takes the run's lock (`path`/lock, holding the pid) for the
-  // life of the returned object, saves `config` as config.yaml and adds log.txt to the log.
-  // A second process on the same folder is refused with the holder's pid.
+  // Creates `path` (and checkpoints/), takes the run's lock (FolderLock) for the life of the
+  // returned object, saves `config` as config.yaml and adds log.txt to the log. A second process
+  // on the same folder is refused with the holder's pid. What a killed writer left (FILE.h5.tmp,
+  // FILE.tmp.PID of a process that is gone) is removed.
   // A folder with neither a checkpoint nor a row in metrics.csv is a run that never got going
   // (stopped by an error found after the folder was made): a fresh start or --resume begins it
   // again (config.yaml is replaced). Otherwise a fresh run is refused (pass resume, or another
@@ -47,9 +70,9 @@ class RunDirectory {
   bool Started() const { return !LatestCheckpoint().empty(); }
 
  private:
-  RunDirectory(std::string root, std::shared_ptr<const int> lock) : root_(std::move(root)), lock_(std::move(lock)) {}
+  RunDirectory(std::string root, FolderLock lock) : root_(std::move(root)), lock_(std::move(lock)) {}
   std::string root_;
-  std::shared_ptr<const int> lock_;  // the locked file descriptor, closed (unlocked) with the last copy
+  FolderLock lock_;
 };
 
 // metrics.csv: a header of column names, then one row per report, flushed at every row so that

@@ -18,7 +18,9 @@
 // claimed only until the next start, where its record, still unfinished, makes it run again. The
 // claims need nothing but the shared folder the stages write anyway: no rank hands out work, so
 // rank 0 runs stages like the others (a dispatching rank 0 would need a thread of its own making
-// MPI calls, or would leave one of K ranks idle). One job per DIR at a time.
+// MPI calls, or would leave one of K ranks idle). One job per DIR at a time: rank 0 holds DIR's
+// lock (FolderLock, run.hpp) for the runner's life, so a second job on DIR is refused naming the
+// holder's pid before it touches anything.
 #pragma once
 
 #include <functional>
@@ -30,6 +32,7 @@
 #include <nlohmann/json.hpp>
 
 #include "prefmarl/communicator.hpp"
+#include "prefmarl/run.hpp"
 
 namespace prefmarl {
 
@@ -67,9 +70,10 @@ enum class StageErrors { kStop, kRecord };
 
 class StageRunner {
  public:
-  // `dir`: the folder of the stages' records, which every rank sees; `comm`: the ranks that
-  // share the stages (not owned). `noun` names a stage in log lines ("stage X: running").
-  // Every rank must make the runner and call Run/RunIndependent in the same order.
+  // `dir`: the folder of the stages' records, which every rank sees, created (CreateOutputFolder:
+  // FileError naming it when it cannot be) and locked by rank 0; `comm`: the ranks that share the
+  // stages (not owned). `noun` names a stage in log lines ("stage X: running"). Every rank must
+  // make the runner and call Run/RunIndependent in the same order.
   StageRunner(std::string dir, Communicator& comm, std::string noun = "stage");
 
   // Runs one stage unless it finished with `key`: on rank 0 while the others wait. Returns the
@@ -97,6 +101,7 @@ class StageRunner {
   std::string dir_;
   Communicator& comm_;
   std::string noun_;
+  std::optional<FolderLock> lock_;  // rank 0's
   int groups_ = 0;
   std::vector<StageTiming> timings_;
 };

@@ -25,6 +25,7 @@
 #include "prefmarl/algorithm.hpp"
 #include "prefmarl/communicator.hpp"
 #include "prefmarl/evaluation.hpp"
+#include "prefmarl/output_file.hpp"
 #include "prefmarl/params.hpp"
 
 namespace prefmarl {
@@ -49,6 +50,10 @@ struct TrainStageOptions {
   // one and shown beside it in report.md ("" = none), e.g. the base policy of a fine-tuning run.
   std::string baseline_policy;
   std::string baseline_label = "baseline";
+  // Files the run reads besides the config (source), init_policy and baseline_policy, with the
+  // flags that name them (a fine-tuning run's reward model). None of these may lie in the run
+  // folder (CheckOutputFolder): RunTrainStage refuses such a run before it makes anything.
+  std::vector<NamedInput> inputs;
   // Markdown put under report.md's heading (e.g. what a fine-tuning run added to the reward).
   std::string report_notes;
   // The ranks training together, data-parallel (not owned; null = this process alone): each

@@ -15,6 +15,7 @@
 #include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/logging.hpp"
+#include "prefmarl/output_file.hpp"
 #include "prefmarl/params.hpp"
 #include "prefmarl/stage_commands.hpp"
 #include "prefmarl/stages.hpp"
@@ -25,6 +26,11 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 using Json = nlohmann::ordered_json;
+
+// What a sweep writes in its folder: the sweep file, the stage runner's files, the runs and the
+// summaries.
+const std::vector<std::string> kSweepNames = {"sweep.yaml", "lock",         "stages",      "claims",
+                                              "runs",       "summary.json", "summary.csv", "summary.md"};
 
 // ---- The sweep file ----
 
@@ -286,6 +292,7 @@ Json JsonOf(const YAML::Node& value) {
 // One planned run: what it is, and how its stage runs.
 struct PlannedRun {
   SweepRun run;
+  std::vector<NamedInput> inputs;  // the files it reads, with their flags
   std::string key;
   bool continues = false;
   std::function<void(bool resume)> body;
@@ -329,6 +336,7 @@ PlannedRun MakeRunStage(const std::string& command, const std::vector<Setting>& 
   const std::string settings_text = "sweep " + line + "\n";
   if (command == "train") {
     TrainStageOptions options = TrainStageOptionsFrom({flags.GetString("config"), overrides});
+    planned.inputs = {{"--config", flags.GetString("config")}};
     planned.key = StageKey(settings_text + YAML::Dump(options.config));
     planned.body = [options, folder](bool resume) {
       TrainStageOptions run = options;
@@ -345,6 +353,11 @@ PlannedRun MakeRunStage(const std::string& command, const std::vector<Setting>& 
     if (flag_nodes["lambda"].IsDefined()) f.lambda = flags.GetDouble("lambda");
     f.overrides = overrides;
     FinetuneOptions options = FinetuneOptionsFrom(f);
+    const YAML::Node section = options.config["finetune"];
+    planned.inputs = {{"--config", f.config}};
+    for (const auto& [flag, key] : {std::pair<const char*, const char*>{"--policy", "policy"}, {"--reward-model", "reward_model"}}) {
+      if (section[key].IsScalar()) planned.inputs.push_back({flag, section[key].Scalar()});
+    }
     planned.key = StageKey(settings_text + YAML::Dump(options.config));
     planned.body = [options, folder](bool resume) {
       FinetuneOptions run = options;
@@ -363,6 +376,7 @@ PlannedRun MakeRunStage(const std::string& command, const std::vector<Setting>& 
     f.seed = static_cast<uint64_t>(flags.GetInt("seed"));
     f.overrides = overrides;
     const FitRewardOptions options = FitRewardOptionsFrom(f);
+    planned.inputs = {{"--episodes", f.episodes}, {"--labels", f.labels}};
     planned.key = StageKey(settings_text);
     planned.body = [options, folder](bool) {
       FitRewardOptions run = options;
@@ -630,13 +644,16 @@ SweepSummary RunSweep(const SweepOptions& options) {
   const std::string& dir = options.out_dir;
   // Everything is checked, on every rank, before rank 0 writes anything.
   const Plan plan = MakePlan(options.spec, options.source, dir);
+  std::vector<NamedInput> inputs = {{"--config", options.source}};
+  for (const PlannedRun& run : plan.runs) inputs.insert(inputs.end(), run.inputs.begin(), run.inputs.end());
+  CheckOutputFolder(dir, inputs, kSweepNames);
+  StageRunner stages(dir, comm, "run");
   if (comm.Rank() == 0) {
-    fs::create_directories(dir + "/runs");
+    CreateOutputFolder(dir + "/runs");
     SaveYamlFile(options.spec, dir + "/sweep.yaml");
     Log().info("sweep of {}: {} runs{}", plan.command, plan.runs.size(),
                comm.Size() > 1 ? fmt::format(" on {} ranks", comm.Size()) : "");
   }
-  StageRunner stages(dir, comm, "run");
   std::vector<Stage> list;
   for (const PlannedRun& run : plan.runs) list.push_back({run.run.name, run.key, run.run.folder, run.continues, run.body});
   stages.RunIndependent(list, StageErrors::kRecord);

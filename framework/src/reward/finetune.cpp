@@ -47,6 +47,7 @@ FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
   train.communicator = options.communicator;
   train.sections = {"finetune"};
   train.reward_hook = &hook;
+  train.inputs = {{"--reward-model", summary.reward_model}};
   train.init_policy = summary.policy;
   train.baseline_policy = summary.policy;
   train.baseline_label = "base";

@@ -9,6 +9,7 @@
 #include "prefmarl/error.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/logging.hpp"
+#include "prefmarl/output_file.hpp"
 #include "prefmarl/plot.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/reward_training.hpp"
@@ -17,6 +18,10 @@
 
 namespace prefmarl {
 namespace {
+
+// What fit-reward writes besides RunDirectory's files; report.md last, so it marks a finished run.
+const std::vector<std::string> kRunFiles = {"reward_model.h5", "summary.json", "learning_curve.svg",
+                                            "reward_histogram.svg", "report.md"};
 
 // metrics.csv's columns; heldout_accuracy only with the heldout_curve diagnostic.
 std::vector<std::string> MetricColumns(bool heldout_curve) {
@@ -104,9 +109,20 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   std::string error;
   if (!options.training.IsValid(&error)) throw ConfigError("fit-reward: " + error);
   if (options.out_dir.empty()) throw ConfigError("fit-reward: no output folder (--out)");
+  CheckOutputFolder(options.out_dir, {{"--episodes", options.episodes_path}, {"--labels", options.labels_path}},
+                    RunFolderNames(kRunFiles));
   std::error_code ec;
-  if (std::filesystem::exists(options.out_dir + "/config.yaml", ec)) {
-    throw ConfigError("fit-reward: " + options.out_dir + " already holds a run (config.yaml); choose another --out");
+  const bool has_run = std::filesystem::exists(options.out_dir + "/config.yaml", ec);
+  if (has_run && std::filesystem::exists(options.out_dir + "/report.md", ec)) {
+    throw ConfigError("fit-reward: " + options.out_dir + " already holds a run, finished (report.md); choose another --out");
+  }
+  if (has_run && !options.resume) {
+    throw ConfigError("fit-reward: " + options.out_dir + " already holds a run, unfinished (config.yaml but no report.md: "
+                      "it was stopped or failed); pass --resume to fit it again from the start with the same settings, "
+                      "or choose another --out");
+  }
+  if (!has_run && options.resume) {
+    throw ConfigError("fit-reward: --resume needs an unfinished run in " + options.out_dir + " (config.yaml); there is none");
   }
   // Everything that can be checked is checked before the folder exists.
   Registry& registry = LoadedRegistry();
@@ -142,7 +158,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   config["noise"] = training.noise;
   config["seed"] = training.seed;
   config["training"] = RewardTrainingOptionsYaml(training);
-  const RunDirectory run = RunDirectory::Open(options.out_dir, config, false);
+  const RunDirectory run = RunDirectory::Open(options.out_dir, config, options.resume);
   Log().info("fit-reward: {} ({} parameters) on {} episodes of '{}' from {}, {}-level pairs, noise {:g} %; features {:.1f} MB, "
              "loaded in {:.1f} s",
              options.model, model->Network().NumParameters(), data.episodes.size(), data.criterion,

@@ -25,6 +25,7 @@
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/labeling.hpp"
 #include "prefmarl/logging.hpp"
+#include "prefmarl/output_file.hpp"
 #include "prefmarl/paper.hpp"
 #include "prefmarl/params.hpp"
 #include "prefmarl/plot.hpp"
@@ -37,6 +38,12 @@
 
 namespace prefmarl {
 namespace {
+
+// What a reproduction writes in its folder: its config, the stage runner's files, one folder per
+// stage, the figures and the report.
+const std::vector<std::string> kReproductionNames = {
+    "config.yaml", "lock", "stages", "claims", "base", "dataset", "finetune_dataset", "reward", "reference",
+    "finetune", "sweep", "correlation", "figures", "results.json", "report.md"};
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -644,11 +651,15 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
   Communicator& comm = options.communicator != nullptr ? *options.communicator : ThisProcessOnly();
   const Config c = ReadConfig(options);
   const std::string dir = options.out_dir;
-  if (comm.Rank() == 0) {
-    fs::create_directories(dir);
-    SaveYamlFile(options.config, dir + "/config.yaml");
+  std::vector<NamedInput> inputs = {{"--config", options.source}, {"finetune.config", c.finetune.GetString("config")}};
+  if (const std::string train_config = c.base_training.GetString("config"); !train_config.empty()) {
+    inputs.push_back({"base_training.config", train_config});
+  } else {
+    inputs.push_back({"base_policy", c.base_policy});
   }
+  CheckOutputFolder(dir, inputs, kReproductionNames);
   StageRunner stages(dir, comm);
+  if (comm.Rank() == 0) SaveYamlFile(options.config, dir + "/config.yaml");
 
   // Base policy.
   std::string base_policy = c.base_policy, base_key;
