@@ -1,9 +1,12 @@
 #include "prefmarl/config.hpp"
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include "prefmarl/error.hpp"
@@ -122,13 +125,22 @@ void ApplyOverrides(YAML::Node& config, const std::vector<std::string>& override
 void WriteFileAtomically(const std::string& path, const std::string& text) {
   // The pid keeps two processes writing one path from sharing a temporary.
   TemporaryFile file(path, ".tmp." + std::to_string(::getpid()));
-  {
-    std::ofstream out(file.Temporary(), std::ios::binary | std::ios::trunc);
-    if (!out) throw FileError(path + ": cannot write (cannot create " + file.Temporary() + ")");
-    out << text;
-    out.close();
-    if (!out) throw FileError(path + ": write failed");
+  // Plain system calls, so that a failure names its cause (a full disk, a file size limit).
+  const int fd = ::open(file.Temporary().c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) {
+    throw FileError(path + ": cannot write (cannot create " + file.Temporary() + ": " + std::strerror(errno) + ")");
   }
+  for (std::size_t done = 0; done < text.size();) {
+    const ssize_t written = ::write(fd, text.data() + done, text.size() - done);
+    if (written < 0 && errno == EINTR) continue;
+    if (written < 0) {
+      const int error = errno;
+      ::close(fd);
+      throw FileError(path + ": write failed: " + std::strerror(error));
+    }
+    done += static_cast<std::size_t>(written);
+  }
+  if (::close(fd) != 0) throw FileError(path + ": write failed: " + std::strerror(errno));
   file.Commit();
 }
 

@@ -10,6 +10,13 @@
 namespace prefmarl::h5 {
 namespace {
 
+// No library shutdown at exit. A close that fails (its last writes failed on a full disk) leaves
+// the id in HDF5's tables with its object partly freed, and the shutdown's close callbacks would
+// crash on it after the error was reported (exit 139 instead of 1). Every file prefmarl writes is
+// closed (committed or dropped) before main returns, so there is nothing left to flush at exit.
+// Before main, so that it comes before the library's first use.
+[[maybe_unused]] const bool kNoShutdownAtExit = H5dont_atexit() >= 0;
+
 // HDF5 prints its error stack to stderr by default; we report errors ourselves.
 void SilenceHdf5() {
   static const bool done = [] {
@@ -52,19 +59,24 @@ Handle& Handle::operator=(Handle&& other) noexcept {
   return *this;
 }
 
-Handle::~Handle() {
-  if (id_ < 0) return;
+Handle::~Handle() { Close(); }
+
+bool Handle::Close() {
+  if (id_ < 0) return true;
+  herr_t status = 0;
   switch (H5Iget_type(id_)) {
-    case H5I_FILE: H5Fclose(id_); break;
-    case H5I_GROUP: H5Gclose(id_); break;
-    case H5I_DATASET: H5Dclose(id_); break;
-    case H5I_DATASPACE: H5Sclose(id_); break;
-    case H5I_DATATYPE: H5Tclose(id_); break;
-    case H5I_ATTR: H5Aclose(id_); break;
-    case H5I_GENPROP_LST: H5Pclose(id_); break;
+    case H5I_FILE: status = H5Fclose(id_); break;
+    case H5I_GROUP: status = H5Gclose(id_); break;
+    case H5I_DATASET: status = H5Dclose(id_); break;
+    case H5I_DATASPACE: status = H5Sclose(id_); break;
+    case H5I_DATATYPE: status = H5Tclose(id_); break;
+    case H5I_ATTR: status = H5Aclose(id_); break;
+    case H5I_GENPROP_LST: status = H5Pclose(id_); break;
     default: break;
   }
+  // Not closed again after a failure: HDF5 keeps such an id, its object partly torn down.
   id_ = -1;
+  return status >= 0;
 }
 
 std::string Group::Where(const std::string& name) const {
@@ -207,6 +219,9 @@ void Group::AppendRaw(const std::string& name, Type type, const void* rows, uint
   Handle memory_space(Check(H5Screate_simple(rank, count.data(), nullptr), Where(name) + ": memory space"));
   CheckStatus(H5Dwrite(dset.id(), NativeType(type), memory_space.id(), file_space.id(), H5P_DEFAULT, rows),
               Where(name) + ": append failed");
+  // Closing writes the rows out of the dataset's chunk cache: a writer learns of a full disk at
+  // the rows that did not fit, not when the whole file is closed.
+  if (!dset.Close()) throw FileError(Where(name) + ": cannot write the rows (disk full?)");
 }
 
 namespace {

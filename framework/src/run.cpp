@@ -242,6 +242,8 @@ void MetricsCsv::Write(const std::vector<double>& values) {
   for (std::size_t i = 0; i < values.size(); ++i) row << (i ? "," : "") << values[i];
   out_ << row.str() << "\n";
   out_.flush();
+  // A row that did not reach the file (a full disk) ends the run, not its record.
+  if (!out_) throw FileError(path_ + ": write failed: " + std::strerror(errno));
 }
 
 }  // namespace prefmarl

@@ -1,5 +1,7 @@
 // `prefmarl label`, `evaluate` and `import-labels` end to end on a tiny heuristic dataset.
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <fstream>
@@ -154,6 +156,26 @@ TEST_F(LabelCliTest, LabelsOfAnotherDatasetOfTheSameShapeAreRefused) {
       << Output();
   EXPECT_NE(Output().find(Path("old.jsonl") + ":1: label records that name no episode dataset"), std::string::npos)
       << Output();
+}
+
+// A full disk (here a file size limit): label and import-labels name the file and the system's
+// reason, exit 1, and leave neither the file nor its temporary.
+TEST_F(LabelCliTest, AWriteThatFailsNamesTheFileAndTheReason) {
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator crossing --out " + Path("whole.jsonl")), 0) << Output();
+  constexpr int kLimitKib = 1;
+  ASSERT_GT(fs::file_size(Path("whole.jsonl")), kLimitKib * 1024u);
+  for (const std::string& command : {"label --episodes " + Path("e.h5") + " --evaluator crossing --out " + Path("full.jsonl"),
+                                    "import-labels --episodes " + Path("e.h5") + " --in " + Path("whole.jsonl") +
+                                        " --criterion crossing --out " + Path("full.jsonl")}) {
+    const testing::CommandResult r = testing::RunCliWithFileSizeLimit(command, kLimitKib);
+    EXPECT_EQ(r.exit_code, 1) << command << "\n" << r.output;
+    EXPECT_NE(r.output.find("prefmarl: error: " + Path("full.jsonl") + ": write failed: " + std::strerror(EFBIG)),
+              std::string::npos)
+        << command << "\n" << r.output;
+    for (const auto& entry : fs::directory_iterator(dir_)) {
+      EXPECT_NE(entry.path().filename().string().rfind("full.jsonl", 0), 0u) << entry.path();
+    }
+  }
 }
 
 // An output that is one of the command's inputs (by its name, another path or a link) is refused

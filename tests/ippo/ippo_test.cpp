@@ -203,6 +203,15 @@ TEST(Ippo, ASecondProcessOnARunIsRefusedWithTheHoldersPid) {
   EXPECT_FALSE(fs::exists(runs + "/tiny/config.yaml"));
 }
 
+// A full disk (here a file size limit that a checkpoint does not fit in): one line naming a file
+// of the run, exit 1, not a crash in HDF5's shutdown at exit (139).
+TEST(Ippo, ACheckpointThatDoesNotFitOnTheDiskIsOneLineAndExitOne) {
+  const std::string runs = RunsDir("full");
+  const auto r = testing::RunCliWithFileSizeLimit("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs, 16);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("prefmarl: error: " + runs + "/tiny/"), std::string::npos) << r.output;
+}
+
 TEST(Ippo, TrainedPolicyLoadsFromItsFileAndActs) {
   const std::string runs = RunsDir("load");
   ASSERT_EQ(testing::RunCli("train --config " + Config("tiny.yaml") + " --set runs_dir=" + runs).exit_code, 0);

@@ -176,6 +176,20 @@ TEST_F(RewardCli, AStoppedFitIsCalledUnfinishedAndResumeFitsItAgain) {
   ExpectRefusal(fit + " --resume", "fit-reward: " + out + " already holds a run, finished (report.md)", Dir() + "/never_made");
 }
 
+// A full disk (here a file size limit that the model does not fit in): one line naming the model
+// file, exit 1, not a crash in HDF5's shutdown at exit (139).
+TEST_F(RewardCli, AModelThatDoesNotFitOnTheDiskIsOneLineAndExitOne) {
+  const std::string out = Dir() + "/full";
+  fs::remove_all(out);
+  const CommandResult r = RunCliWithFileSizeLimit(
+      "fit-reward --episodes " + episodes_ + " --labels " + labels_ + " --model lstm --set max_epochs=1 --out " + out, 16);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("prefmarl: error: " + out + "/reward_model.h5: cannot write the file (disk full?)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(out + "/reward_model.h5"));
+}
+
 // A person's team-level records (what label-server --level team writes): episodes 2k and 2k+1
 // compared, the one with the larger InCircle share of good pursuers better; ties left out.
 std::string WriteTeamRecords(const std::string& episodes, const std::string& labels, const std::string& path) {

@@ -31,6 +31,12 @@ CommandResult RunCli(const std::string& arguments) {
   return RunCommand(std::string("'") + PREFMARL_CLI + "' " + arguments);
 }
 
+CommandResult RunCliWithFileSizeLimit(const std::string& arguments, int kib) {
+  // An ignored signal stays ignored across exec; bash counts ulimit -f in KiB.
+  return RunCommand("exec bash -c \"trap '' XFSZ; ulimit -f " + std::to_string(kib) + "; exec '" + PREFMARL_CLI + "' " +
+                    arguments + "\"");
+}
+
 void ExpectUnusableOutFolderRefused(const std::string& command, const std::string& temp_dir) {
   const std::string file = temp_dir + "/a_file";
   std::ofstream(file) << "not a folder\n";

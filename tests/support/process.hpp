@@ -16,6 +16,11 @@ CommandResult RunCommand(const std::string& command);
 // Runs the built prefmarl CLI with `arguments` (already shell-quoted as needed).
 CommandResult RunCli(const std::string& arguments);
 
+// Runs the built prefmarl CLI with `arguments` under a limit on the size of the files it writes
+// (RLIMIT_FSIZE of `kib` KiB, with SIGXFSZ ignored), so that a write past the limit fails as it
+// does on a full disk, with EFBIG ("File too large"), and the process goes on to report it.
+CommandResult RunCliWithFileSizeLimit(const std::string& arguments, int kib);
+
 // Expects `command` (a command line without --out) given --out of an existing file, and --out of
 // a folder that cannot be made (under /proc, which takes none, even from root), to be refused with
 // exit status 1 (bad input, not 2, an internal error) in one line naming the path, creating nothing.

@@ -87,6 +87,21 @@ TEST(RolloutCommand, BadInputGivesOneClearLine) {
   EXPECT_FALSE(fs::exists(path));
 }
 
+// A full disk (here a file size limit): the first rows that do not fit end the rollout with one
+// line naming the file, exit 1 (not a crash in HDF5's shutdown at exit, 139), and no file left.
+TEST(RolloutCommand, AWriteThatFailsEndsTheRolloutAtOnceWithOneLine) {
+  const std::string path = TempPath("full.h5");
+  fs::remove(path);
+  const CommandResult r =
+      RunCliWithFileSizeLimit("rollout --policy heuristic --episodes 3000 --seed 1 --num-envs 16 --out " + path, 256);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("prefmarl: error: " + path + ":/"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("cannot write the rows (disk full?)"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("3000/3000 episodes"), std::string::npos) << "played every episode first:\n" << r.output;
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+}
+
 TEST(RenderCommand, DrawsAnEpisodeAndRefusesABadIndex) {
   const std::string episodes = TempPath("render.h5"), svg = TempPath("render.svg");
   ASSERT_EQ(RunCli("rollout --policy heuristic --episodes 2 --seed 5 --out " + episodes).exit_code, 0);

@@ -36,6 +36,9 @@ class Handle {
   Handle(const Handle&) = delete;
   Handle& operator=(const Handle&) = delete;
   ~Handle();
+  // Closes the object now; false when HDF5 reports a failure (a write it held back, such as a
+  // dataset's cached chunk, failed: a full disk). The destructor closes without telling.
+  bool Close();
   hid id() const { return id_; }
   bool valid() const { return id_ >= 0; }
 
