@@ -1,6 +1,7 @@
 #include "prefmarl/run.hpp"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/file.h>
 #include <unistd.h>
 
@@ -64,7 +65,42 @@ bool HasMetricRows(const std::string& path) {
   return lines >= 2;
 }
 
+// Whether `name` is a temporary a killed writer left: FILE.h5.tmp (h5::File::Create; only the
+// holder of the run's lock writes HDF5 files there) or FILE.tmp.PID (WriteFileAtomically) of a
+// process that is gone.
+bool IsLeftoverTemporary(const std::string& name) {
+  if (name.size() > 7 && name.compare(name.size() - 7, 7, ".h5.tmp") == 0) return true;
+  const std::size_t marker = name.rfind(".tmp.");
+  if (marker == std::string::npos || marker == 0) return false;
+  const std::string pid = name.substr(marker + 5);
+  if (pid.empty() || pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos) return false;
+  return ::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH;
+}
+
+void RemoveLeftoverTemporaries(const std::string& folder) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(folder, ec)) {
+    if (!entry.is_regular_file(ec) || !IsLeftoverTemporary(entry.path().filename().string())) continue;
+    if (fs::remove(entry.path(), ec)) Log().info("{}: removed, left by a writer that was stopped", entry.path().string());
+  }
+}
+
 }  // namespace
+
+std::vector<std::string> RunFolderNames(const std::vector<std::string>& command_files) {
+  std::vector<std::string> names = {"config.yaml", "inputs.yaml", "log.txt", "metrics.csv", "lock", "checkpoints"};
+  names.insert(names.end(), command_files.begin(), command_files.end());
+  return names;
+}
+
+void CreateOutputFolder(const std::string& folder) {
+  std::error_code ec;
+  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec)) {
+    throw FileError(folder + ": exists and is not a folder; give a folder (new or one this command wrote)");
+  }
+  fs::create_directories(folder, ec);
+  if (ec) throw FileError(folder + ": cannot create the folder: " + ec.message());
+}
 
 std::shared_ptr<const int> LockFile(const std::string& lock_path, const std::string& subject,
                                     const std::string& advice) {
@@ -81,14 +117,18 @@ std::shared_ptr<const int> LockFile(const std::string& lock_path, const std::str
   }
   const std::string pid = std::to_string(::getpid()) + "\n";
   if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+    const int error = errno;
     ::close(fd);
-    throw FileError(lock_path + ": cannot write the lock file: " + std::strerror(errno));
+    throw FileError(lock_path + ": cannot write the lock file: " + std::strerror(error));
   }
   return std::shared_ptr<const int>(new int(fd), [](const int* held) {
     ::close(*held);
     delete held;
   });
 }
+
+FolderLock::FolderLock(const std::string& folder)
+    : fd_(LockFile(folder + "/lock", folder + ": the run", "wait for it to finish or stop it")) {}
 
 namespace {
 
@@ -136,9 +176,9 @@ RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& confi
   if (resume && !fs::is_regular_file(config_path, ec)) {
     throw ConfigError(path + ": --resume needs an existing run folder with config.yaml");
   }
-  fs::create_directories(path + "/checkpoints", ec);
-  if (ec) throw FileError(path + ": cannot create the run folder: " + ec.message());
-  std::shared_ptr<const int> lock = LockFile(path + "/lock", path + ": the run", "wait for it to finish or stop it");
+  CreateOutputFolder(path);
+  CreateOutputFolder(path + "/checkpoints");
+  FolderLock lock(path);
   const std::string latest = prefmarl::LatestCheckpoint(path);
   if (fs::exists(config_path, ec) && latest.empty() && !HasMetricRows(path + "/metrics.csv")) {
     Log().info("{}: no checkpoint yet, so the run starts from the beginning", path);
@@ -157,7 +197,7 @@ RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& confi
     }
     const int64_t done = CheckpointSteps(latest);
     const YAML::Node total = config["total_env_steps"];
-    if (total.IsScalar() && total.as<int64_t>(0) < done) {
+    if (total.IsDefined() && total.IsScalar() && total.as<int64_t>(0) < done) {
       throw ConfigError(path + ": total_env_steps " + total.Scalar() + " is below the " + std::to_string(done) +
                         " env steps the run has already trained (" + latest + "); give at least " +
                         std::to_string(done) + " to resume it");
@@ -174,6 +214,8 @@ RunDirectory RunDirectory::Open(const std::string& path, const YAML::Node& confi
     throw ConfigError(path + ": a run already exists there; pass --resume to continue it or choose another name");
   }
   if (record_inputs) SaveYamlFile(InputRecord(inputs), inputs_path);
+  RemoveLeftoverTemporaries(path);
+  RemoveLeftoverTemporaries(path + "/checkpoints");
   SaveYamlFile(config, config_path);
   AddLogFile(path + "/log.txt");
   return RunDirectory(path, std::move(lock));
@@ -253,6 +295,8 @@ void MetricsCsv::Write(const std::vector<double>& values) {
   for (std::size_t i = 0; i < values.size(); ++i) row << (i ? "," : "") << values[i];
   out_ << row.str() << "\n";
   out_.flush();
+  // A row that did not reach the file (a full disk) ends the run, not its record.
+  if (!out_) throw FileError(path_ + ": write failed: " + std::strerror(errno));
 }
 
 }  // namespace prefmarl
