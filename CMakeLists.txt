@@ -40,11 +40,39 @@ if(PREFMARL_WITH_MPI AND NOT MPI_C_FOUND)
 endif()
 message(STATUS "prefmarl: MPI ${PREFMARL_WITH_MPI}")
 
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # -Wno-maybe-uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics
 # when inlining Eigen's matrix-product kernels, hundreds of lines per file.
-add_compile_options(-Wall -Wextra -Wno-unused-parameter -Wno-maybe-uninitialized)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-maybe-uninitialized)
+endif()
 if(PREFMARL_NATIVE)
   add_compile_options(-march=native)
+endif()
+
+# Sanitizers for every target, plugins included (scripts/sanitize.sh builds the suite with
+# address,undefined): undefined behaviour stops the process as a memory error does, so a test fails
+# on it instead of printing a line nobody reads.
+set(PREFMARL_SANITIZERS "" CACHE STRING "Comma-separated -fsanitize= list for every target (empty: none)")
+if(PREFMARL_SANITIZERS)
+  add_compile_options(-fsanitize=${PREFMARL_SANITIZERS} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${PREFMARL_SANITIZERS})
+  if(PREFMARL_SANITIZERS MATCHES "undefined")
+    add_compile_options(-fno-sanitize-recover=undefined)
+  endif()
+endif()
+# The targets of tests/fuzz as libFuzzer programs (scripts/fuzz.sh); without it they replay their
+# corpus only. libFuzzer comes with clang.
+option(PREFMARL_BUILD_FUZZERS "Build the targets of tests/fuzz with libFuzzer (clang)" OFF)
+if(PREFMARL_BUILD_FUZZERS AND NOT (CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND PREFMARL_BUILD_TESTS))
+  message(FATAL_ERROR "PREFMARL_BUILD_FUZZERS needs clang and the tests: configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DPREFMARL_BUILD_TESTS=ON")
+endif()
+
+# GCC, the compiler of the normal build, fuses a * b + c across statements by default; clang (the
+# sanitizer and fuzzer build) does so only when asked, and its results would then differ from the
+# tests' expectations in the last bits.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  add_compile_options(-ffp-contract=fast)
 endif()
 
 include(cmake/prefmarl.cmake)

@@ -57,6 +57,44 @@ bool IsAnnotatorName(const std::string& name) {
   });
 }
 
+// cpp-httplib's server, able to answer a request held in memory (LabelServer::Answer).
+class InMemoryServer : public httplib::Server {
+ public:
+  std::string Answer(const std::string& request) {
+    // One request in, its response out; the stream is never a socket.
+    class Buffers : public httplib::Stream {
+     public:
+      explicit Buffers(const std::string& in) : in_(in) {}
+      bool is_readable() const override { return true; }
+      bool is_writable() const override { return true; }
+      ssize_t read(char* ptr, size_t size) override {
+        const size_t n = std::min(size, in_.size() - position_);
+        std::copy_n(in_.data() + position_, n, ptr);
+        position_ += n;
+        return static_cast<ssize_t>(n);
+      }
+      ssize_t write(const char* ptr, size_t size) override {
+        out.append(ptr, size);
+        return static_cast<ssize_t>(size);
+      }
+      void get_remote_ip_and_port(std::string& ip, int& port) const override {
+        ip = "127.0.0.1";
+        port = 0;
+      }
+      void get_local_ip_and_port(std::string& ip, int& port) const override { get_remote_ip_and_port(ip, port); }
+      socket_t socket() const override { return INVALID_SOCKET; }
+      std::string out;
+
+     private:
+      const std::string& in_;
+      size_t position_ = 0;
+    } stream(request);
+    bool connection_closed = false;
+    process_request(stream, true, connection_closed, nullptr);
+    return stream.out;
+  }
+};
+
 // Compares without an early exit, so the answer time does not tell how much of a guess was right.
 bool SameToken(const std::string& given, const std::string& token) {
   unsigned char differ = given.size() == token.size() ? 0 : 1;
@@ -171,7 +209,7 @@ struct LabelServer::Impl {
   std::vector<LabelRecord> records;
   std::vector<TeamLabelRecord> team_records;
 
-  httplib::Server http;
+  InMemoryServer http;
   int port = -1;
   int listen_socket = -1;
 
@@ -710,6 +748,8 @@ void LabelServer::Serve() {
 }
 
 void LabelServer::Stop() { impl_->http.stop(); }
+
+std::string LabelServer::Answer(const std::string& request) { return impl_->http.Answer(request); }
 
 int LabelServer::Port() const { return impl_->port; }
 

@@ -69,6 +69,10 @@ class LabelServer {
   // Answers requests until Stop(). Bind() first.
   void Serve();
   void Stop();
+  // Answers one raw HTTP/1.1 request (request line, headers, body) as Serve() answers it on a
+  // connection, and returns the raw response. Opens no socket and needs no Bind(): for tests and
+  // the fuzz target of tests/fuzz.
+  std::string Answer(const std::string& request);
 
   int Port() const;
   // "http://127.0.0.1:8080/" (with ?token=... when a token is set).

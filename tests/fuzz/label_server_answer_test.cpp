@@ -1,0 +1,67 @@
+// LabelServer::Answer, the entry point of the label_server fuzz target: a raw request held in
+// memory is answered as one over a connection is (status line, headers, JSON body), with the same
+// checks, and a submission it accepts is on disk as over a socket.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "label_server.hpp"
+#include "prefmarl/evaluator.hpp"
+#include "prefmarl/label_io.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "support/process.hpp"
+
+namespace prefmarl::cli {
+namespace {
+
+struct Answered {
+  std::string status_line;
+  nlohmann::json body;
+};
+
+Answered Split(const std::string& response) {
+  const std::size_t line_end = response.find("\r\n");
+  const std::size_t body_start = response.find("\r\n\r\n");
+  if (line_end == std::string::npos || body_start == std::string::npos) return {response, nullptr};
+  return {response.substr(0, line_end), nlohmann::json::parse(response.substr(body_start + 4))};
+}
+
+std::string Request(const std::string& method, const std::string& path, const std::string& host,
+                    const std::string& body = "") {
+  std::string request = method + " " + path + " HTTP/1.1\r\nHost: " + host + "\r\n";
+  if (!body.empty()) {
+    request += "Content-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) + "\r\n";
+  }
+  return request + "\r\n" + body;
+}
+
+TEST(LabelServerAnswer, AnswersARawRequestAsAConnectionWould) {
+  LabelServerOptions options;
+  options.episodes = PREFMARL_FUZZ_EPISODES;
+  options.out = testing::ProcessTempDir("label_server_answer") + "/labels.jsonl";
+  std::filesystem::remove(options.out);
+  options.port = 0;
+  LabelServer server(options, LoadedRegistry().Create<Evaluator>("in_circle"), nullptr);
+
+  const Answered session = Split(server.Answer(Request("GET", "/api/session", "127.0.0.1:8080")));
+  EXPECT_EQ(session.status_line, "HTTP/1.1 200 OK");
+  EXPECT_EQ(session.body["criterion"], "in_circle");
+
+  const Answered foreign = Split(server.Answer(Request("GET", "/api/session", "attacker.example")));
+  EXPECT_EQ(foreign.status_line, "HTTP/1.1 403 Forbidden");
+  EXPECT_TRUE(foreign.body.contains("error"));
+
+  const std::string submission =
+      R"({"episode":1,"criterion":"in_circle","agents":[{"agent":0,"verdict":"good"},{"agent":1,"verdict":"poor"}]})";
+  const Answered saved = Split(server.Answer(Request("POST", "/api/labels", "127.0.0.1", submission)));
+  EXPECT_EQ(saved.status_line, "HTTP/1.1 200 OK") << saved.body;
+  const std::vector<LabelRecord> records = ReadLabelFile(options.out);
+  ASSERT_EQ(records.size(), 1u);
+  EXPECT_EQ(records[0].episode, 1);
+  EXPECT_EQ(records[0].agents[1].verdict, Verdict::kPoor);
+}
+
+}  // namespace
+}  // namespace prefmarl::cli
