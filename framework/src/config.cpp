@@ -102,6 +102,11 @@ void ApplyOverrides(YAML::Node& config, const std::vector<std::string>& override
       start = dot + 1;
     }
     if (!config.IsDefined() || config.IsNull()) config = YAML::Node(YAML::NodeType::Map);
+    // yaml-cpp throws on a key of a scalar and turns a sequence into a mapping of its indices.
+    if (!config.IsMap()) {
+      throw ConfigError("--set '" + item + "': the config it overrides is a " +
+                        (config.IsSequence() ? "list" : "single value") + ", not a mapping of keys to values");
+    }
     YAML::Node cursor = config;
     for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
       if (keys[i].empty()) throw ConfigError("--set '" + item + "': empty key in '" + path + "'");

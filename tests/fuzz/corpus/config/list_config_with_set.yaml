@@ -1,0 +1,3 @@
+- 1
+- 2
+--set component.name=w
