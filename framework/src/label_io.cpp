@@ -95,7 +95,7 @@ json ParseJsonObject(const std::string& line, const std::string& where) {
   json parsed;
   try {
     parsed = json::parse(line, note_keys);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number such as 1e400
     throw FileError(where + ": not valid JSON (" + e.what() + ")");
   }
   if (!repeated.empty()) throw FileError(where + ": key '" + repeated + "' appears twice in one object");

@@ -49,4 +49,4 @@ prefmarl_add_fuzz_target(label_server LIBRARIES prefmarl_label_server
 target_compile_definitions(fuzz_label_server PRIVATE PREFMARL_FUZZ_EPISODES="${fuzz_corpus}/episode_file/two_episodes.h5")
 
 prefmarl_add_test(test_fuzz SOURCES label_server_answer_test.cpp findings_test.cpp LIBRARIES prefmarl_label_server)
-target_compile_definitions(test_fuzz PRIVATE PREFMARL_FUZZ_EPISODES="${fuzz_corpus}/episode_file/two_episodes.h5")
+target_compile_definitions(test_fuzz PRIVATE PREFMARL_FUZZ_CORPUS="${fuzz_corpus}")

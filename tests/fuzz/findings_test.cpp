@@ -6,6 +6,7 @@
 
 #include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
+#include "prefmarl/label_io.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl {
@@ -29,8 +30,39 @@ TEST(FuzzFindings, OverridesOfAConfigThatIsNotAMappingAreRefused) {
   std::ofstream(params) << "5\n";
   const auto r = testing::RunCli("describe environment usv_pursuit --params " + params + " --set max_steps=3");
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_EQ(r.output, "prefmarl: error: --set 'max_steps=3': the config it overrides is a single value, not a mapping of "
-                      "keys to values\n");
+  EXPECT_EQ(r.output,
+            "prefmarl: error: --set 'max_steps=3': the config it overrides is a single value, not a mapping of keys to values\n");
+}
+
+// What `parse` (ParseLabelLine or ParseTeamLabelLine) throws for `line`, or "accepted".
+template <typename Parse>
+std::string Refusal(Parse parse, const std::string& line) {
+  try {
+    parse(line, "labels.jsonl:1");
+  } catch (const FileError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+// corpus/label_records/number_overflow.jsonl: a number too large for a double ("x":1e400) escaped
+// nlohmann's out_of_range instead of the file's refusal (import-labels: "internal error", exit 2).
+TEST(FuzzFindings, ALabelLineWithANumberTooLargeIsRefusedNamingTheLine) {
+  const std::string overflow = "not valid JSON ([json.exception.out_of_range.406] number overflow parsing '1e400')";
+  EXPECT_EQ(Refusal(ParseLabelLine, R"({"schema":1,"episode":3,"criterion":"in_circle","source":"import","agents":)"
+                                    R"([{"agent":0,"verdict":"good","evidence":[{"kind":"crossing","x":1e400}]}]})"),
+            "labels.jsonl:1: " + overflow);
+  EXPECT_EQ(Refusal(ParseTeamLabelLine,
+                    R"({"schema":1,"criterion":"in_circle","source":"import","better":1e400,"worse":0})"),
+            "labels.jsonl:1: " + overflow);
+
+  const std::string corpus = PREFMARL_FUZZ_CORPUS;
+  const std::string labels = corpus + "/label_records/number_overflow.jsonl";
+  const std::string out = testing::ProcessTempDir("fuzz_findings") + "/imported.jsonl";
+  const auto r = testing::RunCli("import-labels --episodes " + corpus + "/episode_file/two_episodes.h5 --in " + labels +
+                                 " --criterion in_circle --out " + out);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_EQ(r.output, "prefmarl: error: " + labels + ":1: " + overflow + "\n");
 }
 
 }  // namespace

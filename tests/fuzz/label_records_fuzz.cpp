@@ -20,7 +20,8 @@ void CheckLine(const std::string& line, const std::string& where, Parse parse) {
   } catch (const Error&) {
     return;
   }
-  Require(ToJsonLine(parse(written, where + " (written again)")) == written, "a written label line reads back the same");
+  Require(ToJsonLine(parse(written, where + " (written again)")) == written,
+          "a written label line reads back the same");
 }
 
 }  // namespace

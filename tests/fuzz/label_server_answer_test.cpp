@@ -37,12 +37,17 @@ std::string Request(const std::string& method, const std::string& path, const st
   return request + "\r\n" + body;
 }
 
-TEST(LabelServerAnswer, AnswersARawRequestAsAConnectionWould) {
+LabelServerOptions Options(const std::string& out_name) {
   LabelServerOptions options;
-  options.episodes = PREFMARL_FUZZ_EPISODES;
-  options.out = testing::ProcessTempDir("label_server_answer") + "/labels.jsonl";
+  options.episodes = std::string(PREFMARL_FUZZ_CORPUS) + "/episode_file/two_episodes.h5";
+  options.out = testing::ProcessTempDir("label_server_answer") + "/" + out_name;
   std::filesystem::remove(options.out);
   options.port = 0;
+  return options;
+}
+
+TEST(LabelServerAnswer, AnswersARawRequestAsAConnectionWould) {
+  const LabelServerOptions options = Options("labels.jsonl");
   LabelServer server(options, LoadedRegistry().Create<Evaluator>("in_circle"), nullptr);
 
   const Answered session = Split(server.Answer(Request("GET", "/api/session", "127.0.0.1:8080")));
@@ -61,6 +66,19 @@ TEST(LabelServerAnswer, AnswersARawRequestAsAConnectionWould) {
   ASSERT_EQ(records.size(), 1u);
   EXPECT_EQ(records[0].episode, 1);
   EXPECT_EQ(records[0].agents[1].verdict, Verdict::kPoor);
+}
+
+// Found by the label_server fuzz target (corpus/label_server/number_overflow.http): a number too
+// large for a double in a submission escaped nlohmann's out_of_range, answered 500.
+TEST(LabelServerAnswer, ASubmissionWithANumberTooLargeIsRefusedWith400) {
+  const LabelServerOptions options = Options("overflow.jsonl");
+  LabelServer server(options, LoadedRegistry().Create<Evaluator>("in_circle"), nullptr);
+  const Answered refused = Split(server.Answer(Request("POST", "/api/labels", "127.0.0.1",
+                                                       R"({"episode":1e400,"criterion":"in_circle","agents":[]})")));
+  EXPECT_EQ(refused.status_line, "HTTP/1.1 400 Bad Request");
+  EXPECT_EQ(refused.body["error"],
+            "the body is not valid JSON ([json.exception.out_of_range.406] number overflow parsing '1e400')");
+  EXPECT_FALSE(std::filesystem::exists(options.out) && std::filesystem::file_size(options.out) > 0);
 }
 
 }  // namespace

@@ -122,7 +122,7 @@ json ParseBody(const httplib::Request& request) {
   json body;
   try {
     body = json::parse(request.body);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number such as 1e400
     throw RequestError{400, std::string("the body is not valid JSON (") + e.what() + ")"};
   }
   if (!body.is_object()) throw RequestError{400, "the body is " + body.dump() + "; expected a JSON object"};
