@@ -148,6 +148,8 @@ void SaveYamlFile(const YAML::Node& node, const std::string& path) {
 namespace prefmarl {
 
 ComponentChoice ReadComponentChoice(const YAML::Node& config, const std::string& key, const std::string& where) {
+  // yaml-cpp throws on a key of a scalar.
+  if (!config.IsMap()) throw ConfigError(where + ": expected a mapping of key: value");
   const YAML::Node node = config[key];
   if (!node.IsDefined() || node.IsNull()) throw ConfigError(where + ": missing '" + key + "'");
   ComponentChoice choice;

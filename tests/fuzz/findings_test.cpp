@@ -7,6 +7,7 @@
 #include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/label_io.hpp"
+#include "prefmarl/params.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl {
@@ -32,6 +33,17 @@ TEST(FuzzFindings, OverridesOfAConfigThatIsNotAMappingAreRefused) {
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_EQ(r.output,
             "prefmarl: error: --set 'max_steps=3': the config it overrides is a single value, not a mapping of keys to values\n");
+}
+
+// corpus/config/scalar_config.yaml: choosing a component in a config that is one value escaped
+// yaml-cpp's "operator[] call on a scalar".
+TEST(FuzzFindings, AComponentChoiceInAConfigThatIsNotAMappingIsRefused) {
+  try {
+    ReadComponentChoice(ParseYamlText("5", "config.yaml"), "component", "config.yaml");
+    ADD_FAILURE() << "accepted a config that is one value";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), "config.yaml: expected a mapping of key: value");
+  }
 }
 
 // What `parse` (ParseLabelLine or ParseTeamLabelLine) throws for `line`, or "accepted".

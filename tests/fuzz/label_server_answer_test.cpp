@@ -81,5 +81,16 @@ TEST(LabelServerAnswer, ASubmissionWithANumberTooLargeIsRefusedWith400) {
   EXPECT_FALSE(std::filesystem::exists(options.out) && std::filesystem::file_size(options.out) > 0);
 }
 
+// Found by the label_server fuzz target (corpus/label_server/invalid_utf8_path.http): a path that
+// is not UTF-8, quoted in the 404's message, made nlohmann throw while the answer was written,
+// outside every handler, which ended the server (std::terminate).
+TEST(LabelServerAnswer, APathThatIsNotUtf8IsAnswered404) {
+  LabelServer server(Options("not_utf8.jsonl"), LoadedRegistry().Create<Evaluator>("in_circle"), nullptr);
+  const Answered missing = Split(server.Answer(Request("GET", "/\xA3", "127.0.0.1")));
+  EXPECT_EQ(missing.status_line, "HTTP/1.1 404 Not Found");
+  EXPECT_EQ(missing.body["error"], "no such resource: GET /\uFFFD");
+  EXPECT_EQ(Split(server.Answer(Request("GET", "/api/session", "127.0.0.1"))).status_line, "HTTP/1.1 200 OK");
+}
+
 }  // namespace
 }  // namespace prefmarl::cli

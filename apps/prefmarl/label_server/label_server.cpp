@@ -608,7 +608,8 @@ struct LabelServer::Impl {
   static void Reply(httplib::Response& response, int status, const ordered_json& body) {
     response.status = status;
     response.set_header("Cache-Control", "no-store");
-    response.set_content(body.dump(), kJsonType);
+    // A message may quote the request's bytes (its path), which need not be UTF-8.
+    response.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), kJsonType);
   }
 
   static void ReplyError(httplib::Response& response, int status, const std::string& message) {
