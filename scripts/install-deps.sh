@@ -11,6 +11,9 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-h5py python3-numpy
   libcpp-httplib-dev chromium
+  # The sanitizer build and the fuzz targets (scripts/sanitize.sh, scripts/fuzz.sh): clang with its
+  # sanitizer and libFuzzer runtimes, and llvm-symbolizer for the reports' stack traces.
+  clang libclang-rt-14-dev llvm
   # Open MPI: optional for the build (PREFMARL_WITH_MPI), installed so CI runs the MPI tests.
   libopenmpi-dev openmpi-bin
 )

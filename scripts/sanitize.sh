@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Builds the suite with AddressSanitizer and UndefinedBehaviorSanitizer in a second build folder,
+# with clang, and runs it (docs/testing.md); the fuzz targets (tests/fuzz) are built in it too, as
+# libFuzzer programs, for scripts/fuzz.sh. scripts/test.sh calls both after the plain suite.
+# ASAN_BUILD_DIR (default build-asan) and JOBS (default: number of cores) can be set.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+build_dir=${ASAN_BUILD_DIR:-build-asan}
+jobs=${JOBS:-$(nproc)}
+# -O2: with the sanitizers clang compiles a framework unity source at -O1 hardly faster (19 s of
+# CPU against 20 s), and the suite runs faster; -g1 (line tables) is all the reports' stack traces
+# need.
+cmake -S . -B "$build_dir" -G Ninja -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" -DPREFMARL_SANITIZERS=address,undefined \
+  -DPREFMARL_BUILD_FUZZERS=ON -DPREFMARL_BUILD_TESTS=ON -DPREFMARL_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --build "$build_dir" -j "$jobs"
+
+source scripts/sanitizer-options.sh
+# --timeout 1200: the sanitizers make the numerical tests a few times slower than in build/.
+ctest --test-dir "$build_dir" -j "$jobs" --output-on-failure --timeout 1200
