@@ -14,11 +14,17 @@ namespace prefmarl {
 namespace {
 
 // yaml-cpp keeps every entry of a mapping that repeats a key but looks up only the first, so a
-// repeated key would silently lose its second value.
+// repeated key would silently lose its second value. A key that is itself a list or a mapping
+// (YAML's "? key" form) names nothing, and every reader of a config takes keys as strings.
 void RejectRepeatedKeys(const YAML::Node& node, const std::string& path) {
   if (node.IsMap()) {
     std::map<std::string, int> first_line;
     for (const auto& entry : node) {
+      if (entry.first.IsMap() || entry.first.IsSequence()) {
+        throw ConfigError(path + ":" + std::to_string(entry.first.Mark().line + 1) + ":" +
+                          std::to_string(entry.first.Mark().column + 1) + ": a key must be a name, not a " +
+                          (entry.first.IsMap() ? "mapping" : "list"));
+      }
       if (entry.first.IsScalar()) {
         const int line = entry.first.Mark().line + 1;
         const auto [at, inserted] = first_line.emplace(entry.first.Scalar(), line);
@@ -74,12 +80,15 @@ YAML::Node LoadYamlFile(const std::string& path) {
 }
 
 YAML::Node ParseYamlText(const std::string& text, const std::string& what) {
+  YAML::Node node;
   try {
-    return YAML::Load(text);
+    node = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(what + ": not valid YAML at line " + std::to_string(e.mark.line + 1) + ", column " +
                       std::to_string(e.mark.column + 1) + ": " + e.msg);
   }
+  RejectRepeatedKeys(node, what);
+  return node;
 }
 
 void ApplyOverrides(YAML::Node& config, const std::vector<std::string>& overrides) {

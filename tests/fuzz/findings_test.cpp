@@ -46,6 +46,26 @@ TEST(FuzzFindings, AComponentChoiceInAConfigThatIsNotAMappingIsRefused) {
   }
 }
 
+// corpus/config/mapping_as_key.yaml: a key that is a mapping or a list (YAML's "? key" form)
+// escaped yaml-cpp's "bad conversion" from every reader of keys (the CLI: "internal error", exit 2).
+TEST(FuzzFindings, AKeyThatIsAListOrAMappingIsRefusedNamingItsLine) {
+  for (const auto& [text, expected] : {std::pair{"? [a, b]\n: 1\n", "config.yaml:1:3: a key must be a name, not a list"},
+                                       std::pair{"seed: 1\nparams:\n  ? {a: 1}\n  : 2\n",
+                                                 "config.yaml:3:5: a key must be a name, not a mapping"}}) {
+    try {
+      ParseYamlText(text, "config.yaml");
+      ADD_FAILURE() << "accepted " << text;
+    } catch (const ConfigError& e) {
+      EXPECT_EQ(std::string(e.what()), expected);
+    }
+  }
+  const std::string params = testing::ProcessTempDir("fuzz_findings") + "/list_key.yaml";
+  std::ofstream(params) << "? [a, b]\n: 1\n";
+  const auto r = testing::RunCli("describe environment usv_pursuit --params " + params);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_EQ(r.output, "prefmarl: error: " + params + ":1:3: a key must be a name, not a list\n");
+}
+
 // What `parse` (ParseLabelLine or ParseTeamLabelLine) throws for `line`, or "accepted".
 template <typename Parse>
 std::string Refusal(Parse parse, const std::string& line) {
