@@ -8,4 +8,7 @@ prefmarl_add_test(test_nn SOURCES
   io_test.cpp
   LIBRARIES prefmarl::nn)
 # Its own program: it replaces malloc to count allocations, which must not disturb other tests.
-prefmarl_add_test(test_nn_allocation SOURCES allocation_test.cpp LIBRARIES prefmarl::nn)
+# Not in a sanitizer build: AddressSanitizer owns malloc there (scripts/sanitize.sh).
+if(NOT PREFMARL_SANITIZERS)
+  prefmarl_add_test(test_nn_allocation SOURCES allocation_test.cpp LIBRARIES prefmarl::nn)
+endif()
