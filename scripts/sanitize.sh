@@ -18,4 +18,8 @@ cmake --build "$build_dir" -j "$jobs"
 
 source scripts/sanitizer-options.sh
 # --timeout 1200: the sanitizers make the numerical tests a few times slower than in build/.
-ctest --test-dir "$build_dir" -j "$jobs" --output-on-failure --timeout 1200
+ctest --test-dir "$build_dir" -j "$jobs" --output-on-failure --timeout 1200 -E '^Mpi'
+# Open MPI's components leave blocks that LeakSanitizer reports after MPI_Finalize has unloaded
+# them (every frame in "<unknown module>", so no suppression can name them): the MPI tests run with
+# leak detection off and every other check on.
+ASAN_OPTIONS=$ASAN_OPTIONS:detect_leaks=0 ctest --test-dir "$build_dir" -j "$jobs" --output-on-failure --timeout 1200 -R '^Mpi'
