@@ -18,7 +18,11 @@ cmake --build "$build_dir" -j "$jobs"
 
 source scripts/sanitizer-options.sh
 # --timeout 1200: the sanitizers make the numerical tests a few times slower than in build/.
-ctest --test-dir "$build_dir" -j "$jobs" --output-on-failure --timeout 1200 -E '^Mpi'
+# new_plugin_output_builds_and_passes_check_plugin is left out: the project `prefmarl new-plugin`
+# writes links its own test program against this build's libraries without the sanitizers'
+# runtime, which they need ("undefined reference to __asan_version_mismatch_check_v8").
+ctest --test-dir "$build_dir" -j "$jobs" --output-on-failure --timeout 1200 \
+  -E '^Mpi|^new_plugin_output_builds_and_passes_check_plugin$'
 # Open MPI's components leave blocks that LeakSanitizer reports after MPI_Finalize has unloaded
 # them (every frame in "<unknown module>", so no suppression can name them): the MPI tests run with
 # leak detection off and every other check on.
