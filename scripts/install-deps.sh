@@ -16,6 +16,9 @@ packages=(
   # have it beside python3-torch or numpy, so the suite checks that label-server still stops
   # cleanly on SIGTERM there. The suite takes as long with it as with the reference BLAS.
   libopenblas0-pthread
+  # The sanitizer build and the fuzz targets (scripts/sanitize.sh, scripts/fuzz.sh): clang with its
+  # sanitizer and libFuzzer runtimes, and llvm-symbolizer for the reports' stack traces.
+  clang libclang-rt-14-dev llvm
   # Open MPI: optional for the build (PREFMARL_WITH_MPI), installed so CI runs the MPI tests.
   libopenmpi-dev openmpi-bin
 )

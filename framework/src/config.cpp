@@ -21,11 +21,17 @@ namespace prefmarl {
 namespace {
 
 // yaml-cpp keeps every entry of a mapping that repeats a key but looks up only the first, so a
-// repeated key would silently lose its second value.
+// repeated key would silently lose its second value. A key that is itself a list or a mapping
+// (YAML's "? key" form) names nothing, and every reader of a config takes keys as strings.
 void RejectRepeatedKeys(const YAML::Node& node, const std::string& path) {
   if (node.IsMap()) {
     std::map<std::string, int> first_line;
     for (const auto& entry : node) {
+      if (entry.first.IsMap() || entry.first.IsSequence()) {
+        throw ConfigError(path + ":" + std::to_string(entry.first.Mark().line + 1) + ":" +
+                          std::to_string(entry.first.Mark().column + 1) + ": a key must be a name, not a " +
+                          (entry.first.IsMap() ? "mapping" : "list"));
+      }
       if (entry.first.IsScalar()) {
         const int line = entry.first.Mark().line + 1;
         const auto [at, inserted] = first_line.emplace(entry.first.Scalar(), line);
@@ -139,11 +145,14 @@ YAML::Node LoadYamlFile(const std::string& path) {
 }
 
 YAML::Node ParseYamlText(const std::string& text, const std::string& what) {
+  YAML::Node node;
   try {
-    return YAML::Load(text);
+    node = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw ConfigError(what + ": " + YamlSyntaxProblem(e));
   }
+  RejectRepeatedKeys(node, what);
+  return node;
 }
 
 std::string OverrideProblem(const std::string& item) {
@@ -173,6 +182,11 @@ void ApplyOverrides(YAML::Node& config, const std::vector<std::string>& override
     // Walk a.b.c, creating maps as needed. yaml-cpp nodes are references, so reassigning the
     // cursor moves down without copying.
     if (!config.IsDefined() || config.IsNull()) config = YAML::Node(YAML::NodeType::Map);
+    // yaml-cpp throws on a key of a scalar and turns a sequence into a mapping of its indices.
+    if (!config.IsMap()) {
+      throw ConfigError("--set '" + item + "': the config it overrides is a " +
+                        (config.IsSequence() ? "list" : "single value") + ", not a mapping of keys to values");
+    }
     YAML::Node cursor = config;
     for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
       YAML::Node child = cursor[keys[i]];
@@ -239,6 +253,8 @@ void SaveYamlFile(const YAML::Node& node, const std::string& path) {
 namespace prefmarl {
 
 ComponentChoice ReadComponentChoice(const YAML::Node& config, const std::string& key, const std::string& where) {
+  // yaml-cpp throws on a key of a scalar.
+  if (!config.IsMap()) throw ConfigError(where + ": expected a mapping of key: value");
   const YAML::Node node = config[key];
   if (!node.IsDefined() || node.IsNull()) throw ConfigError(where + ": missing '" + key + "'");
   ComponentChoice choice;

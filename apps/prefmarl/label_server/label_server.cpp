@@ -80,6 +80,44 @@ std::string TabOf(const httplib::Request& request) {
   return tab;
 }
 
+// cpp-httplib's server, able to answer a request held in memory (LabelServer::Answer).
+class InMemoryServer : public httplib::Server {
+ public:
+  std::string Answer(const std::string& request) {
+    // One request in, its response out; the stream is never a socket.
+    class Buffers : public httplib::Stream {
+     public:
+      explicit Buffers(const std::string& in) : in_(in) {}
+      bool is_readable() const override { return true; }
+      bool is_writable() const override { return true; }
+      ssize_t read(char* ptr, size_t size) override {
+        const size_t n = std::min(size, in_.size() - position_);
+        std::copy_n(in_.data() + position_, n, ptr);
+        position_ += n;
+        return static_cast<ssize_t>(n);
+      }
+      ssize_t write(const char* ptr, size_t size) override {
+        out.append(ptr, size);
+        return static_cast<ssize_t>(size);
+      }
+      void get_remote_ip_and_port(std::string& ip, int& port) const override {
+        ip = "127.0.0.1";
+        port = 0;
+      }
+      void get_local_ip_and_port(std::string& ip, int& port) const override { get_remote_ip_and_port(ip, port); }
+      socket_t socket() const override { return INVALID_SOCKET; }
+      std::string out;
+
+     private:
+      const std::string& in_;
+      size_t position_ = 0;
+    } stream(request);
+    bool connection_closed = false;
+    process_request(stream, true, connection_closed, nullptr);
+    return stream.out;
+  }
+};
+
 // Compares without an early exit, so the answer time does not tell how much of a guess was right.
 bool SameToken(const std::string& given, const std::string& token) {
   unsigned char differ = given.size() == token.size() ? 0 : 1;
@@ -107,7 +145,7 @@ json ParseBody(const std::string& text) {
   json body;
   try {
     body = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, or out_of_range for a number such as 1e400
     throw RequestError{400, std::string("the body is not valid JSON (") + e.what() + ")"};
   }
   if (!body.is_object()) throw RequestError{400, "the body is " + body.dump() + "; expected a JSON object"};
@@ -203,7 +241,7 @@ struct LabelServer::Impl {
   };
   std::map<std::string, Claim> claims;
 
-  httplib::Server http;
+  InMemoryServer http;
   int port = -1;
   // Taken (-1) by the first Stop(), or by Serve() when listening ends, so that the socket is shut
   // down once and never after cpp-httplib closed it.
@@ -675,7 +713,8 @@ struct LabelServer::Impl {
   static void Reply(httplib::Response& response, int status, const ordered_json& body) {
     response.status = status;
     response.set_header("Cache-Control", "no-store");
-    response.set_content(body.dump(), kJsonType);
+    // A message may quote the request's bytes (its path), which need not be UTF-8.
+    response.set_content(body.dump(-1, ' ', false, json::error_handler_t::replace), kJsonType);
   }
 
   static void ReplyError(httplib::Response& response, int status, const std::string& message) {
@@ -877,6 +916,8 @@ void LabelServer::Stop() {
   const int socket = impl_->listen_socket.exchange(-1);
   if (socket >= 0) ::shutdown(socket, SHUT_RDWR);
 }
+
+std::string LabelServer::Answer(const std::string& request) { return impl_->http.Answer(request); }
 
 int LabelServer::Port() const { return impl_->port; }
 
