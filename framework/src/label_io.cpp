@@ -45,15 +45,15 @@ void CheckKeys(const json& object, std::initializer_list<const char*> allowed, c
 }
 
 // A record of the other level is named as such, rather than by the first key it has that this
-// level lacks.
+// level lacks; one with keys of both levels is neither, and its stray key is named as unknown.
 void RefuseTeamLevelRecord(const json& object, const std::string& where) {
-  if (object.contains("better") || object.contains("worse")) {
+  if ((object.contains("better") || object.contains("worse")) && !object.contains("agents") && !object.contains("episode")) {
     throw FileError(where + ": a team-level record (keys 'better'/'worse') where agent-level records are expected; "
                     "team-level files are read by fit-reward and label-server with --level team");
   }
 }
 void RefuseAgentLevelRecord(const json& object, const std::string& where) {
-  if (object.contains("agents") || object.contains("episode")) {
+  if ((object.contains("agents") || object.contains("episode")) && !object.contains("better") && !object.contains("worse")) {
     throw FileError(where + ": an agent-level record (keys 'episode'/'agents') where team-level records are expected; "
                     "agent-level files are read without --level team");
   }
