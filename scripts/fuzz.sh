@@ -14,30 +14,64 @@ if [ ! -f "$build_dir/build.ninja" ]; then
 fi
 cmake --build "$build_dir" --target prefmarl_fuzzers
 source scripts/sanitizer-options.sh
-# FUZZ_TARGETS (names, space-separated) picks the targets. episode_file is left out by default:
-# Debian's libhdf5 (1.10.8) crashes (SEGV in H5HG_read) or loops without end on some corrupted
-# global heaps, inside H5Aread of a variable-length string attribute on opening the file, and the
-# fuzzer finds such a file within a minute; its corpus still runs in the suite
-# (fuzz.episode_file.corpus). Run it by hand with FUZZ_TARGETS=episode_file.
-read -r -a targets <<< "${FUZZ_TARGETS:-label_records config bt_pairs label_server}"
+# FUZZ_TARGETS (names, space-separated) picks the targets.
+read -r -a targets <<< "${FUZZ_TARGETS:-label_records config bt_pairs label_server episode_file}"
+
+# Whether the stack trace in log $1 starts in libhdf5: its first frame outside the C/C++ runtime
+# and the sanitizers' own is one of libhdf5's.
+starts_in_libhdf5() {
+  grep -E '^ +#[0-9]+ ' "$1" | grep -v -E 'libc\.so|libstdc\+\+| in __(interceptor|asan|sanitizer|ubsan|lsan)' |
+    head -1 | grep -q 'libhdf5'
+}
+
+# episode_file: Debian's libhdf5 (1.10.8) crashes (SEGV in H5HG_read) or loops without end on some
+# corrupted files, inside H5Aread of a variable-length string attribute as the file is opened
+# (docs/testing.md). So its inputs run in child processes that may crash or hang; afterwards each
+# input that did is run again and must have stopped inside libhdf5 (a hang is stopped with SIGABRT
+# after 20 s, which the sanitizer answers with the stack where it was). One that stopped in the
+# project's code fails the run like any other finding.
+triage_episode_file() {
+  local work=$1 failed=0 input log
+  for input in "$work"/crash-* "$work"/timeout-*; do
+    [ -e "$input" ] || continue
+    log="$input.log"
+    ASAN_OPTIONS="$ASAN_OPTIONS:handle_abort=1:detect_leaks=0" timeout -s ABRT 20 \
+      "$build_dir/bin/fuzz_episode_file" "$input" > "$log" 2>&1 || true
+    if starts_in_libhdf5 "$log"; then
+      echo "fuzz: episode_file: $(basename "$input") stops inside libhdf5 (known, docs/testing.md)"
+    else
+      tail -40 "$log"
+      echo "fuzz: episode_file: $(basename "$input") does not stop inside libhdf5 (log $log)" >&2
+      failed=1
+    fi
+  done
+  return $failed
+}
+
 for target in "${targets[@]}"; do
   work="$build_dir/fuzz/$target"
   mkdir -p "$work/corpus"
   echo "fuzz: $target for $seconds s"
   mode=()
-  if [ "$target" = episode_file ]; then
-    # Each input in a child process, so libhdf5's hangs (above) are kept as timeout-* in $work/
-    # without stopping the run; crashes, sanitizer reports and out-of-memory inputs still stop it.
-    mode=(-fork=1 -ignore_timeouts=1 -ignore_ooms=0 -ignore_crashes=0)
-  fi
+  [ "$target" = episode_file ] && mode=(-fork=1 -ignore_timeouts=1 -ignore_crashes=1 -ignore_ooms=0)
   # -timeout: one input may take 10 s (a slow one is a finding too); -rss_limit_mb: an input that
   # makes a reader allocate gigabytes is one; -print_final_stats: the exec count for the log.
+  status=0
   "$build_dir/bin/fuzz_$target" "$work/corpus" "tests/fuzz/corpus/$target" -max_total_time="$seconds" \
     -timeout=10 -rss_limit_mb=2048 -artifact_prefix="$work/" -print_final_stats=1 -close_fd_mask=1 "${mode[@]}" \
-    > "$work/log.txt" 2>&1 || {
+    > "$work/log.txt" 2>&1 || status=$?
+  if [ "$target" = episode_file ]; then
+    # Fork mode exits non-zero when a child crashed or hung; the triage judges those inputs. An
+    # input that leaked or took too much memory is a finding as in every other target.
+    status=0
+    compgen -G "$work/oom-*" > /dev/null && status=1
+    compgen -G "$work/leak-*" > /dev/null && status=1
+    triage_episode_file "$work" || status=1
+  fi
+  if [ "$status" != 0 ]; then
     tail -60 "$work/log.txt"
     echo "fuzz: $target failed; the input is in $work/ (full log $work/log.txt)" >&2
     exit 1
-  }
+  fi
   grep -E '^(#[0-9]+ +DONE|stat::number_of_executed_units|stat::peak_rss_mb)|INFO: fuzzed for' "$work/log.txt" || true
 done
