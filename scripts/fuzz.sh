@@ -17,19 +17,19 @@ source scripts/sanitizer-options.sh
 # FUZZ_TARGETS (names, space-separated) picks the targets.
 read -r -a targets <<< "${FUZZ_TARGETS:-label_records config bt_pairs label_server episode_file}"
 
-# Whether the stack trace in log $1 starts in libhdf5: its first frame outside the C/C++ runtime
-# and the sanitizers' own is one of libhdf5's.
+# Whether the stack trace in log $1 starts in libhdf5: of its frames in libhdf5 or in the
+# project's sources, the first is libhdf5's (frames of libc and of the sanitizers' runtime, above
+# it, say nothing of who is at fault).
 starts_in_libhdf5() {
-  grep -E '^ +#[0-9]+ ' "$1" | grep -v -E 'libc\.so|libstdc\+\+| in __(interceptor|asan|sanitizer|ubsan|lsan)' |
-    head -1 | grep -q 'libhdf5'
+  grep -E '^ +#[0-9]+ ' "$1" | grep -E 'libhdf5|/(framework|plugins|apps|tests)/' | head -1 | grep -q 'libhdf5'
 }
 
-# episode_file: Debian's libhdf5 (1.10.8) crashes (SEGV in H5HG_read) or loops without end on some
-# corrupted files, inside H5Aread of a variable-length string attribute as the file is opened
-# (docs/testing.md). So its inputs run in child processes that may crash or hang; afterwards each
-# input that did is run again and must have stopped inside libhdf5 (a hang is stopped with SIGABRT
-# after 20 s, which the sanitizer answers with the stack where it was). One that stopped in the
-# project's code fails the run like any other finding.
+# episode_file: Debian's libhdf5 (1.10.8) crashes (a SEGV, an overlapping memcpy or an allocation
+# of gigabytes, in H5HG_read or while iterating attribute messages) or loops without end on some
+# corrupted files, as the file is opened (docs/testing.md). So its inputs run in child processes
+# that may crash or hang; afterwards each input that did is run again and must have stopped inside
+# libhdf5 (a hang is stopped with SIGABRT after 20 s, which the sanitizer answers with the stack
+# where it was). One that stopped in the project's code fails the run like any other finding.
 triage_episode_file() {
   local work=$1 failed=0 input log
   for input in "$work"/crash-* "$work"/timeout-*; do

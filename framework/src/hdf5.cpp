@@ -145,6 +145,28 @@ std::vector<uint64_t> Group::Shape(const std::string& name) const {
   return std::vector<uint64_t>(dims.begin(), dims.end());
 }
 
+uint64_t Group::CheckedElementCount(const std::string& name, const std::vector<uint64_t>& dims,
+                                    uint64_t element_size) const {
+  uint64_t count = 1, bytes = element_size;
+  bool overflow = false;
+  for (const uint64_t d : dims) {
+    overflow |= __builtin_mul_overflow(count, d, &count);
+    overflow |= __builtin_mul_overflow(bytes, d, &bytes);
+  }
+  // Deflate packs at most 1032 bytes into one, so no dataset holds more than that many times its
+  // stored bytes (plus a chunk's slack); uncompressed ones hold exactly their stored bytes.
+  constexpr uint64_t kMaxDeflateRatio = 1032, kSlack = uint64_t{1} << 20;
+  Handle dset(Check(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), Where(name) + ": cannot open dataset"));
+  const uint64_t stored = H5Dget_storage_size(dset.id());
+  if (overflow || bytes > stored * kMaxDeflateRatio + kSlack) {
+    std::string shape;
+    for (const uint64_t d : dims) shape += (shape.empty() ? "" : " x ") + std::to_string(d);
+    throw FileError(Where(name) + ": its dimensions (" + shape + ") claim more data than its " + std::to_string(stored) +
+                    " stored bytes can hold (corrupt file?)");
+  }
+  return count;
+}
+
 void Group::ReadRaw(const std::string& name, Type type, void* data, uint64_t count) const {
   if (!Has(name)) throw FileError(Where(name) + ": missing dataset '" + name + "'");
   Handle dset(Check(H5Dopen2(id(), name.c_str(), H5P_DEFAULT), Where(name) + ": cannot open dataset"));

@@ -97,5 +97,18 @@ TEST(FuzzFindings, ALabelLineWithANumberTooLargeIsRefusedNamingTheLine) {
   EXPECT_EQ(r.output, "prefmarl: error: " + labels + ":1: " + overflow + "\n");
 }
 
+// An episode file whose /index dataset claims terabytes in its header (a changed dimension) was
+// an allocation of that size, std::bad_alloc, "internal error"; it is refused naming the dataset.
+TEST(FuzzFindings, AnEpisodeFileWhoseDimensionsClaimTerabytesIsRefusedNamingTheDataset) {
+  const std::string corpus = PREFMARL_FUZZ_CORPUS;
+  for (const std::string name : {"index_dims_too_large_1.h5", "index_dims_too_large_2.h5"}) {
+    const std::string file = corpus + "/episode_file/" + name;
+    const auto r = testing::RunCli("evaluate --episodes " + file + " --evaluator in_circle");
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("prefmarl: error: " + file + ":/index/"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("stored bytes can hold (corrupt file?)"), std::string::npos) << r.output;
+  }
+}
+
 }  // namespace
 }  // namespace prefmarl

@@ -3,6 +3,7 @@
 // file and the object; HDF5's own error stack printing is switched off.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -69,14 +70,17 @@ class Group {
   template <typename T>
   std::vector<T> Read(const std::string& name, std::vector<uint64_t>* shape = nullptr) const {
     std::vector<uint64_t> dims = Shape(name);
-    uint64_t count = 1;
-    for (auto d : dims) count *= d;
+    const uint64_t count = CheckedElementCount(name, dims, sizeof(T));
     std::vector<T> out(count);
     ReadRaw(name, TypeOf<T>(), out.data(), count);
     if (shape) *shape = dims;
     return out;
   }
   std::vector<uint64_t> Shape(const std::string& name) const;
+  // The number of elements of dataset `name` of dimensions `dims`, refused (FileError naming the
+  // dataset) when they claim more bytes of `element_size` than its stored bytes can hold: the
+  // dimensions are read from the file, and a corrupt header must not become a huge allocation.
+  uint64_t CheckedElementCount(const std::string& name, const std::vector<uint64_t>& dims, uint64_t element_size) const;
 
   // A float32 array of a model file (network parameters, optimizer state) with its checksum: the
   // dataset's attribute `fnv1a64`, 16 hex digits of the 64-bit FNV-1a hash of its raw bytes
@@ -91,9 +95,9 @@ class Group {
   template <typename T>
   std::vector<T> ReadRows(const std::string& name, uint64_t first, uint64_t count) const {
     const std::vector<uint64_t> dims = Shape(name);
-    uint64_t row_size = 1;
-    for (std::size_t i = 1; i < dims.size(); ++i) row_size *= dims[i];
-    std::vector<T> out(count * row_size);
+    const uint64_t row_size = dims.empty() ? 1 : CheckedElementCount(name, dims, sizeof(T)) / std::max<uint64_t>(dims[0], 1);
+    // Rows past the end are refused by ReadRowsRaw before anything is read into `out`.
+    std::vector<T> out(std::min(count, dims.empty() ? 0 : dims[0]) * row_size);
     ReadRowsRaw(name, TypeOf<T>(), first, count, out.data());
     return out;
   }
