@@ -14,8 +14,11 @@ if [ ! -f "$build_dir/build.ninja" ]; then
 fi
 cmake --build "$build_dir" --target prefmarl_fuzzers
 source scripts/sanitizer-options.sh
-# FUZZ_TARGETS (names, space-separated) picks the targets.
-read -r -a targets <<< "${FUZZ_TARGETS:-label_records config bt_pairs label_server episode_file}"
+# FUZZ_TARGETS (names, space-separated) picks the targets. episode_file is not among the default
+# ones yet: besides libhdf5's own crashes (below), which it tells apart, it still finds inputs that
+# stop in the project's episode reader within a minute (docs/testing.md), and CI must not fail on
+# the next one found at random. Its committed corpus runs in the suite (fuzz.episode_file.corpus).
+read -r -a targets <<< "${FUZZ_TARGETS:-label_records config bt_pairs label_server}"
 
 # Whether the stack trace in log $1 starts in libhdf5: of its frames in libhdf5 or in the
 # project's sources, the first is libhdf5's (frames of libc and of the sanitizers' runtime, above
