@@ -7,6 +7,7 @@
 #include "prefmarl/error.hpp"
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/policy.hpp"
+#include "prefmarl/query_selector.hpp"
 #include "prefmarl/reward_model.hpp"
 
 namespace prefmarl {
@@ -17,6 +18,7 @@ RewardModel::~RewardModel() = default;
 RewardHook::~RewardHook() = default;
 void RewardHook::CheckEnvironment(const Environment&) const {}
 Algorithm::~Algorithm() = default;
+QuerySelector::~QuerySelector() = default;
 
 void Policy::Act(Environment& env, bool greedy, std::span<int32_t> actions) {
   const auto& spec = env.Spec();

@@ -54,6 +54,14 @@ TEST(NewPluginCli, WritesThePluginItsBuildAndItsTest) {
   ASSERT_EQ(testing::RunCli("new-plugin reward_model my_model --out " + model.string()).exit_code, 0);
   EXPECT_NE(Read(model / "CMakeLists.txt").find("prefmarl_add_plugin(my_model SOURCES my_model.cpp LIBRARIES prefmarl::nn)"),
             std::string::npos);
+  // A query selector links the framework only.
+  const fs::path selector = dir.parent_path() / "my_selector";
+  fs::remove_all(selector);
+  ASSERT_EQ(testing::RunCli("new-plugin query_selector my_selector --out " + selector.string()).exit_code, 0);
+  EXPECT_NE(Read(selector / "CMakeLists.txt").find("prefmarl_add_plugin(my_selector SOURCES my_selector.cpp)"),
+            std::string::npos);
+  EXPECT_NE(Read(selector / "my_selector.cpp").find("class MySelector final : public prefmarl::QuerySelector"),
+            std::string::npos);
 }
 
 TEST(NewPluginCli, RefusesABadNameOrAFolderInUse) {
@@ -75,7 +83,7 @@ TEST(NewPluginCli, RefusesABadNameOrAFolderInUse) {
       << "something was written beside the refused folder";
   const auto r = testing::RunCli("new-plugin policy my_policy --out " + (base / "c").string());
   EXPECT_EQ(r.exit_code, 64) << r.output;
-  EXPECT_NE(r.output.find("kind: policy not in {evaluator,reward_model,environment}"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("kind: policy not in {evaluator,reward_model,environment,query_selector}"), std::string::npos) << r.output;
 }
 
 }  // namespace

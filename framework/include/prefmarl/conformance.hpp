@@ -84,6 +84,15 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::s
 // a fresh algorithm gives the same greedy actions.
 std::vector<CheckResult> CheckAlgorithm(const Registry& registry, const std::string& name, const std::string& environment);
 
+// Created with its defaults, MinimumMembers() in 1..16; on pools built here (ids that are not
+// positions, random rewards) at both levels: a full batch of valid queries (Select()'s checks of
+// the plugin's answer: unlabelled episodes, unasked distinct pairs), with MinimumMembers() members
+// too; the same batch again from the same seed and from a second object; a batch larger than
+// what is left gives all of it, a pool with nothing left none; refuses wrong sizes, too few
+// members, an asked pair outside the pool, a repeated id, a NaN reward and a batch of 0 with a
+// one-line ConfigError, and an unknown parameter. Needs no environment.
+std::vector<CheckResult> CheckQuerySelector(const Registry& registry, const std::string& name);
+
 // ---- Episodes for the evaluator suite ----
 
 // Hand-built edge cases (episode_builder.hpp): no step at all; more pursuers than evaders and

@@ -18,6 +18,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
@@ -29,6 +30,7 @@
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/policy.hpp"
+#include "prefmarl/query_selector.hpp"
 #include "prefmarl/registry.hpp"
 #include "prefmarl/reward_model.hpp"
 
@@ -51,6 +53,14 @@ std::shared_ptr<Interface> Create(const std::string& name, const std::string& pa
   return LoadedRegistry().Create<Interface>(name, YAML::Load(params_yaml));
 }
 
+// The names of every component of `interface_name` in LoadedRegistry(), e.g. to run a suite over
+// each with INSTANTIATE_TEST_SUITE_P.
+inline std::vector<std::string> ComponentNames(const std::string& interface_name) {
+  std::vector<std::string> names;
+  for (const ComponentInfo* info : LoadedRegistry().List(interface_name)) names.push_back(info->name);
+  return names;
+}
+
 // Success when every check passed; else a failure listing each failed check and its reason.
 inline ::testing::AssertionResult AllChecksPass(const ComponentChecks& component) {
   ::testing::AssertionResult result = ::testing::AssertionSuccess();
@@ -65,7 +75,7 @@ inline ::testing::AssertionResult AllChecksPass(const ComponentChecks& component
 }
 
 // The conformance suite of component `name` of interface `interface_name` ("evaluator",
-// "reward_model", ...) in LoadedRegistry(), as the checks of `prefmarl check-plugin`.
+// "reward_model", "query_selector", ...) in LoadedRegistry(), as the checks of `prefmarl check-plugin`.
 inline ::testing::AssertionResult PassesConformance(const std::string& interface_name, const std::string& name,
                                                     const ConformanceOptions& options = {}) {
   const Registry& registry = LoadedRegistry();

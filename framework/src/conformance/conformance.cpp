@@ -8,6 +8,7 @@
 #include "check_list.hpp"
 #include "prefmarl/episode_builder.hpp"
 #include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/query_selector.hpp"
 
 namespace prefmarl {
 namespace conformance {
@@ -133,6 +134,7 @@ std::vector<CheckResult> RunSuite(const Registry& registry, const ComponentInfo&
     episodes.insert(episodes.end(), options.extra_episodes.begin(), options.extra_episodes.end());
     return CheckEvaluator(registry, info.name, episodes);
   }
+  if (kind == QuerySelector::kInterfaceName) return CheckQuerySelector(registry, info.name);
   if (environment.empty()) {
     return {{"environment_available", false,
              "checking a " + kind + " plays an environment, and none is registered (put one on PREFMARL_PLUGIN_PATH)"}};

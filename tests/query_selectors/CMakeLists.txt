@@ -1,0 +1,1 @@
+prefmarl_add_test(test_query_selectors SOURCES query_selectors_test.cpp)
