@@ -188,6 +188,36 @@ TEST(KCenter, LabelledEpisodesAreTheFirstCentres) {
   EXPECT_EQ(Make("kcenter", "{candidates: 3}")->Select(input, 1, 1), (std::vector<Query>{{1002, -1}}));
 }
 
+TEST(KCenter, TeamLevelPrefersADistantPairToOneBesideAnAskedPair) {
+  // Two pursuers; a team's reward sum / 2 + offset x (k - 1) for pursuer 0 and sum / 2 for pursuer
+  // 1 under member k. Episodes 0-3 have the same mean rewards, 4 and 5 lie far from them. The
+  // pair (2, 3) is the most disputed (member differences -4, 0, 4) and the same point as the asked
+  // pair (0, 1); (4, 5) is almost as disputed (-3.8, 0, 3.8) and far from it.
+  SelectionInput input = Pool(FeedbackLevel::kTeam, 3, 2, 6);
+  const auto team = [&](std::size_t e, double sum, double offset) {
+    for (int k = 0; k < 3; ++k) {
+      SetReward(input, k, e, 0, sum / 2 + offset * (k - 1));
+      SetReward(input, k, e, 1, sum / 2);
+    }
+  };
+  team(0, 0.0, 0.0);
+  team(1, 0.0, 0.0);
+  team(2, 0.0, 2.0);
+  team(3, 0.0, -2.0);
+  team(4, 100.0, 1.9);
+  team(5, 100.0, -1.9);
+  input.asked = {{1000, 1001}};
+  const auto unordered = [](const std::vector<Query>& queries) {
+    std::set<std::pair<int64_t, int64_t>> pairs;
+    for (const Query& q : queries) pairs.insert(std::minmax(q.episode, q.other));
+    return pairs;
+  };
+  using Pairs = std::set<std::pair<int64_t, int64_t>>;
+  // Enough candidates that all 14 unasked pairs are scored.
+  EXPECT_EQ(unordered(Make("disagreement", "{candidates: 20}")->Select(input, 1, 1)), (Pairs{{1002, 1003}}));
+  EXPECT_EQ(unordered(Make("kcenter", "{candidates: 4}")->Select(input, 1, 1)), (Pairs{{1004, 1005}}));
+}
+
 TEST(Uniform, DrawsEveryUnlabelledEpisodeAndOnlyThose) {
   SelectionInput input = Pool(FeedbackLevel::kAgent, 1, 2, 30);
   for (std::size_t e = 0; e < 30; e += 3) input.labelled[e] = 1;
