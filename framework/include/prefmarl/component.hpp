@@ -1,6 +1,6 @@
-// The base of everything the registry makes: environments, policies, evaluators, reward models
-// and algorithms. A component knows the name it was created under and its resolved parameters, so
-// a checkpoint or a run folder can record exactly what to recreate.
+// The base of everything the registry makes: environments, policies, evaluators, reward models,
+// algorithms and query selectors. A component knows the name it was created under and its
+// resolved parameters, so a checkpoint or a run folder can record exactly what to recreate.
 #pragma once
 
 #include <string>

@@ -112,6 +112,10 @@ std::vector<CheckResult> CheckQuerySelector(const Registry& registry, const std:
     input.level = FeedbackLevel::kAgent;
     input.asked.clear();
     Require(selector->Select(input, 3, 2).empty(), Describe(input) + " all labelled: queries proposed");
+    input = Pool(FeedbackLevel::kTeam, members, 3);
+    input.asked = {{input.episodes[0], input.episodes[1]}, {input.episodes[2], input.episodes[1]},
+                   {input.episodes[0], input.episodes[2]}};
+    Require(selector->Select(input, 3, 2).empty(), Describe(input) + " every pair asked: queries proposed");
   });
 
   checks.Run("refuses_bad_input", [&] {
@@ -123,7 +127,7 @@ std::vector<CheckResult> CheckQuerySelector(const Registry& registry, const std:
     bad.labelled.pop_back();
     RequireRefused(*selector, bad, 2, "labelled one entry short");
     bad = good;
-    bad.members = selector->MinimumMembers() - 1;
+    bad.members = std::max(0, selector->MinimumMembers() - 1);
     bad.rewards.resize(static_cast<std::size_t>(bad.members) * bad.episodes.size() * bad.agents);
     RequireRefused(*selector, bad, 2, std::to_string(bad.members) + " members");
     bad = good;
