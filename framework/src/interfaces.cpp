@@ -94,6 +94,8 @@ FeedbackLevel FeedbackLevelFromString(const std::string& text) {
 
 const char* ToString(Verdict verdict) { return verdict == Verdict::kGood ? "good" : "poor"; }
 
+const char* ToString(SkipReason reason) { return reason == SkipReason::kCantTell ? "cant_tell" : "about_the_same"; }
+
 double LabelRecord::TeamShare() const {
   if (agents.empty()) return 0.0;
   int good = 0;

@@ -85,14 +85,74 @@ std::string GetText(const json& value, const std::string& where, const std::stri
   return value.get<std::string>();
 }
 
-// The record's "schema", which must be the one this build reads.
+// The record's "schema", which must be one this build reads.
 int GetSchema(const json& object, const std::string& where) {
   const auto schema = GetInteger(Require(object, "schema", where, "the record"), where, "schema", 0);
-  if (schema != kLabelSchemaVersion) {
-    throw FileError(where + ": label schema " + std::to_string(schema) + " is not supported; this build reads schema " +
-                    std::to_string(kLabelSchemaVersion));
+  if (schema < kLabelSchemaVersion || schema > kLabelSchemaNewest) {
+    throw FileError(where + ": label schema " + std::to_string(schema) + " is not supported; this build reads schemas " +
+                    std::to_string(kLabelSchemaVersion) + " to " + std::to_string(kLabelSchemaNewest));
   }
   return static_cast<int>(schema);
+}
+
+// The schema a record is written with: the lowest that holds it (comments came with schema 2).
+int WrittenSchema(int schema, const std::string& comment) {
+  return comment.empty() ? schema : std::max(schema, kLabelSchemaNewest);
+}
+
+std::string GetComment(const json& object, const std::string& where) {
+  return object.contains("comment") ? GetText(object.at("comment"), where, "comment") : std::string();
+}
+
+bool IsSkipObject(const json& object) { return object.contains("skip"); }
+
+// A skip record is named as such where a record with a verdict is expected.
+void RefuseSkipRecord(const json& object, const std::string& where, const char* expected) {
+  if (IsSkipObject(object)) {
+    throw FileError(where + ": a skip record (key 'skip', no verdict) where " + expected +
+                    " is expected; label files are read with ReadLabelFile, which passes skips over");
+  }
+}
+
+SkipRecord SkipRecordFromJson(const json& object, const std::string& where) {
+  CheckKeys(object, {"schema", "episode", "episodes", "criterion", "source", "dataset", "skip", "comment"}, where,
+            "a skip record");
+  SkipRecord record;
+  record.schema = GetSchema(object, where);
+  if (record.schema < kLabelSchemaNewest) {
+    throw FileError(where + ": a skip record has schema " + std::to_string(kLabelSchemaNewest) + " (skips came with it), "
+                    "not " + std::to_string(record.schema));
+  }
+  if (object.contains("episode") == object.contains("episodes")) {
+    throw FileError(where + ": a skip record names either 'episode' (agent level) or 'episodes' (team level, two ids)");
+  }
+  if (object.contains("episode")) {
+    record.episodes = {GetInteger(object.at("episode"), where, "episode", 0)};
+  } else {
+    const json& pair = object.at("episodes");
+    if (!pair.is_array() || pair.size() != 2) {
+      throw FileError(where + ": 'episodes' is " + pair.dump() + "; expected the two episode ids of a pair");
+    }
+    record.episodes = {GetInteger(pair[0], where, "episodes[0]", 0), GetInteger(pair[1], where, "episodes[1]", 0)};
+    if (record.episodes[0] == record.episodes[1]) {
+      throw FileError(where + ": 'episodes' names episode " + std::to_string(record.episodes[0]) +
+                      " twice; a team-level skip is of two episodes");
+    }
+  }
+  record.criterion = GetText(Require(object, "criterion", where, "the record"), where, "criterion");
+  record.source = GetText(Require(object, "source", where, "the record"), where, "source");
+  if (object.contains("dataset")) record.dataset = GetText(object.at("dataset"), where, "dataset");
+  const std::string reason = GetText(Require(object, "skip", where, "the record"), where, "skip");
+  if (reason == "cant_tell") {
+    record.reason = SkipReason::kCantTell;
+  } else if (reason == "about_the_same" && record.TeamLevel()) {
+    record.reason = SkipReason::kAboutTheSame;
+  } else {
+    throw FileError(where + ": 'skip' is \"" + reason + "\"; expected " +
+                    (record.TeamLevel() ? "cant_tell or about_the_same" : "cant_tell (about_the_same compares two episodes)"));
+  }
+  record.comment = GetComment(object, where);
+  return record;
 }
 
 json ParseJsonObject(const std::string& line, const std::string& where) {
@@ -181,38 +241,8 @@ void ForEachLine(const std::string& path, Body&& body) {
   if (in.bad()) throw FileError("error reading label file '" + path + "' after line " + std::to_string(number));
 }
 
-}  // namespace
-
-Verdict VerdictFromString(const std::string& text, const std::string& where) {
-  if (text == "good") return Verdict::kGood;
-  if (text == "poor") return Verdict::kPoor;
-  throw FileError(where + ": verdict '" + text + "' is not one of good, poor");
-}
-
-std::string ToJsonLine(const LabelRecord& record) {
-  nlohmann::ordered_json out;
-  out["schema"] = record.schema;
-  out["episode"] = record.episode;
-  out["criterion"] = record.criterion;
-  out["source"] = record.source;
-  if (!record.dataset.empty()) out["dataset"] = record.dataset;
-  out["team_share"] = record.TeamShare();
-  out["agents"] = nlohmann::ordered_json::array();
-  for (std::size_t i = 0; i < record.agents.size(); ++i) {
-    nlohmann::ordered_json agent;
-    agent["agent"] = i;
-    agent["verdict"] = ToString(record.agents[i].verdict);
-    agent["evidence"] = nlohmann::ordered_json::array();
-    for (const auto& evidence : record.agents[i].evidence) agent["evidence"].push_back(EvidenceToJson(evidence));
-    out["agents"].push_back(std::move(agent));
-  }
-  return out.dump();
-}
-
-LabelRecord ParseLabelLine(const std::string& line, const std::string& where) {
-  const json object = ParseJsonObject(line, where);
-  RefuseTeamLevelRecord(object, where);
-  CheckKeys(object, {"schema", "episode", "criterion", "source", "dataset", "team_share", "agents"}, where,
+LabelRecord LabelRecordFromJson(const json& object, const std::string& where) {
+  CheckKeys(object, {"schema", "episode", "criterion", "source", "dataset", "team_share", "agents", "comment"}, where,
             "a label record");
   LabelRecord record;
   record.schema = GetSchema(object, where);
@@ -245,10 +275,31 @@ LabelRecord ParseLabelLine(const std::string& line, const std::string& where) {
     throw FileError(where + ": 'team_share' is " + share.dump() + " but the verdicts give " +
                     std::to_string(record.TeamShare()));
   }
+  record.comment = GetComment(object, where);
   return record;
 }
 
-void WriteLabelFile(const std::string& path, std::span<const LabelRecord> records) {
+TeamLabelRecord TeamLabelRecordFromJson(const json& object, const std::string& where) {
+  CheckKeys(object, {"schema", "criterion", "source", "dataset", "better", "worse", "comment"}, where,
+            "a team-level label record");
+  TeamLabelRecord record;
+  record.schema = GetSchema(object, where);
+  record.criterion = GetText(Require(object, "criterion", where, "the record"), where, "criterion");
+  record.source = GetText(Require(object, "source", where, "the record"), where, "source");
+  if (object.contains("dataset")) record.dataset = GetText(object.at("dataset"), where, "dataset");
+  record.better = GetInteger(Require(object, "better", where, "the record"), where, "better", 0);
+  record.worse = GetInteger(Require(object, "worse", where, "the record"), where, "worse", 0);
+  if (record.better == record.worse) {
+    throw FileError(where + ": 'better' and 'worse' are both episode " + std::to_string(record.better) +
+                    "; a team-level record compares two episodes");
+  }
+  record.comment = GetComment(object, where);
+  return record;
+}
+
+// One record a line, written atomically.
+template <typename Record>
+void WriteLines(const std::string& path, std::span<const Record> records) {
   std::string text;
   for (const auto& record : records) {
     text += ToJsonLine(record);
@@ -257,22 +308,43 @@ void WriteLabelFile(const std::string& path, std::span<const LabelRecord> record
   WriteFileAtomically(path, text);
 }
 
-std::vector<LabelRecord> ReadLabelFile(const std::string& path) {
-  std::vector<LabelRecord> records;
-  std::map<std::pair<int64_t, std::string>, int> first_line;
-  ForEachLine(path, [&](const std::string& line, int number) {
-    const std::string where = path + ":" + std::to_string(number);
-    LabelRecord record = ParseLabelLine(line, where);
-    record.line = number;
-    const auto [it, added] = first_line.emplace(std::make_pair(record.episode, record.criterion), number);
-    if (!added) {
-      throw FileError(where + ": a second record for episode " + std::to_string(record.episode) + " and criterion '" +
-                      record.criterion + "' (the first is on line " + std::to_string(it->second) + ")");
-    }
-    records.push_back(std::move(record));
-  });
-  return records;
+}  // namespace
+
+Verdict VerdictFromString(const std::string& text, const std::string& where) {
+  if (text == "good") return Verdict::kGood;
+  if (text == "poor") return Verdict::kPoor;
+  throw FileError(where + ": verdict '" + text + "' is not one of good, poor");
 }
+
+std::string ToJsonLine(const LabelRecord& record) {
+  nlohmann::ordered_json out;
+  out["schema"] = WrittenSchema(record.schema, record.comment);
+  out["episode"] = record.episode;
+  out["criterion"] = record.criterion;
+  out["source"] = record.source;
+  if (!record.dataset.empty()) out["dataset"] = record.dataset;
+  out["team_share"] = record.TeamShare();
+  out["agents"] = nlohmann::ordered_json::array();
+  for (std::size_t i = 0; i < record.agents.size(); ++i) {
+    nlohmann::ordered_json agent;
+    agent["agent"] = i;
+    agent["verdict"] = ToString(record.agents[i].verdict);
+    agent["evidence"] = nlohmann::ordered_json::array();
+    for (const auto& evidence : record.agents[i].evidence) agent["evidence"].push_back(EvidenceToJson(evidence));
+    out["agents"].push_back(std::move(agent));
+  }
+  if (!record.comment.empty()) out["comment"] = record.comment;
+  return out.dump();
+}
+
+LabelRecord ParseLabelLine(const std::string& line, const std::string& where) {
+  const json object = ParseJsonObject(line, where);
+  RefuseSkipRecord(object, where, "a label record");
+  RefuseTeamLevelRecord(object, where);
+  return LabelRecordFromJson(object, where);
+}
+
+void WriteLabelFile(const std::string& path, std::span<const LabelRecord> records) { WriteLines(path, records); }
 
 std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<int64_t, int>& pursuers_by_episode,
                                       const std::string& criterion, const std::string& source) {
@@ -287,6 +359,7 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
     std::string source;  // of the label record that gave the episode ("" = verdict lines only)
   };
   std::map<int64_t, Pending> episodes;
+  int skipped = 0;  // skip records passed over
   // The one dataset the lines name (optional per line), with the first line that named it.
   std::string dataset;
   int dataset_line = 0;
@@ -334,6 +407,17 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
   ForEachLine(path, [&](const std::string& line, int number) {
     const std::string where = path + ":" + std::to_string(number);
     const json object = ParseJsonObject(line, where);
+    if (IsSkipObject(object)) {
+      // A person's "cannot tell": no verdict to import, and none is made up for it.
+      const SkipRecord skip = SkipRecordFromJson(object, where);
+      if (skip.TeamLevel()) {
+        throw FileError(where + ": a team-level skip record (key 'episodes') where agent-level records are expected; "
+                        "team-level files are read by fit-reward and label-server with --level team");
+      }
+      note_dataset(skip.dataset, where, number);
+      ++skipped;
+      return;
+    }
     if (object.contains("agents")) {
       LabelRecord record = ParseLabelLine(line, where);
       if (record.criterion != criterion) {
@@ -372,6 +456,7 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
         ParseEvidenceList(object, where), where, number);
   });
 
+  if (skipped > 0) Log().info("{}: passed over {} skip records (no verdict)", path, skipped);
   std::vector<LabelRecord> records;
   for (auto& [episode, pending] : episodes) {
     std::string missing;
@@ -431,79 +516,127 @@ void RequireLabelsMatchDataset(std::span<const LabelRecord> labels, const std::s
 
 std::string ToJsonLine(const TeamLabelRecord& record) {
   nlohmann::ordered_json out;
-  out["schema"] = record.schema;
+  out["schema"] = WrittenSchema(record.schema, record.comment);
   out["criterion"] = record.criterion;
   out["source"] = record.source;
   if (!record.dataset.empty()) out["dataset"] = record.dataset;
   out["better"] = record.better;
   out["worse"] = record.worse;
+  if (!record.comment.empty()) out["comment"] = record.comment;
   return out.dump();
 }
 
 TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& where) {
   const json object = ParseJsonObject(line, where);
+  RefuseSkipRecord(object, where, "a team-level record");
   RefuseAgentLevelRecord(object, where);
-  CheckKeys(object, {"schema", "criterion", "source", "dataset", "better", "worse"}, where, "a team-level label record");
-  TeamLabelRecord record;
-  record.schema = GetSchema(object, where);
-  record.criterion = GetText(Require(object, "criterion", where, "the record"), where, "criterion");
-  record.source = GetText(Require(object, "source", where, "the record"), where, "source");
-  if (object.contains("dataset")) record.dataset = GetText(object.at("dataset"), where, "dataset");
-  record.better = GetInteger(Require(object, "better", where, "the record"), where, "better", 0);
-  record.worse = GetInteger(Require(object, "worse", where, "the record"), where, "worse", 0);
-  if (record.better == record.worse) {
-    throw FileError(where + ": 'better' and 'worse' are both episode " + std::to_string(record.better) +
-                    "; a team-level record compares two episodes");
+  return TeamLabelRecordFromJson(object, where);
+}
+
+std::string ToJsonLine(const SkipRecord& record) {
+  nlohmann::ordered_json out;
+  out["schema"] = std::max(record.schema, kLabelSchemaNewest);
+  if (record.TeamLevel()) {
+    out["episodes"] = record.episodes;
+  } else {
+    out["episode"] = record.episodes.at(0);
   }
-  return record;
+  out["criterion"] = record.criterion;
+  out["source"] = record.source;
+  if (!record.dataset.empty()) out["dataset"] = record.dataset;
+  out["skip"] = ToString(record.reason);
+  if (!record.comment.empty()) out["comment"] = record.comment;
+  return out.dump();
+}
+
+SkipRecord ParseSkipLine(const std::string& line, const std::string& where) {
+  const json object = ParseJsonObject(line, where);
+  if (!IsSkipObject(object)) throw FileError(where + ": the record has no 'skip'; it is not a skip record");
+  return SkipRecordFromJson(object, where);
+}
+
+LabelFileRecords ReadLabelFile(const std::string& path, FeedbackLevel level) {
+  const bool team = level == FeedbackLevel::kTeam;
+  LabelFileRecords records;
+  records.level = level;
+  // One answer per episode (agent level) or pair (team level, ids in ascending order) and criterion.
+  std::map<std::tuple<int64_t, int64_t, std::string>, int> first_line;
+  auto note_answer = [&](int64_t a, int64_t b, const std::string& criterion, const std::string& where, int number) {
+    const auto key = std::make_tuple(std::min(a, b), std::max(a, b), criterion);
+    const auto [it, added] = first_line.emplace(key, number);
+    if (added) return;
+    const std::string episodes = team ? "episodes " + std::to_string(std::get<0>(key)) + " and " +
+                                            std::to_string(std::get<1>(key))
+                                      : "episode " + std::to_string(a);
+    throw FileError(where + ": a second record for " + episodes + " and criterion '" + criterion +
+                    "' (the first is on line " + std::to_string(it->second) + ")");
+  };
+  ForEachLine(path, [&](const std::string& line, int number) {
+    const std::string where = path + ":" + std::to_string(number);
+    const json object = ParseJsonObject(line, where);
+    if (IsSkipObject(object)) {
+      SkipRecord skip = SkipRecordFromJson(object, where);
+      if (skip.TeamLevel() != team) {
+        throw FileError(where + (team ? ": an agent-level skip record (key 'episode') where team-level records are "
+                                        "expected; agent-level files are read without --level team"
+                                      : ": a team-level skip record (key 'episodes') where agent-level records are "
+                                        "expected; team-level files are read by fit-reward and label-server with "
+                                        "--level team"));
+      }
+      skip.line = number;
+      note_answer(skip.episodes.front(), skip.episodes.back(), skip.criterion, where, number);
+      records.skipped.push_back(std::move(skip));
+    } else if (team) {
+      RefuseAgentLevelRecord(object, where);
+      TeamLabelRecord record = TeamLabelRecordFromJson(object, where);
+      record.line = number;
+      note_answer(record.better, record.worse, record.criterion, where, number);
+      records.team.push_back(std::move(record));
+    } else {
+      RefuseTeamLevelRecord(object, where);
+      LabelRecord record = LabelRecordFromJson(object, where);
+      record.line = number;
+      note_answer(record.episode, record.episode, record.criterion, where, number);
+      records.agent.push_back(std::move(record));
+    }
+  });
+  return records;
+}
+
+std::vector<LabelRecord> ReadLabelFile(const std::string& path) {
+  return std::move(ReadLabelFile(path, FeedbackLevel::kAgent).agent);
 }
 
 std::vector<TeamLabelRecord> ReadTeamLabelFile(const std::string& path) {
-  std::vector<TeamLabelRecord> records;
-  std::map<std::tuple<int64_t, int64_t, std::string>, int> first_line;
-  ForEachLine(path, [&](const std::string& line, int number) {
-    const std::string where = path + ":" + std::to_string(number);
-    TeamLabelRecord record = ParseTeamLabelLine(line, where);
-    record.line = number;
-    const auto key = std::make_tuple(std::min(record.better, record.worse), std::max(record.better, record.worse),
-                                     record.criterion);
-    const auto [it, added] = first_line.emplace(key, number);
-    if (!added) {
-      throw FileError(where + ": a second record for episodes " + std::to_string(std::get<0>(key)) + " and " +
-                      std::to_string(std::get<1>(key)) + " and criterion '" + record.criterion +
-                      "' (the first is on line " + std::to_string(it->second) + ")");
-    }
-    records.push_back(std::move(record));
-  });
-  return records;
+  return std::move(ReadLabelFile(path, FeedbackLevel::kTeam).team);
 }
 
 LabelFileRecords ReadAnyLabelFile(const std::string& path) {
-  const auto is_team = [&](const std::string& line, const std::string& where) {
-    const json object = ParseJsonObject(line, where);
-    return object.contains("better") || object.contains("worse");
+  // A team-level line compares two episodes: "better"/"worse", or a skip's "episodes".
+  const auto is_team = [](const json& object) {
+    return object.contains("better") || object.contains("worse") || object.contains("episodes");
+  };
+  const auto kind = [](const json& object, bool team) -> std::string {
+    if (IsSkipObject(object)) return team ? "a team-level skip record (episodes)" : "an agent-level skip record (episode)";
+    return team ? "a team-level record (better, worse)" : "an agent-level label record";
   };
   int first_line = 0;
   bool team = false;
+  std::string first_kind;
   ForEachLine(path, [&](const std::string& line, int number) {
     const std::string where = path + ":" + std::to_string(number);
-    const bool this_team = is_team(line, where);
+    const json object = ParseJsonObject(line, where);
+    const bool this_team = is_team(object);
     if (first_line == 0) {
       first_line = number;
       team = this_team;
+      first_kind = kind(object, team);
     } else if (this_team != team) {
-      const auto kind = [](bool t) { return t ? "a team-level record (better, worse)" : "an agent-level label record"; };
-      throw FileError(where + ": " + kind(this_team) + ", but line " + std::to_string(first_line) + " is " + kind(team) +
-                      "; a label file holds records of one kind");
+      throw FileError(where + ": " + kind(object, this_team) + ", but line " + std::to_string(first_line) + " is " +
+                      first_kind + "; a label file holds records of one kind");
     }
   });
-  LabelFileRecords records;
-  if (team) {
-    records.team = ReadTeamLabelFile(path);
-  } else {
-    records.agent = ReadLabelFile(path);
-  }
-  return records;
+  return ReadLabelFile(path, team ? FeedbackLevel::kTeam : FeedbackLevel::kAgent);
 }
 
 }  // namespace prefmarl

@@ -103,8 +103,8 @@ TEST_F(LabelIoTest, ReaderNamesFileAndLineOfTheFirstBadLine) {
   const std::vector<Case> cases = {
       {"{not json", "not valid JSON"},
       {"[1, 2]", "expected a JSON object"},
-      {R"({"schema":2,"episode":0,"criterion":"c","source":"s","team_share":1,"agents":[{"agent":0,"verdict":"good"}]})",
-       "label schema 2 is not supported"},
+      {R"({"schema":3,"episode":0,"criterion":"c","source":"s","team_share":1,"agents":[{"agent":0,"verdict":"good"}]})",
+       "label schema 3 is not supported"},
       {R"({"schema":1,"episode":-1,"criterion":"c","source":"s","team_share":1,"agents":[{"agent":0,"verdict":"good"}]})",
        "'episode' is -1"},
       {R"({"schema":1,"episode":0,"criterion":"c","source":"s","team_share":1,"agents":[{"agent":0,"verdict":"fine"}]})",
@@ -162,7 +162,7 @@ TEST_F(LabelIoTest, AnUnknownKeyNamesTheNearestValidOne) {
       Write("typo.jsonl", R"({"schema":1,"episode":0,"criterion":"c","source":"s","team_share":1,"agnets":[]})" "\n");
   EXPECT_EQ(ErrorOf([&] { ReadLabelFile(path); }),
             path + ":1: unknown key 'agnets' in a label record (did you mean 'agents'?); valid keys are schema, episode, "
-                   "criterion, source, dataset, team_share, agents");
+                   "criterion, source, dataset, team_share, agents, comment");
 }
 
 // A dataset of three episodes (ids 0, 1, 2) with three pursuers each.

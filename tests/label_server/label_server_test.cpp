@@ -269,14 +269,26 @@ TEST(LabelServer, EveryBadRequestGetsA4xxWithAMessageAndTheFileStaysWhole) {
   twice["agents"][1]["agent"] = 0;
   ExpectRefused(Post(client, "/api/labels", twice), 400, "agent 0 is given twice");
   json unknown = Submission(1, kOnePoor);
-  unknown["comment"] = "x";
-  ExpectRefused(Post(client, "/api/labels", unknown), 400, "unknown key 'comment'; valid keys are episode, criterion, agents");
+  unknown["note"] = "x";
+  ExpectRefused(Post(client, "/api/labels", unknown), 400,
+                "unknown key 'note'; valid keys are episode, criterion, agents, skip, comment");
+  json both = Submission(1, kOnePoor);
+  both["skip"] = "cant_tell";
+  ExpectRefused(Post(client, "/api/labels", both), 400, "give either 'agents' (the verdicts) or 'skip', not both");
+  ExpectRefused(Post(client, "/api/labels", {{"episode", 1}, {"criterion", "in_circle"}, {"skip", "about_the_same"}}), 400,
+                "skip \"about_the_same\" is not one of cant_tell");
+  json numeric_comment = Submission(1, kOnePoor);
+  numeric_comment["comment"] = 5;
+  ExpectRefused(Post(client, "/api/labels", numeric_comment), 400, "'comment' is 5; expected a string");
+  json long_comment = Submission(1, kOnePoor);
+  long_comment["comment"] = std::string(2001, 'x');
+  ExpectRefused(Post(client, "/api/labels", long_comment), 400, "'comment' has 2001 bytes; at most 2000 are kept");
   json text_id = Submission(1, kOnePoor);
   text_id["episode"] = "1";
   ExpectRefused(Post(client, "/api/labels", text_id), 400, "'episode' is \"1\"; expected an integer");
   json no_agents = Submission(1, kOnePoor);
   no_agents.erase("agents");
-  ExpectRefused(Post(client, "/api/labels", no_agents), 400, "the body has no 'agents'");
+  ExpectRefused(Post(client, "/api/labels", no_agents), 400, "the body has no 'agents' (the verdicts) or 'skip'");
   ExpectRefused(Post(client, "/api/labels", Submission(0, kOnePoor)), 409, "episode 0 is labelled already; this label is not saved");
   ExpectRefused(client.Post("/api/labels", std::string(5000, ' '), "application/json"), 413,
                 "the request body is larger than 4096 bytes");
@@ -382,7 +394,7 @@ TEST(LabelServer, AFileOfAnotherCriterionOrDatasetIsRefusedAtStart) {
     LabelServer server(options, InCircle(), nullptr);
     ADD_FAILURE() << "a crossing file was accepted";
   } catch (const FileError& e) {
-    EXPECT_NE(std::string(e.what()).find(options.out + ": record 1 is for criterion 'crossing'; this server labels "
+    EXPECT_NE(std::string(e.what()).find(options.out + ":1: the record is for criterion 'crossing'; this server labels "
                                                        "'in_circle' (give another --out)"),
               std::string::npos)
         << e.what();
@@ -434,6 +446,88 @@ TEST(LabelServer, TeamLevelWritesWhichOfAPairIsBetter) {
   EXPECT_EQ(list["pairs"][1]["better"], 3);
   EXPECT_EQ(Post(client, "/api/undo", json::object())->status, 200);
   EXPECT_TRUE(ReadTeamLabelFile(options.out).empty());
+}
+
+// "Can't tell" is a record of its own: the episode is answered (not served again, refused a second
+// answer), no verdict is made of it, a restart keeps it, and undo removes it like any record.
+TEST(LabelServer, ASkipIsRecordedNotServedAgainAndUndoable) {
+  auto options = Options("skip.jsonl");
+  {
+    RunningServer server(options, InCircle());
+    auto client = server.Client();
+    EXPECT_EQ(json::parse(client.Get("/api/episodes")->body)["queue"], json({0, 1, 2, 3}));
+    ASSERT_EQ(Post(client, "/api/labels", Submission(0, kOnePoor))->status, 200);
+    const auto skipped = Post(client, "/api/labels",
+                              {{"episode", 2}, {"criterion", "in_circle"}, {"skip", "cant_tell"}, {"comment", "fog"}});
+    ASSERT_EQ(skipped->status, 200) << skipped->body;
+    const json answer = json::parse(skipped->body);
+    EXPECT_EQ(answer["record"]["skip"], "cant_tell");
+    EXPECT_EQ(answer["record"]["schema"], 2);
+    EXPECT_EQ(answer["record"]["comment"], "fog");
+    EXPECT_EQ(answer["progress"]["labelled"], 1);
+    EXPECT_EQ(answer["progress"]["skipped"], 1);
+    // Agreement counts verdicts only: the skipped episode's five pursuers are not compared.
+    EXPECT_EQ(answer["progress"]["compared"], kPursuers);
+    const json list = json::parse(client.Get("/api/episodes")->body);
+    EXPECT_EQ(list["queue"], json({1, 3}));
+    EXPECT_TRUE(list["episodes"][2]["labelled"].get<bool>());
+    EXPECT_EQ(list["episodes"][2]["answer"], "cant_tell");
+    EXPECT_EQ(list["episodes"][0]["answer"], "verdicts");
+    EXPECT_EQ(json::parse(client.Get("/api/episodes/2")->body)["label"]["skip"], "cant_tell");
+    ExpectRefused(Post(client, "/api/labels", Submission(2, kOnePoor)), 409,
+                  "episode 2 is skipped already; this label is not saved");
+  }
+  // Readers of labels for training see the verdicts only.
+  const auto records = ReadLabelFile(options.out);
+  ASSERT_EQ(records.size(), 1u);
+  EXPECT_EQ(records[0].episode, 0);
+  const auto file = ReadLabelFile(options.out, FeedbackLevel::kAgent);
+  ASSERT_EQ(file.skipped.size(), 1u);
+  EXPECT_EQ(file.skipped[0].episodes, std::vector<int64_t>{2});
+  EXPECT_EQ(file.skipped[0].dataset, EpisodeReader(options.episodes).Fingerprint());
+
+  RunningServer resumed(options);
+  auto client = resumed.Client();
+  EXPECT_EQ(json::parse(client.Get("/api/episodes")->body)["queue"], json({1, 3}));
+  const auto undone = Post(client, "/api/undo", json::object());
+  ASSERT_EQ(undone->status, 200) << undone->body;
+  EXPECT_EQ(json::parse(undone->body)["undone"]["skip"], "cant_tell");
+  EXPECT_EQ(json::parse(client.Get("/api/episodes")->body)["queue"], json({1, 2, 3}));
+  EXPECT_TRUE(ReadLabelFile(options.out, FeedbackLevel::kAgent).skipped.empty());
+  // A comment goes with verdicts too, and the record is then of schema 2.
+  json commented = Submission(2, kOnePoor);
+  commented["comment"] = "pursuer 3 idles at the edge";
+  ASSERT_EQ(Post(client, "/api/labels", commented)->status, 200);
+  EXPECT_EQ(ReadLabelFile(options.out).back().comment, "pursuer 3 idles at the edge");
+}
+
+TEST(LabelServer, TeamLevelAnswersAboutTheSameOrCantTell) {
+  auto options = Options("team_skip.jsonl");
+  options.level = FeedbackLevel::kTeam;
+  RunningServer server(options);
+  auto client = server.Client();
+  const auto same = Post(client, "/api/labels",
+                         {{"criterion", "in_circle"}, {"episodes", {1, 0}}, {"skip", "about_the_same"}});
+  ASSERT_EQ(same->status, 200) << same->body;
+  EXPECT_EQ(json::parse(same->body)["record"]["episodes"], json({1, 0}));
+  ExpectRefused(Post(client, "/api/labels", {{"criterion", "in_circle"}, {"better", 0}, {"worse", 1}}), 409,
+                "the pair of episodes 0 and 1 is skipped already");
+  ExpectRefused(Post(client, "/api/labels", {{"criterion", "in_circle"}, {"episodes", {2, 1}}, {"skip", "cant_tell"}}), 400,
+                "episodes 2 and 1 are not a pair of this server");
+  ExpectRefused(Post(client, "/api/labels",
+                     {{"criterion", "in_circle"}, {"better", 2}, {"worse", 3}, {"episodes", {2, 3}}, {"skip", "cant_tell"}}),
+                400, "give either 'better' and 'worse' (a choice) or 'episodes' and 'skip', not both");
+  ExpectRefused(Post(client, "/api/labels", {{"criterion", "in_circle"}, {"episodes", {2, 3}}, {"skip", "meh"}}), 400,
+                "skip \"meh\" is not one of cant_tell, about_the_same");
+  ASSERT_EQ(Post(client, "/api/labels", {{"criterion", "in_circle"}, {"episodes", {2, 3}}, {"skip", "cant_tell"}})->status, 200);
+  const json list = json::parse(client.Get("/api/episodes")->body);
+  EXPECT_EQ(list["pairs"][0]["answer"], "about_the_same");
+  EXPECT_EQ(list["pairs"][1]["answer"], "cant_tell");
+  EXPECT_EQ(list["queue"], json::array());
+  EXPECT_EQ(list["progress"]["skipped"], 2);
+  // Neither is a preference.
+  EXPECT_TRUE(ReadTeamLabelFile(options.out).empty());
+  EXPECT_EQ(ReadAnyLabelFile(options.out).skipped.size(), 2u);
 }
 
 TEST(LabelServer, ConcurrentRequestsAreAllAnsweredAndEverySubmitIsWrittenOnce) {

@@ -40,7 +40,7 @@ TEST(TeamLabelRecords, ALineReadsBackAsWritten) {
 TEST(TeamLabelRecords, BadLinesAreRefusedWithTheLine) {
   ExpectRefused(R"({"schema":1,"criterion":"c","source":"s","better":3,"worse":3})",
                 "t.jsonl:4: 'better' and 'worse' are both episode 3; a team-level record compares two episodes");
-  ExpectRefused(R"({"schema":2,"criterion":"c","source":"s","better":3,"worse":4})", "t.jsonl:4: label schema 2 is not supported");
+  ExpectRefused(R"({"schema":3,"criterion":"c","source":"s","better":3,"worse":4})", "t.jsonl:4: label schema 3 is not supported");
   ExpectRefused(R"({"schema":1,"criterion":"c","source":"s","better":-1,"worse":4})",
                 "t.jsonl:4: 'better' is -1; expected at least 0");
   ExpectRefused(R"({"schema":1,"criterion":"c","source":"s","better":1})", "t.jsonl:4: the record has no 'worse'");

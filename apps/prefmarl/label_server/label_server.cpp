@@ -16,6 +16,7 @@
 #include <mutex>
 #include <optional>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include <httplib.h>
@@ -46,6 +47,8 @@ constexpr std::size_t kMaxTabIdLength = 64;
 // A tab's claim on what it shows lapses when the tab has not renewed it for this long (the page
 // renews it every 20 s while it is open), so a closed tab holds nothing for long.
 constexpr std::chrono::seconds kClaimLease{60};
+// A comment is a note, not a document: longer ones are refused rather than cut.
+constexpr std::size_t kMaxCommentBytes = 2000;
 
 // A request that is answered with `status` and {"error": message}.
 struct RequestError {
@@ -226,14 +229,25 @@ struct LabelServer::Impl {
   std::vector<Entry> entries;
   std::map<int64_t, std::size_t> entry_of_id;
 
+  // One record of the label file: a verdict (agent level), a choice (team level) or a skip, all
+  // of which answer their episode (pair), so that it is not asked again.
+  struct Answer {
+    std::size_t item = 0;
+    std::variant<LabelRecord, TeamLabelRecord, SkipRecord> record;
+    // The tab that saved it ("" for records read at start or sent by a script): undo removes a
+    // record only for the tab that saved it.
+    std::string tab;
+    const SkipRecord* Skip() const { return std::get_if<SkipRecord>(&record); }
+    std::string Line() const {
+      return std::visit([](const auto& r) { return ToJsonLine(r); }, record);
+    }
+  };
+
   // Guarded by `mutex`: the records of the file in file order, and the journal that holds them.
   mutable std::mutex mutex;
   LabelJournal journal;
-  std::vector<LabelRecord> records;
-  std::vector<TeamLabelRecord> team_records;
-  // The tab that saved each record, in file order ("" for records read at start or sent by a
-  // script): undo removes a record only for the tab that saved it.
-  std::vector<std::string> record_tabs;
+  std::vector<Answer> answers;
+  std::map<std::size_t, std::size_t> answer_of_item;  // item -> its position in `answers`
   // What each open tab is labelling (an episode's position, or a pair at team level).
   struct Claim {
     std::size_t item;
@@ -289,16 +303,15 @@ struct LabelServer::Impl {
   }
 
   bool IsRecordLine(const std::string& line) const {
-    try {
-      if (team) {
-        ParseTeamLabelLine(line, options.out);
-      } else {
-        ParseLabelLine(line, options.out);
+    const auto parses = [&](auto parse) {
+      try {
+        parse(line, options.out);
+        return true;
+      } catch (const FileError&) {
+        return false;
       }
-      return true;
-    } catch (const FileError&) {
-      return false;
-    }
+    };
+    return parses(ParseSkipLine) || (team ? parses(ParseTeamLabelLine) : parses(ParseLabelLine));
   }
 
   // A last line without a newline is kept when it is a record (a file written by hand) and cut
@@ -320,45 +333,66 @@ struct LabelServer::Impl {
 
   void LoadRecords() {
     SettleUnfinishedLine();
-    auto where = [&](std::size_t k) { return options.out + ": record " + std::to_string(k + 1); };
-    if (team) {
-      team_records = ReadTeamLabelFile(options.out);
-      for (std::size_t k = 0; k < team_records.size(); ++k) {
-        const auto& r = team_records[k];
-        CheckCriterion(r.criterion, where(k));
-        if (!r.dataset.empty() && r.dataset != fingerprint) {
-          throw FileError(where(k) + " judges episode dataset " + r.dataset + ", but " + options.episodes +
-                          " is dataset " + fingerprint + " (give another --out)");
-        }
-        const std::size_t pair = PairOf(r.better);
-        if (!entry_of_id.count(r.better) || !entry_of_id.count(r.worse) || PairOf(r.worse) != pair) {
-          throw FileError(where(k) + ": episodes " + std::to_string(r.better) + " and " + std::to_string(r.worse) +
-                          " are not a pair of " + options.episodes + " (pairs are its episodes 2k and 2k+1)");
-        }
+    LabelFileRecords file = ReadLabelFile(options.out, options.level);
+    RequireLabelsMatchDataset(file.agent, options.out, fingerprint, options.episodes);
+    const auto where = [&](int line) { return options.out + ":" + std::to_string(line); };
+    const auto check_dataset = [&](const std::string& dataset, int line) {
+      if (!dataset.empty() && dataset != fingerprint) {
+        throw FileError(where(line) + ": the record judges episode dataset " + dataset + ", but " + options.episodes +
+                        " is dataset " + fingerprint + " (give another --out)");
       }
-      record_tabs.assign(team_records.size(), "");
-      return;
+    };
+    const auto check_pair = [&](int64_t a, int64_t b, int line) {
+      if (!entry_of_id.count(a) || !entry_of_id.count(b) || PairOf(a) != PairOf(b)) {
+        throw FileError(where(line) + ": episodes " + std::to_string(a) + " and " + std::to_string(b) +
+                        " are not a pair of " + options.episodes + " (pairs are its episodes 2k and 2k+1)");
+      }
+    };
+    const auto check_episode = [&](int64_t id, int line) {
+      if (!entry_of_id.count(id)) {
+        throw FileError(where(line) + ": episode " + std::to_string(id) + " is not in " + options.episodes);
+      }
+    };
+    std::vector<std::pair<int, Answer>> by_line;
+    for (auto& r : file.agent) {
+      CheckCriterion(r.criterion, where(r.line));
+      check_episode(r.episode, r.line);
+      const Entry& entry = entries[entry_of_id.at(r.episode)];
+      if (static_cast<int>(r.agents.size()) != entry.pursuers) {
+        throw FileError(where(r.line) + ": " + std::to_string(r.agents.size()) + " pursuers; episode " +
+                        std::to_string(r.episode) + " has " + std::to_string(entry.pursuers));
+      }
+      by_line.push_back({r.line, {ItemOf(r.episode), std::move(r), ""}});
     }
-    records = ReadLabelFile(options.out);
-    record_tabs.assign(records.size(), "");
-    RequireLabelsMatchDataset(records, options.out, fingerprint, options.episodes);
-    for (std::size_t k = 0; k < records.size(); ++k) {
-      const auto& r = records[k];
-      CheckCriterion(r.criterion, where(k));
-      const auto it = entry_of_id.find(r.episode);
-      if (it == entry_of_id.end()) {
-        throw FileError(where(k) + ": episode " + std::to_string(r.episode) + " is not in " + options.episodes);
-      }
-      if (static_cast<int>(r.agents.size()) != entries[it->second].pursuers) {
-        throw FileError(where(k) + ": " + std::to_string(r.agents.size()) + " pursuers; episode " +
-                        std::to_string(r.episode) + " has " + std::to_string(entries[it->second].pursuers));
-      }
+    for (auto& r : file.team) {
+      CheckCriterion(r.criterion, where(r.line));
+      check_dataset(r.dataset, r.line);
+      check_pair(r.better, r.worse, r.line);
+      by_line.push_back({r.line, {ItemOf(r.better), std::move(r), ""}});
     }
+    for (auto& r : file.skipped) {
+      CheckCriterion(r.criterion, where(r.line));
+      check_dataset(r.dataset, r.line);
+      if (team) {
+        check_pair(r.episodes[0], r.episodes[1], r.line);
+      } else {
+        check_episode(r.episodes[0], r.line);
+      }
+      by_line.push_back({r.line, {ItemOf(r.episodes[0]), std::move(r), ""}});
+    }
+    std::sort(by_line.begin(), by_line.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    for (auto& [line, answer] : by_line) AddAnswer(std::move(answer));
+  }
+
+  // Caller holds `mutex` (or is the constructor).
+  void AddAnswer(Answer answer) {
+    answer_of_item[answer.item] = answers.size();
+    answers.push_back(std::move(answer));
   }
 
   void CheckCriterion(const std::string& name, const std::string& where) const {
     if (name != Criterion()) {
-      throw FileError(where + " is for criterion '" + name + "'; this server labels '" + Criterion() +
+      throw FileError(where + ": the record is for criterion '" + name + "'; this server labels '" + Criterion() +
                       "' (give another --out)");
     }
   }
@@ -377,8 +411,24 @@ struct LabelServer::Impl {
                       std::to_string(entries[2 * item + 1].id)
                 : "episode " + std::to_string(entries[item].id);
   }
-  bool Labelled(std::size_t item) const {
-    return team ? TeamLabelOf(item) != nullptr : AgentLabelOf(entries[item].id) != nullptr;
+  // Caller holds `mutex`. The record that answers `item`, or null.
+  const Answer* AnswerOf(std::size_t item) const {
+    const auto it = answer_of_item.find(item);
+    return it == answer_of_item.end() ? nullptr : &answers[it->second];
+  }
+  bool Answered(std::size_t item) const { return AnswerOf(item) != nullptr; }
+  std::size_t NumItems() const { return team ? NumPairs() : entries.size(); }
+
+  // Caller holds `mutex`. The unanswered items (episode positions, or pairs at team level) in the
+  // order they are served: the page shows the first that no other tab is labelling. File order;
+  // this is the one place another order plugs in (e.g. the items a reward model is least sure of
+  // first).
+  std::vector<std::size_t> Queue() const {
+    std::vector<std::size_t> queue;
+    for (std::size_t item = 0; item < NumItems(); ++item) {
+      if (!Answered(item)) queue.push_back(item);
+    }
+    return queue;
   }
 
   // Caller holds `mutex`. Whether a tab other than `tab` holds a live claim on `item`.
@@ -392,8 +442,9 @@ struct LabelServer::Impl {
   // Caller holds `mutex`. Refuses a save of `item` that another tab is labelling or that is
   // labelled already: the person is told, and nothing that is saved changes.
   void CheckUnlabelledAndFree(std::size_t item, const std::string& tab) const {
-    if (Labelled(item)) {
-      throw RequestError{409, ItemName(item) + " is labelled already; this label is not saved"};
+    if (const Answer* answer = AnswerOf(item)) {
+      throw RequestError{409, ItemName(item) + (answer->Skip() ? " is skipped already" : " is labelled already") +
+                                  "; this label is not saved"};
     }
     if (TakenByAnotherTab(item, tab)) {
       throw RequestError{409, ItemName(item) + " is being labelled in another tab; this label is not saved"};
@@ -423,20 +474,6 @@ struct LabelServer::Impl {
     return entries[it->second];
   }
 
-  const LabelRecord* AgentLabelOf(int64_t id) const {
-    for (const auto& r : records) {
-      if (r.episode == id) return &r;
-    }
-    return nullptr;
-  }
-
-  const TeamLabelRecord* TeamLabelOf(std::size_t pair) const {
-    for (const auto& r : team_records) {
-      if (PairOf(r.better) == pair) return &r;
-    }
-    return nullptr;
-  }
-
   // Which of the pair the suggestion prefers (the higher team share), if any.
   std::optional<int64_t> SuggestedBetter(std::size_t pair) const {
     const Entry& a = entries[2 * pair];
@@ -447,29 +484,30 @@ struct LabelServer::Impl {
 
   // Caller holds `mutex`.
   ordered_json Progress() const {
-    ordered_json p;
-    std::size_t compared = 0, agreeing = 0;
-    if (team) {
-      for (const auto& r : team_records) {
-        if (const auto better = SuggestedBetter(PairOf(r.better))) {
-          ++compared;
-          agreeing += *better == r.better;
-        }
+    std::size_t labelled = 0, skipped = 0, compared = 0, agreeing = 0;
+    for (const Answer& answer : answers) {
+      if (answer.Skip()) {
+        ++skipped;
+        continue;
       }
-      p["labelled"] = team_records.size();
-      p["total"] = NumPairs();
-    } else {
-      for (const auto& r : records) {
-        const Entry& entry = entries[entry_of_id.at(r.episode)];
-        if (!entry.suggestion) continue;
+      ++labelled;
+      if (const auto* r = std::get_if<TeamLabelRecord>(&answer.record)) {
+        if (const auto better = SuggestedBetter(answer.item)) {
+          ++compared;
+          agreeing += *better == r->better;
+        }
+      } else if (const auto& suggestion = entries[answer.item].suggestion) {
+        const auto& r = std::get<LabelRecord>(answer.record);
         for (std::size_t i = 0; i < r.agents.size(); ++i) {
           ++compared;
-          agreeing += r.agents[i].verdict == entry.suggestion->agents[i].verdict;
+          agreeing += r.agents[i].verdict == suggestion->agents[i].verdict;
         }
       }
-      p["labelled"] = records.size();
-      p["total"] = entries.size();
     }
+    ordered_json p;
+    p["labelled"] = labelled;  // answered with a verdict (a choice at team level)
+    p["skipped"] = skipped;
+    p["total"] = NumItems();
     p["compared"] = compared;  // agents (agent level) or pairs (team level) with a suggestion
     p["agreeing"] = agreeing;
     return p;
@@ -499,29 +537,42 @@ struct LabelServer::Impl {
     std::lock_guard lock(mutex);
     ordered_json list;
     list["progress"] = Progress();
+    // What an answer was: null (none yet), "verdicts" ("choice" at team level), or a skip's reason.
+    const auto answered_as = [&](std::size_t item) -> json {
+      const Answer* answer = AnswerOf(item);
+      if (!answer) return nullptr;
+      if (const SkipRecord* skip = answer->Skip()) return ToString(skip->reason);
+      return team ? "choice" : "verdicts";
+    };
     if (team) {
       list["pairs"] = ordered_json::array();
       for (std::size_t k = 0; k < NumPairs(); ++k) {
-        const TeamLabelRecord* label = TeamLabelOf(k);
+        const Answer* answer = AnswerOf(k);
+        const auto* label = answer ? std::get_if<TeamLabelRecord>(&answer->record) : nullptr;
         list["pairs"].push_back({{"pair", k},
                                  {"a", entries[2 * k].id},
                                  {"b", entries[2 * k + 1].id},
-                                 {"labelled", label != nullptr},
+                                 {"labelled", answer != nullptr},
+                                 {"answer", answered_as(k)},
                                  {"better", label ? json(label->better) : json(nullptr)},
                                  {"taken", TakenByAnotherTab(k, tab)}});
       }
-      return list;
+    } else {
+      list["episodes"] = ordered_json::array();
+      for (const Entry& e : entries) {
+        const auto item = static_cast<std::size_t>(e.index);
+        list["episodes"].push_back({{"id", e.id},
+                                    {"index", e.index},
+                                    {"length", e.length},
+                                    {"outcome", ToString(e.outcome)},
+                                    {"pursuers", e.pursuers},
+                                    {"labelled", Answered(item)},
+                                    {"answer", answered_as(item)},
+                                    {"taken", TakenByAnotherTab(item, tab)}});
+      }
     }
-    list["episodes"] = ordered_json::array();
-    for (const Entry& e : entries) {
-      list["episodes"].push_back({{"id", e.id},
-                                  {"index", e.index},
-                                  {"length", e.length},
-                                  {"outcome", ToString(e.outcome)},
-                                  {"pursuers", e.pursuers},
-                                  {"labelled", AgentLabelOf(e.id) != nullptr},
-                                  {"taken", TakenByAnotherTab(static_cast<std::size_t>(e.index), tab)}});
-    }
+    // Positions in the list above, in the order the server serves them.
+    list["queue"] = Queue();
     return list;
   }
 
@@ -557,14 +608,10 @@ struct LabelServer::Impl {
     }
     e["suggestion"] = entry.suggestion ? json::parse(ToJsonLine(*entry.suggestion)) : json(nullptr);
     std::lock_guard lock(mutex);
-    if (team) {
-      const TeamLabelRecord* label = TeamLabelOf(PairOf(id));
-      e["pair"] = PairOf(id);
-      e["label"] = label ? json::parse(ToJsonLine(*label)) : json(nullptr);
-    } else {
-      const LabelRecord* label = AgentLabelOf(id);
-      e["label"] = label ? json::parse(ToJsonLine(*label)) : json(nullptr);
-    }
+    if (team) e["pair"] = PairOf(id);
+    // The record that answers it: verdicts, a choice, or a skip.
+    const Answer* answer = AnswerOf(ItemOf(id));
+    e["label"] = answer ? json::parse(answer->Line()) : json(nullptr);
     return e;
   }
 
@@ -575,11 +622,62 @@ struct LabelServer::Impl {
     }
   }
 
+  // The person's optional note, kept in the record.
+  static std::string CommentOf(const json& body) {
+    const auto it = body.find("comment");
+    if (it == body.end()) return {};
+    if (!it->is_string()) throw RequestError{400, "'comment' is " + it->dump() + "; expected a string"};
+    const std::string comment = it->get<std::string>();
+    if (comment.size() > kMaxCommentBytes) {
+      throw RequestError{400, "'comment' has " + std::to_string(comment.size()) + " bytes; at most " +
+                                  std::to_string(kMaxCommentBytes) + " are kept"};
+    }
+    return comment;
+  }
+
+  // The skip of a body that has one ("skip": "cant_tell", or at team level also "about_the_same").
+  SkipRecord SkipOf(const json& body, std::vector<int64_t> episodes) const {
+    const json& value = body.at("skip");
+    SkipRecord skip;
+    if (value == "cant_tell") {
+      skip.reason = SkipReason::kCantTell;
+    } else if (value == "about_the_same" && team) {
+      skip.reason = SkipReason::kAboutTheSame;
+    } else {
+      throw RequestError{400, "skip " + value.dump() + " is not one of " +
+                                  (team ? "cant_tell, about_the_same" : "cant_tell")};
+    }
+    skip.episodes = std::move(episodes);
+    skip.criterion = Criterion();
+    skip.source = Source();
+    skip.dataset = fingerprint;
+    skip.comment = CommentOf(body);
+    return skip;
+  }
+
+  // Writes the answer to `item` (synced before this returns) unless the item is answered or
+  // another tab labels it; answers the record written and the progress.
+  ordered_json Save(const std::string& tab, Answer answer) {
+    const std::string line = answer.Line();
+    std::lock_guard lock(mutex);
+    CheckUnlabelledAndFree(answer.item, tab);
+    journal.Append(line);
+    answer.tab = tab;
+    AddAnswer(std::move(answer));
+    claims.erase(tab);
+    return {{"record", json::parse(line)}, {"progress", Progress()}};
+  }
+
   ordered_json SubmitAgentLevel(const std::string& tab, const json& body) {
-    CheckKeys(body, {"episode", "criterion", "agents"});
+    CheckKeys(body, {"episode", "criterion", "agents", "skip", "comment"});
     CheckRequestCriterion(body);
     const Entry& entry = EntryOf(IntegerField(Field(body, "episode"), "episode"));
-    const json& agents = Field(body, "agents");
+    if (body.contains("skip")) {
+      if (body.contains("agents")) throw RequestError{400, "give either 'agents' (the verdicts) or 'skip', not both"};
+      return Save(tab, {ItemOf(entry.id), SkipOf(body, {entry.id}), ""});
+    }
+    if (!body.contains("agents")) throw RequestError{400, "the body has no 'agents' (the verdicts) or 'skip'"};
+    const json& agents = body.at("agents");
     if (!agents.is_array()) throw RequestError{400, "'agents' is " + agents.dump() + "; expected an array"};
     std::vector<std::optional<Verdict>> verdicts(entry.pursuers);
     for (const json& item : agents) {
@@ -610,60 +708,57 @@ struct LabelServer::Impl {
     record.source = Source();
     record.dataset = fingerprint;
     for (const auto& v : verdicts) record.agents.push_back({*v, {}});
-    const std::string line = ToJsonLine(record);
-    std::lock_guard lock(mutex);
-    CheckUnlabelledAndFree(ItemOf(entry.id), tab);
-    journal.Append(line);
-    records.push_back(std::move(record));
-    record_tabs.push_back(tab);
-    claims.erase(tab);
-    return {{"record", json::parse(line)}, {"progress", Progress()}};
+    record.comment = CommentOf(body);
+    return Save(tab, {ItemOf(entry.id), std::move(record), ""});
   }
 
   ordered_json SubmitTeamLevel(const std::string& tab, const json& body) {
-    CheckKeys(body, {"criterion", "better", "worse"});
+    CheckKeys(body, {"criterion", "better", "worse", "episodes", "skip", "comment"});
     CheckRequestCriterion(body);
-    const Entry& better = EntryOf(IntegerField(Field(body, "better"), "better"));
-    const Entry& worse = EntryOf(IntegerField(Field(body, "worse"), "worse"));
-    if (PairOf(better.id) != PairOf(worse.id) || better.id == worse.id || PairOf(better.id) >= NumPairs()) {
-      throw RequestError{400, "episodes " + std::to_string(better.id) + " and " + std::to_string(worse.id) +
+    const bool skip = body.contains("skip");
+    if (skip && (body.contains("better") || body.contains("worse"))) {
+      throw RequestError{400, "give either 'better' and 'worse' (a choice) or 'episodes' and 'skip', not both"};
+    }
+    if (!skip && body.contains("episodes")) throw RequestError{400, "'episodes' comes with 'skip'; a choice names 'better' and 'worse'"};
+    int64_t first = 0, second = 0;
+    if (skip) {
+      const json& pair = Field(body, "episodes");
+      if (!pair.is_array() || pair.size() != 2) {
+        throw RequestError{400, "'episodes' is " + pair.dump() + "; expected the two episode ids of the pair"};
+      }
+      first = EntryOf(IntegerField(pair[0], "episodes[0]")).id;
+      second = EntryOf(IntegerField(pair[1], "episodes[1]")).id;
+    } else {
+      first = EntryOf(IntegerField(Field(body, "better"), "better")).id;
+      second = EntryOf(IntegerField(Field(body, "worse"), "worse")).id;
+    }
+    if (PairOf(first) != PairOf(second) || first == second || PairOf(first) >= NumPairs()) {
+      throw RequestError{400, "episodes " + std::to_string(first) + " and " + std::to_string(second) +
                                   " are not a pair of this server (pairs are the file's episodes 2k and 2k+1)"};
     }
+    if (skip) return Save(tab, {PairOf(first), SkipOf(body, {first, second}), ""});
     TeamLabelRecord record;
-    record.better = better.id;
-    record.worse = worse.id;
+    record.better = first;
+    record.worse = second;
     record.criterion = Criterion();
     record.source = Source();
     record.dataset = fingerprint;
-    const std::string line = ToJsonLine(record);
-    std::lock_guard lock(mutex);
-    CheckUnlabelledAndFree(PairOf(better.id), tab);
-    journal.Append(line);
-    team_records.push_back(record);
-    record_tabs.push_back(tab);
-    claims.erase(tab);
-    return {{"record", json::parse(line)}, {"progress", Progress()}};
+    record.comment = CommentOf(body);
+    return Save(tab, {PairOf(first), std::move(record), ""});
   }
 
   ordered_json Undo(const std::string& tab) {
     std::lock_guard lock(mutex);
-    if (team ? team_records.empty() : records.empty()) throw RequestError{409, "nothing to undo: no records yet"};
-    const std::string& writer = record_tabs.back();
-    if (!writer.empty() && writer != tab) {
-      const std::size_t item = team ? PairOf(team_records.back().better) : entry_of_id.at(records.back().episode);
-      throw RequestError{409, "the last record (" + ItemName(item) +
+    if (answers.empty()) throw RequestError{409, "nothing to undo: no records yet"};
+    const Answer& last = answers.back();
+    if (!last.tab.empty() && last.tab != tab) {
+      throw RequestError{409, "the last record (" + ItemName(last.item) +
                                   ") was saved in another tab; it is undone only there"};
     }
     journal.RemoveLast();
-    record_tabs.pop_back();
-    ordered_json undone;
-    if (team) {
-      undone = json::parse(ToJsonLine(team_records.back()));
-      team_records.pop_back();
-    } else {
-      undone = json::parse(ToJsonLine(records.back()));
-      records.pop_back();
-    }
+    const ordered_json undone = json::parse(last.Line());
+    answer_of_item.erase(last.item);
+    answers.pop_back();
     return {{"undone", undone}, {"progress", Progress()}};
   }
 
@@ -926,8 +1021,10 @@ std::string LabelServer::Url() const { return impl_->Url(); }
 std::string LabelServer::Summary() const {
   std::lock_guard lock(impl_->mutex);
   const auto progress = impl_->Progress();
+  const std::string skipped = progress["skipped"] == 0 ? "" : ", " + progress["skipped"].dump() + " skipped";
   return impl_->Criterion() + ", " + ToString(impl_->options.level) + " level: " + progress["labelled"].dump() + " of " +
-         progress["total"].dump() + (impl_->team ? " pairs" : " episodes") + " labelled, writing " + impl_->options.out;
+         progress["total"].dump() + (impl_->team ? " pairs" : " episodes") + " labelled" + skipped + ", writing " +
+         impl_->options.out;
 }
 
 }  // namespace prefmarl::cli

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "prefmarl/feedback.hpp"
 #include "prefmarl/labels.hpp"
 
 namespace prefmarl {
@@ -20,13 +21,14 @@ Verdict VerdictFromString(const std::string& text, const std::string& where);
 // One record as one line of JSON (no newline). Unset evidence fields (-1, NaN) are left out.
 std::string ToJsonLine(const LabelRecord& record);
 // Parses and validates one line; `where` ("labels.jsonl:7") prefixes every message. A key given
-// twice in one object is refused, and so is a team-level record, named as one.
+// twice in one object is refused, and so are a team-level record and a skip record, named as such.
 LabelRecord ParseLabelLine(const std::string& line, const std::string& where);
 
 // Writes the records to `path` (temporary file, then rename).
 void WriteLabelFile(const std::string& path, std::span<const LabelRecord> records);
-// Reads every record of `path`; empty lines are skipped. Refuses the file on the first invalid
-// line, and on two records for the same episode and criterion (naming both lines).
+// Reads every label record of `path`; empty lines are skipped, and so are skip records (checked,
+// then passed over: they hold no verdict). Refuses the file on the first invalid line, and on two
+// records (skips included) for the same episode and criterion (naming both lines).
 std::vector<LabelRecord> ReadLabelFile(const std::string& path);
 
 // Labels from outside (a person, a spreadsheet, another tool), checked against the dataset they
@@ -34,7 +36,8 @@ std::vector<LabelRecord> ReadLabelFile(const std::string& path);
 //   {"episode": 12, "pursuer": 3, "verdict": "poor", "evidence": [...]}   (evidence optional)
 // Optional "criterion" in a line must equal `criterion`; optional "dataset" (a dataset
 // fingerprint) must be the same in every line that has one, and is returned in every record
-// (empty when no line names one) for the caller to check with MatchLabelsToDataset(); label
+// (empty when no line names one) for the caller to check with MatchLabelsToDataset(); skip records
+// are passed over (a skipped episode is not imported unless verdict lines label it); label
 // records that name none (an old label file) are imported with a warning. Refused, with file and line: an episode
 // id that is not a key of `pursuers_by_episode`, a pursuer index outside [0, P), an unknown
 // verdict, two different verdicts for one agent, and an episode with some pursuers unlabelled.
@@ -51,18 +54,31 @@ std::string ToJsonLine(const TeamLabelRecord& record);
 // Parses and validates one line (better != worse, both >= 0); `where` prefixes every message. An
 // agent-level record is refused, named as one.
 TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& where);
-// Reads every record of `path` (empty lines skipped). Refuses the file on the first invalid line
-// and on two records of the same two episodes and criterion (naming both lines).
+// Reads every record of `path` (empty lines and skip records passed over, as ReadLabelFile does).
+// Refuses the file on the first invalid line and on two records of the same two episodes and
+// criterion (naming both lines).
 std::vector<TeamLabelRecord> ReadTeamLabelFile(const std::string& path);
 
-// The records of a label file of either kind: agent-level label records (a verdict per pursuer)
-// or team-level records (which of two episodes did better); a file holds one kind.
+// Skip records (labels.hpp, docs/formats.md "Skip records"), schema 2:
+//   {"schema":2,"episode":3,"criterion":"in_circle","source":"human:ana","dataset":"<fp>","skip":"cant_tell"}
+//   {"schema":2,"episodes":[4,5],"criterion":"in_circle","source":"human:ana","dataset":"<fp>","skip":"about_the_same"}
+// with an optional "comment", as every record may have.
+std::string ToJsonLine(const SkipRecord& record);
+SkipRecord ParseSkipLine(const std::string& line, const std::string& where);
+
+// The records of a label file of one level: agent-level label records (a verdict per pursuer) or
+// team-level records (which of two episodes did better), and the skip records of that level.
 struct LabelFileRecords {
+  FeedbackLevel level = FeedbackLevel::kAgent;
   std::vector<LabelRecord> agent;
   std::vector<TeamLabelRecord> team;
+  std::vector<SkipRecord> skipped;  // answers without a verdict; never preferences
 };
-// Reads `path` with ReadLabelFile() or ReadTeamLabelFile(), as its first record is an agent-level
-// or a team-level one (it has "better" and "worse"). A record of the other kind is refused
+// Reads the records of `path` of `level`; a record of the other level is refused, named as one,
+// and so are two answers (skips included) for one episode (pair) and criterion.
+LabelFileRecords ReadLabelFile(const std::string& path, FeedbackLevel level);
+// ReadLabelFile(path, level) with the level of the first record: team level when it compares two
+// episodes ("better" and "worse", or a skip's "episodes"). A record of the other kind is refused
 // naming the file, both lines and both kinds.
 LabelFileRecords ReadAnyLabelFile(const std::string& path);
 

@@ -11,7 +11,11 @@
 
 namespace prefmarl {
 
+// Schema 1: verdict records. Schema 2 adds comments and skip records. A record is written with
+// the lowest schema that holds it, so a file without comments or skips reads in builds that know
+// schema 1 only, and one with them is refused there by its schema, not by an unknown key.
 inline constexpr int kLabelSchemaVersion = 1;
+inline constexpr int kLabelSchemaNewest = 2;
 
 enum class Verdict : int8_t { kGood = 0, kPoor = 1 };
 const char* ToString(Verdict verdict);  // "good", "poor"
@@ -41,6 +45,7 @@ struct LabelRecord {
   // episode_io.hpp); empty for records written before datasets had one.
   std::string dataset;
   std::vector<AgentLabel> agents;  // one per learning agent, in index order
+  std::string comment;  // a person's note on the label (optional; schema 2)
   int line = 0;  // the line of the label file it was read from, for messages (0: not read from one)
   double TeamShare() const;  // share of agents labelled good
 };
@@ -75,7 +80,28 @@ struct TeamLabelRecord {
   std::string criterion;
   std::string source;   // "human:<name>", or another tool's name
   std::string dataset;  // fingerprint of the episode dataset, as in LabelRecord
+  std::string comment;  // as in LabelRecord
   int line = 0;         // as in LabelRecord
+};
+
+// A person's answer that holds no verdict (docs/formats.md, "Skip records"): at agent level "I
+// cannot tell" for one episode, at team level "I cannot tell" or "about the same" for two. It
+// marks the episode (pair) as answered, so that it is not asked again, and never becomes a
+// preference: every reader of labels for training passes it over.
+enum class SkipReason : int8_t { kCantTell = 0, kAboutTheSame = 1 };
+const char* ToString(SkipReason reason);  // "cant_tell", "about_the_same"
+
+struct SkipRecord {
+  int schema = kLabelSchemaNewest;
+  // One episode id (agent level) or the two of a pair (team level), as they were shown.
+  std::vector<int64_t> episodes;
+  SkipReason reason = SkipReason::kCantTell;
+  std::string criterion;
+  std::string source;
+  std::string dataset;
+  std::string comment;
+  int line = 0;
+  bool TeamLevel() const { return episodes.size() == 2; }
 };
 
 }  // namespace prefmarl

@@ -26,10 +26,11 @@ const state = {
   session: null,
   items: [],          // agent level: episodes of /api/episodes; team level: pairs
   progress: null,
+  queue: [],          // positions in items of the unanswered ones, in the order the server serves them
   position: 0,        // index into items of what is shown
   shown: [],          // the episode(s) on screen
-  verdicts: [],       // agent level: 'good' / 'poor' per pursuer of the shown episode
-  better: null,       // team level: id of the episode chosen as better
+  verdicts: [],       // agent level: 'good' / 'poor' per pursuer of the shown episode, null until given
+  better: null,       // team level: id of the episode chosen as better, SAME, or null until chosen
   step: 0,
   playing: false,
   hover: -1,
@@ -38,6 +39,8 @@ const state = {
 };
 
 const $ = (id) => document.getElementById(id);
+const SAME = 'about_the_same';  // the team-level answer "about the same" (a skip record, no preference)
+const MAX_DIGIT_PURSUER = 9;     // keys 0-9 toggle the pursuers drawn with those numbers
 
 function element(tag, text, className) {
   const node = document.createElement(tag);
@@ -71,6 +74,8 @@ function episode(id) {
 
 const team = () => state.session.level === 'team';
 const itemName = (item) => team() ? `pair ${item.pair}` : `episode ${item.id}`;
+const unit = () => team() ? 'pairs' : 'episodes';
+const ANSWER_TEXT = {cant_tell: "skipped: can't tell", about_the_same: 'answered: about the same'};
 const itemIds = (item) => team() ? [item.a, item.b] : [item.id];
 const maxLength = () => Math.max(0, ...state.shown.map((e) => e.length));
 
@@ -147,6 +152,64 @@ function pursuerAt(view, event) {
   return best;
 }
 
+// The marks of the picture, shared by the canvas and the legend: an evader killed is a red cross,
+// an evader that reached the island a red triangle, a pursuer lost (killed, wrecked) a black cross.
+function drawEventMark(ctx, type, x, y, px) {
+  const r = 6 * px;
+  ctx.beginPath();
+  if (type === 'arrival') {
+    ctx.fillStyle = '#c00000';
+    ctx.moveTo(x, y - 1.5 * r); ctx.lineTo(x + 1.3 * r, y + r); ctx.lineTo(x - 1.3 * r, y + r);
+    ctx.closePath();
+    ctx.fill();
+    return;
+  }
+  ctx.strokeStyle = type === 'evader_killed' ? '#c00000' : '#000000';
+  ctx.lineWidth = 2 * px;
+  ctx.moveTo(x - r, y - r); ctx.lineTo(x + r, y + r);
+  ctx.moveTo(x - r, y + r); ctx.lineTo(x + r, y - r);
+  ctx.stroke();
+}
+
+// A suggestion's evidence point: a diamond in the pursuer's colour.
+function drawEvidenceMark(ctx, x, y, colour, px) {
+  const r = 6 * px;
+  ctx.fillStyle = colour;
+  ctx.strokeStyle = '#000000';
+  ctx.lineWidth = px;
+  ctx.beginPath();
+  ctx.moveTo(x, y - r); ctx.lineTo(x + r, y); ctx.lineTo(x, y + r); ctx.lineTo(x - r, y);
+  ctx.closePath();
+  ctx.fill();
+  ctx.stroke();
+}
+
+// A boat as the picture draws it: a filled circle with a black edge (red and thick when poor).
+function drawBoat(ctx, x, y, r, colour, poor, px) {
+  ctx.fillStyle = colour;
+  ctx.strokeStyle = poor ? '#d62728' : '#000000';
+  ctx.lineWidth = (poor ? 3 : 1) * px;
+  ctx.beginPath();
+  ctx.arc(x, y, r, 0, 2 * Math.PI);
+  ctx.fill();
+  ctx.stroke();
+}
+
+// A scene shape's outline or fill, by role: boundaries thin, grey and dashed, regions bolder, blue
+// and dashed, obstacles filled.
+function strokeOrFillShape(ctx, role, px) {
+  if (role === 'obstacle') {
+    ctx.fillStyle = '#c8b273';
+    ctx.fill();
+    return;
+  }
+  ctx.strokeStyle = role === 'boundary' ? '#999999' : '#1f77b4';
+  ctx.lineWidth = (role === 'boundary' ? 1 : 1.5) * px;
+  ctx.setLineDash(role === 'boundary' ? [6 * px, 4 * px] : [10 * px, 6 * px]);
+  ctx.stroke();
+  ctx.setLineDash([]);
+}
+
 function draw(view) {
   const e = view.episode;
   const ctx = view.canvas.getContext('2d');
@@ -164,17 +227,7 @@ function draw(view) {
       } else {
         ctx.arc(X(s.x), Y(s.y), s.radius * scale, 0, 2 * Math.PI);
       }
-      if (role === 'obstacle') {
-        ctx.fillStyle = '#c8b273';
-        ctx.fill();
-        continue;
-      }
-      // A boundary thin and grey, a region bolder and blue; both dashed.
-      ctx.strokeStyle = role === 'boundary' ? '#999999' : '#1f77b4';
-      ctx.lineWidth = (role === 'boundary' ? 1 : 1.5) * px;
-      ctx.setLineDash(role === 'boundary' ? [6 * px, 4 * px] : [10 * px, 6 * px]);
-      ctx.stroke();
-      ctx.setLineDash([]);
+      strokeOrFillShape(ctx, role, px);
     }
   }
   const t = Math.min(state.step, e.length);
@@ -207,27 +260,13 @@ function draw(view) {
   for (const ev of e.events) {
     if (ev.step > t) continue;
     const k = Math.min(ev.step, e.length) * A + ev.agent;
-    const x = X(e.x[k]), y = Y(e.y[k]), r = 6 * px;
-    ctx.strokeStyle = ev.type === 'evader_killed' ? '#c00000' : '#000000';
-    ctx.lineWidth = 2 * px;
-    ctx.beginPath();
-    ctx.moveTo(x - r, y - r); ctx.lineTo(x + r, y + r);
-    ctx.moveTo(x - r, y + r); ctx.lineTo(x + r, y - r);
-    ctx.stroke();
+    drawEventMark(ctx, ev.type, X(e.x[k]), Y(e.y[k]), px);
   }
   if (e.suggestion) {
     e.suggestion.agents.forEach((agent, i) => {
       for (const ev of agent.evidence) {
         if (ev.x === undefined || ev.y === undefined) continue;
-        const x = X(ev.x), y = Y(ev.y), r = 6 * px;
-        ctx.fillStyle = PALETTE[i % PALETTE.length];
-        ctx.strokeStyle = '#000000';
-        ctx.lineWidth = px;
-        ctx.beginPath();
-        ctx.moveTo(x, y - r); ctx.lineTo(x + r, y); ctx.lineTo(x, y + r); ctx.lineTo(x - r, y);
-        ctx.closePath();
-        ctx.fill();
-        ctx.stroke();
+        drawEvidenceMark(ctx, X(ev.x), Y(ev.y), PALETTE[i % PALETTE.length], px);
       }
     });
   }
@@ -236,13 +275,8 @@ function draw(view) {
     const k = t * A + a;
     ctx.globalAlpha = e.alive[k] ? 1 : 0.3;
     const x = X(e.x[k]), y = Y(e.y[k]), r = (pursuer ? 8 : 6) * px;
-    ctx.fillStyle = pursuer ? PALETTE[a % PALETTE.length] : EVADER_COLOUR;
-    ctx.strokeStyle = !team() && pursuer && state.verdicts[a] === 'poor' ? '#d62728' : '#000000';
-    ctx.lineWidth = (!team() && pursuer && state.verdicts[a] === 'poor' ? 3 : 1) * px;
-    ctx.beginPath();
-    ctx.arc(x, y, r, 0, 2 * Math.PI);
-    ctx.fill();
-    ctx.stroke();
+    drawBoat(ctx, x, y, r, pursuer ? PALETTE[a % PALETTE.length] : EVADER_COLOUR,
+             !team() && pursuer && state.verdicts[a] === 'poor', px);
     // Heading.
     ctx.beginPath();
     ctx.moveTo(x, y);
@@ -272,16 +306,18 @@ function renderAgents() {
   if (team()) return;
   const e = state.shown[0];
   for (let p = 0; p < e.num_learning; ++p) {
-    const row = element('button', undefined, 'agent ' + state.verdicts[p]);
+    const verdict = state.verdicts[p];
+    const row = element('button', undefined, 'agent ' + (verdict || 'unset'));
     row.type = 'button';
     row.dataset.agent = String(p);
     const swatch = element('span', undefined, 'swatch');
     swatch.style.background = PALETTE[p % PALETTE.length];
-    row.append(swatch, element('span', (p < 9 ? `[${p + 1}] ` : '') + `pursuer ${p}`));
-    if (e.suggestion && e.suggestion.agents[p].verdict !== state.verdicts[p]) {
+    // The key is the number the picture draws beside the boat.
+    row.append(swatch, element('span', (p <= MAX_DIGIT_PURSUER ? `[${p}] ` : '') + `pursuer ${p}`));
+    if (e.suggestion && e.suggestion.agents[p].verdict !== verdict) {
       row.append(element('span', `(${state.session.suggest}: ${e.suggestion.agents[p].verdict})`, 'differs'));
     }
-    row.append(element('span', state.verdicts[p], 'verdict'));
+    row.append(element('span', verdict || 'no verdict', 'verdict'));
     if (p === state.hover) row.classList.add('hover');
     row.addEventListener('click', () => toggle(p));
     row.addEventListener('mouseenter', () => setHover(p));
@@ -318,15 +354,50 @@ function renderEvidence() {
 
 function renderTeamChoice() {
   $('team-choice').hidden = !team();
+  $('all-good').hidden = team();
   if (!team()) return;
   $('choose-a').classList.toggle('chosen', state.better === state.shown[0].id);
   $('choose-b').classList.toggle('chosen', state.better === state.shown[1].id);
+  $('choose-same').classList.toggle('chosen', state.better === SAME);
+}
+
+// What the marks of the picture mean, drawn by the functions that draw them.
+function renderLegend() {
+  const box = $('legend');
+  box.replaceChildren();
+  const entry = (text, paint) => {
+    const canvas = document.createElement('canvas');
+    const ratio = window.devicePixelRatio || 1;
+    canvas.width = 28 * ratio;
+    canvas.height = 18 * ratio;
+    canvas.className = 'mark';
+    paint(canvas.getContext('2d'), 14 * ratio, 9 * ratio, ratio);
+    const item = element('span', undefined, 'legend-item');
+    item.append(canvas, element('span', text));
+    box.append(item);
+  };
+  entry('pursuer (its number is its key)', (ctx, x, y, px) => drawBoat(ctx, x, y, 6 * px, PALETTE[0], false, px));
+  entry('evader', (ctx, x, y, px) => drawBoat(ctx, x, y, 5 * px, EVADER_COLOUR, false, px));
+  for (const s of sceneShapes()) {
+    entry(s.title || s.name, (ctx, x, y, px) => {
+      ctx.beginPath();
+      if (s.role === 'obstacle') ctx.arc(x, y, 7 * px, 0, 2 * Math.PI); else ctx.rect(x - 12 * px, y - 7 * px, 24 * px, 14 * px);
+      strokeOrFillShape(ctx, s.role, px);
+    });
+  }
+  entry('evader killed', (ctx, x, y, px) => drawEventMark(ctx, 'evader_killed', x, y, px));
+  entry('pursuer killed or wrecked', (ctx, x, y, px) => drawEventMark(ctx, 'pursuer_killed', x, y, px));
+  entry('evader reached the island', (ctx, x, y, px) => drawEventMark(ctx, 'arrival', x, y, px));
+  if (state.session.suggest) {
+    entry(`evidence of ${state.session.suggest}`, (ctx, x, y, px) => drawEvidenceMark(ctx, x, y, PALETTE[0], px));
+  }
+  if (!team()) entry('labelled poor', (ctx, x, y, px) => drawBoat(ctx, x, y, 6 * px, PALETTE[0], true, px));
 }
 
 function renderProgress() {
   const p = state.progress;
-  const unit = team() ? 'pairs' : 'episodes';
-  let text = `${p.labelled} of ${p.total} ${unit} labelled`;
+  let text = `${p.labelled} of ${p.total} ${unit()} labelled`;
+  if (p.skipped) text += ` · ${p.skipped} skipped`;
   if (state.session.suggest) {
     const share = p.compared ? (100 * p.agreeing / p.compared).toFixed(1) + ' %' : 'n/a';
     text += ` · agreement with ${state.session.suggest}: ${share} (${p.agreeing} of ${p.compared} ${team() ? 'pairs' : 'pursuers'})`;
@@ -337,9 +408,10 @@ function renderProgress() {
 function renderPanel() {
   const item = state.items[state.position];
   const ids = itemIds(item);
+  const answered = !item.labelled ? '' : ` (${ANSWER_TEXT[item.answer] || 'labelled'})`;
   $('episode-title').textContent = team()
-    ? `pair ${item.pair}: A = episode ${ids[0]}, B = episode ${ids[1]}` + (item.labelled ? ' (labelled)' : '')
-    : `episode ${ids[0]} (${state.position + 1} of ${state.items.length})` + (item.labelled ? ' (labelled)' : '');
+    ? `pair ${item.pair}: A = episode ${ids[0]}, B = episode ${ids[1]}` + answered
+    : `episode ${ids[0]} (${state.position + 1} of ${state.items.length})` + answered;
   if (!item.labelled && item.taken) $('episode-title').textContent += ' (being labelled in another tab)';
   renderAgents();
   renderTeamChoice();
@@ -356,16 +428,26 @@ function setHover(p) {
   for (const row of $('agents').children) row.classList.toggle('hover', Number(row.dataset.agent) === p);
 }
 
+// A pursuer without a verdict becomes good, then each press turns it over.
 function toggle(p) {
   if (team() || p < 0 || p >= state.verdicts.length) return;
-  state.verdicts[p] = state.verdicts[p] === 'poor' ? 'good' : 'poor';
+  state.verdicts[p] = state.verdicts[p] === 'good' ? 'poor' : 'good';
   renderAgents();
   drawAll();
 }
 
+// Every pursuer still without a verdict becomes good: the person's shortcut, never a default.
+function restGood() {
+  if (team()) return;
+  state.verdicts = state.verdicts.map((verdict) => verdict || 'good');
+  renderAgents();
+  drawAll();
+}
+
+// `which`: 0 (A), 1 (B) or SAME.
 function choose(which) {
   if (!team()) return;
-  state.better = state.shown[which].id;
+  state.better = which === SAME ? SAME : state.shown[which].id;
   renderTeamChoice();
 }
 
@@ -385,7 +467,19 @@ async function refreshList() {
   const list = await api('/api/episodes');
   const fresh = team() ? list.pairs : list.episodes;
   fresh.forEach((item, k) => Object.assign(state.items[k], item));
+  state.queue = list.queue;
   state.progress = list.progress;
+}
+
+// The answer a record gives, as the page holds it: verdicts (agent level) or the choice (team
+// level: an episode id, SAME, or null for "can't tell"); null for a record that holds none.
+function verdictsOf(record) {
+  return record && record.agents ? record.agents.map((agent) => agent.verdict) : null;
+}
+function choiceOf(record) {
+  if (!record) return null;
+  if (record.skip) return record.skip === SAME ? SAME : null;
+  return record.better;
 }
 
 // Shows item `position`; `note` goes before the time it took in the status line. `restored`, a
@@ -412,16 +506,22 @@ async function show(position, note, restored) {
     return view;
   });
   const first = episodes[0];
+  // An answered item shows its record; one just undone the answer it held; a new one the
+  // suggestion's when there is one, and otherwise nothing: the person gives every verdict.
+  const record = first.label || restored;
   if (team()) {
-    state.better = item.labelled ? item.better : restored ? restored.better : null;
-    if (state.better === null && first.suggestion && episodes[1].suggestion &&
+    state.better = choiceOf(record);
+    if (!record && first.suggestion && episodes[1].suggestion &&
         first.suggestion.team_share !== episodes[1].suggestion.team_share) {
       state.better = first.suggestion.team_share > episodes[1].suggestion.team_share ? first.id : episodes[1].id;
     }
   } else {
-    const source = first.label || restored || first.suggestion;
-    state.verdicts = Array.from({length: first.num_learning}, (_, i) => source ? source.agents[i].verdict : 'good');
+    const given = verdictsOf(record) || (first.label ? null : verdictsOf(first.suggestion));
+    state.verdicts = Array.from({length: first.num_learning}, (_, i) => given ? given[i] : null);
   }
+  $('comment').value = (record && record.comment) || '';
+  // A comment typed for the last item is done with: keys act on the page again.
+  if (document.activeElement === $('comment')) $('comment').blur();
   $('scrubber').max = String(maxLength());
   renderPanel();
   drawAll();
@@ -431,25 +531,24 @@ async function show(position, note, restored) {
     document.body.dataset.shownMs = ms.toFixed(1);
     setStatus((note ? note + ' · ' : '') + `shown in ${ms.toFixed(0)} ms`, !free);
   });
-  const upcoming = nextUnlabelled(position);
+  const upcoming = nextInQueue(position);
   if (upcoming >= 0) itemIds(state.items[upcoming]).forEach(episode);  // ready for Enter
 }
 
-// The first item after `position` (wrapping) that is unlabelled and not being labelled in another
-// tab, or -1 when there is none.
-function nextUnlabelled(position) {
-  for (let k = 1; k <= state.items.length; ++k) {
-    const candidate = (position + k) % state.items.length;
-    if (!state.items[candidate].labelled && !state.items[candidate].taken) return candidate;
+// The first item of the server's queue, other than `except`, that is unanswered and not being
+// labelled in another tab, or -1 when there is none. The server decides the order.
+function nextInQueue(except) {
+  for (const candidate of state.queue) {
+    if (candidate !== except && !state.items[candidate].labelled && !state.items[candidate].taken) return candidate;
   }
   return -1;
 }
 
-// Shows the next item that is unlabelled and that no other tab is labelling (the list is fetched
-// again first: other tabs may have taken some meanwhile). False when there is none.
+// Shows the next item of the queue that no other tab is labelling (the list is fetched again
+// first: other tabs may have taken some meanwhile). False when there is none.
 async function showNext() {
   await refreshList();
-  for (let next = nextUnlabelled(state.position); next >= 0; next = nextUnlabelled(state.position)) {
+  for (let next = nextInQueue(-1); next >= 0; next = nextInQueue(-1)) {
     if (await claim(state.items[next])) {
       await show(next);
       return true;
@@ -458,44 +557,34 @@ async function showNext() {
   return false;
 }
 
-// Whether what the page shows for a labelled item differs from its record.
-function differsFromLabel(item) {
-  if (team()) return state.better !== item.better;
+// Whether what the page shows for an answered item differs from its record.
+function differsFromLabel() {
   const label = state.shown[0].label;
-  return !label || label.agents.some((agent, i) => agent.verdict !== state.verdicts[i]);
+  if (team()) return state.better !== choiceOf(label);
+  const given = verdictsOf(label);
+  return state.verdicts.some((verdict, i) => verdict !== (given ? given[i] : null));
 }
 
-async function save() {
-  const item = state.items[state.position];
-  if (item.labelled) {
-    if (differsFromLabel(item)) {
-      setStatus(`not saved: ${itemName(item)} is labelled already and its record is kept; ` +
-                'U undoes the last record, in the tab that saved it', true);
-      return;
-    }
-    if (!(await showNext())) setStatus(`every ${team() ? 'pair' : 'episode'} is labelled or being labelled in another tab`);
-    return;
-  }
-  let body;
-  if (team()) {
-    if (state.better === null) { setStatus('choose the better team first: A or B', true); return; }
-    const worse = state.better === item.a ? item.b : item.a;
-    body = {criterion: state.session.criterion, better: state.better, worse};
-  } else {
-    body = {episode: item.id, criterion: state.session.criterion,
-            agents: state.verdicts.map((verdict, agent) => ({agent, verdict}))};
-  }
+// The comment typed for this answer, when there is one.
+function withComment(body) {
+  const comment = $('comment').value.trim();
+  return comment ? {...body, comment} : body;
+}
+
+// Sends `body` as the answer to the shown item, then shows the next one.
+async function submit(item, body) {
   try {
-    const answer = await api('/api/labels', body);
+    const answer = await api('/api/labels', withComment(body));
     item.labelled = true;
-    if (team()) item.better = state.better;
+    item.answer = answer.record.skip || (team() ? 'choice' : 'verdicts');
+    if (team()) item.better = answer.record.better ?? null;
     state.progress = answer.progress;
     for (const id of itemIds(item)) state.cache.delete(id);  // its label changed
     if (!(await showNext())) {
       renderPanel();
-      const unit = team() ? 'pairs' : 'episodes';
-      setStatus(state.progress.labelled === state.progress.total ? `saved; all ${state.items.length} ${unit} are labelled`
-                                                                 : `saved; the other ${unit} are being labelled in other tabs`);
+      const p = state.progress;
+      setStatus(p.labelled + p.skipped === p.total ? `saved; all ${state.items.length} ${unit()} are answered`
+                                                   : `saved; the other ${unit()} are being labelled in other tabs`);
     }
   } catch (error) {
     setStatus('not saved: ' + error.message, true);
@@ -504,14 +593,55 @@ async function save() {
   }
 }
 
+// Enter on an answered item moves on when nothing was changed; a change is refused, visibly.
+async function moveOnFromAnswered(item) {
+  if (differsFromLabel()) {
+    const answered = item.answer === 'cant_tell' || item.answer === SAME ? 'skipped' : 'labelled';
+    setStatus(`not saved: ${itemName(item)} is ${answered} already and its record is kept; ` +
+              'U undoes the last record, in the tab that saved it', true);
+    return;
+  }
+  if (!(await showNext())) setStatus(`every ${team() ? 'pair' : 'episode'} is answered or being labelled in another tab`);
+}
+
+async function save() {
+  const item = state.items[state.position];
+  if (item.labelled) return moveOnFromAnswered(item);
+  if (team()) {
+    if (state.better === null) { setStatus('choose first: A or B is better, or E (about the same); S skips', true); return; }
+    if (state.better === SAME) return submit(item, {criterion: state.session.criterion, episodes: itemIds(item), skip: SAME});
+    const worse = state.better === item.a ? item.b : item.a;
+    return submit(item, {criterion: state.session.criterion, better: state.better, worse});
+  }
+  const missing = state.verdicts.flatMap((verdict, agent) => verdict ? [] : [agent]);
+  if (missing.length) {
+    setStatus(`not saved: pursuers ${missing.join(', ')} have no verdict yet; press their numbers ` +
+              "(G: the rest good), or S if you can't tell", true);
+    return;
+  }
+  return submit(item, {episode: item.id, criterion: state.session.criterion,
+                       agents: state.verdicts.map((verdict, agent) => ({agent, verdict}))});
+}
+
+// "Can't tell": a skip record, so that the item is not asked again and gives no preference.
+async function skip() {
+  const item = state.items[state.position];
+  if (item.labelled) return moveOnFromAnswered(item);
+  const where = team() ? {episodes: itemIds(item)} : {episode: item.id};
+  return submit(item, {criterion: state.session.criterion, ...where, skip: 'cant_tell'});
+}
+
 async function undo() {
   try {
     const answer = await api('/api/undo', {});
     state.progress = answer.progress;
     const undone = answer.undone;
-    const position = state.items.findIndex((item) => team()
-      ? (item.a === undone.better || item.b === undone.better) : item.id === undone.episode);
+    // The episode it answered: a verdict record's or agent-level skip's "episode", a choice's
+    // "better", a team-level skip's "episodes".
+    const id = undone.episode ?? undone.better ?? undone.episodes[0];
+    const position = state.items.findIndex((item) => itemIds(item).includes(id));
     state.items[position].labelled = false;
+    state.items[position].answer = null;
     for (const id of itemIds(state.items[position])) state.cache.delete(id);
     await show(position, `undone: ${itemName(state.items[position])}`, undone);
   } catch (error) {
@@ -554,9 +684,18 @@ function seek(step) {
 function onKey(event) {
   if (event.target.tagName === 'SELECT' || event.altKey || event.ctrlKey || event.metaKey) return;
   const key = event.key;
+  // In the comment box keys type; Enter saves, Escape leaves the box.
+  if (event.target.id === 'comment') {
+    if (key === 'Escape') event.target.blur();
+    if (key !== 'Enter') return;
+  }
   if (key === 'Enter') save();
   else if (key === ' ') setPlaying(!state.playing);
-  else if (/^[1-9]$/.test(key)) toggle(Number(key) - 1);
+  else if (/^[0-9]$/.test(key)) toggle(Number(key));
+  else if (key === 'g' || key === 'G') restGood();
+  else if (key === 's' || key === 'S') skip();
+  else if (key === 'e' || key === 'E') choose(SAME);
+  else if (key === 'c' || key === 'C') $('comment').focus();
   else if (key === 'ArrowRight') seek(state.step + (event.shiftKey ? 10 : 1));
   else if (key === 'ArrowLeft') seek(state.step - (event.shiftKey ? 10 : 1));
   else if (key === 'Home') seek(0);
@@ -575,16 +714,21 @@ async function start() {
     state.session = await api('/api/session');
     const list = await api('/api/episodes');
     state.items = team() ? list.pairs : list.episodes;
+    state.queue = list.queue;
     state.progress = list.progress;
     $('criterion').textContent = state.session.criterion;
     $('level').textContent = `${state.session.level} level · ${state.session.source}` +
                              (state.session.suggest ? ` · suggestions by ${state.session.suggest}` : '');
     $('description').textContent = state.session.description;
     $('keys').textContent = team()
-      ? 'Keys: A or B choose the better team · Enter saves and shows the next pair · Space plays or pauses · ' +
-        'Left/Right step (Shift: 10) · N/P next/previous pair · U undoes the last record'
-      : 'Keys: 1-9 toggle pursuer 0-8 good/poor · Enter saves and shows the next episode · Space plays or pauses · ' +
+      ? 'Keys: A or B choose the better team, E about the same · Enter saves and shows the next pair · ' +
+        "S: can't tell (skip) · C: comment · Space plays or pauses · Left/Right step (Shift: 10) · " +
+        'N/P next/previous pair · U undoes the last record'
+      : 'Keys: 0-9 give the pursuer of that number a verdict (good, then poor) · G: the rest good · ' +
+        "Enter saves and shows the next episode · S: can't tell (skip) · C: comment · Space plays or pauses · " +
         'Left/Right step (Shift: 10) · N/P next/previous episode · U undoes the last record · hover a pursuer to highlight its track';
+    $('skip').textContent = team() ? "Can't tell (S)" : "Can't tell: skip (S)";
+    renderLegend();
     $('play').addEventListener('click', () => setPlaying(!state.playing));
     $('scrubber').addEventListener('input', (event) => seek(Number(event.target.value)));
     $('prev').addEventListener('click', () => show((state.position + state.items.length - 1) % state.items.length));
@@ -593,12 +737,15 @@ async function start() {
     $('undo').addEventListener('click', undo);
     $('choose-a').addEventListener('click', () => choose(0));
     $('choose-b').addEventListener('click', () => choose(1));
+    $('choose-same').addEventListener('click', () => choose(SAME));
+    $('skip').addEventListener('click', skip);
+    $('all-good').addEventListener('click', restGood);
     document.addEventListener('keydown', onKey);
     setInterval(() => {
       const item = state.items[state.position];
       if (item && !item.labelled && !item.taken) claim(item);
     }, CLAIM_RENEWAL_MS);
-    const first = nextUnlabelled(state.items.length - 1);
+    const first = nextInQueue(-1);
     await show(first >= 0 ? first : 0);
     document.body.dataset.ready = 'true';
   } catch (error) {
