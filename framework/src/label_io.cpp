@@ -346,6 +346,8 @@ LabelRecord ParseLabelLine(const std::string& line, const std::string& where) {
 
 void WriteLabelFile(const std::string& path, std::span<const LabelRecord> records) { WriteLines(path, records); }
 
+void WriteTeamLabelFile(const std::string& path, std::span<const TeamLabelRecord> records) { WriteLines(path, records); }
+
 std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<int64_t, int>& pursuers_by_episode,
                                       const std::string& criterion, const std::string& source) {
   struct Slot {

@@ -90,7 +90,10 @@ std::optional<FileKind> DetectFileKind(const std::string& path) {
   if (start == std::string::npos) return std::nullopt;
   if (line.compare(start, 5, "<?xml") == 0 || line.compare(start, 4, "<svg") == 0) return FileKind::kSvg;
   const nlohmann::json object = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
-  if (object.is_object() && object.contains("episode")) return FileKind::kLabelFile;
+  // An agent-level record or skip ("episode"), a team-level record ("better") or skip ("episodes").
+  if (object.is_object() && (object.contains("episode") || object.contains("better") || object.contains("episodes"))) {
+    return FileKind::kLabelFile;
+  }
   return std::nullopt;
 }
 

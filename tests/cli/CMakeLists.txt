@@ -1,2 +1,3 @@
 prefmarl_add_test(test_cli SOURCES cli_test.cpp)
 prefmarl_add_test(test_model_files SOURCES model_file_test.cpp)
+prefmarl_add_test(test_merge_labels SOURCES merge_labels_test.cpp)

@@ -54,6 +54,8 @@ std::string ToJsonLine(const TeamLabelRecord& record);
 // Parses and validates one line (better != worse, both >= 0); `where` prefixes every message. An
 // agent-level record is refused, named as one.
 TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& where);
+// Writes the records to `path` (temporary file, then rename), as WriteLabelFile does.
+void WriteTeamLabelFile(const std::string& path, std::span<const TeamLabelRecord> records);
 // Reads every record of `path` (empty lines and skip records passed over, as ReadLabelFile does).
 // Refuses the file on the first invalid line and on two records of the same two episodes and
 // criterion (naming both lines).

@@ -12,7 +12,7 @@ namespace prefmarl {
 
 enum class FileKind {
   kEpisodeDataset,  // HDF5, root attribute format = prefmarl.episodes
-  kLabelFile,       // JSON Lines whose first object has an "episode" key
+  kLabelFile,       // JSON Lines whose first object has an "episode", "better" or "episodes" key
   kModel,           // HDF5 checkpoint, policy or network parameters (a component identity or nn format)
   kSvg,             // text starting with <?xml or <svg
 };
