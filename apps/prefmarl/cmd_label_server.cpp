@@ -88,7 +88,7 @@ const CommandRegistration kLabelServer("label-server", [](CLI::App& app, const G
       ->capture_default_str();
   cmd->add_option("--port", c->options.port, "TCP port (0: any free port; one in use is refused)")->capture_default_str();
   cmd->add_option("--token", c->options.token, "Secret every request must carry (open the page at /?token=...)");
-  cmd->add_option("--suggest", c->suggest, "Evaluator whose verdicts and evidence pre-fill the page");
+  cmd->add_option("--suggest", c->suggest, "Evaluator whose verdicts and evidence pre-fill the page (without it no verdict is pre-filled)");
   cmd->add_option("--set", c->overrides, "Evaluator parameter <evaluator>.<parameter>=<value> (repeatable)")
       ->check(OverrideValidator());
   cmd->callback([c] { Serve(*c); });

@@ -1,4 +1,4 @@
-// Label files (label_io.hpp): every line through the agent-level and the team-level parser, and the
+// Label files (label_io.hpp): every line through the agent-level, team-level and skip parsers, and the
 // whole input as a file through the readers and the importer. A record that parses is written
 // again and read back: the second line must equal the first, or a saved label would change on
 // the next read.
@@ -36,6 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const std::string where = "labels.jsonl:" + std::to_string(number);
     fuzz::CheckLine<LabelRecord>(line, where, ParseLabelLine);
     fuzz::CheckLine<TeamLabelRecord>(line, where, ParseTeamLabelLine);
+    fuzz::CheckLine<SkipRecord>(line, where, ParseSkipLine);
   }
   const std::string path = fuzz::WriteInput(data, size, "labels.jsonl");
   try {

@@ -5,10 +5,12 @@
 //
 // HTTP on cpp-httplib. GET / serves the page (label.js, label.css beside it), and a JSON API:
 //   GET  /api/session          criterion, its description and geometry, level, annotator
-//   GET  /api/episodes         every episode (agent level) or pair (team level), labelled or not,
-//                              and the progress (labelled count, agreement with the suggestion)
+//   GET  /api/episodes         every episode (agent level) or pair (team level), answered or not,
+//                              the unanswered ones in serving order (queue), and the progress
+//                              (labelled and skipped counts, agreement with the suggestion)
 //   GET  /api/episodes/<id>    one episode's states, events, suggestion and label
-//   POST /api/labels           submit one record; answered once it is on disk (flushed, synced)
+//   POST /api/labels           submit one record (verdicts, a choice, or a skip: "can't tell",
+//                              "about the same"); answered once it is on disk (flushed, synced)
 //   POST /api/undo             remove the last record of the file (only for the tab that saved it)
 //   POST /api/claim            the tab (header X-Prefmarl-Tab) labels this episode or pair now;
 //                              other tabs are refused it, and see it as taken
