@@ -206,6 +206,38 @@ TEST_F(MergeLabels, AgreementWithAnEvaluatorNeedsTheEpisodes) {
   EXPECT_NE(r.output.find("  agreement with in_circle: " + a + " 100.0 % (20 of 20 pursuers)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("  agreement with in_circle: " + b + " 95.0 % (19 of 20 pursuers)"), std::string::npos) << r.output;
 
+  // Team level: the evaluator prefers the higher team share of a pair, and calls equal shares
+  // about the same. ana answers pairs (0, 1) and (2, 3) as it does; bo reverses pair (2, 3), whose
+  // shares differ.
+  const auto shares = ReadLabelFile(a);
+  ASSERT_NE(shares[2].TeamShare(), shares[3].TeamShare());
+  const auto team_file = [&](const std::string& name, bool reverse_second) {
+    std::string text;
+    for (int64_t first = 0; first < 4; first += 2) {
+      const double share_a = shares[first].TeamShare(), share_b = shares[first + 1].TeamShare();
+      const std::string head = R"({"schema":2,"criterion":"in_circle","source":"human:)" + name + R"(","dataset":")" +
+                               shares[0].dataset + "\",";
+      if (share_a == share_b) {
+        text += head + R"("episodes":[)" + std::to_string(first) + "," + std::to_string(first + 1) +
+                R"(],"skip":"about_the_same"})" "\n";
+        continue;
+      }
+      const int64_t better = (share_a > share_b) != (reverse_second && first == 2) ? first : first + 1;
+      text += head + R"("better":)" + std::to_string(better) + R"(,"worse":)" + std::to_string(2 * first + 1 - better) +
+              "}\n";
+    }
+    std::ofstream(Path(name + "_team.jsonl")) << text;
+    return Path(name + "_team.jsonl");
+  };
+  const std::string team_a = team_file("ana", false), team_b = team_file("bo", true);
+  const auto team = RunCli("merge-labels " + team_a + " " + team_b + " --out " + Path("team_merged.jsonl") +
+                           " --evaluator in_circle --episodes " + episodes);
+  ASSERT_EQ(team.exit_code, 0) << team.output;
+  EXPECT_NE(team.output.find("  agreement with in_circle: " + team_a + " 100.0 % (2 of 2 pairs)"), std::string::npos)
+      << team.output;
+  EXPECT_NE(team.output.find("  agreement with in_circle: " + team_b + " 50.0 % (1 of 2 pairs)"), std::string::npos)
+      << team.output;
+
   // Labels of other episodes than --episodes are refused, naming the file and line.
   const std::string other = Annotator("other", {"GGGGG"});
   std::filesystem::remove(out);
