@@ -1,4 +1,4 @@
-// `prefmarl finetune --policy P.h5 --reward-model RM.h5 --lambda L [--config FILE] [--set ...]
+// `prefmarl finetune --policy P.h5 --reward-model RM.h5 --lambda L [--member K] [--config FILE] [--set ...]
 // --out DIR [--resume] [--json]`: fine-tunes a policy with a learned reward (eq. 6) and writes a
 // run folder like train's, with the result scored beside the starting policy. The stage and its
 // config are in prefmarl/finetune.hpp; the flags fill the config's `finetune` section.
@@ -34,6 +34,9 @@ const CommandRegistration kFinetune("finetune", [](CLI::App& app, const GlobalOp
   cmd->add_option("--policy", args->flags.policy, "Policy to fine-tune (default: the config's finetune.policy)");
   cmd->add_option("--reward-model", args->flags.reward_model, "Learned reward model (.h5 of fit-reward)");
   cmd->add_option("--lambda", args->flags.lambda, "Weight of the standardised learned reward (>= 0)");
+  cmd->add_option("--member", args->flags.member,
+                  "With an ensemble's reward model: fine-tune on member k alone (cost 1x) instead of the members' "
+                  "mean (cost K x one model)");
   cmd->add_option("--config", args->flags.config, "Fine-tuning config (default configs/finetune.yaml)");
   cmd->add_option("--set", args->flags.overrides, "key=value override of the config (repeatable)")
       ->check(OverrideValidator());

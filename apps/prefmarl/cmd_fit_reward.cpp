@@ -1,6 +1,7 @@
 // `prefmarl fit-reward --episodes E.h5 --labels L.jsonl --model NAME [--level agent|team] [--noise P]
-// [--seed S] [--set key=value ...] --out DIR [--resume]`: trains a reward model with the Bradley-Terry loss
-// (the framework's FitRewardStage) and writes a run folder.
+// [--seed S] [--ensemble K] [--bootstrap] [--set key=value ...] --out DIR [--resume]`: trains a reward
+// model (or an ensemble of K) with the Bradley-Terry loss (the framework's FitRewardStage) and writes
+// a run folder.
 #include <iostream>
 
 #include "commands.hpp"
@@ -26,6 +27,7 @@ void FitReward(FitRewardArgs& args) {
     nlohmann::ordered_json j = summary.training.ToJson();
     j["model_path"] = summary.model_path;
     j["criterion"] = summary.criterion;
+    if (!summary.members.empty()) j["members"] = summary.MembersJson();
     std::cout << j.dump(2) << "\n";
   } else {
     std::cout << summary.BriefReport() << "\n";
@@ -44,10 +46,15 @@ const CommandRegistration kFitReward("fit-reward", [](CLI::App& app, const Globa
   cmd->add_option("--seed", args->flags.seed, "Seed of noise, validation carve-out, batch order and weights")
       ->capture_default_str()
       ->check(SeedValidator());
+  cmd->add_option("--ensemble", args->flags.ensemble,
+                  "Train an ensemble of K models, member k with seed + k, into one model file (default 1: one "
+                  "model); it scores with the members' mean");
+  cmd->add_flag("--bootstrap", args->flags.bootstrap,
+                "Train each model on a bootstrap resample of the training episodes");
   cmd->add_option("--set", args->flags.overrides,
                   "key=value: a training option (max_epochs, patience, batch_episodes, learning_rate, "
                   "final_lr_fraction, scale_warmup_epochs, max_grad_norm, weight_average, validation_fraction, "
-                  "threads, augment, heldout_curve) or a model parameter")
+                  "threads, augment, heldout_curve, ensemble, bootstrap) or a model parameter")
       ->check(OverrideValidator());
   cmd->add_option("--out", args->out, "Run folder to create")->required();
   cmd->add_flag("--resume", args->resume,

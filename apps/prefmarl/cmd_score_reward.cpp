@@ -1,6 +1,7 @@
 // `prefmarl score-reward --model RM.h5 --episodes E.h5 --labels L.jsonl [--json] [--rewards]`:
 // held-out accuracy and NLL of a trained reward model (on a dataset it was not trained on, the
-// accuracy over every pair, all unseen), and optionally every agent's reward.
+// accuracy over every pair, all unseen), and optionally every agent's reward. For an ensemble the
+// figures are the members' mean's, followed by each member's.
 #include <iostream>
 
 #include <fmt/format.h>
@@ -8,6 +9,7 @@
 #include "commands.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/reward_ensemble.hpp"
 #include "prefmarl/reward_training.hpp"
 
 namespace prefmarl::cli {
@@ -21,7 +23,15 @@ struct ScoreRewardArgs {
 void ScoreReward(const ScoreRewardArgs& args) {
   auto model = RewardModel::Load(args.model_path, LoadedRegistry());
   const RewardData data = LoadRewardData(args.episodes_path, args.labels_path, ReadLabelFile(args.labels_path), *model);
-  const RewardScores scores = ScoreRewardModel(*model, data);
+  auto* const ensemble = dynamic_cast<RewardEnsemble*>(model.get());
+  // An ensemble's mean from its members' rewards: one prediction per member, not two.
+  std::vector<RewardScores> member_scores;
+  if (ensemble) {
+    for (auto& rewards : PredictMemberRewards(*ensemble, data)) member_scores.push_back(ScoreRewards(data, std::move(rewards)));
+  }
+  std::vector<std::vector<std::vector<float>>> member_rewards;
+  for (const RewardScores& m : member_scores) member_rewards.push_back(m.rewards);
+  const RewardScores scores = ensemble ? ScoreRewards(data, MeanOfMembers(member_rewards)) : ScoreRewardModel(*model, data);
   // On a dataset the model was not trained on every pair is unseen: its own 20 % split is no
   // held-out part of anything. A model file from before the fingerprint was recorded counts as trained here.
   const std::string trained_on = RewardModel::ReadAttribute(args.model_path, "dataset");
@@ -33,6 +43,14 @@ void ScoreReward(const ScoreRewardArgs& args) {
     j["trained_on"] = trained_on;
     j["unseen_dataset"] = unseen;
     if (unseen) j["unseen"] = j["all"];
+    if (ensemble) {
+      j["ensemble"] = ensemble->Size();
+      j["members"] = nlohmann::ordered_json::array();
+      for (std::size_t k = 0; k < member_scores.size(); ++k) {
+        const nlohmann::ordered_json m = member_scores[k].ToJson(data, false);
+        j["members"].push_back({{"member", k}, {"heldout", m["heldout"]}, {"all", m["all"]}});
+      }
+    }
     std::cout << j.dump(2) << "\n";
     return;
   }
@@ -51,6 +69,16 @@ void ScoreReward(const ScoreRewardArgs& args) {
                              100.0 * scores.all.accuracy, scores.all.pairs,
                              summary["heldout_reward_mean"]["good"].get<double>(),
                              summary["heldout_reward_mean"]["poor"].get<double>());
+  }
+  if (ensemble) {
+    // On an unseen dataset every pair is unseen: then each member's accuracy over all pairs.
+    std::string line = fmt::format("ensemble of {} (the figures above are the members' mean's); {} accuracy per member:",
+                                   ensemble->Size(), unseen ? "unseen-data" : "held-out");
+    for (std::size_t k = 0; k < member_scores.size(); ++k) {
+      const PairScores& m = unseen ? member_scores[k].all : member_scores[k].heldout;
+      line += fmt::format("{} {}: {:.2f} % (NLL {:.4f})", k == 0 ? "" : ",", k, 100.0 * m.accuracy, m.nll);
+    }
+    std::cout << line << "\n";
   }
   if (args.rewards) {
     for (std::size_t k = 0; k < data.episodes.size(); ++k) {

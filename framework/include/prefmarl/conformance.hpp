@@ -11,6 +11,8 @@
 // later ones build on (creating the component, labelling the episodes, configuring the model).
 #pragma once
 
+#include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -19,6 +21,8 @@
 #include "prefmarl/registry.hpp"
 
 namespace prefmarl {
+
+class RewardModel;
 
 // The outcome of one check of a suite.
 struct CheckResult {
@@ -79,6 +83,11 @@ std::vector<CheckResult> CheckPolicy(const Registry& registry, const std::string
 // switches on are checked too.
 std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::string& name,
                                           const std::string& environment, const YAML::Node& params = YAML::Node());
+// The same suite on the models `make` creates (a new, unconfigured one on each call), for a reward
+// model the registry does not make by name: an ensemble (reward_ensemble.hpp).
+std::vector<CheckResult> CheckRewardModel(const Registry& registry,
+                                          const std::function<std::shared_ptr<RewardModel>()>& make,
+                                          const std::string& environment);
 
 // Train() for 0 steps builds a policy that acts validly on `environment`; a checkpoint loaded into
 // a fresh algorithm gives the same greedy actions.

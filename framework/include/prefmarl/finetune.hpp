@@ -4,7 +4,10 @@
 //
 // The config is a training config (train_stage.hpp; configs/finetune.yaml is the paper's) with
 // one more section:
-//   finetune: {policy: FILE.h5, reward_model: FILE.h5, lambda: L}
+//   finetune: {policy: FILE.h5, reward_model: FILE.h5, lambda: L, reward_member: -1}
+// With an ensemble's file (reward_ensemble.hpp) the learned reward is the members' mean, at K times
+// one model's online cost, and standardised with the ensemble's scale; reward_member k >= 0 uses
+// member k alone (its own scale), at one model's cost.
 // The reward model runs online beside the environment batch (LearnedRewardHook): at the step where
 // pursuer i's trajectory ends (termination or truncation, also when it dies early) the algorithm
 // receives r + lambda * (R - mean) / std for it, mean and std those stored with the model, so
@@ -38,6 +41,7 @@ struct FinetuneSummary {
   TrainStageSummary train;  // the run, with the starting policy as its baseline
   std::string policy;       // the starting policy
   std::string reward_model;
+  int reward_member = -1;  // -1: the whole model (an ensemble's mean)
   double lambda = 0.0;
 };
 

@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -74,6 +75,17 @@ struct RewardTrainingOptions {
   double noise = 0.0;
   // Seeds the noise, the validation carve-out, the batch order and the network's initialisation.
   uint64_t seed = 1;
+  // Seeds the label noise instead of `seed` when set: the members of an ensemble, trained with
+  // seeds of their own, then flip the same agent labels, as one noisy dataset would have them.
+  std::optional<uint64_t> noise_seed;
+  // Members of the reward-model ensemble FitRewardStage trains (reward_ensemble.hpp); 1 is a
+  // single model, as without the option (the same model file).
+  int ensemble = 1;
+  // Train on a bootstrap resample of the training episodes (drawn with replacement from the
+  // training part, validation excluded, with the run's seed): agent level, an episode's pairs
+  // count as often as it was drawn; team level, a pair counts m(better) x m(worse) times. Pairs
+  // of an episode not drawn are left out. The validation part and held-out split stay as they are.
+  bool bootstrap = false;
   // Upper bound on passes over the training pairs.
   int max_epochs = 12;
   // Stop after this many epochs without a lower validation NLL; the best epoch's weights are kept.
@@ -225,7 +237,10 @@ struct FitRewardOptions {
 };
 
 struct FitRewardSummary {
+  // One model's training, or an ensemble's (RewardEnsembleSummary::ensemble: the mean's figures).
   RewardTrainingSummary training;
+  // An ensemble's members (member k trained with seed + k); empty for one model.
+  std::vector<RewardTrainingSummary> members;
   RewardScores scores;  // of the final model on the data (held-out figures, histogram samples)
   PairOptimum optimum;  // the Bradley-Terry optimum on the training pairs
   std::string model_path;
@@ -234,6 +249,9 @@ struct FitRewardSummary {
   int64_t feature_bytes = 0;
   double load_seconds = 0.0;
   std::string BriefReport() const;
+  // [{member, seed, best_epoch, epochs, train_pairs, heldout_accuracy, heldout_nll}, ...] of the
+  // members (an empty array for one model).
+  nlohmann::ordered_json MembersJson() const;
 };
 
 // Validates everything (files, model name and parameters, options, that out_dir holds neither a

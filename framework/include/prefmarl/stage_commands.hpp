@@ -26,23 +26,27 @@ struct TrainFlags {
 // The config loaded, the overrides applied; source names the file.
 TrainStageOptions TrainStageOptionsFrom(const TrainFlags& flags);
 
-// `prefmarl finetune [--config FILE] [--policy P.h5] [--reward-model RM.h5] [--lambda L] [--set ...]`
+// `prefmarl finetune [--config FILE] [--policy P.h5] [--reward-model RM.h5] [--lambda L] [--member K] [--set ...]`
 struct FinetuneFlags {
   std::string config = "configs/finetune.yaml";
   std::string policy, reward_model;    // "" = the config's finetune.policy / finetune.reward_model
   std::optional<double> lambda;        // none = the config's finetune.lambda
+  std::optional<int> member;           // none = the config's finetune.reward_member
   std::vector<std::string> overrides;  // --set key=value of the config, applied before the flags
 };
 // The config loaded, the overrides applied, the flags written into its `finetune` section.
 FinetuneOptions FinetuneOptionsFrom(const FinetuneFlags& flags);
 
 // `prefmarl fit-reward --episodes E.h5 --labels L.jsonl --model NAME [--level agent|team]
-//  [--noise P] [--seed S] [--set key=value ...]`
+//  [--noise P] [--seed S] [--ensemble K] [--bootstrap] [--set key=value ...]`
 struct FitRewardFlags {
   std::string episodes, labels, model;
   std::string level;  // "" = the model's feedback_level
   double noise = 0.0;
   uint64_t seed = 1;
+  // The training options `ensemble` and `bootstrap` as flags, over a --set of the same key.
+  std::optional<int> ensemble;
+  bool bootstrap = false;
   // key=value: a training option (a key of RewardTrainingSpecs()) goes to the training, a
   // parameter of the model to the model.
   std::vector<std::string> overrides;

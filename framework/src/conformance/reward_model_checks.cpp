@@ -68,6 +68,12 @@ std::vector<float> Scores(RewardModel& model, std::span<const EncodedEpisode* co
 
 std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::string& name,
                                           const std::string& environment, const YAML::Node& params) {
+  return CheckRewardModel(registry, [&] { return registry.Create<RewardModel>(name, params); }, environment);
+}
+
+std::vector<CheckResult> CheckRewardModel(const Registry& registry,
+                                          const std::function<std::shared_ptr<RewardModel>()>& make,
+                                          const std::string& environment) {
   conformance::CheckList checks;
   const auto env = CreateEnvironment(registry, environment, YAML::Node(), {6, 1});
   const auto policy = registry.Create<Policy>("random");
@@ -77,7 +83,7 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::s
   std::shared_ptr<RewardModel> model;
   std::vector<EncodedEpisode> encoded;
   checks.Run("configures_and_fits_input_statistics", [&] {
-    model = registry.Create<RewardModel>(name, params);
+    model = make();
     model->Configure(inputs, 5);
     const FeedbackLevel level = model->DefaultLevel();
     Require(level == FeedbackLevel::kAgent || level == FeedbackLevel::kTeam, "no feedback level");
@@ -168,7 +174,7 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::s
     model->SetScale({0.25, 2.0});
     model->Save(file.Path(), {{"criterion", "conformance"}});
     const auto loaded = RewardModel::Load(file.Path(), registry);
-    Require(loaded->ComponentName() == name, "the loaded model is '" + loaded->ComponentName() + "'");
+    Require(loaded->ComponentName() == model->ComponentName(), "the loaded model is '" + loaded->ComponentName() + "'");
     Require(loaded->Inputs() == model->Inputs(), "the loaded model has other inputs");
     Require(loaded->Scale().std == 2.0 && loaded->Scale().mean == 0.25, "the loaded model has another scale");
     Require(RewardModel::ReadAttribute(file.Path(), "criterion") == "conformance", "the attribute did not round-trip");
@@ -180,7 +186,7 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::s
     RewardModelInputs other = model->Inputs();
     other.num_learning += 1;
     other.num_agents += 1;
-    auto mismatched = registry.Create<RewardModel>(name, params);
+    auto mismatched = make();
     mismatched->Configure(other, 5);
     conformance::RequireThrows<ConfigError>([&] { mismatched->Begin(*env); }, "a batch of another shape");
     const OnlinePass pass = Play(*env, *policy, nullptr, 3, 120);
@@ -189,7 +195,7 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::s
     conformance::RequireThrows<FileError>([&] { mismatched->Encode(episode); }, "an episode of another shape");
     nn::Tape tape;
     conformance::RequireThrows<ConfigError>([&] { model->Score(tape, {}); }, "an empty batch");
-    auto unconfigured = registry.Create<RewardModel>(name, params);
+    auto unconfigured = make();
     conformance::RequireThrows<ConfigError>([&] { unconfigured->Encode(episode); }, "Encode() before Configure()");
     conformance::RequireThrows<ConfigError>([&] { model->Observe(*env, std::vector<int32_t>(3)); },
                                             "Observe() with 3 actions");

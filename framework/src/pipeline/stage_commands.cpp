@@ -28,6 +28,7 @@ FinetuneOptions FinetuneOptionsFrom(const FinetuneFlags& flags) {
   if (!flags.policy.empty()) section["policy"] = flags.policy;
   if (!flags.reward_model.empty()) section["reward_model"] = flags.reward_model;
   if (flags.lambda) section["lambda"] = *flags.lambda;
+  if (flags.member) section["reward_member"] = *flags.member;
   options.source = flags.config;
   return options;
 }
@@ -68,6 +69,14 @@ FitRewardOptions FitRewardOptionsFrom(const FitRewardFlags& flags) {
   options.training = RewardTrainingOptionsFrom(Params::Resolve(training_specs, training, "--set"));
   options.training.noise = flags.noise;
   options.training.seed = flags.seed;
+  if (flags.ensemble) {
+    if (*flags.ensemble < 1) {
+      throw ConfigError("fit-reward: --ensemble " + std::to_string(*flags.ensemble) +
+                        " must be >= 1 (the number of reward models in the ensemble)");
+    }
+    options.training.ensemble = *flags.ensemble;
+  }
+  if (flags.bootstrap) options.training.bootstrap = true;
   return options;
 }
 

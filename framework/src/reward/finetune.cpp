@@ -6,14 +6,31 @@
 
 #include "prefmarl/error.hpp"
 #include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/reward_ensemble.hpp"
 #include "prefmarl/reward_training.hpp"
 
 namespace prefmarl {
+namespace {
+
+// ", member 2 of an ensemble of 5" or ", the mean of an ensemble of 5" for the report; "" for one model.
+std::string RewardDescription(const RewardModel& model, int member) {
+  const auto* ensemble = dynamic_cast<const RewardEnsemble*>(&model);
+  if (!ensemble) return "";
+  const std::string size = std::to_string(ensemble->Size());
+  return member >= 0 ? ", member " + std::to_string(member) + " of an ensemble of " + size
+                     : ", the mean of an ensemble of " + size;
+}
+
+}  // namespace
 
 ParamSpecs FinetuneSectionSpecs() {
   return {ParamSpec::String("policy", "models/base/policy.h5", "the policy to fine-tune (policy.h5 of a train run)"),
           ParamSpec::String("reward_model", "", "the learned reward (reward_model.h5 of fit-reward)"),
-          ParamSpec::Double("lambda", 1.0, "weight of the standardised learned reward (eq. 6)").NonNegative().Max(1e6)};
+          ParamSpec::Double("lambda", 1.0, "weight of the standardised learned reward (eq. 6)").NonNegative().Max(1e6),
+          ParamSpec::Int("reward_member", -1,
+                         "with an ensemble's file: fine-tune on this member alone (cost 1x) instead of the members' "
+                         "mean (cost K x one model); -1 = the mean")
+              .Min(-1)};
 }
 
 FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
@@ -34,7 +51,21 @@ FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
       throw ConfigError(where + ": 'finetune': " + key + " '" + path + "' is not a file");
     }
   }
-  const auto model = RewardModel::Load(summary.reward_model, LoadedRegistry());
+  summary.reward_member = static_cast<int>(section.GetInt("reward_member"));
+  const auto loaded = RewardModel::Load(summary.reward_model, LoadedRegistry());
+  RewardModel* model = loaded.get();
+  if (summary.reward_member >= 0) {
+    auto* const ensemble = dynamic_cast<RewardEnsemble*>(loaded.get());
+    if (!ensemble || summary.reward_member >= ensemble->Size()) {
+      throw ConfigError(where + ": 'finetune': reward_member " + std::to_string(summary.reward_member) + " is not a member of " +
+                        summary.reward_model + " (" +
+                        (ensemble ? "an ensemble of " + std::to_string(ensemble->Size()) + ", members 0 to " +
+                                        std::to_string(ensemble->Size() - 1)
+                                  : std::string("one model, not an ensemble")) +
+                        ")");
+    }
+    model = &ensemble->Member(summary.reward_member);
+  }
   LearnedRewardHook hook(*model, static_cast<float>(summary.lambda));
   // Every default written out, so config.yaml records the section a resume must match.
   config["finetune"] = YAML::Clone(section.Yaml());
@@ -52,7 +83,7 @@ FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
   train.baseline_policy = summary.policy;
   train.baseline_label = "base";
   train.report_notes = "Fine-tuned from `" + summary.policy + "` with the learned reward `" + summary.reward_model +
-                       "` (`" + model->ComponentName() + "`) at lambda " + section.Yaml()["lambda"].as<std::string>() +
+                       "` (`" + model->ComponentName() + "`" + RewardDescription(*loaded, summary.reward_member) + ") at lambda " + section.Yaml()["lambda"].as<std::string>() +
                        ": each pursuer receives r + lambda (R - mean) / std at the end of its trajectory (mean " +
                        fmt::format("{:.4g}, std {:.4g}", model->Scale().mean, model->Scale().std) + ").";
   summary.train = RunTrainStage(train);

@@ -12,6 +12,7 @@
 #include "prefmarl/output_file.hpp"
 #include "prefmarl/plot.hpp"
 #include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/reward_ensemble.hpp"
 #include "prefmarl/reward_training.hpp"
 #include "prefmarl/run.hpp"
 #include "prefmarl/stopwatch.hpp"
@@ -23,9 +24,11 @@ namespace {
 const std::vector<std::string> kRunFiles = {"reward_model.h5", "summary.json", "learning_curve.svg",
                                             "reward_histogram.svg", "report.md"};
 
-// metrics.csv's columns; heldout_accuracy only with the heldout_curve diagnostic.
-std::vector<std::string> MetricColumns(bool heldout_curve) {
+// metrics.csv's columns; member only for an ensemble, heldout_accuracy only with the
+// heldout_curve diagnostic.
+std::vector<std::string> MetricColumns(bool ensemble, bool heldout_curve) {
   std::vector<std::string> columns = {"epoch", "train_nll", "validation_nll", "validation_accuracy"};
+  if (ensemble) columns.insert(columns.begin(), "member");
   if (heldout_curve) columns.push_back("heldout_accuracy");
   columns.insert(columns.end(), {"learning_rate", "seconds"});
   return columns;
@@ -40,6 +43,21 @@ std::string CyclesSentence(const PairOptimum& optimum) {
   }
   return fmt::format("{} of the {} pairs lie in {} preference cycles, the rest can be fitted with NLL -> 0",
                      optimum.pairs_in_cycles, optimum.pairs, optimum.groups);
+}
+
+// An ensemble's part of report.md: what the figures above are, and each member's held-out figures.
+std::string EnsembleLines(const FitRewardSummary& summary, bool bootstrap) {
+  if (summary.members.empty()) return "";
+  std::string text = fmt::format(
+      "- **Ensemble of {} members**{} (member k trained with seed + k): the held-out figures and the scale above are "
+      "the members' mean's; counts, epochs and NLLs are member 0's (metrics.csv has every member's epochs).\n",
+      summary.members.size(), bootstrap ? ", each on a bootstrap resample of the training episodes" : "");
+  for (std::size_t k = 0; k < summary.members.size(); ++k) {
+    const RewardTrainingSummary& m = summary.members[k];
+    text += fmt::format("  - member {}: held-out accuracy {} (NLL {:.4f}), best epoch {} of {}, {} training pairs, {:.1f} s\n",
+                        k, Percent(m.heldout.accuracy), m.heldout.nll, m.best_epoch, m.epochs, m.train_pairs, m.seconds);
+  }
+  return text;
 }
 
 }  // namespace
@@ -73,7 +91,12 @@ ParamSpecs RewardTrainingSpecs() {
                           "score training episodes through random symmetries of the game the model declares"),
           ParamSpec::Bool("heldout_curve", d.heldout_curve,
                           "also score the held-out split after every epoch (metrics.csv's heldout_accuracy; a "
-                          "diagnostic, never what chooses the epoch)")};
+                          "diagnostic, never what chooses the epoch)"),
+          ParamSpec::Int("ensemble", d.ensemble,
+                         "members of a reward-model ensemble, each with its own seed (1 = one model)")
+              .Min(1),
+          ParamSpec::Bool("bootstrap", d.bootstrap,
+                          "train (each member) on a bootstrap resample of the training episodes")};
 }
 
 RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
@@ -90,6 +113,8 @@ RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
   o.threads = static_cast<int>(p.GetInt("threads"));
   o.augment = p.GetBool("augment");
   o.heldout_curve = p.GetBool("heldout_curve");
+  o.ensemble = static_cast<int>(p.GetInt("ensemble"));
+  o.bootstrap = p.GetBool("bootstrap");
   return o;
 }
 
@@ -107,11 +132,38 @@ YAML::Node RewardTrainingOptionsYaml(const RewardTrainingOptions& o) {
   node["threads"] = o.threads;
   node["augment"] = o.augment;
   node["heldout_curve"] = o.heldout_curve;
+  node["ensemble"] = o.ensemble;
+  node["bootstrap"] = o.bootstrap;
   return node;
 }
 
 std::string FitRewardSummary::BriefReport() const {
-  return fmt::format("{} on '{}': {}", model_path, criterion, training.BriefReport());
+  std::string text = fmt::format("{} on '{}': {}", model_path, criterion, training.BriefReport());
+  if (!members.empty()) {
+    text += fmt::format(" (ensemble of {}; members' held-out accuracy", members.size());
+    for (std::size_t k = 0; k < members.size(); ++k) {
+      text += fmt::format("{} {:.2f} %", k == 0 ? "" : ",", 100.0 * members[k].heldout.accuracy);
+    }
+    text += ")";
+  }
+  return text;
+}
+
+nlohmann::ordered_json FitRewardSummary::MembersJson() const {
+  nlohmann::ordered_json out = nlohmann::ordered_json::array();
+  for (std::size_t k = 0; k < members.size(); ++k) {
+    const RewardTrainingSummary& m = members[k];
+    out.push_back({{"member", k},
+                   {"best_epoch", m.best_epoch},
+                   {"epochs", m.epochs},
+                   {"train_pairs", m.train_pairs},
+                   {"heldout_accuracy", m.heldout.accuracy},
+                   {"heldout_nll", m.heldout.nll},
+                   {"reward_mean", m.scale.mean},
+                   {"reward_std", m.scale.std},
+                   {"seconds", m.seconds}});
+  }
+  return out;
 }
 
 FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
@@ -135,8 +187,16 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   }
   // Everything that can be checked is checked before the folder exists.
   Registry& registry = LoadedRegistry();
-  auto model = registry.Create<RewardModel>(options.model, options.model_params ? options.model_params
-                                                                                : YAML::Node(YAML::NodeType::Map));
+  const YAML::Node model_params = options.model_params ? options.model_params : YAML::Node(YAML::NodeType::Map);
+  const int members = options.training.ensemble;
+  std::shared_ptr<RewardEnsemble> ensemble;
+  std::shared_ptr<RewardModel> model;
+  if (members > 1) {
+    ensemble = std::make_shared<RewardEnsemble>(registry, options.model, model_params, members);
+    model = ensemble;
+  } else {
+    model = registry.Create<RewardModel>(options.model, model_params);
+  }
   RewardTrainingOptions training = options.training;
   training.level = options.level.empty() ? model->DefaultLevel() : FeedbackLevelFromString(options.level);
   LabelFileRecords labels = ReadAnyLabelFile(options.labels_path);
@@ -169,13 +229,14 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   config["training"] = RewardTrainingOptionsYaml(training);
   const RunDirectory run = RunDirectory::Open(options.out_dir, config, options.resume,
                                               {{"episodes", options.episodes_path}, {"labels", options.labels_path}});
-  Log().info("fit-reward: {} ({} parameters) on {} episodes of '{}' from {}, {}-level pairs, noise {:g} %; features {:.1f} MB, "
+  Log().info("fit-reward: {}{} ({} parameters) on {} episodes of '{}' from {}, {}-level pairs, noise {:g} %; features {:.1f} MB, "
              "loaded in {:.1f} s",
-             options.model, model->Network().NumParameters(), data.episodes.size(), data.criterion,
+             options.model, ensemble ? fmt::format(", an ensemble of {}{}", members, training.bootstrap ? " on bootstrap resamples" : "") : "",
+             model->Network().NumParameters(), data.episodes.size(), data.criterion,
              options.episodes_path, ToString(training.level), 100.0 * training.noise, data.FeatureBytes() / 1e6,
              load_seconds);
 
-  const std::vector<std::string> columns = MetricColumns(training.heldout_curve);
+  const std::vector<std::string> columns = MetricColumns(ensemble != nullptr, training.heldout_curve);
   MetricsCsv metrics(run.File("metrics.csv"), columns);
   const auto train_start = Clock::now();
   training.on_epoch = [&](const nlohmann::ordered_json& row) {
@@ -183,14 +244,25 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
     for (const auto& column : columns) values.push_back(row[column].get<double>());
     metrics.Write(values);
     const int epoch = row["epoch"];
-    const double per_epoch = Seconds(train_start) / epoch;
+    // An ensemble's members train one after another: epochs so far and at most left over all of them.
+    const int member_index = row.contains("member") ? row["member"].get<int>() : 0;
+    const int epochs_so_far = member_index * training.max_epochs + epoch;
+    const double per_epoch = Seconds(train_start) / epochs_so_far;
     const std::string heldout = row.contains("heldout_accuracy") ? " | held-out accuracy " + Percent(row["heldout_accuracy"]) : "";
-    Log().info("epoch {:>3}/{} | train NLL {:.4f} | validation NLL {:.4f}, accuracy {}{} | {:.1f} s/epoch, at most {:.0f} s left",
-               epoch, training.max_epochs, row["train_nll"].get<double>(), row["validation_nll"].get<double>(),
-               Percent(row["validation_accuracy"]), heldout, per_epoch, per_epoch * (training.max_epochs - epoch));
+    const std::string member = row.contains("member") ? fmt::format("member {} of {} | ", member_index, members) : "";
+    Log().info("{}epoch {:>3}/{} | train NLL {:.4f} | validation NLL {:.4f}, accuracy {}{} | {:.1f} s/epoch, at most {:.0f} s left",
+               member, epoch, training.max_epochs, row["train_nll"].get<double>(), row["validation_nll"].get<double>(),
+               Percent(row["validation_accuracy"]), heldout, per_epoch,
+               per_epoch * (static_cast<double>(std::max(1, members)) * training.max_epochs - epochs_so_far));
   };
   FitRewardSummary summary;
-  summary.training = TrainRewardModel(*model, data, training);
+  if (ensemble) {
+    RewardEnsembleSummary fitted = TrainRewardEnsemble(*ensemble, data, training);
+    summary.training = std::move(fitted.ensemble);
+    summary.members = std::move(fitted.members);
+  } else {
+    summary.training = TrainRewardModel(*model, data, training);
+  }
   summary.scores = ScoreRewards(data, summary.training.rewards);
   summary.optimum = BradleyTerryOptimum(summary.training.training_pairs);
   summary.criterion = data.criterion;
@@ -211,15 +283,23 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   json["optimum_train_nll"] = summary.optimum.mean_nll;
   json["optimum_pairs_in_cycles"] = summary.optimum.pairs_in_cycles;
   json["heldout_reward_mean"] = summary.scores.ToJson(data, false)["heldout_reward_mean"];
+  if (ensemble) {
+    json["ensemble"] = members;
+    json["bootstrap"] = training.bootstrap;
+    json["members"] = summary.MembersJson();
+  }
   WriteFileAtomically(run.File("summary.json"), json.dump(2) + "\n");
 
   ChartOptions curve;
   curve.title = "Bradley-Terry NLL per epoch";
   curve.x_label = "epoch";
   curve.y_label = "mean NLL per pair";
+  // An ensemble's metrics.csv holds every member's epochs (its member column): no one curve.
   try {
-    WriteFileAtomically(run.File("learning_curve.svg"),
-                        CsvLinePlotSvg(run.File("metrics.csv"), "epoch", {"train_nll", "validation_nll"}, curve));
+    if (!ensemble) {
+      WriteFileAtomically(run.File("learning_curve.svg"),
+                          CsvLinePlotSvg(run.File("metrics.csv"), "epoch", {"train_nll", "validation_nll"}, curve));
+    }
   } catch (const FileError& e) {
     Log().warn("no learning curve: {}", e.what());
   }
@@ -243,16 +323,16 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
       "- **Held-out accuracy {}** (NLL {:.4f}); training NLL {:.4f}, validation NLL {:.4f}.\n"
       "- Predicted reward over the training split: mean {:.4f}, std {:.4f} (fine-tuning standardises with these).\n"
       "- Bradley-Terry optimum on the training pairs (one free score per {}, Ceres): mean NLL {:.4f}, against the "
-      "network's {:.4f}; {}.\n\n"
-      "Files: `reward_model.h5`, `metrics.csv`, `learning_curve.svg`, {}`summary.json`, `config.yaml`.\n",
+      "network's {:.4f}; {}.\n{}\n"
+      "Files: `reward_model.h5`, `metrics.csv`, {}{}`summary.json`, `config.yaml`.\n",
       options.model, data.criterion, options.episodes_path, data.episodes.size(), options.labels_path,
       ToString(t.level), 100.0 * t.noise, t.flipped, t.train_episodes, t.validation_episodes, t.heldout_episodes,
       t.train_pairs, t.validation_pairs, t.heldout.pairs,
       given_pairs ? "team-level (the given pairs of held-out episodes)" : "agent-level", summary.parameters, t.epochs, t.best_epoch, t.seconds,
       t.episodes_per_second, load_seconds, Percent(t.heldout.accuracy), t.heldout.nll, t.train_nll, t.validation_nll,
       t.scale.mean, t.scale.std, t.level == FeedbackLevel::kAgent ? "pursuer of an episode" : "team (episode)",
-      summary.optimum.mean_nll, t.train_nll, CyclesSentence(summary.optimum),
-      given_pairs ? "" : "`reward_histogram.svg` (held-out good vs poor), ");
+      summary.optimum.mean_nll, t.train_nll, CyclesSentence(summary.optimum), EnsembleLines(summary, training.bootstrap),
+      ensemble ? "" : "`learning_curve.svg`, ", given_pairs ? "" : "`reward_histogram.svg` (held-out good vs poor), ");
   WriteFileAtomically(run.File("report.md"), report);
   Log().info("fit-reward: {}", summary.BriefReport());
   return summary;

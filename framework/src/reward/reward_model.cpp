@@ -7,6 +7,7 @@
 #include "prefmarl/error.hpp"
 #include "prefmarl/hdf5.hpp"
 #include "prefmarl/nn/io.hpp"
+#include "prefmarl/reward_ensemble.hpp"
 
 namespace prefmarl {
 namespace {
@@ -18,7 +19,29 @@ std::string InputsText(const RewardModelInputs& in) {
 }
 
 constexpr const char* kRewardModelFormat = "prefmarl.reward_model";
-constexpr int64_t kRewardModelVersion = 1;
+// Version 2 is an ensemble's file (its members in groups member_<k>); a single model's stays 1,
+// so that its file is what it was before ensembles, and older readers refuse an ensemble by version.
+constexpr int64_t kRewardModelVersion = 1, kRewardEnsembleVersion = 2;
+
+std::string MemberGroup(int k) { return "member_" + std::to_string(k); }
+
+void SaveWeights(h5::Group& group, RewardModel& model) {
+  auto network = group.CreateGroup("network");
+  nn::SaveParameters(network, model.Network());
+  auto statistics = group.CreateGroup("statistics");
+  nn::SaveParameters(statistics, model.Statistics());
+}
+
+void LoadWeights(const h5::Group& group, RewardModel& model) {
+  nn::LoadParameters(group.OpenGroup("network"), model.Network());
+  nn::LoadParameters(group.OpenGroup("statistics"), model.Statistics());
+}
+
+RewardScale ReadScale(const h5::Group& group, const std::string& where) {
+  const RewardScale scale{group.GetDoubleAttribute("reward_mean"), group.GetDoubleAttribute("reward_std")};
+  if (!(scale.std > 0.0)) throw FileError(where + ": attribute reward_std must be > 0");
+  return scale;
+}
 
 }  // namespace
 
@@ -163,10 +186,11 @@ void RewardModel::Observe(const Environment& env, std::span<const int32_t> actio
 void RewardModel::Save(const std::string& path, const std::vector<std::pair<std::string, std::string>>& attributes) const {
   RequireConfigured("Save()");
   auto& self = const_cast<RewardModel&>(*this);  // parameters are read, never changed
+  auto* const ensemble = dynamic_cast<RewardEnsemble*>(&self);
   auto file = h5::File::Create(path);
   h5::Group& root = file.Root();
   root.SetAttribute("format", std::string(kRewardModelFormat));
-  root.SetAttribute("version", kRewardModelVersion);
+  root.SetAttribute("version", ensemble ? kRewardEnsembleVersion : kRewardModelVersion);
   WriteComponentIdentity(root, *this);
   root.SetAttribute("input_environment", inputs_.environment);
   root.SetAttribute("input_num_learning", int64_t{inputs_.num_learning});
@@ -176,10 +200,17 @@ void RewardModel::Save(const std::string& path, const std::vector<std::pair<std:
   root.SetAttribute("reward_mean", scale_.mean);
   root.SetAttribute("reward_std", scale_.std);
   for (const auto& [key, value] : attributes) root.SetAttribute("meta_" + key, value);
-  auto network = root.CreateGroup("network");
-  nn::SaveParameters(network, self.Network());
-  auto statistics = root.CreateGroup("statistics");
-  nn::SaveParameters(statistics, self.Statistics());
+  if (!ensemble) {
+    SaveWeights(root, self);
+  } else {
+    root.SetAttribute("ensemble_size", int64_t{ensemble->Size()});
+    for (int k = 0; k < ensemble->Size(); ++k) {
+      auto member = root.CreateGroup(MemberGroup(k));
+      member.SetAttribute("reward_mean", ensemble->Member(k).Scale().mean);
+      member.SetAttribute("reward_std", ensemble->Member(k).Scale().std);
+      SaveWeights(member, ensemble->Member(k));
+    }
+  }
   file.Commit();
 }
 
@@ -189,17 +220,30 @@ std::shared_ptr<RewardModel> RewardModel::Load(const std::string& path, const Re
   if (!root.HasAttribute("format") || root.GetStringAttribute("format") != kRewardModelFormat) {
     throw FileError(path + ": not a prefmarl reward model (no attribute format = " + kRewardModelFormat + ")");
   }
-  if (root.GetIntAttribute("version") != kRewardModelVersion) {
-    throw FileError(path + ": reward model format version " + std::to_string(root.GetIntAttribute("version")) +
-                    ", this prefmarl reads version " + std::to_string(kRewardModelVersion));
+  const int64_t version = root.GetIntAttribute("version");
+  if (version != kRewardModelVersion && version != kRewardEnsembleVersion) {
+    throw FileError(path + ": reward model format version " + std::to_string(version) + ", this prefmarl reads versions " +
+                    std::to_string(kRewardModelVersion) + " (one model) and " + std::to_string(kRewardEnsembleVersion) +
+                    " (an ensemble)");
+  }
+  const int64_t size = version == kRewardEnsembleVersion ? root.GetIntAttribute("ensemble_size") : 0;
+  if (version == kRewardEnsembleVersion && (size < 1 || size > 1000)) {
+    throw FileError(path + ": attribute ensemble_size " + std::to_string(size) + " must lie in [1, 1000]");
   }
   const ComponentIdentity identity = ReadComponentIdentity(root);
   if (identity.interface_name != kInterfaceName) {
     throw FileError(path + ": holds a " + identity.interface_name + ", not a reward model");
   }
   std::shared_ptr<RewardModel> model;
+  std::shared_ptr<RewardEnsemble> ensemble;
   try {
-    model = registry.Create<RewardModel>(identity.component, StoredParams(identity, registry));
+    const YAML::Node params = StoredParams(identity, registry);
+    if (size > 0) {
+      ensemble = std::make_shared<RewardEnsemble>(registry, identity.component, params, static_cast<int>(size));
+      model = ensemble;
+    } else {
+      model = registry.Create<RewardModel>(identity.component, params);
+    }
   } catch (const PluginError& e) {
     // A component that is not loaded: which file needs it is the first thing to know.
     if (registry.Contains(kInterfaceName, identity.component)) throw;
@@ -212,10 +256,16 @@ std::shared_ptr<RewardModel> RewardModel::Load(const std::string& path, const Re
   inputs.obs_size = static_cast<int>(root.GetIntAttribute("input_obs_size"));
   inputs.num_actions = static_cast<int>(root.GetIntAttribute("input_num_actions"));
   model->Configure(inputs, 0);
-  nn::LoadParameters(root.OpenGroup("network"), model->Network());
-  nn::LoadParameters(root.OpenGroup("statistics"), model->Statistics());
-  model->SetScale({root.GetDoubleAttribute("reward_mean"), root.GetDoubleAttribute("reward_std")});
-  if (!(model->Scale().std > 0.0)) throw FileError(path + ": attribute reward_std must be > 0");
+  if (!ensemble) {
+    LoadWeights(root, *model);
+  } else {
+    for (int k = 0; k < ensemble->Size(); ++k) {
+      const h5::Group member = root.OpenGroup(MemberGroup(k));
+      LoadWeights(member, ensemble->Member(k));
+      ensemble->Member(k).SetScale(ReadScale(member, path + ": group " + MemberGroup(k)));
+    }
+  }
+  model->SetScale(ReadScale(root, path));
   return model;
 }
 

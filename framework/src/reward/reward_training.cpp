@@ -15,6 +15,7 @@
 #include "prefmarl/nn/optim.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/random.hpp"
+#include "prefmarl/reward_ensemble.hpp"
 #include "prefmarl/stopwatch.hpp"
 
 namespace prefmarl {
@@ -22,7 +23,7 @@ namespace {
 
 // Streams of the run's seed, so that noise, carve-out, order and initialisation are independent.
 constexpr uint64_t kNoiseStream = 0x401, kCarveStream = 0xca7e, kOrderStream = 0x0de7, kTeamStream = 0x7ea3,
-                   kAugmentStream = 0xa097;
+                   kAugmentStream = 0xa097, kBootstrapStream = 0xb007;
 
 double Softplus(double x) { return x > 0 ? x + std::log1p(std::exp(-x)) : std::log1p(std::exp(x)); }
 
@@ -169,6 +170,52 @@ std::vector<nn::Matrix> CopyValues(std::span<nn::Parameter* const> params) {
   std::vector<nn::Matrix> out;
   for (const nn::Parameter* p : params) out.push_back(p->value);
   return out;
+}
+
+// Mean and standard deviation of `rewards` over the agents of the episodes `ids`.
+RewardScale ScaleOver(const RewardData& data, const std::vector<std::vector<float>>& rewards, std::span<const int64_t> ids) {
+  double sum = 0.0, sum_sq = 0.0;
+  std::size_t n = 0;
+  for (const int64_t id : ids) {
+    for (const float r : rewards[data.index.at(id)]) {
+      sum += r;
+      sum_sq += static_cast<double>(r) * r;
+      ++n;
+    }
+  }
+  RewardScale scale;
+  scale.mean = sum / static_cast<double>(n);
+  scale.std = std::sqrt(std::max(1e-12, sum_sq / static_cast<double>(n) - scale.mean * scale.mean));
+  return scale;
+}
+
+// The pairs of a bootstrap resample of the episodes `fit` (as many draws with replacement as
+// there are episodes): each pair as often as the product of its episodes' draws (one factor for
+// a pair within one episode), in the order of `pairs`.
+std::vector<PreferencePair> BootstrapPairs(std::span<const PreferencePair> pairs, std::span<const int64_t> fit,
+                                           uint64_t seed) {
+  Rng rng(seed);
+  std::unordered_map<int64_t, std::size_t> draws;
+  for (std::size_t k = 0; k < fit.size(); ++k) ++draws[fit[rng.Below(static_cast<uint32_t>(fit.size()))]];
+  auto drawn = [&](int64_t id) {
+    const auto it = draws.find(id);
+    return it == draws.end() ? std::size_t{0} : it->second;
+  };
+  std::vector<PreferencePair> out;
+  for (const PreferencePair& pair : pairs) {
+    const std::size_t copies = pair.level == FeedbackLevel::kAgent
+                                   ? drawn(pair.better_episode)
+                                   : drawn(pair.better_episode) * drawn(pair.worse_episode);
+    out.insert(out.end(), copies, pair);
+  }
+  return out;
+}
+
+// The fixed 80/20 split of the data's episodes (by episode group for given pairs).
+EpisodeSplit FixedSplit(const RewardData& data) {
+  std::vector<int64_t> ids;
+  for (const auto& e : data.episodes) ids.push_back(e.id);
+  return data.given_pairs.empty() ? SplitByEpisode(ids) : SplitByEpisodeGroup(data.given_pairs, ids);
 }
 
 }  // namespace
@@ -327,6 +374,7 @@ bool RewardTrainingOptions::IsValid(std::string* error) const {
     return fail(fmt::format("validation_fraction {} must lie in (0, 0.5]", validation_fraction));
   }
   if (threads < 0) return fail(fmt::format("threads {} must be >= 0", threads));
+  if (ensemble < 1) return fail(fmt::format("ensemble {} must be >= 1", ensemble));
   return true;
 }
 
@@ -408,9 +456,10 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   summary.heldout_episodes = split.eval.size();
 
   std::vector<PreferencePair> train_pairs, validation_pairs;
+  const uint64_t noise_seed = options.noise_seed.value_or(options.seed);
   if (options.level == FeedbackLevel::kAgent) {
     std::vector<LabelRecord> training = RecordsOf(data, split.train);
-    summary.flipped = FlipAgentLabels(training, split, options.noise, DeriveSeed(options.seed, kNoiseStream));
+    summary.flipped = FlipAgentLabels(training, split, options.noise, DeriveSeed(noise_seed, kNoiseStream));
     std::vector<LabelRecord> fit, validation;
     for (auto& r : training) (carve.IsTrain(r.episode) ? fit : validation).push_back(std::move(r));
     train_pairs = AgentLevelPairs(fit);
@@ -419,15 +468,16 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     for (const PreferencePair& pair : data.given_pairs) {
       if (split.IsTrain(pair.better_episode)) (carve.IsTrain(pair.better_episode) ? train_pairs : validation_pairs).push_back(pair);
     }
-    summary.flipped = FlipTeamPairs(train_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream));
-    summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream + 1));
+    summary.flipped = FlipTeamPairs(train_pairs, options.noise, DeriveSeed(noise_seed, kNoiseStream));
+    summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(noise_seed, kNoiseStream + 1));
   } else {
     const std::vector<LabelRecord> fit = RecordsOf(data, carve.train), validation = RecordsOf(data, carve.eval);
     train_pairs = TeamLevelPairs(fit, AgentLevelPairs(fit).size(), DeriveSeed(options.seed, kTeamStream));
     validation_pairs = TeamLevelPairs(validation, AgentLevelPairs(validation).size(), DeriveSeed(options.seed, kTeamStream + 1));
-    summary.flipped = FlipTeamPairs(train_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream));
-    summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream + 1));
+    summary.flipped = FlipTeamPairs(train_pairs, options.noise, DeriveSeed(noise_seed, kNoiseStream));
+    summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(noise_seed, kNoiseStream + 1));
   }
+  if (options.bootstrap) train_pairs = BootstrapPairs(train_pairs, carve.train, DeriveSeed(options.seed, kBootstrapStream));
   const std::vector<PreferencePair> heldout_pairs = given ? HeldOutGivenPairs(data, split) : AgentLevelPairs(RecordsOf(data, split.eval));
   // What each epoch scores: the validation part (and, for the diagnostic curve, the held-out split).
   std::vector<std::size_t> watched;
@@ -558,21 +608,44 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   summary.rewards = PredictRewards(model, data);
   const auto& rewards = summary.rewards;
   summary.heldout = ScorePairs(data, rewards, heldout_pairs);
-  double sum = 0.0, sum_sq = 0.0;
-  std::size_t n = 0;
-  for (const int64_t id : split.train) {
-    for (const float r : rewards[data.index.at(id)]) {
-      sum += r;
-      sum_sq += static_cast<double>(r) * r;
-      ++n;
-    }
-  }
-  summary.scale.mean = sum / static_cast<double>(n);
-  summary.scale.std = std::sqrt(std::max(1e-12, sum_sq / static_cast<double>(n) - summary.scale.mean * summary.scale.mean));
+  summary.scale = ScaleOver(data, rewards, split.train);
   model.SetScale(summary.scale);
   summary.training_pairs = std::move(train_pairs);
   summary.seconds = Seconds(start);
   summary.episodes_per_second = static_cast<double>(episodes_seen) / std::max(train_seconds, 1e-9);
+  return summary;
+}
+
+RewardEnsembleSummary TrainRewardEnsemble(RewardEnsemble& ensemble, const RewardData& data,
+                                          const RewardTrainingOptions& options) {
+  if (!ensemble.Configured() || !(ensemble.Inputs() == data.inputs)) {
+    throw ConfigError("reward training: the ensemble is not configured for the data of " + data.episodes_path);
+  }
+  const auto start = Clock::now();
+  RewardEnsembleSummary summary;
+  std::vector<std::vector<std::vector<float>>> member_rewards;
+  for (int k = 0; k < ensemble.Size(); ++k) {
+    RewardTrainingOptions member = options;
+    member.seed = options.seed + static_cast<uint64_t>(k);
+    member.noise_seed = options.noise_seed.value_or(options.seed);
+    if (options.on_epoch) {
+      member.on_epoch = [&options, k](const nlohmann::ordered_json& epoch) {
+        nlohmann::ordered_json row;
+        row["member"] = k;
+        row.update(epoch);
+        options.on_epoch(row);
+      };
+    }
+    summary.members.push_back(TrainRewardModel(ensemble.Member(k), data, member));
+    member_rewards.push_back(summary.members.back().rewards);
+  }
+  summary.ensemble = summary.members.front();
+  summary.ensemble.rewards = MeanOfMembers(member_rewards);
+  const RewardScores scores = ScoreRewards(data, summary.ensemble.rewards);
+  summary.ensemble.heldout = scores.heldout;
+  summary.ensemble.scale = ScaleOver(data, summary.ensemble.rewards, FixedSplit(data).train);
+  ensemble.SetScale(summary.ensemble.scale);
+  summary.ensemble.seconds = Seconds(start);
   return summary;
 }
 
@@ -612,16 +685,13 @@ RewardScores ScoreRewardModel(RewardModel& model, const RewardData& data) {
 RewardScores ScoreRewards(const RewardData& data, std::vector<std::vector<float>> rewards) {
   RewardScores s;
   s.rewards = std::move(rewards);
-  std::vector<int64_t> ids;
-  for (const auto& e : data.episodes) ids.push_back(e.id);
+  const EpisodeSplit split = FixedSplit(data);
   if (!data.given_pairs.empty()) {
-    const EpisodeSplit split = SplitByEpisodeGroup(data.given_pairs, ids);
     s.heldout_episode = HeldOutFlags(data, split);
     s.heldout = ScorePairs(data, s.rewards, HeldOutGivenPairs(data, split));
     s.all = ScorePairs(data, s.rewards, data.given_pairs);
     return s;
   }
-  const EpisodeSplit split = SplitByEpisode(ids);
   s.heldout_episode = HeldOutFlags(data, split);
   const std::vector<LabelRecord> heldout = RecordsOf(data, split.eval);
   s.heldout = ScorePairs(data, s.rewards, AgentLevelPairs(heldout));
