@@ -2,8 +2,8 @@
 // offline and online, member 0 equal to the single model of the same seed, one file that loads
 // as the ensemble and refuses a damaged member, and the bootstrap drawing training episodes only.
 #include <algorithm>
-#include <filesystem>
 #include <map>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -168,14 +168,14 @@ TEST(RewardEnsemble, OneFileHoldsEveryMemberAndADamagedMemberIsRefused) {
 }
 
 // The suite every registered reward model passes (online rewards equal offline scores within
-// 1e-5, a saved model scores the same, ...), on ensembles of the smallest models.
+// 1e-5, a saved model scores the same, ...), on ensembles of the smallest models and of gnn_gru.
 TEST(RewardEnsemble, PassesTheRewardModelConformanceSuite) {
-  for (const auto& [component, params] :
-       std::vector<std::pair<std::string, std::string>>{{"action_mix", "{}"}, {"lstm", "{hidden: 8, head_hidden: 8}"}}) {
+  for (const auto& [component, params, size] : std::vector<std::tuple<std::string, std::string, int>>{
+           {"action_mix", "{}", 3}, {"lstm", "{hidden: 8, head_hidden: 8}", 3}, {"gnn_gru", "{}", 2}}) {
     ComponentChecks checks{"reward_model", component + " ensemble", "", {}};
     checks.checks = CheckRewardModel(
         LoadedRegistry(),
-        [&] { return std::make_shared<RewardEnsemble>(LoadedRegistry(), component, YAML::Load(params), 3); },
+        [&] { return std::make_shared<RewardEnsemble>(LoadedRegistry(), component, YAML::Load(params), size); },
         "usv_pursuit");
     EXPECT_TRUE(testing::AllChecksPass(checks));
   }

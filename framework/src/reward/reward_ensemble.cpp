@@ -1,7 +1,5 @@
 #include "prefmarl/reward_ensemble.hpp"
 
-#include <algorithm>
-
 #include "prefmarl/error.hpp"
 #include "prefmarl/nn/ops.hpp"
 
