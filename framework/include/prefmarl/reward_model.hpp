@@ -135,9 +135,11 @@ class RewardModel : public Component {
   // ---- Files ----
 
   // Writes the model (identity, inputs, network, statistics, scale and the `attributes`, e.g. the
-  // training dataset's name) to `path` through a temporary file.
+  // training dataset's name) to `path` through a temporary file; a RewardEnsemble writes each
+  // member's network, statistics and scale (docs/formats.md, "Reward-model ensembles").
   void Save(const std::string& path, const std::vector<std::pair<std::string, std::string>>& attributes = {}) const;
-  // Recreates a saved model through `registry`. FileError names the file and what is wrong.
+  // Recreates a saved model through `registry` (a RewardEnsemble for an ensemble's file). FileError
+  // names the file and what is wrong (for a damaged array, the array).
   static std::shared_ptr<RewardModel> Load(const std::string& path, const Registry& registry);
   // A saved model's string attribute ("" when absent).
   static std::string ReadAttribute(const std::string& path, const std::string& name);
