@@ -1,6 +1,6 @@
 // `prefmarl label`: label every episode of a dataset with one or more evaluators, optionally with
-// label noise on the training split, one label file (JSON Lines) per evaluator: the framework's
-// labelling stage (prefmarl/labeling.hpp).
+// label noise on the training split or through a simulated teacher, one label file (JSON Lines)
+// per evaluator: the framework's labelling stage (prefmarl/labeling.hpp).
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -32,11 +32,17 @@ const CommandRegistration kLabel("label", [](CLI::App& app, const GlobalOptions&
   cmd->add_option("--evaluator", c->options.evaluators,
                   "Evaluator: in_circle, crossing, assignment, ... (repeatable, one --out each)")
       ->required();
-  cmd->add_option("--set", c->options.overrides, "Evaluator parameter, e.g. crossing.crossing_window=12 (repeatable)")
+  cmd->add_option("--set", c->options.overrides,
+                  "Evaluator or teacher parameter, e.g. crossing.crossing_window=12, mistake.p=0.2 (repeatable)")
       ->check(OverrideValidator());
   cmd->add_option("--noise", c->options.noise, "Label noise: flip round(p N) of the N training-split agent labels")
       ->capture_default_str();
-  cmd->add_option("--seed", c->options.noise_seed, "Seed of the noise")->capture_default_str()->transform(SeedValidator());
+  cmd->add_option("--teacher", c->options.teacher,
+                  "Simulated teacher answering for each evaluator: oracle, mistake, skip, equal, myopic, mix, ... "
+                  "(its parameters by --set TEACHER.key=value; skipped episodes get no record)");
+  cmd->add_option("--seed", c->options.noise_seed, "Seed of the noise, or of the teacher's answers")
+      ->capture_default_str()
+      ->transform(SeedValidator());
   cmd->add_option("--out", c->options.out_paths, "Label file to write (.jsonl), one per --evaluator in order")->required();
   cmd->add_flag("--json", c->json, "Print the summary as JSON");
   cmd->callback([c] { Label(*c); });

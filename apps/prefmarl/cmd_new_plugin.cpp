@@ -1,4 +1,4 @@
-// `prefmarl new-plugin evaluator|reward_model|environment NAME --out DIR`: writes an out-of-tree
+// `prefmarl new-plugin evaluator|reward_model|environment|teacher NAME --out DIR`: writes an out-of-tree
 // plugin (CMakeLists.txt, NAME.cpp, NAME_test.cpp) that builds against prefmarl, loads, and passes
 // `prefmarl check-plugin` as it is.
 #include <stdlib.h>
@@ -106,13 +106,13 @@ void NewPlugin(const std::string& kind, const std::string& name, const std::stri
 }
 
 const CommandRegistration kNewPlugin("new-plugin", [](CLI::App& app, const GlobalOptions&) {
-  auto* cmd = app.add_subcommand("new-plugin", "Write a buildable out-of-tree plugin: an evaluator, a reward model or an environment");
+  auto* cmd = app.add_subcommand("new-plugin", "Write a buildable out-of-tree plugin: an evaluator, a reward model, an environment or a teacher");
   auto kind = std::make_shared<std::string>();
   auto name = std::make_shared<std::string>();
   auto out = std::make_shared<std::string>();
-  cmd->add_option("kind", *kind, "evaluator, reward_model or environment")
+  cmd->add_option("kind", *kind, "evaluator, reward_model, environment or teacher")
       ->required()
-      ->check(CLI::IsMember({"evaluator", "reward_model", "environment"}));
+      ->check(CLI::IsMember({"evaluator", "reward_model", "environment", "teacher"}));
   cmd->add_option("name", *name, "The plugin's and the component's name, an identifier (e.g. my_rule)")->required();
   cmd->add_option("--out", *out, "Folder to write, new or empty")->required();
   cmd->callback([=] { NewPlugin(*kind, *name, *out); });

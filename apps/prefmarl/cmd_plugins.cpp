@@ -140,7 +140,7 @@ const CommandRegistration kDescribe("describe", [](CLI::App& app, const GlobalOp
   auto json = std::make_shared<bool>(false);
   auto params_file = std::make_shared<std::string>();
   auto overrides = std::make_shared<std::vector<std::string>>();
-  cmd->add_option("interface", *interface_name, "environment, policy, evaluator, reward_model or algorithm")
+  cmd->add_option("interface", *interface_name, "environment, policy, evaluator, reward_model, algorithm or teacher")
       ->required();
   cmd->add_option("name", *name, "Component name")->required();
   cmd->add_option("--params", *params_file, "YAML file of parameters to validate; prints the resolved values");

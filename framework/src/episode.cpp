@@ -1,5 +1,6 @@
 #include "prefmarl/episode.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "prefmarl/error.hpp"
@@ -120,6 +121,40 @@ void EpisodeRecord::Validate(const std::string& where) const {
       }
     }
   }
+}
+
+EpisodeRecord LastSteps(const EpisodeRecord& episode, int steps) {
+  if (steps < 0) throw ConfigError("LastSteps: " + std::to_string(steps) + " steps; expected 0 or more");
+  if (steps >= episode.length) return episode;
+  const int first = episode.length - steps;  // the window's first state; its steps are first+1..length
+  EpisodeRecord window = episode;
+  window.seed = 0;
+  window.Allocate(steps, !episode.observation.empty());
+  const auto copy_rows = [](const auto& from, auto& to, std::size_t row_size, std::size_t first_row) {
+    if (to.empty()) return;  // no observations, or no evaders to be in range of
+    std::copy(from.begin() + static_cast<std::ptrdiff_t>(first_row * row_size),
+              from.begin() + static_cast<std::ptrdiff_t>(first_row * row_size + to.size()), to.begin());
+  };
+  const std::size_t agents = static_cast<std::size_t>(episode.num_agents);
+  const std::size_t pursuers = static_cast<std::size_t>(episode.num_learning);
+  const auto row = static_cast<std::size_t>(first);
+  copy_rows(episode.x, window.x, agents, row);
+  copy_rows(episode.y, window.y, agents, row);
+  copy_rows(episode.theta, window.theta, agents, row);
+  copy_rows(episode.v, window.v, agents, row);
+  copy_rows(episode.life, window.life, agents, row);
+  copy_rows(episode.alive, window.alive, agents, row);
+  copy_rows(episode.observation, window.observation, pursuers * episode.obs_size, row);
+  copy_rows(episode.action, window.action, pursuers, row);
+  copy_rows(episode.reward, window.reward, pursuers, row);
+  copy_rows(episode.combat, window.combat, pursuers * episode.NumOthers(), row);
+  window.events.clear();
+  for (const Event& event : episode.events) {
+    if (event.step <= first) continue;
+    window.events.push_back(event);
+    window.events.back().step -= first;
+  }
+  return window;
 }
 
 }  // namespace prefmarl

@@ -18,12 +18,6 @@ void CheckNoiseLevel(double p) {
   }
 }
 
-int CountGood(const LabelRecord& record) {
-  int good = 0;
-  for (const auto& agent : record.agents) good += agent.verdict == Verdict::kGood;
-  return good;
-}
-
 // Chooses k distinct indices of [0, n) uniformly (partial Fisher-Yates), in draw order.
 std::vector<std::size_t> ChooseDistinct(std::size_t n, std::size_t k, uint64_t seed) {
   std::vector<std::size_t> indices(n);
@@ -90,7 +84,7 @@ std::vector<PreferencePair> TeamLevelPairs(std::span<const LabelRecord> records,
   }
   std::vector<int> good(n), agents(n);
   for (std::size_t i = 0; i < n; ++i) {
-    good[i] = CountGood(records[i]);
+    good[i] = records[i].GoodCount();
     agents[i] = static_cast<int>(records[i].agents.size());
   }
   // Shares compared exactly (good_a / n_a vs good_b / n_b by cross-multiplication).
@@ -239,7 +233,7 @@ SatisfactionStats SummarizeSatisfaction(std::span<const LabelRecord> records) {
   stats.satisfaction = PreferenceSatisfaction(records);
   double squares = 0.0;
   for (const auto& record : records) {
-    const std::size_t good = static_cast<std::size_t>(CountGood(record));
+    const std::size_t good = static_cast<std::size_t>(record.GoodCount());
     const std::size_t total = record.agents.size();
     stats.agents += total;
     stats.good_agents += good;

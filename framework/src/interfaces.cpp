@@ -94,11 +94,15 @@ FeedbackLevel FeedbackLevelFromString(const std::string& text) {
 
 const char* ToString(Verdict verdict) { return verdict == Verdict::kGood ? "good" : "poor"; }
 
-double LabelRecord::TeamShare() const {
-  if (agents.empty()) return 0.0;
+int LabelRecord::GoodCount() const {
   int good = 0;
   for (const auto& a : agents) good += a.verdict == Verdict::kGood;
-  return static_cast<double>(good) / static_cast<double>(agents.size());
+  return good;
+}
+
+double LabelRecord::TeamShare() const {
+  if (agents.empty()) return 0.0;
+  return static_cast<double>(GoodCount()) / static_cast<double>(agents.size());
 }
 
 }  // namespace prefmarl

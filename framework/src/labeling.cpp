@@ -14,21 +14,38 @@
 
 namespace prefmarl {
 
-std::shared_ptr<Evaluator> CreateEvaluator(const std::string& name, const std::vector<std::string>& overrides,
-                                           const std::vector<std::string>& all_names) {
+namespace {
+
+// The parameters of component `name` among `overrides`, each of which must name one of `all_names`.
+YAML::Node ParamsFromOverrides(const std::string& name, const std::vector<std::string>& overrides,
+                               const std::vector<std::string>& all_names) {
   for (const auto& text : overrides) {
     const std::string target = text.substr(0, std::min(text.find('.'), text.find('=')));
     if (text.find('.') == std::string::npos || text.find('.') > text.find('=') ||
         std::find(all_names.begin(), all_names.end(), target) == all_names.end()) {
       std::string names;
       for (const auto& n : all_names) names += (names.empty() ? "" : ", ") + n;
-      throw ConfigError("--set " + text + ": expected <evaluator>.<parameter>=<value> with an evaluator of this command (" +
+      throw ConfigError("--set " + text + ": expected <evaluator>.<parameter>=<value> naming a component of this command (" +
                         names + ")");
     }
   }
   YAML::Node config(YAML::NodeType::Map);
   ApplyOverrides(config, overrides);
-  return LoadedRegistry().Create<Evaluator>(name, config[name] ? config[name] : YAML::Node(YAML::NodeType::Map));
+  return config[name] ? config[name] : YAML::Node(YAML::NodeType::Map);
+}
+
+// The names overrides may address: the evaluators, and the teacher when there is one.
+std::vector<std::string> OverrideTargets(const LabelingOptions& options) {
+  std::vector<std::string> names = options.evaluators;
+  if (!options.teacher.empty()) names.push_back(options.teacher);
+  return names;
+}
+
+}  // namespace
+
+std::shared_ptr<Evaluator> CreateEvaluator(const std::string& name, const std::vector<std::string>& overrides,
+                                           const std::vector<std::string>& all_names) {
+  return LoadedRegistry().Create<Evaluator>(name, ParamsFromOverrides(name, overrides, all_names));
 }
 
 std::vector<std::vector<LabelRecord>> LabelEpisodes(const EpisodeReader& reader,
@@ -40,6 +57,21 @@ std::vector<std::vector<LabelRecord>> LabelEpisodes(const EpisodeReader& reader,
     for (std::size_t k = 0; k < evaluators.size(); ++k) {
       records[k].push_back(evaluators[k]->Evaluate(episode));
       records[k].back().dataset = reader.Fingerprint();
+    }
+  }
+  return records;
+}
+
+std::vector<std::vector<LabelRecord>> LabelEpisodes(const EpisodeReader& reader,
+                                                    const std::vector<std::shared_ptr<Teacher>>& teachers, uint64_t seed) {
+  std::vector<std::vector<LabelRecord>> records(teachers.size());
+  for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
+    const EpisodeRecord episode = reader.Read(i);
+    for (std::size_t k = 0; k < teachers.size(); ++k) {
+      AgentAnswer answer = teachers[k]->LabelEpisode(episode, seed);
+      if (!answer.answered) continue;
+      answer.record.dataset = reader.Fingerprint();
+      records[k].push_back(std::move(answer.record));
     }
   }
   return records;
@@ -77,6 +109,13 @@ bool LabelingOptions::IsValid(std::string* error) const {
     }
   }
   if (!(noise >= 0.0 && noise <= 1.0)) return fail(fmt::format("noise {} is outside [0, 1]", noise));
+  if (!teacher.empty() && noise != 0.0) {
+    return fail("teacher '" + teacher + "' and noise " + fmt::format("{}", noise) +
+                " are both given; a teacher's mistakes are its noise (e.g. teacher mistake with mistake.p=0.1)");
+  }
+  if (!teacher.empty() && names.count(teacher) != 0) {
+    return fail("teacher '" + teacher + "' has the name of an evaluator; overrides could not tell them apart");
+  }
   return true;
 }
 
@@ -86,6 +125,11 @@ double CriterionLabeling::GoodShare() const {
 
 std::string LabelingSummary::BriefReport() const {
   std::string text;
+  if (!teacher.empty()) {
+    for (const auto& c : criteria) {
+      text += fmt::format("{}: answered by {}: {} episodes skipped (no record)\n", c.criterion, teacher, c.skipped);
+    }
+  }
   if (noise != 0.0) {
     for (const auto& c : criteria) {
       text += fmt::format("{}: noise {:.3g}: flipped {} agent labels of the {} training episodes (evaluation split "
@@ -103,13 +147,15 @@ std::string LabelingSummary::BriefReport() const {
 nlohmann::ordered_json LabelingSummary::ToJson() const {
   nlohmann::ordered_json out = {{"episodes_path", episodes_path}, {"dataset", dataset},
                                 {"episodes", episodes},           {"noise", noise},
+                                {"teacher", teacher},
                                 {"train_episodes", train_episodes}, {"seconds", seconds}};
   out["criteria"] = nlohmann::ordered_json::array();
   for (const auto& c : criteria) {
     YAML::Emitter params;
     params << YAML::Flow << c.params;
     nlohmann::ordered_json entry = {{"criterion", c.criterion}, {"out", c.out_path},     {"records", c.records},
-                                    {"params", params.c_str()}, {"flipped", c.flipped}, {"good_share", c.GoodShare()}};
+                                    {"params", params.c_str()}, {"flipped", c.flipped}, {"skipped", c.skipped},
+                                    {"good_share", c.GoodShare()}};
     entry["clean"] = c.clean.ToJson();
     out["criteria"].push_back(std::move(entry));
   }
@@ -121,16 +167,25 @@ LabelingSummary LabelDatasetStage(const LabelingOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw ConfigError("labelling: " + error);
   for (const auto& out : options.out_paths) CheckOutputFile(out, FileKind::kLabelFile, {{"--episodes", options.episodes_path}});
+  const std::vector<std::string> targets = OverrideTargets(options);
   std::vector<std::shared_ptr<Evaluator>> evaluators;
-  for (const auto& name : options.evaluators) evaluators.push_back(CreateEvaluator(name, options.overrides, options.evaluators));
+  for (const auto& name : options.evaluators) evaluators.push_back(CreateEvaluator(name, options.overrides, targets));
+  std::vector<std::shared_ptr<Teacher>> teachers;
+  for (const auto& evaluator : options.teacher.empty() ? std::vector<std::shared_ptr<Evaluator>>() : evaluators) {
+    teachers.push_back(LoadedRegistry().Create<Teacher>(options.teacher,
+                                                         ParamsFromOverrides(options.teacher, options.overrides, targets)));
+    teachers.back()->Attach(evaluator);
+  }
   const EpisodeReader reader(options.episodes_path);
-  std::vector<std::vector<LabelRecord>> labels = LabelEpisodes(reader, evaluators);
+  std::vector<std::vector<LabelRecord>> labels =
+      teachers.empty() ? LabelEpisodes(reader, evaluators) : LabelEpisodes(reader, teachers, options.noise_seed);
 
   LabelingSummary summary;
   summary.episodes_path = options.episodes_path;
   summary.dataset = reader.Fingerprint();
   summary.episodes = reader.NumEpisodes();
   summary.noise = options.noise;
+  if (!teachers.empty()) summary.teacher = teachers.front()->DefaultSource();
   std::vector<int64_t> ids;
   for (const auto& r : labels.front()) ids.push_back(r.episode);
   const EpisodeSplit split = SplitByEpisode(ids);
@@ -140,6 +195,7 @@ LabelingSummary LabelDatasetStage(const LabelingOptions& options) {
     c.criterion = options.evaluators[k];
     c.out_path = options.out_paths[k];
     c.records = labels[k].size();
+    c.skipped = static_cast<std::size_t>(reader.NumEpisodes()) - c.records;
     c.clean = SummarizeSatisfaction(labels[k]);
     c.params = YAML::Clone(evaluators[k]->ResolvedParams().Yaml());
     if (options.noise != 0.0) c.flipped = FlipAgentLabels(labels[k], split, options.noise, options.noise_seed);

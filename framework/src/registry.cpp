@@ -9,7 +9,8 @@ namespace prefmarl {
 Component::~Component() = default;
 
 const std::vector<std::string>& InterfaceNames() {
-  static const std::vector<std::string> names = {"algorithm", "environment", "evaluator", "policy", "reward_model"};
+  static const std::vector<std::string> names = {"algorithm", "environment", "evaluator", "policy", "reward_model",
+                                                 "teacher"};
   return names;
 }
 

@@ -15,23 +15,17 @@
 namespace prefmarl {
 namespace {
 
-std::vector<std::string> EvaluatorNames() {
-  std::vector<std::string> names;
-  for (const auto* info : LoadedRegistry().List(Evaluator::kInterfaceName)) names.push_back(info->name);
-  return names;
-}
-
 class EvaluatorConformance : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(EvaluatorConformance, PassesTheSuiteOnItsEpisodesAndTheGoldenOnes) {
-  std::vector<EpisodeRecord> golden;
-  for (const auto& episode : testing::GoldenEpisodes()) golden.push_back(episode.record);
+  const std::vector<EpisodeRecord> golden = testing::GoldenRecords();
   ConformanceOptions options;
   options.extra_episodes = golden;
   EXPECT_TRUE(testing::PassesConformance("evaluator", GetParam(), options));
 }
 
-INSTANTIATE_TEST_SUITE_P(AllEvaluators, EvaluatorConformance, ::testing::ValuesIn(EvaluatorNames()),
+INSTANTIATE_TEST_SUITE_P(AllEvaluators, EvaluatorConformance,
+                         ::testing::ValuesIn(testing::ComponentNames(Evaluator::kInterfaceName)),
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
 // Breaks one promise each: what Evaluate() itself refuses.
@@ -102,7 +96,7 @@ TEST(EvaluatorConformanceTest, WrongEvaluatorsFailTheCheckOfTheirFault) {
 }
 
 TEST(EvaluatorConformanceTest, TheThreeCriteriaAreRegistered) {
-  const auto names = EvaluatorNames();
+  const auto names = testing::ComponentNames(Evaluator::kInterfaceName);
   for (const char* expected : {"in_circle", "crossing", "assignment"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
   }

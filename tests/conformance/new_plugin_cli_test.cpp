@@ -54,6 +54,13 @@ TEST(NewPluginCli, WritesThePluginItsBuildAndItsTest) {
   ASSERT_EQ(testing::RunCli("new-plugin reward_model my_model --out " + model.string()).exit_code, 0);
   EXPECT_NE(Read(model / "CMakeLists.txt").find("prefmarl_add_plugin(my_model SOURCES my_model.cpp LIBRARIES prefmarl::nn)"),
             std::string::npos);
+  // A teacher derives from the Teacher interface and tests itself against an evaluator.
+  const fs::path teacher = dir.parent_path() / "my_teacher";
+  fs::remove_all(teacher);
+  ASSERT_EQ(testing::RunCli("new-plugin teacher my_teacher --out " + teacher.string()).exit_code, 0);
+  EXPECT_NE(Read(teacher / "my_teacher.cpp").find("class MyTeacher final : public prefmarl::Teacher"), std::string::npos);
+  EXPECT_NE(Read(teacher / "my_teacher_test.cpp").find("PassesConformance(\"teacher\", \"my_teacher\")"),
+            std::string::npos);
 }
 
 TEST(NewPluginCli, RefusesABadNameOrAFolderInUse) {
@@ -75,7 +82,7 @@ TEST(NewPluginCli, RefusesABadNameOrAFolderInUse) {
       << "something was written beside the refused folder";
   const auto r = testing::RunCli("new-plugin policy my_policy --out " + (base / "c").string());
   EXPECT_EQ(r.exit_code, 64) << r.output;
-  EXPECT_NE(r.output.find("kind: policy not in {evaluator,reward_model,environment}"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("kind: policy not in {evaluator,reward_model,environment,teacher}"), std::string::npos) << r.output;
 }
 
 }  // namespace

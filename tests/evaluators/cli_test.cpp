@@ -90,6 +90,50 @@ TEST_F(LabelCliTest, NoiseFlipsTrainingLabelsOnly) {
   EXPECT_NE(Output().find("expected <evaluator>.<parameter>=<value>"), std::string::npos) << Output();
 }
 
+TEST_F(LabelCliTest, ATeacherAnswersForEachEvaluator) {
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator in_circle --out " + Path("teacher_truth.jsonl")), 0) << Output();
+  const auto truth = ReadLabelFile(Path("teacher_truth.jsonl"));
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator in_circle --teacher oracle --out " + Path("teacher_oracle.jsonl")),
+            0)
+      << Output();
+  EXPECT_NE(Output().find("in_circle: answered by teacher:oracle(): 0 episodes skipped"), std::string::npos) << Output();
+  const auto oracle = ReadLabelFile(Path("teacher_oracle.jsonl"));
+  ASSERT_EQ(oracle.size(), truth.size());
+  for (std::size_t r = 0; r < truth.size(); ++r) {
+    EXPECT_EQ(oracle[r].source, "teacher:oracle()");
+    EXPECT_EQ(oracle[r].dataset, truth[r].dataset);
+    for (std::size_t a = 0; a < truth[r].agents.size(); ++a) EXPECT_EQ(oracle[r].agents[a].verdict, truth[r].agents[a].verdict);
+  }
+  // A teacher who always errs, with its parameter set like an evaluator's.
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator in_circle --teacher mistake --set mistake.p=1 --seed 4 --out " +
+                Path("teacher_mistake.jsonl")),
+            0)
+      << Output();
+  const auto wrong = ReadLabelFile(Path("teacher_mistake.jsonl"));
+  ASSERT_EQ(wrong.size(), truth.size());
+  EXPECT_EQ(wrong[0].source.rfind("teacher:mistake(p=1", 0), 0u) << wrong[0].source;
+  for (std::size_t r = 0; r < truth.size(); ++r) {
+    for (std::size_t a = 0; a < truth[r].agents.size(); ++a) EXPECT_NE(wrong[r].agents[a].verdict, truth[r].agents[a].verdict);
+  }
+  // Skipped episodes have no record.
+  ASSERT_EQ(Run("label --episodes " + Path("e.h5") + " --evaluator in_circle --teacher skip --set skip.q=1 --out " +
+                Path("teacher_skip.jsonl")),
+            0)
+      << Output();
+  EXPECT_NE(Output().find("10 episodes skipped (no record)"), std::string::npos) << Output();
+  EXPECT_TRUE(ReadLabelFile(Path("teacher_skip.jsonl")).empty());
+  // Refused in one line, nothing written.
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"--teacher mistake --noise 0.1", "teacher 'mistake' and noise 0.1 are both given"},
+           {"--teacher nope", "unknown teacher 'nope'"},
+           {"--teacher in_circle", "teacher 'in_circle' has the name of an evaluator"},
+           {"--teacher skip --set skip.q=2", "parameter 'q'"}}) {
+    EXPECT_NE(Run("label --episodes " + Path("e.h5") + " --evaluator in_circle " + args + " --out " + Path("teacher_refused.jsonl")), 0);
+    EXPECT_NE(Output().find(message), std::string::npos) << args << ": " << Output();
+    EXPECT_FALSE(fs::exists(Path("teacher_refused.jsonl"))) << args;
+  }
+}
+
 TEST_F(LabelCliTest, ImportIsAllOrNothing) {
   std::ofstream(Path("people.jsonl")) << R"({"episode": 1, "pursuer": 0, "verdict": "good"})" "\n"
                                       << R"({"episode": 1, "pursuer": 1, "verdict": "poor"})" "\n"

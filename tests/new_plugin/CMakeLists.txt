@@ -1,5 +1,5 @@
 # `prefmarl new-plugin` output for each kind, built out of tree against this build with the
-# -Dprefmarl_DIR it prints (one configure for the three), loaded, passing its own test and
+# -Dprefmarl_DIR it prints (one configure for the four), loaded, passing its own test and
 # `prefmarl check-plugin`. Builds with -j 2.
 add_test(NAME new_plugin_output_builds_and_passes_check_plugin
   COMMAND ${CMAKE_COMMAND} -E env --unset=PREFMARL_PLUGIN_PATH

@@ -94,4 +94,10 @@ const std::vector<GoldenEpisode>& GoldenEpisodes() {
   return episodes;
 }
 
+std::vector<EpisodeRecord> GoldenRecords() {
+  std::vector<EpisodeRecord> records;
+  for (const GoldenEpisode& episode : GoldenEpisodes()) records.push_back(episode.record);
+  return records;
+}
+
 }  // namespace prefmarl::testing

@@ -23,5 +23,7 @@ struct GoldenEpisode {
 std::string GoldenPath();
 // All episodes of the golden file (parsed once, cached).
 const std::vector<GoldenEpisode>& GoldenEpisodes();
+// Their records alone, in file order (ids 0, 1, ...).
+std::vector<EpisodeRecord> GoldenRecords();
 
 }  // namespace prefmarl::testing

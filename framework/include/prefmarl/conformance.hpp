@@ -43,8 +43,8 @@ struct ConformanceOptions {
   // the evaluators' recorded episodes; "" = the first environment of the component's own library,
   // else the first registered one.
   std::string environment;
-  // Episodes the evaluator suite labels besides ConformanceEpisodes() and those the environment
-  // plays (e.g. golden episodes). Not owned; must outlive the call.
+  // Episodes the evaluator and teacher suites label besides ConformanceEpisodes() and those the
+  // environment plays (e.g. golden episodes). Not owned; must outlive the call.
   std::span<const EpisodeRecord> extra_episodes;
 
   // False with a message naming the field and its value when `environment` is set and is not an
@@ -66,6 +66,17 @@ std::vector<CheckResult> CheckEnvironment(const Registry& registry, const std::s
 // the episodes to label (see EvaluatorEpisodes()).
 std::vector<CheckResult> CheckEvaluator(const Registry& registry, const std::string& name,
                                         std::span<const EpisodeRecord> episodes);
+
+// Attached in turn to every registered evaluator (at least one), with a few seeds: every episode
+// of `episodes` answered at agent level (the record names the episode, the evaluator as
+// criterion and a "teacher:..." source; poor verdicts with evidence inside the episode) and every
+// pair at team level (a preference between the two episodes asked about); swapping the two
+// episodes gives the same answer; the answers are deterministic (again, and from a second object)
+// and do not depend on the order of the queries; records round-trip through JSON; an
+// inconsistent record and an unknown parameter are refused. `episodes` as for CheckEvaluator,
+// renumbered 0, 1, ... by their position (answers depend on the ids, distinct in a dataset).
+std::vector<CheckResult> CheckTeacher(const Registry& registry, const std::string& name,
+                                      std::span<const EpisodeRecord> episodes);
 
 // Created with its defaults (and, where it declares int parameters obs_size / num_actions, the
 // environment's sizes); acts on every alive agent within the action set and -1 for the others,

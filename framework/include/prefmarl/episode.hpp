@@ -92,4 +92,12 @@ struct EpisodeRecord {
   void Validate(const std::string& where) const;
 };
 
+// The last `steps` steps of `episode` as an episode of its own, what a person who watched only
+// the end saw: states length-steps..length become states 0..steps, the step arrays of those steps
+// become steps 1..steps, and events of those steps are kept with their steps shifted; events of
+// earlier steps are dropped (an agent dead before the window is then simply not alive in any of
+// its states). Keeps the id, counts, outcome, environment and parameters; seed 0, as for an
+// episode that starts from a state. The whole episode when steps >= length; steps >= 0.
+EpisodeRecord LastSteps(const EpisodeRecord& episode, int steps);
+
 }  // namespace prefmarl

@@ -1,5 +1,6 @@
 // The labelling stage: every episode of a dataset judged by one or more evaluators (by name, with
-// `<evaluator>.<parameter>=<value>` overrides), one label file per criterion.
+// `<evaluator>.<parameter>=<value>` overrides), or by a simulated teacher on each of them
+// (teacher.hpp), one label file per criterion.
 //
 //   LabelingOptions options;
 //   options.episodes_path = "data/episodes.h5";
@@ -22,6 +23,7 @@
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/feedback.hpp"
 #include "prefmarl/labels.hpp"
+#include "prefmarl/teacher.hpp"
 
 namespace prefmarl {
 
@@ -37,6 +39,10 @@ std::shared_ptr<Evaluator> CreateEvaluator(const std::string& name, const std::v
 // (reading dominates the cost). Nothing is written.
 std::vector<std::vector<LabelRecord>> LabelEpisodes(const EpisodeReader& reader,
                                                     const std::vector<std::shared_ptr<Evaluator>>& evaluators);
+// The same through teachers (each attached to its evaluator), asked with `seed`: one record per
+// episode the teacher answers; the episodes it skips have none.
+std::vector<std::vector<LabelRecord>> LabelEpisodes(const EpisodeReader& reader,
+                                                    const std::vector<std::shared_ptr<Teacher>>& teachers, uint64_t seed);
 
 // Episode id -> number of pursuers of every episode of `reader`, for validating imported labels.
 std::map<int64_t, int> PursuersByEpisode(const EpisodeReader& reader);
@@ -56,6 +62,10 @@ struct LabelingOptions {
   // (feedback.hpp, FlipAgentLabels) in every file, with `noise_seed`; 0 writes the clean labels.
   double noise = 0.0;
   uint64_t noise_seed = 0;
+  // A teacher (teacher.hpp) that answers instead of each evaluator, attached to it, with
+  // noise_seed as the seed of its answers; `<teacher>.<parameter>=<value>` overrides set its
+  // parameters. Empty: the evaluators' verdicts. Not with noise, and not named like an evaluator.
+  std::string teacher;
 
   // False with a message naming the field, its value and the violated constraint.
   bool IsValid(std::string* error) const;
@@ -66,8 +76,9 @@ struct CriterionLabeling {
   std::string criterion;  // the evaluator's name
   std::string out_path;
   std::size_t records = 0;          // episodes labelled (one record each)
-  SatisfactionStats clean;          // of the labels before noise
+  SatisfactionStats clean;          // of the labels before noise (the teacher's answers with a teacher)
   std::size_t flipped = 0;          // agent labels flipped by the noise
+  std::size_t skipped = 0;          // episodes the teacher left unanswered (no record)
   YAML::Node params;                // the evaluator's resolved parameters
   // Share of pursuers labelled good over all episodes (clean labels), 0 for none.
   double GoodShare() const;
@@ -79,11 +90,12 @@ struct LabelingSummary {
   int64_t episodes = 0;
   std::size_t train_episodes = 0;  // episodes of the training split (the only ones noise touches)
   double noise = 0.0;
+  std::string teacher;  // the teacher's source ("teacher:mistake(p=0.1)"), empty without one
   std::vector<CriterionLabeling> criteria;  // in the order of LabelingOptions::evaluators
   double seconds = 0.0;                     // wall time of the stage
 
   // One line per criterion: "in_circle: satisfaction 61.2 % [...] ...; wrote FILE (N records)",
-  // with the noise line first when there is noise.
+  // with the noise line first when there is noise, the teacher's line when there is a teacher.
   std::string BriefReport() const;
   nlohmann::ordered_json ToJson() const;
 };

@@ -42,6 +42,7 @@ struct LabelRecord {
   std::string dataset;
   std::vector<AgentLabel> agents;  // one per learning agent, in index order
   int line = 0;  // the line of the label file it was read from, for messages (0: not read from one)
+  int GoodCount() const;     // agents labelled good
   double TeamShare() const;  // share of agents labelled good
 };
 

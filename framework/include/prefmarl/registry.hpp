@@ -24,7 +24,7 @@ namespace prefmarl {
 class LoadedLibrary;  // plugin_loader.hpp
 
 // The interfaces components implement: "algorithm", "environment", "evaluator", "policy",
-// "reward_model".
+// "reward_model", "teacher".
 const std::vector<std::string>& InterfaceNames();
 
 using ComponentFactory = std::function<std::unique_ptr<Component>(const Params&)>;
@@ -34,7 +34,7 @@ struct ComponentInfo {
   // Keeps the plugin loaded while the entry exists. Declared first so that it is destroyed last,
   // after the factory whose code lives in the library.
   std::shared_ptr<LoadedLibrary> library;
-  std::string interface_name;  // "environment", "policy", "evaluator", "reward_model", "algorithm"
+  std::string interface_name;  // "environment", "policy", "evaluator", "reward_model", "algorithm", "teacher"
   std::string name;            // short name used in configs, e.g. "usv_pursuit"
   std::string summary;         // one line for `prefmarl plugins`
   ParamSpecs params;           // declared parameters (see params.hpp)

@@ -18,6 +18,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
@@ -49,6 +50,14 @@ inline Registry& LoadPlugin(const std::string& path) {
 template <typename Interface>
 std::shared_ptr<Interface> Create(const std::string& name, const std::string& params_yaml = "{}") {
   return LoadedRegistry().Create<Interface>(name, YAML::Load(params_yaml));
+}
+
+// The names of every component of interface `interface_name` in LoadedRegistry(), sorted: the
+// values of a test over all of them (INSTANTIATE_TEST_SUITE_P).
+inline std::vector<std::string> ComponentNames(const std::string& interface_name) {
+  std::vector<std::string> names;
+  for (const ComponentInfo* info : LoadedRegistry().List(interface_name)) names.push_back(info->name);
+  return names;
 }
 
 // Success when every check passed; else a failure listing each failed check and its reason.

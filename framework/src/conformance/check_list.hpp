@@ -36,6 +36,20 @@ void RequireThrows(Body&& body, const std::string& what) {
   Fail(what + " was accepted");
 }
 
+// Fails unless creating `name` of `Interface` with the parameter no_such_parameter is refused
+// with a ConfigError that names it.
+template <typename Interface>
+void RequireRefusesUnknownParameter(const Registry& registry, const std::string& name) {
+  try {
+    registry.Create<Interface>(name, YAML::Load("{no_such_parameter: 1}"));
+  } catch (const ConfigError& e) {
+    Require(std::string(e.what()).find("no_such_parameter") != std::string::npos,
+            std::string("the refusal does not name the key: ") + e.what());
+    return;
+  }
+  Fail("the unknown parameter 'no_such_parameter' was accepted");
+}
+
 // Collects the results of a suite's checks in order.
 class CheckList {
  public:

@@ -128,10 +128,10 @@ std::vector<CheckResult> RunSuite(const Registry& registry, const ComponentInfo&
                                   const ConformanceOptions& options) {
   const std::string& kind = info.interface_name;
   if (kind == Environment::kInterfaceName) return CheckEnvironment(registry, info.name);
-  if (kind == "evaluator") {
+  if (kind == "evaluator" || kind == "teacher") {
     std::vector<EpisodeRecord> episodes = EvaluatorEpisodes(registry, environment);
     episodes.insert(episodes.end(), options.extra_episodes.begin(), options.extra_episodes.end());
-    return CheckEvaluator(registry, info.name, episodes);
+    return kind == "evaluator" ? CheckEvaluator(registry, info.name, episodes) : CheckTeacher(registry, info.name, episodes);
   }
   if (environment.empty()) {
     return {{"environment_available", false,

@@ -65,16 +65,8 @@ std::vector<CheckResult> CheckEvaluator(const Registry& registry, const std::str
     conformance::RequireThrows<FileError>([&] { evaluator->Evaluate(broken); }, "a record with one x value short");
   });
 
-  checks.Run("refuses_unknown_parameters", [&] {
-    try {
-      registry.Create<Evaluator>(name, YAML::Load("{no_such_parameter: 1}"));
-    } catch (const ConfigError& e) {
-      Require(std::string(e.what()).find("no_such_parameter") != std::string::npos,
-              std::string("the refusal does not name the key: ") + e.what());
-      return;
-    }
-    Fail("the unknown parameter 'no_such_parameter' was accepted");
-  });
+  checks.Run("refuses_unknown_parameters",
+             [&] { conformance::RequireRefusesUnknownParameter<Evaluator>(registry, name); });
 
   checks.Run("valid_overlay", [&] { evaluator->Overlay(); });  // Overlay() validates its shapes
   return checks.Take();

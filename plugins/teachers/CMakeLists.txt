@@ -1,0 +1,1 @@
+prefmarl_add_plugin(teachers SOURCES teachers.cpp)

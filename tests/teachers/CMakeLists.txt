@@ -1,0 +1,1 @@
+prefmarl_add_test(test_teachers SOURCES teachers_test.cpp last_steps_test.cpp)
