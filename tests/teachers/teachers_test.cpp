@@ -247,6 +247,7 @@ TEST(TeachersTest, AnswersAreLabelRecordsTheLabelFileWritersWrite) {
 TEST(TeachersTest, TheEntryPointsRefuseWhatTheyPromiseTo) {
   const auto episodes = testing::GoldenRecords();
   const auto unattached = LoadedRegistry().Create<Teacher>("oracle");
+  EXPECT_FALSE(unattached->Attached());
   try {
     unattached->LabelEpisode(episodes[0], 1);
     ADD_FAILURE() << "an unattached teacher answered";

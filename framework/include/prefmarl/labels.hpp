@@ -36,7 +36,7 @@ struct LabelRecord {
   int schema = kLabelSchemaVersion;
   int64_t episode = 0;    // EpisodeRecord::id within its dataset
   std::string criterion;  // e.g. "crossing"
-  std::string source;     // evaluator name, "human:<name>" or "import"
+  std::string source;     // evaluator name, "human:<name>", "import" or "teacher:<name>(<params>)"
   // Fingerprint of the episode dataset the labels judge (EpisodeReader::Fingerprint(),
   // episode_io.hpp); empty for records written before datasets had one.
   std::string dataset;
@@ -74,7 +74,7 @@ struct TeamLabelRecord {
   int64_t better = 0;  // EpisodeRecord::id of the preferred episode
   int64_t worse = 0;   // EpisodeRecord::id of the other one
   std::string criterion;
-  std::string source;   // "human:<name>", or another tool's name
+  std::string source;   // "human:<name>", "teacher:<name>(<params>)", or another tool's name
   std::string dataset;  // fingerprint of the episode dataset, as in LabelRecord
   int line = 0;         // as in LabelRecord
 };
