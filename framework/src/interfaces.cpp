@@ -98,11 +98,15 @@ const char* ToString(Verdict verdict) { return verdict == Verdict::kGood ? "good
 
 const char* ToString(SkipReason reason) { return reason == SkipReason::kCantTell ? "cant_tell" : "about_the_same"; }
 
-double LabelRecord::TeamShare() const {
-  if (agents.empty()) return 0.0;
+int LabelRecord::GoodCount() const {
   int good = 0;
   for (const auto& a : agents) good += a.verdict == Verdict::kGood;
-  return static_cast<double>(good) / static_cast<double>(agents.size());
+  return good;
+}
+
+double LabelRecord::TeamShare() const {
+  if (agents.empty()) return 0.0;
+  return static_cast<double>(GoodCount()) / static_cast<double>(agents.size());
 }
 
 }  // namespace prefmarl

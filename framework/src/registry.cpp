@@ -10,7 +10,7 @@ Component::~Component() = default;
 
 const std::vector<std::string>& InterfaceNames() {
   static const std::vector<std::string> names = {"algorithm", "environment", "evaluator", "policy", "query_selector",
-                                                 "reward_model"};
+                                                 "reward_model", "teacher"};
   return names;
 }
 

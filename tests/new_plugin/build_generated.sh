@@ -7,13 +7,13 @@ set -euo pipefail
 work=$1 cxx=$2 cli=$3
 rm -rf "$work"
 mkdir -p "$work"
-declare -A kinds=([kit_rule]=evaluator [kit_model]=reward_model [kit_env]=environment [kit_selector]=query_selector)
+declare -A kinds=([kit_rule]=evaluator [kit_model]=reward_model [kit_env]=environment [kit_selector]=query_selector [kit_teacher]=teacher)
 {
   echo "cmake_minimum_required(VERSION 3.25)"
   echo "project(generated_plugins LANGUAGES CXX)"
   echo "enable_testing()"
 } >"$work/CMakeLists.txt"
-for name in kit_rule kit_model kit_env kit_selector; do
+for name in kit_rule kit_model kit_env kit_selector kit_teacher; do
   printed=$("$cli" new-plugin "${kinds[$name]}" "$name" --out "$work/$name")
   echo "add_subdirectory($name)" >>"$work/CMakeLists.txt"
 done
@@ -21,6 +21,6 @@ package_option=$(grep -o -- '-Dprefmarl_DIR=[^ ]*' <<<"$printed")
 cmake -S "$work" -B "$work/build" -DCMAKE_CXX_COMPILER="$cxx" "$package_option" >/dev/null
 cmake --build "$work/build" -j 2 >/dev/null
 ctest --test-dir "$work/build" --output-on-failure
-for name in kit_rule kit_model kit_env kit_selector; do
+for name in kit_rule kit_model kit_env kit_selector kit_teacher; do
   "$cli" check-plugin "$work/build/plugins/prefmarl_$name.so"
 done

@@ -24,7 +24,7 @@ namespace prefmarl {
 class LoadedLibrary;  // plugin_loader.hpp
 
 // The interfaces components implement: "algorithm", "environment", "evaluator", "policy",
-// "query_selector", "reward_model".
+// "query_selector", "reward_model", "teacher".
 const std::vector<std::string>& InterfaceNames();
 
 using ComponentFactory = std::function<std::unique_ptr<Component>(const Params&)>;
