@@ -39,6 +39,28 @@ if(PREFMARL_WITH_MPI AND NOT MPI_C_FOUND)
   message(FATAL_ERROR "PREFMARL_WITH_MPI is ON but no MPI was found: install libopenmpi-dev, or pass -DPREFMARL_WITH_MPI=OFF")
 endif()
 message(STATUS "prefmarl: MPI ${PREFMARL_WITH_MPI}")
+# The Python package (python/: the module _prefmarl and the adapters beside it) is optional too:
+# built when pybind11 and Python's headers are found (Debian's pybind11-dev, python3-dev).
+# Debian's own interpreter is preferred over one found first on PATH (pyenv, a virtualenv): the
+# tests use its python3-numpy and python3-pytest, and `cmake --install` puts the package where it
+# looks. Pass -DPython3_EXECUTABLE=... to build for another.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module NumPy QUIET)
+if(Python3_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(Python3_FOUND AND pybind11_FOUND)
+  set(prefmarl_python_found ON)
+else()
+  set(prefmarl_python_found OFF)
+endif()
+option(PREFMARL_WITH_PYTHON "Build the Python package (python/)" ${prefmarl_python_found})
+if(PREFMARL_WITH_PYTHON AND NOT prefmarl_python_found)
+  message(FATAL_ERROR "PREFMARL_WITH_PYTHON is ON but pybind11 or Python's headers were not found: install pybind11-dev and python3-dev, or pass -DPREFMARL_WITH_PYTHON=OFF")
+endif()
+message(STATUS "prefmarl: Python ${PREFMARL_WITH_PYTHON}")
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # -Wno-maybe-uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics
@@ -80,6 +102,9 @@ include(cmake/prefmarl.cmake)
 add_subdirectory(framework)
 add_subdirectory(plugins)
 add_subdirectory(apps)
+if(PREFMARL_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 if(PREFMARL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -10,6 +10,8 @@ packages=(
   nlohmann-json3-dev libhdf5-dev hdf5-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-h5py python3-numpy
+  # The Python package (python/, PREFMARL_WITH_PYTHON) and its tests (tests/python, run by ctest).
+  pybind11-dev python3-dev python3-pytest
   libcpp-httplib-dev chromium
   # OpenBLAS's pthread build, which becomes libblas.so.3 (its update-alternatives priority is the
   # highest): its thread pool starts when the library loads, before main, as on machines that

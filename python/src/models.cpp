@@ -1,0 +1,202 @@
+// Policies, rollouts, reward models (offline scores, the online path) and fitting one.
+#include <nlohmann/json.hpp>
+
+#include "bindings.hpp"
+#include "prefmarl/checkpoint.hpp"
+#include "prefmarl/collect.hpp"
+#include "prefmarl/episode_io.hpp"
+#include "prefmarl/label_io.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/reward_training.hpp"
+#include "prefmarl/stage_commands.hpp"
+
+namespace prefmarl::python {
+namespace {
+
+py::object JsonToPython(const nlohmann::ordered_json& j) {
+  return py::module_::import("json").attr("loads")(j.dump());
+}
+
+struct PyPolicy {
+  std::shared_ptr<Policy> policy;
+};
+
+struct PyRewardModel {
+  std::shared_ptr<RewardModel> model;
+  std::string path;
+};
+
+// key=value items as `--set` takes them, from a dict of parameters.
+std::vector<std::string> OverridesFromPython(const py::object& params, const std::string& where) {
+  std::vector<std::string> overrides;
+  for (const auto& item : ParamsFromPython(params, where)) {
+    YAML::Emitter value;
+    value << YAML::Flow << item.second;
+    overrides.push_back(item.first.as<std::string>() + "=" + value.c_str());
+  }
+  return overrides;
+}
+
+}  // namespace
+
+void BindModels(py::module_& m) {
+  py::class_<PyPolicy>(m, "Policy", "A policy (policy.hpp): chooses the actions of every learning agent of a batch.")
+      .def_property_readonly("name", [](const PyPolicy& p) { return p.policy->ComponentName(); })
+      .def(
+          "act",
+          [](PyPolicy& p, PyEnvironment& e, bool greedy) {
+            const auto& spec = e.env->Spec();
+            py::array_t<int32_t> actions({spec.num_envs, spec.num_learning});
+            const std::span<int32_t> out(actions.mutable_data(), static_cast<std::size_t>(actions.size()));
+            {
+              py::gil_scoped_release release;
+              p.policy->Act(*e.env, greedy, out);
+            }
+            return actions;
+          },
+          py::arg("env"), py::arg("greedy") = false, R"doc(
+The actions for every game of `env` now: an int32 array (num_envs, num_learning), -1 for agents
+that are not alive. Samples come from each game's own action stream (as `prefmarl rollout`), so a
+seed gives the CLI's episodes; `greedy` takes the most likely actions.)doc");
+
+  m.def(
+      "load_policy",
+      [](const std::string& name_or_path, const py::object& params) {
+        const YAML::Node given = ParamsFromPython(params, "policy '" + name_or_path + "'");
+        return PyPolicy{MakePolicy(name_or_path, LoadedRegistry(), given)};
+      },
+      py::arg("name_or_path"), py::arg("params") = py::none(),
+      "A registered policy by name (heuristic, random) with `params`, or a trained one from a checkpoint file.");
+
+  m.def(
+      "rollout",
+      [](PyPolicy& policy, PyEnvironment& e, int64_t episodes, uint64_t seed, const std::string& out, bool greedy,
+         bool with_observations) {
+        if (episodes < 1) throw ConfigError("rollout: episodes must be >= 1, got " + std::to_string(episodes));
+        EpisodeWriter writer(out, EpisodeFileHeader::ForEnvironment(*e.env, with_observations));
+        CollectOptions options;
+        options.episodes = episodes;
+        options.seed = seed;
+        options.greedy = greedy;
+        options.with_observations = with_observations;
+        CollectSummary summary;
+        {
+          py::gil_scoped_release release;
+          summary = CollectEpisodes(*e.env, *policy.policy, options, [&](EpisodeRecord&& r) { writer.Append(r); });
+          writer.Close();
+        }
+        // CollectEpisodes leaves the games reset: reset() states where they stand.
+        e.reset_done = true;
+        py::dict result;
+        result["out"] = out;
+        result["episodes"] = summary.episodes;
+        result["success_rate"] = summary.SuccessRate();
+        result["mean_length"] = static_cast<double>(summary.env_steps) / static_cast<double>(summary.episodes);
+        result["mean_return"] = summary.mean_return;
+        result["seconds"] = summary.seconds;
+        return result;
+      },
+      py::arg("policy"), py::arg("env"), py::arg("episodes"), py::arg("seed"), py::arg("out"), py::arg("greedy") = false,
+      py::arg("with_observations") = true,
+      "Plays episodes 0..episodes-1 from `seed` on `env` and writes them to the episode file `out` (as `prefmarl rollout`).");
+
+  py::class_<PyRewardModel>(m, "RewardModel", "A trained reward model (reward_model.hpp).")
+      .def_property_readonly("name", [](const PyRewardModel& r) { return r.model->ComponentName(); })
+      .def_property_readonly("path", [](const PyRewardModel& r) { return r.path; })
+      .def(
+          "score",
+          [](PyRewardModel& r, const std::vector<std::shared_ptr<PyEpisode>>& episodes) {
+            RewardData data;
+            data.inputs = r.model->Inputs();
+            for (const auto& episode : episodes) {
+              data.index[episode->record.id] = data.episodes.size();
+              data.episodes.push_back(r.model->Encode(episode->record));
+            }
+            std::vector<std::vector<float>> rewards;
+            {
+              py::gil_scoped_release release;
+              rewards = PredictRewards(*r.model, data);
+            }
+            py::list out;
+            for (const auto& row : rewards) out.append(py::array_t<float>(row.size(), row.data()));
+            return out;
+          },
+          py::arg("episodes"),
+          "Each episode's per-agent rewards R (float32 arrays of num_learning), as `prefmarl score-reward --rewards`.")
+      .def(
+          "score_dataset",
+          [](PyRewardModel& r, const std::string& episodes_path, const std::string& labels_path) {
+            const auto labels = ReadingFile(labels_path, [&] { return ReadLabelFile(labels_path); });
+            const RewardData data =
+                ReadingFile(episodes_path, [&] { return LoadRewardData(episodes_path, labels_path, labels, *r.model); });
+            RewardScores scores;
+            {
+              py::gil_scoped_release release;
+              scores = ScoreRewardModel(*r.model, data);
+            }
+            return JsonToPython(scores.ToJson(data, true));
+          },
+          py::arg("episodes"), py::arg("labels"),
+          "Held-out and overall accuracy, NLL and every agent's reward on labelled episodes, as a dict.")
+      .def(
+          "begin", [](PyRewardModel& r, PyEnvironment& e) { r.model->Begin(*e.env); }, py::arg("env"),
+          "Online: after every env.reset().")
+      .def(
+          "observe",
+          [](PyRewardModel& r, PyEnvironment& e) {
+            py::gil_scoped_release release;
+            r.model->Observe(*e.env, e.last_actions);
+          },
+          py::arg("env"), "Online: after every env.step(), with the actions that step applied.")
+      .def(
+          "terminal_rewards",
+          [](const py::object& self) {
+            auto& r = self.cast<PyRewardModel&>();
+            const auto rewards = r.model->TerminalRewards();
+            const py::ssize_t agents = r.model->Inputs().num_learning;
+            return View({static_cast<py::ssize_t>(rewards.size()) / agents, agents}, rewards.data(), self);
+          },
+          "(num_envs, num_learning) float32: R of each agent whose trajectory ended on the last observed step, raw; 0 elsewhere.")
+      .def_property_readonly("scale", [](const PyRewardModel& r) {
+        return py::make_tuple(r.model->Scale().mean, r.model->Scale().std);
+      }, "(mean, std) of the predicted rewards on the training split.");
+
+  m.def(
+      "load_reward_model",
+      [](const std::string& path) {
+        return PyRewardModel{ReadingFile(path, [&] { return RewardModel::Load(path, LoadedRegistry()); }), path};
+      },
+      py::arg("path"), "A reward model saved by fit-reward (reward_model.h5).");
+
+  m.def(
+      "fit_reward",
+      [](const std::string& episodes, const std::string& labels, const std::string& model, const std::string& out,
+         const std::string& level, double noise, uint64_t seed, const py::object& params, bool resume) {
+        FitRewardFlags flags;
+        flags.episodes = episodes;
+        flags.labels = labels;
+        flags.model = model;
+        flags.level = level;
+        flags.noise = noise;
+        flags.seed = seed;
+        flags.overrides = OverridesFromPython(params, "fit_reward");
+        FitRewardOptions options = FitRewardOptionsFrom(flags);
+        options.out_dir = out;
+        options.resume = resume;
+        FitRewardSummary summary;
+        {
+          py::gil_scoped_release release;
+          summary = ReadingFile(labels, [&] { return ReadingFile(episodes, [&] { return FitRewardStage(options); }); });
+        }
+        nlohmann::ordered_json j = summary.training.ToJson();
+        j["model_path"] = summary.model_path;
+        j["criterion"] = summary.criterion;
+        return JsonToPython(j);
+      },
+      py::arg("episodes"), py::arg("labels"), py::arg("model"), py::arg("out"), py::arg("level") = "",
+      py::arg("noise") = 0.0, py::arg("seed") = 1, py::arg("params") = py::none(), py::arg("resume") = false, R"doc(
+Trains reward model `model` on labelled episodes into the run folder `out`, as `prefmarl fit-reward`
+(params: training options and model parameters, as its --set); returns its --json summary.)doc");
+}
+
+}  // namespace prefmarl::python
