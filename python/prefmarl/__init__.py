@@ -38,6 +38,9 @@ from ._prefmarl import (
     write_labels,
 )
 
+from . import spaces
+from .parallel import ParallelEnv, parallel_env
+
 
 def read_episodes(path):
     """Every episode of the episode file ``path``, as a list of Episode records."""

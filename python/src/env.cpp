@@ -159,20 +159,24 @@ the same memory on every step, overwritten by the next reset() or step().)doc")
       .def_property_readonly("seed", [](const PyEnvironment& e) { return e.seed; })
       .def(
           "reset",
-          [](const py::object& self, std::optional<uint64_t> seed) {
+          [](const py::object& self, std::optional<uint64_t> seed, int64_t first_episode) {
             auto& e = Env(self);
             if (seed) e.seed = *seed;
+            if (first_episode < 0) {
+              throw ConfigError("environment '" + e.env->ComponentName() + "': first_episode must be >= 0, got " +
+                                std::to_string(first_episode));
+            }
             {
               py::gil_scoped_release release;
-              e.env->Reset(e.seed);
+              e.env->Reset(e.seed, first_episode);
             }
             std::fill(e.terminations.begin(), e.terminations.end(), 0);
             std::fill(e.truncations.begin(), e.truncations.end(), 0);
             e.reset_done = true;
             return Observations(self);
           },
-          py::arg("seed") = py::none(),
-          "Starts episodes 0..num_envs-1 from `seed` (default: the last seed given); returns the observations.")
+          py::arg("seed") = py::none(), py::arg("first_episode") = 0,
+          "Starts episodes first_episode.. (one per game) from `seed` (default: the last seed given); returns the observations.")
       .def(
           "step",
           [](const py::object& self, const py::array& actions) {
