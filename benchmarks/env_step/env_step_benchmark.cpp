@@ -1,6 +1,6 @@
 // Stepping a batch of usv_pursuit games with uniformly random actions, observations included.
 // An env-step is one step of one game; items_per_second reports env-steps/s. Arguments: games in
-// the batch, threads.
+// the batch, threads. benchmarks/env_step/env_step.py steps the same batch of 256 from Python beside it.
 #include <benchmark/benchmark.h>
 
 #include <vector>
@@ -35,7 +35,7 @@ void BM_UsvPursuitStep(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()) * num_envs / threads, benchmark::Counter::kIsRate);
 }
 
-BENCHMARK(BM_UsvPursuitStep)->Args({250, 1})->Args({250, 2})->UseRealTime()->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_UsvPursuitStep)->Args({250, 1})->Args({250, 2})->Args({256, 1})->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

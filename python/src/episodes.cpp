@@ -210,7 +210,12 @@ per-step arrays of shape (length, num_learning[, ...]); numpy arrays over the re
       [](const std::string& path, const py::list& records) {
         std::vector<LabelRecord> parsed;
         for (std::size_t i = 0; i < records.size(); ++i) {
-          parsed.push_back(ParseLabelLine(JsonDumps(records[i]), "write_labels: record " + std::to_string(i)));
+          // The parser's FileError is about a line of a file; here the record is a value given.
+          try {
+            parsed.push_back(ParseLabelLine(JsonDumps(records[i]), "write_labels: record " + std::to_string(i)));
+          } catch (const FileError& e) {
+            throw ConfigError(e.what());
+          }
         }
         WriteLabelFile(path, parsed);
       },
