@@ -127,11 +127,13 @@ class ParallelEnv:
         return self.env.final_states[0].reshape(-1).copy()
 
     def render(self):
-        """The game now as an SVG picture (render_mode "svg"); None, with a warning, without a render_mode."""
+        """The game now (after the episode's end: its final state) as an SVG picture (render_mode
+        "svg"); None, with a warning, without a render_mode."""
         if self.render_mode is None:
             warnings.warn("render() was called without a render_mode: create the environment with render_mode='svg'")
             return None
-        return self.env.render(game=0)
+        # After the last step the game has started its next episode: draw the state it ended in.
+        return self.env.render(game=0, final=not self.agents and bool(self.env.episode_done[0]))
 
     def close(self):
         self.agents = []

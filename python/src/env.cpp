@@ -77,10 +77,9 @@ void RequireReset(const PyEnvironment& e) {
   if (!e.reset_done) throw Error("environment '" + e.env->ComponentName() + "': call reset() before step()");
 }
 
-// The current state of one game as an episode of no steps, for a picture of it.
-EpisodeRecord CurrentStateRecord(const Environment& env, int game) {
+// One game's state rows (StateRows() or FinalStateRows()) as an episode of no steps, for a picture.
+EpisodeRecord StateRecord(const Environment& env, int game, std::span<const float> rows) {
   const auto& spec = env.Spec();
-  const AgentStates state = env.State(game);
   EpisodeRecord record;
   record.id = env.EpisodeId(game);
   record.seed = env.EpisodeSeed(game);
@@ -91,13 +90,14 @@ EpisodeRecord CurrentStateRecord(const Environment& env, int game) {
   record.environment = env.ComponentName();
   record.params_yaml = env.ResolvedParams().ToYamlString();
   record.Allocate(0, false);
-  for (int a = 0; a < spec.num_agents; ++a) {
-    record.x[a] = static_cast<float>(state.x[a]);
-    record.y[a] = static_cast<float>(state.y[a]);
-    record.theta[a] = static_cast<float>(state.theta[a]);
-    record.v[a] = static_cast<float>(state.v[a]);
-    record.life[a] = state.life[a];
-    record.alive[a] = state.alive[a];
+  const float* row = rows.data() + static_cast<std::size_t>(game) * spec.num_agents * kNumStateFields;
+  for (int a = 0; a < spec.num_agents; ++a, row += kNumStateFields) {
+    record.x[a] = row[kStateX];
+    record.y[a] = row[kStateY];
+    record.theta[a] = row[kStateTheta];
+    record.v[a] = row[kStateSpeed];
+    record.life[a] = static_cast<int32_t>(row[kStateLife]);
+    record.alive[a] = row[kStateAlive] != 0.0f;
   }
   return record;
 }
@@ -274,13 +274,15 @@ final_observations then holds the finished episode's last observation.)doc")
           "The episodes recorded since the last call, in the order they ended.")
       .def(
           "render",
-          [](const PyEnvironment& e, int game, int size_px) {
+          [](const PyEnvironment& e, int game, bool final, int size_px) {
             RenderOptions options;
             options.size_px = size_px;
-            const EpisodeRecord record = CurrentStateRecord(*e.env, CheckedGame(e, game));
+            const EpisodeRecord record =
+                StateRecord(*e.env, CheckedGame(e, game), final ? e.env->FinalStateRows() : e.env->StateRows());
             return RenderEpisodeSvg(record, e.env->StaticScene(), {}, options);
           },
-          py::arg("game") = 0, py::arg("size_px") = 900, "An SVG picture of game `game` now.");
+          py::arg("game") = 0, py::arg("final") = false, py::arg("size_px") = 900,
+          "An SVG picture of game `game` now, or with `final` of the state its last episode ended in.");
 
   m.def(
       "make_env",

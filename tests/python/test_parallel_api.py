@@ -152,6 +152,9 @@ def test_render_gives_svg_with_svg_mode_and_none_without():
     env.reset(seed=1)
     svg = env.render()
     assert svg.startswith("<svg") and "</svg>" in svg
+    play(env, seed=1)
+    # After the end the game has started its next episode; the picture is of the state it ended in.
+    assert env.render() == env.env.render(final=True) != env.env.render()
     plain = prefmarl.parallel_env(params=PARAMS)
     plain.reset(seed=1)
     with warnings.catch_warnings(record=True) as caught:

@@ -1,0 +1,35 @@
+"""The examples of examples/python run, and the policy-gradient loop learns on a short budget."""
+
+import os
+import sys
+
+import pytest
+
+
+@pytest.fixture(scope="module", autouse=True)
+def examples_on_path(source_dir):
+    sys.path.insert(0, os.path.join(source_dir, "examples", "python"))
+    yield
+    sys.path.remove(os.path.join(source_dir, "examples", "python"))
+
+
+def test_random_agents_play_whole_episodes(tmp_path):
+    import random_agents
+
+    svg = tmp_path / "final.svg"
+    summaries = random_agents.play(episodes=2, seed=1, svg=str(svg))
+    assert [episode for episode, _, _, _ in summaries] == [0, 1]
+    assert all(outcome in ("win", "loss", "timeout") and length > 0 for _, outcome, length, _ in summaries)
+    assert svg.read_text().startswith("<svg")
+
+
+def test_policy_gradient_raises_success_and_return():
+    import policy_gradient
+
+    _, history = policy_gradient.train(updates=15, log=lambda *_: None)
+    uniform, last = history[0], history[-3:].mean(axis=0)
+    # The uniform policy loses every episode (a mean return near -8); 15 updates (about 120,000
+    # env-steps) win or hold out in a fifth of them.
+    assert uniform[1] < 0.05
+    assert last[1] > uniform[1] + 0.1
+    assert last[0] > uniform[0] + 2.0
