@@ -39,28 +39,6 @@ if(PREFMARL_WITH_MPI AND NOT MPI_C_FOUND)
   message(FATAL_ERROR "PREFMARL_WITH_MPI is ON but no MPI was found: install libopenmpi-dev, or pass -DPREFMARL_WITH_MPI=OFF")
 endif()
 message(STATUS "prefmarl: MPI ${PREFMARL_WITH_MPI}")
-# The Python package (python/: the module _prefmarl and the adapters beside it) is optional too:
-# built when pybind11 and Python's headers are found (Debian's pybind11-dev, python3-dev).
-# Debian's own interpreter is preferred over one found first on PATH (pyenv, a virtualenv): the
-# tests use its python3-numpy and python3-pytest, and `cmake --install` puts the package where it
-# looks. Pass -DPython3_EXECUTABLE=... to build for another.
-if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-  set(Python3_EXECUTABLE /usr/bin/python3)
-endif()
-find_package(Python3 COMPONENTS Interpreter Development.Module NumPy QUIET)
-if(Python3_FOUND)
-  find_package(pybind11 CONFIG QUIET)
-endif()
-if(Python3_FOUND AND pybind11_FOUND)
-  set(prefmarl_python_found ON)
-else()
-  set(prefmarl_python_found OFF)
-endif()
-option(PREFMARL_WITH_PYTHON "Build the Python package (python/)" ${prefmarl_python_found})
-if(PREFMARL_WITH_PYTHON AND NOT prefmarl_python_found)
-  message(FATAL_ERROR "PREFMARL_WITH_PYTHON is ON but pybind11 or Python's headers were not found: install pybind11-dev and python3-dev, or pass -DPREFMARL_WITH_PYTHON=OFF")
-endif()
-message(STATUS "prefmarl: Python ${PREFMARL_WITH_PYTHON}")
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 # -Wno-maybe-uninitialized: GCC 12 reports false positives inside its own AVX-512 intrinsics
@@ -89,6 +67,39 @@ option(PREFMARL_BUILD_FUZZERS "Build the targets of tests/fuzz with libFuzzer (c
 if(PREFMARL_BUILD_FUZZERS AND NOT (CMAKE_CXX_COMPILER_ID STREQUAL "Clang" AND PREFMARL_BUILD_TESTS))
   message(FATAL_ERROR "PREFMARL_BUILD_FUZZERS needs clang and the tests: configure with -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang -DPREFMARL_BUILD_TESTS=ON")
 endif()
+
+# The Python package (python/: the module _prefmarl and the adapters beside it) is optional too:
+# built when pybind11 and Python's headers are found (Debian's pybind11-dev, python3-dev).
+# Debian's own interpreter is preferred over one found first on PATH (pyenv, a virtualenv): the
+# tests use its python3-numpy and python3-pytest, and `cmake --install` puts the package where it
+# looks. Pass -DPython3_EXECUTABLE=... to build for another.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module NumPy QUIET)
+if(Python3_FOUND)
+  find_package(pybind11 CONFIG QUIET)
+endif()
+if(Python3_FOUND AND pybind11_FOUND)
+  set(prefmarl_python_found ON)
+else()
+  set(prefmarl_python_found OFF)
+endif()
+# Off by default with the sanitizers: an instrumented module does not load into an uninstrumented
+# python3.
+if(prefmarl_python_found AND NOT PREFMARL_SANITIZERS)
+  set(prefmarl_python_default ON)
+else()
+  set(prefmarl_python_default OFF)
+endif()
+option(PREFMARL_WITH_PYTHON "Build the Python package (python/)" ${prefmarl_python_default})
+if(PREFMARL_WITH_PYTHON AND NOT prefmarl_python_found)
+  message(FATAL_ERROR "PREFMARL_WITH_PYTHON is ON but pybind11 or Python's headers were not found: install pybind11-dev and python3-dev, or pass -DPREFMARL_WITH_PYTHON=OFF")
+endif()
+if(PREFMARL_WITH_PYTHON AND PREFMARL_SANITIZERS)
+  message(FATAL_ERROR "PREFMARL_WITH_PYTHON does not go with PREFMARL_SANITIZERS: an instrumented module does not load into python3; pass -DPREFMARL_WITH_PYTHON=OFF")
+endif()
+message(STATUS "prefmarl: Python ${PREFMARL_WITH_PYTHON}")
 
 # GCC, the compiler of the normal build, fuses a * b + c across statements by default; clang (the
 # sanitizer and fuzzer build) does so only when asked, and its results would then differ from the

@@ -113,3 +113,14 @@ def test_reward_model_errors(tmp_path):
         prefmarl.load_reward_model(str(tmp_path / "none.h5"))
     with pytest.raises(prefmarl.ConfigError, match="'max_epoch'"):
         prefmarl.fit_reward("e.h5", "l.jsonl", "lstm", str(tmp_path / "fit"), params={"max_epoch": 3})
+
+
+def test_rollout_writes_the_clis_dataset(cli, tmp_path):
+    theirs = tmp_path / "cli.h5"
+    cli("rollout", "--policy", "heuristic", "--episodes", 6, "--seed", 12, "--num-envs", 3, "--out", theirs)
+    env = prefmarl.make_env("usv_pursuit", num_envs=2, seed=0)
+    summary = prefmarl.rollout(prefmarl.load_policy("heuristic"), env, episodes=6, seed=12, out=str(tmp_path / "py.h5"))
+    assert summary["episodes"] == 6 and 0.0 <= summary["success_rate"] <= 1.0
+    assert prefmarl.EpisodeFile(str(tmp_path / "py.h5")).fingerprint == prefmarl.EpisodeFile(str(theirs)).fingerprint
+    with pytest.raises(prefmarl.ConfigError, match="episodes must be >= 1"):
+        prefmarl.rollout(prefmarl.load_policy("heuristic"), env, episodes=0, seed=1, out=str(tmp_path / "none.h5"))
