@@ -1,4 +1,10 @@
 // Policies, rollouts, reward models (offline scores, the online path) and fitting one.
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+
 #include <nlohmann/json.hpp>
 
 #include "bindings.hpp"
@@ -37,6 +43,50 @@ std::vector<std::string> OverridesFromPython(const py::object& params, const std
   return overrides;
 }
 
+// Every float dataset under `group` into `out`, named by its path with '.' between the parts.
+void ReadParameterTree(const h5::Group& group, const std::string& prefix, py::dict& out) {
+  for (const auto& child : group.Children()) {
+    H5O_info_t info;
+    if (H5Oget_info_by_name2(group.id(), child.c_str(), &info, H5O_INFO_BASIC, H5P_DEFAULT) < 0) {
+      throw FileError(group.Where(child) + ": cannot inspect");
+    }
+    if (info.type == H5O_TYPE_GROUP) {
+      ReadParameterTree(group.OpenGroup(child), prefix + child + ".", out);
+    } else if (info.type == H5O_TYPE_DATASET) {
+      std::vector<uint64_t> shape;
+      const std::vector<float> values = group.Read<float>(child, &shape);
+      // A bias is stored as one row; PyTorch's is a vector.
+      const bool bias = child.size() >= 4 && child.compare(child.size() - 4, 4, "bias") == 0;
+      if (bias && shape.size() == 2 && shape[0] == 1) shape = {shape[1]};
+      out[py::str(prefix + child)] = py::array_t<float>(std::vector<py::ssize_t>(shape.begin(), shape.end()), values.data());
+    }
+  }
+}
+
+// The state a policy saves in a checkpoint (Policy::SaveState), read back as arrays: written to a
+// temporary HDF5 file, since the state is defined by what the policy writes there.
+py::dict PolicyWeights(const Policy& policy) {
+  static std::atomic<int> counter{0};
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                     ("prefmarl_policy_" + std::to_string(getpid()) + "_" + std::to_string(counter++) + ".h5");
+  struct Removal {
+    const std::filesystem::path& path;
+    ~Removal() {
+      std::error_code ec;
+      std::filesystem::remove(path, ec);
+    }
+  } removal{path};
+  {
+    h5::File file = h5::File::Create(path.string());
+    policy.SaveState(file.Root());
+    file.Commit();
+  }
+  const h5::File file = h5::File::OpenReadOnly(path.string());
+  py::dict out;
+  ReadParameterTree(file.Root(), "", out);
+  return out;
+}
+
 }  // namespace
 
 void BindModels(py::module_& m) {
@@ -57,7 +107,12 @@ void BindModels(py::module_& m) {
           py::arg("env"), py::arg("greedy") = false, R"doc(
 The actions for every game of `env` now: an int32 array (num_envs, num_learning), -1 for agents
 that are not alive. Samples come from each game's own action stream (as `prefmarl rollout`), so a
-seed gives the CLI's episodes; `greedy` takes the most likely actions.)doc");
+seed gives the CLI's episodes; `greedy` takes the most likely actions.)doc")
+      .def(
+          "weights", [](const PyPolicy& p) { return PolicyWeights(*p.policy); },
+          "The policy's parameters as float32 arrays named as in its checkpoint, in PyTorch's layouts "
+          "(\"actor.layers.0.weight\": nn.Linear.weight of the actor's first layer, biases as vectors); empty for a "
+          "scripted policy.");
 
   m.def(
       "load_policy",

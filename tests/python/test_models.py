@@ -124,3 +124,23 @@ def test_rollout_writes_the_clis_dataset(cli, tmp_path):
     assert prefmarl.EpisodeFile(str(tmp_path / "py.h5")).fingerprint == prefmarl.EpisodeFile(str(theirs)).fingerprint
     with pytest.raises(prefmarl.ConfigError, match="episodes must be >= 1"):
         prefmarl.rollout(prefmarl.load_policy("heuristic"), env, episodes=0, seed=1, out=str(tmp_path / "none.h5"))
+
+
+def test_policy_weights_rebuild_the_policy_in_numpy(base_policy):
+    policy = prefmarl.load_policy(base_policy)
+    weights = policy.weights()
+    assert weights["actor.layers.0.weight"].shape == (64, 54) and weights["actor.layers.0.bias"].shape == (64,)
+    assert weights["critic.layers.2.weight"].shape == (1, 64)
+    assert all(w.dtype == np.float32 for w in weights.values())
+    assert prefmarl.load_policy("heuristic").weights() == {}
+    env = prefmarl.make_env("usv_pursuit", num_envs=16, seed=3)
+    env.reset()
+    for _ in range(20):
+        env.step(policy.act(env))
+    # The documented actor, as torch.nn.Sequential(Linear, Tanh, Linear, Tanh, Linear) would run it.
+    hidden = env.observations
+    for i in range(3):
+        hidden = hidden @ weights[f"actor.layers.{i}.weight"].T + weights[f"actor.layers.{i}.bias"]
+        hidden = np.tanh(hidden) if i < 2 else hidden
+    greedy = np.where(env.alive, hidden.argmax(axis=-1), -1)
+    np.testing.assert_array_equal(greedy, policy.act(env, greedy=True))
