@@ -65,7 +65,16 @@ std::shared_ptr<Environment> CreateEnvironment(const Registry& registry, const s
                                                const EnvironmentBatch& batch) {
   std::string error;
   if (!batch.IsValid(&error)) throw ConfigError("environment '" + name + "': " + error);
-  YAML::Node given = params && params.IsMap() ? YAML::Clone(params) : YAML::Node(YAML::NodeType::Map);
+  // A new mapping over the given keys and values themselves, not a clone of them: a clone's nodes
+  // are all "line 1", so messages would no longer name the line or the --set that gave a value.
+  // The batch keys are not shared, so that setting them below leaves `params` as it was.
+  YAML::Node given(YAML::NodeType::Map);
+  if (params && params.IsMap()) {
+    for (const auto& entry : params) {
+      const std::string key = entry.first.Scalar();
+      if (key != kNumEnvsKey && key != kNumThreadsKey) given[entry.first] = entry.second;
+    }
+  }
   given[kNumEnvsKey] = batch.num_envs;
   given[kNumThreadsKey] = batch.num_threads;
   return registry.Create<Environment>(name, given);

@@ -81,6 +81,17 @@ TEST(Cli, AValueFromTheCommandLineIsNotGivenAFileLine) {
   EXPECT_EQ(r.output.find("(line"), std::string::npos) << r.output;
 }
 
+// An environment's parameters pass through CreateEnvironment (environment.hpp), which adds the
+// batch to them: where each came from is still named.
+TEST(Cli, AnEnvironmentParameterIsNamedWhereItCameFrom) {
+  const std::string out = std::string(PREFMARL_BINARY_DIR) + "/tests/cli/never_written.h5";
+  const auto from_set = RunCli("rollout --policy random --episodes 1 --seed 1 --out " + out + " --set max_steps=abc");
+  ExpectOneErrorLine(from_set, "parameter 'max_steps' expects int, got abc (--set 'max_steps=abc')");
+  const std::string path = WriteTemp("env_params.yaml", "max_steps: 50\n\nnope: 3\n");
+  ExpectOneErrorLine(RunCli("rollout --policy random --episodes 1 --seed 1 --out " + out + " --env-config " + path),
+                     "unknown parameter 'nope' (line 3)");
+}
+
 TEST(Cli, MissingParameterFileIsNamed) {
   ExpectOneErrorLine(RunCli("describe policy random --params /nonexistent/p.yaml"),
                      "/nonexistent/p.yaml: cannot open the file");

@@ -50,8 +50,10 @@ def test_unknown_component_names_the_available_ones():
 
 
 def test_unknown_or_bad_parameter_is_a_value_error_naming_it():
-    with pytest.raises(ValueError, match="unknown parameter 'max_step'.*max_steps"):
+    with pytest.raises(ValueError, match="unknown parameter 'max_step'.*max_steps") as raised:
         prefmarl.make_env("usv_pursuit", params={"max_step": 10})
+    # A dict has no lines: the message names none.
+    assert "(line" not in str(raised.value)
     with pytest.raises(prefmarl.ConfigError, match="'max_steps' expects int, got abc"):
         prefmarl.make_env("usv_pursuit", params={"max_steps": "abc"})
     with pytest.raises(prefmarl.ConfigError, match="parameters must be a dict"):
