@@ -248,13 +248,24 @@ LabelRecord ParseLabelLine(const std::string& line, const std::string& where) {
   return record;
 }
 
-void WriteLabelFile(const std::string& path, std::span<const LabelRecord> records) {
+namespace {
+
+template <typename Record>
+void WriteRecords(const std::string& path, std::span<const Record> records) {
   std::string text;
   for (const auto& record : records) {
     text += ToJsonLine(record);
     text += '\n';
   }
   WriteFileAtomically(path, text);
+}
+
+}  // namespace
+
+void WriteLabelFile(const std::string& path, std::span<const LabelRecord> records) { WriteRecords(path, records); }
+
+void WriteTeamLabelFile(const std::string& path, std::span<const TeamLabelRecord> records) {
+  WriteRecords(path, records);
 }
 
 std::vector<LabelRecord> ReadLabelFile(const std::string& path) {

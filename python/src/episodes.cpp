@@ -1,7 +1,10 @@
 // Episode records and files, pictures of episodes, evaluators and label files.
+#include <optional>
+
 #include "bindings.hpp"
 #include "prefmarl/episode_io.hpp"
 #include "prefmarl/evaluator.hpp"
+#include "prefmarl/feedback.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/render.hpp"
@@ -35,6 +38,26 @@ py::list EventsToPython(const std::vector<Event>& events) {
 py::object JsonLoads(const std::string& text) { return py::module_::import("json").attr("loads")(text); }
 std::string JsonDumps(const py::handle& value) {
   return py::module_::import("json").attr("dumps")(value).cast<std::string>();
+}
+
+// Label records given as dicts, each checked as a line of a label file is (a team-level one has
+// "better" and "worse"); ConfigError naming `where` and the record: it is a value given, not a file.
+LabelFileRecords LabelRecordsFromPython(const py::list& records, const std::string& where) {
+  LabelFileRecords parsed;
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    const std::string at = where + ": record " + std::to_string(i);
+    try {
+      const py::handle record = records[i];
+      if (py::isinstance<py::dict>(record) && record.cast<py::dict>().contains("better")) {
+        parsed.team.push_back(ParseTeamLabelLine(JsonDumps(record), at));
+      } else {
+        parsed.agent.push_back(ParseLabelLine(JsonDumps(record), at));
+      }
+    } catch (const FileError& e) {
+      throw ConfigError(e.what());
+    }
+  }
+  return parsed;
 }
 
 class PyEvaluator {
@@ -208,19 +231,49 @@ per-step arrays of shape (length, num_learning[, ...]); numpy arrays over the re
   m.def(
       "write_labels",
       [](const std::string& path, const py::list& records) {
-        std::vector<LabelRecord> parsed;
-        for (std::size_t i = 0; i < records.size(); ++i) {
-          // The parser's FileError is about a line of a file; here the record is a value given.
-          try {
-            parsed.push_back(ParseLabelLine(JsonDumps(records[i]), "write_labels: record " + std::to_string(i)));
-          } catch (const FileError& e) {
-            throw ConfigError(e.what());
-          }
+        const LabelFileRecords parsed = LabelRecordsFromPython(records, "write_labels");
+        if (!parsed.agent.empty() && !parsed.team.empty()) {
+          throw ConfigError("write_labels: the records mix agent-level and team-level ones; a label file holds one kind");
         }
-        WriteLabelFile(path, parsed);
+        if (parsed.team.empty()) {
+          WriteLabelFile(path, parsed.agent);
+        } else {
+          WriteTeamLabelFile(path, parsed.team);
+        }
       },
       py::arg("path"), py::arg("records"),
-      "Writes agent-level label records (dicts, as label() gives) to `path`, each checked as the reader checks it.");
+      "Writes label records (dicts of one level, as label() and read_labels() give) to `path`, each checked as "
+      "the reader checks it.");
+  m.def(
+      "preference_pairs",
+      [](const py::list& records, const std::string& level, std::optional<std::size_t> count, uint64_t seed) {
+        const std::vector<LabelRecord> agent = LabelRecordsFromPython(records, "preference_pairs").agent;
+        std::vector<PreferencePair> pairs = AgentLevelPairs(agent);
+        if (FeedbackLevelFromString(level) == FeedbackLevel::kTeam) {
+          pairs = TeamLevelPairs(agent, count.value_or(pairs.size()), seed);
+        }
+        py::list out;
+        for (const auto& pair : pairs) {
+          py::dict d;
+          d["level"] = ToString(pair.level);
+          d["better_episode"] = pair.better_episode;
+          d["worse_episode"] = pair.worse_episode;
+          d["better_agent"] = pair.better_agent;
+          d["worse_agent"] = pair.worse_agent;
+          out.append(d);
+        }
+        return out;
+      },
+      py::arg("records"), py::arg("level") = "agent", py::arg("count") = py::none(), py::arg("seed") = 1, R"doc(
+The preference pairs of agent-level label records (feedback.hpp): at level "agent" every (good,
+poor) pair of pursuers of an episode; at level "team" `count` (default: as many as the agent-level
+pairs) pairs of episodes with unequal shares of good pursuers, drawn from `seed`.)doc");
+  m.def(
+      "satisfaction",
+      [](const py::list& records) {
+        return JsonLoads(SummarizeSatisfaction(LabelRecordsFromPython(records, "satisfaction").agent).ToJson().dump());
+      },
+      py::arg("records"), "Preference satisfaction of agent-level label records, with its 95 % interval, as a dict.");
 }
 
 }  // namespace prefmarl::python

@@ -78,3 +78,42 @@ def test_evaluator_parameters_are_validated():
     assert prefmarl.make_evaluator("in_circle").params
     with pytest.raises(ValueError, match="unknown parameter 'circle_radiuss'"):
         prefmarl.make_evaluator("in_circle", {"circle_radiuss": 3})
+
+
+@pytest.fixture(scope="module")
+def in_circle_labels(cli, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("in_circle")
+    episodes, labels = folder / "episodes.h5", folder / "in_circle.jsonl"
+    cli("rollout", "--policy", "random", "--episodes", 30, "--seed", 2, "--num-envs", 10, "--out", episodes)
+    summary = json.loads(cli("label", "--episodes", episodes, "--evaluator", "in_circle", "--out", labels, "--json"))
+    return prefmarl.read_labels(str(labels)), summary["criteria"][0]["clean"]
+
+
+def test_satisfaction_and_pairs_equal_the_clis(in_circle_labels):
+    records, clean = in_circle_labels
+    assert prefmarl.satisfaction(records) == clean
+    agent_pairs = prefmarl.preference_pairs(records)
+    assert len(agent_pairs) == clean["agent_pairs"] > 0
+    for pair in agent_pairs:
+        assert pair["level"] == "agent" and pair["better_episode"] == pair["worse_episode"]
+        verdicts = next(r for r in records if r["episode"] == pair["better_episode"])["agents"]
+        assert verdicts[pair["better_agent"]]["verdict"] == "good" and verdicts[pair["worse_agent"]]["verdict"] == "poor"
+    team_pairs = prefmarl.preference_pairs(records, level="team", seed=4)
+    assert len(team_pairs) == len(agent_pairs)
+    assert team_pairs == prefmarl.preference_pairs(records, level="team", seed=4)
+    share = {r["episode"]: r["team_share"] for r in records}
+    assert all(share[p["better_episode"]] > share[p["worse_episode"]] for p in team_pairs)
+    with pytest.raises(ValueError, match="agent, team|feedback level"):
+        prefmarl.preference_pairs(records, level="crowd")
+
+
+def test_team_level_records_round_trip(in_circle_labels, tmp_path):
+    records, _ = in_circle_labels
+    team = [{"schema": 1, "criterion": "in_circle", "source": "human:ana", "better": 4, "worse": 5}]
+    out = tmp_path / "team.jsonl"
+    prefmarl.write_labels(str(out), team)
+    assert prefmarl.read_labels(str(out)) == team
+    with pytest.raises(prefmarl.ConfigError, match="mix agent-level and team-level"):
+        prefmarl.write_labels(str(tmp_path / "mixed.jsonl"), records[:1] + team)
+    with pytest.raises(prefmarl.ConfigError, match="write_labels: record 0"):
+        prefmarl.write_labels(str(tmp_path / "same.jsonl"), [dict(team[0], worse=4)])

@@ -54,6 +54,8 @@ TeamLabelRecord ParseTeamLabelLine(const std::string& line, const std::string& w
 // Reads every record of `path` (empty lines skipped). Refuses the file on the first invalid line
 // and on two records of the same two episodes and criterion (naming both lines).
 std::vector<TeamLabelRecord> ReadTeamLabelFile(const std::string& path);
+// Writes the records to `path` (temporary file, then rename), as WriteLabelFile() does.
+void WriteTeamLabelFile(const std::string& path, std::span<const TeamLabelRecord> records);
 
 // The records of a label file of either kind: agent-level label records (a verdict per pursuer)
 // or team-level records (which of two episodes did better); a file holds one kind.
