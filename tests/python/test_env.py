@@ -168,3 +168,38 @@ def test_policy_driven_batch_records_the_clis_episodes(cli, tmp_path):
         for field in ("x", "y", "theta", "v", "life", "alive", "observation", "action", "reward", "combat"):
             np.testing.assert_array_equal(getattr(mine, field), getattr(theirs, field), err_msg=field)
         assert mine.events == theirs.events
+
+
+def test_other_python_threads_run_while_the_games_step():
+    import sys
+    import threading
+    import time
+
+    env = prefmarl.make_env("usv_pursuit", num_envs=20000, seed=1, num_threads=1)
+    env.reset()
+    actions = np.ones((env.num_envs, env.num_learning), np.int32)
+    counter, stop = [0], threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            counter[0] += 1
+            time.sleep(0)  # gives the GIL up, so the main thread gets it back at once
+
+    # No forced switches: the main thread then holds the GIL from one line to the next, and the
+    # spinner can count between them only while step() has let the GIL go.
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(100.0)
+    spinner = threading.Thread(target=spin)
+    spinner.start()
+    advanced = []
+    try:
+        # A few steps: on a busy machine the spinner may not be scheduled during one.
+        for _ in range(5):
+            before = counter[0]
+            env.step(actions)
+            advanced.append(counter[0] > before)
+    finally:
+        stop.set()
+        spinner.join()
+        sys.setswitchinterval(interval)
+    assert any(advanced)
