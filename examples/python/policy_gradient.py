@@ -3,6 +3,10 @@ environment: one linear softmax policy shared by every pursuer, trained on 64 ga
 Within a minute on one core the mean episode return rises well above the random policy's.
 
     PYTHONPATH=build/python python3 examples/python/policy_gradient.py --updates 60
+
+With --reward-model (a model fitted by `prefmarl fit-reward` or prefmarl.fit_reward) it trains on
+r + lambda * (R - mean) / std as `prefmarl finetune` does: R, the model's reward of an agent's
+trajectory, read online beside the batch and added on the step the trajectory ends.
 """
 
 import argparse
@@ -35,7 +39,8 @@ def bearing_features(observations):
     return np.stack([visible * (cos * dy - sin * dx) / distance, visible * (cos * dx + sin * dy) / distance], axis=-1)
 
 
-def train(updates=60, num_envs=64, horizon=128, learning_rate=0.3, gamma=0.99, seed=1, log=print):
+def train(updates=60, num_envs=64, horizon=128, learning_rate=0.3, gamma=0.99, seed=1, log=print,
+          reward_model=None, reward_lambda=1.0):
     env = prefmarl.make_env("usv_pursuit", num_envs=num_envs, seed=seed)
     rng = np.random.default_rng(seed)
     n, p, obs_size, num_actions = env.num_envs, env.num_learning, env.obs_size, env.num_actions
@@ -49,6 +54,9 @@ def train(updates=60, num_envs=64, horizon=128, learning_rate=0.3, gamma=0.99, s
     done = np.zeros((horizon, n, p), bool)
     acted = np.zeros((horizon, n, p), bool)
     observations = env.reset()
+    if reward_model is not None:
+        reward_model.begin(env)
+        reward_mean, reward_std = reward_model.scale
     history = []
     for update in range(1, updates + 1):
         returns_seen, successes = [], []
@@ -63,6 +71,10 @@ def train(updates=60, num_envs=64, horizon=128, learning_rate=0.3, gamma=0.99, s
             observations, step_rewards, _, _, _ = env.step(actions[t])
             rewards[t] = step_rewards
             done[t] = env.agent_done
+            if reward_model is not None:
+                reward_model.observe(env)
+                learned = (reward_model.terminal_rewards() - reward_mean) / reward_std
+                rewards[t] += reward_lambda * np.where(done[t], learned, 0.0)
             for g in np.flatnonzero(env.episode_done):
                 summary = env.last_episode(g)
                 returns_seen.append(summary["mean_return"])
@@ -94,9 +106,13 @@ def main():
     parser.add_argument("--updates", type=int, default=60)
     parser.add_argument("--num-envs", type=int, default=64)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--reward-model", help="a reward model file: train on r + lambda * R")
+    parser.add_argument("--lambda", dest="reward_lambda", type=float, default=1.0)
     args = parser.parse_args()
     start = time.perf_counter()
-    _, history = train(updates=args.updates, num_envs=args.num_envs, seed=args.seed)
+    model = prefmarl.load_reward_model(args.reward_model) if args.reward_model else None
+    _, history = train(updates=args.updates, num_envs=args.num_envs, seed=args.seed, reward_model=model,
+                       reward_lambda=args.reward_lambda)
     # The first update's episodes are those of the initial policy, uniform over the actions.
     k = max(1, len(history) // 5)
     first, last = history[0], history[-k:].mean(axis=0)

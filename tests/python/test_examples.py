@@ -33,3 +33,25 @@ def test_policy_gradient_raises_success_and_return():
     assert uniform[1] < 0.05
     assert last[1] > uniform[1] + 0.1
     assert last[0] > uniform[0] + 2.0
+
+
+def test_policy_gradient_trains_on_a_learned_reward(cli, source_dir, tmp_path):
+    import numpy as np
+
+    import policy_gradient
+    import prefmarl
+
+    episodes, labels = tmp_path / "episodes.h5", tmp_path / "in_circle.jsonl"
+    base = os.path.join(source_dir, "models", "base", "policy.h5")
+    cli("rollout", "--policy", base, "--episodes", 120, "--seed", 5, "--num-envs", 40, "--out", episodes)
+    cli("label", "--episodes", episodes, "--evaluator", "in_circle", "--out", labels)
+    summary = prefmarl.fit_reward(str(episodes), str(labels), "lstm", str(tmp_path / "fit"), seed=1,
+                                  params={"max_epochs": 2, "hidden": 8, "head_hidden": 8, "threads": 1})
+    model = prefmarl.load_reward_model(summary["model_path"])
+    quiet = dict(updates=3, num_envs=16, log=lambda *_: None)
+    _, plain = policy_gradient.train(**quiet)
+    # Read online but weighted 0, the learned reward changes nothing; weighted 5, the training.
+    _, unweighted = policy_gradient.train(reward_model=model, reward_lambda=0.0, **quiet)
+    _, shaped = policy_gradient.train(reward_model=model, reward_lambda=5.0, **quiet)
+    np.testing.assert_array_equal(plain, unweighted)
+    assert not np.array_equal(plain, shaped)
