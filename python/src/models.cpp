@@ -153,7 +153,8 @@ seed gives the CLI's episodes; `greedy` takes the most likely actions.)doc")
       },
       py::arg("policy"), py::arg("env"), py::arg("episodes"), py::arg("seed"), py::arg("out"), py::arg("greedy") = false,
       py::arg("with_observations") = true,
-      "Plays episodes 0..episodes-1 from `seed` on `env` and writes them to the episode file `out` (as `prefmarl rollout`).");
+      "Plays episodes 0..episodes-1 from `seed` on `env` and writes them to the episode file `out` (as `prefmarl rollout`); "
+      "leaves `env` reset and not recording.");
 
   py::class_<PyRewardModel>(m, "RewardModel", "A trained reward model (reward_model.hpp).")
       .def_property_readonly("name", [](const PyRewardModel& r) { return r.model->ComponentName(); })
