@@ -8,6 +8,8 @@ if(pytest_missing)
   message(STATUS "prefmarl: pytest not found for ${Python3_EXECUTABLE}: the Python tests are not registered (install python3-pytest)")
   return()
 endif()
+# For test_install: cmake, the build folder, and where the package and the libraries install.
+cmake_path(ABSOLUTE_PATH PREFMARL_PYTHON_INSTALL_DIR BASE_DIRECTORY "${CMAKE_INSTALL_PREFIX}" OUTPUT_VARIABLE python_install_dir)
 file(GLOB python_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.py")
 foreach(test_file IN LISTS python_tests)
   get_filename_component(test_name "${test_file}" NAME_WE)
@@ -16,5 +18,5 @@ foreach(test_file IN LISTS python_tests)
            COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider "${test_file}"
            WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
   set_tests_properties(python_${test_name} PROPERTIES TIMEOUT 600 ENVIRONMENT
-    "PYTHONPATH=${PREFMARL_PYTHON_BUILD_DIR};PREFMARL_CLI=$<TARGET_FILE:prefmarl_cli>;PREFMARL_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1")
+    "PYTHONPATH=${PREFMARL_PYTHON_BUILD_DIR};PREFMARL_CLI=$<TARGET_FILE:prefmarl_cli>;PREFMARL_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;PREFMARL_INSTALL=${CMAKE_COMMAND}|${CMAKE_BINARY_DIR}|${python_install_dir}|${CMAKE_INSTALL_FULL_LIBDIR}")
 endforeach()
