@@ -2,8 +2,10 @@
 #include <hdf5.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -23,9 +25,90 @@ py::object JsonToPython(const nlohmann::ordered_json& j) {
   return py::module_::import("json").attr("loads")(j.dump());
 }
 
+// A batch of observations in the shape of an environment, for a policy to act on without a
+// game: the policy reads its observations, alive mask and action streams; it has no state to
+// step or draw.
+class ObservationBatch final : public Environment {
+ public:
+  ObservationBatch(const EnvironmentSpec& spec, uint64_t seed) {
+    InitBatch(spec);
+    SetIdentity(kInterfaceName, "observations", Params());
+    Reset(seed);
+  }
+  void Set(const float* observations, const uint8_t* alive) {
+    std::copy_n(observations, MutableObservations().size(), MutableObservations().begin());
+    std::copy_n(alive, MutableAlive().size(), MutableAlive().begin());
+  }
+  AgentStates State(int) const override {
+    AgentStates states;
+    states.Resize(Spec().num_agents);
+    return states;
+  }
+
+ protected:
+  void DoResetEnv(int, uint64_t) override {}
+  void DoResetFromState(int, const AgentStates&) override {}
+  void DoStep(std::span<const int32_t>, int, int) override {
+    throw Error("a batch of observations is not a game: it cannot be stepped");
+  }
+  Outcome DoOutcome(int) const override { return Outcome::kTimeout; }
+  void DoBeginRecord(int, EpisodeRecord&) const override {}
+};
+
 struct PyPolicy {
   std::shared_ptr<Policy> policy;
+  // For act() on observations: the last batch's shape, and its action streams, kept across calls.
+  std::unique_ptr<ObservationBatch> batch;
 };
+
+py::array_t<int32_t> ActOnEnvironment(PyPolicy& p, Environment& env, bool greedy) {
+  const auto& spec = env.Spec();
+  py::array_t<int32_t> actions({spec.num_envs, spec.num_learning});
+  const std::span<int32_t> out(actions.mutable_data(), static_cast<std::size_t>(actions.size()));
+  {
+    py::gil_scoped_release release;
+    p.policy->Act(env, greedy, out);
+  }
+  return actions;
+}
+
+py::array_t<int32_t> ActOnObservations(PyPolicy& p, const py::array& given, const py::object& alive_given, bool greedy,
+                                       std::optional<int> num_actions, std::optional<uint64_t> seed) {
+  const std::string where = "policy '" + p.policy->ComponentName() + "': act()";
+  const auto observations = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(given);
+  if (!observations || observations.ndim() != 3) {
+    throw ConfigError(where + ": observations must be a float array of shape (games, learning agents, obs_size)");
+  }
+  EnvironmentSpec spec;
+  spec.num_envs = static_cast<int>(observations.shape(0));
+  spec.num_learning = spec.num_agents = static_cast<int>(observations.shape(1));
+  spec.obs_size = static_cast<int>(observations.shape(2));
+  spec.max_steps = 1;
+  const Params& params = p.policy->ResolvedParams();
+  if (num_actions) {
+    spec.num_actions = *num_actions;
+  } else if (params.Has("num_actions")) {
+    spec.num_actions = static_cast<int>(params.GetInt("num_actions"));
+  } else {
+    throw ConfigError(where + ": pass num_actions (the policy does not say how many actions it chooses from)");
+  }
+  std::vector<uint8_t> alive(static_cast<std::size_t>(spec.num_envs) * spec.num_learning, 1);
+  if (!alive_given.is_none()) {
+    const auto mask = py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(alive_given);
+    if (!mask || mask.ndim() != 2 || mask.shape(0) != spec.num_envs || mask.shape(1) != spec.num_learning) {
+      throw ConfigError(where + ": alive must be a bool array of shape (" + std::to_string(spec.num_envs) + ", " +
+                        std::to_string(spec.num_learning) + ")");
+    }
+    for (std::size_t k = 0; k < alive.size(); ++k) alive[k] = mask.data()[k] != 0;
+  }
+  const auto& held = p.batch ? p.batch->Spec() : EnvironmentSpec{};
+  if (!p.batch || seed || held.num_envs != spec.num_envs || held.num_learning != spec.num_learning ||
+      held.obs_size != spec.obs_size || held.num_actions != spec.num_actions) {
+    p.batch = std::make_unique<ObservationBatch>(spec, seed.value_or(0));
+  }
+  p.batch->Set(observations.data(), alive.data());
+  return ActOnEnvironment(p, *p.batch, greedy);
+}
 
 struct PyRewardModel {
   std::shared_ptr<RewardModel> model;
@@ -93,21 +176,18 @@ void BindModels(py::module_& m) {
   py::class_<PyPolicy>(m, "Policy", "A policy (policy.hpp): chooses the actions of every learning agent of a batch.")
       .def_property_readonly("name", [](const PyPolicy& p) { return p.policy->ComponentName(); })
       .def(
-          "act",
-          [](PyPolicy& p, PyEnvironment& e, bool greedy) {
-            const auto& spec = e.env->Spec();
-            py::array_t<int32_t> actions({spec.num_envs, spec.num_learning});
-            const std::span<int32_t> out(actions.mutable_data(), static_cast<std::size_t>(actions.size()));
-            {
-              py::gil_scoped_release release;
-              p.policy->Act(*e.env, greedy, out);
-            }
-            return actions;
-          },
+          "act", [](PyPolicy& p, PyEnvironment& e, bool greedy) { return ActOnEnvironment(p, *e.env, greedy); },
           py::arg("env"), py::arg("greedy") = false, R"doc(
 The actions for every game of `env` now: an int32 array (num_envs, num_learning), -1 for agents
 that are not alive. Samples come from each game's own action stream (as `prefmarl rollout`), so a
 seed gives the CLI's episodes; `greedy` takes the most likely actions.)doc")
+      .def("act", &ActOnObservations, py::arg("observations"), py::arg("alive") = py::none(),
+           py::arg("greedy") = false, py::arg("num_actions") = py::none(), py::arg("seed") = py::none(), R"doc(
+The actions for a batch of observations (games, learning agents, obs_size), without a game: alive
+(games, learning agents) defaults to every agent; num_actions defaults to the policy's parameter
+of that name. Samples come from one stream per game, seeded by `seed` (default 0) on the first
+call and whenever `seed` is given, and continued across calls. A policy that reads the game's
+state (heuristic) needs the environment: act(env).)doc")
       .def(
           "weights", [](const PyPolicy& p) { return PolicyWeights(*p.policy); },
           "The policy's parameters as float32 arrays named as in its checkpoint, in PyTorch's layouts "
@@ -118,7 +198,7 @@ seed gives the CLI's episodes; `greedy` takes the most likely actions.)doc")
       "load_policy",
       [](const std::string& name_or_path, const py::object& params) {
         const YAML::Node given = ParamsFromPython(params, "policy '" + name_or_path + "'");
-        return PyPolicy{MakePolicy(name_or_path, LoadedRegistry(), given)};
+        return PyPolicy{MakePolicy(name_or_path, LoadedRegistry(), given), nullptr};
       },
       py::arg("name_or_path"), py::arg("params") = py::none(),
       "A registered policy by name (heuristic, random) with `params`, or a trained one from a checkpoint file.");

@@ -144,3 +144,39 @@ def test_policy_weights_rebuild_the_policy_in_numpy(base_policy):
         hidden = np.tanh(hidden) if i < 2 else hidden
     greedy = np.where(env.alive, hidden.argmax(axis=-1), -1)
     np.testing.assert_array_equal(greedy, policy.act(env, greedy=True))
+
+
+def test_a_policy_acts_on_observations_without_a_game(base_policy):
+    policy = prefmarl.load_policy(base_policy)
+    env = prefmarl.make_env("usv_pursuit", num_envs=8, seed=3)
+    env.reset()
+    for _ in range(30):
+        env.step(policy.act(env))
+    greedy = policy.act(env.observations, env.alive, greedy=True)
+    assert greedy.dtype == np.int32 and greedy.shape == (8, env.num_learning)
+    np.testing.assert_array_equal(greedy, policy.act(env, greedy=True))
+    # Sampled from streams of a seed, continued across calls.
+    again = prefmarl.load_policy(base_policy)
+    first = policy.act(env.observations, seed=4)
+    np.testing.assert_array_equal(first, again.act(env.observations, seed=4))
+    np.testing.assert_array_equal(policy.act(env.observations), again.act(env.observations))
+    assert np.all(first >= 0)
+    dead = np.ones((8, env.num_learning), bool)
+    dead[1, 2] = False
+    assert policy.act(env.observations, dead)[1, 2] == -1
+
+
+def test_acting_on_observations_refuses_what_does_not_fit(base_policy):
+    policy = prefmarl.load_policy(base_policy)
+    observations = np.zeros((2, 5, 54), np.float32)
+    with pytest.raises(prefmarl.ConfigError, match="shape \\(games, learning agents, obs_size\\)"):
+        policy.act(observations[0])
+    with pytest.raises(prefmarl.ConfigError, match="built for observations of 54 floats and 3 actions"):
+        policy.act(np.zeros((2, 5, 50), np.float32))
+    with pytest.raises(prefmarl.ConfigError, match="alive must be a bool array of shape \\(2, 5\\)"):
+        policy.act(observations, np.ones((2, 4), bool))
+    with pytest.raises(prefmarl.ConfigError, match="pass num_actions"):
+        prefmarl.load_policy("random").act(observations)
+    with pytest.raises(prefmarl.ConfigError, match="'usv_pursuit' only"):
+        prefmarl.load_policy("heuristic").act(observations, num_actions=3)
+    assert prefmarl.load_policy("random").act(observations, num_actions=3, seed=1).max() < 3
