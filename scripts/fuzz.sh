@@ -14,11 +14,8 @@ if [ ! -f "$build_dir/build.ninja" ]; then
 fi
 cmake --build "$build_dir" --target prefmarl_fuzzers
 source scripts/sanitizer-options.sh
-# FUZZ_TARGETS (names, space-separated) picks the targets. episode_file is not among the default
-# ones yet: besides libhdf5's own crashes (below), which it tells apart, it still finds inputs that
-# stop in the project's episode reader within a minute (docs/testing.md), and CI must not fail on
-# the next one found at random. Its committed corpus runs in the suite (fuzz.episode_file.corpus).
-read -r -a targets <<< "${FUZZ_TARGETS:-label_records config bt_pairs label_server}"
+# FUZZ_TARGETS (names, space-separated) picks the targets; by default every one.
+read -r -a targets <<< "${FUZZ_TARGETS:-label_records config bt_pairs episode_file label_server}"
 
 # Whether the stack trace in log $1 starts in libhdf5: of its frames in libhdf5 or in the
 # project's sources, the first is libhdf5's (frames of libc and of the sanitizers' runtime, above
@@ -28,14 +25,16 @@ starts_in_libhdf5() {
 }
 
 # episode_file: Debian's libhdf5 (1.10.8) crashes (a SEGV, an overlapping memcpy or an allocation
-# of gigabytes, in H5HG_read or while iterating attribute messages) or loops without end on some
-# corrupted files, as the file is opened (docs/testing.md). So its inputs run in child processes
-# that may crash or hang; afterwards each input that did is run again and must have stopped inside
-# libhdf5 (a hang is stopped with SIGABRT after 20 s, which the sanitizer answers with the stack
-# where it was). One that stopped in the project's code fails the run like any other finding.
+# of gigabytes, in H5HG_read, in its variable-length conversions or while iterating attribute
+# messages), runs out of memory or loops without end on some corrupted files (docs/testing.md). So
+# its inputs run in child processes that may crash, run out of memory or hang; afterwards each
+# input that did is run again and must have stopped inside libhdf5 (a hang is stopped with SIGABRT
+# after 20 s, which the sanitizer answers with the stack where it was; an allocation past
+# -rss_limit_mb is reported with the stack that made it). One that stopped in the project's code
+# fails the run like any other finding.
 triage_episode_file() {
   local work=$1 failed=0 input log
-  for input in "$work"/crash-* "$work"/timeout-*; do
+  for input in "$work"/crash-* "$work"/timeout-* "$work"/oom-*; do
     [ -e "$input" ] || continue
     log="$input.log"
     ASAN_OPTIONS="$ASAN_OPTIONS:handle_abort=1:detect_leaks=0" timeout -s ABRT 20 \
@@ -56,7 +55,7 @@ for target in "${targets[@]}"; do
   mkdir -p "$work/corpus"
   echo "fuzz: $target for $seconds s"
   mode=()
-  [ "$target" = episode_file ] && mode=(-fork=1 -ignore_timeouts=1 -ignore_crashes=1 -ignore_ooms=0)
+  [ "$target" = episode_file ] && mode=(-fork=1 -ignore_timeouts=1 -ignore_crashes=1 -ignore_ooms=1)
   # -timeout: one input may take 10 s (a slow one is a finding too); -rss_limit_mb: an input that
   # makes a reader allocate gigabytes is one; -print_final_stats: the exec count for the log.
   status=0
@@ -64,10 +63,9 @@ for target in "${targets[@]}"; do
     -timeout=10 -rss_limit_mb=2048 -artifact_prefix="$work/" -print_final_stats=1 -close_fd_mask=1 "${mode[@]}" \
     > "$work/log.txt" 2>&1 || status=$?
   if [ "$target" = episode_file ]; then
-    # Fork mode exits non-zero when a child crashed or hung; the triage judges those inputs. An
-    # input that leaked or took too much memory is a finding as in every other target.
+    # Fork mode exits non-zero when a child crashed, ran out of memory or hung; the triage judges
+    # those inputs. An input that leaked is a finding as in every other target.
     status=0
-    compgen -G "$work/oom-*" > /dev/null && status=1
     compgen -G "$work/leak-*" > /dev/null && status=1
     triage_episode_file "$work" || status=1
   fi
