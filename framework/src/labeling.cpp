@@ -14,9 +14,6 @@
 
 namespace prefmarl {
 
-namespace {
-
-// The parameters of component `name` among `overrides`, each of which must name one of `all_names`.
 YAML::Node ParamsFromOverrides(const std::string& name, const std::vector<std::string>& overrides,
                                const std::vector<std::string>& all_names) {
   for (const auto& text : overrides) {
@@ -33,6 +30,8 @@ YAML::Node ParamsFromOverrides(const std::string& name, const std::vector<std::s
   ApplyOverrides(config, overrides);
   return config[name] ? config[name] : YAML::Node(YAML::NodeType::Map);
 }
+
+namespace {
 
 // The names overrides may address: the evaluators, and the teacher when there is one.
 std::vector<std::string> OverrideTargets(const LabelingOptions& options) {

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
 
 #include "prefmarl/episode_io.hpp"
 #include "prefmarl/evaluator.hpp"
@@ -26,6 +27,13 @@
 #include "prefmarl/teacher.hpp"
 
 namespace prefmarl {
+
+// The parameters of component `name` among `overrides` ("crossing.crossing_window=12" sets
+// crossing's crossing_window), as the mapping the registry creates it with. Every override must
+// name one of `all_names` (the components of the same command), else ConfigError naming the
+// override and those names.
+YAML::Node ParamsFromOverrides(const std::string& name, const std::vector<std::string>& overrides,
+                               const std::vector<std::string>& all_names);
 
 // Creates evaluator `name` through the loaded registry with the overrides addressed to it
 // ("crossing.crossing_window=12" sets crossing's crossing_window). Every override must name one
