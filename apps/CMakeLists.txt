@@ -19,7 +19,7 @@ add_custom_command(
 add_library(prefmarl_label_server STATIC "${label_server_dir}/label_server.cpp" "${label_server_dir}/label_journal.cpp"
                                          "${label_page_source}")
 target_include_directories(prefmarl_label_server PUBLIC "${label_server_dir}")
-target_link_libraries(prefmarl_label_server PUBLIC prefmarl::framework PkgConfig::CPP_HTTPLIB)
+target_link_libraries(prefmarl_label_server PUBLIC prefmarl::framework prefmarl::nn PkgConfig::CPP_HTTPLIB)
 
 # The files `prefmarl new-plugin` writes, compiled in (new_plugin/plugin_templates.hpp).
 file(GLOB plugin_template_files CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/prefmarl/new_plugin/*.in")

@@ -14,6 +14,9 @@
 #include "label_server.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/labeling.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/query_selector.hpp"
+#include "prefmarl/reward_model.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -23,8 +26,41 @@ struct LabelServerCommand {
   std::string criterion;
   std::string level = "agent";
   std::string suggest;
+  std::string order = "file";
+  std::string model;
+  std::string selector;  // "" = disagreement
+  uint64_t seed = 1;
   std::vector<std::string> overrides;
 };
+
+constexpr const char* kDefaultSelector = "disagreement";
+
+// The serving order the options ask for: none (file order), or the model and selector of
+// --order uncertainty. `names` gets the selector, so that --set may address it.
+UncertaintyOrder OrderOf(const LabelServerCommand& c, std::vector<std::string>& names) {
+  if (c.order != "file" && c.order != "uncertainty") {
+    throw ConfigError("label-server: --order '" + c.order + "' is not one of file, uncertainty");
+  }
+  if (c.order == "file") {
+    if (!c.model.empty() || !c.selector.empty()) {
+      throw ConfigError(std::string("label-server: ") + (c.model.empty() ? "--selector" : "--model") +
+                        " is read only with --order uncertainty");
+    }
+    return {};
+  }
+  if (c.model.empty()) {
+    throw ConfigError("label-server: --order uncertainty needs --model, a reward-model file (.h5) of fit-reward "
+                      "(an ensemble, --ensemble K, for the default selector disagreement)");
+  }
+  UncertaintyOrder order;
+  order.model_path = c.model;
+  order.seed = c.seed;
+  const std::string selector = c.selector.empty() ? kDefaultSelector : c.selector;
+  names.push_back(selector);
+  order.selector = LoadedRegistry().Create<QuerySelector>(selector, ParamsFromOverrides(selector, c.overrides, names));
+  order.model = RewardModel::Load(c.model, LoadedRegistry());
+  return order;
+}
 
 // Ctrl-C and SIGTERM write a byte here, whichever thread the kernel gives them to: a process-wide
 // handler works whatever threads exist, where a signal mask does not reach the threads that
@@ -43,11 +79,12 @@ void Serve(const LabelServerCommand& c) {
   options.level = FeedbackLevelFromString(c.level);
   std::vector<std::string> names = {c.criterion};
   if (!c.suggest.empty() && c.suggest != c.criterion) names.push_back(c.suggest);
+  UncertaintyOrder order = OrderOf(c, names);
   const auto criterion = CreateEvaluator(c.criterion, c.overrides, names);
   const auto suggest = c.suggest.empty() ? nullptr
                        : c.suggest == c.criterion ? criterion
                                                   : CreateEvaluator(c.suggest, c.overrides, names);
-  LabelServer server(options, criterion, suggest);
+  LabelServer server(options, criterion, suggest, std::move(order));
   server.Bind();
 
   if (::pipe2(stop_pipe, O_CLOEXEC) != 0) throw Error(std::string("label-server: cannot create a pipe: ") + std::strerror(errno));
@@ -89,7 +126,18 @@ const CommandRegistration kLabelServer("label-server", [](CLI::App& app, const G
   cmd->add_option("--port", c->options.port, "TCP port (0: any free port; one in use is refused)")->capture_default_str();
   cmd->add_option("--token", c->options.token, "Secret every request must carry (open the page at /?token=...)");
   cmd->add_option("--suggest", c->suggest, "Evaluator whose verdicts and evidence pre-fill the page (without it no verdict is pre-filled)");
-  cmd->add_option("--set", c->overrides, "Evaluator parameter <evaluator>.<parameter>=<value> (repeatable)")
+  cmd->add_option("--order", c->order,
+                  "file (the episode file's order) or uncertainty (first the episodes --model is least sure of, "
+                  "as --selector ranks them; agent level)")
+      ->capture_default_str();
+  cmd->add_option("--model", c->model, "Reward-model file (.h5) of fit-reward that --order uncertainty ranks by; an ensemble "
+                                       "(fit-reward --ensemble K) for the default selector");
+  cmd->add_option("--selector", c->selector,
+                  "Query selector that ranks the episodes for --order uncertainty: disagreement (the default), "
+                  "entropy, kcenter, uniform");
+  cmd->add_option("--seed", c->seed, "Seed of the selector's ranking (its ties, uniform's draw)")->capture_default_str();
+  cmd->add_option("--set", c->overrides,
+                  "Parameter <component>.<parameter>=<value> of the criterion, the suggestion or the selector (repeatable)")
       ->check(OverrideValidator());
   cmd->callback([c] { Serve(*c); });
 });

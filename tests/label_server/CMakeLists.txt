@@ -1,4 +1,5 @@
-prefmarl_add_test(test_label_server SOURCES label_server_test.cpp team_label_io_test.cpp skip_records_test.cpp LIBRARIES prefmarl_label_server)
+prefmarl_add_test(test_label_server SOURCES label_server_test.cpp team_label_io_test.cpp skip_records_test.cpp
+                  uncertainty_order_test.cpp LIBRARIES prefmarl_label_server)
 
 # The page in headless chromium through Playwright (playwright-core from package-lock.json).
 add_test(NAME label_server.browser

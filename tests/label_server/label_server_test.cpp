@@ -24,6 +24,7 @@
 #include "prefmarl/error.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/plugin_loader.hpp"
+#include "running_server.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl::cli {
@@ -54,8 +55,6 @@ const std::string& Episodes() {
   return file.path;
 }
 
-std::shared_ptr<const Evaluator> InCircle() { return LoadedRegistry().Create<Evaluator>("in_circle"); }
-
 std::string ReadText(const std::string& path) {
   std::ifstream in(path);
   std::stringstream text;
@@ -63,39 +62,7 @@ std::string ReadText(const std::string& path) {
   return text.str();
 }
 
-// A server on a free loopback port, serving on its own thread for the test's lifetime.
-class RunningServer {
- public:
-  explicit RunningServer(LabelServerOptions options, std::shared_ptr<const Evaluator> suggest = nullptr)
-      : server_(std::move(options), InCircle(), std::move(suggest)) {
-    server_.Bind();
-    thread_ = std::thread([this] { server_.Serve(); });
-  }
-  ~RunningServer() {
-    server_.Stop();
-    thread_.join();
-  }
-  httplib::Client Client() const {
-    httplib::Client client("127.0.0.1", server_.Port());
-    client.set_read_timeout(30);
-    return client;
-  }
-  int Port() const { return server_.Port(); }
-
- private:
-  LabelServer server_;
-  std::thread thread_;
-};
-
-LabelServerOptions Options(const std::string& out_name) {
-  LabelServerOptions o;
-  o.episodes = Episodes();
-  o.out = Path(out_name);
-  std::filesystem::remove(o.out);
-  o.annotator = "tester";
-  o.port = 0;
-  return o;
-}
+LabelServerOptions Options(const std::string& out_name) { return ServerOptions(Episodes(), Path(out_name)); }
 
 json Agents(const std::vector<std::string>& verdicts) {
   json agents = json::array();

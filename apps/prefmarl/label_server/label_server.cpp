@@ -1,5 +1,10 @@
 #include "label_server.hpp"
 
+// Before httplib.h: its <resolv.h> defines _res, a parameter name in Eigen's headers.
+#include "prefmarl/query_selector.hpp"
+#include "prefmarl/reward_ensemble.hpp"
+#include "prefmarl/reward_training.hpp"
+
 #include <arpa/inet.h>
 #include <sys/socket.h>
 
@@ -178,6 +183,46 @@ int64_t IntegerField(const json& value, const std::string& key) {
   return value.get<int64_t>();
 }
 
+// What the uncertainty order ranks: every episode of the file, in file order, encoded for the
+// model and scored by each of its members. Refuses a model of another environment than the
+// episodes, and episodes without what the model reads.
+SelectionInput ScoredPool(const std::string& episodes_path, const UncertaintyOrder& order) {
+  RewardModel& model = *order.model;
+  const std::string context = "label-server: --model " + order.model_path;
+  const EpisodeReader reader(episodes_path);
+  const EpisodeFileHeader& header = reader.Header();
+  try {
+    model.CheckEnvironment(*LoadedRegistry().Create<Environment>(header.environment, YAML::Load(header.params_yaml)));
+  } catch (const ConfigError& e) {
+    throw ConfigError(context + " does not fit " + episodes_path + ": " + e.what());
+  }
+  RewardData data;
+  data.episodes_path = episodes_path;
+  data.dataset = reader.Fingerprint();
+  data.inputs = model.Inputs();
+  for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
+    const EpisodeRecord record = reader.Read(i);
+    try {
+      data.episodes.push_back(model.Encode(record));
+    } catch (const FileError& e) {
+      throw FileError(context + " does not fit " + episodes_path + ": " + e.what());
+    }
+    data.index.emplace(record.id, data.episodes.size() - 1);
+  }
+  auto* ensemble = dynamic_cast<RewardEnsemble*>(&model);
+  const auto member_rewards = ensemble ? PredictMemberRewards(*ensemble, data)
+                                       : std::vector<std::vector<std::vector<float>>>{PredictRewards(model, data)};
+  SelectionInput pool;
+  pool.members = static_cast<int>(member_rewards.size());
+  pool.agents = data.inputs.num_learning;
+  for (const EncodedEpisode& episode : data.episodes) pool.episodes.push_back(episode.id);
+  pool.labelled.assign(pool.episodes.size(), 0);
+  for (const auto& member : member_rewards) {
+    for (const auto& episode : member) pool.rewards.insert(pool.rewards.end(), episode.begin(), episode.end());
+  }
+  return pool;
+}
+
 }  // namespace
 
 bool LabelServerOptions::IsValid(std::string* error) const {
@@ -216,6 +261,10 @@ struct LabelServer::Impl {
 
   LabelServerOptions options;
   std::shared_ptr<const Evaluator> criterion, suggest;
+  UncertaintyOrder order;
+  // With an uncertainty order, every item in the order it is served (answered ones are passed
+  // over); empty for file order.
+  std::vector<std::size_t> ranked;
   bool team = false;
   std::string description;
   // What the page draws beneath the tracks: the environment's scene, then the criterion's regions.
@@ -261,13 +310,34 @@ struct LabelServer::Impl {
   // down once and never after cpp-httplib closed it.
   std::atomic<int> listen_socket{-1};
 
-  Impl(LabelServerOptions o, std::shared_ptr<const Evaluator> c, std::shared_ptr<const Evaluator> s)
-      : options(std::move(o)), criterion(std::move(c)), suggest(std::move(s)), team(options.level == FeedbackLevel::kTeam),
-        reader(options.episodes), fingerprint(reader.Fingerprint()), journal(options.out) {
+  Impl(LabelServerOptions o, std::shared_ptr<const Evaluator> c, std::shared_ptr<const Evaluator> s, UncertaintyOrder u,
+       std::optional<SelectionInput> pool)
+      : options(std::move(o)), criterion(std::move(c)), suggest(std::move(s)), order(std::move(u)),
+        team(options.level == FeedbackLevel::kTeam), reader(options.episodes), fingerprint(reader.Fingerprint()),
+        journal(options.out) {
     Describe();
     LoadEpisodes();
     LoadRecords();
+    if (pool) Rank(std::move(*pool));
     Routes();
+  }
+
+  // The selector's ranking of the episodes unanswered at start, most wanted first, then the
+  // answered ones in file order (served again only when their record is undone).
+  void Rank(SelectionInput pool) {
+    std::size_t unanswered = 0;
+    for (std::size_t item = 0; item < NumItems(); ++item) {
+      pool.labelled[item] = Answered(item) ? 1 : 0;
+      unanswered += Answered(item) ? 0 : 1;
+    }
+    if (unanswered > 0) {
+      for (const Query& query : order.selector->Select(pool, static_cast<int>(unanswered), order.seed)) {
+        ranked.push_back(entry_of_id.at(query.episode));
+      }
+    }
+    for (std::size_t item = 0; item < NumItems(); ++item) {
+      if (Answered(item)) ranked.push_back(item);
+    }
   }
 
   const std::string& Criterion() const { return criterion->ComponentName(); }
@@ -420,13 +490,17 @@ struct LabelServer::Impl {
   std::size_t NumItems() const { return team ? NumPairs() : entries.size(); }
 
   // Caller holds `mutex`. The unanswered items (episode positions, or pairs at team level) in the
-  // order they are served: the page shows the first that no other tab is labelling. File order;
-  // this is the one place another order plugs in (e.g. the items a reward model is least sure of
-  // first).
+  // order they are served: the page shows the first that no other tab is labelling. File order,
+  // or the uncertainty order's ranking; this is the one place the order is decided.
   std::vector<std::size_t> Queue() const {
     std::vector<std::size_t> queue;
-    for (std::size_t item = 0; item < NumItems(); ++item) {
+    const auto serve = [&](std::size_t item) {
       if (!Answered(item)) queue.push_back(item);
+    };
+    if (ranked.empty()) {
+      for (std::size_t item = 0; item < NumItems(); ++item) serve(item);
+    } else {
+      for (const std::size_t item : ranked) serve(item);
     }
     return queue;
   }
@@ -967,13 +1041,32 @@ struct LabelServer::Impl {
 };
 
 LabelServer::LabelServer(LabelServerOptions options, std::shared_ptr<const Evaluator> criterion,
-                         std::shared_ptr<const Evaluator> suggest)
+                         std::shared_ptr<const Evaluator> suggest, UncertaintyOrder order)
     : impl_([&] {
         // Checked before anything is opened, so that bad options never touch the label file.
         std::string error;
         if (!options.IsValid(&error)) throw ConfigError("label-server: " + error);
         if (!criterion) throw ConfigError("label-server: no criterion given");
-        return std::make_unique<Impl>(std::move(options), std::move(criterion), std::move(suggest));
+        std::optional<SelectionInput> pool;
+        if (order.model) {
+          if (options.level == FeedbackLevel::kTeam) {
+            throw ConfigError("label-server: --order uncertainty serves episodes at agent level only; team level serves "
+                              "the file's fixed pairs (episodes 2k and 2k+1), which a selector's pairs do not fit");
+          }
+          if (!order.selector) throw ConfigError("label-server: an uncertainty order needs a query selector");
+          pool = ScoredPool(options.episodes, order);
+          // Select() checks its input; a batch of one makes its refusals (an ensemble too small for
+          // the selector) here, before the label file is opened, at no cost.
+          if (!pool->episodes.empty()) {
+            try {
+              order.selector->Select(*pool, 1, order.seed);
+            } catch (const ConfigError& e) {
+              throw ConfigError("label-server: --model " + order.model_path + ": " + e.what());
+            }
+          }
+        }
+        return std::make_unique<Impl>(std::move(options), std::move(criterion), std::move(suggest), std::move(order),
+                                      std::move(pool));
       }()) {}
 
 LabelServer::~LabelServer() = default;
@@ -1022,9 +1115,11 @@ std::string LabelServer::Summary() const {
   std::lock_guard lock(impl_->mutex);
   const auto progress = impl_->Progress();
   const std::string skipped = progress["skipped"] == 0 ? "" : ", " + progress["skipped"].dump() + " skipped";
+  const UncertaintyOrder& order = impl_->order;
+  const std::string served = order.model ? ", served by " + order.selector->ComponentName() + " on " + order.model_path : "";
   return impl_->Criterion() + ", " + ToString(impl_->options.level) + " level: " + progress["labelled"].dump() + " of " +
          progress["total"].dump() + (impl_->team ? " pairs" : " episodes") + " labelled" + skipped + ", writing " +
-         impl_->options.out;
+         impl_->options.out + served;
 }
 
 }  // namespace prefmarl::cli

@@ -6,7 +6,9 @@
 // HTTP on cpp-httplib. GET / serves the page (label.js, label.css beside it), and a JSON API:
 //   GET  /api/session          criterion, its description and geometry, level, annotator
 //   GET  /api/episodes         every episode (agent level) or pair (team level), answered or not,
-//                              the unanswered ones in serving order (queue), and the progress
+//                              the unanswered ones in serving order (queue: file order, or with
+//                              an UncertaintyOrder the order its selector ranks them in), and
+//                              the progress
 //                              (labelled and skipped counts, agreement with the suggestion)
 //   GET  /api/episodes/<id>    one episode's states, events, suggestion and label
 //   POST /api/labels           submit one record (verdicts, a choice, or a skip: "can't tell",
@@ -19,11 +21,19 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <string>
 
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/feedback.hpp"
+
+namespace prefmarl {
+// Declared only: their headers include Eigen, whose parameter name _res the <resolv.h> of
+// httplib.h defines as a macro, so that includers of both would depend on the order.
+class QuerySelector;
+class RewardModel;
+}  // namespace prefmarl
 
 namespace prefmarl::cli {
 
@@ -56,6 +66,18 @@ struct LabelServerOptions {
   bool IsValid(std::string* error) const;
 };
 
+// `--order uncertainty`: at start every episode of the file is encoded for `model` and scored by
+// each of its members (one member for a model that is no ensemble), and the unanswered episodes
+// are served in the order `selector` ranks them (its Select() over the whole pool, seeded with
+// `seed`), the most wanted first. Agent level only: team level serves the file's fixed pairs,
+// which a selector's proposals (any two episodes) do not fit. No model: file order.
+struct UncertaintyOrder {
+  std::string model_path;  // names the model in messages
+  std::shared_ptr<RewardModel> model;
+  std::shared_ptr<const QuerySelector> selector;
+  uint64_t seed = 1;
+};
+
 // Serves one labelling session. Not copyable; Serve() blocks until Stop() (from any thread).
 class LabelServer {
  public:
@@ -64,8 +86,11 @@ class LabelServer {
   // environment gives the scene beneath them (RecordedScene). `suggest`, when not null,
   // pre-fills its verdicts and evidence. Reads the episode file and the label file; throws
   // ConfigError (bad options) or FileError (a file that does not fit, naming file and line).
+  // With `order.model`, also refuses (before the label file is opened) a model of another
+  // environment than the episodes, episodes without what it reads, team level, and an input its
+  // selector refuses (e.g. an ensemble of 1 for disagreement), in the selector's words.
   LabelServer(LabelServerOptions options, std::shared_ptr<const Evaluator> criterion,
-              std::shared_ptr<const Evaluator> suggest);
+              std::shared_ptr<const Evaluator> suggest, UncertaintyOrder order = {});
   ~LabelServer();
   LabelServer(const LabelServer&) = delete;
   LabelServer& operator=(const LabelServer&) = delete;
@@ -85,7 +110,8 @@ class LabelServer {
   int Port() const;
   // "http://127.0.0.1:8080/" (with ?token=... when a token is set).
   std::string Url() const;
-  // "in_circle, agent level: 3 of 20 episodes labelled, writing labels.jsonl"
+  // "in_circle, agent level: 3 of 20 episodes labelled, writing labels.jsonl", and with an
+  // uncertainty order ", served by disagreement on ensemble.h5"
   std::string Summary() const;
 
  private:

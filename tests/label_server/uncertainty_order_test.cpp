@@ -1,0 +1,202 @@
+// `label-server --order uncertainty --model M`: the unanswered episodes are served in the order a
+// query selector ranks them by the members of a reward-model ensemble (computed here again
+// through the public API), skips and labels are never served again, and bad input is refused in
+// one line before the label file is created.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+
+// Before httplib.h: its <resolv.h> defines _res, a parameter name in Eigen's headers.
+#include "prefmarl/query_selector.hpp"
+#include "prefmarl/reward_ensemble.hpp"
+#include "prefmarl/reward_training.hpp"
+
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "label_server.hpp"
+#include "prefmarl/label_io.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "running_server.hpp"
+#include "support/process.hpp"
+
+namespace prefmarl::cli {
+namespace {
+
+using nlohmann::json;
+using testing::RunCli;
+
+constexpr int kServed = 12;
+const std::string kBase = std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5";
+
+std::string Dir() { return testing::ProcessTempDir("uncertainty_order"); }
+
+void RunOrFail(const std::string& arguments) {
+  const auto r = RunCli(arguments);
+  ASSERT_EQ(r.exit_code, 0) << arguments << "\n" << r.output;
+}
+
+// The episodes a person labels: heuristic play without observations.
+const std::string& Served() {
+  static const std::string path = [] {
+    const std::string p = Dir() + "/served.h5";
+    RunOrFail("rollout --policy heuristic --episodes " + std::to_string(kServed) + " --seed 7 --num-envs 4 --no-observations --out " + p);
+    return p;
+  }();
+  return path;
+}
+
+// Sampled base-policy episodes with observations and InCircle labels, that the models are fitted on.
+const std::string& FitEpisodes() {
+  static const std::string path = [] {
+    const std::string p = Dir() + "/fit.h5";
+    RunOrFail("rollout --policy " + kBase + " --episodes 120 --seed 5 --num-envs 40 --out " + p);
+    RunOrFail("label --episodes " + p + " --evaluator in_circle --out " + Dir() + "/fit.jsonl");
+    return p;
+  }();
+  return path;
+}
+
+// reward_model.h5 of `fit-reward --model <model> <flags>` on FitEpisodes().
+std::string Fit(const std::string& name, const std::string& model, const std::string& flags) {
+  const std::string out = Dir() + "/" + name;
+  std::filesystem::remove_all(out);
+  RunOrFail("fit-reward --episodes " + FitEpisodes() + " --labels " + Dir() + "/fit.jsonl --model " + model +
+      " --seed 3 --set max_epochs=2 " + flags + " --out " + out);
+  return out + "/reward_model.h5";
+}
+
+const std::string& Ensemble() {
+  static const std::string path = Fit("ensemble", "action_mix", "--ensemble 2");
+  return path;
+}
+
+UncertaintyOrder OrderBy(const std::string& model_path, const std::string& selector) {
+  UncertaintyOrder order;
+  order.model_path = model_path;
+  order.model = RewardModel::Load(model_path, LoadedRegistry());
+  order.selector = LoadedRegistry().Create<QuerySelector>(selector);
+  order.seed = 1;
+  return order;
+}
+
+// The selector's ranking of the served episodes (file positions), from the ensemble's member
+// rewards of a dataset loaded the way fit-reward loads one (every episode labelled by in_circle).
+std::vector<std::size_t> ExpectedRanking(const std::string& selector, const std::vector<int64_t>& labelled_ids) {
+  const std::string labels = Dir() + "/served.jsonl";
+  std::filesystem::remove(labels);
+  RunOrFail("label --episodes " + Served() + " --evaluator in_circle --out " + labels);
+  auto model = RewardModel::Load(Ensemble(), LoadedRegistry());
+  auto& ensemble = dynamic_cast<RewardEnsemble&>(*model);
+  const RewardData data = LoadRewardData(Served(), labels, ReadLabelFile(labels), ensemble);
+  const auto rewards = PredictMemberRewards(ensemble, data);
+  SelectionInput input;
+  input.members = ensemble.Size();
+  input.agents = data.inputs.num_learning;
+  for (const EncodedEpisode& e : data.episodes) {
+    input.episodes.push_back(e.id);
+    input.labelled.push_back(std::count(labelled_ids.begin(), labelled_ids.end(), e.id) ? 1 : 0);
+  }
+  for (int k = 0; k < input.members; ++k) {
+    for (std::size_t e = 0; e < data.episodes.size(); ++e) {
+      for (const float r : rewards[k][e]) input.rewards.push_back(r);
+    }
+  }
+  const int remaining = kServed - static_cast<int>(labelled_ids.size());
+  std::vector<std::size_t> ranking;
+  for (const Query& q : LoadedRegistry().Create<QuerySelector>(selector)->Select(input, remaining, 1)) {
+    ranking.push_back(data.index.at(q.episode));
+  }
+  return ranking;
+}
+
+LabelServerOptions Options(const std::string& out) { return ServerOptions(Served(), Dir() + "/" + out); }
+
+json List(const RunningServer& server) {
+  auto client = server.Client();
+  const auto list = client.Get("/api/episodes");
+  EXPECT_TRUE(list && list->status == 200);
+  return list ? json::parse(list->body) : json();
+}
+
+json Queue(const RunningServer& server) { return List(server)["queue"]; }
+
+int Post(const RunningServer& server, const json& body) {
+  auto client = server.Client();
+  const auto r = client.Post("/api/labels", body.dump(), "application/json");
+  return r ? r->status : -1;
+}
+
+json Verdicts(int64_t episode) {
+  json agents = json::array();
+  for (int i = 0; i < 5; ++i) agents.push_back({{"agent", i}, {"verdict", i == 2 ? "poor" : "good"}});
+  return {{"episode", episode}, {"criterion", "in_circle"}, {"agents", agents}};
+}
+
+TEST(UncertaintyOrder, TheQueueIsTheSelectorsRankingAndAnsweredEpisodesNeverReturn) {
+  const std::vector<std::size_t> expected = ExpectedRanking("disagreement", {});
+  ASSERT_EQ(expected.size(), static_cast<std::size_t>(kServed));
+  std::vector<std::size_t> file_order(kServed);
+  for (int i = 0; i < kServed; ++i) file_order[i] = static_cast<std::size_t>(i);
+  ASSERT_NE(expected, file_order) << "the model ranks the episodes in file order: the test would not tell the orders apart";
+
+  const auto options = Options("order.jsonl");
+  int64_t first = 0, second = 0;
+  {
+    RunningServer server(options, nullptr, OrderBy(Ensemble(), "disagreement"));
+    EXPECT_NE(server.Summary().find(", served by disagreement on " + Ensemble()), std::string::npos) << server.Summary();
+    const json list = List(server);
+    EXPECT_EQ(list["queue"], json(expected));
+    first = list["episodes"][expected[0]]["id"].get<int64_t>();
+    second = list["episodes"][expected[1]]["id"].get<int64_t>();
+    ASSERT_EQ(Post(server, {{"episode", first}, {"criterion", "in_circle"}, {"skip", "cant_tell"}}), 200);
+    ASSERT_EQ(Post(server, Verdicts(second)), 200);
+    EXPECT_EQ(Queue(server), json(std::vector<std::size_t>(expected.begin() + 2, expected.end())));
+  }
+  // A restart ranks what is left: the skip and the label are not served again.
+  RunningServer resumed(options, nullptr, OrderBy(Ensemble(), "disagreement"));
+  const json queue = Queue(resumed);
+  EXPECT_EQ(queue, json(ExpectedRanking("disagreement", {first, second})));
+  EXPECT_EQ(queue.size(), static_cast<std::size_t>(kServed - 2));
+  EXPECT_EQ(std::count(queue.begin(), queue.end(), json(expected[0])), 0);
+}
+
+TEST(UncertaintyOrder, AnotherSelectorRanksByItsOwnScore) {
+  RunningServer server(Options("entropy.jsonl"), nullptr, OrderBy(Ensemble(), "entropy"));
+  EXPECT_EQ(Queue(server), json(ExpectedRanking("entropy", {})));
+}
+
+TEST(UncertaintyOrder, BadInputIsRefusedInOneLineAndNoLabelFileIsMade) {
+  const std::string out = Dir() + "/refused.jsonl";
+  std::filesystem::remove(out);
+  const std::string serve = "label-server --criterion in_circle --port 0 --out " + out + " --episodes ";
+  const auto expect = [&](const std::string& arguments, const std::string& message) {
+    testing::ExpectRefusal(serve + arguments, message, out);
+  };
+  expect(Served() + " --order uncertainty",
+         "label-server: --order uncertainty needs --model, a reward-model file (.h5) of fit-reward");
+  expect(Served() + " --order best --model " + Ensemble(), "label-server: --order 'best' is not one of file, uncertainty");
+  expect(Served() + " --model " + Ensemble(), "label-server: --model is read only with --order uncertainty");
+  expect(Served() + " --order uncertainty --model " + Ensemble() + " --selector no_such", "'no_such'");
+  // --set reaches the selector, which names its parameters.
+  expect(Served() + " --order uncertainty --model " + Ensemble() + " --set disagreement.no_such=1", "no_such");
+  expect(Served() + " --order uncertainty --model " + Ensemble() + " --level team",
+         "label-server: --order uncertainty serves episodes at agent level only");
+  const std::string single = Fit("single", "action_mix", "");
+  expect(Served() + " --order uncertainty --model " + single,
+         "label-server: --model " + single +
+             ": query selector 'disagreement': needs an ensemble of at least 2 members (it measures their "
+             "disagreement); it was given 1");
+  const std::string lstm = Fit("lstm", "lstm", "--ensemble 2");
+  expect(Served() + " --order uncertainty --model " + lstm,
+         "label-server: --model " + lstm + " does not fit " + Served() + ": episode 0 has no observations");
+  const std::string three = Dir() + "/three.h5";
+  RunOrFail("rollout --policy heuristic --episodes 2 --seed 7 --num-envs 2 --no-observations --set num_pursuers=3 --out " + three);
+  expect(three + " --order uncertainty --model " + Ensemble(),
+         "label-server: --model " + Ensemble() + " does not fit " + three + ": reward model 'action_mix' was made for");
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+}  // namespace
+}  // namespace prefmarl::cli
