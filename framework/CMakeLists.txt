@@ -36,10 +36,10 @@ install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # built into it as well: it is written on the tape. So are the conformance suites (src/conformance,
 # conformance.hpp), whose reward-model checks score on a tape. So is src/pipeline (the stages of the
 # train, finetune and fit-reward commands from their flags, and `prefmarl sweep` over them), which
-# calls the reward stages.
+# calls the reward stages, and src/stages (active-learn), which trains reward models.
 file(GLOB PREFMARL_NN_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/nn/*.cpp"
      "${CMAKE_CURRENT_SOURCE_DIR}/src/reward/*.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/src/conformance/*.cpp"
-     "${CMAKE_CURRENT_SOURCE_DIR}/src/pipeline/*.cpp")
+     "${CMAKE_CURRENT_SOURCE_DIR}/src/pipeline/*.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/src/stages/*.cpp")
 if(PREFMARL_NN_SOURCES)
   add_library(prefmarl_nn SHARED ${PREFMARL_NN_SOURCES})
   add_library(prefmarl::nn ALIAS prefmarl_nn)

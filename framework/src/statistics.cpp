@@ -80,4 +80,25 @@ Correlation PearsonCorrelation(std::span<const double> x, std::span<const double
   return out;
 }
 
+double StudentT975(double df) {
+  if (!(df >= 1.0)) throw Error("StudentT975: degrees of freedom must be >= 1");
+  // The two-sided tail P(|T| > t) = I_{df / (df + t^2)}(df / 2, 1 / 2) falls as t grows: bisect for 0.05.
+  double lo = 0.0, hi = 1000.0;
+  for (int k = 0; k < 200; ++k) {
+    const double t = 0.5 * (lo + hi);
+    (RegularizedIncompleteBeta(df / 2.0, 0.5, df / (df + t * t)) > 0.05 ? lo : hi) = t;
+  }
+  return 0.5 * (lo + hi);
+}
+
+MeanInterval MeanWithInterval95(std::span<const double> values) {
+  const MeanStd m = MeanAndStd(values);
+  MeanInterval out{m.mean, m.mean, m.mean, m.n};
+  if (m.n < 2) return out;
+  const double half = StudentT975(static_cast<double>(m.n - 1)) * m.std / std::sqrt(static_cast<double>(m.n));
+  out.low = m.mean - half;
+  out.high = m.mean + half;
+  return out;
+}
+
 }  // namespace prefmarl

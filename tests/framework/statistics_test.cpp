@@ -46,5 +46,21 @@ TEST(Statistics, IncompleteBetaAndMeanStd) {
   EXPECT_EQ(MeanAndStd(std::vector<double>{7}).std, 0.0);
 }
 
+TEST(Statistics, StudentQuantileAndIntervalOverSeeds) {
+  // Tabulated two-sided 95 % quantiles.
+  EXPECT_NEAR(StudentT975(1), 12.7062, 1e-3);
+  EXPECT_NEAR(StudentT975(2), 4.3027, 1e-3);
+  EXPECT_NEAR(StudentT975(10), 2.2281, 1e-3);
+  EXPECT_NEAR(StudentT975(1000), 1.9623, 1e-3);
+  const std::vector<double> seeds = {0.90, 0.92, 0.94};
+  const MeanInterval m = MeanWithInterval95(seeds);
+  EXPECT_NEAR(m.mean, 0.92, 1e-12);
+  EXPECT_NEAR(m.high - m.mean, 4.3027 * 0.02 / std::sqrt(3.0), 1e-4);
+  EXPECT_NEAR(m.mean - m.low, m.high - m.mean, 1e-12);
+  const MeanInterval one = MeanWithInterval95(std::vector<double>{0.5});
+  EXPECT_EQ(one.low, 0.5);
+  EXPECT_EQ(one.high, 0.5);
+}
+
 }  // namespace
 }  // namespace prefmarl

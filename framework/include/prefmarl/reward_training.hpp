@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <span>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -61,6 +62,11 @@ RewardData LoadRewardData(const std::string& episodes_path, const std::string& l
 // id the file does not hold.
 RewardData LoadRewardData(const std::string& episodes_path, const std::string& labels_path,
                           std::vector<TeamLabelRecord> records, RewardModel& model, uint64_t init_seed = 1);
+
+// Every episode of `episodes_path`, encoded the same way but without labels (an unlabelled pool, a
+// test set labelled by the caller); `visit` (may be empty) sees each record before it is encoded.
+RewardData LoadEpisodes(const std::string& episodes_path, RewardModel& model, uint64_t init_seed = 1,
+                        const std::function<void(const EpisodeRecord&)>& visit = {});
 
 // The largest weight_average: closer to 1 the average would hardly move within a run.
 inline constexpr double kMaxWeightAverage = 0.9999;
@@ -144,6 +150,39 @@ struct RewardTrainingSummary {
   std::string BriefReport() const;
   nlohmann::ordered_json ToJson() const;
 };
+
+// What one fit trains on: pairs already formed (by TrainRewardModel's split, or by a caller that
+// holds out its own test set, as active-learn does), keyed by the episode ids of `data`.
+struct PairTrainingInput {
+  std::span<const PreferencePair> train_pairs;
+  std::span<const PreferencePair> validation_pairs;  // early stopping watches their NLL
+  std::span<const int64_t> train_episodes;           // the model's input statistics are fitted on these
+  std::span<const int64_t> validation_episodes;      // scored after every epoch
+  // Only with options.heldout_curve: scored after every epoch (heldout_accuracy), never for choosing.
+  std::span<const PreferencePair> heldout_pairs;
+  std::span<const int64_t> heldout_episodes;
+};
+
+struct PairTrainingResult {
+  int epochs = 0, best_epoch = 0;
+  double train_nll = 0.0, validation_nll = 0.0;  // at the best epoch
+  std::vector<nlohmann::ordered_json> history;    // one entry per epoch
+  double seconds = 0.0;
+  double episodes_per_second = 0.0;
+};
+
+// The training every fit shares: fits the input statistics, then Adam on the Bradley-Terry loss of
+// the training pairs with the options' schedule, weight average, augmentation and early stopping,
+// and leaves `model` with the best epoch's weights. It starts from the model's current weights
+// (a fresh Configure, or a previous fit's to continue it). Throws ConfigError for invalid options,
+// a model not configured for `data`, or a part without pairs.
+PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, const PairTrainingInput& input,
+                                const RewardTrainingOptions& options);
+
+// The mean and standard deviation of `rewards` (as PredictRewards) over every agent of `episodes`:
+// the scale fine-tuning standardises a model's rewards with.
+RewardScale RewardScaleOver(const RewardData& data, const std::vector<std::vector<float>>& rewards,
+                            std::span<const int64_t> episodes);
 
 // Trains `model` (configured, e.g. by LoadRewardData) on `data`. Throws ConfigError for invalid
 // options or when a split has no pairs (naming the criterion and the counts).

@@ -182,8 +182,9 @@ int64_t RewardData::FeatureBytes() const {
 namespace {
 
 // Opens the dataset, configures `model` for its environment (or checks that it fits) and encodes
-// the episodes whose id is in `wanted`, in file order, calling `check` on each record first.
-RewardData ReadLabelledEpisodes(const std::string& episodes_path, const std::unordered_map<int64_t, std::size_t>& wanted,
+// the episodes whose id is in `wanted` (null: every episode), in file order, calling `check` on each
+// record first.
+RewardData ReadLabelledEpisodes(const std::string& episodes_path, const std::unordered_map<int64_t, std::size_t>* wanted,
                                 RewardModel& model, uint64_t init_seed,
                                 const std::function<void(const EpisodeRecord&)>& check) {
   const EpisodeReader reader(episodes_path);
@@ -205,8 +206,8 @@ RewardData ReadLabelledEpisodes(const std::string& episodes_path, const std::uno
   data.inputs = inputs;
   for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
     const EpisodeRecord record = reader.Read(i);
-    if (!wanted.count(record.id)) continue;
-    check(record);
+    if (wanted && !wanted->count(record.id)) continue;
+    if (check) check(record);
     if (data.index.count(record.id)) {
       throw FileError(episodes_path + ": episode id " + std::to_string(record.id) + " appears twice");
     }
@@ -232,6 +233,11 @@ void RefuseUnheldEpisode(const RewardData& data, const std::string& labels_path,
 
 }  // namespace
 
+RewardData LoadEpisodes(const std::string& episodes_path, RewardModel& model, uint64_t init_seed,
+                        const std::function<void(const EpisodeRecord&)>& visit) {
+  return ReadLabelledEpisodes(episodes_path, nullptr, model, init_seed, visit);
+}
+
 RewardData LoadRewardData(const std::string& episodes_path, const std::string& labels_path,
                           std::vector<LabelRecord> labels, RewardModel& model, uint64_t init_seed) {
   if (labels.empty()) throw ConfigError(labels_path + ": no label records");
@@ -250,7 +256,7 @@ RewardData LoadRewardData(const std::string& episodes_path, const std::string& l
   // The fingerprint check comes before any episode is encoded.
   RequireLabelsMatchDataset(labels, labels_path, EpisodeReader(episodes_path).Fingerprint(), episodes_path);
   std::vector<LabelRecord> ordered;
-  RewardData data = ReadLabelledEpisodes(episodes_path, label_of, model, init_seed, [&](const EpisodeRecord& record) {
+  RewardData data = ReadLabelledEpisodes(episodes_path, &label_of, model, init_seed, [&](const EpisodeRecord& record) {
     const LabelRecord& label = labels[label_of.at(record.id)];
     if (static_cast<int>(label.agents.size()) != record.num_learning) {
       throw ConfigError(RecordWhere(labels_path, label.line) + ": the record of episode " + std::to_string(record.id) +
@@ -292,7 +298,7 @@ RewardData LoadRewardData(const std::string& episodes_path, const std::string& l
     named.emplace(r.better, named.size());
     named.emplace(r.worse, named.size());
   }
-  RewardData data = ReadLabelledEpisodes(episodes_path, named, model, init_seed, [](const EpisodeRecord&) {});
+  RewardData data = ReadLabelledEpisodes(episodes_path, &named, model, init_seed, [](const EpisodeRecord&) {});
   for (const TeamLabelRecord& r : records) {
     for (const int64_t id : {r.better, r.worse}) {
       if (!data.index.count(id)) RefuseUnheldEpisode(data, labels_path, r.line, id, !r.dataset.empty());
@@ -377,76 +383,54 @@ PairScores ScorePairs(const RewardData& data, const std::vector<std::vector<floa
   return s;
 }
 
-RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& data, const RewardTrainingOptions& options) {
+namespace {
+
+// Valid options and a model configured for the data, or ConfigError.
+void RequireTrainable(const RewardModel& model, const RewardData& data, const RewardTrainingOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw ConfigError("reward training: " + error);
   if (!model.Configured() || !(model.Inputs() == data.inputs)) {
     throw ConfigError("reward training: the model is not configured for the data of " + data.episodes_path);
   }
+}
+
+}  // namespace
+
+RewardScale RewardScaleOver(const RewardData& data, const std::vector<std::vector<float>>& rewards,
+                            std::span<const int64_t> episodes) {
+  double sum = 0.0, sum_sq = 0.0;
+  std::size_t n = 0;
+  for (const int64_t id : episodes) {
+    for (const float r : rewards[data.index.at(id)]) {
+      sum += r;
+      sum_sq += static_cast<double>(r) * r;
+      ++n;
+    }
+  }
+  RewardScale scale;
+  scale.mean = sum / static_cast<double>(n);
+  scale.std = std::sqrt(std::max(1e-12, sum_sq / static_cast<double>(n) - scale.mean * scale.mean));
+  return scale;
+}
+
+PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, const PairTrainingInput& input,
+                                const RewardTrainingOptions& options) {
+  RequireTrainable(model, data, options);
+  if (input.train_pairs.empty() || input.validation_pairs.empty()) {
+    throw ConfigError(fmt::format("reward training on {}: {} training and {} validation pairs; both parts need pairs",
+                                  data.episodes_path, input.train_pairs.size(), input.validation_pairs.size()));
+  }
   nn::SetNumThreads(options.threads);
   const auto start = Clock::now();
-  RewardTrainingSummary summary;
-  summary.level = options.level;
-  summary.noise = options.noise;
-
-  // The fixed 80/20 split, then the validation part carved from the 80 % by the run's seed. Given
-  // pairs keep the episodes they join on one side of both.
-  const bool given = !data.given_pairs.empty();
-  if (given && options.level != FeedbackLevel::kTeam) {
-    throw ConfigError("reward training: the labels of " + data.episodes_path +
-                      " are team-level records (which of two episodes did better); they train at the team level only");
-  }
-  std::vector<int64_t> ids;
-  for (const auto& e : data.episodes) ids.push_back(e.id);
-  const EpisodeSplit split = given ? SplitByEpisodeGroup(data.given_pairs, ids) : SplitByEpisode(ids);
-  const double carve_fraction = 1.0 - options.validation_fraction;
-  const uint64_t carve_seed = DeriveSeed(options.seed, kCarveStream);
-  const EpisodeSplit carve = given ? SplitByEpisodeGroup(data.given_pairs, split.train, carve_fraction, carve_seed)
-                                   : SplitByEpisode(split.train, carve_fraction, carve_seed);
-  summary.train_episodes = carve.train.size();
-  summary.validation_episodes = carve.eval.size();
-  summary.heldout_episodes = split.eval.size();
-
-  std::vector<PreferencePair> train_pairs, validation_pairs;
-  if (options.level == FeedbackLevel::kAgent) {
-    std::vector<LabelRecord> training = RecordsOf(data, split.train);
-    summary.flipped = FlipAgentLabels(training, split, options.noise, DeriveSeed(options.seed, kNoiseStream));
-    std::vector<LabelRecord> fit, validation;
-    for (auto& r : training) (carve.IsTrain(r.episode) ? fit : validation).push_back(std::move(r));
-    train_pairs = AgentLevelPairs(fit);
-    validation_pairs = AgentLevelPairs(validation);
-  } else if (given) {
-    for (const PreferencePair& pair : data.given_pairs) {
-      if (split.IsTrain(pair.better_episode)) (carve.IsTrain(pair.better_episode) ? train_pairs : validation_pairs).push_back(pair);
-    }
-    summary.flipped = FlipTeamPairs(train_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream));
-    summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream + 1));
-  } else {
-    const std::vector<LabelRecord> fit = RecordsOf(data, carve.train), validation = RecordsOf(data, carve.eval);
-    train_pairs = TeamLevelPairs(fit, AgentLevelPairs(fit).size(), DeriveSeed(options.seed, kTeamStream));
-    validation_pairs = TeamLevelPairs(validation, AgentLevelPairs(validation).size(), DeriveSeed(options.seed, kTeamStream + 1));
-    summary.flipped = FlipTeamPairs(train_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream));
-    summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream + 1));
-  }
-  const std::vector<PreferencePair> heldout_pairs = given ? HeldOutGivenPairs(data, split) : AgentLevelPairs(RecordsOf(data, split.eval));
-  // What each epoch scores: the validation part (and, for the diagnostic curve, the held-out split).
+  PairTrainingResult result;
+  // What each epoch scores: the validation part (and, for the diagnostic curve, the held-out pairs' episodes).
   std::vector<std::size_t> watched;
-  for (const int64_t id : carve.eval) watched.push_back(data.index.at(id));
+  for (const int64_t id : input.validation_episodes) watched.push_back(data.index.at(id));
   if (options.heldout_curve) {
-    for (const int64_t id : split.eval) watched.push_back(data.index.at(id));
+    for (const int64_t id : input.heldout_episodes) watched.push_back(data.index.at(id));
   }
-  summary.train_pairs = train_pairs.size();
-  summary.validation_pairs = validation_pairs.size();
-  if (train_pairs.empty() || validation_pairs.empty() || heldout_pairs.empty()) {
-    throw ConfigError(fmt::format("criterion '{}' gives {} training, {} validation and {} held-out pairs over {} "
-                                  "episodes of {}: every part needs pairs (label more episodes, or pick a "
-                                  "criterion that some agents fail)",
-                                  data.criterion, train_pairs.size(), validation_pairs.size(), heldout_pairs.size(),
-                                  data.episodes.size(), data.episodes_path));
-  }
-
   std::vector<const EncodedEpisode*> fit_episodes;
-  for (const int64_t id : carve.train) fit_episodes.push_back(&data.Episode(id));
+  for (const int64_t id : input.train_episodes) fit_episodes.push_back(&data.Episode(id));
   model.FitInputStatistics(fit_episodes);
 
   auto params = model.Network().Parameters();
@@ -467,7 +451,7 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     adam.AddGroup(groups[g], static_cast<float>(options.learning_rate * group_scales[g]));
   }
   double learning_rate = options.learning_rate;
-  BatchMaker batches(data, train_pairs, options.level, options.batch_episodes);
+  BatchMaker batches(data, input.train_pairs, options.level, options.batch_episodes);
   Rng order_rng(DeriveSeed(options.seed, kOrderStream)), augment_rng(DeriveSeed(options.seed, kAugmentStream));
   std::vector<EncodedEpisode> augmented;  // grow-only: copies reuse their buffers
   std::vector<const EncodedEpisode*> scored;
@@ -529,24 +513,24 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     // Validation scores the average: swapped in here, swapped back out below for the next epoch.
     for (std::size_t k = 0; k < average.size(); ++k) params[k]->value.swap(average[k]);
     const auto rewards = PredictRewards(model, data, options.batch_episodes * 4, watched);
-    const PairScores validation = ScorePairs(data, rewards, validation_pairs);
+    const PairScores validation = ScorePairs(data, rewards, input.validation_pairs);
     nlohmann::ordered_json row;
     row["epoch"] = epoch;
     row["train_nll"] = loss_sum / static_cast<double>(std::max<std::size_t>(1, loss_pairs));
     row["validation_nll"] = validation.nll;
     row["validation_accuracy"] = validation.accuracy;
-    if (options.heldout_curve) row["heldout_accuracy"] = ScorePairs(data, rewards, heldout_pairs).accuracy;
+    if (options.heldout_curve) row["heldout_accuracy"] = ScorePairs(data, rewards, input.heldout_pairs).accuracy;
     row["learning_rate"] = static_cast<float>(learning_rate);
     row["seconds"] = Seconds(start);
-    summary.history.push_back(row);
+    result.history.push_back(row);
     if (options.on_epoch) options.on_epoch(row);
-    summary.epochs = epoch;
+    result.epochs = epoch;
     if (validation.nll < best_nll) {
       best_nll = validation.nll;
       best = CopyValues(params);
-      summary.best_epoch = epoch;
-      summary.train_nll = row["train_nll"];
-      summary.validation_nll = validation.nll;
+      result.best_epoch = epoch;
+      result.train_nll = row["train_nll"];
+      result.validation_nll = validation.nll;
       since_best = 0;
     } else if (++since_best >= options.patience) {
       break;
@@ -554,25 +538,90 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
     for (std::size_t k = 0; k < average.size(); ++k) params[k]->value.swap(average[k]);
   }
   for (std::size_t k = 0; k < params.size(); ++k) params[k]->value = best[k];
+  result.seconds = Seconds(start);
+  result.episodes_per_second = static_cast<double>(episodes_seen) / std::max(train_seconds, 1e-9);
+  return result;
+}
+
+RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& data, const RewardTrainingOptions& options) {
+  RequireTrainable(model, data, options);
+  const auto start = Clock::now();
+  RewardTrainingSummary summary;
+  summary.level = options.level;
+  summary.noise = options.noise;
+
+  // The fixed 80/20 split, then the validation part carved from the 80 % by the run's seed. Given
+  // pairs keep the episodes they join on one side of both.
+  const bool given = !data.given_pairs.empty();
+  if (given && options.level != FeedbackLevel::kTeam) {
+    throw ConfigError("reward training: the labels of " + data.episodes_path +
+                      " are team-level records (which of two episodes did better); they train at the team level only");
+  }
+  std::vector<int64_t> ids;
+  for (const auto& e : data.episodes) ids.push_back(e.id);
+  const EpisodeSplit split = given ? SplitByEpisodeGroup(data.given_pairs, ids) : SplitByEpisode(ids);
+  const double carve_fraction = 1.0 - options.validation_fraction;
+  const uint64_t carve_seed = DeriveSeed(options.seed, kCarveStream);
+  const EpisodeSplit carve = given ? SplitByEpisodeGroup(data.given_pairs, split.train, carve_fraction, carve_seed)
+                                   : SplitByEpisode(split.train, carve_fraction, carve_seed);
+  summary.train_episodes = carve.train.size();
+  summary.validation_episodes = carve.eval.size();
+  summary.heldout_episodes = split.eval.size();
+
+  std::vector<PreferencePair> train_pairs, validation_pairs;
+  if (options.level == FeedbackLevel::kAgent) {
+    std::vector<LabelRecord> training = RecordsOf(data, split.train);
+    summary.flipped = FlipAgentLabels(training, split, options.noise, DeriveSeed(options.seed, kNoiseStream));
+    std::vector<LabelRecord> fit, validation;
+    for (auto& r : training) (carve.IsTrain(r.episode) ? fit : validation).push_back(std::move(r));
+    train_pairs = AgentLevelPairs(fit);
+    validation_pairs = AgentLevelPairs(validation);
+  } else if (given) {
+    for (const PreferencePair& pair : data.given_pairs) {
+      if (split.IsTrain(pair.better_episode)) (carve.IsTrain(pair.better_episode) ? train_pairs : validation_pairs).push_back(pair);
+    }
+    summary.flipped = FlipTeamPairs(train_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream));
+    summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream + 1));
+  } else {
+    const std::vector<LabelRecord> fit = RecordsOf(data, carve.train), validation = RecordsOf(data, carve.eval);
+    train_pairs = TeamLevelPairs(fit, AgentLevelPairs(fit).size(), DeriveSeed(options.seed, kTeamStream));
+    validation_pairs = TeamLevelPairs(validation, AgentLevelPairs(validation).size(), DeriveSeed(options.seed, kTeamStream + 1));
+    summary.flipped = FlipTeamPairs(train_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream));
+    summary.flipped += FlipTeamPairs(validation_pairs, options.noise, DeriveSeed(options.seed, kNoiseStream + 1));
+  }
+  const std::vector<PreferencePair> heldout_pairs = given ? HeldOutGivenPairs(data, split) : AgentLevelPairs(RecordsOf(data, split.eval));
+  summary.train_pairs = train_pairs.size();
+  summary.validation_pairs = validation_pairs.size();
+  if (train_pairs.empty() || validation_pairs.empty() || heldout_pairs.empty()) {
+    throw ConfigError(fmt::format("criterion '{}' gives {} training, {} validation and {} held-out pairs over {} "
+                                  "episodes of {}: every part needs pairs (label more episodes, or pick a "
+                                  "criterion that some agents fail)",
+                                  data.criterion, train_pairs.size(), validation_pairs.size(), heldout_pairs.size(),
+                                  data.episodes.size(), data.episodes_path));
+  }
+
+  PairTrainingInput input;
+  input.train_pairs = train_pairs;
+  input.validation_pairs = validation_pairs;
+  input.train_episodes = carve.train;
+  input.validation_episodes = carve.eval;
+  input.heldout_pairs = heldout_pairs;
+  input.heldout_episodes = split.eval;
+  PairTrainingResult fit = TrainOnPairs(model, data, input, options);
+  summary.epochs = fit.epochs;
+  summary.best_epoch = fit.best_epoch;
+  summary.train_nll = fit.train_nll;
+  summary.validation_nll = fit.validation_nll;
+  summary.history = std::move(fit.history);
 
   summary.rewards = PredictRewards(model, data);
   const auto& rewards = summary.rewards;
   summary.heldout = ScorePairs(data, rewards, heldout_pairs);
-  double sum = 0.0, sum_sq = 0.0;
-  std::size_t n = 0;
-  for (const int64_t id : split.train) {
-    for (const float r : rewards[data.index.at(id)]) {
-      sum += r;
-      sum_sq += static_cast<double>(r) * r;
-      ++n;
-    }
-  }
-  summary.scale.mean = sum / static_cast<double>(n);
-  summary.scale.std = std::sqrt(std::max(1e-12, sum_sq / static_cast<double>(n) - summary.scale.mean * summary.scale.mean));
+  summary.scale = RewardScaleOver(data, rewards, split.train);
   model.SetScale(summary.scale);
   summary.training_pairs = std::move(train_pairs);
   summary.seconds = Seconds(start);
-  summary.episodes_per_second = static_cast<double>(episodes_seen) / std::max(train_seconds, 1e-9);
+  summary.episodes_per_second = fit.episodes_per_second;
   return summary;
 }
 

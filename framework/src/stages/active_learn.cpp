@@ -1,0 +1,567 @@
+// The active-learning stage: rounds of select -> label -> refit -> score, committed after each
+// round so that a resumed run continues to the curve of a run never stopped.
+#include "prefmarl/active_learn.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <fmt/format.h>
+
+#include "prefmarl/config.hpp"
+#include "prefmarl/episode_io.hpp"
+#include "prefmarl/error.hpp"
+#include "prefmarl/evaluator.hpp"
+#include "prefmarl/hash.hpp"
+#include "prefmarl/label_io.hpp"
+#include "prefmarl/logging.hpp"
+#include "prefmarl/output_file.hpp"
+#include "prefmarl/plot.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/random.hpp"
+#include "prefmarl/run.hpp"
+#include "prefmarl/stages.hpp"
+#include "prefmarl/stopwatch.hpp"
+
+namespace prefmarl {
+namespace {
+
+namespace fs = std::filesystem;
+
+// Streams of (seed, round): each round's choices depend on nothing but the run's seed and the round.
+constexpr uint64_t kSelectStream = 0x5e1ec7000, kFitStream = 0xf17000,
+                   kRoundCarveStream = 0xca7e5000, kInitStream = 0x1417000;
+// The held-out team pairs are drawn once, the same for every run of a held-out file.
+constexpr uint64_t kHeldoutTeamSeed = 0x4e1d7ea3;
+
+// What active-learn writes besides RunDirectory's files; report.md last, so it marks a finished run.
+const std::vector<std::string> kActiveLearnFiles = {"rounds.csv", "state.json", "labels", "curve.svg", "reward_model.h5",
+                                            "summary.json", "report.md"};
+
+const std::vector<std::string> kRoundColumns = {"round",          "queries", "verdicts",    "skipped", "equal",
+                                                "pairs",          "accuracy", "nll",         "agent_accuracy",
+                                                "epochs",         "fit_seconds", "select_seconds", "round_seconds"};
+
+uint64_t RoundSeed(uint64_t seed, uint64_t stream, int round) { return DeriveSeed(seed, stream + static_cast<uint64_t>(round)); }
+
+// An episode's identity by content: the hash of its initial state (every agent's position, heading
+// and speed). Two rollouts with the same seed start, and so play, the same episodes.
+uint64_t InitialStateHash(const EpisodeRecord& r) {
+  Fnv1a64 hash;
+  const auto n = static_cast<std::size_t>(r.num_agents);
+  hash.Mix(r.x.data(), n * sizeof(float));
+  hash.Mix(r.y.data(), n * sizeof(float));
+  hash.Mix(r.theta.data(), n * sizeof(float));
+  hash.Mix(r.v.data(), n * sizeof(float));
+  return hash.Value();
+}
+
+// The queries of one round: agent level, episode ids; team level, pairs of them.
+struct PoolQuery {
+  int64_t episode = 0;
+  int64_t other = -1;
+};
+
+// The pool of unlabelled episodes: encoded once, read again from its file when the teacher judges one.
+struct EncodedPool {
+  RewardData data;
+  std::unique_ptr<EpisodeReader> reader;
+  std::unordered_map<int64_t, int64_t> file_index;  // episode id -> index in the file
+  EpisodeRecord Read(int64_t id) const { return reader->Read(file_index.at(id)); }
+};
+
+// The held-out set: encoded once, labelled by the clean evaluator, every pair of it scored.
+struct EncodedHeldout {
+  RewardData data;
+  std::vector<PreferencePair> agent_pairs, team_pairs;
+};
+
+// Everything a round adds to, and what state.json and the label file restore.
+struct LoopState {
+  std::vector<PoolQuery> asked;                // every query so far, in the order asked
+  std::vector<LabelRecord> agent_labels;   // agent level: the answered episodes' records
+  std::vector<TeamLabelRecord> team_labels;  // team level: the preferences
+  int64_t verdicts = 0, skipped = 0, equal = 0;
+  std::vector<ActiveLearnRound> rounds;
+};
+
+// Round r's number of queries: the initial set, then the batch (or the geometric step), the last
+// one what is left of the budget.
+int64_t RoundQueries(const ActiveLearnOptions& o, int round, int64_t asked) {
+  if (round == 0) return std::min(o.initial, o.budget);
+  int64_t n = o.batch;
+  if (o.growth > 1.0) n = std::max<int64_t>(n, static_cast<int64_t>(std::ceil((o.growth - 1.0) * static_cast<double>(asked))));
+  return std::min(n, o.budget - asked);
+}
+
+// `count` queries drawn uniformly among those not asked yet: unasked episodes (agent level) or
+// unasked pairs of distinct episodes (team level).
+std::vector<PoolQuery> UniformQueries(const EncodedPool& pool, const LoopState& state, FeedbackLevel level, int64_t count,
+                                  uint64_t seed) {
+  Rng rng(seed);
+  std::vector<PoolQuery> out;
+  const auto& episodes = pool.data.episodes;
+  if (level == FeedbackLevel::kAgent) {
+    std::unordered_set<int64_t> asked;
+    for (const PoolQuery& q : state.asked) asked.insert(q.episode);
+    std::vector<int64_t> open;
+    for (const auto& e : episodes) {
+      if (!asked.count(e.id)) open.push_back(e.id);
+    }
+    const auto n = static_cast<std::size_t>(std::min<int64_t>(count, static_cast<int64_t>(open.size())));
+    for (std::size_t i = 0; i < n; ++i) {
+      std::swap(open[i], open[i + rng.Below(static_cast<uint32_t>(open.size() - i))]);
+      out.push_back({open[i], -1});
+    }
+    return out;
+  }
+  auto key = [](int64_t a, int64_t b) { return std::pair{std::min(a, b), std::max(a, b)}; };
+  std::set<std::pair<int64_t, int64_t>> asked;
+  for (const PoolQuery& q : state.asked) asked.insert(key(q.episode, q.other));
+  const auto size = static_cast<uint32_t>(episodes.size());
+  const uint64_t all_pairs = static_cast<uint64_t>(size) * (size - 1) / 2;
+  while (static_cast<int64_t>(out.size()) < count && asked.size() < all_pairs) {
+    const int64_t a = episodes[rng.Below(size)].id, b = episodes[rng.Below(size)].id;
+    if (a == b || !asked.insert(key(a, b)).second) continue;
+    out.push_back({a, b});
+  }
+  return out;
+}
+
+// The clean teacher: the evaluator's verdicts; at team level the higher share of good pursuers is
+// better and equal shares give no preference.
+void AnswerQueries(const EncodedPool& pool, const Evaluator& evaluator, FeedbackLevel level, std::span<const PoolQuery> queries,
+                   LoopState& state) {
+  for (const PoolQuery& q : queries) {
+    state.asked.push_back(q);
+    if (level == FeedbackLevel::kAgent) {
+      LabelRecord record = evaluator.Evaluate(pool.Read(q.episode));
+      record.dataset = pool.data.dataset;
+      state.verdicts += static_cast<int64_t>(record.agents.size());
+      state.agent_labels.push_back(std::move(record));
+      continue;
+    }
+    const LabelRecord a = evaluator.Evaluate(pool.Read(q.episode)), b = evaluator.Evaluate(pool.Read(q.other));
+    if (a.TeamShare() == b.TeamShare()) {
+      ++state.equal;
+      continue;
+    }
+    TeamLabelRecord record;
+    record.better = a.TeamShare() > b.TeamShare() ? q.episode : q.other;
+    record.worse = record.better == q.episode ? q.other : q.episode;
+    record.criterion = evaluator.ComponentName();
+    record.source = evaluator.ComponentName();
+    record.dataset = pool.data.dataset;
+    ++state.verdicts;
+    state.team_labels.push_back(std::move(record));
+  }
+}
+
+// The pairs of one round's fit: a validation part carved by (seed, round) from the labelled
+// episodes that give pairs (agent level) or from the groups of episodes the pairs join (team level).
+struct RoundPairs {
+  std::vector<PreferencePair> train, validation;
+  std::vector<int64_t> train_episodes, validation_episodes;
+};
+
+RoundPairs PairsOfRound(const LoopState& state, FeedbackLevel level, double validation_fraction, uint64_t seed) {
+  RoundPairs out;
+  const double fit_fraction = 1.0 - validation_fraction;
+  if (level == FeedbackLevel::kAgent) {
+    std::vector<int64_t> with_pairs;
+    for (const LabelRecord& r : state.agent_labels) {
+      if (!AgentLevelPairs(std::span(&r, 1)).empty()) with_pairs.push_back(r.episode);
+    }
+    const EpisodeSplit carve = SplitByEpisode(with_pairs, fit_fraction, seed);
+    std::vector<LabelRecord> fit, validation;
+    for (const LabelRecord& r : state.agent_labels) {
+      const bool validates = std::binary_search(carve.eval.begin(), carve.eval.end(), r.episode);
+      (validates ? validation : fit).push_back(r);
+      (validates ? out.validation_episodes : out.train_episodes).push_back(r.episode);
+    }
+    out.train = AgentLevelPairs(fit);
+    out.validation = AgentLevelPairs(validation);
+    return out;
+  }
+  std::vector<PreferencePair> pairs;
+  std::vector<int64_t> ids;
+  for (const TeamLabelRecord& r : state.team_labels) {
+    pairs.push_back(PreferencePair::Teams(r.better, r.worse));
+    ids.push_back(r.better);
+    ids.push_back(r.worse);
+  }
+  std::sort(ids.begin(), ids.end());
+  ids.erase(std::unique(ids.begin(), ids.end()), ids.end());
+  const EpisodeSplit carve = SplitByEpisodeGroup(pairs, ids, fit_fraction, seed);
+  for (const PreferencePair& p : pairs) (carve.IsTrain(p.better_episode) ? out.train : out.validation).push_back(p);
+  out.train_episodes = carve.train;
+  out.validation_episodes = carve.eval;
+  return out;
+}
+
+// state.json: the finished rounds and every query asked, written last in a round (the commit).
+nlohmann::ordered_json StateJson(const LoopState& state) {
+  nlohmann::ordered_json j;
+  j["rounds"] = nlohmann::ordered_json::array();
+  for (const ActiveLearnRound& r : state.rounds) j["rounds"].push_back(r.ToJson());
+  j["asked"] = nlohmann::ordered_json::array();
+  for (const PoolQuery& q : state.asked) j["asked"].push_back({q.episode, q.other});
+  j["verdicts"] = state.verdicts;
+  j["skipped"] = state.skipped;
+  j["equal"] = state.equal;
+  return j;
+}
+
+std::string LabelsPath(const RunDirectory& run, int round) { return run.File(fmt::format("labels/round_{:03d}.jsonl", round)); }
+
+void WriteLabels(const std::string& path, const LoopState& state, FeedbackLevel level) {
+  if (level == FeedbackLevel::kAgent) return WriteLabelFile(path, state.agent_labels);
+  std::string text;
+  for (const TeamLabelRecord& r : state.team_labels) text += ToJsonLine(r) + "\n";
+  WriteFileAtomically(path, text);
+}
+
+// The state of the last finished round of a resumed run.
+LoopState ReadState(const RunDirectory& run, FeedbackLevel level) {
+  LoopState state;
+  const nlohmann::ordered_json j = ReadJsonFile(run.File("state.json"));
+  for (const auto& r : j.at("rounds")) state.rounds.push_back(ActiveLearnRound::FromJson(r));
+  for (const auto& q : j.at("asked")) state.asked.push_back({q.at(0).get<int64_t>(), q.at(1).get<int64_t>()});
+  state.verdicts = j.at("verdicts");
+  state.skipped = j.at("skipped");
+  state.equal = j.at("equal");
+  if (state.rounds.empty()) return state;
+  const std::string labels = LabelsPath(run, state.rounds.back().round);
+  if (level == FeedbackLevel::kAgent) {
+    state.agent_labels = ReadLabelFile(labels);
+  } else {
+    state.team_labels = ReadTeamLabelFile(labels);
+  }
+  return state;
+}
+
+std::string RoundsCsv(const std::vector<ActiveLearnRound>& rounds) {
+  std::string text;
+  for (std::size_t k = 0; k < kRoundColumns.size(); ++k) text += (k ? "," : "") + kRoundColumns[k];
+  text += "\n";
+  for (const ActiveLearnRound& r : rounds) {
+    text += fmt::format("{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{},{:.3f},{:.3f},{:.3f}\n", r.round, r.queries, r.verdicts,
+                        r.skipped, r.equal, r.pairs, r.accuracy, r.nll, r.agent_accuracy, r.epochs, r.fit_seconds,
+                        r.select_seconds, r.round_seconds);
+  }
+  return text;
+}
+
+std::string CurveSvg(const std::vector<ActiveLearnRound>& rounds, const std::string& title) {
+  Series series;
+  series.label = "held-out accuracy";
+  for (const ActiveLearnRound& r : rounds) {
+    series.x.push_back(static_cast<double>(r.queries));
+    series.y.push_back(100.0 * r.accuracy);
+  }
+  ChartOptions chart;
+  chart.title = title;
+  chart.x_label = "queries";
+  chart.y_label = "held-out accuracy (%)";
+  return LinePlotSvg(std::span(&series, 1), chart);
+}
+
+}  // namespace
+
+nlohmann::ordered_json ActiveLearnRound::ToJson() const {
+  nlohmann::ordered_json j;
+  j["round"] = round;
+  j["queries"] = queries;
+  j["verdicts"] = verdicts;
+  j["skipped"] = skipped;
+  j["equal"] = equal;
+  j["pairs"] = pairs;
+  j["accuracy"] = accuracy;
+  j["nll"] = nll;
+  j["agent_accuracy"] = agent_accuracy;
+  j["epochs"] = epochs;
+  j["fit_seconds"] = fit_seconds;
+  j["select_seconds"] = select_seconds;
+  j["round_seconds"] = round_seconds;
+  return j;
+}
+
+ActiveLearnRound ActiveLearnRound::FromJson(const nlohmann::ordered_json& j) {
+  ActiveLearnRound r;
+  r.round = j.at("round");
+  r.queries = j.at("queries");
+  r.verdicts = j.at("verdicts");
+  r.skipped = j.at("skipped");
+  r.equal = j.at("equal");
+  r.pairs = j.at("pairs");
+  r.accuracy = j.at("accuracy");
+  r.nll = j.at("nll");
+  r.agent_accuracy = j.at("agent_accuracy");
+  r.epochs = j.at("epochs");
+  r.fit_seconds = j.at("fit_seconds");
+  r.select_seconds = j.at("select_seconds");
+  r.round_seconds = j.at("round_seconds");
+  return r;
+}
+
+bool ActiveLearnOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& text) {
+    if (error) *error = text;
+    return false;
+  };
+  if (pool_path.empty()) return fail("no pool of episodes (pool)");
+  if (heldout_path.empty()) return fail("no held-out episodes (heldout)");
+  if (evaluator.empty()) return fail("no evaluator (the criterion the teacher judges by)");
+  if (model.empty()) return fail("no reward model (model)");
+  if (initial < 1) return fail(fmt::format("initial {} must be >= 1", initial));
+  if (batch < 1) return fail(fmt::format("batch {} must be >= 1", batch));
+  if (!(growth == 0.0 || (growth > 1.0 && std::isfinite(growth)))) {
+    return fail(fmt::format("growth {} must be 0 (a fixed batch) or > 1", growth));
+  }
+  if (budget < initial) {
+    return fail(fmt::format("budget {} is below the initial set of {} queries; give a budget of at least {}", budget,
+                            initial, initial));
+  }
+  if (stop_after_rounds < 0) return fail(fmt::format("stop_after_rounds {} must be >= 0", stop_after_rounds));
+  std::string training_error;
+  if (!training.IsValid(&training_error)) return fail(training_error);
+  if (out_dir.empty()) return fail("no output folder (out)");
+  return true;
+}
+
+std::string ActiveLearnSummary::BriefReport() const {
+  if (rounds.empty()) return "no round finished";
+  const ActiveLearnRound& last = rounds.back();
+  return fmt::format("'{}': {} rounds, {} queries ({} verdicts): held-out accuracy {} over {} pairs (NLL {:.4f}){}", criterion,
+                     rounds.size(), last.queries, last.verdicts, fmt::format("{:.2f} %", 100.0 * last.accuracy), heldout_pairs, last.nll,
+                     finished ? "" : "; stopped before the budget was spent (--resume continues)");
+}
+
+ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw ConfigError("active-learn: " + error);
+  CheckOutputFolder(options.out_dir, {{"--pool", options.pool_path}, {"--heldout", options.heldout_path}},
+                    RunFolderNames(kActiveLearnFiles));
+  std::error_code ec;
+  if (fs::exists(options.out_dir + "/report.md", ec)) {
+    throw ConfigError("active-learn: " + options.out_dir + " already holds a finished run (report.md); choose another --out");
+  }
+  Registry& registry = LoadedRegistry();
+  const YAML::Node model_params = options.model_params ? options.model_params : YAML::Node(YAML::NodeType::Map);
+  auto model = registry.Create<RewardModel>(options.model, model_params);
+  const FeedbackLevel level = options.level.empty() ? model->DefaultLevel() : FeedbackLevelFromString(options.level);
+  const auto evaluator = registry.Create<Evaluator>(options.evaluator);
+  if (options.teacher != "oracle") {
+    throw ConfigError("active-learn: unknown teacher '" + options.teacher + "'; known: oracle");
+  }
+  if (options.selector != "uniform") {
+    throw ConfigError("active-learn: unknown selector '" + options.selector + "'; known: uniform");
+  }
+  {
+    const std::string pool_print = EpisodeReader(options.pool_path).Fingerprint();
+    if (pool_print == EpisodeReader(options.heldout_path).Fingerprint()) {
+      throw ConfigError("active-learn: --heldout " + options.heldout_path + " holds the same episodes as --pool " +
+                        options.pool_path + " (dataset " + pool_print +
+                        "); score on episodes the pool does not hold (another rollout seed)");
+    }
+  }
+
+  // Everything is loaded and checked before the run folder exists.
+  const auto load_start = Clock::now();
+  EncodedPool pool;
+  std::unordered_map<uint64_t, int64_t> pool_by_state;
+  pool.data = LoadEpisodes(options.pool_path, *model, RoundSeed(options.seed, kInitStream, 0), [&](const EpisodeRecord& r) {
+    pool.file_index.emplace(r.id, static_cast<int64_t>(pool.file_index.size()));
+    pool_by_state.emplace(InitialStateHash(r), r.id);
+  });
+  pool.reader = std::make_unique<EpisodeReader>(options.pool_path);
+  EncodedHeldout heldout;
+  std::vector<LabelRecord> heldout_labels;
+  heldout.data = LoadEpisodes(options.heldout_path, *model, 1, [&](const EpisodeRecord& r) {
+    const auto same = pool_by_state.find(InitialStateHash(r));
+    if (same != pool_by_state.end()) {
+      throw ConfigError(fmt::format("active-learn: episode {} of --heldout {} starts as episode {} of --pool {} (the same "
+                                    "initial state: rollouts with one seed play the same episodes); score on episodes "
+                                    "the pool does not hold (another rollout seed)",
+                                    r.id, options.heldout_path, same->second, options.pool_path));
+    }
+    heldout_labels.push_back(evaluator->Evaluate(r));
+  });
+  heldout.agent_pairs = AgentLevelPairs(heldout_labels);
+  if (heldout.agent_pairs.empty()) {
+    throw ConfigError("active-learn: the " + std::to_string(heldout_labels.size()) + " episodes of --heldout " +
+                      options.heldout_path + " give no agent-level pairs under '" + options.evaluator +
+                      "' (every pursuer good, or every one poor): nothing to score on");
+  }
+  if (level == FeedbackLevel::kTeam) {
+    heldout.team_pairs = TeamLevelPairs(heldout_labels, heldout.agent_pairs.size(), kHeldoutTeamSeed);
+  }
+  const std::vector<PreferencePair>& scored_pairs = level == FeedbackLevel::kAgent ? heldout.agent_pairs : heldout.team_pairs;
+  const double load_seconds = Seconds(load_start);
+
+  YAML::Node config(YAML::NodeType::Map);
+  config["pool"] = options.pool_path;
+  config["pool_dataset"] = pool.data.dataset;
+  config["heldout"] = options.heldout_path;
+  config["heldout_dataset"] = heldout.data.dataset;
+  config["evaluator"] = options.evaluator;
+  config["teacher"] = options.teacher;
+  config["selector"] = options.selector;
+  config["model"] = YAML::Node(YAML::NodeType::Map);
+  config["model"]["name"] = options.model;
+  config["model"]["params"] = YAML::Clone(model->ResolvedParams().Yaml());
+  config["feedback_level"] = ToString(level);
+  config["initial"] = options.initial;
+  config["batch"] = options.batch;
+  config["growth"] = options.growth;
+  config["budget"] = options.budget;
+  config["warm_start"] = options.warm_start;
+  config["seed"] = options.seed;
+  config["training"] = RewardTrainingOptionsYaml(options.training);
+  const RunDirectory run = RunDirectory::Open(options.out_dir, config, options.resume,
+                                              {{"pool", options.pool_path}, {"heldout", options.heldout_path}});
+  CreateOutputFolder(run.File("labels"));
+  LoopState state = options.resume && fs::exists(run.File("state.json"), ec) ? ReadState(run, level) : LoopState{};
+  Log().info("active-learn: {} {}-level queries of '{}' from {} ({} episodes), scored on {} held-out pairs of {}; "
+             "model {}, loaded in {:.1f} s{}",
+             options.budget, ToString(level), options.evaluator, options.pool_path, pool.data.episodes.size(),
+             scored_pairs.size(), options.heldout_path, options.model, load_seconds,
+             state.rounds.empty() ? "" : fmt::format("; resuming after round {}", state.rounds.back().round));
+
+  std::shared_ptr<RewardModel> fitted;
+  if (!state.rounds.empty()) fitted = RewardModel::Load(run.CheckpointPath(state.rounds.back().queries), registry);
+  ActiveLearnSummary summary;
+  summary.criterion = options.evaluator;
+  summary.heldout_pairs = static_cast<int64_t>(scored_pairs.size());
+  int finished_here = 0;
+  while (static_cast<int64_t>(state.asked.size()) < options.budget) {
+    const int round = static_cast<int>(state.rounds.size());
+    const auto round_start = Clock::now();
+    const int64_t count = RoundQueries(options, round, static_cast<int64_t>(state.asked.size()));
+    const std::vector<PoolQuery> queries =
+        UniformQueries(pool, state, level, count, RoundSeed(options.seed, kSelectStream, round));
+    const double select_seconds = Seconds(round_start);
+    if (queries.empty()) {
+      Log().warn("active-learn: the pool has no query left to ask after {} queries", state.asked.size());
+      break;
+    }
+    AnswerQueries(pool, *evaluator, level, queries, state);
+
+    const auto fit_start = Clock::now();
+    RewardTrainingOptions training = options.training;
+    training.level = level;
+    training.seed = RoundSeed(options.seed, kFitStream, round);
+    const RoundPairs pairs = PairsOfRound(state, level, training.validation_fraction, RoundSeed(options.seed, kRoundCarveStream, round));
+    if (pairs.train.empty() || pairs.validation.empty()) {
+      throw ConfigError(fmt::format("active-learn: after {} queries the labels give {} training and {} validation pairs "
+                                    "under '{}'; both need pairs (a larger --initial)",
+                                    state.asked.size(), pairs.train.size(), pairs.validation.size(), options.evaluator));
+    }
+    if (!options.warm_start || !fitted) {
+      fitted = registry.Create<RewardModel>(options.model, model_params);
+      fitted->Configure(pool.data.inputs, RoundSeed(options.seed, kInitStream, round));
+    }
+    PairTrainingInput input;
+    input.train_pairs = pairs.train;
+    input.validation_pairs = pairs.validation;
+    input.train_episodes = pairs.train_episodes;
+    input.validation_episodes = pairs.validation_episodes;
+    const PairTrainingResult fit = TrainOnPairs(*fitted, pool.data, input, training);
+    std::vector<std::size_t> labelled;
+    for (const int64_t id : pairs.train_episodes) labelled.push_back(pool.data.index.at(id));
+    fitted->SetScale(RewardScaleOver(pool.data, PredictRewards(*fitted, pool.data, 64, labelled), pairs.train_episodes));
+    const double fit_seconds = Seconds(fit_start);
+
+    const auto rewards = PredictRewards(*fitted, heldout.data);
+    const PairScores scores = ScorePairs(heldout.data, rewards, scored_pairs);
+    ActiveLearnRound row;
+    row.round = round;
+    row.queries = static_cast<int64_t>(state.asked.size());
+    row.verdicts = state.verdicts;
+    row.skipped = state.skipped;
+    row.equal = state.equal;
+    row.pairs = static_cast<int64_t>(pairs.train.size() + pairs.validation.size());
+    row.accuracy = scores.accuracy;
+    row.nll = scores.nll;
+    row.agent_accuracy =
+        level == FeedbackLevel::kAgent ? scores.accuracy : ScorePairs(heldout.data, rewards, heldout.agent_pairs).accuracy;
+    row.epochs = fit.epochs;
+    row.fit_seconds = fit_seconds;
+    row.select_seconds = select_seconds;
+    row.round_seconds = Seconds(round_start);
+    state.rounds.push_back(row);
+
+    // The round's files, then state.json: a kill before it leaves the previous round committed.
+    WriteLabels(LabelsPath(run, round), state, level);
+    fitted->Save(run.CheckpointPath(row.queries), {{"pool", options.pool_path},
+                                                  {"dataset", pool.data.dataset},
+                                                  {"criterion", options.evaluator},
+                                                  {"feedback_level", ToString(level)}});
+    WriteFileAtomically(run.File("rounds.csv"), RoundsCsv(state.rounds));
+    WriteFileAtomically(run.File("curve.svg"),
+                        CurveSvg(state.rounds, fmt::format("Held-out accuracy, '{}', {}-level, {} selection", options.evaluator,
+                                                           ToString(level), options.selector)));
+    WriteFileAtomically(run.File("state.json"), StateJson(state).dump(1) + "\n");
+    Log().info("round {:>3} | {:>6} queries, {} verdicts | {} pairs | held-out accuracy {} (NLL {:.4f}) | fit {:.1f} s "
+               "({} epochs), select {:.2f} s",
+               round, row.queries, row.verdicts, row.pairs, fmt::format("{:.2f} %", 100.0 * row.accuracy), row.nll, fit_seconds, fit.epochs,
+               select_seconds);
+    if (options.stop_after_rounds > 0 && ++finished_here >= options.stop_after_rounds &&
+        static_cast<int64_t>(state.asked.size()) < options.budget) {
+      summary.rounds = state.rounds;
+      summary.model_path = run.CheckpointPath(row.queries);
+      Log().info("active-learn: stopped after {} rounds of this invocation (--resume continues)", finished_here);
+      return summary;
+    }
+  }
+  summary.rounds = state.rounds;
+  summary.finished = true;
+  if (state.rounds.empty()) throw ConfigError("active-learn: the pool " + options.pool_path + " has no query to ask");
+  summary.model_path = run.File("reward_model.h5");
+  fs::copy_file(run.CheckpointPath(state.rounds.back().queries), summary.model_path + ".tmp",
+                fs::copy_options::overwrite_existing);
+  fs::rename(summary.model_path + ".tmp", summary.model_path);
+
+  nlohmann::ordered_json json;
+  json["criterion"] = options.evaluator;
+  json["feedback_level"] = ToString(level);
+  json["selector"] = options.selector;
+  json["teacher"] = options.teacher;
+  json["model"] = options.model;
+  json["heldout_pairs"] = scored_pairs.size();
+  json["load_seconds"] = load_seconds;
+  json["final"] = state.rounds.back().ToJson();
+  json["rounds"] = nlohmann::ordered_json::array();
+  for (const ActiveLearnRound& r : state.rounds) json["rounds"].push_back(r.ToJson());
+  WriteFileAtomically(run.File("summary.json"), json.dump(2) + "\n");
+
+  std::string table = "| round | queries | verdicts | skipped | equal | pairs | accuracy | NLL | fit s | select s |\n"
+                      "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const ActiveLearnRound& r : state.rounds) {
+    table += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {:.4f} | {:.1f} | {:.2f} |\n", r.round, r.queries, r.verdicts,
+                         r.skipped, r.equal, r.pairs, fmt::format("{:.2f} %", 100.0 * r.accuracy), r.nll, r.fit_seconds, r.select_seconds);
+  }
+  const ActiveLearnRound& last = state.rounds.back();
+  const std::string report = fmt::format(
+      "# Active learning: `{}` on `{}`, {}-level\n\n"
+      "- EncodedPool {} ({} episodes), held-out set {} ({} {}-level pairs, labelled by `{}`).\n"
+      "- Teacher `{}`, selector `{}`; {} initial queries, then {} per round{}; budget {}; refit {}; seed {}.\n"
+      "- **Final held-out accuracy {}** (NLL {:.4f}) after {} queries holding {} verdicts ({} skipped, {} equal).\n\n"
+      "{}\n"
+      "Files: `rounds.csv`, `curve.svg`, `labels/round_NNN.jsonl` (the labels after each round), "
+      "`checkpoints/step_<queries>.h5` (the model after each round), `reward_model.h5` (the last), `summary.json`, "
+      "`config.yaml`.\n",
+      options.model, options.evaluator, ToString(level), options.pool_path, pool.data.episodes.size(), options.heldout_path,
+      scored_pairs.size(), ToString(level), options.evaluator, options.teacher, options.selector, options.initial,
+      options.batch, options.growth > 1.0 ? fmt::format(" (at least; x{:g} growth)", options.growth) : "", options.budget,
+      options.warm_start ? "from the previous round's weights" : "from scratch", options.seed, fmt::format("{:.2f} %", 100.0 * last.accuracy),
+      last.nll, last.queries, last.verdicts, last.skipped, last.equal, table);
+  WriteFileAtomically(run.File("report.md"), report);
+  Log().info("active-learn: {}", summary.BriefReport());
+  return summary;
+}
+
+}  // namespace prefmarl

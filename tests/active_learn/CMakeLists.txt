@@ -1,0 +1,1 @@
+prefmarl_add_test(test_active_learn SOURCES active_learn_test.cpp)
