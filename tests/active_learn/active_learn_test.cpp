@@ -24,12 +24,17 @@ constexpr const char* kTiny =
     " --model lstm --evaluator in_circle --set hidden=8 --set head_hidden=8 --set max_epochs=2 --set patience=2"
     " --set batch_episodes=8 --set threads=1";
 
-// rounds.csv without its last three columns, the timings.
+// rounds.csv without the timings (the columns named *_seconds).
 std::vector<std::string> Curve(const std::string& run) {
   std::vector<std::string> out;
+  std::vector<bool> timing;
   for (const std::string& line : Lines(run + "/rounds.csv")) {
-    std::string kept = line;
-    for (int k = 0; k < 3; ++k) kept = kept.substr(0, kept.rfind(','));
+    std::stringstream cells(line);
+    std::string cell, kept;
+    for (std::size_t column = 0; std::getline(cells, cell, ','); ++column) {
+      if (out.empty()) timing.push_back(cell.size() > 8 && cell.substr(cell.size() - 8) == "_seconds");
+      if (!timing.at(column)) kept += cell + ",";
+    }
     out.push_back(kept);
   }
   return out;
@@ -103,6 +108,9 @@ TEST_F(ActiveLearnCli, ResumeAfterAStopBetweenRoundsGivesTheCurveOfARunNeverStop
     EXPECT_NE(fresh.exit_code, 0) << fresh.output;
     const CommandResult resumed = RunCli(Command(settings + " --resume", stopped));
     ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+    // It continues: the two rounds done are not done again.
+    EXPECT_NE(resumed.output.find("resuming after round 1"), std::string::npos) << resumed.output;
+    EXPECT_EQ(resumed.output.find("round   1 |"), std::string::npos) << resumed.output;
     EXPECT_EQ(Curve(stopped), Curve(whole)) << refit;
     EXPECT_EQ(Lines(stopped + "/labels/round_003.jsonl"), Lines(whole + "/labels/round_003.jsonl")) << refit;
   }
@@ -115,14 +123,18 @@ TEST_F(ActiveLearnCli, ResumeAfterKillGivesTheCurveOfARunNeverStopped) {
   const std::string settings = "--initial 20 --batch 10 --budget 90 --seed 5";
   ASSERT_EQ(RunCli(Command(settings, whole)).exit_code, 0);
   // Killed once its first round is committed, wherever it is then.
-  const CommandResult started =
-      RunCommand("'" + std::string(PREFMARL_CLI) + "' " + Command(settings, killed) + " >/dev/null 2>&1 & echo $!");
+  std::string background = PREFMARL_CLI;
+  background += ' ';
+  background += Command(settings, killed);
+  background += " >/dev/null 2>&1 & echo $!";
+  const CommandResult started = RunCommand(background);
   const std::string pid = started.output.substr(0, started.output.find('\n'));
   for (int k = 0; k < 6000 && !fs::exists(killed + "/state.json"); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ASSERT_TRUE(fs::exists(killed + "/state.json"));
   RunCommand("kill -9 " + pid + "; while kill -0 " + pid + " 2>/dev/null; do sleep 0.01; done");
   const CommandResult resumed = RunCli(Command(settings + " --resume", killed));
   ASSERT_EQ(resumed.exit_code, 0) << resumed.output;
+  EXPECT_NE(resumed.output.find("resuming after round"), std::string::npos) << resumed.output;
   EXPECT_EQ(Curve(killed), Curve(whole));
 }
 

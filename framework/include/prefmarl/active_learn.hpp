@@ -66,7 +66,7 @@ struct ActiveLearnRound {
   double accuracy = 0.0, nll = 0.0;  // on the held-out pairs of the round's level
   double agent_accuracy = 0.0;       // on the held-out agent-level pairs (= accuracy at agent level)
   int epochs = 0;
-  double fit_seconds = 0.0, select_seconds = 0.0, round_seconds = 0.0;
+  double select_seconds = 0.0, label_seconds = 0.0, fit_seconds = 0.0, score_seconds = 0.0, round_seconds = 0.0;
   nlohmann::ordered_json ToJson() const;
   static ActiveLearnRound FromJson(const nlohmann::ordered_json& j);
 };

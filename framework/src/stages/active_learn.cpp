@@ -43,7 +43,8 @@ const std::vector<std::string> kActiveLearnFiles = {"rounds.csv", "state.json", 
 
 const std::vector<std::string> kRoundColumns = {"round",          "queries", "verdicts",    "skipped", "equal",
                                                 "pairs",          "accuracy", "nll",         "agent_accuracy",
-                                                "epochs",         "fit_seconds", "select_seconds", "round_seconds"};
+                                                "epochs",         "select_seconds", "label_seconds", "fit_seconds",
+                                                "score_seconds",  "round_seconds"};
 
 uint64_t RoundSeed(uint64_t seed, uint64_t stream, int round) { return DeriveSeed(seed, stream + static_cast<uint64_t>(round)); }
 
@@ -248,9 +249,9 @@ std::string RoundsCsv(const std::vector<ActiveLearnRound>& rounds) {
   for (std::size_t k = 0; k < kRoundColumns.size(); ++k) text += (k ? "," : "") + kRoundColumns[k];
   text += "\n";
   for (const ActiveLearnRound& r : rounds) {
-    text += fmt::format("{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{},{:.3f},{:.3f},{:.3f}\n", r.round, r.queries, r.verdicts,
-                        r.skipped, r.equal, r.pairs, r.accuracy, r.nll, r.agent_accuracy, r.epochs, r.fit_seconds,
-                        r.select_seconds, r.round_seconds);
+    text += fmt::format("{},{},{},{},{},{},{:.6f},{:.6f},{:.6f},{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n", r.round, r.queries,
+                        r.verdicts, r.skipped, r.equal, r.pairs, r.accuracy, r.nll, r.agent_accuracy, r.epochs,
+                        r.select_seconds, r.label_seconds, r.fit_seconds, r.score_seconds, r.round_seconds);
   }
   return text;
 }
@@ -283,8 +284,10 @@ nlohmann::ordered_json ActiveLearnRound::ToJson() const {
   j["nll"] = nll;
   j["agent_accuracy"] = agent_accuracy;
   j["epochs"] = epochs;
-  j["fit_seconds"] = fit_seconds;
   j["select_seconds"] = select_seconds;
+  j["label_seconds"] = label_seconds;
+  j["fit_seconds"] = fit_seconds;
+  j["score_seconds"] = score_seconds;
   j["round_seconds"] = round_seconds;
   return j;
 }
@@ -301,8 +304,10 @@ ActiveLearnRound ActiveLearnRound::FromJson(const nlohmann::ordered_json& j) {
   r.nll = j.at("nll");
   r.agent_accuracy = j.at("agent_accuracy");
   r.epochs = j.at("epochs");
-  r.fit_seconds = j.at("fit_seconds");
   r.select_seconds = j.at("select_seconds");
+  r.label_seconds = j.at("label_seconds");
+  r.fit_seconds = j.at("fit_seconds");
+  r.score_seconds = j.at("score_seconds");
   r.round_seconds = j.at("round_seconds");
   return r;
 }
@@ -335,8 +340,8 @@ bool ActiveLearnOptions::IsValid(std::string* error) const {
 std::string ActiveLearnSummary::BriefReport() const {
   if (rounds.empty()) return "no round finished";
   const ActiveLearnRound& last = rounds.back();
-  return fmt::format("'{}': {} rounds, {} queries ({} verdicts): held-out accuracy {} over {} pairs (NLL {:.4f}){}", criterion,
-                     rounds.size(), last.queries, last.verdicts, fmt::format("{:.2f} %", 100.0 * last.accuracy), heldout_pairs, last.nll,
+  return fmt::format("'{}': {} rounds, {} queries ({} verdicts): held-out accuracy {:.2f} % over {} pairs (NLL {:.4f}){}",
+                     criterion, rounds.size(), last.queries, last.verdicts, 100.0 * last.accuracy, heldout_pairs, last.nll,
                      finished ? "" : "; stopped before the budget was spent (--resume continues)");
 }
 
@@ -448,7 +453,9 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
       Log().warn("active-learn: the pool has no query left to ask after {} queries", state.asked.size());
       break;
     }
+    const auto label_start = Clock::now();
     AnswerQueries(pool, *evaluator, level, queries, state);
+    const double label_seconds = Seconds(label_start);
 
     const auto fit_start = Clock::now();
     RewardTrainingOptions training = options.training;
@@ -475,6 +482,7 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
     fitted->SetScale(RewardScaleOver(pool.data, PredictRewards(*fitted, pool.data, 64, labelled), pairs.train_episodes));
     const double fit_seconds = Seconds(fit_start);
 
+    const auto score_start = Clock::now();
     const auto rewards = PredictRewards(*fitted, heldout.data);
     const PairScores scores = ScorePairs(heldout.data, rewards, scored_pairs);
     ActiveLearnRound row;
@@ -489,8 +497,10 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
     row.agent_accuracy =
         level == FeedbackLevel::kAgent ? scores.accuracy : ScorePairs(heldout.data, rewards, heldout.agent_pairs).accuracy;
     row.epochs = fit.epochs;
-    row.fit_seconds = fit_seconds;
     row.select_seconds = select_seconds;
+    row.label_seconds = label_seconds;
+    row.fit_seconds = fit_seconds;
+    row.score_seconds = Seconds(score_start);
     row.round_seconds = Seconds(round_start);
     state.rounds.push_back(row);
 
@@ -505,10 +515,10 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
                         CurveSvg(state.rounds, fmt::format("Held-out accuracy, '{}', {}-level, {} selection", options.evaluator,
                                                            ToString(level), options.selector)));
     WriteFileAtomically(run.File("state.json"), StateJson(state).dump(1) + "\n");
-    Log().info("round {:>3} | {:>6} queries, {} verdicts | {} pairs | held-out accuracy {} (NLL {:.4f}) | fit {:.1f} s "
-               "({} epochs), select {:.2f} s",
-               round, row.queries, row.verdicts, row.pairs, fmt::format("{:.2f} %", 100.0 * row.accuracy), row.nll, fit_seconds, fit.epochs,
-               select_seconds);
+    Log().info("round {:>3} | {:>6} queries, {} verdicts | {} pairs | held-out accuracy {:.2f} % (NLL {:.4f}) | fit {:.1f} s "
+               "({} epochs), select {:.2f} s, label {:.2f} s, score {:.1f} s",
+               round, row.queries, row.verdicts, row.pairs, 100.0 * row.accuracy, row.nll, fit_seconds, fit.epochs,
+               select_seconds, label_seconds, row.score_seconds);
     if (options.stop_after_rounds > 0 && ++finished_here >= options.stop_after_rounds &&
         static_cast<int64_t>(state.asked.size()) < options.budget) {
       summary.rounds = state.rounds;
@@ -538,18 +548,18 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
   for (const ActiveLearnRound& r : state.rounds) json["rounds"].push_back(r.ToJson());
   WriteFileAtomically(run.File("summary.json"), json.dump(2) + "\n");
 
-  std::string table = "| round | queries | verdicts | skipped | equal | pairs | accuracy | NLL | fit s | select s |\n"
+  std::string table = "| round | queries | verdicts | skipped | equal | pairs | accuracy | NLL | fit s | round s |\n"
                       "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
   for (const ActiveLearnRound& r : state.rounds) {
-    table += fmt::format("| {} | {} | {} | {} | {} | {} | {} | {:.4f} | {:.1f} | {:.2f} |\n", r.round, r.queries, r.verdicts,
-                         r.skipped, r.equal, r.pairs, fmt::format("{:.2f} %", 100.0 * r.accuracy), r.nll, r.fit_seconds, r.select_seconds);
+    table += fmt::format("| {} | {} | {} | {} | {} | {} | {:.2f} % | {:.4f} | {:.1f} | {:.2f} |\n", r.round, r.queries,
+                         r.verdicts, r.skipped, r.equal, r.pairs, 100.0 * r.accuracy, r.nll, r.fit_seconds, r.round_seconds);
   }
   const ActiveLearnRound& last = state.rounds.back();
   const std::string report = fmt::format(
       "# Active learning: `{}` on `{}`, {}-level\n\n"
-      "- EncodedPool {} ({} episodes), held-out set {} ({} {}-level pairs, labelled by `{}`).\n"
+      "- Pool {} ({} episodes), held-out set {} ({} {}-level pairs, labelled by `{}`).\n"
       "- Teacher `{}`, selector `{}`; {} initial queries, then {} per round{}; budget {}; refit {}; seed {}.\n"
-      "- **Final held-out accuracy {}** (NLL {:.4f}) after {} queries holding {} verdicts ({} skipped, {} equal).\n\n"
+      "- **Final held-out accuracy {:.2f} %** (NLL {:.4f}) after {} queries holding {} verdicts ({} skipped, {} equal).\n\n"
       "{}\n"
       "Files: `rounds.csv`, `curve.svg`, `labels/round_NNN.jsonl` (the labels after each round), "
       "`checkpoints/step_<queries>.h5` (the model after each round), `reward_model.h5` (the last), `summary.json`, "
@@ -557,7 +567,7 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
       options.model, options.evaluator, ToString(level), options.pool_path, pool.data.episodes.size(), options.heldout_path,
       scored_pairs.size(), ToString(level), options.evaluator, options.teacher, options.selector, options.initial,
       options.batch, options.growth > 1.0 ? fmt::format(" (at least; x{:g} growth)", options.growth) : "", options.budget,
-      options.warm_start ? "from the previous round's weights" : "from scratch", options.seed, fmt::format("{:.2f} %", 100.0 * last.accuracy),
+      options.warm_start ? "from the previous round's weights" : "from scratch", options.seed, 100.0 * last.accuracy,
       last.nll, last.queries, last.verdicts, last.skipped, last.equal, table);
   WriteFileAtomically(run.File("report.md"), report);
   Log().info("active-learn: {}", summary.BriefReport());
