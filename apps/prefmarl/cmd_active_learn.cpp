@@ -1,11 +1,12 @@
 // `prefmarl active-learn --pool P.h5 --heldout H.h5 --evaluator NAME --teacher NAME --selector NAME
-// --model NAME [--level agent|team] --initial N0 --batch B [--growth G] --budget N [--warm-start]
+// --model NAME [--ensemble K] [--level agent|team] --initial N0 --batch B [--growth G] --budget N [--warm-start]
 // [--seed S] [--set key=value ...] --out DIR [--resume]`: rounds of select -> label -> refit -> score
 // (the framework's ActiveLearnStage) in a run folder.
 #include <iostream>
 
 #include "commands.hpp"
 #include "prefmarl/active_learn.hpp"
+#include "prefmarl/config.hpp"
 #include "prefmarl/stage_commands.hpp"
 
 namespace prefmarl::cli {
@@ -13,7 +14,7 @@ namespace {
 
 struct ActiveLearnArgs {
   ActiveLearnOptions options;
-  std::vector<std::string> overrides;
+  std::vector<std::string> overrides, teacher_overrides, selector_overrides;
   bool json = false;
 };
 
@@ -26,6 +27,10 @@ void ActiveLearn(ActiveLearnArgs& args) {
   const FitRewardOptions split = FitRewardOptionsFrom(flags);
   options.training = split.training;
   options.model_params = split.model_params;
+  options.teacher_params = YAML::Node(YAML::NodeType::Map);
+  ApplyOverrides(options.teacher_params, args.teacher_overrides);
+  options.selector_params = YAML::Node(YAML::NodeType::Map);
+  ApplyOverrides(options.selector_params, args.selector_overrides);
   const ActiveLearnSummary summary = ActiveLearnStage(options);
   if (args.json) {
     nlohmann::ordered_json j;
@@ -52,8 +57,17 @@ const CommandRegistration kActiveLearn("active-learn", [](CLI::App& app, const G
                   "Episodes scored after every round (HDF5), every pair labelled by the evaluator; none may be in the pool")
       ->required();
   cmd->add_option("--evaluator", o.evaluator, "The criterion: the teacher's truth and the held-out labels")->required();
-  cmd->add_option("--teacher", o.teacher, "Simulated teacher answering the queries")->capture_default_str();
-  cmd->add_option("--selector", o.selector, "Query selector choosing each round's queries")->capture_default_str();
+  cmd->add_option("--teacher", o.teacher, "Simulated teacher answering the queries: oracle, mistake, skip, equal, myopic, mix")
+      ->capture_default_str();
+  cmd->add_option("--teacher-set", args->teacher_overrides, "key=value: a parameter of the teacher (mistake: p=0.1)")
+      ->check(OverrideValidator());
+  cmd->add_option("--selector", o.selector, "Query selector choosing each round's queries: uniform, disagreement, entropy, kcenter")
+      ->capture_default_str();
+  cmd->add_option("--selector-set", args->selector_overrides, "key=value: a parameter of the selector")
+      ->check(OverrideValidator());
+  cmd->add_option("--ensemble", o.ensemble, "Members of the reward-model ensemble each round fits (disagreement needs 2 or more)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("--model", o.model, "Reward model: gnn_gru, team_level, lstm, ...")->required();
   cmd->add_option("--level", o.level,
                   "Feedback level: agent (a query is one episode) or team (a query is a pair of episodes); default: the "

@@ -7,6 +7,7 @@
 #include "prefmarl/error.hpp"
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/policy.hpp"
+#include "prefmarl/query_selector.hpp"
 #include "prefmarl/reward_model.hpp"
 
 namespace prefmarl {
@@ -17,6 +18,7 @@ RewardModel::~RewardModel() = default;
 RewardHook::~RewardHook() = default;
 void RewardHook::CheckEnvironment(const Environment&) const {}
 Algorithm::~Algorithm() = default;
+QuerySelector::~QuerySelector() = default;
 
 void Policy::Act(Environment& env, bool greedy, std::span<int32_t> actions) {
   const auto& spec = env.Spec();
@@ -94,11 +96,17 @@ FeedbackLevel FeedbackLevelFromString(const std::string& text) {
 
 const char* ToString(Verdict verdict) { return verdict == Verdict::kGood ? "good" : "poor"; }
 
-double LabelRecord::TeamShare() const {
-  if (agents.empty()) return 0.0;
+const char* ToString(SkipReason reason) { return reason == SkipReason::kCantTell ? "cant_tell" : "about_the_same"; }
+
+int LabelRecord::GoodCount() const {
   int good = 0;
   for (const auto& a : agents) good += a.verdict == Verdict::kGood;
-  return static_cast<double>(good) / static_cast<double>(agents.size());
+  return good;
+}
+
+double LabelRecord::TeamShare() const {
+  if (agents.empty()) return 0.0;
+  return static_cast<double>(GoodCount()) / static_cast<double>(agents.size());
 }
 
 }  // namespace prefmarl

@@ -138,6 +138,23 @@ TEST_F(ActiveLearnCli, ResumeAfterKillGivesTheCurveOfARunNeverStopped) {
   EXPECT_EQ(Curve(killed), Curve(whole));
 }
 
+TEST_F(ActiveLearnCli, TeamLevelQueriesArePairsAndTheEqualAnswersCountWithoutAPreference) {
+  const std::string out = Dir() + "/team";
+  fs::remove_all(out);
+  const CommandResult r = RunCli(Command("--level team --teacher equal --selector disagreement --ensemble 2 --initial 40 "
+                                         "--batch 20 --budget 60 --seed 6 --json",
+                                         out));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto summary = ReadJson(out + "/summary.json");
+  const auto& last = summary["final"];
+  EXPECT_EQ(last["queries"], 60);
+  // Every query is a pair: answered with one preference, "about the same", or skipped.
+  EXPECT_EQ(last["verdicts"].get<int>() + last["equal"].get<int>() + last["skipped"].get<int>(), 60);
+  EXPECT_GT(last["equal"].get<int>(), 0) << "the equal teacher calls teams within one pursuer in five about the same";
+  EXPECT_EQ(Lines(out + "/labels/round_001.jsonl").size(), last["verdicts"].get<std::size_t>());
+  EXPECT_NE(Lines(out + "/labels/round_001.jsonl").front().find("\"better\""), std::string::npos);
+}
+
 TEST_F(ActiveLearnCli, RefusesAHeldOutSetThatSharesEpisodesWithThePool) {
   const std::string base = std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5";
   // The pool's first 40 episodes, played again by a rollout with the pool's seed: another file,
@@ -160,6 +177,8 @@ TEST_F(ActiveLearnCli, BadInputsAreRefusedInOneLineWritingNothing) {
   ExpectRefusal(Command("--initial 20 --batch 10 --budget 40 --selector nosuch", out), "nosuch", out);
   ExpectRefusal(Command("--initial 20 --batch 10 --budget 40 --teacher nosuch", out), "nosuch", out);
   ExpectRefusal(Command("--initial 20 --batch 10 --budget 40 --growth 0.5", out), "growth 0.5", out);
+  ExpectRefusal(Command("--initial 20 --batch 10 --budget 40 --selector disagreement --ensemble 1", out),
+                "selector 'disagreement' needs an ensemble of at least 2 members", out);
   const std::string base = std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5";
   const std::string bare = Dir() + "/bare.h5";
   fs::remove(bare);

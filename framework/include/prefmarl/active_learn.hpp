@@ -28,8 +28,13 @@ struct ActiveLearnOptions {
   std::string pool_path;     // episodes the queries are drawn from (HDF5)
   std::string heldout_path;  // episodes scored after every round (HDF5), none of them in the pool
   std::string evaluator;     // the criterion: the teacher's truth and the held-out labels
-  std::string teacher = "oracle";
-  std::string selector = "uniform";
+  std::string teacher = "oracle";     // Teacher component (teacher.hpp), attached to the evaluator
+  YAML::Node teacher_params;          // its parameters (a mapping; may be empty)
+  std::string selector = "uniform";   // QuerySelector component (query_selector.hpp)
+  YAML::Node selector_params;
+  // Members of the reward-model ensemble each round fits (RewardEnsemble for K > 1): what
+  // disagreement-based selectors measure. Costs K fits per round.
+  int ensemble = 1;
   std::string model;         // reward-model component name
   YAML::Node model_params;   // its parameters (a mapping; may be empty)
   std::string level;         // "" = the model's feedback_level; else "agent" or "team"

@@ -11,6 +11,8 @@
 // later ones build on (creating the component, labelling the episodes, configuring the model).
 #pragma once
 
+#include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -19,6 +21,8 @@
 #include "prefmarl/registry.hpp"
 
 namespace prefmarl {
+
+class RewardModel;
 
 // The outcome of one check of a suite.
 struct CheckResult {
@@ -43,8 +47,8 @@ struct ConformanceOptions {
   // the evaluators' recorded episodes; "" = the first environment of the component's own library,
   // else the first registered one.
   std::string environment;
-  // Episodes the evaluator suite labels besides ConformanceEpisodes() and those the environment
-  // plays (e.g. golden episodes). Not owned; must outlive the call.
+  // Episodes the evaluator and teacher suites label besides ConformanceEpisodes() and those the
+  // environment plays (e.g. golden episodes). Not owned; must outlive the call.
   std::span<const EpisodeRecord> extra_episodes;
 
   // False with a message naming the field and its value when `environment` is set and is not an
@@ -67,6 +71,17 @@ std::vector<CheckResult> CheckEnvironment(const Registry& registry, const std::s
 std::vector<CheckResult> CheckEvaluator(const Registry& registry, const std::string& name,
                                         std::span<const EpisodeRecord> episodes);
 
+// Attached in turn to every registered evaluator (at least one), with a few seeds: every episode
+// of `episodes` answered at agent level (the record names the episode, the evaluator as
+// criterion and a "teacher:..." source; poor verdicts with evidence inside the episode) and every
+// pair at team level (a preference between the two episodes asked about); swapping the two
+// episodes gives the same answer; the answers are deterministic (again, and from a second object)
+// and do not depend on the order of the queries; records round-trip through JSON; an
+// inconsistent record and an unknown parameter are refused. `episodes` as for CheckEvaluator,
+// renumbered 0, 1, ... by their position (answers depend on the ids, distinct in a dataset).
+std::vector<CheckResult> CheckTeacher(const Registry& registry, const std::string& name,
+                                      std::span<const EpisodeRecord> episodes);
+
 // Created with its defaults (and, where it declares int parameters obs_size / num_actions, the
 // environment's sizes); acts on every alive agent within the action set and -1 for the others,
 // over whole episodes of `environment`.
@@ -79,10 +94,24 @@ std::vector<CheckResult> CheckPolicy(const Registry& registry, const std::string
 // switches on are checked too.
 std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::string& name,
                                           const std::string& environment, const YAML::Node& params = YAML::Node());
+// The same suite on the models `make` creates (a new, unconfigured one on each call), for a reward
+// model the registry does not make by name: an ensemble (reward_ensemble.hpp).
+std::vector<CheckResult> CheckRewardModel(const Registry& registry,
+                                          const std::function<std::shared_ptr<RewardModel>()>& make,
+                                          const std::string& environment);
 
 // Train() for 0 steps builds a policy that acts validly on `environment`; a checkpoint loaded into
 // a fresh algorithm gives the same greedy actions.
 std::vector<CheckResult> CheckAlgorithm(const Registry& registry, const std::string& name, const std::string& environment);
+
+// Created with its defaults, MinimumMembers() in 1..16; on pools built here (ids that are not
+// positions, random rewards) at both levels: a full batch of valid queries (Select()'s checks of
+// the plugin's answer: unlabelled episodes, unasked distinct pairs), with MinimumMembers() members
+// too; the same batch again from the same seed and from a second object; a batch larger than
+// what is left gives all of it, a pool with nothing left none; refuses wrong sizes, too few
+// members, an asked pair outside the pool, a repeated id, a NaN reward and a batch of 0 with a
+// one-line ConfigError, and an unknown parameter. Needs no environment.
+std::vector<CheckResult> CheckQuerySelector(const Registry& registry, const std::string& name);
 
 // ---- Episodes for the evaluator suite ----
 

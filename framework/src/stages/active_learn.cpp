@@ -21,10 +21,13 @@
 #include "prefmarl/output_file.hpp"
 #include "prefmarl/plot.hpp"
 #include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/query_selector.hpp"
 #include "prefmarl/random.hpp"
+#include "prefmarl/reward_ensemble.hpp"
 #include "prefmarl/run.hpp"
 #include "prefmarl/stages.hpp"
 #include "prefmarl/stopwatch.hpp"
+#include "prefmarl/teacher.hpp"
 
 namespace prefmarl {
 namespace {
@@ -32,7 +35,7 @@ namespace {
 namespace fs = std::filesystem;
 
 // Streams of (seed, round): each round's choices depend on nothing but the run's seed and the round.
-constexpr uint64_t kSelectStream = 0x5e1ec7000, kFitStream = 0xf17000,
+constexpr uint64_t kSelectStream = 0x5e1ec7000, kTeachStream = 0x7eac4, kFitStream = 0xf17000,
                    kRoundCarveStream = 0xca7e5000, kInitStream = 0x1417000;
 // The held-out team pairs are drawn once, the same for every run of a held-out file.
 constexpr uint64_t kHeldoutTeamSeed = 0x4e1d7ea3;
@@ -60,11 +63,6 @@ uint64_t InitialStateHash(const EpisodeRecord& r) {
   return hash.Value();
 }
 
-// The queries of one round: agent level, episode ids; team level, pairs of them.
-struct PoolQuery {
-  int64_t episode = 0;
-  int64_t other = -1;
-};
 
 // The pool of unlabelled episodes: encoded once, read again from its file when the teacher judges one.
 struct EncodedPool {
@@ -82,7 +80,7 @@ struct EncodedHeldout {
 
 // Everything a round adds to, and what state.json and the label file restore.
 struct LoopState {
-  std::vector<PoolQuery> asked;                // every query so far, in the order asked
+  std::vector<Query> asked;                // every query so far, in the order asked
   std::vector<LabelRecord> agent_labels;   // agent level: the answered episodes' records
   std::vector<TeamLabelRecord> team_labels;  // team level: the preferences
   int64_t verdicts = 0, skipped = 0, equal = 0;
@@ -98,67 +96,64 @@ int64_t RoundQueries(const ActiveLearnOptions& o, int round, int64_t asked) {
   return std::min(n, o.budget - asked);
 }
 
-// `count` queries drawn uniformly among those not asked yet: unasked episodes (agent level) or
-// unasked pairs of distinct episodes (team level).
-std::vector<PoolQuery> UniformQueries(const EncodedPool& pool, const LoopState& state, FeedbackLevel level, int64_t count,
-                                  uint64_t seed) {
-  Rng rng(seed);
-  std::vector<PoolQuery> out;
-  const auto& episodes = pool.data.episodes;
-  if (level == FeedbackLevel::kAgent) {
-    std::unordered_set<int64_t> asked;
-    for (const PoolQuery& q : state.asked) asked.insert(q.episode);
-    std::vector<int64_t> open;
-    for (const auto& e : episodes) {
-      if (!asked.count(e.id)) open.push_back(e.id);
-    }
-    const auto n = static_cast<std::size_t>(std::min<int64_t>(count, static_cast<int64_t>(open.size())));
-    for (std::size_t i = 0; i < n; ++i) {
-      std::swap(open[i], open[i + rng.Below(static_cast<uint32_t>(open.size() - i))]);
-      out.push_back({open[i], -1});
-    }
-    return out;
+// What a selector sees: the pool's episodes, those asked, and each member's rewards of every pool
+// episode ([(k * E + e) * P + i]); `member_rewards` empty gives zeros (round 0, before any model, and
+// the uniform selector, which reads none).
+SelectionInput SelectionOf(const EncodedPool& pool, const LoopState& state, FeedbackLevel level,
+                           const std::vector<std::vector<std::vector<float>>>& member_rewards) {
+  SelectionInput input;
+  input.level = level;
+  input.members = member_rewards.empty() ? 1 : static_cast<int>(member_rewards.size());
+  input.agents = pool.data.inputs.num_learning;
+  std::unordered_set<int64_t> asked;
+  for (const Query& q : state.asked) asked.insert(q.episode);
+  for (const auto& e : pool.data.episodes) {
+    input.episodes.push_back(e.id);
+    input.labelled.push_back(level == FeedbackLevel::kAgent && asked.count(e.id) ? 1 : 0);
   }
-  auto key = [](int64_t a, int64_t b) { return std::pair{std::min(a, b), std::max(a, b)}; };
-  std::set<std::pair<int64_t, int64_t>> asked;
-  for (const PoolQuery& q : state.asked) asked.insert(key(q.episode, q.other));
-  const auto size = static_cast<uint32_t>(episodes.size());
-  const uint64_t all_pairs = static_cast<uint64_t>(size) * (size - 1) / 2;
-  while (static_cast<int64_t>(out.size()) < count && asked.size() < all_pairs) {
-    const int64_t a = episodes[rng.Below(size)].id, b = episodes[rng.Below(size)].id;
-    if (a == b || !asked.insert(key(a, b)).second) continue;
-    out.push_back({a, b});
+  const std::size_t E = input.episodes.size(), P = static_cast<std::size_t>(input.agents);
+  input.rewards.assign(static_cast<std::size_t>(input.members) * E * P, 0.0f);
+  for (std::size_t k = 0; k < member_rewards.size(); ++k) {
+    for (std::size_t e = 0; e < E; ++e) std::copy(member_rewards[k][e].begin(), member_rewards[k][e].end(), &input.rewards[(k * E + e) * P]);
   }
-  return out;
+  if (level == FeedbackLevel::kTeam) input.asked = state.asked;
+  return input;
 }
 
-// The clean teacher: the evaluator's verdicts; at team level the higher share of good pursuers is
-// better and equal shares give no preference.
-void AnswerQueries(const EncodedPool& pool, const Evaluator& evaluator, FeedbackLevel level, std::span<const PoolQuery> queries,
-                   LoopState& state) {
-  for (const PoolQuery& q : queries) {
+// The teacher's answers, the records given the pool's fingerprint; skipped and "about the same"
+// answers count as queries and give no label.
+void AnswerQueries(const EncodedPool& pool, const Teacher& teacher, FeedbackLevel level, std::span<const Query> queries,
+                   uint64_t seed, LoopState& state) {
+  for (const Query& q : queries) {
     state.asked.push_back(q);
     if (level == FeedbackLevel::kAgent) {
-      LabelRecord record = evaluator.Evaluate(pool.Read(q.episode));
-      record.dataset = pool.data.dataset;
-      state.verdicts += static_cast<int64_t>(record.agents.size());
-      state.agent_labels.push_back(std::move(record));
+      AgentAnswer answer = teacher.LabelEpisode(pool.Read(q.episode), seed);
+      if (!answer.answered) {
+        ++state.skipped;
+        continue;
+      }
+      answer.record.dataset = pool.data.dataset;
+      state.verdicts += static_cast<int64_t>(answer.record.agents.size());
+      state.agent_labels.push_back(std::move(answer.record));
       continue;
     }
-    const LabelRecord a = evaluator.Evaluate(pool.Read(q.episode)), b = evaluator.Evaluate(pool.Read(q.other));
-    if (a.TeamShare() == b.TeamShare()) {
+    TeamAnswer answer = teacher.CompareTeams(pool.Read(q.episode), pool.Read(q.other), seed);
+    if (answer.kind == TeamAnswer::Kind::kSkip) {
+      ++state.skipped;
+    } else if (answer.kind == TeamAnswer::Kind::kEqual) {
       ++state.equal;
-      continue;
+    } else {
+      answer.record.dataset = pool.data.dataset;
+      ++state.verdicts;
+      state.team_labels.push_back(std::move(answer.record));
     }
-    TeamLabelRecord record;
-    record.better = a.TeamShare() > b.TeamShare() ? q.episode : q.other;
-    record.worse = record.better == q.episode ? q.other : q.episode;
-    record.criterion = evaluator.ComponentName();
-    record.source = evaluator.ComponentName();
-    record.dataset = pool.data.dataset;
-    ++state.verdicts;
-    state.team_labels.push_back(std::move(record));
   }
+}
+
+// Every member's rewards of every pool episode: [member][episode][agent].
+std::vector<std::vector<std::vector<float>>> MemberRewards(RewardModel& model, const RewardData& data) {
+  if (auto* ensemble = dynamic_cast<RewardEnsemble*>(&model)) return PredictMemberRewards(*ensemble, data);
+  return {PredictRewards(model, data)};
 }
 
 // The pairs of one round's fit: a validation part carved by (seed, round) from the labelled
@@ -209,7 +204,7 @@ nlohmann::ordered_json StateJson(const LoopState& state) {
   j["rounds"] = nlohmann::ordered_json::array();
   for (const ActiveLearnRound& r : state.rounds) j["rounds"].push_back(r.ToJson());
   j["asked"] = nlohmann::ordered_json::array();
-  for (const PoolQuery& q : state.asked) j["asked"].push_back({q.episode, q.other});
+  for (const Query& q : state.asked) j["asked"].push_back({q.episode, q.other});
   j["verdicts"] = state.verdicts;
   j["skipped"] = state.skipped;
   j["equal"] = state.equal;
@@ -330,6 +325,7 @@ bool ActiveLearnOptions::IsValid(std::string* error) const {
     return fail(fmt::format("budget {} is below the initial set of {} queries; give a budget of at least {}", budget,
                             initial, initial));
   }
+  if (ensemble < 1) return fail(fmt::format("ensemble {} must be >= 1", ensemble));
   if (stop_after_rounds < 0) return fail(fmt::format("stop_after_rounds {} must be >= 0", stop_after_rounds));
   std::string training_error;
   if (!training.IsValid(&training_error)) return fail(training_error);
@@ -359,11 +355,15 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
   auto model = registry.Create<RewardModel>(options.model, model_params);
   const FeedbackLevel level = options.level.empty() ? model->DefaultLevel() : FeedbackLevelFromString(options.level);
   const auto evaluator = registry.Create<Evaluator>(options.evaluator);
-  if (options.teacher != "oracle") {
-    throw ConfigError("active-learn: unknown teacher '" + options.teacher + "'; known: oracle");
-  }
-  if (options.selector != "uniform") {
-    throw ConfigError("active-learn: unknown selector '" + options.selector + "'; known: uniform");
+  const auto teacher = registry.Create<Teacher>(options.teacher, options.teacher_params);
+  teacher->Attach(evaluator);
+  const auto selector = registry.Create<QuerySelector>(options.selector, options.selector_params);
+  // Round 0 has no model to choose by.
+  const auto first_selector = registry.Create<QuerySelector>("uniform");
+  if (selector->MinimumMembers() > options.ensemble) {
+    throw ConfigError(fmt::format("active-learn: selector '{}' needs an ensemble of at least {} members (the spread of "
+                                  "their predictions is what it selects by); --ensemble {} given",
+                                  options.selector, selector->MinimumMembers(), options.ensemble));
   }
   {
     const std::string pool_print = EpisodeReader(options.pool_path).Fingerprint();
@@ -413,8 +413,13 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
   config["heldout"] = options.heldout_path;
   config["heldout_dataset"] = heldout.data.dataset;
   config["evaluator"] = options.evaluator;
-  config["teacher"] = options.teacher;
-  config["selector"] = options.selector;
+  config["teacher"] = YAML::Node(YAML::NodeType::Map);
+  config["teacher"]["name"] = options.teacher;
+  config["teacher"]["params"] = YAML::Clone(teacher->ResolvedParams().Yaml());
+  config["selector"] = YAML::Node(YAML::NodeType::Map);
+  config["selector"]["name"] = options.selector;
+  config["selector"]["params"] = YAML::Clone(selector->ResolvedParams().Yaml());
+  config["ensemble"] = options.ensemble;
   config["model"] = YAML::Node(YAML::NodeType::Map);
   config["model"]["name"] = options.model;
   config["model"]["params"] = YAML::Clone(model->ResolvedParams().Yaml());
@@ -446,15 +451,19 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
     const int round = static_cast<int>(state.rounds.size());
     const auto round_start = Clock::now();
     const int64_t count = RoundQueries(options, round, static_cast<int64_t>(state.asked.size()));
-    const std::vector<PoolQuery> queries =
-        UniformQueries(pool, state, level, count, RoundSeed(options.seed, kSelectStream, round));
+    // The uniform selector reads no rewards: the pool's forward pass is spared for it.
+    const bool by_model = fitted && round > 0 && selector->ComponentName() != "uniform";
+    const SelectionInput selection = SelectionOf(pool, state, level, by_model ? MemberRewards(*fitted, pool.data)
+                                                                               : std::vector<std::vector<std::vector<float>>>{});
+    const std::vector<Query> queries = (round == 0 ? *first_selector : *selector)
+                                           .Select(selection, static_cast<int>(count), RoundSeed(options.seed, kSelectStream, round));
     const double select_seconds = Seconds(round_start);
     if (queries.empty()) {
       Log().warn("active-learn: the pool has no query left to ask after {} queries", state.asked.size());
       break;
     }
     const auto label_start = Clock::now();
-    AnswerQueries(pool, *evaluator, level, queries, state);
+    AnswerQueries(pool, *teacher, level, queries, DeriveSeed(options.seed, kTeachStream), state);
     const double label_seconds = Seconds(label_start);
 
     const auto fit_start = Clock::now();
@@ -468,15 +477,27 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
                                     state.asked.size(), pairs.train.size(), pairs.validation.size(), options.evaluator));
     }
     if (!options.warm_start || !fitted) {
-      fitted = registry.Create<RewardModel>(options.model, model_params);
-      fitted->Configure(pool.data.inputs, RoundSeed(options.seed, kInitStream, round));
+      if (options.ensemble > 1) {
+        fitted = std::make_shared<RewardEnsemble>(registry, options.model, model_params, options.ensemble);
+      } else {
+        fitted = registry.Create<RewardModel>(options.model, model_params);
+      }
+      fitted->Configure(pool.data.inputs, RoundSeed(options.seed, kInitStream, round));  // member k: seed + k
     }
     PairTrainingInput input;
     input.train_pairs = pairs.train;
     input.validation_pairs = pairs.validation;
     input.train_episodes = pairs.train_episodes;
     input.validation_episodes = pairs.validation_episodes;
-    const PairTrainingResult fit = TrainOnPairs(*fitted, pool.data, input, training);
+    // Members differ in their initialisation and batch order (seed + k), as fit-reward --ensemble trains them.
+    PairTrainingResult fit;
+    auto* ensemble = dynamic_cast<RewardEnsemble*>(fitted.get());
+    for (int k = 0; k < (ensemble ? ensemble->Size() : 1); ++k) {
+      RewardTrainingOptions member = training;
+      member.seed = training.seed + static_cast<uint64_t>(k);
+      const PairTrainingResult member_fit = TrainOnPairs(ensemble ? ensemble->Member(k) : *fitted, pool.data, input, member);
+      if (k == 0) fit = member_fit;
+    }
     std::vector<std::size_t> labelled;
     for (const int64_t id : pairs.train_episodes) labelled.push_back(pool.data.index.at(id));
     fitted->SetScale(RewardScaleOver(pool.data, PredictRewards(*fitted, pool.data, 64, labelled), pairs.train_episodes));
