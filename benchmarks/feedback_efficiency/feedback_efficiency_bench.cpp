@@ -3,7 +3,7 @@
 // with 95 % intervals over the seeds (docs/feedback_efficiency.md, "Active learning").
 //
 //   bench_feedback_efficiency --pool P.h5 --heldout H.h5 [--quick] [--criteria a,b] [--levels agent,team]
-//       [--selectors uniform,...] [--teachers oracle,...] [--seeds N] [--model gnn_gru]
+//       [--selectors uniform,...] [--teachers oracle,...] [--seeds N] [--model gnn_gru] [--ensemble K]
 //       [--initial N0] [--batch B] [--growth G] [--budget N] [--max-epochs E] [--threads T]
 //       [--out DIR] [--report-only]
 //
@@ -43,6 +43,7 @@ struct Args {
   std::vector<std::string> selectors = {"uniform"};
   std::vector<std::string> teachers = {"oracle"};
   int seeds = 3;
+  int ensemble = 1;
   int64_t initial = 50, batch = 50, budget = 2000;
   double growth = 1.5;
   int max_epochs = RewardTrainingOptions{}.max_epochs;
@@ -84,6 +85,7 @@ void RunCurve(const Args& args, Curve& curve) {
     options.evaluator = curve.criterion;
     options.teacher = curve.teacher;
     options.selector = curve.selector;
+    options.ensemble = args.ensemble;
     options.model = args.model;
     options.level = curve.level;
     options.initial = args.initial;
@@ -140,10 +142,10 @@ int Run(const Args& args) {
                     "agent_accuracy,nll,round_seconds\n";
   std::string md = fmt::format(
       "# Feedback efficiency: held-out accuracy against queries\n\n"
-      "Model `{}`; {} initial queries, then rounds of at least {} (x{:g} growth), budget {}; at most {} epochs per fit; "
+      "Model `{}` (ensembles of {}); {} initial queries, then rounds of at least {} (x{:g} growth), budget {}; at most {} epochs per fit; "
       "{} seed(s). Accuracy in % on every pair of the held-out set at the run's level, mean over seeds with its 95 % "
       "interval (Student's t). Pool `{}`, held-out set `{}`.\n",
-      args.model, args.initial, args.batch, args.growth, args.budget, args.max_epochs, args.seeds, args.pool, args.heldout);
+      args.model, args.ensemble, args.initial, args.batch, args.growth, args.budget, args.max_epochs, args.seeds, args.pool, args.heldout);
   for (const auto& criterion : args.criteria) {
     for (const auto& level : args.levels) {
       for (const auto& teacher : args.teachers) {
@@ -238,6 +240,9 @@ int main(int argc, char** argv) {
   app.add_option("--teachers", teachers, "Comma-separated teachers (default: oracle)");
   auto* seeds = app.add_option("--seeds", args.seeds, "Seeds per curve, 1..N")->check(CLI::PositiveNumber);
   app.add_option("--model", args.model, "Reward model")->capture_default_str();
+  app.add_option("--ensemble", args.ensemble, "Members each round fits (disagreement needs 2 or more)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   app.add_option("--initial", args.initial, "Queries of round 0")->capture_default_str();
   app.add_option("--batch", args.batch, "Queries per later round, the least")->capture_default_str();
   app.add_option("--growth", args.growth, "Geometric growth of the rounds (0 = a fixed batch)")->capture_default_str();
