@@ -72,7 +72,8 @@ std::vector<std::string> SplitList(const std::string& text) {
 std::vector<ActiveLearnRound> RoundsOf(const std::string& run) {
   std::vector<ActiveLearnRound> rounds;
   if (!fs::exists(run + "/state.json")) return rounds;
-  for (const auto& r : ReadJsonFile(run + "/state.json")["rounds"]) rounds.push_back(ActiveLearnRound::FromJson(r));
+  const nlohmann::ordered_json state = ReadJsonFile(run + "/state.json");
+  for (const auto& r : state.at("rounds")) rounds.push_back(ActiveLearnRound::FromJson(r));
   return rounds;
 }
 
