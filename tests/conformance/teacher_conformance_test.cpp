@@ -87,7 +87,8 @@ TEST(TeacherConformanceTest, WrongTeachersFailTheCheckOfTheirFault) {
                                                {"one_label_short", Fault::kOneLabelShort},
                                                {"foreign_source", Fault::kForeignSource}};
   std::map<std::string, ComponentChecks> checked;
-  for (const auto& [name, fault] : faults) {
+  for (const auto& [name, entry_fault] : faults) {
+    const Fault fault = entry_fault;  // clang 14 cannot capture a structured binding
     ComponentInfo info;
     info.interface_name = Teacher::kInterfaceName;
     info.name = name;

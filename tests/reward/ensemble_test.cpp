@@ -170,12 +170,16 @@ TEST(RewardEnsemble, OneFileHoldsEveryMemberAndADamagedMemberIsRefused) {
 // The suite every registered reward model passes (online rewards equal offline scores within
 // 1e-5, a saved model scores the same, ...), on ensembles of the smallest models and of gnn_gru.
 TEST(RewardEnsemble, PassesTheRewardModelConformanceSuite) {
-  for (const auto& [component, params, size] : std::vector<std::tuple<std::string, std::string, int>>{
+  for (const auto& entry : std::vector<std::tuple<std::string, std::string, int>>{
            {"action_mix", "{}", 3}, {"lstm", "{hidden: 8, head_hidden: 8}", 3}, {"gnn_gru", "{}", 2}}) {
-    ComponentChecks checks{"reward_model", component + " ensemble", "", {}};
+    // Read through `entry`, not a structured binding: clang 14 cannot capture one.
+    ComponentChecks checks{"reward_model", std::get<0>(entry) + " ensemble", "", {}};
     checks.checks = CheckRewardModel(
         LoadedRegistry(),
-        [&] { return std::make_shared<RewardEnsemble>(LoadedRegistry(), component, YAML::Load(params), size); },
+        [&entry] {
+          return std::make_shared<RewardEnsemble>(LoadedRegistry(), std::get<0>(entry), YAML::Load(std::get<1>(entry)),
+                                                  std::get<2>(entry));
+        },
         "usv_pursuit");
     EXPECT_TRUE(testing::AllChecksPass(checks));
   }
