@@ -51,10 +51,10 @@ const CommandRegistration kFitReward("fit-reward", [](CLI::App& app, const Globa
                   "model); it scores with the members' mean");
   cmd->add_flag("--bootstrap", args->flags.bootstrap,
                 "Train each model on a bootstrap resample of the training episodes");
+  std::string training_keys;
+  for (const auto& spec : RewardTrainingSpecs()) training_keys += (training_keys.empty() ? "" : ", ") + spec.name;
   cmd->add_option("--set", args->flags.overrides,
-                  "key=value: a training option (max_epochs, patience, batch_episodes, learning_rate, "
-                  "final_lr_fraction, scale_warmup_epochs, max_grad_norm, weight_average, validation_fraction, "
-                  "threads, augment, heldout_curve, ensemble, bootstrap) or a model parameter")
+                  "key=value: a training option (" + training_keys + ") or a model parameter")
       ->check(OverrideValidator());
   cmd->add_option("--out", args->out, "Run folder to create")->required();
   cmd->add_flag("--resume", args->resume,

@@ -47,6 +47,7 @@ struct Args {
   int64_t initial = 50, batch = 50, budget = 2000;
   double growth = 1.5;
   int max_epochs = RewardTrainingOptions{}.max_epochs;
+  int min_steps = RewardTrainingOptions{}.min_steps;
   int threads = 0;
   bool quick = false, report_only = false;
 };
@@ -95,6 +96,7 @@ void RunCurve(const Args& args, Curve& curve) {
     options.budget = args.budget;
     options.seed = static_cast<uint64_t>(curve.seed);
     options.training.max_epochs = args.max_epochs;
+    options.training.min_steps = args.min_steps;
     options.training.threads = args.threads;
     options.out_dir = run;
     options.resume = fs::exists(run + "/config.yaml");
@@ -143,10 +145,11 @@ int Run(const Args& args) {
                     "agent_accuracy,nll,round_seconds\n";
   std::string md = fmt::format(
       "# Feedback efficiency: held-out accuracy against queries\n\n"
-      "Model `{}` (ensembles of {}); {} initial queries, then rounds of at least {} (x{:g} growth), budget {}; at most {} epochs per fit; "
+      "Model `{}` (ensembles of {}); {} initial queries, then rounds of at least {} (x{:g} growth), budget {}; at most {} epochs per fit, more where that makes fewer than {} gradient steps; "
       "{} seed(s). Accuracy in % on every pair of the held-out set at the run's level, mean over seeds with its 95 % "
       "interval (Student's t). Pool `{}`, held-out set `{}`.\n",
-      args.model, args.ensemble, args.initial, args.batch, args.growth, args.budget, args.max_epochs, args.seeds, args.pool, args.heldout);
+      args.model, args.ensemble, args.initial, args.batch, args.growth, args.budget, args.max_epochs, args.min_steps, args.seeds, args.pool,
+      args.heldout);
   for (const auto& criterion : args.criteria) {
     for (const auto& level : args.levels) {
       for (const auto& teacher : args.teachers) {
@@ -249,6 +252,9 @@ int main(int argc, char** argv) {
   app.add_option("--growth", args.growth, "Geometric growth of the rounds (0 = a fixed batch)")->capture_default_str();
   auto* budget = app.add_option("--budget", args.budget, "Queries per curve")->capture_default_str();
   auto* epochs = app.add_option("--max-epochs", args.max_epochs, "Epochs per fit, at most")->capture_default_str();
+  app.add_option("--min-steps", args.min_steps, "Gradient steps per fit, at least (more epochs for small label sets)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--threads", args.threads, "Threads of the NN core (0 = all cores)")->capture_default_str();
   app.add_option("--out", args.out, "Output folder")->capture_default_str();
   CLI11_PARSE(app, argc, argv);

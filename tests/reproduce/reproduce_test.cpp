@@ -75,6 +75,8 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
   // The fine-tuning models train with reward.finetune_training, Table II's with reward.training.
   EXPECT_EQ(ReadJson(dir + "/reward/crossing_agent_lstm_noise0_finetune/summary.json")["epochs"], 2);
   EXPECT_EQ(ReadJson(dir + "/reward/crossing_agent_lstm_noise0/summary.json")["epochs"], 1);
+  // The team-level models with reward.team_training's keys over reward.training's.
+  EXPECT_EQ(ReadJson(dir + "/reward/crossing_team_lstm_noise0/summary.json")["epochs"], 3);
   EXPECT_NE(ReadText(dir + "/finetune/crossing_seed1/config.yaml").find("crossing_agent_lstm_noise0_finetune/reward_model.h5"),
             std::string::npos);
   EXPECT_NE(report.find("trained apart (`reward.finetune_training`)"), std::string::npos);

@@ -11,6 +11,7 @@ reward:
   noise_percent: [0, 10]
   training: {max_epochs: 1, patience: 1, threads: 1, validation_fraction: 0.3}
   finetune_training: {max_epochs: 2}   # the fine-tuning models apart from Table II's
+  team_training: {max_epochs: 3, patience: 3}   # the team-level models'
   params:
     lstm: {hidden: 8, head_hidden: 8}
 finetune:

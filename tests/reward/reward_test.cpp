@@ -291,6 +291,35 @@ TEST(RewardTraining, EachParameterLearnsAtTheRateItsModelGivesIt) {
   EXPECT_NE(error.find("scale_warmup_epochs -1"), std::string::npos) << error;
 }
 
+// min_steps raises the epochs of a fit whose training set makes few steps a pass, and patience
+// with them; a training set that already makes enough keeps max_epochs and patience.
+TEST(RewardTraining, MinStepsGivesASmallTrainingSetMoreEpochsAndPatience) {
+  RewardTrainingOptions options;
+  options.max_epochs = 12;
+  options.patience = 4;
+  EXPECT_EQ(PlanEpochs(options, 10).epochs, 12) << "no floor by default";
+  options.min_steps = 1000;
+  EXPECT_EQ(PlanEpochs(options, 100).epochs, 12) << "1,200 steps already";
+  EXPECT_EQ(PlanEpochs(options, 100).patience, 4);
+  const EpochPlan small = PlanEpochs(options, 30);  // 360 steps in 12 epochs: 34 reach 1,000
+  EXPECT_EQ(small.epochs, 34);
+  EXPECT_EQ(small.patience, 12);  // ceil(4 x 34 / 12)
+  options.min_steps = -1;
+  std::string error;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("min_steps -1"), std::string::npos) << error;
+
+  // A fit of 80 training episodes (72 after validation, 9 steps of 8) runs the raised epochs.
+  const std::vector<EpisodeRecord> records = RandomEpisodes(100, 6);
+  auto model = LoadedRegistry().Create<RewardModel>("action_mix");
+  model->Configure(UsvInputs(), 1);
+  const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
+  RewardTrainingOptions fit = SmallProblemOptions(2);
+  fit.min_steps = 45;
+  const RewardTrainingSummary summary = TrainRewardModel(*model, data, fit);
+  EXPECT_EQ(summary.epochs, 5) << summary.BriefReport();
+}
+
 TEST(RewardTraining, NoiseFlipsTrainingLabelsOnlyAndBadOptionsAreRefused) {
   const std::vector<EpisodeRecord> records = RandomEpisodes(100, 5);
   auto model = LoadedRegistry().Create<RewardModel>("action_mix");

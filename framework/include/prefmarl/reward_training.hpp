@@ -99,6 +99,11 @@ struct RewardTrainingOptions {
   // Crossing fit can rise for six epochs and then fall below its early best
   // (docs/results/reward_models/README.md, "The GRU's memory").
   int patience = 12;
+  // At least this many gradient steps (0 = no floor). When max_epochs passes over a small training
+  // set make fewer steps, the fit takes as many epochs as reach min_steps, and patience grows in the
+  // same proportion: the default schedule, chosen on 10,000 episodes, leaves a fit on a few hundred
+  // under-trained (docs/feedback_efficiency.md, "Small label sets"). See PlanEpochs.
+  int min_steps = 0;
   // Episodes per gradient step (agent level); team level takes batch_episodes / 2 pairs per step.
   int batch_episodes = 16;
   // Adam's step size, and its decay: the learning rate falls linearly to final_lr_fraction times
@@ -174,6 +179,15 @@ struct PairTrainingInput {
   std::span<const PreferencePair> heldout_pairs;
   std::span<const int64_t> heldout_episodes;
 };
+
+// The epochs a fit runs, at most, and its patience, for a training set of `steps_per_epoch`
+// gradient steps a pass: max_epochs and patience, or with min_steps above max_epochs x
+// steps_per_epoch, ceil(min_steps / steps_per_epoch) epochs and patience scaled by the same factor
+// (rounded up). The learning-rate decay and the scale warm-up run over these epochs.
+struct EpochPlan {
+  int epochs = 0, patience = 0;
+};
+EpochPlan PlanEpochs(const RewardTrainingOptions& options, std::size_t steps_per_epoch);
 
 struct PairTrainingResult {
   int epochs = 0, best_epoch = 0;

@@ -66,6 +66,10 @@ ParamSpecs RewardTrainingSpecs() {
   const RewardTrainingOptions d;
   return {ParamSpec::Int("max_epochs", d.max_epochs, "upper bound on passes over the training pairs").Min(1),
           ParamSpec::Int("patience", d.patience, "epochs without a lower validation NLL before stopping").Min(1),
+          ParamSpec::Int("min_steps", d.min_steps,
+                         "at least this many gradient steps: a small training set gets more epochs (and "
+                         "patience) than max_epochs (0 = no floor)")
+              .NonNegative(),
           ParamSpec::Int("batch_episodes", d.batch_episodes, "episodes per gradient step (team level: half as many pairs)")
               .Min(2),
           ParamSpec::Double("learning_rate", d.learning_rate, "Adam step size at the start").Positive(),
@@ -103,6 +107,7 @@ RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
   RewardTrainingOptions o;
   o.max_epochs = static_cast<int>(p.GetInt("max_epochs"));
   o.patience = static_cast<int>(p.GetInt("patience"));
+  o.min_steps = static_cast<int>(p.GetInt("min_steps"));
   o.batch_episodes = static_cast<int>(p.GetInt("batch_episodes"));
   o.learning_rate = p.GetDouble("learning_rate");
   o.final_lr_fraction = p.GetDouble("final_lr_fraction");
@@ -122,6 +127,7 @@ YAML::Node RewardTrainingOptionsYaml(const RewardTrainingOptions& o) {
   YAML::Node node(YAML::NodeType::Map);
   node["max_epochs"] = o.max_epochs;
   node["patience"] = o.patience;
+  node["min_steps"] = o.min_steps;
   node["batch_episodes"] = o.batch_episodes;
   node["learning_rate"] = o.learning_rate;
   node["final_lr_fraction"] = o.final_lr_fraction;
@@ -243,17 +249,17 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
     std::vector<double> values;
     for (const auto& column : columns) values.push_back(row[column].get<double>());
     metrics.Write(values);
-    const int epoch = row["epoch"];
+    const int epoch = row["epoch"], max_epochs = row["max_epochs"];
     // An ensemble's members train one after another: epochs so far and at most left over all of them.
     const int member_index = row.contains("member") ? row["member"].get<int>() : 0;
-    const int epochs_so_far = member_index * training.max_epochs + epoch;
+    const int epochs_so_far = member_index * max_epochs + epoch;
     const double per_epoch = Seconds(train_start) / epochs_so_far;
     const std::string heldout = row.contains("heldout_accuracy") ? " | held-out accuracy " + Percent(row["heldout_accuracy"]) : "";
     const std::string member = row.contains("member") ? fmt::format("member {} of {} | ", member_index, members) : "";
     Log().info("{}epoch {:>3}/{} | train NLL {:.4f} | validation NLL {:.4f}, accuracy {}{} | {:.1f} s/epoch, at most {:.0f} s left",
-               member, epoch, training.max_epochs, row["train_nll"].get<double>(), row["validation_nll"].get<double>(),
+               member, epoch, max_epochs, row["train_nll"].get<double>(), row["validation_nll"].get<double>(),
                Percent(row["validation_accuracy"]), heldout, per_epoch,
-               per_epoch * (static_cast<double>(std::max(1, members)) * training.max_epochs - epochs_so_far));
+               per_epoch * (static_cast<double>(std::max(1, members)) * max_epochs - epochs_so_far));
   };
   FitRewardSummary summary;
   if (ensemble) {

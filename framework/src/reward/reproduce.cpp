@@ -131,6 +131,7 @@ struct Config {
   Params dataset, finetune_dataset, reward, finetune, sweep, evaluation, correlation;
   Params training;             // fit-reward's training options
   Params finetune_training;    // those of the models fine-tuning uses
+  Params team_training;        // those of the team-level models (a team pair scores two episodes)
   YAML::Node model_params;     // model name -> parameters
   YAML::Node finetune_config;  // the fine-tuning config, its overrides applied
   std::vector<Cell> cells;
@@ -184,18 +185,28 @@ Config ReadConfig(const ReproduceOptions& options) {
   // The fine-tuning models' options, when they are trained apart from Table II's: reward.training
   // with reward.finetune_training's keys over it.
   c.separate_finetune_models = reward_given["finetune_training"].IsDefined();
-  YAML::Node finetune_training(YAML::NodeType::Map), reward(YAML::NodeType::Map);
-  for (const YAML::Node& section : {training, Section(reward_given, "finetune_training")}) {
-    for (const auto& entry : section) finetune_training[entry.first.as<std::string>()] = entry.second;
-  }
+  // The team-level models' likewise, with reward.team_training's keys: a team-level epoch scores
+  // two episodes per pair, as many pairs as the agent level has, so it may want fewer epochs.
+  auto over_training = [&](const char* section_key) {
+    YAML::Node merged(YAML::NodeType::Map);
+    for (const YAML::Node& section : {training, Section(reward_given, section_key)}) {
+      for (const auto& entry : section) merged[entry.first.as<std::string>()] = entry.second;
+    }
+    return merged;
+  };
+  const YAML::Node finetune_training = over_training("finetune_training"), team_training = over_training("team_training");
+  YAML::Node reward(YAML::NodeType::Map);
   for (const auto& entry : reward_given) {
     const std::string key = entry.first.as<std::string>();
-    if (key != "training" && key != "finetune_training" && key != "params") reward[key] = entry.second;
+    if (key != "training" && key != "finetune_training" && key != "team_training" && key != "params") {
+      reward[key] = entry.second;
+    }
   }
   c.reward = Params::Resolve(RewardSpecs(), reward, where + ": 'reward'");
   c.training = Params::Resolve(RewardTrainingSpecs(), training, where + ": 'reward.training'");
   c.finetune_training =
       Params::Resolve(RewardTrainingSpecs(), finetune_training, where + ": 'reward.finetune_training'");
+  c.team_training = Params::Resolve(RewardTrainingSpecs(), team_training, where + ": 'reward.team_training'");
   if (c.HasFinetuneDataset() && !c.separate_finetune_models) {
     throw ConfigError(where + ": 'finetune_dataset' needs 'reward.finetune_training': without it the fine-tuning "
                       "models are Table II's, trained on 'dataset'");
@@ -743,7 +754,7 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
     const std::string folder = dir + "/reward/" + cell.Name();
     const bool for_finetuning = cell.level == "agent" && cell.model == c.FirstModel() && cell.noise == 0 &&
                                 cell.finetune == c.separate_finetune_models;
-    const Params& training = cell.finetune ? c.finetune_training : c.training;
+    const Params& training = cell.finetune ? c.finetune_training : cell.level == "team" ? c.team_training : c.training;
     const std::string data = cell.finetune ? finetune_dataset_dir : dir + "/dataset";
     const std::string key = Hash("reward " + (cell.finetune ? finetune_dataset_key : dataset_key) + cell.Name() +
                                  YAML::Dump(params) + YAML::Dump(training.Yaml()));

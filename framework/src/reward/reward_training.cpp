@@ -347,6 +347,7 @@ bool RewardTrainingOptions::IsValid(std::string* error) const {
   if (!(noise >= 0.0 && noise <= 1.0)) return fail(fmt::format("noise {} must lie in [0, 1]", noise));
   if (max_epochs < 1) return fail(fmt::format("max_epochs {} must be >= 1", max_epochs));
   if (patience < 1) return fail(fmt::format("patience {} must be >= 1", patience));
+  if (min_steps < 0) return fail(fmt::format("min_steps {} must be >= 0", min_steps));
   if (batch_episodes < 2) return fail(fmt::format("batch_episodes {} must be >= 2", batch_episodes));
   if (!(learning_rate > 0.0 && std::isfinite(learning_rate))) return fail(fmt::format("learning_rate {} must be > 0", learning_rate));
   if (!(final_lr_fraction > 0.0 && final_lr_fraction <= 1.0)) {
@@ -444,6 +445,17 @@ RewardScale RewardScaleOver(const RewardData& data, const std::vector<std::vecto
   return scale;
 }
 
+EpochPlan PlanEpochs(const RewardTrainingOptions& options, std::size_t steps_per_epoch) {
+  EpochPlan plan{options.max_epochs, options.patience};
+  const auto steps = static_cast<std::size_t>(options.max_epochs) * std::max<std::size_t>(1, steps_per_epoch);
+  if (options.min_steps <= 0 || steps >= static_cast<std::size_t>(options.min_steps)) return plan;
+  const std::size_t per_epoch = std::max<std::size_t>(1, steps_per_epoch);
+  plan.epochs = static_cast<int>((static_cast<std::size_t>(options.min_steps) + per_epoch - 1) / per_epoch);
+  plan.patience = static_cast<int>(
+      (static_cast<int64_t>(options.patience) * plan.epochs + options.max_epochs - 1) / options.max_epochs);
+  return plan;
+}
+
 PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, const PairTrainingInput& input,
                                 const RewardTrainingOptions& options) {
   RequireTrainable(model, data, options);
@@ -496,17 +508,18 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
   std::size_t total_steps = 0;
   const std::vector<Batch> first = batches.Epoch(order_rng);
   const std::size_t steps_per_epoch = first.size();
+  const EpochPlan plan = PlanEpochs(options, steps_per_epoch);
   std::vector<Batch> epoch_batches = first;
-  for (int epoch = 1; epoch <= options.max_epochs; ++epoch) {
+  for (int epoch = 1; epoch <= plan.epochs; ++epoch) {
     if (epoch > 1) epoch_batches = batches.Epoch(order_rng);
     const auto epoch_start = Clock::now();
     double loss_sum = 0.0;
     std::size_t loss_pairs = 0;
     for (const Batch& batch : epoch_batches) {
-      const double progress = static_cast<double>(total_steps) / static_cast<double>(steps_per_epoch * options.max_epochs);
+      const double progress = static_cast<double>(total_steps) / static_cast<double>(steps_per_epoch * plan.epochs);
       learning_rate = options.learning_rate * (1.0 - (1.0 - options.final_lr_fraction) * progress);
       const double warmed = options.scale_warmup_epochs > 0.0
-                                ? std::min(1.0, progress * options.max_epochs / options.scale_warmup_epochs)
+                                ? std::min(1.0, progress * plan.epochs / options.scale_warmup_epochs)
                                 : 1.0;
       for (std::size_t g = 0; g < groups.size(); ++g) {
         const double scale = 1.0 + (group_scales[g] - 1.0) * warmed;
@@ -547,6 +560,7 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
     const PairScores validation = ScorePairs(data, rewards, input.validation_pairs);
     nlohmann::ordered_json row;
     row["epoch"] = epoch;
+    row["max_epochs"] = plan.epochs;
     row["train_nll"] = loss_sum / static_cast<double>(std::max<std::size_t>(1, loss_pairs));
     row["validation_nll"] = validation.nll;
     row["validation_accuracy"] = validation.accuracy;
@@ -563,7 +577,7 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
       result.train_nll = row["train_nll"];
       result.validation_nll = validation.nll;
       since_best = 0;
-    } else if (++since_best >= options.patience) {
+    } else if (++since_best >= plan.patience) {
       break;
     }
     for (std::size_t k = 0; k < average.size(); ++k) params[k]->value.swap(average[k]);
