@@ -17,6 +17,8 @@ foreach(test_file IN LISTS python_tests)
   add_test(NAME python_${test_name}
            COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider "${test_file}"
            WORKING_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}")
-  set_tests_properties(python_${test_name} PROPERTIES TIMEOUT 600 ENVIRONMENT
+  # A file that skips itself whole (test_finetune_torch.py without PyTorch) collects no test, which
+  # pytest exits 5 for: CTest reports it skipped.
+  set_tests_properties(python_${test_name} PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 5 ENVIRONMENT
     "PYTHONPATH=${PREFMARL_PYTHON_BUILD_DIR};PREFMARL_CLI=$<TARGET_FILE:prefmarl_cli>;PREFMARL_SOURCE_DIR=${PROJECT_SOURCE_DIR};PYTHONDONTWRITEBYTECODE=1;PREFMARL_INSTALL=${CMAKE_COMMAND}|${CMAKE_BINARY_DIR}|${python_install_dir}|${CMAKE_INSTALL_FULL_LIBDIR}")
 endforeach()

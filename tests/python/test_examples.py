@@ -1,4 +1,5 @@
-"""The examples of examples/python run, and the policy-gradient loop learns on a short budget."""
+"""The examples of examples/python run, the policy-gradient loop learns on a short budget, and
+finetune_torch.py says that it needs PyTorch where PyTorch is missing."""
 
 import os
 import sys
@@ -55,3 +56,16 @@ def test_policy_gradient_trains_on_a_learned_reward(cli, source_dir, tmp_path):
     _, shaped = policy_gradient.train(reward_model=model, reward_lambda=5.0, **quiet)
     np.testing.assert_array_equal(plain, unweighted)
     assert not np.array_equal(plain, shaped)
+
+
+def test_finetune_torch_without_torch_says_so_and_exits_0(source_dir, tmp_path):
+    import subprocess
+
+    # A torch package that fails to import stands for a machine without python3-torch.
+    (tmp_path / "torch").mkdir()
+    (tmp_path / "torch" / "__init__.py").write_text("raise ImportError(\"No module named 'torch'\")\n")
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
+    done = subprocess.run([sys.executable, os.path.join(source_dir, "examples", "python", "finetune_torch.py")],
+                          capture_output=True, text=True, env=env)
+    assert (done.returncode, done.stdout, done.stderr) == (
+        0, "finetune_torch.py needs PyTorch (Debian: apt-get install python3-torch); skipped\n", "")
