@@ -1,5 +1,7 @@
-# The paper's pipeline on small budgets: every stage, table and figure of paper.yaml in a few
-# minutes on 2 cores (the numbers show that it works end to end, not the paper's results).
+# The paper's pipeline on small budgets: every stage, table and figure of paper.yaml in about six
+# minutes on 2 cores. The budgets are chosen so that the agent-level gnn_gru models are well above
+# chance (2,000 episodes, 6 epochs; the team-level fits, which score two episodes per pair, 2) and
+# fine-tuning visibly moves InCircle and Crossing; the report's first section says what was shown.
 #   prefmarl reproduce --config configs/reproduce/quick.yaml --out runs/reproduce-quick
 base_policy: models/base/policy.h5
 criteria: [in_circle, crossing, assignment]
@@ -7,13 +9,14 @@ environment:
   name: usv_pursuit
   params: {num_envs: 100, num_threads: 2}
 dataset:
-  episodes: 600
+  episodes: 2000
   seed: 101
 reward:
   models: [gnn_gru, lstm]
   levels: [agent, team]
   noise_percent: [0, 10]
-  training: {max_epochs: 2, patience: 1}
+  training: {max_epochs: 6, patience: 6}
+  team_training: {max_epochs: 2, patience: 2}
 finetune:
   config: configs/finetune.yaml
   set: [total_env_steps=300000, checkpoint_interval=100000, algorithm.params.freeze_actor_steps=100000,

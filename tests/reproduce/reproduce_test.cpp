@@ -31,6 +31,35 @@ std::string ReadText(const std::string& path) {
   return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 }
 
+// The README's main job, configs/reproduce/quick.yaml, with its stage list as it is and only its
+// budgets made tiny: every stage runs and the report holds every part.
+TEST(Reproduce, TheMainJobsConfigRunsEveryStageOnTinyBudgets) {
+  const std::string dir = Dir() + "/quick";
+  fs::remove_all(dir);
+  const auto run = RunCli(
+      "reproduce --config " + std::string(PREFMARL_SOURCE_DIR) + "/configs/reproduce/quick.yaml --set base_policy=" +
+      std::string(PREFMARL_SOURCE_DIR) + "/models/base/policy.h5 --set finetune.config=" + std::string(PREFMARL_SOURCE_DIR) +
+      "/configs/finetune.yaml --set dataset.episodes=150 --set environment.params.num_envs=10"
+      " --set 'reward.training={max_epochs: 1, patience: 1, threads: 1, validation_fraction: 0.3}'"
+      " --set 'reward.team_training={max_epochs: 1}'"
+      " --set 'reward.params={gnn_gru: {node_hidden: 8, gru_hidden: 8, head_hidden: 8}, lstm: {hidden: 8, head_hidden: 8}}'"
+      " --set 'finetune.set=[total_env_steps=8000, checkpoint_interval=4000, algorithm.params.freeze_actor_steps=2000,"
+      " algorithm.params.batch_size=2000, algorithm.params.minibatch_size=500, environment.params.num_envs=10,"
+      " evaluation.episodes=10]' --set 'sweep.set=[total_env_steps=4000]' --set evaluation.episodes=10"
+      " --set correlation.episodes=20 --out " + dir);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto ran = StagesRan(dir);
+  // dataset, 3 criteria x (gnn_gru and lstm at two levels, gnn_gru under noise 10 %), reference,
+  // 3 x 2 fine-tuning seeds, a sweep of 2 criteria x 3 lambdas, correlation.
+  EXPECT_EQ(ran.size(), 1u + 15u + 1u + 6u + 6u + 1u);
+  for (const auto& [stage, did] : ran) EXPECT_TRUE(did) << stage;
+  const std::string report = ReadText(dir + "/report.md");
+  for (const char* part : {"## What this run shows", "## Table II", "## Table V", "## Table III", "## Table IV",
+                           "## Fig. 5", "## Fig. 4", "## Fine-tuning speed", "| gnn_gru | team |", "| assignment | base |"}) {
+    EXPECT_NE(report.find(part), std::string::npos) << part << "\n" << report;
+  }
+}
+
 TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
   const std::string dir = Dir() + "/full";
   fs::remove_all(dir);
@@ -64,6 +93,26 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
     }
     EXPECT_NE(report.find(expected + "\n"), std::string::npos) << expected << "\n" << report;
   }
+  // The first section says in words, per criterion, whether fine-tuning raised greedy satisfaction
+  // past the seeds' spread above the base policy and the control, and counts those criteria.
+  const std::size_t findings = report.find("## What this run shows\n");
+  ASSERT_NE(findings, std::string::npos) << report;
+  EXPECT_LT(findings, report.find("## Table II")) << "the findings come first";
+  int raised_count = 0;
+  for (const auto& row : results["table3"]) {
+    const double tuned = row["finetuned"]["preference_greedy"]["mean"], spread = row["finetuned"]["preference_greedy"]["std"];
+    const double base = row["base"]["preference_greedy"], continued = row["continued"]["preference_greedy"];
+    const bool raised = tuned - spread > std::max(base, continued), lowered = tuned + spread < base;
+    raised_count += raised ? 1 : 0;
+    const std::string line = "- **" + row["criterion"].get<std::string>() + "**: the agent-level lstm model orders ";
+    const std::size_t at = report.find(line);
+    ASSERT_NE(at, std::string::npos) << line << "\n" << report;
+    const std::string text = report.substr(at, report.find('\n', at) - at);
+    const std::string verdict = raised ? ") raised greedy" : lowered ? ") lowered greedy" : ") did not clearly change greedy";
+    EXPECT_NE(text.find(verdict), std::string::npos) << text;
+    EXPECT_NE(text.find(percent(base) + " → " + percent(tuned) + " %"), std::string::npos) << text;
+  }
+  EXPECT_NE(report.find("the control on " + std::to_string(raised_count) + " of 2 criteria."), std::string::npos) << report;
   EXPECT_EQ(results["table4"].size(), 2u);
   EXPECT_EQ(results["table4"][0]["n"], 20);
   EXPECT_EQ(results["fig5"].size(), 2u);

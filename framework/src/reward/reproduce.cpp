@@ -439,6 +439,49 @@ std::string SweepFigure(const std::string& criterion, const std::vector<double>&
   return LinePlotSvg(series, chart);
 }
 
+// The report's first section: per criterion, in words, how well the first model's agent-level
+// rewards rank held-out pairs and whether fine-tuning raised greedy satisfaction, each beside the
+// paper's figure. "Raised" means by more than the seeds' spread above both the base policy and the
+// continued control; "lowered" more than the spread below the base.
+std::string Findings(const Config& c, const Json& results, const std::string& model) {
+  std::string text = "## What this run shows\n\n";
+  int raised_count = 0;
+  for (const Json& row : results["table3"]) {
+    const std::string criterion = row["criterion"].get<std::string>();
+    double accuracy = 0.0;
+    for (const Json& cell : results["table2"]) {
+      if (cell["model"] == model && cell["level"] == "agent" && cell["criterion"] == criterion) {
+        accuracy = cell["heldout_accuracy"].get<double>();
+      }
+    }
+    const double base = row["base"]["preference_greedy"].get<double>();
+    const double continued = row["continued"]["preference_greedy"].get<double>();
+    const double tuned = row["finetuned"]["preference_greedy"]["mean"].get<double>();
+    const double spread = row["finetuned"]["preference_greedy"]["std"].get<double>();
+    const double base_success = row["base"]["success_greedy"].get<double>();
+    const double tuned_success = row["finetuned"]["success_greedy"]["mean"].get<double>();
+    const bool raised = tuned - spread > std::max(base, continued), lowered = tuned + spread < base;
+    raised_count += raised ? 1 : 0;
+    text += fmt::format("- **{}**: the agent-level {} model orders {} % of held-out pursuer pairs rightly", criterion,
+                        model, Pct(accuracy));
+    if (const auto paper = paper::kTable2.find(criterion); paper != paper::kTable2.end()) {
+      text += fmt::format(" (the paper: {:.1f} %)", paper->second.second);
+    }
+    text += fmt::format("; fine-tuning with it (lambda {:g}) {} greedy satisfaction, {} → {} % ({:+.1f} points; the "
+                        "continued control {} %",
+                        c.lambdas.at(criterion), raised ? "raised" : lowered ? "lowered" : "did not clearly change",
+                        Pct(base), Pct(tuned), 100.0 * (tuned - base), Pct(continued));
+    if (const auto paper = paper::kTable3.find(criterion); paper != paper::kTable3.end()) {
+      text += fmt::format("; the paper: {:+.1f}", paper->second.tuned_preference - paper->second.base_preference);
+    }
+    text += fmt::format("), with success {} → {} %.\n", Pct(base_success), Pct(tuned_success));
+  }
+  text += fmt::format("\nFine-tuning raised the criterion's greedy satisfaction above the base policy and the control on "
+                      "{} of {} criteria.\n\n",
+                      raised_count, results["table3"].size());
+  return text;
+}
+
 std::string Report(const Config& c, const std::string& dir, const std::string& base_policy,
                    const std::vector<StageTiming>& timings, Json& results) {
   std::string md = "# The paper, reproduced\n\nEvery table and figure of the paper from one `prefmarl reproduce` run "
@@ -446,6 +489,7 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
                    std::to_string(c.dataset.GetInt("episodes")) + " (sampled actions). Evaluations: " +
                    std::to_string(c.evaluation.GetInt("episodes")) + " episodes from seed " +
                    std::to_string(c.evaluation.GetInt("seed")) + ".\n\n";
+  const std::size_t summary_at = md.size();  // "What this run shows" goes here once Table III is known
   const auto models = c.reward.GetStrings("models");
   auto cell_summary = [&](const Cell& cell) { return ReadJsonFile(dir + "/reward/" + cell.Name() + "/summary.json"); };
   auto has = [&](const Cell& cell) {
@@ -596,12 +640,15 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
                         reported->second.tuned_preference);
     }
     row["every_criterion"] = trade;
+    row["continued"] = {{"success_greedy", Success(reference["evaluations"][0])},
+                        {"preference_greedy", Satisfaction(reference["evaluations"][0], criterion)}};
     results["table3"].push_back(row);
   }
   md += fmt::format("\nEvery criterion's satisfaction (%, greedy actions), base → fine-tuned (mean ± std over {} seeds): "
                     "what fine-tuning for one criterion does to the others.\n\n",
                     seeds.size()) +
         every_criterion;
+  md.insert(summary_at, Findings(c, results, models.front()));
   // Table IV.
   const Json correlations = ReadJsonFile(dir + "/correlation/correlations.json");
   md += fmt::format("\n## Table IV: Pearson correlation of the original return and the learned reward\n\n"
