@@ -145,10 +145,12 @@ int Run(const Args& args) {
                     "agent_accuracy,nll,round_seconds\n";
   std::string md = fmt::format(
       "# Feedback efficiency: held-out accuracy against queries\n\n"
-      "Model `{}` (ensembles of {}); {} initial queries, then rounds of at least {} (x{:g} growth), budget {}; at most {} epochs per fit, more where that makes fewer than {} gradient steps; "
+      "Model `{}` (ensembles of {}); {} initial queries, then rounds of at least {} (x{:g} growth), budget {}; at most {} epochs per fit{}; "
       "{} seed(s). Accuracy in % on every pair of the held-out set at the run's level, mean over seeds with its 95 % "
       "interval (Student's t). Pool `{}`, held-out set `{}`.\n",
-      args.model, args.ensemble, args.initial, args.batch, args.growth, args.budget, args.max_epochs, args.min_steps, args.seeds, args.pool,
+      args.model, args.ensemble, args.initial, args.batch, args.growth, args.budget, args.max_epochs,
+      args.min_steps > 0 ? fmt::format(", more where that makes fewer than {} gradient steps", args.min_steps) : "",
+      args.seeds, args.pool,
       args.heldout);
   for (const auto& criterion : args.criteria) {
     for (const auto& level : args.levels) {
