@@ -189,38 +189,19 @@ int64_t IntegerField(const json& value, const std::string& key) {
 SelectionInput ScoredPool(const std::string& episodes_path, const UncertaintyOrder& order) {
   RewardModel& model = *order.model;
   const std::string context = "label-server: --model " + order.model_path;
-  const EpisodeReader reader(episodes_path);
-  const EpisodeFileHeader& header = reader.Header();
+  const EpisodeFileHeader header = EpisodeReader(episodes_path).Header();
   try {
     model.CheckEnvironment(*LoadedRegistry().Create<Environment>(header.environment, YAML::Load(header.params_yaml)));
   } catch (const ConfigError& e) {
     throw ConfigError(context + " does not fit " + episodes_path + ": " + e.what());
   }
   RewardData data;
-  data.episodes_path = episodes_path;
-  data.dataset = reader.Fingerprint();
-  data.inputs = model.Inputs();
-  for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
-    const EpisodeRecord record = reader.Read(i);
-    try {
-      data.episodes.push_back(model.Encode(record));
-    } catch (const FileError& e) {
-      throw FileError(context + " does not fit " + episodes_path + ": " + e.what());
-    }
-    data.index.emplace(record.id, data.episodes.size() - 1);
+  try {
+    data = LoadEpisodes(episodes_path, model);
+  } catch (const FileError& e) {
+    throw FileError(context + " does not fit " + episodes_path + ": " + e.what());
   }
-  auto* ensemble = dynamic_cast<RewardEnsemble*>(&model);
-  const auto member_rewards = ensemble ? PredictMemberRewards(*ensemble, data)
-                                       : std::vector<std::vector<std::vector<float>>>{PredictRewards(model, data)};
-  SelectionInput pool;
-  pool.members = static_cast<int>(member_rewards.size());
-  pool.agents = data.inputs.num_learning;
-  for (const EncodedEpisode& episode : data.episodes) pool.episodes.push_back(episode.id);
-  pool.labelled.assign(pool.episodes.size(), 0);
-  for (const auto& member : member_rewards) {
-    for (const auto& episode : member) pool.rewards.insert(pool.rewards.end(), episode.begin(), episode.end());
-  }
-  return pool;
+  return SelectionOver(data, FeedbackLevel::kAgent, MemberRewards(model, data));
 }
 
 }  // namespace

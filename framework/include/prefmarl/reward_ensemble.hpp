@@ -30,6 +30,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "prefmarl/query_selector.hpp"
 #include "prefmarl/reward_model.hpp"
 #include "prefmarl/reward_training.hpp"
 
@@ -77,6 +78,15 @@ std::vector<std::vector<float>> MeanOfMembers(const std::vector<std::vector<std:
 // Costs K times one model's prediction.
 std::vector<std::vector<std::vector<float>>> PredictMemberRewards(RewardEnsemble& ensemble, const RewardData& data,
                                                                   std::span<const std::size_t> subset = {});
+// The same for any model: an ensemble's members, or a model that is no ensemble as one member.
+std::vector<std::vector<std::vector<float>>> MemberRewards(RewardModel& model, const RewardData& data);
+
+// What a query selector ranks of the episodes of `data`: their ids in data order, none labelled
+// (the caller marks what is asked), and `member_rewards` ([member][episode][agent], as
+// MemberRewards gives them) laid out as SelectionInput::rewards; empty `member_rewards` gives one
+// member of zeros (for a selector that reads no rewards, or before there is a model).
+SelectionInput SelectionOver(const RewardData& data, FeedbackLevel level,
+                             const std::vector<std::vector<std::vector<float>>>& member_rewards);
 
 struct RewardEnsembleSummary {
   // The ensemble's figures: held-out PairScores, scale and rewards of the members' mean, seconds

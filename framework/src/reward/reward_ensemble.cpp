@@ -1,5 +1,7 @@
 #include "prefmarl/reward_ensemble.hpp"
 
+#include <algorithm>
+
 #include "prefmarl/error.hpp"
 #include "prefmarl/nn/ops.hpp"
 
@@ -93,6 +95,29 @@ std::vector<std::vector<std::vector<float>>> PredictMemberRewards(RewardEnsemble
   std::vector<std::vector<std::vector<float>>> out;
   for (int k = 0; k < ensemble.Size(); ++k) out.push_back(PredictRewards(ensemble.Member(k), data, 64, subset));
   return out;
+}
+
+std::vector<std::vector<std::vector<float>>> MemberRewards(RewardModel& model, const RewardData& data) {
+  if (auto* ensemble = dynamic_cast<RewardEnsemble*>(&model)) return PredictMemberRewards(*ensemble, data);
+  return {PredictRewards(model, data)};
+}
+
+SelectionInput SelectionOver(const RewardData& data, FeedbackLevel level,
+                             const std::vector<std::vector<std::vector<float>>>& member_rewards) {
+  SelectionInput input;
+  input.level = level;
+  input.members = member_rewards.empty() ? 1 : static_cast<int>(member_rewards.size());
+  input.agents = data.inputs.num_learning;
+  for (const auto& e : data.episodes) input.episodes.push_back(e.id);
+  input.labelled.assign(input.episodes.size(), 0);
+  const std::size_t E = input.episodes.size(), P = static_cast<std::size_t>(input.agents);
+  input.rewards.assign(static_cast<std::size_t>(input.members) * E * P, 0.0f);
+  for (std::size_t k = 0; k < member_rewards.size(); ++k) {
+    for (std::size_t e = 0; e < E; ++e) {
+      std::copy(member_rewards[k][e].begin(), member_rewards[k][e].end(), &input.rewards[(k * E + e) * P]);
+    }
+  }
+  return input;
 }
 
 }  // namespace prefmarl

@@ -97,26 +97,18 @@ int64_t RoundQueries(const ActiveLearnOptions& o, int round, int64_t asked) {
 }
 
 // What a selector sees: the pool's episodes, those asked, and each member's rewards of every pool
-// episode ([(k * E + e) * P + i]); `member_rewards` empty gives zeros (round 0, before any model, and
-// the uniform selector, which reads none).
+// episode; `member_rewards` empty gives zeros (round 0, before any model, and the uniform selector,
+// which reads none).
 SelectionInput SelectionOf(const EncodedPool& pool, const LoopState& state, FeedbackLevel level,
                            const std::vector<std::vector<std::vector<float>>>& member_rewards) {
-  SelectionInput input;
-  input.level = level;
-  input.members = member_rewards.empty() ? 1 : static_cast<int>(member_rewards.size());
-  input.agents = pool.data.inputs.num_learning;
+  SelectionInput input = SelectionOver(pool.data, level, member_rewards);
+  if (level == FeedbackLevel::kTeam) {
+    input.asked = state.asked;
+    return input;
+  }
   std::unordered_set<int64_t> asked;
   for (const Query& q : state.asked) asked.insert(q.episode);
-  for (const auto& e : pool.data.episodes) {
-    input.episodes.push_back(e.id);
-    input.labelled.push_back(level == FeedbackLevel::kAgent && asked.count(e.id) ? 1 : 0);
-  }
-  const std::size_t E = input.episodes.size(), P = static_cast<std::size_t>(input.agents);
-  input.rewards.assign(static_cast<std::size_t>(input.members) * E * P, 0.0f);
-  for (std::size_t k = 0; k < member_rewards.size(); ++k) {
-    for (std::size_t e = 0; e < E; ++e) std::copy(member_rewards[k][e].begin(), member_rewards[k][e].end(), &input.rewards[(k * E + e) * P]);
-  }
-  if (level == FeedbackLevel::kTeam) input.asked = state.asked;
+  for (std::size_t e = 0; e < input.episodes.size(); ++e) input.labelled[e] = asked.count(input.episodes[e]) ? 1 : 0;
   return input;
 }
 
@@ -148,12 +140,6 @@ void AnswerQueries(const EncodedPool& pool, const Teacher& teacher, FeedbackLeve
       state.team_labels.push_back(std::move(answer.record));
     }
   }
-}
-
-// Every member's rewards of every pool episode: [member][episode][agent].
-std::vector<std::vector<std::vector<float>>> MemberRewards(RewardModel& model, const RewardData& data) {
-  if (auto* ensemble = dynamic_cast<RewardEnsemble*>(&model)) return PredictMemberRewards(*ensemble, data);
-  return {PredictRewards(model, data)};
 }
 
 // The pairs of one round's fit: a validation part carved by (seed, round) from the labelled
