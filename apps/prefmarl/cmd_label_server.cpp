@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "commands.hpp"
@@ -17,6 +18,7 @@
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/query_selector.hpp"
 #include "prefmarl/reward_model.hpp"
+#include "prefmarl/reward_training.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -30,20 +32,25 @@ struct LabelServerCommand {
   std::string model;
   std::string selector;  // "" = disagreement
   uint64_t seed = 1;
+  std::optional<int> refit_every;
   std::vector<std::string> overrides;
 };
 
 constexpr const char* kDefaultSelector = "disagreement";
+// What --set names the refits' training options by: training.max_epochs=4.
+constexpr const char* kTrainingKeys = "training";
 
 // The serving order the options ask for: none (file order), or the model and selector of
-// --order uncertainty. `names` gets the selector, so that --set may address it.
+// --order uncertainty, and its refits. `names` gets the selector (and "training" with
+// --refit-every), so that --set may address them.
 UncertaintyOrder OrderOf(const LabelServerCommand& c, std::vector<std::string>& names) {
   if (c.order != "file" && c.order != "uncertainty") {
     throw ConfigError("label-server: --order '" + c.order + "' is not one of file, uncertainty");
   }
   if (c.order == "file") {
-    if (!c.model.empty() || !c.selector.empty()) {
-      throw ConfigError(std::string("label-server: ") + (c.model.empty() ? "--selector" : "--model") +
+    if (!c.model.empty() || !c.selector.empty() || c.refit_every) {
+      throw ConfigError(std::string("label-server: ") +
+                        (!c.model.empty() ? "--model" : !c.selector.empty() ? "--selector" : "--refit-every") +
                         " is read only with --order uncertainty");
     }
     return {};
@@ -57,6 +64,16 @@ UncertaintyOrder OrderOf(const LabelServerCommand& c, std::vector<std::string>& 
   order.seed = c.seed;
   const std::string selector = c.selector.empty() ? kDefaultSelector : c.selector;
   names.push_back(selector);
+  if (c.refit_every) names.push_back(kTrainingKeys);
+  if (c.refit_every) {
+    if (*c.refit_every < 1) {
+      throw ConfigError("label-server: --refit-every " + std::to_string(*c.refit_every) +
+                        " is not a number of labels; expected at least 1 (without it the model is never refitted)");
+    }
+    order.refit_every = *c.refit_every;
+    order.refit_training = std::make_shared<RewardTrainingOptions>(RewardTrainingOptionsFrom(Params::Resolve(
+        RewardTrainingSpecs(), ParamsFromOverrides(kTrainingKeys, c.overrides, names), "label-server --set training")));
+  }
   order.selector = LoadedRegistry().Create<QuerySelector>(selector, ParamsFromOverrides(selector, c.overrides, names));
   order.model = RewardModel::Load(c.model, LoadedRegistry());
   return order;
@@ -135,9 +152,14 @@ const CommandRegistration kLabelServer("label-server", [](CLI::App& app, const G
   cmd->add_option("--selector", c->selector,
                   "Query selector that ranks the episodes for --order uncertainty: disagreement (the default), "
                   "entropy, kcenter, uniform");
-  cmd->add_option("--seed", c->seed, "Seed of the selector's ranking (its ties, uniform's draw)")->capture_default_str();
+  cmd->add_option("--refit-every", c->refit_every,
+                  "With --order uncertainty: after every N labels, refit the model in the background on the labels "
+                  "of --out (written to <out>.model.h5) and rank what is left by it");
+  cmd->add_option("--seed", c->seed, "Seed of the selector's ranking (its ties, uniform's draw) and of the refits")
+      ->capture_default_str();
   cmd->add_option("--set", c->overrides,
-                  "Parameter <component>.<parameter>=<value> of the criterion, the suggestion or the selector (repeatable)")
+                  "Parameter <component>.<parameter>=<value> of the criterion, the suggestion or the selector, or "
+                  "training.<key>=<value> of the refits (fit-reward's training keys) (repeatable)")
       ->check(OverrideValidator());
   cmd->callback([c] { Serve(*c); });
 });

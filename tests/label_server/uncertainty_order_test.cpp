@@ -5,7 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
+#include <functional>
+#include <thread>
 
 // Before httplib.h: its <resolv.h> defines _res, a parameter name in Eigen's headers.
 #include "prefmarl/query_selector.hpp"
@@ -81,13 +84,15 @@ UncertaintyOrder OrderBy(const std::string& model_path, const std::string& selec
   return order;
 }
 
-// The selector's ranking of the served episodes (file positions), from the ensemble's member
-// rewards of a dataset loaded the way fit-reward loads one (every episode labelled by in_circle).
-std::vector<std::size_t> ExpectedRanking(const std::string& selector, const std::vector<int64_t>& labelled_ids) {
+// The selector's ranking of the served episodes (file positions), from the member rewards of the
+// ensemble in `model_path` of a dataset loaded the way fit-reward loads one (every episode
+// labelled by in_circle).
+std::vector<std::size_t> ExpectedRanking(const std::string& selector, const std::vector<int64_t>& labelled_ids,
+                                         const std::string& model_path = Ensemble()) {
   const std::string labels = Dir() + "/served.jsonl";
   std::filesystem::remove(labels);
   RunOrFail("label --episodes " + Served() + " --evaluator in_circle --out " + labels);
-  auto model = RewardModel::Load(Ensemble(), LoadedRegistry());
+  auto model = RewardModel::Load(model_path, LoadedRegistry());
   auto& ensemble = dynamic_cast<RewardEnsemble&>(*model);
   const RewardData data = LoadRewardData(Served(), labels, ReadLabelFile(labels), ensemble);
   const auto rewards = PredictMemberRewards(ensemble, data);
@@ -134,6 +139,30 @@ json Verdicts(int64_t episode) {
   return {{"episode", episode}, {"criterion", "in_circle"}, {"agents", agents}};
 }
 
+// The "model" of GET /api/episodes once `done` holds for it, polled until a deadline far beyond
+// any refit of the tiny model (a refit that never comes fails the test, never hangs it).
+json ModelWhen(const RunningServer& server, const std::function<bool(const json&)>& done) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+  json model = List(server)["model"];
+  while (!done(model) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    model = List(server)["model"];
+  }
+  EXPECT_TRUE(done(model)) << model.dump();
+  return model;
+}
+
+// Saves verdicts for the first `count` episodes of the queue; returns their ids.
+std::vector<int64_t> LabelFromTheQueue(const RunningServer& server, int count) {
+  std::vector<int64_t> ids;
+  const json list = List(server);
+  for (int k = 0; k < count; ++k) {
+    ids.push_back(list["episodes"][list["queue"][k].get<std::size_t>()]["id"].get<int64_t>());
+    EXPECT_EQ(Post(server, Verdicts(ids.back())), 200);
+  }
+  return ids;
+}
+
 TEST(UncertaintyOrder, TheQueueIsTheSelectorsRankingAndAnsweredEpisodesNeverReturn) {
   const std::vector<std::size_t> expected = ExpectedRanking("disagreement", {});
   ASSERT_EQ(expected.size(), static_cast<std::size_t>(kServed));
@@ -167,6 +196,56 @@ TEST(UncertaintyOrder, AnotherSelectorRanksByItsOwnScore) {
   EXPECT_EQ(Queue(server), json(ExpectedRanking("entropy", {})));
 }
 
+TEST(UncertaintyOrder, RefitsEveryNLabelsInTheBackgroundAndRanksWhatIsLeftByTheNewModel) {
+  const auto options = Options("refit.jsonl");
+  const std::string refitted = RefitModelPath(options.out);
+  ASSERT_EQ(refitted, Dir() + "/refit.model.h5");
+  std::filesystem::remove(refitted);
+  UncertaintyOrder order = OrderBy(Ensemble(), "disagreement");
+  order.refit_every = 4;
+  auto training = std::make_shared<RewardTrainingOptions>();
+  training->max_epochs = 1;
+  order.refit_training = training;
+  RunningServer server(options, nullptr, order);
+  EXPECT_NE(server.Summary().find(", served by disagreement on " + Ensemble() + " (generation 0), refitted every 4 labels"),
+            std::string::npos)
+      << server.Summary();
+  EXPECT_EQ(List(server)["model"]["generation"], 0);
+
+  // A skip does not count; four verdicts give 3 training episodes (the fixed 80 %), too few to
+  // carve a validation part from: that refit is skipped and --model keeps ranking.
+  const int64_t skipped = List(server)["episodes"][List(server)["queue"][0].get<std::size_t>()]["id"].get<int64_t>();
+  ASSERT_EQ(Post(server, {{"episode", skipped}, {"criterion", "in_circle"}, {"skip", "cant_tell"}}), 200);
+  std::vector<int64_t> answered = {skipped};
+  for (const int64_t id : LabelFromTheQueue(server, 4)) answered.push_back(id);
+  json model = ModelWhen(server, [](const json& m) { return !m["last_refit"].is_null(); });
+  EXPECT_EQ(model["last_refit"]["labels"], 4);
+  EXPECT_EQ(model["last_refit"]["outcome"], "skipped") << model.dump();
+  EXPECT_EQ(model["generation"], 0);
+  EXPECT_FALSE(std::filesystem::exists(refitted));
+
+  // Four more: the fit on all eight is generation 1, written beside the label file, and the
+  // queue is what the selector ranks by it.
+  for (const int64_t id : LabelFromTheQueue(server, 4)) answered.push_back(id);
+  model = ModelWhen(server, [](const json& m) { return m["generation"] == 1 && !m["refitting"].get<bool>(); });
+  EXPECT_EQ(model["labels"], 8);
+  EXPECT_EQ(model["file"], refitted);
+  EXPECT_EQ(model["last_refit"]["outcome"], "fitted");
+  ASSERT_TRUE(std::filesystem::exists(refitted));
+  const auto loaded = RewardModel::Load(refitted, LoadedRegistry());
+  ASSERT_NE(dynamic_cast<RewardEnsemble*>(loaded.get()), nullptr);
+  EXPECT_EQ(dynamic_cast<RewardEnsemble&>(*loaded).Size(), 2);
+  const json queue = Queue(server);
+  EXPECT_EQ(queue.size(), static_cast<std::size_t>(kServed) - answered.size());
+  const std::vector<std::size_t> by_refitted = ExpectedRanking("disagreement", answered, refitted);
+  ASSERT_NE(by_refitted, ExpectedRanking("disagreement", answered))
+      << "the refitted model ranks as --model does: the test would not tell the rankings apart";
+  EXPECT_EQ(queue, json(by_refitted));
+  EXPECT_NE(server.Summary().find(", served by disagreement on " + refitted + " (generation 1, fitted on 8 labels)"),
+            std::string::npos)
+      << server.Summary();
+}
+
 TEST(UncertaintyOrder, BadInputIsRefusedInOneLineAndNoLabelFileIsMade) {
   const std::string out = Dir() + "/refused.jsonl";
   std::filesystem::remove(out);
@@ -195,6 +274,21 @@ TEST(UncertaintyOrder, BadInputIsRefusedInOneLineAndNoLabelFileIsMade) {
   RunOrFail("rollout --policy heuristic --episodes 2 --seed 7 --num-envs 2 --no-observations --set num_pursuers=3 --out " + three);
   expect(three + " --order uncertainty --model " + Ensemble(),
          "label-server: --model " + Ensemble() + " does not fit " + three + ": reward model 'action_mix' was made for");
+  // --refit-every
+  expect(Served() + " --refit-every 3", "label-server: --refit-every is read only with --order uncertainty");
+  expect(Served() + " --order uncertainty --model " + Ensemble() + " --refit-every 0",
+         "label-server: --refit-every 0 is not a number of labels; expected at least 1");
+  expect(Served() + " --order uncertainty --model " + Ensemble() + " --set training.max_epochs=1",
+         "--set training.max_epochs=1: expected <evaluator>.<parameter>=<value> naming a component of this command");
+  expect(Served() + " --order uncertainty --model " + Ensemble() + " --refit-every 2 --set training.no_such=1",
+         "label-server --set training: unknown parameter 'no_such'");
+  // The refitted model would be written over --model.
+  const std::string beside = RefitModelPath(out);
+  std::filesystem::copy_file(Ensemble(), beside, std::filesystem::copy_options::overwrite_existing);
+  expect(Served() + " --order uncertainty --model " + beside + " --refit-every 2",
+         "label-server: --refit-every writes " + beside + " (beside --out): --out " + beside + " is the same file as --model " +
+             beside);
+  std::filesystem::remove(beside);
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 

@@ -14,12 +14,14 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <optional>
+#include <thread>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -35,6 +37,7 @@
 #include "prefmarl/error.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/logging.hpp"
+#include "prefmarl/output_file.hpp"
 #include "prefmarl/plugin_loader.hpp"
 
 namespace prefmarl::cli {
@@ -184,9 +187,15 @@ int64_t IntegerField(const json& value, const std::string& key) {
 }
 
 // What the uncertainty order ranks: every episode of the file, in file order, encoded for the
-// model and scored by each of its members. Refuses a model of another environment than the
-// episodes, and episodes without what the model reads.
-SelectionInput ScoredPool(const std::string& episodes_path, const UncertaintyOrder& order) {
+// model, and the selector's input of them scored by each of its members.
+struct ScoredPool {
+  RewardData data;
+  SelectionInput selection;
+};
+
+// Refuses a model of another environment than the episodes, and episodes without what the model
+// reads.
+ScoredPool ScorePool(const std::string& episodes_path, const UncertaintyOrder& order) {
   RewardModel& model = *order.model;
   const std::string context = "label-server: --model " + order.model_path;
   const EpisodeFileHeader header = EpisodeReader(episodes_path).Header();
@@ -201,8 +210,32 @@ SelectionInput ScoredPool(const std::string& episodes_path, const UncertaintyOrd
   } catch (const FileError& e) {
     throw FileError(context + " does not fit " + episodes_path + ": " + e.what());
   }
-  return SelectionOver(data, FeedbackLevel::kAgent, MemberRewards(model, data));
+  SelectionInput selection = SelectionOver(data, FeedbackLevel::kAgent, MemberRewards(model, data));
+  return {std::move(data), std::move(selection)};
 }
+
+// The labelled episodes of `pool` with their records, in pool order, as LoadRewardData gives them
+// to fit-reward: what a refit trains on. Every record's episode is in the pool (the server checks).
+RewardData LabelledPart(const RewardData& pool, const std::vector<LabelRecord>& records, const std::string& criterion) {
+  std::map<int64_t, const LabelRecord*> record_of;
+  for (const LabelRecord& r : records) record_of.emplace(r.episode, &r);
+  RewardData data;
+  data.episodes_path = pool.episodes_path;
+  data.dataset = pool.dataset;
+  data.criterion = criterion;
+  data.inputs = pool.inputs;
+  for (const EncodedEpisode& episode : pool.episodes) {
+    const auto it = record_of.find(episode.id);
+    if (it == record_of.end()) continue;
+    data.index.emplace(episode.id, data.episodes.size());
+    data.episodes.push_back(episode);
+    data.labels.push_back(*it->second);
+  }
+  return data;
+}
+
+// Thrown from a refit's epoch callback when the server stops, so that stopping never waits for a fit.
+struct RefitCancelled {};
 
 }  // namespace
 
@@ -243,9 +276,8 @@ struct LabelServer::Impl {
   LabelServerOptions options;
   std::shared_ptr<const Evaluator> criterion, suggest;
   UncertaintyOrder order;
-  // With an uncertainty order, every item in the order it is served (answered ones are passed
-  // over); empty for file order.
-  std::vector<std::size_t> ranked;
+  // With an uncertainty order: the episodes encoded for the model, which every ranking scores.
+  RewardData pool_data;
   bool team = false;
   std::string description;
   // What the page draws beneath the tracks: the environment's scene, then the criterion's regions.
@@ -284,6 +316,19 @@ struct LabelServer::Impl {
     std::chrono::steady_clock::time_point renewed;
   };
   std::map<std::string, Claim> claims;
+  // With an uncertainty order, every item in the order it is served (answered ones are passed
+  // over); empty for file order. A refit replaces it whole.
+  std::vector<std::size_t> ranked;
+  // The model that ranked `ranked`: generation 0 is --model, each refit adds one; `fitted_on`
+  // counts the verdict records a refit trained on (not known for --model).
+  int generation = 0;
+  std::size_t fitted_on = 0;
+  std::size_t verdicts_since_refit = 0;  // saved through this server since the last refit began
+  bool refitting = false;
+  ordered_json last_refit;  // null, or the last refit's labels, outcome and error
+  std::condition_variable refit_due;  // signalled by a save of a verdict record, and by stopping
+  std::atomic<bool> stopping{false};
+  std::thread refitter;  // with order.refit_every: RefitLoop()
 
   InMemoryServer http;
   int port = -1;
@@ -292,32 +337,151 @@ struct LabelServer::Impl {
   std::atomic<int> listen_socket{-1};
 
   Impl(LabelServerOptions o, std::shared_ptr<const Evaluator> c, std::shared_ptr<const Evaluator> s, UncertaintyOrder u,
-       std::optional<SelectionInput> pool)
+       std::optional<ScoredPool> pool)
       : options(std::move(o)), criterion(std::move(c)), suggest(std::move(s)), order(std::move(u)),
         team(options.level == FeedbackLevel::kTeam), reader(options.episodes), fingerprint(reader.Fingerprint()),
         journal(options.out) {
     Describe();
     LoadEpisodes();
     LoadRecords();
-    if (pool) Rank(std::move(*pool));
+    if (pool) {
+      pool_data = std::move(pool->data);
+      const int unanswered = MarkAnswered(pool->selection);
+      ranked = Ranking(pool->selection, unanswered);
+    }
     Routes();
+    if (order.refit_every > 0) refitter = std::thread([this] { RefitLoop(); });
   }
 
-  // The selector's ranking of the episodes unanswered at start, most wanted first, then the
-  // answered ones in file order (served again only when their record is undone).
-  void Rank(SelectionInput pool) {
-    std::size_t unanswered = 0;
+  ~Impl() {
+    {
+      std::lock_guard lock(mutex);
+      stopping = true;
+    }
+    refit_due.notify_all();
+    if (refitter.joinable()) refitter.join();
+  }
+
+  // Caller holds `mutex` (or is the constructor). Marks the answered episodes of `pool` labelled;
+  // returns how many are not.
+  int MarkAnswered(SelectionInput& pool) const {
+    int unanswered = 0;
     for (std::size_t item = 0; item < NumItems(); ++item) {
       pool.labelled[item] = Answered(item) ? 1 : 0;
       unanswered += Answered(item) ? 0 : 1;
     }
+    return unanswered;
+  }
+
+  // The selector's ranking of the `unanswered` episodes `pool` leaves unlabelled, most wanted
+  // first, then the labelled ones in file order (served again only when their record is undone).
+  std::vector<std::size_t> Ranking(const SelectionInput& pool, int unanswered) const {
+    std::vector<std::size_t> ranking;
     if (unanswered > 0) {
-      for (const Query& query : order.selector->Select(pool, static_cast<int>(unanswered), order.seed)) {
-        ranked.push_back(entry_of_id.at(query.episode));
+      for (const Query& query : order.selector->Select(pool, unanswered, order.seed)) {
+        ranking.push_back(entry_of_id.at(query.episode));
       }
     }
     for (std::size_t item = 0; item < NumItems(); ++item) {
-      if (Answered(item)) ranked.push_back(item);
+      if (pool.labelled[item]) ranking.push_back(item);
+    }
+    return ranking;
+  }
+
+  // The refit thread: waits until order.refit_every verdict records were saved since the last
+  // refit began, then refits on every verdict record of the file so far.
+  void RefitLoop() {
+    std::unique_lock lock(mutex);
+    while (true) {
+      refit_due.wait(lock, [&] { return stopping || verdicts_since_refit >= static_cast<std::size_t>(order.refit_every); });
+      if (stopping) return;
+      verdicts_since_refit = 0;
+      refitting = true;
+      std::vector<LabelRecord> records;
+      for (const Answer& answer : answers) {
+        if (const auto* record = std::get_if<LabelRecord>(&answer.record)) records.push_back(*record);
+      }
+      lock.unlock();
+      RefitOutcome outcome = Refit(records);
+      lock.lock();
+      refitting = false;
+      last_refit = {{"labels", records.size()}, {"outcome", outcome.outcome}, {"error", outcome.error}};
+      if (outcome.ranking) {
+        ranked = std::move(*outcome.ranking);
+        ++generation;
+        fitted_on = records.size();
+      }
+    }
+  }
+
+  struct RefitOutcome {
+    std::optional<std::vector<std::size_t>> ranking;  // the new model's, when it was fitted
+    std::string outcome;                              // "fitted", "skipped", "failed" or "cancelled"
+    std::string error;
+  };
+
+  // A model of --model's component, parameters and ensemble size fitted on `records` as fit-reward
+  // fits one, written to RefitModelPath(), and its ranking of the episodes unanswered now; no
+  // ranking (logged) when the fit fails or the server stops.
+  RefitOutcome Refit(const std::vector<LabelRecord>& records) {
+    const std::string path = RefitModelPath(options.out);
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      const RewardData data = LabelledPart(pool_data, records, Criterion());
+      const YAML::Node params = YAML::Clone(order.model->ResolvedParams().Yaml());
+      std::shared_ptr<RewardModel> model;
+      std::shared_ptr<RewardEnsemble> ensemble;
+      if (const auto* given = dynamic_cast<const RewardEnsemble*>(order.model.get())) {
+        ensemble = std::make_shared<RewardEnsemble>(LoadedRegistry(), order.model->ComponentName(), params, given->Size());
+        model = ensemble;
+      } else {
+        model = LoadedRegistry().Create<RewardModel>(order.model->ComponentName(), params);
+      }
+      RewardTrainingOptions training = order.refit_training ? *order.refit_training : RewardTrainingOptions{};
+      training.level = FeedbackLevel::kAgent;
+      training.seed = order.seed;
+      training.on_epoch = [this](const ordered_json&) {
+        if (stopping) throw RefitCancelled{};
+      };
+      Log().info("label-server: refitting {} on {} labels of {}", order.model->ComponentName(), records.size(), options.out);
+      model->Configure(data.inputs, training.seed);  // as LoadRewardData configures fit-reward's model
+      if (ensemble) {
+        TrainRewardEnsemble(*ensemble, data, training);
+      } else {
+        TrainRewardModel(*model, data, training);
+      }
+      SelectionInput pool = SelectionOver(pool_data, FeedbackLevel::kAgent, MemberRewards(*model, pool_data));
+      {
+        std::lock_guard lock(reader_mutex);  // HDF5 is called from one thread at a time
+        model->Save(path, {{"episodes", options.episodes},
+                           {"dataset", fingerprint},
+                           {"criterion", Criterion()},
+                           {"feedback_level", ToString(FeedbackLevel::kAgent)}});
+      }
+      int unanswered = 0;
+      {
+        std::lock_guard lock(mutex);
+        unanswered = MarkAnswered(pool);
+      }
+      std::vector<std::size_t> ranking = Ranking(pool, unanswered);
+      Log().info("label-server: generation {} fitted on {} labels in {:.1f} s, written to {}; it ranks the {} episodes "
+                 "left",
+                 generation + 1, records.size(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), path, unanswered);
+      return {std::move(ranking), "fitted", ""};
+    } catch (const RefitCancelled&) {
+      return {std::nullopt, "cancelled", ""};
+    } catch (const ConfigError& e) {
+      // Too few labels for both training and validation pairs, mostly: more labels mend it.
+      Log().warn("label-server: refit on {} labels skipped: {}; generation {} keeps ranking, the next refit comes after "
+                 "{} more labels",
+                 records.size(), e.what(), generation, order.refit_every);
+      return {std::nullopt, "skipped", e.what()};
+    } catch (const std::exception& e) {
+      Log().error("label-server: refit on {} labels failed: {}; generation {} keeps ranking, the next refit comes after "
+                  "{} more labels",
+                  records.size(), e.what(), generation, order.refit_every);
+      return {std::nullopt, "failed", e.what()};
     }
   }
 
@@ -568,6 +732,21 @@ struct LabelServer::Impl {
     return p;
   }
 
+  // Caller holds `mutex`. The model that ranks the queue: `labels` is null for --model.
+  ordered_json ModelStatus() const {
+    ordered_json m;
+    m["file"] = ModelFile();
+    m["generation"] = generation;
+    m["labels"] = generation == 0 ? json(nullptr) : json(fitted_on);
+    m["refit_every"] = order.refit_every;
+    m["refitting"] = refitting;
+    m["last_refit"] = last_refit;
+    return m;
+  }
+
+  // Caller holds `mutex`.
+  std::string ModelFile() const { return generation == 0 ? order.model_path : RefitModelPath(options.out); }
+
   ordered_json Session() const {
     ordered_json s;
     s["criterion"] = Criterion();
@@ -628,6 +807,7 @@ struct LabelServer::Impl {
     }
     // Positions in the list above, in the order the server serves them.
     list["queue"] = Queue();
+    if (order.model) list["model"] = ModelStatus();
     return list;
   }
 
@@ -714,12 +894,17 @@ struct LabelServer::Impl {
   // another tab labels it; answers the record written and the progress.
   ordered_json Save(const std::string& tab, Answer answer) {
     const std::string line = answer.Line();
+    const bool verdicts = std::holds_alternative<LabelRecord>(answer.record);
     std::lock_guard lock(mutex);
     CheckUnlabelledAndFree(answer.item, tab);
     journal.Append(line);
     answer.tab = tab;
     AddAnswer(std::move(answer));
     claims.erase(tab);
+    if (verdicts && order.refit_every > 0) {
+      ++verdicts_since_refit;
+      refit_due.notify_one();
+    }
     return {{"record", json::parse(line)}, {"progress", Progress()}};
   }
 
@@ -1021,6 +1206,10 @@ struct LabelServer::Impl {
   }
 };
 
+std::string RefitModelPath(const std::string& out) {
+  return std::filesystem::path(out).replace_extension(".model.h5").string();
+}
+
 LabelServer::LabelServer(LabelServerOptions options, std::shared_ptr<const Evaluator> criterion,
                          std::shared_ptr<const Evaluator> suggest, UncertaintyOrder order)
     : impl_([&] {
@@ -1028,19 +1217,32 @@ LabelServer::LabelServer(LabelServerOptions options, std::shared_ptr<const Evalu
         std::string error;
         if (!options.IsValid(&error)) throw ConfigError("label-server: " + error);
         if (!criterion) throw ConfigError("label-server: no criterion given");
-        std::optional<SelectionInput> pool;
+        if (order.refit_every < 0 || (order.refit_every > 0 && !order.model)) {
+          throw ConfigError("label-server: refit_every is " + std::to_string(order.refit_every) +
+                            "; expected a number of labels with a model to refit, or 0 for never");
+        }
+        std::optional<ScoredPool> pool;
         if (order.model) {
           if (options.level == FeedbackLevel::kTeam) {
             throw ConfigError("label-server: --order uncertainty serves episodes at agent level only; team level serves "
                               "the file's fixed pairs (episodes 2k and 2k+1), which a selector's pairs do not fit");
           }
           if (!order.selector) throw ConfigError("label-server: an uncertainty order needs a query selector");
-          pool = ScoredPool(options.episodes, order);
+          if (order.refit_every > 0) {
+            const std::string refitted = RefitModelPath(options.out);
+            try {
+              CheckOutputFile(refitted, FileKind::kModel,
+                              {{"--episodes", options.episodes}, {"--model", order.model_path}, {"--out", options.out}});
+            } catch (const ConfigError& e) {
+              throw ConfigError("label-server: --refit-every writes " + refitted + " (beside --out): " + e.what());
+            }
+          }
+          pool = ScorePool(options.episodes, order);
           // Select() checks its input; a batch of one makes its refusals (an ensemble too small for
           // the selector) here, before the label file is opened, at no cost.
-          if (!pool->episodes.empty()) {
+          if (!pool->selection.episodes.empty()) {
             try {
-              order.selector->Select(*pool, 1, order.seed);
+              order.selector->Select(pool->selection, 1, order.seed);
             } catch (const ConfigError& e) {
               throw ConfigError("label-server: --model " + order.model_path + ": " + e.what());
             }
@@ -1097,7 +1299,13 @@ std::string LabelServer::Summary() const {
   const auto progress = impl_->Progress();
   const std::string skipped = progress["skipped"] == 0 ? "" : ", " + progress["skipped"].dump() + " skipped";
   const UncertaintyOrder& order = impl_->order;
-  const std::string served = order.model ? ", served by " + order.selector->ComponentName() + " on " + order.model_path : "";
+  std::string served;
+  if (order.model) {
+    served = ", served by " + order.selector->ComponentName() + " on " + impl_->ModelFile() + " (generation " +
+             std::to_string(impl_->generation) +
+             (impl_->generation == 0 ? "" : ", fitted on " + std::to_string(impl_->fitted_on) + " labels") + ")" +
+             (order.refit_every > 0 ? ", refitted every " + std::to_string(order.refit_every) + " labels" : "");
+  }
   return impl_->Criterion() + ", " + ToString(impl_->options.level) + " level: " + progress["labelled"].dump() + " of " +
          progress["total"].dump() + (impl_->team ? " pairs" : " episodes") + " labelled" + skipped + ", writing " +
          impl_->options.out + served;

@@ -7,9 +7,10 @@
 //   GET  /api/session          criterion, its description and geometry, level, annotator
 //   GET  /api/episodes         every episode (agent level) or pair (team level), answered or not,
 //                              the unanswered ones in serving order (queue: file order, or with
-//                              an UncertaintyOrder the order its selector ranks them in), and
-//                              the progress
-//                              (labelled and skipped counts, agreement with the suggestion)
+//                              an UncertaintyOrder the order its selector ranks them in), the
+//                              progress (labelled and skipped counts, agreement with the
+//                              suggestion), and with an UncertaintyOrder the model that ranks
+//                              (its generation, the labels it was fitted on, a refit under way)
 //   GET  /api/episodes/<id>    one episode's states, events, suggestion and label
 //   POST /api/labels           submit one record (verdicts, a choice, or a skip: "can't tell",
 //                              "about the same"); answered once it is on disk (flushed, synced)
@@ -33,6 +34,7 @@ namespace prefmarl {
 // httplib.h defines as a macro, so that includers of both would depend on the order.
 class QuerySelector;
 class RewardModel;
+struct RewardTrainingOptions;
 }  // namespace prefmarl
 
 namespace prefmarl::cli {
@@ -71,12 +73,28 @@ struct LabelServerOptions {
 // are served in the order `selector` ranks them (its Select() over the whole pool, seeded with
 // `seed`), the most wanted first. Agent level only: team level serves the file's fixed pairs,
 // which a selector's proposals (any two episodes) do not fit. No model: file order.
+//
+// With `refit_every` N > 0, every N verdict records saved through the server (skips do not count)
+// start a refit on a thread of its own: a fresh model of the same component, parameters and
+// ensemble size is fitted on every verdict record of the label file as fit-reward fits one
+// (TrainRewardModel, TrainRewardEnsemble: the fixed 80/20 split, `refit_training` or fit-reward's
+// defaults, seeded with `seed`), written to RefitModelPath(out), and the episodes unanswered then
+// are ranked by it; the new ranking replaces the queue at once. Requests are answered from the
+// old queue meanwhile; one refit runs at a time, and one that comes due during it starts when it
+// ends. A refit that fails (too few labels for training and validation pairs, among others) is
+// logged and the model before it keeps ranking.
 struct UncertaintyOrder {
   std::string model_path;  // names the model in messages
   std::shared_ptr<RewardModel> model;
   std::shared_ptr<const QuerySelector> selector;
   uint64_t seed = 1;
+  int refit_every = 0;  // 0: the model is never refitted
+  std::shared_ptr<const RewardTrainingOptions> refit_training;  // null: fit-reward's defaults
 };
+
+// Where the refitted model of a server writing `out` goes: beside it, "labels.jsonl" ->
+// "labels.model.h5".
+std::string RefitModelPath(const std::string& out);
 
 // Serves one labelling session. Not copyable; Serve() blocks until Stop() (from any thread).
 class LabelServer {
@@ -88,7 +106,8 @@ class LabelServer {
   // ConfigError (bad options) or FileError (a file that does not fit, naming file and line).
   // With `order.model`, also refuses (before the label file is opened) a model of another
   // environment than the episodes, episodes without what it reads, team level, and an input its
-  // selector refuses (e.g. an ensemble of 1 for disagreement), in the selector's words.
+  // selector refuses (e.g. an ensemble of 1 for disagreement), in the selector's words; with
+  // `order.refit_every`, a negative count, and a RefitModelPath(out) that is an input or no model.
   LabelServer(LabelServerOptions options, std::shared_ptr<const Evaluator> criterion,
               std::shared_ptr<const Evaluator> suggest, UncertaintyOrder order = {});
   ~LabelServer();
@@ -111,7 +130,9 @@ class LabelServer {
   // "http://127.0.0.1:8080/" (with ?token=... when a token is set).
   std::string Url() const;
   // "in_circle, agent level: 3 of 20 episodes labelled, writing labels.jsonl", and with an
-  // uncertainty order ", served by disagreement on ensemble.h5"
+  // uncertainty order ", served by disagreement on ensemble.h5 (generation 0)", or once refitted
+  // "on labels.model.h5 (generation 2, fitted on 10 labels)", and with refits ", refitted every 5
+  // labels"
   std::string Summary() const;
 
  private:
