@@ -154,7 +154,7 @@ const CommandRegistration kLabelServer("label-server", [](CLI::App& app, const G
                   "entropy, kcenter, uniform");
   cmd->add_option("--refit-every", c->refit_every,
                   "With --order uncertainty: after every N labels, refit the model in the background on the labels "
-                  "of --out (written to <out>.model.h5) and rank what is left by it");
+                  "of --out (written beside it: labels.jsonl -> labels.model.h5) and rank what is left by it");
   cmd->add_option("--seed", c->seed, "Seed of the selector's ranking (its ties, uniform's draw) and of the refits")
       ->capture_default_str();
   cmd->add_option("--set", c->overrides,
