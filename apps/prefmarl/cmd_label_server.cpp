@@ -145,7 +145,7 @@ const CommandRegistration kLabelServer("label-server", [](CLI::App& app, const G
   cmd->add_option("--suggest", c->suggest, "Evaluator whose verdicts and evidence pre-fill the page (without it no verdict is pre-filled)");
   cmd->add_option("--order", c->order,
                   "file (the episode file's order) or uncertainty (first the episodes --model is least sure of, "
-                  "as --selector ranks them; agent level)")
+                  "as --selector ranks them; at team level the pairs it proposes)")
       ->capture_default_str();
   cmd->add_option("--model", c->model, "Reward-model file (.h5) of fit-reward that --order uncertainty ranks by; an ensemble "
                                        "(fit-reward --ensemble K) for the default selector");

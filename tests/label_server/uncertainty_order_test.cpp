@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <thread>
 
@@ -19,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "label_server.hpp"
+#include "prefmarl/error.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "running_server.hpp"
@@ -84,11 +86,10 @@ UncertaintyOrder OrderBy(const std::string& model_path, const std::string& selec
   return order;
 }
 
-// The selector's ranking of the served episodes (file positions), from the member rewards of the
+// A selector's input of the served episodes (in file order), from the member rewards of the
 // ensemble in `model_path` of a dataset loaded the way fit-reward loads one (every episode
-// labelled by in_circle).
-std::vector<std::size_t> ExpectedRanking(const std::string& selector, const std::vector<int64_t>& labelled_ids,
-                                         const std::string& model_path = Ensemble()) {
+// labelled by in_circle); those in `labelled_ids` are labelled.
+SelectionInput ServedPool(const std::string& model_path, const std::vector<int64_t>& labelled_ids) {
   const std::string labels = Dir() + "/served.jsonl";
   std::filesystem::remove(labels);
   RunOrFail("label --episodes " + Served() + " --evaluator in_circle --out " + labels);
@@ -108,12 +109,54 @@ std::vector<std::size_t> ExpectedRanking(const std::string& selector, const std:
       for (const float r : rewards[k][e]) input.rewards.push_back(r);
     }
   }
+  return input;
+}
+
+// The selector's ranking of the served episodes (file positions).
+std::vector<std::size_t> ExpectedRanking(const std::string& selector, const std::vector<int64_t>& labelled_ids,
+                                         const std::string& model_path = Ensemble()) {
+  const SelectionInput input = ServedPool(model_path, labelled_ids);
   const int remaining = kServed - static_cast<int>(labelled_ids.size());
   std::vector<std::size_t> ranking;
   for (const Query& q : LoadedRegistry().Create<QuerySelector>(selector)->Select(input, remaining, 1)) {
-    ranking.push_back(data.index.at(q.episode));
+    ranking.push_back(static_cast<std::size_t>(std::find(input.episodes.begin(), input.episodes.end(), q.episode) -
+                                               input.episodes.begin()));
   }
   return ranking;
+}
+
+// The team-level pairs (episode ids) of the served episodes not in `paired_ids`: the selector's
+// proposals among the free episodes, half as many as they are, each kept while both of its
+// episodes are free, again until fewer than two are free.
+std::vector<std::pair<int64_t, int64_t>> ExpectedPairs(const std::string& selector, std::vector<int64_t> paired_ids) {
+  const SelectionInput all = ServedPool(Ensemble(), {});
+  const auto paired = [&](int64_t id) { return std::count(paired_ids.begin(), paired_ids.end(), id) > 0; };
+  std::vector<std::pair<int64_t, int64_t>> pairs;
+  while (true) {
+    SelectionInput free;
+    free.level = FeedbackLevel::kTeam;
+    free.members = all.members;
+    free.agents = all.agents;
+    for (std::size_t e = 0; e < all.episodes.size(); ++e) {
+      if (!paired(all.episodes[e])) free.episodes.push_back(all.episodes[e]);
+    }
+    if (free.episodes.size() < 2) break;
+    free.labelled.assign(free.episodes.size(), 0);
+    for (int k = 0; k < all.members; ++k) {
+      for (std::size_t e = 0; e < all.episodes.size(); ++e) {
+        if (paired(all.episodes[e])) continue;
+        for (int i = 0; i < all.agents; ++i) free.rewards.push_back(all.Reward(k, e, i));
+      }
+    }
+    const int batch = static_cast<int>(free.episodes.size() / 2);
+    for (const Query& q : LoadedRegistry().Create<QuerySelector>(selector)->Select(free, batch, 1)) {
+      if (paired(q.episode) || paired(q.other)) continue;
+      pairs.emplace_back(q.episode, q.other);
+      paired_ids.push_back(q.episode);
+      paired_ids.push_back(q.other);
+    }
+  }
+  return pairs;
 }
 
 LabelServerOptions Options(const std::string& out) { return ServerOptions(Served(), Dir() + "/" + out); }
@@ -196,6 +239,67 @@ TEST(UncertaintyOrder, AnotherSelectorRanksByItsOwnScore) {
   EXPECT_EQ(Queue(server), json(ExpectedRanking("entropy", {})));
 }
 
+// The unanswered pairs of a team-level server (episode ids), in the order it serves them.
+std::vector<std::pair<int64_t, int64_t>> ServedPairs(const RunningServer& server) {
+  const json list = List(server);
+  std::vector<std::pair<int64_t, int64_t>> pairs;
+  for (const json& k : list["queue"]) {
+    const json& pair = list["pairs"][k.get<std::size_t>()];
+    pairs.emplace_back(pair["a"].get<int64_t>(), pair["b"].get<int64_t>());
+  }
+  return pairs;
+}
+
+TEST(UncertaintyOrder, TeamLevelServesTheSelectorsPairsEachEpisodeInOne) {
+  const auto expected = ExpectedPairs("disagreement", {});
+  ASSERT_EQ(expected.size(), static_cast<std::size_t>(kServed / 2));
+  const std::pair<int64_t, int64_t> file_pair = {0, 1};
+  ASSERT_EQ(std::count(expected.begin(), expected.end(), file_pair), 0)
+      << "the selector pairs episodes 0 and 1, as the file does: the test would not tell the pairs apart";
+
+  auto options = Options("team.jsonl");
+  options.level = FeedbackLevel::kTeam;
+  const auto first = expected[0];
+  {
+    RunningServer server(options, nullptr, OrderBy(Ensemble(), "disagreement"));
+    EXPECT_EQ(ServedPairs(server), expected);
+    // A choice names both episodes of its pair; two of different pairs are refused.
+    EXPECT_EQ(Post(server, {{"criterion", "in_circle"}, {"better", expected[1].first}, {"worse", expected[2].first}}), 400);
+    ASSERT_EQ(Post(server, {{"criterion", "in_circle"}, {"better", first.second}, {"worse", first.first}}), 200);
+    EXPECT_EQ(ServedPairs(server), decltype(expected)(expected.begin() + 1, expected.end()));
+  }
+  const auto records = ReadLabelFile(options.out, FeedbackLevel::kTeam).team;
+  ASSERT_EQ(records.size(), 1u);
+  EXPECT_EQ(records[0].better, first.second);
+  EXPECT_EQ(records[0].worse, first.first);
+  // A restart keeps the answered pair and pairs the other episodes again.
+  RunningServer resumed(options, nullptr, OrderBy(Ensemble(), "disagreement"));
+  EXPECT_EQ(ServedPairs(resumed), ExpectedPairs("disagreement", {first.first, first.second}));
+  EXPECT_EQ(List(resumed)["progress"]["labelled"], 1);
+
+  // Records that put one episode in two pairs are refused, naming the line.
+  auto overlapping = options;
+  overlapping.out = Dir() + "/overlapping.jsonl";
+  {
+    std::ifstream in(options.out);
+    std::string line;
+    std::getline(in, line);
+    json second = json::parse(line);
+    second["worse"] = expected[1].first;
+    std::ofstream(overlapping.out) << line << "\n" << second.dump() << "\n";
+  }
+  try {
+    RunningServer refused(overlapping, nullptr, OrderBy(Ensemble(), "disagreement"));
+    ADD_FAILURE() << "a label file with one episode in two pairs was accepted";
+  } catch (const FileError& e) {
+    EXPECT_NE(std::string(e.what()).find(overlapping.out + ":2: episodes " + std::to_string(first.second) + " and " +
+                                         std::to_string(expected[1].first) + ": an episode of them is in the pair of "
+                                         "another record (each episode is in one pair)"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(UncertaintyOrder, RefitsEveryNLabelsInTheBackgroundAndRanksWhatIsLeftByTheNewModel) {
   const auto options = Options("refit.jsonl");
   const std::string refitted = RefitModelPath(options.out);
@@ -260,8 +364,8 @@ TEST(UncertaintyOrder, BadInputIsRefusedInOneLineAndNoLabelFileIsMade) {
   expect(Served() + " --order uncertainty --model " + Ensemble() + " --selector no_such", "'no_such'");
   // --set reaches the selector, which names its parameters.
   expect(Served() + " --order uncertainty --model " + Ensemble() + " --set disagreement.no_such=1", "no_such");
-  expect(Served() + " --order uncertainty --model " + Ensemble() + " --level team",
-         "label-server: --order uncertainty serves episodes at agent level only");
+  expect(Served() + " --order uncertainty --model " + Ensemble() + " --level team --refit-every 2",
+         "label-server: --refit-every refits at agent level only; a team-level server ranks its pairs once, at start");
   const std::string single = Fit("single", "action_mix", "");
   expect(Served() + " --order uncertainty --model " + single,
          "label-server: --model " + single +

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
@@ -290,6 +291,12 @@ struct LabelServer::Impl {
   std::string fingerprint;
   std::vector<Entry> entries;
   std::map<int64_t, std::size_t> entry_of_id;
+  // Team level: the pairs served, as positions in `entries`, and each position's pair (kNoPair:
+  // none). File order: episodes 2k and 2k+1. An uncertainty order: the pairs of the label file's
+  // records, then those the selector proposes (ProposePairs). No episode is in two pairs.
+  static constexpr std::size_t kNoPair = SIZE_MAX;
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  std::vector<std::size_t> pair_of;
 
   // One record of the label file: a verdict (agent level), a choice (team level) or a skip, all
   // of which answer their episode (pair), so that it is not asked again.
@@ -344,7 +351,13 @@ struct LabelServer::Impl {
     Describe();
     LoadEpisodes();
     LoadRecords();
-    if (pool) {
+    if (pool && team) {
+      pool_data = std::move(pool->data);
+      // The pairs of the label file are answered; the selector's come first.
+      const std::size_t answered = pairs.size();
+      ranked = ProposePairs(pool->selection);
+      for (std::size_t item = 0; item < answered; ++item) ranked.push_back(item);
+    } else if (pool) {
       pool_data = std::move(pool->data);
       const int unanswered = MarkAnswered(pool->selection);
       ranked = Ranking(pool->selection, unanswered);
@@ -386,6 +399,47 @@ struct LabelServer::Impl {
       if (pool.labelled[item]) ranking.push_back(item);
     }
     return ranking;
+  }
+
+  // Team level with an uncertainty order: pairs of the episodes in no pair yet, as the selector
+  // proposes them from `pool` (every episode, scored), each episode in one pair: the selector is
+  // asked for half as many pairs as there are free episodes among the free ones, the pairs whose
+  // episodes are both still free are kept in its order, and so on until fewer than two are free.
+  // Returns the kept pairs' items, most wanted first.
+  std::vector<std::size_t> ProposePairs(const SelectionInput& pool) {
+    std::vector<std::size_t> proposed;
+    const std::size_t E = pool.episodes.size(), P = static_cast<std::size_t>(pool.agents);
+    while (true) {
+      SelectionInput free;
+      free.level = FeedbackLevel::kTeam;
+      free.members = pool.members;
+      free.agents = pool.agents;
+      std::vector<std::size_t> positions;
+      for (std::size_t e = 0; e < E; ++e) {
+        if (pair_of[e] == kNoPair) positions.push_back(e);
+      }
+      if (positions.size() < 2) break;
+      for (const std::size_t e : positions) free.episodes.push_back(pool.episodes[e]);
+      free.labelled.assign(positions.size(), 0);
+      for (int k = 0; k < pool.members; ++k) {
+        for (const std::size_t e : positions) {
+          const auto first = pool.rewards.begin() + static_cast<std::ptrdiff_t>((static_cast<std::size_t>(k) * E + e) * P);
+          free.rewards.insert(free.rewards.end(), first, first + static_cast<std::ptrdiff_t>(P));
+        }
+      }
+      for (const Query& query : order.selector->Select(free, static_cast<int>(positions.size() / 2), order.seed)) {
+        const std::size_t a = entry_of_id.at(query.episode), b = entry_of_id.at(query.other);
+        if (pair_of[a] == kNoPair && pair_of[b] == kNoPair) proposed.push_back(AddPair(a, b));
+      }
+    }
+    return proposed;
+  }
+
+  // Makes the episodes at positions a and b a pair; returns its item.
+  std::size_t AddPair(std::size_t a, std::size_t b) {
+    pair_of[a] = pair_of[b] = pairs.size();
+    pairs.emplace_back(a, b);
+    return pairs.size() - 1;
   }
 
   // The refit thread: waits until order.refit_every verdict records were saved since the last
@@ -515,6 +569,10 @@ struct LabelServer::Impl {
     if (team && entries.size() < 2) {
       throw FileError(options.episodes + ": holds 1 episode; team-level labelling compares two");
     }
+    pair_of.assign(entries.size(), kNoPair);
+    if (team && !order.model) {
+      for (std::size_t k = 0; 2 * k + 1 < entries.size(); ++k) AddPair(2 * k, 2 * k + 1);
+    }
   }
 
   bool IsRecordLine(const std::string& line) const {
@@ -558,7 +616,16 @@ struct LabelServer::Impl {
       }
     };
     const auto check_pair = [&](int64_t a, int64_t b, int line) {
-      if (!entry_of_id.count(a) || !entry_of_id.count(b) || PairOf(a) != PairOf(b)) {
+      if (order.model && entry_of_id.count(a) && entry_of_id.count(b) && a != b) {
+        // The selector's pairs of an earlier run: any two episodes, each in one pair.
+        if (PairOf(a) == kNoPair && PairOf(b) == kNoPair) {
+          AddPair(entry_of_id.at(a), entry_of_id.at(b));
+          return;
+        }
+        throw FileError(where(line) + ": episodes " + std::to_string(a) + " and " + std::to_string(b) +
+                        ": an episode of them is in the pair of another record (each episode is in one pair)");
+      }
+      if (!entry_of_id.count(a) || !entry_of_id.count(b) || PairOf(a) != PairOf(b) || PairOf(a) == kNoPair) {
         throw FileError(where(line) + ": episodes " + std::to_string(a) + " and " + std::to_string(b) +
                         " are not a pair of " + options.episodes + " (pairs are its episodes 2k and 2k+1)");
       }
@@ -612,18 +679,22 @@ struct LabelServer::Impl {
     }
   }
 
-  // Team level: pair k is made of the episodes at file positions 2k and 2k+1.
-  std::size_t NumPairs() const { return entries.size() / 2; }
+  // Team level: the item of the pair episode `id` is in (kNoPair: none).
+  std::size_t NumPairs() const { return pairs.size(); }
   std::size_t PairOf(int64_t id) const {
     const auto it = entry_of_id.find(id);
-    return it == entry_of_id.end() ? SIZE_MAX : it->second / 2;
+    return it == entry_of_id.end() ? kNoPair : pair_of[it->second];
+  }
+  // What the pairs are, for messages.
+  std::string PairsText() const {
+    return order.model ? "pairs are those GET /api/episodes lists" : "pairs are the file's episodes 2k and 2k+1";
   }
 
   // What one tab labels at a time: an episode (its position) or, at team level, a pair.
   std::size_t ItemOf(int64_t id) const { return team ? PairOf(id) : entry_of_id.at(id); }
   std::string ItemName(std::size_t item) const {
-    return team ? "the pair of episodes " + std::to_string(entries[2 * item].id) + " and " +
-                      std::to_string(entries[2 * item + 1].id)
+    return team ? "the pair of episodes " + std::to_string(entries[pairs[item].first].id) + " and " +
+                      std::to_string(entries[pairs[item].second].id)
                 : "episode " + std::to_string(entries[item].id);
   }
   // Caller holds `mutex`. The record that answers `item`, or null.
@@ -674,7 +745,9 @@ struct LabelServer::Impl {
   ordered_json ClaimItem(const std::string& tab, const json& body) {
     CheckKeys(body, {"episode"});
     if (tab.empty()) throw RequestError{400, std::string("a claim needs the ") + kTabHeader + " header naming the tab"};
-    const std::size_t item = ItemOf(EntryOf(IntegerField(Field(body, "episode"), "episode")).id);
+    const int64_t id = EntryOf(IntegerField(Field(body, "episode"), "episode")).id;
+    const std::size_t item = ItemOf(id);
+    if (item >= NumItems()) throw RequestError{400, "episode " + std::to_string(id) + " is in no pair of this server"};
     std::lock_guard lock(mutex);
     if (TakenByAnotherTab(item, tab)) {
       throw RequestError{409, ItemName(item) + " is being labelled in another tab"};
@@ -695,8 +768,8 @@ struct LabelServer::Impl {
 
   // Which of the pair the suggestion prefers (the higher team share), if any.
   std::optional<int64_t> SuggestedBetter(std::size_t pair) const {
-    const Entry& a = entries[2 * pair];
-    const Entry& b = entries[2 * pair + 1];
+    const Entry& a = entries[pairs[pair].first];
+    const Entry& b = entries[pairs[pair].second];
     if (!a.suggestion || !b.suggestion || a.suggestion->TeamShare() == b.suggestion->TeamShare()) return std::nullopt;
     return a.suggestion->TeamShare() > b.suggestion->TeamShare() ? a.id : b.id;
   }
@@ -784,8 +857,8 @@ struct LabelServer::Impl {
         const Answer* answer = AnswerOf(k);
         const auto* label = answer ? std::get_if<TeamLabelRecord>(&answer->record) : nullptr;
         list["pairs"].push_back({{"pair", k},
-                                 {"a", entries[2 * k].id},
-                                 {"b", entries[2 * k + 1].id},
+                                 {"a", entries[pairs[k].first].id},
+                                 {"b", entries[pairs[k].second].id},
                                  {"labelled", answer != nullptr},
                                  {"answer", answered_as(k)},
                                  {"better", label ? json(label->better) : json(nullptr)},
@@ -843,7 +916,7 @@ struct LabelServer::Impl {
     }
     e["suggestion"] = entry.suggestion ? json::parse(ToJsonLine(*entry.suggestion)) : json(nullptr);
     std::lock_guard lock(mutex);
-    if (team) e["pair"] = PairOf(id);
+    if (team) e["pair"] = PairOf(id) == kNoPair ? json(nullptr) : json(PairOf(id));
     // The record that answers it: verdicts, a choice, or a skip.
     const Answer* answer = AnswerOf(ItemOf(id));
     e["label"] = answer ? json::parse(answer->Line()) : json(nullptr);
@@ -974,7 +1047,7 @@ struct LabelServer::Impl {
     }
     if (PairOf(first) != PairOf(second) || first == second || PairOf(first) >= NumPairs()) {
       throw RequestError{400, "episodes " + std::to_string(first) + " and " + std::to_string(second) +
-                                  " are not a pair of this server (pairs are the file's episodes 2k and 2k+1)"};
+                                  " are not a pair of this server (" + PairsText() + ")"};
     }
     if (skip) return Save(tab, {PairOf(first), SkipOf(body, {first, second}), ""});
     TeamLabelRecord record;
@@ -1223,9 +1296,9 @@ LabelServer::LabelServer(LabelServerOptions options, std::shared_ptr<const Evalu
         }
         std::optional<ScoredPool> pool;
         if (order.model) {
-          if (options.level == FeedbackLevel::kTeam) {
-            throw ConfigError("label-server: --order uncertainty serves episodes at agent level only; team level serves "
-                              "the file's fixed pairs (episodes 2k and 2k+1), which a selector's pairs do not fit");
+          if (options.level == FeedbackLevel::kTeam && order.refit_every > 0) {
+            throw ConfigError("label-server: --refit-every refits at agent level only; a team-level server ranks its "
+                              "pairs once, at start");
           }
           if (!order.selector) throw ConfigError("label-server: an uncertainty order needs a query selector");
           if (order.refit_every > 0) {
@@ -1238,6 +1311,7 @@ LabelServer::LabelServer(LabelServerOptions options, std::shared_ptr<const Evalu
             }
           }
           pool = ScorePool(options.episodes, order);
+          pool->selection.level = options.level;
           // Select() checks its input; a batch of one makes its refusals (an ensemble too small for
           // the selector) here, before the label file is opened, at no cost.
           if (!pool->selection.episodes.empty()) {

@@ -49,7 +49,8 @@ struct LabelServerOptions {
   // Who labels: records get source "human:<annotator>". Letters, digits, '.', '_' and '-'.
   std::string annotator = "anonymous";
   // Agent level: one episode at a time, each pursuer good or poor. Team level: two episodes side
-  // by side (episodes 2k and 2k+1 of the file), which team did better.
+  // by side (episodes 2k and 2k+1 of the file, or with an uncertainty order the selector's pairs),
+  // which team did better.
   FeedbackLevel level = FeedbackLevel::kAgent;
   // Address to listen on. Anything but a loopback address needs `token`.
   std::string bind = "127.0.0.1";
@@ -71,8 +72,10 @@ struct LabelServerOptions {
 // `--order uncertainty`: at start every episode of the file is encoded for `model` and scored by
 // each of its members (one member for a model that is no ensemble), and the unanswered episodes
 // are served in the order `selector` ranks them (its Select() over the whole pool, seeded with
-// `seed`), the most wanted first. Agent level only: team level serves the file's fixed pairs,
-// which a selector's proposals (any two episodes) do not fit. No model: file order.
+// `seed`), the most wanted first. At team level the pairs are the selector's instead of the
+// file's (episodes 2k and 2k+1): those of the label file's records, then the selector's proposals
+// among the episodes in no pair yet, each episode in one pair, served in the selector's order
+// (refitting is agent level only). No model: file order.
 //
 // With `refit_every` N > 0, every N verdict records saved through the server (skips do not count)
 // start a refit on a thread of its own: a fresh model of the same component, parameters and
@@ -105,7 +108,7 @@ class LabelServer {
   // pre-fills its verdicts and evidence. Reads the episode file and the label file; throws
   // ConfigError (bad options) or FileError (a file that does not fit, naming file and line).
   // With `order.model`, also refuses (before the label file is opened) a model of another
-  // environment than the episodes, episodes without what it reads, team level, and an input its
+  // environment than the episodes, episodes without what it reads, refits at team level, and an input its
   // selector refuses (e.g. an ensemble of 1 for disagreement), in the selector's words; with
   // `order.refit_every`, a negative count, and a RefitModelPath(out) that is an input or no model.
   LabelServer(LabelServerOptions options, std::shared_ptr<const Evaluator> criterion,
