@@ -14,12 +14,15 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <map>
 #include <mutex>
 #include <optional>
+#include <thread>
 #include <utility>
 #include <variant>
 #include <vector>
@@ -35,6 +38,7 @@
 #include "prefmarl/error.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/logging.hpp"
+#include "prefmarl/output_file.hpp"
 #include "prefmarl/plugin_loader.hpp"
 
 namespace prefmarl::cli {
@@ -184,44 +188,55 @@ int64_t IntegerField(const json& value, const std::string& key) {
 }
 
 // What the uncertainty order ranks: every episode of the file, in file order, encoded for the
-// model and scored by each of its members. Refuses a model of another environment than the
-// episodes, and episodes without what the model reads.
-SelectionInput ScoredPool(const std::string& episodes_path, const UncertaintyOrder& order) {
+// model, and the selector's input of them scored by each of its members.
+struct ScoredPool {
+  RewardData data;
+  SelectionInput selection;
+};
+
+// Refuses a model of another environment than the episodes, and episodes without what the model
+// reads.
+ScoredPool ScorePool(const std::string& episodes_path, const UncertaintyOrder& order) {
   RewardModel& model = *order.model;
   const std::string context = "label-server: --model " + order.model_path;
-  const EpisodeReader reader(episodes_path);
-  const EpisodeFileHeader& header = reader.Header();
+  const EpisodeFileHeader header = EpisodeReader(episodes_path).Header();
   try {
     model.CheckEnvironment(*LoadedRegistry().Create<Environment>(header.environment, YAML::Load(header.params_yaml)));
   } catch (const ConfigError& e) {
     throw ConfigError(context + " does not fit " + episodes_path + ": " + e.what());
   }
   RewardData data;
-  data.episodes_path = episodes_path;
-  data.dataset = reader.Fingerprint();
-  data.inputs = model.Inputs();
-  for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
-    const EpisodeRecord record = reader.Read(i);
-    try {
-      data.episodes.push_back(model.Encode(record));
-    } catch (const FileError& e) {
-      throw FileError(context + " does not fit " + episodes_path + ": " + e.what());
-    }
-    data.index.emplace(record.id, data.episodes.size() - 1);
+  try {
+    data = LoadEpisodes(episodes_path, model);
+  } catch (const FileError& e) {
+    throw FileError(context + " does not fit " + episodes_path + ": " + e.what());
   }
-  auto* ensemble = dynamic_cast<RewardEnsemble*>(&model);
-  const auto member_rewards = ensemble ? PredictMemberRewards(*ensemble, data)
-                                       : std::vector<std::vector<std::vector<float>>>{PredictRewards(model, data)};
-  SelectionInput pool;
-  pool.members = static_cast<int>(member_rewards.size());
-  pool.agents = data.inputs.num_learning;
-  for (const EncodedEpisode& episode : data.episodes) pool.episodes.push_back(episode.id);
-  pool.labelled.assign(pool.episodes.size(), 0);
-  for (const auto& member : member_rewards) {
-    for (const auto& episode : member) pool.rewards.insert(pool.rewards.end(), episode.begin(), episode.end());
-  }
-  return pool;
+  SelectionInput selection = SelectionOver(data, FeedbackLevel::kAgent, MemberRewards(model, data));
+  return {std::move(data), std::move(selection)};
 }
+
+// The labelled episodes of `pool` with their records, in pool order, as LoadRewardData gives them
+// to fit-reward: what a refit trains on. Every record's episode is in the pool (the server checks).
+RewardData LabelledPart(const RewardData& pool, const std::vector<LabelRecord>& records, const std::string& criterion) {
+  std::map<int64_t, const LabelRecord*> record_of;
+  for (const LabelRecord& r : records) record_of.emplace(r.episode, &r);
+  RewardData data;
+  data.episodes_path = pool.episodes_path;
+  data.dataset = pool.dataset;
+  data.criterion = criterion;
+  data.inputs = pool.inputs;
+  for (const EncodedEpisode& episode : pool.episodes) {
+    const auto it = record_of.find(episode.id);
+    if (it == record_of.end()) continue;
+    data.index.emplace(episode.id, data.episodes.size());
+    data.episodes.push_back(episode);
+    data.labels.push_back(*it->second);
+  }
+  return data;
+}
+
+// Thrown from a refit's epoch callback when the server stops, so that stopping never waits for a fit.
+struct RefitCancelled {};
 
 }  // namespace
 
@@ -262,9 +277,8 @@ struct LabelServer::Impl {
   LabelServerOptions options;
   std::shared_ptr<const Evaluator> criterion, suggest;
   UncertaintyOrder order;
-  // With an uncertainty order, every item in the order it is served (answered ones are passed
-  // over); empty for file order.
-  std::vector<std::size_t> ranked;
+  // With an uncertainty order: the episodes encoded for the model, which every ranking scores.
+  RewardData pool_data;
   bool team = false;
   std::string description;
   // What the page draws beneath the tracks: the environment's scene, then the criterion's regions.
@@ -277,6 +291,12 @@ struct LabelServer::Impl {
   std::string fingerprint;
   std::vector<Entry> entries;
   std::map<int64_t, std::size_t> entry_of_id;
+  // Team level: the pairs served, as positions in `entries`, and each position's pair (kNoPair:
+  // none). File order: episodes 2k and 2k+1. An uncertainty order: the pairs of the label file's
+  // records, then those the selector proposes (ProposePairs). No episode is in two pairs.
+  static constexpr std::size_t kNoPair = SIZE_MAX;
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  std::vector<std::size_t> pair_of;
 
   // One record of the label file: a verdict (agent level), a choice (team level) or a skip, all
   // of which answer their episode (pair), so that it is not asked again.
@@ -303,6 +323,19 @@ struct LabelServer::Impl {
     std::chrono::steady_clock::time_point renewed;
   };
   std::map<std::string, Claim> claims;
+  // With an uncertainty order, every item in the order it is served (answered ones are passed
+  // over); empty for file order. A refit replaces it whole.
+  std::vector<std::size_t> ranked;
+  // The model that ranked `ranked`: generation 0 is --model, each refit adds one; `fitted_on`
+  // counts the verdict records a refit trained on (not known for --model).
+  int generation = 0;
+  std::size_t fitted_on = 0;
+  std::size_t verdicts_since_refit = 0;  // saved through this server since the last refit began
+  bool refitting = false;
+  ordered_json last_refit;  // null, or the last refit's labels, outcome and error
+  std::condition_variable refit_due;  // signalled by a save of a verdict record, and by stopping
+  std::atomic<bool> stopping{false};
+  std::thread refitter;  // with order.refit_every: RefitLoop()
 
   InMemoryServer http;
   int port = -1;
@@ -311,32 +344,198 @@ struct LabelServer::Impl {
   std::atomic<int> listen_socket{-1};
 
   Impl(LabelServerOptions o, std::shared_ptr<const Evaluator> c, std::shared_ptr<const Evaluator> s, UncertaintyOrder u,
-       std::optional<SelectionInput> pool)
+       std::optional<ScoredPool> pool)
       : options(std::move(o)), criterion(std::move(c)), suggest(std::move(s)), order(std::move(u)),
         team(options.level == FeedbackLevel::kTeam), reader(options.episodes), fingerprint(reader.Fingerprint()),
         journal(options.out) {
     Describe();
     LoadEpisodes();
     LoadRecords();
-    if (pool) Rank(std::move(*pool));
+    if (pool && team) {
+      pool_data = std::move(pool->data);
+      // The pairs of the label file are answered; the selector's come first.
+      const std::size_t answered = pairs.size();
+      ranked = ProposePairs(pool->selection);
+      for (std::size_t item = 0; item < answered; ++item) ranked.push_back(item);
+    } else if (pool) {
+      pool_data = std::move(pool->data);
+      const int unanswered = MarkAnswered(pool->selection);
+      ranked = Ranking(pool->selection, unanswered);
+    }
     Routes();
+    if (order.refit_every > 0) refitter = std::thread([this] { RefitLoop(); });
   }
 
-  // The selector's ranking of the episodes unanswered at start, most wanted first, then the
-  // answered ones in file order (served again only when their record is undone).
-  void Rank(SelectionInput pool) {
-    std::size_t unanswered = 0;
+  ~Impl() {
+    {
+      std::lock_guard lock(mutex);
+      stopping = true;
+    }
+    refit_due.notify_all();
+    if (refitter.joinable()) refitter.join();
+  }
+
+  // Caller holds `mutex` (or is the constructor). Marks the answered episodes of `pool` labelled;
+  // returns how many are not.
+  int MarkAnswered(SelectionInput& pool) const {
+    int unanswered = 0;
     for (std::size_t item = 0; item < NumItems(); ++item) {
       pool.labelled[item] = Answered(item) ? 1 : 0;
       unanswered += Answered(item) ? 0 : 1;
     }
+    return unanswered;
+  }
+
+  // The selector's ranking of the `unanswered` episodes `pool` leaves unlabelled, most wanted
+  // first, then the labelled ones in file order (served again only when their record is undone).
+  std::vector<std::size_t> Ranking(const SelectionInput& pool, int unanswered) const {
+    std::vector<std::size_t> ranking;
     if (unanswered > 0) {
-      for (const Query& query : order.selector->Select(pool, static_cast<int>(unanswered), order.seed)) {
-        ranked.push_back(entry_of_id.at(query.episode));
+      for (const Query& query : order.selector->Select(pool, unanswered, order.seed)) {
+        ranking.push_back(entry_of_id.at(query.episode));
       }
     }
     for (std::size_t item = 0; item < NumItems(); ++item) {
-      if (Answered(item)) ranked.push_back(item);
+      if (pool.labelled[item]) ranking.push_back(item);
+    }
+    return ranking;
+  }
+
+  // Team level with an uncertainty order: pairs of the episodes in no pair yet, as the selector
+  // proposes them from `pool` (every episode, scored), each episode in one pair: the selector is
+  // asked for half as many pairs as there are free episodes among the free ones, the pairs whose
+  // episodes are both still free are kept in its order, and so on until fewer than two are free.
+  // Returns the kept pairs' items, most wanted first.
+  std::vector<std::size_t> ProposePairs(const SelectionInput& pool) {
+    std::vector<std::size_t> proposed;
+    const std::size_t E = pool.episodes.size(), P = static_cast<std::size_t>(pool.agents);
+    while (true) {
+      SelectionInput free;
+      free.level = FeedbackLevel::kTeam;
+      free.members = pool.members;
+      free.agents = pool.agents;
+      std::vector<std::size_t> positions;
+      for (std::size_t e = 0; e < E; ++e) {
+        if (pair_of[e] == kNoPair) positions.push_back(e);
+      }
+      if (positions.size() < 2) break;
+      for (const std::size_t e : positions) free.episodes.push_back(pool.episodes[e]);
+      free.labelled.assign(positions.size(), 0);
+      for (int k = 0; k < pool.members; ++k) {
+        for (const std::size_t e : positions) {
+          const auto first = pool.rewards.begin() + static_cast<std::ptrdiff_t>((static_cast<std::size_t>(k) * E + e) * P);
+          free.rewards.insert(free.rewards.end(), first, first + static_cast<std::ptrdiff_t>(P));
+        }
+      }
+      for (const Query& query : order.selector->Select(free, static_cast<int>(positions.size() / 2), order.seed)) {
+        const std::size_t a = entry_of_id.at(query.episode), b = entry_of_id.at(query.other);
+        if (pair_of[a] == kNoPair && pair_of[b] == kNoPair) proposed.push_back(AddPair(a, b));
+      }
+    }
+    return proposed;
+  }
+
+  // Makes the episodes at positions a and b a pair; returns its item.
+  std::size_t AddPair(std::size_t a, std::size_t b) {
+    pair_of[a] = pair_of[b] = pairs.size();
+    pairs.emplace_back(a, b);
+    return pairs.size() - 1;
+  }
+
+  // The refit thread: waits until order.refit_every verdict records were saved since the last
+  // refit began, then refits on every verdict record of the file so far.
+  void RefitLoop() {
+    std::unique_lock lock(mutex);
+    while (true) {
+      refit_due.wait(lock, [&] { return stopping || verdicts_since_refit >= static_cast<std::size_t>(order.refit_every); });
+      if (stopping) return;
+      verdicts_since_refit = 0;
+      refitting = true;
+      std::vector<LabelRecord> records;
+      for (const Answer& answer : answers) {
+        if (const auto* record = std::get_if<LabelRecord>(&answer.record)) records.push_back(*record);
+      }
+      lock.unlock();
+      RefitOutcome outcome = Refit(records);
+      lock.lock();
+      refitting = false;
+      last_refit = {{"labels", records.size()}, {"outcome", outcome.outcome}, {"error", outcome.error}};
+      if (outcome.ranking) {
+        ranked = std::move(*outcome.ranking);
+        ++generation;
+        fitted_on = records.size();
+      }
+    }
+  }
+
+  struct RefitOutcome {
+    std::optional<std::vector<std::size_t>> ranking;  // the new model's, when it was fitted
+    std::string outcome;                              // "fitted", "skipped", "failed" or "cancelled"
+    std::string error;
+  };
+
+  // A model of --model's component, parameters and ensemble size fitted on `records` as fit-reward
+  // fits one, written to RefitModelPath(), and its ranking of the episodes unanswered now; no
+  // ranking (logged) when the fit fails or the server stops.
+  RefitOutcome Refit(const std::vector<LabelRecord>& records) {
+    const std::string path = RefitModelPath(options.out);
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      const RewardData data = LabelledPart(pool_data, records, Criterion());
+      const YAML::Node params = YAML::Clone(order.model->ResolvedParams().Yaml());
+      std::shared_ptr<RewardModel> model;
+      std::shared_ptr<RewardEnsemble> ensemble;
+      if (const auto* given = dynamic_cast<const RewardEnsemble*>(order.model.get())) {
+        ensemble = std::make_shared<RewardEnsemble>(LoadedRegistry(), order.model->ComponentName(), params, given->Size());
+        model = ensemble;
+      } else {
+        model = LoadedRegistry().Create<RewardModel>(order.model->ComponentName(), params);
+      }
+      RewardTrainingOptions training = order.refit_training ? *order.refit_training : RewardTrainingOptions{};
+      training.level = FeedbackLevel::kAgent;
+      training.seed = order.seed;
+      training.on_epoch = [this](const ordered_json&) {
+        if (stopping) throw RefitCancelled{};
+      };
+      Log().info("label-server: refitting {} on {} labels of {}", order.model->ComponentName(), records.size(), options.out);
+      model->Configure(data.inputs, training.seed);  // as LoadRewardData configures fit-reward's model
+      if (ensemble) {
+        TrainRewardEnsemble(*ensemble, data, training);
+      } else {
+        TrainRewardModel(*model, data, training);
+      }
+      SelectionInput pool = SelectionOver(pool_data, FeedbackLevel::kAgent, MemberRewards(*model, pool_data));
+      {
+        std::lock_guard lock(reader_mutex);  // HDF5 is called from one thread at a time
+        model->Save(path, {{"episodes", options.episodes},
+                           {"dataset", fingerprint},
+                           {"criterion", Criterion()},
+                           {"feedback_level", ToString(FeedbackLevel::kAgent)}});
+      }
+      int unanswered = 0;
+      {
+        std::lock_guard lock(mutex);
+        unanswered = MarkAnswered(pool);
+      }
+      std::vector<std::size_t> ranking = Ranking(pool, unanswered);
+      Log().info("label-server: generation {} fitted on {} labels in {:.1f} s, written to {}; it ranks the {} episodes "
+                 "left",
+                 generation + 1, records.size(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), path, unanswered);
+      return {std::move(ranking), "fitted", ""};
+    } catch (const RefitCancelled&) {
+      return {std::nullopt, "cancelled", ""};
+    } catch (const ConfigError& e) {
+      // Too few labels for both training and validation pairs, mostly: more labels mend it.
+      Log().warn("label-server: refit on {} labels skipped: {}; generation {} keeps ranking, the next refit comes after "
+                 "{} more labels",
+                 records.size(), e.what(), generation, order.refit_every);
+      return {std::nullopt, "skipped", e.what()};
+    } catch (const std::exception& e) {
+      Log().error("label-server: refit on {} labels failed: {}; generation {} keeps ranking, the next refit comes after "
+                  "{} more labels",
+                  records.size(), e.what(), generation, order.refit_every);
+      return {std::nullopt, "failed", e.what()};
     }
   }
 
@@ -369,6 +568,10 @@ struct LabelServer::Impl {
     if (entries.empty()) throw FileError(options.episodes + ": holds no episodes; nothing to label");
     if (team && entries.size() < 2) {
       throw FileError(options.episodes + ": holds 1 episode; team-level labelling compares two");
+    }
+    pair_of.assign(entries.size(), kNoPair);
+    if (team && !order.model) {
+      for (std::size_t k = 0; 2 * k + 1 < entries.size(); ++k) AddPair(2 * k, 2 * k + 1);
     }
   }
 
@@ -413,7 +616,16 @@ struct LabelServer::Impl {
       }
     };
     const auto check_pair = [&](int64_t a, int64_t b, int line) {
-      if (!entry_of_id.count(a) || !entry_of_id.count(b) || PairOf(a) != PairOf(b)) {
+      if (order.model && entry_of_id.count(a) && entry_of_id.count(b) && a != b) {
+        // The selector's pairs of an earlier run: any two episodes, each in one pair.
+        if (PairOf(a) == kNoPair && PairOf(b) == kNoPair) {
+          AddPair(entry_of_id.at(a), entry_of_id.at(b));
+          return;
+        }
+        throw FileError(where(line) + ": episodes " + std::to_string(a) + " and " + std::to_string(b) +
+                        ": an episode of them is in the pair of another record (each episode is in one pair)");
+      }
+      if (!entry_of_id.count(a) || !entry_of_id.count(b) || PairOf(a) != PairOf(b) || PairOf(a) == kNoPair) {
         throw FileError(where(line) + ": episodes " + std::to_string(a) + " and " + std::to_string(b) +
                         " are not a pair of " + options.episodes + " (pairs are its episodes 2k and 2k+1)");
       }
@@ -467,18 +679,22 @@ struct LabelServer::Impl {
     }
   }
 
-  // Team level: pair k is made of the episodes at file positions 2k and 2k+1.
-  std::size_t NumPairs() const { return entries.size() / 2; }
+  // Team level: the item of the pair episode `id` is in (kNoPair: none).
+  std::size_t NumPairs() const { return pairs.size(); }
   std::size_t PairOf(int64_t id) const {
     const auto it = entry_of_id.find(id);
-    return it == entry_of_id.end() ? SIZE_MAX : it->second / 2;
+    return it == entry_of_id.end() ? kNoPair : pair_of[it->second];
+  }
+  // What the pairs are, for messages.
+  std::string PairsText() const {
+    return order.model ? "pairs are those GET /api/episodes lists" : "pairs are the file's episodes 2k and 2k+1";
   }
 
   // What one tab labels at a time: an episode (its position) or, at team level, a pair.
   std::size_t ItemOf(int64_t id) const { return team ? PairOf(id) : entry_of_id.at(id); }
   std::string ItemName(std::size_t item) const {
-    return team ? "the pair of episodes " + std::to_string(entries[2 * item].id) + " and " +
-                      std::to_string(entries[2 * item + 1].id)
+    return team ? "the pair of episodes " + std::to_string(entries[pairs[item].first].id) + " and " +
+                      std::to_string(entries[pairs[item].second].id)
                 : "episode " + std::to_string(entries[item].id);
   }
   // Caller holds `mutex`. The record that answers `item`, or null.
@@ -529,7 +745,9 @@ struct LabelServer::Impl {
   ordered_json ClaimItem(const std::string& tab, const json& body) {
     CheckKeys(body, {"episode"});
     if (tab.empty()) throw RequestError{400, std::string("a claim needs the ") + kTabHeader + " header naming the tab"};
-    const std::size_t item = ItemOf(EntryOf(IntegerField(Field(body, "episode"), "episode")).id);
+    const int64_t id = EntryOf(IntegerField(Field(body, "episode"), "episode")).id;
+    const std::size_t item = ItemOf(id);
+    if (item >= NumItems()) throw RequestError{400, "episode " + std::to_string(id) + " is in no pair of this server"};
     std::lock_guard lock(mutex);
     if (TakenByAnotherTab(item, tab)) {
       throw RequestError{409, ItemName(item) + " is being labelled in another tab"};
@@ -550,8 +768,8 @@ struct LabelServer::Impl {
 
   // Which of the pair the suggestion prefers (the higher team share), if any.
   std::optional<int64_t> SuggestedBetter(std::size_t pair) const {
-    const Entry& a = entries[2 * pair];
-    const Entry& b = entries[2 * pair + 1];
+    const Entry& a = entries[pairs[pair].first];
+    const Entry& b = entries[pairs[pair].second];
     if (!a.suggestion || !b.suggestion || a.suggestion->TeamShare() == b.suggestion->TeamShare()) return std::nullopt;
     return a.suggestion->TeamShare() > b.suggestion->TeamShare() ? a.id : b.id;
   }
@@ -586,6 +804,21 @@ struct LabelServer::Impl {
     p["agreeing"] = agreeing;
     return p;
   }
+
+  // Caller holds `mutex`. The model that ranks the queue: `labels` is null for --model.
+  ordered_json ModelStatus() const {
+    ordered_json m;
+    m["file"] = ModelFile();
+    m["generation"] = generation;
+    m["labels"] = generation == 0 ? json(nullptr) : json(fitted_on);
+    m["refit_every"] = order.refit_every;
+    m["refitting"] = refitting;
+    m["last_refit"] = last_refit;
+    return m;
+  }
+
+  // Caller holds `mutex`.
+  std::string ModelFile() const { return generation == 0 ? order.model_path : RefitModelPath(options.out); }
 
   ordered_json Session() const {
     ordered_json s;
@@ -624,8 +857,8 @@ struct LabelServer::Impl {
         const Answer* answer = AnswerOf(k);
         const auto* label = answer ? std::get_if<TeamLabelRecord>(&answer->record) : nullptr;
         list["pairs"].push_back({{"pair", k},
-                                 {"a", entries[2 * k].id},
-                                 {"b", entries[2 * k + 1].id},
+                                 {"a", entries[pairs[k].first].id},
+                                 {"b", entries[pairs[k].second].id},
                                  {"labelled", answer != nullptr},
                                  {"answer", answered_as(k)},
                                  {"better", label ? json(label->better) : json(nullptr)},
@@ -647,6 +880,7 @@ struct LabelServer::Impl {
     }
     // Positions in the list above, in the order the server serves them.
     list["queue"] = Queue();
+    if (order.model) list["model"] = ModelStatus();
     return list;
   }
 
@@ -682,7 +916,7 @@ struct LabelServer::Impl {
     }
     e["suggestion"] = entry.suggestion ? json::parse(ToJsonLine(*entry.suggestion)) : json(nullptr);
     std::lock_guard lock(mutex);
-    if (team) e["pair"] = PairOf(id);
+    if (team) e["pair"] = PairOf(id) == kNoPair ? json(nullptr) : json(PairOf(id));
     // The record that answers it: verdicts, a choice, or a skip.
     const Answer* answer = AnswerOf(ItemOf(id));
     e["label"] = answer ? json::parse(answer->Line()) : json(nullptr);
@@ -733,12 +967,17 @@ struct LabelServer::Impl {
   // another tab labels it; answers the record written and the progress.
   ordered_json Save(const std::string& tab, Answer answer) {
     const std::string line = answer.Line();
+    const bool verdicts = std::holds_alternative<LabelRecord>(answer.record);
     std::lock_guard lock(mutex);
     CheckUnlabelledAndFree(answer.item, tab);
     journal.Append(line);
     answer.tab = tab;
     AddAnswer(std::move(answer));
     claims.erase(tab);
+    if (verdicts && order.refit_every > 0) {
+      ++verdicts_since_refit;
+      refit_due.notify_one();
+    }
     return {{"record", json::parse(line)}, {"progress", Progress()}};
   }
 
@@ -808,7 +1047,7 @@ struct LabelServer::Impl {
     }
     if (PairOf(first) != PairOf(second) || first == second || PairOf(first) >= NumPairs()) {
       throw RequestError{400, "episodes " + std::to_string(first) + " and " + std::to_string(second) +
-                                  " are not a pair of this server (pairs are the file's episodes 2k and 2k+1)"};
+                                  " are not a pair of this server (" + PairsText() + ")"};
     }
     if (skip) return Save(tab, {PairOf(first), SkipOf(body, {first, second}), ""});
     TeamLabelRecord record;
@@ -1040,6 +1279,10 @@ struct LabelServer::Impl {
   }
 };
 
+std::string RefitModelPath(const std::string& out) {
+  return std::filesystem::path(out).replace_extension(".model.h5").string();
+}
+
 LabelServer::LabelServer(LabelServerOptions options, std::shared_ptr<const Evaluator> criterion,
                          std::shared_ptr<const Evaluator> suggest, UncertaintyOrder order)
     : impl_([&] {
@@ -1047,19 +1290,33 @@ LabelServer::LabelServer(LabelServerOptions options, std::shared_ptr<const Evalu
         std::string error;
         if (!options.IsValid(&error)) throw ConfigError("label-server: " + error);
         if (!criterion) throw ConfigError("label-server: no criterion given");
-        std::optional<SelectionInput> pool;
+        if (order.refit_every < 0 || (order.refit_every > 0 && !order.model)) {
+          throw ConfigError("label-server: refit_every is " + std::to_string(order.refit_every) +
+                            "; expected a number of labels with a model to refit, or 0 for never");
+        }
+        std::optional<ScoredPool> pool;
         if (order.model) {
-          if (options.level == FeedbackLevel::kTeam) {
-            throw ConfigError("label-server: --order uncertainty serves episodes at agent level only; team level serves "
-                              "the file's fixed pairs (episodes 2k and 2k+1), which a selector's pairs do not fit");
+          if (options.level == FeedbackLevel::kTeam && order.refit_every > 0) {
+            throw ConfigError("label-server: --refit-every refits at agent level only; a team-level server ranks its "
+                              "pairs once, at start");
           }
           if (!order.selector) throw ConfigError("label-server: an uncertainty order needs a query selector");
-          pool = ScoredPool(options.episodes, order);
+          if (order.refit_every > 0) {
+            const std::string refitted = RefitModelPath(options.out);
+            try {
+              CheckOutputFile(refitted, FileKind::kModel,
+                              {{"--episodes", options.episodes}, {"--model", order.model_path}, {"--out", options.out}});
+            } catch (const ConfigError& e) {
+              throw ConfigError("label-server: --refit-every writes " + refitted + " (beside --out): " + e.what());
+            }
+          }
+          pool = ScorePool(options.episodes, order);
+          pool->selection.level = options.level;
           // Select() checks its input; a batch of one makes its refusals (an ensemble too small for
           // the selector) here, before the label file is opened, at no cost.
-          if (!pool->episodes.empty()) {
+          if (!pool->selection.episodes.empty()) {
             try {
-              order.selector->Select(*pool, 1, order.seed);
+              order.selector->Select(pool->selection, 1, order.seed);
             } catch (const ConfigError& e) {
               throw ConfigError("label-server: --model " + order.model_path + ": " + e.what());
             }
@@ -1116,7 +1373,13 @@ std::string LabelServer::Summary() const {
   const auto progress = impl_->Progress();
   const std::string skipped = progress["skipped"] == 0 ? "" : ", " + progress["skipped"].dump() + " skipped";
   const UncertaintyOrder& order = impl_->order;
-  const std::string served = order.model ? ", served by " + order.selector->ComponentName() + " on " + order.model_path : "";
+  std::string served;
+  if (order.model) {
+    served = ", served by " + order.selector->ComponentName() + " on " + impl_->ModelFile() + " (generation " +
+             std::to_string(impl_->generation) +
+             (impl_->generation == 0 ? "" : ", fitted on " + std::to_string(impl_->fitted_on) + " labels") + ")" +
+             (order.refit_every > 0 ? ", refitted every " + std::to_string(order.refit_every) + " labels" : "");
+  }
   return impl_->Criterion() + ", " + ToString(impl_->options.level) + " level: " + progress["labelled"].dump() + " of " +
          progress["total"].dump() + (impl_->team ? " pairs" : " episodes") + " labelled" + skipped + ", writing " +
          impl_->options.out + served;
