@@ -74,7 +74,9 @@ void NewPlugin(const std::string& kind, const std::string& name, const std::stri
   }
   const std::vector<std::pair<std::string, std::string>> values = {
       {"@NAME@", name}, {"@CLASS@", ClassName(name)}, {"@KIND@", kind},
-      {"@PLUGIN_LIBRARIES@", kind == "reward_model" ? " LIBRARIES prefmarl::nn" : ""}};
+      {"@PLUGIN_LIBRARIES@", kind == "reward_model" ? " LIBRARIES prefmarl::nn"
+                             : kind == "evaluator"  ? " LIBRARIES prefmarl::usv_domain"
+                                                    : ""}};
   const std::vector<std::pair<std::string, std::string>> files = {
       {"CMakeLists.txt", "CMakeLists.txt.in"}, {name + ".cpp", kind + ".cpp.in"}, {name + "_test.cpp", kind + "_test.cpp.in"}};
   // Written into a folder beside DIR and renamed into place whole, so DIR never holds part of it.

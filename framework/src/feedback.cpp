@@ -33,30 +33,6 @@ std::vector<std::size_t> ChooseDistinct(std::size_t n, std::size_t k, uint64_t s
 
 }  // namespace
 
-ParamSpec CrashIsPoorSpec() {
-  return ParamSpec::Bool("crash_is_poor", true, "a pursuer that hit the island or left the square is poor");
-}
-
-std::vector<AgentLabel> CommonRuleLabels(const EpisodeRecord& episode, bool crash_is_poor) {
-  std::vector<AgentLabel> labels(episode.num_learning);
-  if (!crash_is_poor) return labels;
-  for (const auto& event : episode.events) {
-    if (event.type != EventType::kIslandCollision && event.type != EventType::kBoundaryExit) continue;
-    if (event.agent < 0 || event.agent >= episode.num_learning) continue;
-    AgentLabel& label = labels[event.agent];
-    if (label.verdict == Verdict::kPoor) continue;  // a boat is wrecked once
-    Evidence evidence;
-    evidence.kind = "crash";
-    evidence.step = event.step;
-    const std::size_t k = episode.StateIndex(event.step, event.agent);
-    evidence.x = episode.x[k];
-    evidence.y = episode.y[k];
-    label.verdict = Verdict::kPoor;
-    label.evidence.push_back(evidence);
-  }
-  return labels;
-}
-
 std::vector<PreferencePair> AgentLevelPairs(std::span<const LabelRecord> records) {
   std::vector<PreferencePair> pairs;
   for (const auto& record : records) {

@@ -115,12 +115,13 @@ void LoadPlugin(const std::string& path, Registry& registry) {
   }
   const prefmarl_plugin_descriptor* descriptor = hook();
   if (!descriptor) throw PluginError("plugin library " + path + ": the plugin hook returned null");
-  if (descriptor->api_version != PREFMARL_PLUGIN_API_VERSION) {
-    throw PluginError("plugin library " + path + " was built for plugin API version " +
-                      std::to_string(descriptor->api_version) + " but this prefmarl uses version " +
-                      std::to_string(PREFMARL_PLUGIN_API_VERSION) + "; rebuild the plugin");
-  }
   const std::string plugin_name = descriptor->plugin_name ? descriptor->plugin_name : "";
+  if (descriptor->api_version != PREFMARL_PLUGIN_API_VERSION) {
+    throw PluginError("plugin library " + path + " (plugin '" + plugin_name + "') was built for plugin API version " +
+                      std::to_string(descriptor->api_version) + " but this prefmarl uses version " +
+                      std::to_string(PREFMARL_PLUGIN_API_VERSION) +
+                      "; rebuild the plugin (docs/plugins.md, \"Plugin API versions\", says what changed)");
+  }
   PluginRegistrar registrar(path);
   if (!descriptor->register_components) {
     throw PluginError("plugin library " + path + ": the descriptor has no register_components function");

@@ -1,1 +1,1 @@
-prefmarl_add_plugin(assignment SOURCES assignment.cpp)
+prefmarl_add_plugin(assignment SOURCES assignment.cpp LIBRARIES prefmarl::usv_domain)

@@ -5,9 +5,9 @@
 #include <memory>
 
 #include "prefmarl/evaluator.hpp"
-#include "prefmarl/feedback.hpp"
 #include "prefmarl/matching.hpp"
 #include "prefmarl/plugin.hpp"
+#include "usv_domain/crash_rule.hpp"
 
 namespace prefmarl {
 namespace {
@@ -17,7 +17,7 @@ class Assignment final : public Evaluator {
   explicit Assignment(const Params& params) : crash_is_poor_(params.GetBool("crash_is_poor")) {}
 
   static ParamSpecs Declare() {
-    return {CrashIsPoorSpec()};
+    return {usv::CrashIsPoorSpec()};
   }
 
  protected:
@@ -30,7 +30,7 @@ class Assignment final : public Evaluator {
     }
     const Matching matching = MinSumMatching(n, m, cost);
 
-    std::vector<AgentLabel> labels = CommonRuleLabels(episode, crash_is_poor_);
+    std::vector<AgentLabel> labels = usv::CommonRuleLabels(episode, crash_is_poor_);
     for (int p = 0; p < n; ++p) {
       AgentLabel& label = labels[p];
       const int assigned = matching.row_to_col[p];  // evader index 0..m-1, or -1

@@ -1,1 +1,1 @@
-prefmarl_add_plugin(crossing SOURCES crossing.cpp)
+prefmarl_add_plugin(crossing SOURCES crossing.cpp LIBRARIES prefmarl::usv_domain)

@@ -5,8 +5,8 @@
 #include <memory>
 
 #include "prefmarl/evaluator.hpp"
-#include "prefmarl/feedback.hpp"
 #include "prefmarl/plugin.hpp"
+#include "usv_domain/crash_rule.hpp"
 
 namespace prefmarl {
 namespace {
@@ -55,13 +55,13 @@ class Crossing final : public Evaluator {
   static ParamSpecs Declare() {
     return {ParamSpec::Int("crossing_window", 10, "steps; largest |t - s| between two moves that count as a crossing")
                 .NonNegative(),
-            CrashIsPoorSpec()};
+            usv::CrashIsPoorSpec()};
   }
 
  protected:
   std::vector<AgentLabel> DoEvaluate(const EpisodeRecord& episode) const override {
     const int n = episode.num_learning;
-    std::vector<AgentLabel> labels = CommonRuleLabels(episode, crash_is_poor_);
+    std::vector<AgentLabel> labels = usv::CommonRuleLabels(episode, crash_is_poor_);
     // The first crossing of each pair (smallest t, then s) is its evidence: the verdict needs
     // only one, and one per partner keeps the rendering readable.
     for (int i = 0; i < n; ++i) {

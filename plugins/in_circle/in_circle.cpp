@@ -4,9 +4,9 @@
 #include <memory>
 
 #include "prefmarl/evaluator.hpp"
-#include "prefmarl/feedback.hpp"
 #include "prefmarl/plugin.hpp"
 #include "prefmarl/svg.hpp"
+#include "usv_domain/crash_rule.hpp"
 
 namespace prefmarl {
 namespace {
@@ -19,12 +19,12 @@ class InCircle final : public Evaluator {
   static ParamSpecs Declare() {
     return {ParamSpec::Double("circle_radius", 700.0, "m; radius of the designated circle centred at the origin")
                 .Positive(),
-            CrashIsPoorSpec()};
+            usv::CrashIsPoorSpec()};
   }
 
  protected:
   std::vector<AgentLabel> DoEvaluate(const EpisodeRecord& episode) const override {
-    std::vector<AgentLabel> labels = CommonRuleLabels(episode, crash_is_poor_);
+    std::vector<AgentLabel> labels = usv::CommonRuleLabels(episode, crash_is_poor_);
     for (int p = 0; p < episode.num_learning; ++p) {
       AgentLabel& label = labels[p];
       Evidence first_outside, farthest;

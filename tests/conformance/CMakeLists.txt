@@ -7,7 +7,7 @@ prefmarl_add_plugin(fixture_current_observation SOURCES fixtures/current_observa
                     LIBRARIES prefmarl::nn OUTPUT_DIRECTORY "${wrong_dir}")
 
 file(GLOB conformance_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp")
-prefmarl_add_test(test_conformance SOURCES ${conformance_sources} LIBRARIES prefmarl::nn)
+prefmarl_add_test(test_conformance SOURCES ${conformance_sources} LIBRARIES prefmarl::nn prefmarl::usv_domain)
 set(loader_fixtures "${PROJECT_BINARY_DIR}/tests/plugin_loader")
 target_compile_definitions(test_conformance PRIVATE
   PREFMARL_WRONG_EVALUATORS="${wrong_dir}/prefmarl_fixture_wrong_evaluators.so"
@@ -16,6 +16,6 @@ target_compile_definitions(test_conformance PRIVATE
   PREFMARL_CRASH_FIXTURE="${loader_fixtures}/fixtures_crash/prefmarl_fixture_crashing.so")
 add_dependencies(test_conformance prefmarl_plugin_fixture_wrong_evaluators prefmarl_plugin_fixture_current_observation
                  prefmarl_plugin_fixture_crashing)
-foreach(fixture good duplicate wrong_version no_hook unresolved)
+foreach(fixture good duplicate wrong_version old_version no_hook unresolved)
   add_dependencies(test_conformance prefmarl_plugin_fixture_${fixture})
 endforeach()

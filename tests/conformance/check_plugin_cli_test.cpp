@@ -122,6 +122,10 @@ TEST(CheckPluginCli, BrokenLibrariesGiveTheLoadersMessage) {
                       "undefined symbol: prefmarl_fixture_symbol_that_does_not_exist");
   ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_wrong_version.so",
                       "was built for plugin API version " + std::to_string(PREFMARL_PLUGIN_API_VERSION + 41));
+  ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_old_version.so",
+                      "(plugin 'fixture_old_version') was built for plugin API version " +
+                          std::to_string(PREFMARL_PLUGIN_API_VERSION - 1) + " but this prefmarl uses version " +
+                          std::to_string(PREFMARL_PLUGIN_API_VERSION) + "; rebuild the plugin");
   ExpectLoaderRefusal(fixtures + "/no_such_plugin.so", "cannot load plugin library " + fixtures + "/no_such_plugin.so");
   // A name another loaded library has: both libraries named.
   const std::string folder = testing::ProcessTempDir("check_plugin_duplicate");

@@ -42,7 +42,8 @@ TEST(NewPluginCli, WritesThePluginItsBuildAndItsTest) {
   EXPECT_EQ(std::count_if(fs::directory_iterator(dir.parent_path()), fs::directory_iterator(), [](const auto&) { return true; }), 1)
       << "a staging folder was left beside it";
   const std::string cmake = Read(dir / "CMakeLists.txt"), source = Read(dir / "my_rule.cpp");
-  EXPECT_NE(cmake.find("prefmarl_add_plugin(my_rule SOURCES my_rule.cpp)"), std::string::npos) << cmake;
+  EXPECT_NE(cmake.find("prefmarl_add_plugin(my_rule SOURCES my_rule.cpp LIBRARIES prefmarl::usv_domain)"), std::string::npos)
+      << cmake;
   EXPECT_NE(source.find("class MyRule final : public prefmarl::Evaluator"), std::string::npos);
   EXPECT_NE(source.find("PREFMARL_PLUGIN(\"my_rule\")"), std::string::npos);
   for (const std::string& text : {cmake, source, Read(dir / "my_rule_test.cpp")}) {

@@ -7,10 +7,10 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/feedback.hpp"
 #include "prefmarl/teacher.hpp"
 #include "prefmarl/testing.hpp"
 #include "support/golden.hpp"
+#include "usv_domain/crash_rule.hpp"
 
 namespace prefmarl {
 namespace {
@@ -32,7 +32,7 @@ INSTANTIATE_TEST_SUITE_P(AllTeachers, TeacherConformance,
 class CommonRule final : public Evaluator {
  protected:
   std::vector<AgentLabel> DoEvaluate(const EpisodeRecord& episode) const override {
-    return CommonRuleLabels(episode, true);
+    return usv::CommonRuleLabels(episode, true);
   }
 };
 

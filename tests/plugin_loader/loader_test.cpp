@@ -96,6 +96,16 @@ TEST(PluginLoader, WrongApiVersionNamesBothVersions) {
   EXPECT_TRUE(registry.List().empty());
 }
 
+TEST(PluginLoader, APluginBuiltForThePreviousApiIsNamedWithWhereToReadWhatChanged) {
+  Registry registry;
+  const std::string message = LoadError(Fixture("old_version"), registry);
+  ExpectContains(message, "plugin library " + Fixture("old_version") + " (plugin 'fixture_old_version') was built for plugin API version " +
+                              std::to_string(PREFMARL_PLUGIN_API_VERSION - 1) + " but this prefmarl uses version " +
+                              std::to_string(PREFMARL_PLUGIN_API_VERSION));
+  ExpectContains(message, "docs/plugins.md, \"Plugin API versions\", says what changed");
+  EXPECT_TRUE(registry.List().empty());
+}
+
 TEST(PluginLoader, DuplicateNameNamesBothLibrariesAndAddsNothing) {
   Registry registry;
   LoadPlugin(Fixture("good"), registry);
@@ -117,9 +127,9 @@ TEST(PluginLoader, DuplicateNameNamesBothLibrariesAndAddsNothing) {
 TEST(PluginLoader, FolderLoadSkipsBrokenLibrariesAndRecordsWhy) {
   Registry registry;
   const int loaded = LoadPlugins(registry, {PREFMARL_FIXTURE_DIR});
-  // Name order: duplicate loads first, then good clashes with it; the other three are broken.
+  // Name order: duplicate loads first, then good clashes with it; the other four are broken.
   EXPECT_EQ(loaded, 1);
-  EXPECT_EQ(registry.LoadFailures().size(), 4u);
+  EXPECT_EQ(registry.LoadFailures().size(), 5u);
   EXPECT_EQ(registry.SearchedFolders(), std::vector<std::string>{PREFMARL_FIXTURE_DIR});
 }
 

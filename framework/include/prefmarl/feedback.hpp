@@ -1,9 +1,6 @@
 // From label records to feedback: the agent-level and team-level preference pairs, label noise,
 // the fixed 80/20 split by episode, and preference satisfaction (docs/reward_models.md,
 // docs/evaluators.md).
-//
-// Also the one rule every criterion shares (a wrecked boat is poor), so that the evaluator
-// plugins apply it identically.
 #pragma once
 
 #include <cstddef>
@@ -20,16 +17,6 @@
 #include "prefmarl/params.hpp"
 
 namespace prefmarl {
-
-// ---- The common rule of the criteria ----
-
-// The `crash_is_poor` parameter (bool, default true) every criterion declares.
-ParamSpec CrashIsPoorSpec();
-
-// One label per pursuer, good unless `crash_is_poor` and the pursuer hit the island or left the
-// square: then poor with evidence "crash" (step = the step it happened, x/y = where). Evaluators
-// start from these and add their own rule.
-std::vector<AgentLabel> CommonRuleLabels(const EpisodeRecord& episode, bool crash_is_poor);
 
 // ---- Feedback levels ----
 

@@ -24,13 +24,13 @@
 
 #include "prefmarl/registry.hpp"
 
-// Bump whenever an interface, the registrar or any type crossing the plugin boundary changes.
-// 2: RewardModel's DoLearningRateScale(parameter, level) (a new virtual, so a new vtable).
-#define PREFMARL_PLUGIN_API_VERSION 2
+// Bump whenever an interface, the registrar, any type crossing the plugin boundary or a function
+// plugins call changes; docs/plugins.md ("Plugin API versions") says what each version changed.
+#define PREFMARL_PLUGIN_API_VERSION 3
 
 extern "C" {
-// The descriptor a plugin hook returns. Plain C: the loader can read `api_version` from a
-// library built against any version of this header.
+// The descriptor a plugin hook returns. Plain C: the loader can read `api_version` and
+// `plugin_name` from a library built against any version of this header (they keep their place).
 struct prefmarl_plugin_descriptor {
   uint32_t api_version;
   const char* plugin_name;
