@@ -115,6 +115,20 @@ void Environment::InitBatch(const EnvironmentSpec& spec) {
     throw ConfigError("environment: invalid batch sizes (num_envs " + std::to_string(spec.num_envs) +
                       ", learning agents " + std::to_string(spec.num_learning) + ")");
   }
+  // Episode files number the kinds in an int8 column and store their names.
+  if (spec.event_kinds.size() > 127) {
+    throw ConfigError("environment: " + std::to_string(spec.event_kinds.size()) + " event kinds declared; at most 127");
+  }
+  for (std::size_t k = 0; k < spec.event_kinds.size(); ++k) {
+    const std::string& name = spec.event_kinds[k];
+    const bool snake_case = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+      return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
+    });
+    if (!snake_case || std::find(spec.event_kinds.begin(), spec.event_kinds.begin() + k, name) != spec.event_kinds.begin() + k) {
+      throw ConfigError("environment: event kind '" + name +
+                        "' is empty, repeated or not snake_case (lower-case letters, digits and '_')");
+    }
+  }
   spec_ = spec;
   const std::size_t agents = static_cast<std::size_t>(spec.num_envs) * spec.num_learning;
   observations_.assign(agents * spec.obs_size, 0.0f);
@@ -171,6 +185,7 @@ void Environment::StartEpisode(int env, int64_t id, uint64_t seed) {
     record.seed = seed;
     record.environment = ComponentName();
     record.params_yaml = ResolvedParams().ToYamlString();
+    record.event_kinds = spec_.event_kinds;
     record.events.clear();
     DoBeginRecord(env, record);
   }

@@ -16,24 +16,9 @@ void AgentStates::Resize(int num_agents) {
   alive.assign(num_agents, 0);
 }
 
-const char* ToString(EventType type) {
-  switch (type) {
-    case EventType::kEvaderKilled: return "evader_killed";
-    case EventType::kPursuerKilled: return "pursuer_killed";
-    case EventType::kIslandCollision: return "island_collision";
-    case EventType::kBoundaryExit: return "boundary_exit";
-    case EventType::kArrival: return "arrival";
-  }
-  return "?";
-}
-
-EventType EventTypeFromString(const std::string& text) {
-  for (auto type : {EventType::kEvaderKilled, EventType::kPursuerKilled, EventType::kIslandCollision,
-                    EventType::kBoundaryExit, EventType::kArrival}) {
-    if (text == ToString(type)) return type;
-  }
-  throw FileError("unknown event type '" + text +
-                  "'; expected evader_killed, pursuer_killed, island_collision, boundary_exit or arrival");
+int EpisodeRecord::EventKind(std::string_view name) const {
+  const auto found = std::find(event_kinds.begin(), event_kinds.end(), name);
+  return found == event_kinds.end() ? -1 : static_cast<int>(found - event_kinds.begin());
 }
 
 const char* ToString(Outcome outcome) {
@@ -108,7 +93,12 @@ void EpisodeRecord::Validate(const std::string& where) const {
          (num_actions > 0 ? "0.." + std::to_string(num_actions - 1) + ", " : std::string()) + "-1 for not alive)");
   }
   for (const auto& e : events) {
-    const std::string at = std::string(ToString(e.type)) + " event at step " + std::to_string(e.step);
+    if (e.kind < 0 || static_cast<std::size_t>(e.kind) >= event_kinds.size()) {
+      fail("event at step " + std::to_string(e.step) + " is of kind " + std::to_string(e.kind) + "; the environment declares " +
+           std::to_string(event_kinds.size()) + " event kinds");
+      continue;
+    }
+    const std::string at = KindName(e) + " event at step " + std::to_string(e.step);
     if (e.step < 0 || e.step > length) fail(at + " is outside the episode (" + std::to_string(length) + " steps)");
     if (e.agent < 0 || e.agent >= num_agents) {
       fail(at + " names agent " + std::to_string(e.agent) + "; agents are 0.." + std::to_string(num_agents - 1));

@@ -82,10 +82,30 @@ EpisodeFileHeader EpisodeFileHeader::ForEnvironment(const Environment& env, bool
   header.obs_size = env.Spec().obs_size;
   header.num_actions = env.Spec().num_actions;
   header.with_observations = with_observations;
+  header.event_kinds = env.Spec().event_kinds;
   return header;
 }
 
 namespace {
+
+// The root attribute `event_kinds`: the names separated by single spaces.
+std::string EventKindsAttribute(const std::vector<std::string>& kinds) {
+  std::string text;
+  for (const std::string& kind : kinds) text += (text.empty() ? "" : " ") + kind;
+  return text;
+}
+
+std::vector<std::string> EventKindsFromAttribute(const std::string& text) {
+  std::vector<std::string> kinds;
+  std::size_t begin = 0;
+  while (begin < text.size()) {
+    std::size_t end = text.find(' ', begin);
+    if (end == std::string::npos) end = text.size();
+    if (end > begin) kinds.push_back(text.substr(begin, end - begin));
+    begin = end + 1;
+  }
+  return kinds;
+}
 
 // The parameters' text without the lines of the batch (`num_envs: 16`, `num_threads: 2`): how many
 // games were stepped together and on how many threads changes how fast episodes are played, never
@@ -128,7 +148,7 @@ void DatasetFingerprint::Add(const EpisodeRecord& r) {
   hash_.Mix(r.action.data(), r.action.size());
   hash_.Mix(r.combat.data(), r.combat.size());
   for (const Event& ev : r.events) {
-    const int32_t fields[] = {static_cast<int32_t>(ev.type), ev.step, ev.agent, static_cast<int32_t>(ev.others.size()),
+    const int32_t fields[] = {ev.kind, ev.step, ev.agent, static_cast<int32_t>(ev.others.size()),
                               static_cast<int32_t>(ev.damaged_by.size())};
     hash_.Mix(fields, sizeof(fields));
     hash_.Mix(ev.others.data(), ev.others.size() * sizeof(int32_t));
@@ -230,6 +250,7 @@ EpisodeWriter::EpisodeWriter(const std::string& path, EpisodeFileHeader header)
   root.SetAttribute("obs_size", static_cast<int64_t>(header_.obs_size));
   root.SetAttribute("num_actions", static_cast<int64_t>(header_.num_actions));
   root.SetAttribute("with_observations", static_cast<int64_t>(header_.with_observations));
+  root.SetAttribute("event_kinds", EventKindsAttribute(header_.event_kinds));
   root.SetAttribute("num_episodes", static_cast<int64_t>(0));
   h5::Group params = root.CreateGroup("params");
   WriteParamAttributes(params, header_.params_yaml);
@@ -288,6 +309,10 @@ void EpisodeWriter::Append(const EpisodeRecord& r) {
   if (header_.with_observations && (r.obs_size != header_.obs_size || (r.length > 0 && r.observation.empty()))) {
     mismatch("observations missing or of another size (file: " + std::to_string(header_.obs_size) + " floats)");
   }
+  if (r.event_kinds != header_.event_kinds) {
+    mismatch("its event kinds (" + EventKindsAttribute(r.event_kinds) + ") are not the file's (" +
+             EventKindsAttribute(header_.event_kinds) + ")");
+  }
   if (header_.num_actions > 0) {
     for (std::size_t i = 0; i < r.action.size(); ++i) {
       if (r.action[i] >= header_.num_actions) {
@@ -313,7 +338,7 @@ void EpisodeWriter::Append(const EpisodeRecord& r) {
 
   int64_t members = 0;
   for (const Event& ev : r.events) {
-    const int8_t type = static_cast<int8_t>(ev.type);
+    const int8_t type = static_cast<int8_t>(ev.kind);
     const int64_t attackers_offset = num_members_ + members;
     const int32_t attackers_count = static_cast<int32_t>(ev.others.size());
     const int64_t damaged_offset = attackers_offset + attackers_count;
@@ -376,10 +401,16 @@ EpisodeReader::EpisodeReader(const std::string& path) : state_(std::make_unique<
                     std::string(kEpisodeFormatName) + "')");
   }
   const int64_t version = root.GetIntAttribute("version");
+  if (version == 1) {
+    throw FileError(path + ": episode format version 1, whose events are numbered without the names of their kinds; "
+                    "upgrade it to version " + std::to_string(kEpisodeFormatVersion) +
+                    " with the one-line converter of docs/formats.md (\"Version 1 files\")");
+  }
   if (version != kEpisodeFormatVersion) {
     throw FileError(path + ": episode format version " + std::to_string(version) + ", this build reads version " +
                     std::to_string(kEpisodeFormatVersion));
   }
+  header_.event_kinds = EventKindsFromAttribute(root.GetStringAttribute("event_kinds"));
   header_.environment = root.GetStringAttribute("environment");
   header_.params_yaml = root.GetStringAttribute("params");
   header_.num_learning = static_cast<int>(root.GetIntAttribute("num_learning"));
@@ -488,6 +519,7 @@ EpisodeRecord EpisodeReader::Read(int64_t k) const {
   r.outcome = static_cast<Outcome>(outcome_[k]);
   r.environment = header_.environment;
   r.params_yaml = header_.params_yaml;
+  r.event_kinds = header_.event_kinds;
   const uint64_t s0 = static_cast<uint64_t>(state_offset_[k]), ns = static_cast<uint64_t>(r.length) + 1;
   r.x = states.ReadRows<float>("x", s0, ns);
   r.y = states.ReadRows<float>("y", s0, ns);
@@ -509,12 +541,12 @@ EpisodeRecord EpisodeReader::Read(int64_t k) const {
   const auto damaged_offset = events.ReadRows<int64_t>("damaged_by_offset", e0, ne);
   const auto damaged_count = events.ReadRows<int32_t>("damaged_by_count", e0, ne);
   for (uint64_t i = 0; i < ne; ++i) {
-    if (type[i] < 0 || type[i] > static_cast<int8_t>(EventType::kArrival)) {
-      throw FileError(path_ + ": episode " + std::to_string(k) + " has unknown event type code " +
-                      std::to_string(type[i]));
+    if (type[i] < 0 || static_cast<std::size_t>(type[i]) >= header_.event_kinds.size()) {
+      throw FileError(path_ + ": episode " + std::to_string(k) + " has event type code " + std::to_string(type[i]) +
+                      "; the file declares " + std::to_string(header_.event_kinds.size()) + " event kinds");
     }
     Event ev;
-    ev.type = static_cast<EventType>(type[i]);
+    ev.kind = type[i];
     ev.step = step[i];
     ev.agent = agent[i];
     if (attackers_count[i] > 0) {

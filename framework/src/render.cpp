@@ -63,33 +63,31 @@ std::string List(const std::vector<int32_t>& agents) {
   return text;
 }
 
+// The marks of usv_pursuit's event kinds (plugins/usv_domain, events.hpp) by name; an event of
+// another kind is a grey cross titled with its kind.
 void EventMarkers(Canvas& c, const EpisodeRecord& r, double size) {
   for (const Event& ev : r.events) {
     const int t = std::clamp(ev.step, 0, r.length);
     const std::size_t k = r.StateIndex(t, ev.agent);
     const double x = r.x[k], y = r.y[k];
     const std::string when = " on step " + std::to_string(ev.step);
-    switch (ev.type) {
-      case EventType::kEvaderKilled:
-        Cross(c, x, y, size, "#c00000", AgentName(r, ev.agent) + " killed" + when + " by pursuer(s) " + List(ev.others));
-        break;
-      case EventType::kPursuerKilled:
-        Cross(c, x, y, size, "#000000", AgentName(r, ev.agent) + " killed" + when + " by evader(s) " + List(ev.others));
-        break;
-      case EventType::kIslandCollision:
-      case EventType::kBoundaryExit:
-        c.out << "<g><title>" << SvgEscape(AgentName(r, ev.agent) + (ev.type == EventType::kIslandCollision
-                                                                       ? " hit the island"
-                                                                       : " left the operating square") + when)
-              << "</title><circle cx=\"" << SvgNumber(x) << "\" cy=\"" << SvgNumber(-y) << "\" r=\"" << SvgNumber(size * 1.2)
-              << "\" fill=\"none\" stroke=\"#000000\" stroke-width=\"" << SvgNumber(size / 3) << "\"/></g>\n";
-        Cross(c, x, y, size * 0.8, "#000000", AgentName(r, ev.agent) + " wrecked" + when);
-        break;
-      case EventType::kArrival:
-        c.out << "<g><title>" << SvgEscape(AgentName(r, ev.agent) + " reached the island" + when)
-              << "</title><polygon fill=\"#c00000\" points=\"" << c.Point(x, y + size * 1.5) << " "
-              << c.Point(x - size * 1.3, y - size) << " " << c.Point(x + size * 1.3, y - size) << "\"/></g>\n";
-        break;
+    const std::string& kind = r.KindName(ev);
+    if (kind == "evader_killed") {
+      Cross(c, x, y, size, "#c00000", AgentName(r, ev.agent) + " killed" + when + " by pursuer(s) " + List(ev.others));
+    } else if (kind == "pursuer_killed") {
+      Cross(c, x, y, size, "#000000", AgentName(r, ev.agent) + " killed" + when + " by evader(s) " + List(ev.others));
+    } else if (kind == "island_collision" || kind == "boundary_exit") {
+      c.out << "<g><title>"
+            << SvgEscape(AgentName(r, ev.agent) + (kind == "island_collision" ? " hit the island" : " left the operating square") + when)
+            << "</title><circle cx=\"" << SvgNumber(x) << "\" cy=\"" << SvgNumber(-y) << "\" r=\"" << SvgNumber(size * 1.2)
+            << "\" fill=\"none\" stroke=\"#000000\" stroke-width=\"" << SvgNumber(size / 3) << "\"/></g>\n";
+      Cross(c, x, y, size * 0.8, "#000000", AgentName(r, ev.agent) + " wrecked" + when);
+    } else if (kind == "arrival") {
+      c.out << "<g><title>" << SvgEscape(AgentName(r, ev.agent) + " reached the island" + when)
+            << "</title><polygon fill=\"#c00000\" points=\"" << c.Point(x, y + size * 1.5) << " "
+            << c.Point(x - size * 1.3, y - size) << " " << c.Point(x + size * 1.3, y - size) << "\"/></g>\n";
+    } else {
+      Cross(c, x, y, size, "#777777", AgentName(r, ev.agent) + " " + kind + when + (ev.others.empty() ? "" : " with " + List(ev.others)));
     }
   }
 }

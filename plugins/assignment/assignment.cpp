@@ -8,6 +8,7 @@
 #include "prefmarl/matching.hpp"
 #include "prefmarl/plugin.hpp"
 #include "usv_domain/crash_rule.hpp"
+#include "usv_domain/events.hpp"
 
 namespace prefmarl {
 namespace {
@@ -31,6 +32,7 @@ class Assignment final : public Evaluator {
     const Matching matching = MinSumMatching(n, m, cost);
 
     std::vector<AgentLabel> labels = usv::CommonRuleLabels(episode, crash_is_poor_);
+    const usv::EpisodeEventKinds kinds = usv::ResolveEventKinds(episode);
     for (int p = 0; p < n; ++p) {
       AgentLabel& label = labels[p];
       const int assigned = matching.row_to_col[p];  // evader index 0..m-1, or -1
@@ -51,9 +53,9 @@ class Assignment final : public Evaluator {
           }
           // Engaging another evader is fine once the one that matters here is gone: the own
           // assigned evader, or (for an unassigned pursuer) the evader's assigned pursuer.
-          const bool forbidden = assigned >= 0 ? AliveBeforeCombat(episode, t, n + assigned)
+          const bool forbidden = assigned >= 0 ? AliveBeforeCombat(episode, kinds, t, n + assigned)
                                                : matching.col_to_row[e] >= 0 &&
-                                                     AliveBeforeCombat(episode, t, matching.col_to_row[e]);
+                                                     AliveBeforeCombat(episode, kinds, t, matching.col_to_row[e]);
           if (forbidden && offending.step < 0) offending = Involving("engaged_other", episode, t, p, n + e);
         }
       }
@@ -113,13 +115,10 @@ class Assignment final : public Evaluator {
 
   // Alive before the combat of step t: alive in state t-1 and not terminated by the island or
   // the boundary during step t (evaders are only ever terminated in combat).
-  static bool AliveBeforeCombat(const EpisodeRecord& episode, int t, int agent) {
+  static bool AliveBeforeCombat(const EpisodeRecord& episode, const usv::EpisodeEventKinds& kinds, int t, int agent) {
     if (!episode.alive[episode.StateIndex(t - 1, agent)]) return false;
     for (const auto& event : episode.events) {
-      if (event.step == t && event.agent == agent &&
-          (event.type == EventType::kIslandCollision || event.type == EventType::kBoundaryExit)) {
-        return false;
-      }
+      if (event.step == t && event.agent == agent && kinds.IsCrash(event.kind)) return false;
     }
     return true;
   }

@@ -1,5 +1,7 @@
 #include "usv_domain/crash_rule.hpp"
 
+#include "usv_domain/events.hpp"
+
 namespace prefmarl::usv {
 
 ParamSpec CrashIsPoorSpec() {
@@ -9,8 +11,9 @@ ParamSpec CrashIsPoorSpec() {
 std::vector<AgentLabel> CommonRuleLabels(const EpisodeRecord& episode, bool crash_is_poor) {
   std::vector<AgentLabel> labels(episode.num_learning);
   if (!crash_is_poor) return labels;
+  const EpisodeEventKinds kinds = ResolveEventKinds(episode);
   for (const auto& event : episode.events) {
-    if (event.type != EventType::kIslandCollision && event.type != EventType::kBoundaryExit) continue;
+    if (!kinds.IsCrash(event.kind)) continue;
     if (event.agent < 0 || event.agent >= episode.num_learning) continue;
     AgentLabel& label = labels[event.agent];
     if (label.verdict == Verdict::kPoor) continue;  // a boat is wrecked once

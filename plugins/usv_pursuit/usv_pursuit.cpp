@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "prefmarl/error.hpp"
+#include "usv_domain/events.hpp"
 
 namespace prefmarl::usv {
 
@@ -124,6 +125,7 @@ UsvPursuit::UsvPursuit(const Params& params)
   spec.obs_size = obs_size_;
   spec.num_actions = static_cast<int>(config_.heading_actions.size());
   spec.max_steps = config_.max_steps;
+  spec.event_kinds = EventKinds();
   InitBatch(spec);
   SetNumThreads(batch.num_threads);
   for (double a : config_.heading_actions) {
@@ -389,11 +391,11 @@ void UsvPursuit::StepGame(int env, const int32_t* actions) {
       alive[i] = 0;
       if (record) {
         record->events.push_back(
-            Event{on_island ? EventType::kIslandCollision : EventType::kBoundaryExit, step, i, {}, {}});
+            Event{on_island ? usv::kIslandCollision : usv::kBoundaryExit, step, i, {}, {}});
       }
     } else if (on_island) {
       arrived = true;
-      if (record) record->events.push_back(Event{EventType::kArrival, step, i, {}, {}});
+      if (record) record->events.push_back(Event{usv::kArrival, step, i, {}, {}});
     }
   }
   // 4. Combat, simultaneous: count hits from the alive flags after movement, then apply them.
@@ -428,7 +430,7 @@ void UsvPursuit::StepGame(int env, const int32_t* actions) {
     alive[k] = 0;
     ++kills;
     if (record) {
-      Event event{EventType::kEvaderKilled, step, k, {}, {}};
+      Event event{usv::kEvaderKilled, step, k, {}, {}};
       for (int i = 0; i < P; ++i) {
         if (in_range[i * E + j]) event.others.push_back(i);
         if (damaged[j * P + i]) event.damaged_by.push_back(i);
@@ -441,7 +443,7 @@ void UsvPursuit::StepGame(int env, const int32_t* actions) {
     life[i] = 0;
     alive[i] = 0;
     if (record) {
-      Event event{EventType::kPursuerKilled, step, i, {}, {}};
+      Event event{usv::kPursuerKilled, step, i, {}, {}};
       for (int j = 0; j < E; ++j) {
         if (in_range[i * E + j]) event.others.push_back(P + j);
       }

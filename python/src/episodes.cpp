@@ -21,11 +21,11 @@ py::array StateArray(const py::object& self, std::vector<T> EpisodeRecord::*fiel
   return View({States(r), r.num_agents}, (r.*field).data(), self, true);
 }
 
-py::list EventsToPython(const std::vector<Event>& events) {
+py::list EventsToPython(const EpisodeRecord& record) {
   py::list out;
-  for (const auto& e : events) {
+  for (const auto& e : record.events) {
     py::dict event;
-    event["type"] = ToString(e.type);
+    event["type"] = record.KindName(e);
     event["step"] = e.step;
     event["agent"] = e.agent;
     event["others"] = e.others;
@@ -122,7 +122,7 @@ per-step arrays of shape (length, num_learning[, ...]); numpy arrays over the re
                                return BoolView({r.length, r.num_learning, r.NumOthers()}, r.combat.data(), self, true);
                              },
                              "(length, num_learning, num_agents - num_learning) bool: in attack range")
-      .def_property_readonly("events", [](const PyEpisode& e) { return EventsToPython(e.record.events); })
+      .def_property_readonly("events", [](const PyEpisode& e) { return EventsToPython(e.record); })
       .def("__repr__", [](const PyEpisode& e) {
         return "<prefmarl.Episode " + std::to_string(e.record.id) + " of " + e.record.environment + ": " +
                std::to_string(e.record.length) + " steps, " + ToString(e.record.outcome) + ">";
@@ -171,6 +171,7 @@ per-step arrays of shape (length, num_learning[, ...]); numpy arrays over the re
         header.obs_size = first.obs_size;
         header.num_actions = first.num_actions;
         header.with_observations = !first.observation.empty();
+        header.event_kinds = first.event_kinds;
         EpisodeWriter writer(path, header);
         for (const auto& episode : episodes) writer.Append(episode->record);
         writer.Close();

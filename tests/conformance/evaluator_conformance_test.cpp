@@ -111,15 +111,15 @@ TEST(EvaluatorConformanceTest, TheSuiteLabelsEdgeCasesAndPlayedEpisodes) {
     EXPECT_NO_THROW(all[k].Validate("conformance episode"));
   }
   EXPECT_EQ(all.back().environment, "usv_pursuit");
-  const auto has_event = [&](EventType type) {
+  const auto has_event = [&](const std::string& kind) {
     return std::any_of(built.begin(), built.end(), [&](const EpisodeRecord& r) {
-      return std::any_of(r.events.begin(), r.events.end(), [&](const Event& e) { return e.type == type; });
+      return std::any_of(r.events.begin(), r.events.end(), [&](const Event& e) { return r.KindName(e) == kind; });
     });
   };
-  EXPECT_TRUE(has_event(EventType::kIslandCollision));
-  EXPECT_TRUE(has_event(EventType::kBoundaryExit));
-  EXPECT_TRUE(has_event(EventType::kEvaderKilled));
-  EXPECT_TRUE(has_event(EventType::kPursuerKilled));
+  EXPECT_TRUE(has_event("island_collision"));
+  EXPECT_TRUE(has_event("boundary_exit"));
+  EXPECT_TRUE(has_event("evader_killed"));
+  EXPECT_TRUE(has_event("pursuer_killed"));
   EXPECT_EQ(built.front().length, 0);
 }
 

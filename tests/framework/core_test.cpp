@@ -178,6 +178,46 @@ TEST(EnvironmentBatch, ReadsTheBatchOfAConfigAndRefusesWhatIsNoWholeNumber) {
   EXPECT_EQ(error, "num_threads -1 must be >= 0 (0 = the process's share of its cores)");
 }
 
+// The smallest environment: it only declares its spec, to see what InitBatch accepts.
+class DeclaringEnvironment final : public Environment {
+ public:
+  explicit DeclaringEnvironment(std::vector<std::string> event_kinds) {
+    EnvironmentSpec spec{1, 1, 1, 1, 2, 10, std::move(event_kinds)};
+    InitBatch(spec);
+  }
+  AgentStates State(int) const override { return {}; }
+
+ protected:
+  void DoResetEnv(int, uint64_t) override {}
+  void DoResetFromState(int, const AgentStates&) override {}
+  void DoStep(std::span<const int32_t>, int, int) override {}
+  Outcome DoOutcome(int) const override { return Outcome::kTimeout; }
+  void DoBeginRecord(int, EpisodeRecord&) const override {}
+};
+
+TEST(EnvironmentBatch, EventKindsMustBeDistinctSnakeCaseNamesThatAnInt8Numbers) {
+  const auto message = [](std::vector<std::string> kinds) {
+    try {
+      const DeclaringEnvironment env(std::move(kinds));
+      return std::string("accepted ") + std::to_string(env.Spec().event_kinds.size());
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+  };
+  EXPECT_EQ(message({"caught", "left_square_2"}), "accepted 2");
+  EXPECT_EQ(message({}), "accepted 0");
+  EXPECT_EQ(message({"caught", "Left square"}),
+            "environment: event kind 'Left square' is empty, repeated or not snake_case (lower-case letters, digits and '_')");
+  EXPECT_EQ(message({"caught", "caught"}),
+            "environment: event kind 'caught' is empty, repeated or not snake_case (lower-case letters, digits and '_')");
+  EXPECT_EQ(message({""}), "environment: event kind '' is empty, repeated or not snake_case (lower-case letters, digits and '_')");
+  std::vector<std::string> many;
+  for (int k = 0; k < 128; ++k) many.push_back("kind_" + std::to_string(k));
+  EXPECT_EQ(message(many), "environment: 128 event kinds declared; at most 127");
+  many.pop_back();
+  EXPECT_EQ(message(many), "accepted 127");
+}
+
 TEST(EnvironmentBatch, TheDefaultEnvironmentIsTheOnlyOneRegistered) {
   Registry registry;
   const auto message = [&] {

@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "usv_domain/events.hpp"
+
 namespace prefmarl::testing {
 
 std::string GoldenPath() { return std::string(PREFMARL_TEST_DATA_DIR) + "/golden/episodes_v1.json"; }
@@ -44,6 +46,7 @@ GoldenEpisode Parse(const nlohmann::json& e, int64_t index) {
   r.obs_size = 54;
   r.outcome = OutcomeFromString(e.at("outcome").get<std::string>());
   r.environment = "usv_pursuit";
+  r.event_kinds = usv::EventKinds();
   r.Allocate(e.at("steps").get<int>(), /*with_observations=*/false);
   const int P = r.num_learning, A = r.num_agents, E = A - P;
   for (int t = 0; t <= r.length; ++t) {
@@ -68,7 +71,9 @@ GoldenEpisode Parse(const nlohmann::json& e, int64_t index) {
   }
   for (const auto& ev : e.at("events")) {
     Event event;
-    event.type = EventTypeFromString(ev.at("type").get<std::string>());
+    const std::string kind = ev.at("type").get<std::string>();
+    event.kind = r.EventKind(kind);
+    if (event.kind < 0) throw std::runtime_error(GoldenPath() + ": unknown event type '" + kind + "'");
     event.step = ev.at("step").get<int32_t>();
     event.agent = ev.contains("evader") ? ev["evader"].get<int32_t>() : ev.at("pursuer").get<int32_t>();
     if (ev.contains("attackers")) event.others = ev["attackers"].get<std::vector<int32_t>>();

@@ -17,7 +17,7 @@ namespace {
 EpisodeRecord TenSteps() {
   EpisodeBuilder builder(3, 2, 10);
   builder.Engage(7, 1, 0).Engage(8, 1, 0).Engage(8, 2, 0).Crash(0, 2).KilledBy(3, 8, {1, 2});
-  builder.Crash(2, 9, EventType::kBoundaryExit).Id(17);
+  builder.Crash(2, 9, "boundary_exit").Id(17);
   EpisodeRecord episode = builder.Record();
   episode.seed = 99;
   episode.obs_size = 2;
@@ -61,10 +61,10 @@ TEST(LastStepsTest, CutsStatesStepsAndEventsToTheWindow) {
   EXPECT_TRUE(window.InRange(0, 1, 0));  // episode step 7 is the window's step 1
   // The crash of step 2 happened before the window: pursuer 0 is dead in all of it, without an event.
   ASSERT_EQ(window.events.size(), 2u);
-  EXPECT_EQ(window.events[0].type, EventType::kEvaderKilled);
+  EXPECT_EQ(window.KindName(window.events[0]), "evader_killed");
   EXPECT_EQ(window.events[0].step, 2);
   EXPECT_EQ(window.events[0].others, (std::vector<int32_t>{1, 2}));
-  EXPECT_EQ(window.events[1].type, EventType::kBoundaryExit);
+  EXPECT_EQ(window.KindName(window.events[1]), "boundary_exit");
   EXPECT_EQ(window.events[1].step, 3);
   for (int t = 0; t <= 4; ++t) EXPECT_EQ(window.alive[window.StateIndex(t, 0)], 0);
 }

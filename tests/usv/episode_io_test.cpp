@@ -53,6 +53,7 @@ std::string Write(const std::string& name, const std::vector<EpisodeRecord>& rec
   header.num_agents = records[0].num_agents;
   header.obs_size = records[0].obs_size;
   header.with_observations = with_observations;
+  header.event_kinds = records[0].event_kinds;
   EpisodeWriter writer(path, header);
   for (const auto& r : records) writer.Append(r);
   writer.Close();
@@ -79,9 +80,10 @@ void ExpectEqualRecords(const EpisodeRecord& a, const EpisodeRecord& b) {
   EXPECT_EQ(a.combat, b.combat);
   EXPECT_EQ(a.environment, b.environment);
   EXPECT_EQ(a.params_yaml, b.params_yaml);
+  EXPECT_EQ(a.event_kinds, b.event_kinds);
   ASSERT_EQ(a.events.size(), b.events.size());
   for (std::size_t i = 0; i < a.events.size(); ++i) {
-    EXPECT_EQ(a.events[i].type, b.events[i].type);
+    EXPECT_EQ(a.events[i].kind, b.events[i].kind);
     EXPECT_EQ(a.events[i].step, b.events[i].step);
     EXPECT_EQ(a.events[i].agent, b.events[i].agent);
     EXPECT_EQ(a.events[i].others, b.events[i].others);
@@ -107,7 +109,7 @@ TEST(EpisodeFile, RoundTripGivesBackEveryRecord) {
     const EpisodeRecord r = reader.Read(k);
     ExpectEqualRecords(r, records[k]);
     EXPECT_EQ(reader.Lengths()[k], records[k].length);
-    for (const auto& ev : r.events) any_kill |= ev.type == EventType::kEvaderKilled && !ev.damaged_by.empty();
+    for (const auto& ev : r.events) any_kill |= r.KindName(ev) == "evader_killed" && !ev.damaged_by.empty();
   }
   EXPECT_TRUE(any_kill);  // the attacker lists made the trip too
 }
@@ -221,6 +223,29 @@ TEST(EpisodeFile, ACorruptIndexIsRefusedNamingTheEntry) {
   }
 }
 
+// A version 1 file (made here by taking a version 2 file's event kinds away with h5py) is refused
+// with a pointer to the converter, and the one-line converter of docs/formats.md upgrades it to
+// the same episodes.
+TEST(EpisodeFile, AVersionOneFileIsRefusedUntilTheOneLineConverterUpgradesIt) {
+  const auto records = Collect(3, "random", false);
+  const std::string path = Write("version1.h5", records, false);
+  const std::string downgrade = "/usr/bin/python3 -c 'import h5py, sys; f = h5py.File(sys.argv[1], \"r+\"); "
+                                "del f.attrs[\"event_kinds\"]; f.attrs[\"version\"] = 1' " + path;
+  ASSERT_EQ(std::system(downgrade.c_str()), 0);
+  EXPECT_NE(ErrorOf(path).find(path + ": episode format version 1, whose events are numbered without the names of "
+                                      "their kinds; upgrade it to version 2 with the one-line converter of "
+                                      "docs/formats.md (\"Version 1 files\")"),
+            std::string::npos)
+      << ErrorOf(path);
+  const std::string converter = "/usr/bin/python3 -c 'import h5py, sys; f = h5py.File(sys.argv[1], \"r+\"); "
+                                "f.attrs[\"event_kinds\"] = \"evader_killed pursuer_killed island_collision "
+                                "boundary_exit arrival\"; f.attrs[\"version\"] = 2' " + path;
+  ASSERT_EQ(std::system(converter.c_str()), 0);
+  const EpisodeReader reader(path);
+  ASSERT_EQ(reader.NumEpisodes(), 3);
+  for (int k = 0; k < 3; ++k) ExpectEqualRecords(reader.Read(k), records[k]);
+}
+
 // A file crafted (here with h5py) to hold impossible values: refused where it is read, naming
 // the file, the episode and the step.
 TEST(EpisodeFile, RepeatedIdsNonFiniteStatesAndUnknownActionsAreRefused) {
@@ -305,7 +330,7 @@ with h5py.File(sys.argv[1], "r") as f:
         reward = f["steps/reward"][t0:t0 + L].sum()
         alive_end = int(f["states/alive"][s0 + L].sum())
         e0, ne = int(idx["event_offset"][k]), int(idx["event_count"][k])
-        kills = int((f["events/type"][e0:e0 + ne] == 0).sum())
+        kills = int((f["events/type"][e0:e0 + ne] == f.attrs["event_kinds"].split().index("evader_killed")).sum())
         print(k, L, int(idx["outcome"][k]), "%.4f" % reward, alive_end, kills)
 )";
   const std::string command = "/usr/bin/python3 " + script + " " + path;
@@ -321,7 +346,7 @@ with h5py.File(sys.argv[1], "r") as f:
     for (float value : r.reward) reward += value;
     int alive_end = 0, kills = 0;
     for (int a = 0; a < r.num_agents; ++a) alive_end += r.alive[r.StateIndex(r.length, a)];
-    for (const auto& ev : r.events) kills += ev.type == EventType::kEvaderKilled;
+    for (const auto& ev : r.events) kills += r.KindName(ev) == "evader_killed";
     char line[128];
     std::snprintf(line, sizeof(line), "%lld %d %d %.4f %d %d\n", static_cast<long long>(r.id), r.length,
                   static_cast<int>(r.outcome), reward, alive_end, kills);

@@ -79,7 +79,7 @@ void ExpectSameEpisode(const EpisodeRecord& g, const EpisodeRecord& r) {
   }
   ASSERT_EQ(r.events.size(), g.events.size());
   for (std::size_t i = 0; i < g.events.size(); ++i) {
-    EXPECT_EQ(r.events[i].type, g.events[i].type) << "event " << i;
+    EXPECT_EQ(r.KindName(r.events[i]), g.KindName(g.events[i])) << "event " << i;
     EXPECT_EQ(r.events[i].step, g.events[i].step) << "event " << i;
     EXPECT_EQ(r.events[i].agent, g.events[i].agent) << "event " << i;
     EXPECT_EQ(r.events[i].others, g.events[i].others) << "event " << i;

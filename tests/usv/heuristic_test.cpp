@@ -28,7 +28,7 @@ TEST(Heuristic, DefendsTheIslandWithoutWreckingABoat) {
   int wrecks = 0, engaged_assigned = 0, pursuers = 0;
   const CollectSummary summary = Play(8, 40, 1, [&](EpisodeRecord&& r) {
     for (const auto& ev : r.events) {
-      wrecks += ev.type == EventType::kIslandCollision || ev.type == EventType::kBoundaryExit;
+      wrecks += r.KindName(ev) == "island_collision" || r.KindName(ev) == "boundary_exit";
     }
     // The exact min-sum assignment of state 0: each pursuer should meet its own evader.
     const int P = r.num_learning, E = r.NumOthers();

@@ -99,7 +99,7 @@ TEST(Rules, DamageFromSeveralPursuersAddsUp) {
   while (h.finished.empty()) h.Step();
   const auto& events = h.Record().events;
   ASSERT_FALSE(events.empty());
-  EXPECT_EQ(events[0].type, EventType::kEvaderKilled);
+  EXPECT_EQ(h.Record().KindName(events[0]), "evader_killed");
   EXPECT_EQ(events[0].step, 1);
   EXPECT_EQ(events[0].agent, P);
   EXPECT_EQ(events[0].others, (std::vector<int32_t>{0, 1, 2}));
@@ -125,7 +125,7 @@ TEST(Rules, EvadersDamagePursuersWhenEvadersAttack) {
   while (g.finished.empty()) g.Step();
   const Event* first = nullptr;
   for (const auto& ev : g.Record().events) {
-    if (ev.type == EventType::kPursuerKilled && !first) first = &ev;
+    if (g.Record().KindName(ev) == "pursuer_killed" && !first) first = &ev;
   }
   ASSERT_NE(first, nullptr);
   EXPECT_EQ(first->agent, 1);
@@ -148,7 +148,7 @@ TEST(Rules, ArrivalIsALoss) {
   }
   ASSERT_EQ(g.finished.size(), 1u);
   EXPECT_EQ(g.Record().length, 1);
-  EXPECT_EQ(g.Record().events.at(0).type, EventType::kArrival);
+  EXPECT_EQ(g.Record().KindName(g.Record().events.at(0)), "arrival");
   EXPECT_EQ(g.Record().alive[g.Record().StateIndex(1, P + 2)], 1);  // arriving is not dying
 }
 
@@ -165,8 +165,8 @@ TEST(Rules, ArrivalAndLastKillOnOneStepIsALoss) {
   EXPECT_FLOAT_EQ(g.Reward(0), -9.0f);  // lose + intercept: the arriving evader still fought
   const auto& events = g.Record().events;
   ASSERT_EQ(events.size(), 2u);
-  EXPECT_EQ(events[0].type, EventType::kArrival);
-  EXPECT_EQ(events[1].type, EventType::kEvaderKilled);
+  EXPECT_EQ(g.Record().KindName(events[0]), "arrival");
+  EXPECT_EQ(g.Record().KindName(events[1]), "evader_killed");
 }
 
 TEST(Rules, KillingTheLastEvaderWins) {

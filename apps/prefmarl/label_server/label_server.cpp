@@ -678,7 +678,7 @@ struct LabelServer::Impl {
     e["alive"] = r.alive;
     e["events"] = ordered_json::array();
     for (const Event& ev : r.events) {
-      e["events"].push_back({{"type", ToString(ev.type)}, {"step", ev.step}, {"agent", ev.agent}, {"others", ev.others}});
+      e["events"].push_back({{"type", r.KindName(ev)}, {"step", ev.step}, {"agent", ev.agent}, {"others", ev.others}});
     }
     e["suggestion"] = entry.suggestion ? json::parse(ToJsonLine(*entry.suggestion)) : json(nullptr);
     std::lock_guard lock(mutex);

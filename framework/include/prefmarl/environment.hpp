@@ -36,6 +36,9 @@ struct EnvironmentSpec {
   int obs_size = 0;        // floats per learning agent's observation
   int num_actions = 0;     // discrete actions 0..num_actions-1
   int max_steps = 0;       // an episode has at most this many steps
+  // The kinds of event its records hold (Event::kind indexes this list), in the order the episode
+  // files number them: distinct snake_case names (lower-case letters, digits, '_'), at most 127.
+  std::vector<std::string> event_kinds;
 };
 
 // Fields of one agent's row in Environment::StateRows() / FinalStateRows().

@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace prefmarl {
@@ -21,21 +22,14 @@ struct AgentStates {
   int NumAgents() const { return static_cast<int>(x.size()); }
 };
 
-enum class EventType : int8_t {
-  kEvaderKilled = 0,   // agent = evader, others = pursuers that damaged it on the killing step
-  kPursuerKilled = 1,  // agent = pursuer, others = evaders that damaged it on the killing step
-  kIslandCollision = 2,  // agent = pursuer that hit the island
-  kBoundaryExit = 3,     // agent = pursuer that left the operating square
-  kArrival = 4,          // agent = evader that reached the island
-};
-const char* ToString(EventType type);  // "evader_killed", ... as in the golden files
-EventType EventTypeFromString(const std::string& text);  // throws FileError on unknown text
-
+// Something that happened to one agent on one step. Its kind is one of the event kinds the
+// environment declares (EnvironmentSpec::event_kinds, kept in every record as
+// EpisodeRecord::event_kinds and in episode files by name); `kind` indexes that list.
 struct Event {
-  EventType type;
+  int32_t kind;   // index into EpisodeRecord::event_kinds
   int32_t step;   // the step (1..length) on which it happened
   int32_t agent;  // global agent index
-  std::vector<int32_t> others;  // attackers on the killing step (kills only)
+  std::vector<int32_t> others;  // the agents involved on that step (e.g. the attackers of a kill)
   std::vector<int32_t> damaged_by;  // every agent that ever damaged it (kills only)
 };
 
@@ -67,6 +61,8 @@ struct EpisodeRecord {
 
   std::string environment;  // component name that produced it
   std::string params_yaml;  // the environment's resolved parameters
+  // The event kinds its environment declares (EnvironmentSpec::event_kinds); Event::kind indexes it.
+  std::vector<std::string> event_kinds;
 
   int NumOthers() const { return num_agents - num_learning; }
   std::size_t StateIndex(int t, int agent) const {
@@ -83,12 +79,18 @@ struct EpisodeRecord {
     return observation.data() + StepIndex(t, p) * obs_size;
   }
   bool Success() const { return IsSuccess(outcome); }
+  // The index of event kind `name` in event_kinds, -1 when the environment declares no such kind:
+  // look a kind up once per episode, then compare Event::kind.
+  int EventKind(std::string_view name) const;
+  // The name of `event`'s kind.
+  const std::string& KindName(const Event& event) const { return event_kinds[static_cast<std::size_t>(event.kind)]; }
 
   // Sizes every array for `length` steps (keeps events).
   void Allocate(int new_length, bool with_observations);
   // Throws FileError(`where` + what is inconsistent, naming the episode and the step or state) if
   // array sizes disagree with the counts, a position, heading or speed is not finite, an action
-  // is outside [-1, num_actions), or an event names an agent that does not exist.
+  // is outside [-1, num_actions), or an event is of an undeclared kind or names an agent that does
+  // not exist.
   void Validate(const std::string& where) const;
 };
 

@@ -6,6 +6,7 @@
 //   const EpisodeRecord episode = EpisodeBuilder(2, 1, 10).Track(0, {{0, 0}, {10, 0}}).Crash(1, 4).Record();
 #pragma once
 
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -21,6 +22,9 @@ class EpisodeBuilder {
     record_.num_learning = pursuers;
     record_.num_agents = pursuers + evaders;
     record_.environment = "hand_built";
+    // The event kinds of usv_pursuit (plugins/usv_domain, events.hpp), in its order, so that
+    // built records and recorded ones number their events alike.
+    record_.event_kinds = {"evader_killed", "pursuer_killed", "island_collision", "boundary_exit", "arrival"};
     record_.Allocate(length, /*with_observations=*/false);
     for (int a = 0; a < record_.num_agents; ++a) {
       const bool pursuer = a < pursuers;
@@ -63,15 +67,15 @@ class EpisodeBuilder {
     record_.combat[(static_cast<std::size_t>(t - 1) * record_.num_learning + p) * record_.NumOthers() + e] = 1;
     return *this;
   }
-  // Pursuer p hits the island (or leaves the square) on step t.
-  EpisodeBuilder& Crash(int p, int t, EventType type = EventType::kIslandCollision) {
-    record_.events.push_back({type, t, p, {}, {}});
+  // Pursuer p hits the island (or, with kind "boundary_exit", leaves the square) on step t.
+  EpisodeBuilder& Crash(int p, int t, std::string_view kind = "island_collision") {
+    record_.events.push_back({record_.EventKind(kind), t, p, {}, {}});
     return Kill(p, t);
   }
   // `agent` is killed on step t by `attackers` (global indices): the kill event and Kill().
   EpisodeBuilder& KilledBy(int agent, int t, const std::vector<int32_t>& attackers) {
-    const EventType type = agent < record_.num_learning ? EventType::kPursuerKilled : EventType::kEvaderKilled;
-    record_.events.push_back({type, t, agent, attackers, attackers});
+    const int kind = record_.EventKind(agent < record_.num_learning ? "pursuer_killed" : "evader_killed");
+    record_.events.push_back({kind, t, agent, attackers, attackers});
     return Kill(agent, t);
   }
   EpisodeBuilder& Id(int64_t id) {

@@ -22,7 +22,9 @@ namespace prefmarl {
 class Environment;
 
 inline constexpr const char* kEpisodeFormatName = "prefmarl.episodes";
-inline constexpr int kEpisodeFormatVersion = 1;
+// 2: the root attribute `event_kinds` names the kinds `/events/type` numbers (version 1 files
+// lack it; docs/formats.md gives the one-line upgrade).
+inline constexpr int kEpisodeFormatVersion = 2;
 
 // What every episode of one file shares.
 struct EpisodeFileHeader {
@@ -33,6 +35,9 @@ struct EpisodeFileHeader {
   int obs_size = 0;
   int num_actions = 0;  // size of the action set (0: not recorded, files written before it was)
   bool with_observations = true;
+  // The environment's declared event kinds (EnvironmentSpec::event_kinds); every record appended
+  // must declare the same list.
+  std::vector<std::string> event_kinds;
 
   static EpisodeFileHeader ForEnvironment(const Environment& env, bool with_observations);
 };

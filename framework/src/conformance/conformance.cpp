@@ -79,7 +79,7 @@ std::vector<EpisodeRecord> ConformanceEpisodes() {
   more_evaders.Kill(3, 1);
   add(more_evaders);
   EpisodeBuilder crashes(3, 2, 6);
-  crashes.Crash(0, 2).Crash(2, 5, EventType::kBoundaryExit);
+  crashes.Crash(0, 2).Crash(2, 5, "boundary_exit");
   add(crashes);
   // Pursuers 0 and 1 engage evader 0 and kill it on step 4; evader 1 kills pursuer 2 on step 3.
   EpisodeBuilder kills(3, 2, 6);
