@@ -14,7 +14,7 @@ namespace {
 
 constexpr double kUndefined = std::numeric_limits<double>::quiet_NaN();
 
-// What one file answered for one unit (a pursuer, or a pair at team level).
+// What one file answered for one unit (a learning agent, or a pair at team level).
 constexpr int kNoAnswer = -1;
 // Team-level categories, for the pair (lower id, higher id).
 constexpr int kLowerBetter = 0, kHigherBetter = 1, kAboutTheSame = 2;
@@ -36,7 +36,7 @@ std::map<ItemKey, Item> CollectItems(const MergeInput& input) {
   const std::size_t files = input.files.size();
   std::map<ItemKey, Item> items;
   // Units are sized by the first record of the item; records with verdicts are read before
-  // skips, which tell nothing of the number of pursuers.
+  // skips, which tell nothing of the number of learning agents.
   auto item = [&](const ItemKey& key, std::size_t units) -> Item& {
     Item& it = items[key];
     if (it.answered.empty()) {
@@ -148,7 +148,7 @@ MergeInput ReadAnnotatorFiles(const std::vector<std::string>& paths, const std::
   MergeInput input;
   input.dataset = dataset;
   std::string dataset_where = dataset_path;  // what named the dataset first, for the message
-  // Episode id -> pursuers, with where a file said so.
+  // Episode id -> learning agents, with where a file said so.
   std::map<int64_t, std::pair<std::size_t, std::string>> pursuers;
   for (std::size_t f = 0; f < paths.size(); ++f) {
     const std::string& path = paths[f];

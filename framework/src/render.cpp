@@ -12,7 +12,7 @@
 namespace prefmarl {
 namespace {
 
-// Pursuer colours in the order of the paper's Fig. 4 (green, orange, sky blue, yellow, red),
+// Learning agents' colours in the order of the paper's Fig. 4 (green, orange, sky blue, yellow, red),
 // then more for larger swarms.
 constexpr const char* kPalette[] = {"#2ca02c", "#ff7f0e", "#56b4e9", "#e6c700", "#d62728",
                                     "#9467bd", "#8c564b", "#e377c2", "#17becf", "#7f7f7f"};
@@ -192,7 +192,7 @@ std::string RenderEpisodeSvg(const EpisodeRecord& r, const Scene& scene, std::sp
   }
   for (const SceneShape& shape : scene) reach = std::max(reach, shape.Reach());
   reach = std::max(reach, 1.0);
-  // Evaders start outside the square near its corners' axes: leave room for them.
+  // Other agents may start outside the boundary (usv_pursuit's evaders): leave room for them.
   for (int a = r.num_learning; a < r.num_agents; ++a) {
     const std::size_t k = r.StateIndex(0, a);
     reach = std::max({reach, std::abs(static_cast<double>(r.x[k])), std::abs(static_cast<double>(r.y[k]))});
@@ -243,7 +243,7 @@ std::string RenderEpisodeSvg(const EpisodeRecord& r, const Scene& scene, std::sp
   for (const auto& label : labels) EvidenceOverlay(c, r, label, size);
   if (options.animate) Animation(c, r, options, size, extent);
 
-  // Legend: one line per pursuer (colour, and its poor verdicts), then the outcome.
+  // Legend: one line per learning agent (colour, and its poor verdicts), then the outcome.
   const double lx = -extent + 12 * c.unit, line = font * 1.35;
   double ly = -extent + line;
   c.out << "<g class=\"legend\">\n<rect x=\"" << SvgNumber(-extent) << "\" y=\"" << SvgNumber(-extent) << "\" width=\""

@@ -5,7 +5,7 @@
 //   ActiveLearnOptions options;          // pool, held-out set, teacher, selector, model, budget
 //   const ActiveLearnSummary summary = ActiveLearnStage(options);
 //
-// A query is what a person is shown once: at agent level one episode (all its pursuers judged),
+// A query is what a person is shown once: at agent level one episode (all its learning agents judged),
 // at team level one pair of episodes. The pool and the held-out set are encoded once; each round
 // trains on every label so far (a validation part carved from them for early stopping) and scores
 // on every pair of the held-out set, labelled by the clean evaluator. Every random choice is a
@@ -64,7 +64,7 @@ struct ActiveLearnOptions {
 struct ActiveLearnRound {
   int round = 0;
   int64_t queries = 0;   // asked so far (answered or not)
-  int64_t verdicts = 0;  // agent level: pursuer verdicts so far; team level: preferences so far
+  int64_t verdicts = 0;  // agent level: agent verdicts so far; team level: preferences so far
   int64_t skipped = 0;   // queries so far the teacher gave no answer to
   int64_t equal = 0;     // team level: "about the same" answers so far (no preference)
   int64_t pairs = 0;     // training + validation pairs of the round's fit

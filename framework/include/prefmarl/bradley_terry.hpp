@@ -1,6 +1,6 @@
 // Bradley-Terry fitting: the maximum-likelihood score of every item from pairwise comparisons,
 // solved with Ceres. Use it as a check on a learned reward model: with one free score per item
-// (e.g. per pursuer-episode of the training pairs), the fit reaches the lowest negative
+// (e.g. per agent-episode of the training pairs), the fit reaches the lowest negative
 // log-likelihood any model could reach on those comparisons, so a network's NLL can be put beside
 // that optimum. To train a network on preferences, use the framework's reward-model trainer; this
 // fits scores, not parameters of a model.
@@ -61,7 +61,7 @@ struct BtFitOptions {
   double parameter_tolerance = 1e-10;
 
   // kSparseCholesky (Ceres' SPARSE_NORMAL_CHOLESKY, through SuiteSparse) solves each step exactly:
-  // fast when the items fall into small connected groups (the pursuers of one episode) or the
+  // fast when the items fall into small connected groups (the learning agents of one episode) or the
   // graph has little fill-in (a chain), slow and memory-hungry for one large group of items
   // compared at random, whose factor fills in. kConjugateGradients (CGNR with a Jacobi
   // preconditioner) costs O(comparisons) per inner iteration whatever the graph, but needs many

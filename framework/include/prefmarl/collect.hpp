@@ -28,7 +28,7 @@ struct CollectOptions {
   uint64_t seed = 0;
   // Most likely actions instead of samples.
   bool greedy = false;
-  // Store the pursuers' observations in the records (the reward models need them; evaluators
+  // Store the learning agents' observations in the records (the reward models need them; evaluators
   // do not).
   bool with_observations = true;
   // Called about once a second and at the end.

@@ -64,7 +64,7 @@ struct ConformanceOptions {
 // reproduces the game; bad actions refused. Plays the built-in `random` policy.
 std::vector<CheckResult> CheckEnvironment(const Registry& registry, const std::string& name);
 
-// Every episode labelled (one label per pursuer, evidence inside the episode: Evaluate()'s
+// Every episode labelled (one label per learning agent, evidence inside the episode: Evaluate()'s
 // checks); a poor verdict carries evidence; deterministic; the record round-trips through JSON;
 // an inconsistent record and an unknown parameter are refused; a valid overlay. `episodes` are
 // the episodes to label (see EvaluatorEpisodes()).

@@ -31,8 +31,8 @@ namespace prefmarl {
 
 struct EnvironmentSpec {
   int num_envs = 0;        // N games in the batch
-  int num_learning = 0;    // learning agents per game (pursuers)
-  int num_agents = 0;      // all agents per game (pursuers + scripted agents)
+  int num_learning = 0;    // learning agents per game
+  int num_agents = 0;      // all agents per game (learning + scripted agents)
   int obs_size = 0;        // floats per learning agent's observation
   int num_actions = 0;     // discrete actions 0..num_actions-1
   int max_steps = 0;       // an episode has at most this many steps

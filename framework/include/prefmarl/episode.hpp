@@ -1,7 +1,7 @@
 // The episode record: everything evaluators and reward models may know about one episode.
 // Layout as in docs/formats.md ("Episode datasets"); docs/plugins.md reads one and builds one in a
-// test (episode_builder.hpp). Agents 0..P-1 are the learning agents (pursuers), P..P+E-1 the others
-// (evaders). State t is the state after step t (state 0 is the reset state), so per-state arrays
+// test (episode_builder.hpp). Agents 0..P-1 are the learning agents, P..P+E-1 the other agents
+// (scripted). State t is the state after step t (state 0 is the reset state), so per-state arrays
 // have length+1 rows and per-step arrays `length` rows; step arrays at row t belong to step t+1.
 // Arrays are row-major flat vectors; the accessors below spell out the indexing.
 #pragma once
@@ -53,8 +53,8 @@ struct EpisodeRecord {
   std::vector<int32_t> life;
   std::vector<uint8_t> alive;
   // Per step [length][P][obs_size], [length][P], [length][P], [length][P][E].
-  std::vector<float> observation;  // observation each pursuer acted on (state t), may be empty
-  std::vector<int8_t> action;      // -1 for a pursuer that was not alive
+  std::vector<float> observation;  // observation each learning agent acted on (state t), may be empty
+  std::vector<int8_t> action;      // -1 for a learning agent that was not alive
   std::vector<float> reward;
   std::vector<uint8_t> combat;     // pursuer x evader in attack range, after move, before combat
   std::vector<Event> events;

@@ -5,7 +5,7 @@
 //   /params           one attribute per environment parameter
 //   /index/*          one row per episode: id, seed, length, outcome, offsets into the rest
 //   /states/*         one row per state of every episode, [agents] wide
-//   /steps/*          one row per step of every episode, [pursuers](x obs / x evaders) wide
+//   /steps/*          one row per step of every episode, [learning agents](x obs / x others) wide
 //   /events/*         one row per event; /events/members holds the attacker lists
 #pragma once
 

@@ -1,5 +1,5 @@
 // Scoring a policy: task performance (success rate over a fixed set of seeded episodes, with a
-// 95 % interval) and preference satisfaction under each named criterion (share of pursuers
+// 95 % interval) and preference satisfaction under each named criterion (share of learning agents
 // labelled good, mean over episodes, with a 95 % interval). What `prefmarl evaluate --policy`,
 // the end of `prefmarl train` and the experiment apps report.
 #pragma once

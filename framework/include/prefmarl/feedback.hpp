@@ -26,10 +26,10 @@ FeedbackLevel FeedbackLevelFromString(const std::string& text);  // throws Confi
 
 // One preference, the only pair type of the pipeline, keyed by episode id (LabelRecord::episode,
 // EpisodeRecord::id), never by a position in some vector.
-// - Agent level: pursuer `better_agent` over pursuer `worse_agent` of one episode
+// - Agent level: learning agent `better_agent` over `worse_agent` of one episode
 //   (better_episode == worse_episode).
 // - Team level: the team of episode `better_episode` over the team of `worse_episode`; the agents
-//   are -1, and a team's reward is the sum of its pursuers' rewards.
+//   are -1, and a team's reward is the sum of its learning agents' rewards.
 struct PreferencePair {
   FeedbackLevel level = FeedbackLevel::kAgent;
   int64_t better_episode = 0;
@@ -45,12 +45,12 @@ struct PreferencePair {
 };
 
 // Every (good, poor) pair of every record, in record order, then better, then worse. An episode
-// whose pursuers are all good or all poor gives none.
+// whose learning agents are all good or all poor gives none.
 std::vector<PreferencePair> AgentLevelPairs(std::span<const LabelRecord> records);
 
 // `count` distinct team-level pairs of distinct episodes of `records` (one pool), drawn uniformly
 // among the pairs with unequal team shares (ties give no pair; the episode with the higher share
-// of good pursuers is better), reproducible from `seed`. Pass the number of agent-level pairs so
+// of good agents is better), reproducible from `seed`. Pass the number of agent-level pairs so
 // that both feedback levels see the same amount of feedback. Throws ConfigError when the pool has
 // fewer than `count` untied pairs (saying how many it has).
 std::vector<PreferencePair> TeamLevelPairs(std::span<const LabelRecord> records, std::size_t count, uint64_t seed);
@@ -99,7 +99,7 @@ std::size_t FlipTeamPairs(std::vector<PreferencePair>& pairs, double p, uint64_t
 
 // ---- Preference satisfaction ----
 
-// Mean over the records (episodes) of the share of pursuers labelled good; 0 for no records.
+// Mean over the records (episodes) of the share of learning agents labelled good; 0 for no records.
 double PreferenceSatisfaction(std::span<const LabelRecord> records);
 
 // Satisfaction of a policy under one criterion, with a 95 % interval over episodes.
@@ -113,7 +113,7 @@ struct SatisfactionStats {
   double ci_low = 0.0;
   double ci_high = 0.0;
   std::size_t agent_pairs = 0;          // agent-level pairs the records give
-  std::size_t no_pair_episodes = 0;     // episodes whose pursuers are all good or all poor
+  std::size_t no_pair_episodes = 0;     // episodes whose agents are all good or all poor
   double NoPairShare() const { return episodes ? static_cast<double>(no_pair_episodes) / episodes : 0.0; }
   // The interval in percent, "[59.8, 62.6]", or "(no interval from 1 episode)" when it is undefined.
   std::string IntervalText() const;

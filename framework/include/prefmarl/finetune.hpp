@@ -9,7 +9,7 @@
 // one model's online cost, and standardised with the ensemble's scale; reward_member k >= 0 uses
 // member k alone (its own scale), at one model's cost.
 // The reward model runs online beside the environment batch (LearnedRewardHook): at the step where
-// pursuer i's trajectory ends (termination or truncation, also when it dies early) the algorithm
+// learning agent i's trajectory ends (termination or truncation, also when it dies early) the algorithm
 // receives r + lambda * (R - mean) / std for it, mean and std those stored with the model, so
 // lambda means the same for every model and criterion. The algorithm starts from the policy
 // (its `init_from` parameter is set to finetune.policy) and its own settings decide the rest,

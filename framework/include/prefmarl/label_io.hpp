@@ -68,7 +68,7 @@ std::vector<TeamLabelRecord> ReadTeamLabelFile(const std::string& path);
 std::string ToJsonLine(const SkipRecord& record);
 SkipRecord ParseSkipLine(const std::string& line, const std::string& where);
 
-// The records of a label file of one level: agent-level label records (a verdict per pursuer) or
+// The records of a label file of one level: agent-level label records (a verdict per agent) or
 // team-level records (which of two episodes did better), and the skip records of that level.
 struct LabelFileRecords {
   FeedbackLevel level = FeedbackLevel::kAgent;

@@ -23,7 +23,7 @@ namespace prefmarl {
 
 // How one merged answer is chosen when the annotators who answered an episode (pair) differ.
 enum class MergeRule {
-  kMajority,  // per pursuer (team level: per pair) the answer most of them gave; a tie drops the item
+  kMajority,  // per agent (team level: per pair) the answer most of them gave; a tie drops the item
   kFirst,     // the answer of the first file (command-line order) that answered it
   kDrop,      // only items on which they all agree are kept
 };
@@ -55,13 +55,13 @@ struct MergeInput {
 // Reads `paths` (at least two, no file twice). Refused with FileError naming file and line: a
 // file of the other level than the first, a record of another dataset than `dataset` (the
 // episode file's fingerprint, or "" to take the first record's), a record of an episode with
-// another number of pursuers than another file gives it. Files whose records name no dataset are
+// another number of learning agents than another file gives it. Files whose records name no dataset are
 // read with a warning.
 MergeInput ReadAnnotatorFiles(const std::vector<std::string>& paths, const std::string& dataset,
                               const std::string& dataset_path);
 
 // Agreement of the annotators on one criterion, over the units every one of them answered: a
-// pursuer of an episode all gave verdicts (agent level; categories good, poor), or a pair all
+// learning agent of an episode all gave verdicts (agent level; categories good, poor), or a pair all
 // chose on (team level; categories first better, second better, about the same).
 struct CriterionAgreement {
   std::string criterion;
@@ -92,7 +92,7 @@ struct MergeResult {
 // and no comment, ordered by criterion and episode (pair).
 MergeResult MergeAnnotators(const MergeInput& input, MergeRule rule);
 
-// An annotator's agreement with an evaluator on one criterion: pursuers (agent level) or pairs
+// An annotator's agreement with an evaluator on one criterion: learning agents (agent level) or pairs
 // (team level: the evaluator prefers the higher team share, equal shares are "about the same")
 // the annotator answered, and how many of them the evaluator answers alike.
 struct EvaluatorAgreement {

@@ -52,7 +52,7 @@ std::vector<std::vector<LabelRecord>> LabelEpisodes(const EpisodeReader& reader,
 std::vector<std::vector<LabelRecord>> LabelEpisodes(const EpisodeReader& reader,
                                                     const std::vector<std::shared_ptr<Teacher>>& teachers, uint64_t seed);
 
-// Episode id -> number of pursuers of every episode of `reader`, for validating imported labels.
+// Episode id -> number of learning agents of every episode of `reader`, for validating imported labels.
 std::map<int64_t, int> PursuersByEpisode(const EpisodeReader& reader);
 
 struct LabelingOptions {
@@ -88,7 +88,7 @@ struct CriterionLabeling {
   std::size_t flipped = 0;          // agent labels flipped by the noise
   std::size_t skipped = 0;          // episodes the teacher left unanswered (no record)
   YAML::Node params;                // the evaluator's resolved parameters
-  // Share of pursuers labelled good over all episodes (clean labels), 0 for none.
+  // Share of learning agents labelled good over all episodes (clean labels), 0 for none.
   double GoodShare() const;
 };
 

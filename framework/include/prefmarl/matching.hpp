@@ -1,7 +1,7 @@
 // Exact minimum-sum one-to-one assignment (the Assignment criterion's rule, and any policy that
-// allocates pursuers to evaders the same way).
+// allocates agents to targets the same way).
 //
-// Given an n x m cost matrix (rows, e.g. pursuers; columns, e.g. evaders), find a matching that
+// Given an n x m cost matrix (rows, e.g. agents; columns, e.g. their targets), find a matching that
 // pairs every element of the smaller side with a distinct element of the other side so that the
 // sum of the matched costs is minimal. Among optimal matchings the lexicographically smallest
 // wins: compare row_to_col as a sequence over rows 0..n-1, an unmatched row counting as larger

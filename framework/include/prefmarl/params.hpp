@@ -22,7 +22,7 @@ enum class ParamType { kBool, kInt, kDouble, kString, kDoubleList, kIntList, kSt
 const char* ToString(ParamType type);
 
 // One declared parameter. Build with the fluent helpers:
-//   ParamSpec::Double("attack_range", 150.0, "m; pursuers damage evaders within this distance")
+//   ParamSpec::Double("attack_range", 150.0, "m; agents damage others within this distance")
 //       .Positive();
 struct ParamSpec {
   std::string name;
@@ -73,7 +73,7 @@ class Params {
   Params() = default;
 
   // Validates `given` (a YAML mapping or null) against `specs`; `context` names the owner in
-  // messages, e.g. "environment 'usv_pursuit'". Throws ConfigError on the first problem.
+  // messages, e.g. "environment 'my_game'". Throws ConfigError on the first problem.
   static Params Resolve(const ParamSpecs& specs, const YAML::Node& given, const std::string& context);
 
   bool GetBool(const std::string& key) const;

@@ -2,7 +2,7 @@
 // episodes and the per-agent rewards that the members of a reward-model ensemble predict for them
 // (docs/feedback_efficiency.md, "Query selection").
 //
-// A query is what a person is shown once: at agent level one episode (every pursuer judged), at
+// A query is what a person is shown once: at agent level one episode (every learning agent judged), at
 // team level one pair of episodes. The input is plain arrays, so a selector needs no reward model:
 // the caller scores the pool with each member and passes the rewards.
 //

@@ -35,7 +35,7 @@ struct ComponentInfo {
   // after the factory whose code lives in the library.
   std::shared_ptr<LoadedLibrary> library;
   std::string interface_name;  // "environment", "policy", "evaluator", "reward_model", "algorithm", ...
-  std::string name;            // short name used in configs, e.g. "usv_pursuit"
+  std::string name;            // short name used in configs, e.g. "in_circle"
   std::string summary;         // one line for `prefmarl plugins`
   ParamSpecs params;           // declared parameters (see params.hpp)
   ComponentFactory factory;

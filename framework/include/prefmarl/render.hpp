@@ -1,6 +1,6 @@
 // SVG pictures of an episode, as in the paper's Fig. 4: the scene the components supply (the
-// environment's playing area and obstacles, the criteria's regions: scene.hpp), each pursuer's
-// track in its own colour, the evaders, kills and collisions; with
+// environment's playing area and obstacles, the criteria's regions: scene.hpp), each learning agent's
+// track in its own colour, the other agents and the events; with
 // the evidence of label records drawn on top (markers with tooltips, dashed lines between the
 // agents involved), and poor agents' tracks dashed and named in the legend. Animated: the agents
 // move along their tracks (SMIL animation, plays in any web browser), which is how a person

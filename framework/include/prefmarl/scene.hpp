@@ -27,7 +27,7 @@ struct SceneShape {
   // Rectangle: half its width and half its height (m, > 0); circle: radius (m, > 0).
   double half_width = 0.0, half_height = 0.0;
   double radius = 0.0;
-  // A short name, the shape's class in SVG: lower-case letters, digits and '-' ("island").
+  // A short name, the shape's class in SVG: lower-case letters, digits and '-' ("obstacle-1").
   std::string name;
   // Its tooltip, e.g. "operating square".
   std::string title;
@@ -48,7 +48,7 @@ using Scene = std::vector<SceneShape>;
 
 const char* ToString(SceneShape::Role role);  // "boundary", "region", "obstacle"
 
-// Throws Error naming `owner` ("environment 'usv_pursuit'"), the shape and the problem for a
+// Throws Error naming `owner` ("environment 'my_game'"), the shape and the problem for a
 // size that is not a finite positive number, a centre that is not finite, or a name that is
 // empty or has other characters than lower-case letters, digits and '-'.
 void ValidateScene(const Scene& scene, const std::string& owner);

@@ -3,7 +3,7 @@
 // skipped queries, "about the same", a short memory, several annotators (docs/feedback_efficiency.md,
 // "Simulated teachers").
 //
-// A query is what a person is shown once: at agent level one episode (every pursuer judged), at
+// A query is what a person is shown once: at agent level one episode (every learning agent judged), at
 // team level a pair of episodes. Answers are label records like any others (labels.hpp): the
 // label file writers of label_io.hpp write them, and `source` names the teacher.
 //
@@ -63,7 +63,7 @@ class Teacher : public Component {
   AgentAnswer LabelEpisode(const EpisodeRecord& episode, uint64_t seed) const;
 
   // Team level: which of two episodes' teams did better under the criterion (the team share of
-  // good pursuers; a tie is kEqual for the clean teacher). Deterministic in (seed, the two ids)
+  // good learning agents; a tie is kEqual for the clean teacher). Deterministic in (seed, the two ids)
   // and symmetric: swapping the episodes gives the same answer. Error for two episodes with one
   // id, and for a kPreference whose better and worse are not the two ids.
   TeamAnswer CompareTeams(const EpisodeRecord& first, const EpisodeRecord& second, uint64_t seed) const;
@@ -90,7 +90,7 @@ class Teacher : public Component {
 // The clean team-level answer from two episodes' label records: kEqual when their team shares
 // differ by at most `margin` (0: only a tie), else kPreference for the higher share. Shares are
 // compared exactly (good counts cross-multiplied), so a margin of 0.2 includes a difference of
-// one pursuer in five.
+// one learning agent in five.
 TeamAnswer CompareTeamShares(const LabelRecord& first, const LabelRecord& second, double margin = 0.0);
 
 }  // namespace prefmarl

@@ -309,7 +309,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   histogram.y_label = "share of pursuers";
   const std::vector<Sample> samples = {{"good", summary.scores.heldout_good_rewards},
                                        {"poor", summary.scores.heldout_poor_rewards}};
-  // Team-level records give no pursuer a verdict: there is nothing to split into good and poor.
+  // Team-level records give no agent a verdict: there is nothing to split into good and poor.
   const bool given_pairs = !data.given_pairs.empty();
   if (!given_pairs) WriteFileAtomically(run.File("reward_histogram.svg"), HistogramSvg(samples, histogram));
 

@@ -371,7 +371,7 @@ std::string Pct(double share) { return fmt::format("{:.1f}", 100.0 * share); }
 std::string PctPm(const MeanStd& m) { return fmt::format("{:.1f} ± {:.1f}", 100.0 * m.mean, 100.0 * m.std); }
 
 // Table IV of one criterion: per episode of the base policy, its original return (sum over the
-// pursuers of their returns) against its learned reward (sum over the pursuers of the
+// learning agents of their returns) against its learned reward (sum over the agents of the
 // standardised R).
 Json CorrelationOf(const Config& c, const std::string& dir, const std::string& criterion) {
   const std::string folder = dir + "/correlation";
