@@ -377,25 +377,25 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
     }
   };
 
-  auto add = [&](int64_t episode, int64_t pursuer, Verdict verdict, std::vector<Evidence> evidence,
+  auto add = [&](int64_t episode, int64_t agent, Verdict verdict, std::vector<Evidence> evidence,
                  const std::string& where, int line) {
     const auto known = pursuers_by_episode.find(episode);
     if (known == pursuers_by_episode.end()) {
       throw FileError(where + ": episode " + std::to_string(episode) + " is not in the dataset (" +
                       std::to_string(pursuers_by_episode.size()) + " episodes)");
     }
-    if (pursuer < 0 || pursuer >= known->second) {
-      throw FileError(where + ": pursuer " + std::to_string(pursuer) + " is out of range; episode " +
-                      std::to_string(episode) + " has pursuers 0.." + std::to_string(known->second - 1));
+    if (agent < 0 || agent >= known->second) {
+      throw FileError(where + ": agent " + std::to_string(agent) + " is out of range; episode " +
+                      std::to_string(episode) + " has learning agents 0.." + std::to_string(known->second - 1));
     }
     Pending& pending = episodes[episode];
     if (pending.agents.empty()) {
       pending.agents.resize(known->second);
       pending.first_line = line;
     }
-    Slot& slot = pending.agents[pursuer];
+    Slot& slot = pending.agents[agent];
     if (slot.verdict && *slot.verdict != verdict) {
-      throw FileError(where + ": episode " + std::to_string(episode) + " pursuer " + std::to_string(pursuer) + " is '" +
+      throw FileError(where + ": episode " + std::to_string(episode) + " agent " + std::to_string(agent) + " is '" +
                       ToString(verdict) + "' here but '" + ToString(*slot.verdict) + "' on line " +
                       std::to_string(slot.line));
     }
@@ -428,7 +428,7 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
       }
       const auto known = pursuers_by_episode.find(record.episode);
       if (known != pursuers_by_episode.end() && static_cast<int>(record.agents.size()) != known->second) {
-        throw FileError(where + ": the record has " + std::to_string(record.agents.size()) + " pursuers; episode " +
+        throw FileError(where + ": the record has " + std::to_string(record.agents.size()) + " agents; episode " +
                         std::to_string(record.episode) + " has " + std::to_string(known->second));
       }
       note_dataset(record.dataset, where, number);
@@ -441,7 +441,8 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
       return;
     }
     RefuseTeamLevelRecord(object, where);
-    CheckKeys(object, {"episode", "pursuer", "verdict", "criterion", "dataset", "evidence"}, where,
+    // "pursuer" is what the USV game's files call the learning agent (plugins/usv_domain): still read.
+    CheckKeys(object, {"episode", "agent", "pursuer", "verdict", "criterion", "dataset", "evidence"}, where,
               "an agent verdict (or give a full label record with 'agents')");
     if (object.contains("dataset")) note_dataset(GetText(object.at("dataset"), where, "dataset"), where, number);
     if (object.contains("criterion") && GetText(object.at("criterion"), where, "criterion") != criterion) {
@@ -450,11 +451,15 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
     }
     const int64_t episode = GetInteger(Require(object, "episode", where, "the line"), where, "episode", 0);
     // Any integer: one out of the episode's range is reported with that range below.
-    const int64_t pursuer = GetInteger(Require(object, "pursuer", where, "the line"), where, "pursuer",
-                                       std::numeric_limits<int64_t>::min());
+    if (object.contains("agent") && object.contains("pursuer")) {
+      throw FileError(where + ": the line gives both 'agent' and 'pursuer'; give the agent once, as 'agent'");
+    }
+    const char* agent_key = object.contains("pursuer") ? "pursuer" : "agent";
+    const int64_t agent = GetInteger(Require(object, agent_key, where, "the line"), where, agent_key,
+                                     std::numeric_limits<int64_t>::min());
     const json& verdict = Require(object, "verdict", where, "the line");
     if (!verdict.is_string()) throw FileError(where + ": verdict " + verdict.dump() + " is not one of good, poor");
-    add(episode, pursuer, VerdictFromString(verdict.get<std::string>(), where),
+    add(episode, agent, VerdictFromString(verdict.get<std::string>(), where),
         ParseEvidenceList(object, where), where, number);
   });
 
@@ -467,7 +472,7 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
     }
     if (!missing.empty()) {
       throw FileError(path + ":" + std::to_string(pending.first_line) + ": episode " + std::to_string(episode) +
-                      " is labelled only in part; pursuers " + missing + " have no verdict");
+                      " is labelled only in part; agents " + missing + " have no verdict");
     }
     LabelRecord record;
     record.episode = episode;

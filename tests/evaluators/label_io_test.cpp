@@ -191,6 +191,23 @@ TEST_F(LabelIoTest, ImportMergesAgentLinesAndRecords) {
   EXPECT_EQ(records[1].agents[2].evidence.at(0).step, 4);
 }
 
+// A verdict line names its agent as "agent", or as "pursuer" (the USV game's files): the same labels.
+TEST_F(LabelIoTest, ImportReadsTheAgentUnderEitherKey) {
+  const std::string lines = R"({"episode": 1, "KEY": 0, "verdict": "good"})" "\n"
+                            R"({"episode": 1, "KEY": 1, "verdict": "poor"})" "\n"
+                            R"({"episode": 1, "KEY": 2, "verdict": "good"})" "\n";
+  const auto with_key = [&](const std::string& key) {
+    std::string text = lines;
+    for (std::size_t at = text.find("KEY"); at != std::string::npos; at = text.find("KEY")) text.replace(at, 3, key);
+    return ImportLabels(Write(key + ".jsonl", text), kDataset, "crossing");
+  };
+  const auto agent = with_key("agent"), pursuer = with_key("pursuer");
+  ASSERT_EQ(agent.size(), 1u);
+  ASSERT_EQ(agent[0].agents.size(), 3u);
+  EXPECT_EQ(agent[0].agents[1].verdict, Verdict::kPoor);
+  EXPECT_EQ(ToJsonLine(agent[0]), ToJsonLine(pursuer.at(0)));
+}
+
 // An import keeps who labelled a record unless --source says otherwise; verdict lines name no one.
 TEST_F(LabelIoTest, ImportKeepsTheSourceOfEachRecord) {
   LabelRecord ana = Sample(0);
@@ -215,12 +232,15 @@ TEST_F(LabelIoTest, ImportRefusesEveryInconsistencyWithFileAndLine) {
   };
   const std::vector<Case> cases = {
       {R"({"episode": 9, "pursuer": 0, "verdict": "good"})", "episode 9 is not in the dataset"},
-      {R"({"episode": 1, "pursuer": 3, "verdict": "good"})", "pursuer 3 is out of range; episode 1 has pursuers 0..2"},
-      {R"({"episode": 1, "pursuer": -1, "verdict": "good"})", "pursuer -1 is out of range"},
+      {R"({"episode": 1, "pursuer": 3, "verdict": "good"})", "agent 3 is out of range; episode 1 has learning agents 0..2"},
+      {R"({"episode": 1, "pursuer": -1, "verdict": "good"})", "agent -1 is out of range"},
       {R"({"episode": 1, "pursuer": 1, "verdict": "meh"})", "verdict 'meh' is not one of good, poor"},
       {R"({"episode": 1, "pursuer": 0, "verdict": "poor"})", "is 'poor' here but 'good' on line 1"},
       {R"({"episode": 1, "pursuer": 1, "verdict": "good", "criterion": "assignment"})", "criterion 'assignment'"},
-      {R"({"episode": 1, "agent": 1, "verdict": "good"})", "unknown key 'agent'"},
+      {R"({"episode": 1, "agnet": 1, "verdict": "good"})", "(did you mean 'agent'?)"},
+      {R"({"episode": 1, "agent": 1, "pursuer": 1, "verdict": "good"})",
+       "the line gives both 'agent' and 'pursuer'; give the agent once, as 'agent'"},
+      {R"({"episode": 1, "verdict": "good"})", "the line has no 'agent'"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.line);
@@ -233,7 +253,7 @@ TEST_F(LabelIoTest, ImportRefusesEveryInconsistencyWithFileAndLine) {
   LabelRecord two = Sample(1);
   two.agents.pop_back();
   const std::string path = Write("short.jsonl", ToJsonLine(two) + "\n");
-  EXPECT_NE(ErrorOf([&] { ImportLabels(path, kDataset, "crossing"); }).find("the record has 2 pursuers; episode 1 has 3"),
+  EXPECT_NE(ErrorOf([&] { ImportLabels(path, kDataset, "crossing"); }).find("the record has 2 agents; episode 1 has 3"),
             std::string::npos);
 }
 
@@ -248,7 +268,7 @@ TEST_F(LabelIoTest, ImportRefusesAnEpisodeLabelledOnlyInPart) {
                                  R"({"episode": 0, "pursuer": 2, "verdict": "poor"})"
                                  "\n");
   const std::string message = ErrorOf([&] { ImportLabels(path, kDataset, "crossing"); });
-  EXPECT_NE(message.find(path + ":2: episode 1 is labelled only in part; pursuers 0, 2 have no verdict"),
+  EXPECT_NE(message.find(path + ":2: episode 1 is labelled only in part; agents 0, 2 have no verdict"),
             std::string::npos)
       << message;
 }

@@ -33,14 +33,15 @@ std::vector<LabelRecord> ReadLabelFile(const std::string& path);
 
 // Labels from outside (a person, a spreadsheet, another tool), checked against the dataset they
 // are meant for. Each line of `path` is either a label record (as above) or one agent's verdict:
-//   {"episode": 12, "pursuer": 3, "verdict": "poor", "evidence": [...]}   (evidence optional)
+//   {"episode": 12, "agent": 3, "verdict": "poor", "evidence": [...]}   (evidence optional)
 // Optional "criterion" in a line must equal `criterion`; optional "dataset" (a dataset
 // fingerprint) must be the same in every line that has one, and is returned in every record
 // (empty when no line names one) for the caller to check with MatchLabelsToDataset(); skip records
 // are passed over (a skipped episode is not imported unless verdict lines label it); label
 // records that name none (an old label file) are imported with a warning. Refused, with file and line: an episode
-// id that is not a key of `pursuers_by_episode`, a pursuer index outside [0, P), an unknown
-// verdict, two different verdicts for one agent, and an episode with some pursuers unlabelled.
+// id that is not a key of `pursuers_by_episode`, an agent index outside [0, P), an unknown
+// verdict, two different verdicts for one agent, and an episode with some agents unlabelled. The
+// key "pursuer" (the USV game's files) is read as "agent"; a line may not give both.
 // Returns one record per labelled episode (ascending id), criterion `criterion`, source `source`
 // ("import" or "human:<name>"), or with `source` empty the source of the label record that gave
 // the episode, and "import" for an episode of verdict lines.
