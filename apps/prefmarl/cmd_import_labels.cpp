@@ -31,7 +31,7 @@ void Import(const ImportCommand& c) {
   }
   CheckOutputFile(c.out, FileKind::kLabelFile, {{"--episodes", c.episodes}, {"--in", c.in}});
   const EpisodeReader reader(c.episodes);
-  std::vector<LabelRecord> records = ImportLabels(c.in, PursuersByEpisode(reader), c.criterion, c.source);
+  std::vector<LabelRecord> records = ImportLabels(c.in, LearningAgentsByEpisode(reader), c.criterion, c.source);
   // Lines that name no dataset (a person's verdicts, an old label file) are taken as meant for
   // this one; ImportLabels warned about old label records.
   const DatasetMatch match = MatchLabelsToDataset(records, c.in, reader.Fingerprint(), c.episodes);

@@ -88,7 +88,7 @@ void EpisodeRecord::Validate(const std::string& where) const {
   }
   for (std::size_t i = 0; i < action.size(); ++i) {
     if (action[i] >= -1 && (num_actions <= 0 || action[i] < num_actions)) continue;
-    fail("step " + std::to_string(i / num_learning + 1) + ", pursuer " + std::to_string(i % num_learning) +
+    fail("step " + std::to_string(i / num_learning + 1) + ", agent " + std::to_string(i % num_learning) +
          ": action " + std::to_string(action[i]) + " is outside the action set (" +
          (num_actions > 0 ? "0.." + std::to_string(num_actions - 1) + ", " : std::string()) + "-1 for not alive)");
   }

@@ -316,7 +316,7 @@ void EpisodeWriter::Append(const EpisodeRecord& r) {
   if (header_.num_actions > 0) {
     for (std::size_t i = 0; i < r.action.size(); ++i) {
       if (r.action[i] >= header_.num_actions) {
-        mismatch("step " + std::to_string(i / r.num_learning + 1) + ", pursuer " + std::to_string(i % r.num_learning) +
+        mismatch("step " + std::to_string(i / r.num_learning + 1) + ", agent " + std::to_string(i % r.num_learning) +
                  ": action " + std::to_string(r.action[i]) + " is outside the action set 0.." +
                  std::to_string(header_.num_actions - 1));
       }

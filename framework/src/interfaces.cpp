@@ -51,7 +51,7 @@ LabelRecord Evaluator::Evaluate(const EpisodeRecord& episode) const {
   for (std::size_t i = 0; i < record.agents.size(); ++i) {
     for (const Evidence& e : record.agents[i].evidence) {
       const auto refuse = [&](const std::string& what) {
-        throw Error("evaluator '" + ComponentName() + "', episode " + std::to_string(episode.id) + ", pursuer " +
+        throw Error("evaluator '" + ComponentName() + "', episode " + std::to_string(episode.id) + ", agent " +
                     std::to_string(i) + ": evidence '" + e.kind + "' " + what);
       };
       if (e.kind.empty()) refuse("has no kind");

@@ -252,7 +252,7 @@ LabelRecord LabelRecordFromJson(const json& object, const std::string& where) {
   if (object.contains("dataset")) record.dataset = GetText(object.at("dataset"), where, "dataset");
   const json& agents = Require(object, "agents", where, "the record");
   if (!agents.is_array() || agents.empty()) {
-    throw FileError(where + ": 'agents' is " + agents.dump() + "; expected a non-empty array, one entry per pursuer");
+    throw FileError(where + ": 'agents' is " + agents.dump() + "; expected a non-empty array, one entry per learning agent");
   }
   for (std::size_t i = 0; i < agents.size(); ++i) {
     const json& agent = agents[i];
@@ -261,7 +261,7 @@ LabelRecord LabelRecordFromJson(const json& object, const std::string& where) {
     CheckKeys(agent, {"agent", "verdict", "evidence"}, at, "an agent entry");
     const int64_t index = GetInteger(Require(agent, "agent", at, "the entry"), at, "agent", 0);
     if (index != static_cast<int64_t>(i)) {
-      throw FileError(at + ": 'agent' is " + std::to_string(index) + "; entries must list pursuers 0, 1, ... in order");
+      throw FileError(at + ": 'agent' is " + std::to_string(index) + "; entries must list agents 0, 1, ... in order");
     }
     const json& verdict = Require(agent, "verdict", at, "the entry");
     if (!verdict.is_string()) throw FileError(at + ": verdict " + verdict.dump() + " is not one of good, poor");
@@ -348,7 +348,7 @@ void WriteLabelFile(const std::string& path, std::span<const LabelRecord> record
 
 void WriteTeamLabelFile(const std::string& path, std::span<const TeamLabelRecord> records) { WriteLines(path, records); }
 
-std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<int64_t, int>& pursuers_by_episode,
+std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<int64_t, int>& agents_by_episode,
                                       const std::string& criterion, const std::string& source) {
   struct Slot {
     std::optional<Verdict> verdict;
@@ -379,10 +379,10 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
 
   auto add = [&](int64_t episode, int64_t agent, Verdict verdict, std::vector<Evidence> evidence,
                  const std::string& where, int line) {
-    const auto known = pursuers_by_episode.find(episode);
-    if (known == pursuers_by_episode.end()) {
+    const auto known = agents_by_episode.find(episode);
+    if (known == agents_by_episode.end()) {
       throw FileError(where + ": episode " + std::to_string(episode) + " is not in the dataset (" +
-                      std::to_string(pursuers_by_episode.size()) + " episodes)");
+                      std::to_string(agents_by_episode.size()) + " episodes)");
     }
     if (agent < 0 || agent >= known->second) {
       throw FileError(where + ": agent " + std::to_string(agent) + " is out of range; episode " +
@@ -426,8 +426,8 @@ std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<in
         throw FileError(where + ": the record is for criterion '" + record.criterion + "', the import is for '" +
                         criterion + "'");
       }
-      const auto known = pursuers_by_episode.find(record.episode);
-      if (known != pursuers_by_episode.end() && static_cast<int>(record.agents.size()) != known->second) {
+      const auto known = agents_by_episode.find(record.episode);
+      if (known != agents_by_episode.end() && static_cast<int>(record.agents.size()) != known->second) {
         throw FileError(where + ": the record has " + std::to_string(record.agents.size()) + " agents; episode " +
                         std::to_string(record.episode) + " has " + std::to_string(known->second));
       }

@@ -149,7 +149,7 @@ MergeInput ReadAnnotatorFiles(const std::vector<std::string>& paths, const std::
   input.dataset = dataset;
   std::string dataset_where = dataset_path;  // what named the dataset first, for the message
   // Episode id -> learning agents, with where a file said so.
-  std::map<int64_t, std::pair<std::size_t, std::string>> pursuers;
+  std::map<int64_t, std::pair<std::size_t, std::string>> agents_of_episode;
   for (std::size_t f = 0; f < paths.size(); ++f) {
     const std::string& path = paths[f];
     for (std::size_t g = 0; g < f; ++g) {
@@ -183,10 +183,10 @@ MergeInput ReadAnnotatorFiles(const std::vector<std::string>& paths, const std::
     };
     for (const LabelRecord& r : file.records.agent) {
       check(r.dataset, r.source, r.line);
-      const auto [it, added] = pursuers.emplace(r.episode, std::make_pair(r.agents.size(), Where(path, r.line)));
+      const auto [it, added] = agents_of_episode.emplace(r.episode, std::make_pair(r.agents.size(), Where(path, r.line)));
       if (!added && it->second.first != r.agents.size()) {
         throw FileError(Where(path, r.line) + ": episode " + std::to_string(r.episode) + " has " +
-                        std::to_string(r.agents.size()) + " pursuers here, " + std::to_string(it->second.first) +
+                        std::to_string(r.agents.size()) + " agents here, " + std::to_string(it->second.first) +
                         " in " + it->second.second + "; the files judge other episodes");
       }
     }
@@ -328,7 +328,7 @@ std::vector<EvaluatorAgreement> AgreementWithEvaluator(const MergeInput& input, 
       const LabelRecord& theirs = judged(r.episode, r.line);
       if (theirs.agents.size() != r.agents.size()) {
         throw FileError(Where(file.path, r.line) + ": episode " + std::to_string(r.episode) + " has " +
-                        std::to_string(r.agents.size()) + " pursuers here, " + std::to_string(theirs.agents.size()) +
+                        std::to_string(r.agents.size()) + " agents here, " + std::to_string(theirs.agents.size()) +
                         " in " + episodes_path);
       }
       EvaluatorAgreement& a = entry(r.criterion);

@@ -76,7 +76,7 @@ std::vector<std::vector<LabelRecord>> LabelEpisodes(const EpisodeReader& reader,
   return records;
 }
 
-std::map<int64_t, int> PursuersByEpisode(const EpisodeReader& reader) {
+std::map<int64_t, int> LearningAgentsByEpisode(const EpisodeReader& reader) {
   std::map<int64_t, int> shape;
   for (int64_t i = 0; i < reader.NumEpisodes(); ++i) {
     const EpisodeRecord record = reader.Read(i);

@@ -270,7 +270,7 @@ TEST_F(MergeLabels, BadInputIsRefusedInOneLineAndNothingIsWritten) {
     WriteLabelFile(pursuers, records);
   }
   ExpectOneErrorLine(RunCli("merge-labels " + a + " " + pursuers + " --out " + out),
-                     pursuers + ":2: episode 1 has 4 pursuers here, 5 in " + a + ":2; the files judge other episodes");
+                     pursuers + ":2: episode 1 has 4 agents here, 5 in " + a + ":2; the files judge other episodes");
   const std::string team = Path("team.jsonl");
   std::ofstream(team) << R"({"schema":1,"criterion":"in_circle","source":"human:dee","dataset":"d1","better":1,"worse":0})"
                       << "\n";

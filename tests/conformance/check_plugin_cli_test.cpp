@@ -49,12 +49,12 @@ TEST(CheckPluginCli, JsonListsEveryComponentAndCheck) {
 TEST(CheckPluginCli, WrongEvaluatorsFailAndNameTheCheck) {
   const auto r = RunCli("check-plugin " + std::string(PREFMARL_WRONG_EVALUATORS));
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("FAIL  evaluator wrong_count  valid_labels: episode 0 (3 pursuers, 3 others, 0 steps): "
+  EXPECT_NE(r.output.find("FAIL  evaluator wrong_count  valid_labels: episode 0 (3 learning agents, 3 others, 0 steps): "
                           "evaluator 'wrong_count' returned 2 labels for 3 agents"),
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("FAIL  evaluator evidence_past_the_end  valid_labels: "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("FAIL  evaluator unexplained_poor  poor_verdicts_have_evidence: episode 0, pursuer 0"),
+  EXPECT_NE(r.output.find("FAIL  evaluator unexplained_poor  poor_verdicts_have_evidence: episode 0, agent 0"),
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("pass  evaluator unexplained_poor  deterministic"), std::string::npos) << r.output;

@@ -59,7 +59,7 @@ TEST(EvaluatorConformanceTest, BrokenLabelsAreRefusedByEvaluate) {
   const std::vector<std::pair<Fault, std::string>> cases = {
       {Fault::kOneLabelShort, "returned " + std::to_string(episode.num_learning - 1) + " labels for " +
                                   std::to_string(episode.num_learning) + " agents"},
-      {Fault::kStepPastTheEnd, "pursuer 1: evidence 'broken' points at step " + std::to_string(episode.length + 1) +
+      {Fault::kStepPastTheEnd, "agent 1: evidence 'broken' points at step " + std::to_string(episode.length + 1) +
                                    ", outside the episode"},
       {Fault::kUnknownOtherAgent, "names agent " + std::to_string(episode.num_agents)},
       {Fault::kHalfAPoint, "gives only one coordinate of its point"}};
@@ -81,12 +81,12 @@ TEST(EvaluatorConformanceTest, WrongEvaluatorsFailTheCheckOfTheirFault) {
     checked.emplace(component.name, std::move(component));
   }
   ASSERT_EQ(checked.size(), 3u);
-  EXPECT_TRUE(testing::FailsCheck(checked.at("wrong_count"), "valid_labels", "episode 0 (3 pursuers, 3 others, 0 steps)"));
+  EXPECT_TRUE(testing::FailsCheck(checked.at("wrong_count"), "valid_labels", "episode 0 (3 learning agents, 3 others, 0 steps)"));
   EXPECT_TRUE(testing::FailsCheck(checked.at("wrong_count"), "valid_labels", "returned 2 labels for 3 agents"));
   EXPECT_TRUE(testing::FailsCheck(checked.at("evidence_past_the_end"), "valid_labels",
                                   "evidence 'past_the_end' points at step 1, outside the episode"));
   const ComponentChecks& unexplained = checked.at("unexplained_poor");
-  EXPECT_TRUE(testing::FailsCheck(unexplained, "poor_verdicts_have_evidence", "episode 0, pursuer 0: a poor verdict without evidence"));
+  EXPECT_TRUE(testing::FailsCheck(unexplained, "poor_verdicts_have_evidence", "episode 0, agent 0: a poor verdict without evidence"));
   // Its other checks pass: the suite names the one broken promise.
   for (const CheckResult& check : unexplained.checks) {
     if (check.name != "poor_verdicts_have_evidence") {

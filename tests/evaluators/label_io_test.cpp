@@ -112,7 +112,7 @@ TEST_F(LabelIoTest, ReaderNamesFileAndLineOfTheFirstBadLine) {
       {R"({"schema":1,"episode":0,"criterion":"c","source":"s","team_share":0.5,"agents":[{"agent":0,"verdict":"good"}]})",
        "'team_share' is 0.5 but the verdicts give 1"},
       {R"({"schema":1,"episode":0,"criterion":"c","source":"s","team_share":1,"agents":[{"agent":1,"verdict":"good"}]})",
-       "entries must list pursuers 0, 1, ... in order"},
+       "entries must list agents 0, 1, ... in order"},
       {R"({"schema":1,"episode":0,"criterion":"c","source":"s","team_share":1,"agent":[]})", "unknown key 'agent'"},
       {R"({"schema":1,"episode":0,"criterion":"c","team_share":1,"agents":[{"agent":0,"verdict":"good"}]})",
        "has no 'source'"},

@@ -310,7 +310,7 @@ TEST_F(RewardCli, AWrongRecordIsNamedByItsLineNotBlamedOnAnotherDataset) {
   const std::string out = Dir() + "/wrong_records_fit";
   const std::string fit = "fit-reward --episodes " + episodes_ + " --labels " + wrong + " --model lstm --out " + out;
   ExpectRefusal(fit, wrong + ":5: the record of episode " + std::to_string(records[4].episode) + " gives verdicts of " +
-                         std::to_string(records[4].agents.size()) + " pursuers; the episode in " + episodes_ + " has " +
+                         std::to_string(records[4].agents.size()) + " agents; the episode in " + episodes_ + " has " +
                          std::to_string(records[4].agents.size() + 1),
                 out);
   records[4].agents.push_back({});

@@ -285,7 +285,7 @@ TEST(EpisodeFile, RepeatedIdsNonFiniteStatesAndUnknownActionsAreRefused) {
       << read_error(inf, 2);
   const int actions = env->Spec().num_actions;
   const std::string action = craft("action.h5", "f['steps/action'][2, 4] = " + std::to_string(actions));
-  EXPECT_NE(read_error(action, 0).find(action + ": episode 0: step 3, pursuer 4: action " + std::to_string(actions) +
+  EXPECT_NE(read_error(action, 0).find(action + ": episode 0: step 3, agent 4: action " + std::to_string(actions) +
                                        " is outside the action set (0.." + std::to_string(actions - 1)),
             std::string::npos)
       << read_error(action, 0);

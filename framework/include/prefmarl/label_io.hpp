@@ -39,13 +39,13 @@ std::vector<LabelRecord> ReadLabelFile(const std::string& path);
 // (empty when no line names one) for the caller to check with MatchLabelsToDataset(); skip records
 // are passed over (a skipped episode is not imported unless verdict lines label it); label
 // records that name none (an old label file) are imported with a warning. Refused, with file and line: an episode
-// id that is not a key of `pursuers_by_episode`, an agent index outside [0, P), an unknown
+// id that is not a key of `agents_by_episode`, an agent index outside [0, P), an unknown
 // verdict, two different verdicts for one agent, and an episode with some agents unlabelled. The
 // key "pursuer" (the USV game's files) is read as "agent"; a line may not give both.
 // Returns one record per labelled episode (ascending id), criterion `criterion`, source `source`
 // ("import" or "human:<name>"), or with `source` empty the source of the label record that gave
 // the episode, and "import" for an episode of verdict lines.
-std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<int64_t, int>& pursuers_by_episode,
+std::vector<LabelRecord> ImportLabels(const std::string& path, const std::map<int64_t, int>& agents_by_episode,
                                       const std::string& criterion, const std::string& source = "");
 
 // Team-level records (labels.hpp), JSON Lines like the agent-level ones:

@@ -53,7 +53,7 @@ std::vector<std::vector<LabelRecord>> LabelEpisodes(const EpisodeReader& reader,
                                                     const std::vector<std::shared_ptr<Teacher>>& teachers, uint64_t seed);
 
 // Episode id -> number of learning agents of every episode of `reader`, for validating imported labels.
-std::map<int64_t, int> PursuersByEpisode(const EpisodeReader& reader);
+std::map<int64_t, int> LearningAgentsByEpisode(const EpisodeReader& reader);
 
 struct LabelingOptions {
   // Episode dataset (HDF5, written by rollout / collect) whose every episode is labelled.

@@ -71,17 +71,17 @@ std::vector<EpisodeRecord> ConformanceEpisodes() {
   auto add = [&](EpisodeBuilder& builder) { episodes.push_back(builder.Id(static_cast<int64_t>(episodes.size())).Record()); };
   EpisodeBuilder no_step(3, 3, 0);
   add(no_step);
-  // More pursuers than evaders, a pursuer on a track across the origin, one dead after step 2.
-  EpisodeBuilder more_pursuers(4, 2, 3);
-  more_pursuers.Track(1, {{-300, -300}, {-100, -100}, {100, 100}, {300, 300}}).Kill(0, 2);
-  add(more_pursuers);
-  EpisodeBuilder more_evaders(2, 5, 3);
-  more_evaders.Kill(3, 1);
-  add(more_evaders);
+  // More learning agents than others, one on a track across the origin, one dead after step 2.
+  EpisodeBuilder more_learning(4, 2, 3);
+  more_learning.Track(1, {{-300, -300}, {-100, -100}, {100, 100}, {300, 300}}).Kill(0, 2);
+  add(more_learning);
+  EpisodeBuilder more_others(2, 5, 3);
+  more_others.Kill(3, 1);
+  add(more_others);
   EpisodeBuilder crashes(3, 2, 6);
   crashes.Crash(0, 2).Crash(2, 5, "boundary_exit");
   add(crashes);
-  // Pursuers 0 and 1 engage evader 0 and kill it on step 4; evader 1 kills pursuer 2 on step 3.
+  // Learning agents 0 and 1 engage other agent 3 and kill it on step 4; agent 4 kills agent 2 on step 3.
   EpisodeBuilder kills(3, 2, 6);
   for (int t = 1; t <= 4; ++t) kills.Engage(t, 0, 0).Engage(t, 1, 0);
   kills.Track(3, {{-400, 1500}, {-400, 1000}, {-400, 500}, {-400, 0}}).KilledBy(3, 4, {0, 1}).KilledBy(2, 3, {4});

@@ -175,7 +175,7 @@ std::vector<CheckResult> CheckEnvironment(const Registry& registry, const std::s
     for (std::size_t k = 0; k < seen_action.size(); ++k) {
       const int t = static_cast<int>(k / s.num_learning), p = static_cast<int>(k % s.num_learning);
       const int expected = r.alive[r.StateIndex(t, p)] ? seen_action[k] : -1;
-      Require(r.action[k] == expected, "step row " + std::to_string(t) + ", pursuer " + std::to_string(p) +
+      Require(r.action[k] == expected, "step row " + std::to_string(t) + ", learning agent " + std::to_string(p) +
                                            ": recorded action " + std::to_string(r.action[k]) + ", expected " +
                                            std::to_string(expected));
     }

@@ -23,7 +23,7 @@ std::vector<CheckResult> CheckEvaluator(const Registry& registry, const std::str
       try {
         records.push_back(evaluator->Evaluate(episode));
       } catch (const Error& e) {
-        Fail("episode " + std::to_string(episode.id) + " (" + std::to_string(episode.num_learning) + " pursuers, " +
+        Fail("episode " + std::to_string(episode.id) + " (" + std::to_string(episode.num_learning) + " learning agents, " +
              std::to_string(episode.NumOthers()) + " others, " + std::to_string(episode.length) + " steps): " + e.what());
       }
     }
@@ -34,7 +34,7 @@ std::vector<CheckResult> CheckEvaluator(const Registry& registry, const std::str
     for (const LabelRecord& record : records) {
       for (std::size_t i = 0; i < record.agents.size(); ++i) {
         if (record.agents[i].verdict == Verdict::kPoor && record.agents[i].evidence.empty()) {
-          Fail("episode " + std::to_string(record.episode) + ", pursuer " + std::to_string(i) +
+          Fail("episode " + std::to_string(record.episode) + ", agent " + std::to_string(i) +
                ": a poor verdict without evidence");
         }
       }

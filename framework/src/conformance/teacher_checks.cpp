@@ -118,11 +118,11 @@ std::vector<CheckResult> CheckTeacher(const Registry& registry, const std::strin
           for (std::size_t i = 0; i < record.agents.size(); ++i) {
             const AgentLabel& label = record.agents[i];
             Require(label.verdict == Verdict::kGood || !label.evidence.empty(),
-                    where + ", pursuer " + std::to_string(i) + ": a poor verdict without evidence");
+                    where + ", agent " + std::to_string(i) + ": a poor verdict without evidence");
             for (const Evidence& evidence : label.evidence) {
               for (const int32_t step : {evidence.step, evidence.other_step}) {
                 Require(step >= -1 && step <= episode.length,
-                        where + ", pursuer " + std::to_string(i) + ": evidence '" + evidence.kind + "' points at step " +
+                        where + ", agent " + std::to_string(i) + ": evidence '" + evidence.kind + "' points at step " +
                             std::to_string(step) + ", outside the episode (0.." + std::to_string(episode.length) + ")");
               }
             }

@@ -290,7 +290,7 @@ RewardData LoadRewardData(const std::string& episodes_path, const std::string& l
     const LabelRecord& label = labels[label_of.at(record.id)];
     if (static_cast<int>(label.agents.size()) != record.num_learning) {
       throw ConfigError(RecordWhere(labels_path, label.line) + ": the record of episode " + std::to_string(record.id) +
-                        " gives verdicts of " + std::to_string(label.agents.size()) + " pursuers; the episode in " +
+                        " gives verdicts of " + std::to_string(label.agents.size()) + " agents; the episode in " +
                         episodes_path + " has " + std::to_string(record.num_learning) +
                         (label.dataset.empty() ? "; the labels name no episode dataset, so they may be another dataset's"
                                                : ""));

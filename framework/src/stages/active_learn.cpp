@@ -399,7 +399,7 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
   if (heldout.agent_pairs.empty()) {
     throw ConfigError("active-learn: the " + std::to_string(heldout_labels.size()) + " episodes of --heldout " +
                       options.heldout_path + " give no agent-level pairs under '" + options.evaluator +
-                      "' (every pursuer good, or every one poor): nothing to score on");
+                      "' (every agent good, or every one poor): nothing to score on");
   }
   if (level == FeedbackLevel::kTeam) {
     heldout.team_pairs = TeamLevelPairs(heldout_labels, heldout.agent_pairs.size(), kHeldoutTeamSeed);
