@@ -49,12 +49,12 @@ TEST(CheckPluginCli, JsonListsEveryComponentAndCheck) {
 TEST(CheckPluginCli, WrongEvaluatorsFailAndNameTheCheck) {
   const auto r = RunCli("check-plugin " + std::string(PREFMARL_WRONG_EVALUATORS));
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("FAIL  evaluator wrong_count  valid_labels: episode 0 (3 pursuers, 3 others, 0 steps): "
+  EXPECT_NE(r.output.find("FAIL  evaluator wrong_count  valid_labels: episode 0 (3 learning agents, 3 others, 0 steps): "
                           "evaluator 'wrong_count' returned 2 labels for 3 agents"),
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("FAIL  evaluator evidence_past_the_end  valid_labels: "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("FAIL  evaluator unexplained_poor  poor_verdicts_have_evidence: episode 0, pursuer 0"),
+  EXPECT_NE(r.output.find("FAIL  evaluator unexplained_poor  poor_verdicts_have_evidence: episode 0, agent 0"),
             std::string::npos)
       << r.output;
   EXPECT_NE(r.output.find("pass  evaluator unexplained_poor  deterministic"), std::string::npos) << r.output;
@@ -122,6 +122,10 @@ TEST(CheckPluginCli, BrokenLibrariesGiveTheLoadersMessage) {
                       "undefined symbol: prefmarl_fixture_symbol_that_does_not_exist");
   ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_wrong_version.so",
                       "was built for plugin API version " + std::to_string(PREFMARL_PLUGIN_API_VERSION + 41));
+  ExpectLoaderRefusal(fixtures + "/prefmarl_fixture_old_version.so",
+                      "(plugin 'fixture_old_version') was built for plugin API version " +
+                          std::to_string(PREFMARL_PLUGIN_API_VERSION - 1) + " but this prefmarl uses version " +
+                          std::to_string(PREFMARL_PLUGIN_API_VERSION) + "; rebuild the plugin");
   ExpectLoaderRefusal(fixtures + "/no_such_plugin.so", "cannot load plugin library " + fixtures + "/no_such_plugin.so");
   // A name another loaded library has: both libraries named.
   const std::string folder = testing::ProcessTempDir("check_plugin_duplicate");

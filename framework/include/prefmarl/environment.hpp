@@ -31,11 +31,14 @@ namespace prefmarl {
 
 struct EnvironmentSpec {
   int num_envs = 0;        // N games in the batch
-  int num_learning = 0;    // learning agents per game (pursuers)
-  int num_agents = 0;      // all agents per game (pursuers + scripted agents)
+  int num_learning = 0;    // learning agents per game
+  int num_agents = 0;      // all agents per game (learning + scripted agents)
   int obs_size = 0;        // floats per learning agent's observation
   int num_actions = 0;     // discrete actions 0..num_actions-1
   int max_steps = 0;       // an episode has at most this many steps
+  // The kinds of event its records hold (Event::kind indexes this list), in the order the episode
+  // files number them: distinct snake_case names (lower-case letters, digits, '_'), at most 127.
+  std::vector<std::string> event_kinds;
 };
 
 // Fields of one agent's row in Environment::StateRows() / FinalStateRows().
