@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job (README): install what is missing, build, list the plugins, then reproduce the
-# paper's pipeline on small budgets (configs/reproduce/quick.yaml, a few minutes on 2 cores) from
+# paper's pipeline on small budgets (configs/reproduce/quick.yaml, about 5 minutes on 2 cores after the build) from
 # the committed base policy: a labelled dataset, reward models at both feedback levels and under
 # label noise, fine-tuning per criterion, the lambda sweep and the correlation table, written to
 # runs/main-<time>/ with report.md holding every table and figure beside the paper's numbers.

@@ -4,13 +4,14 @@ environment:
   name: usv_pursuit
   params: {num_envs: 100, num_threads: 2}
 dataset:
-  episodes: 600
+  episodes: 2000
   seed: 101
 reward:
   models: [gnn_gru, lstm]
   levels: [agent, team]
   noise_percent: [0, 10]
-  training: {max_epochs: 2, patience: 1}
+  training: {max_epochs: 6, patience: 6}
+  team_training: {max_epochs: 2, patience: 2}
 finetune:
   config: configs/finetune.yaml
   set: [total_env_steps=300000, checkpoint_interval=100000, algorithm.params.freeze_actor_steps=100000, algorithm.params.batch_size=50000, algorithm.params.minibatch_size=2500, environment.params.num_envs=100]
