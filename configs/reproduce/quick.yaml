@@ -1,4 +1,4 @@
-# The paper's pipeline on small budgets: every stage, table and figure of paper.yaml in about six
+# The paper's pipeline on small budgets: every stage, table and figure of paper.yaml in about five
 # minutes on 2 cores. The budgets are chosen so that the agent-level gnn_gru models are well above
 # chance (2,000 episodes, 6 epochs; the team-level fits, which score two episodes per pair, 2) and
 # fine-tuning visibly moves InCircle and Crossing; the report's first section says what was shown.
