@@ -109,32 +109,61 @@ Scene Environment::StaticScene() const {
 
 Scene Environment::DoStaticScene() const { return {}; }
 
+namespace {
+
+bool IsSnakeCase(const std::string& name) {
+  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
+  });
+}
+
+// ConfigError when a name of `names` is not snake_case or repeats an earlier one.
+void RequireDistinctSnakeCase(const std::vector<std::string>& names, const char* what, const std::string& where) {
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    if (!IsSnakeCase(names[k]) || std::find(names.begin(), names.begin() + k, names[k]) != names.begin() + k) {
+      throw ConfigError(where + ": " + what + " '" + names[k] +
+                        "' is empty, repeated or not snake_case (lower-case letters, digits and '_')");
+    }
+  }
+}
+
+}  // namespace
+
+void ValidateDeclaration(const EnvironmentSpec& spec, const std::string& where) {
+  // Episode files number the kinds in an int8 column and store their names.
+  if (spec.event_kinds.size() > 127) {
+    throw ConfigError(where + ": " + std::to_string(spec.event_kinds.size()) + " event kinds declared; at most 127");
+  }
+  RequireDistinctSnakeCase(spec.event_kinds, "event kind", where);
+  RequireDistinctSnakeCase(spec.pair_flags, "pair flag", where);
+  for (const std::string& flag : spec.pair_flags) {
+    if (flag == "observation" || flag == "action" || flag == "reward") {
+      throw ConfigError(where + ": pair flag '" + flag + "' is named as a per-step array every record has (observation, action, reward)");
+    }
+  }
+  std::vector<std::string> fields;
+  for (const StateFieldSpec& field : spec.state_fields) {
+    if (field.name == "x" || field.name == "y" || field.name == "alive") {
+      throw ConfigError(where + ": state field '" + field.name + "' is one every record has already (x, y, alive)");
+    }
+    fields.push_back(field.name);
+  }
+  RequireDistinctSnakeCase(fields, "state field", where);
+}
+
 void Environment::InitBatch(const EnvironmentSpec& spec) {
   if (spec.num_envs <= 0 || spec.num_learning <= 0 || spec.num_agents < spec.num_learning ||
       spec.obs_size <= 0 || spec.num_actions <= 0 || spec.max_steps <= 0) {
     throw ConfigError("environment: invalid batch sizes (num_envs " + std::to_string(spec.num_envs) +
                       ", learning agents " + std::to_string(spec.num_learning) + ")");
   }
-  // Episode files number the kinds in an int8 column and store their names.
-  if (spec.event_kinds.size() > 127) {
-    throw ConfigError("environment: " + std::to_string(spec.event_kinds.size()) + " event kinds declared; at most 127");
-  }
-  for (std::size_t k = 0; k < spec.event_kinds.size(); ++k) {
-    const std::string& name = spec.event_kinds[k];
-    const bool snake_case = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-      return (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_';
-    });
-    if (!snake_case || std::find(spec.event_kinds.begin(), spec.event_kinds.begin() + k, name) != spec.event_kinds.begin() + k) {
-      throw ConfigError("environment: event kind '" + name +
-                        "' is empty, repeated or not snake_case (lower-case letters, digits and '_')");
-    }
-  }
+  ValidateDeclaration(spec, "environment");
   spec_ = spec;
   const std::size_t agents = static_cast<std::size_t>(spec.num_envs) * spec.num_learning;
   observations_.assign(agents * spec.obs_size, 0.0f);
   final_observations_.assign(agents * spec.obs_size, 0.0f);
   rewards_.assign(agents, 0.0f);
-  states_.assign(static_cast<std::size_t>(spec.num_envs) * spec.num_agents * kNumStateFields, 0.0f);
+  states_.assign(static_cast<std::size_t>(spec.num_envs) * spec.num_agents * StateRowWidth(spec), 0.0f);
   final_states_.assign(states_.size(), 0.0f);
   alive_.assign(agents, 0);
   agent_done_.assign(agents, 0);
@@ -157,19 +186,18 @@ void Environment::SetNumThreads(int num_threads) {
 
 void Environment::DoWriteState(int env, float* rows) const {
   const AgentStates state = State(env);
+  const int width = StateRowWidth(spec_);
   for (int i = 0; i < state.NumAgents(); ++i) {
-    float* row = rows + static_cast<std::size_t>(i) * kNumStateFields;
-    row[kStateX] = static_cast<float>(state.x[i]);
-    row[kStateY] = static_cast<float>(state.y[i]);
-    row[kStateTheta] = static_cast<float>(state.theta[i]);
-    row[kStateSpeed] = static_cast<float>(state.v[i]);
-    row[kStateLife] = static_cast<float>(state.life[i]);
-    row[kStateAlive] = state.alive[i] ? 1.0f : 0.0f;
+    float* row = rows + static_cast<std::size_t>(i) * width;
+    row[kStateRowX] = static_cast<float>(state.x[i]);
+    row[kStateRowY] = static_cast<float>(state.y[i]);
+    for (std::size_t f = 0; f < state.fields.size(); ++f) row[kStateRowFirstField + f] = static_cast<float>(state.fields[f][i]);
+    row[StateRowAlive(spec_)] = state.alive[i] ? 1.0f : 0.0f;
   }
 }
 
 void Environment::WriteState(int env) {
-  DoWriteState(env, states_.data() + static_cast<std::size_t>(env) * spec_.num_agents * kNumStateFields);
+  DoWriteState(env, states_.data() + static_cast<std::size_t>(env) * spec_.num_agents * StateRowWidth(spec_));
 }
 
 void Environment::StartEpisode(int env, int64_t id, uint64_t seed) {
@@ -185,6 +213,8 @@ void Environment::StartEpisode(int env, int64_t id, uint64_t seed) {
     record.seed = seed;
     record.environment = ComponentName();
     record.params_yaml = ResolvedParams().ToYamlString();
+    record.state_fields = spec_.state_fields;
+    record.pair_flags = spec_.pair_flags;
     record.event_kinds = spec_.event_kinds;
     record.events.clear();
     DoBeginRecord(env, record);
@@ -215,6 +245,10 @@ void Environment::ResetFromState(int env, const AgentStates& state, int64_t epis
     throw ConfigError("environment: a state of " + std::to_string(state.NumAgents()) +
                       " agents was given, the game has " + std::to_string(spec_.num_agents));
   }
+  if (state.fields.size() != spec_.state_fields.size()) {
+    throw ConfigError("environment: a state of " + std::to_string(state.fields.size()) + " fields was given, the game declares " +
+                      std::to_string(spec_.state_fields.size()));
+  }
   DoResetFromState(env, state);
   StartEpisode(env, episode_id, 0);
   action_rng_[env].Seed(action_seed);
@@ -240,7 +274,7 @@ void Environment::Step(std::span<const int32_t> actions) {
   // Bookkeeping and auto-reset run in game order, so episode numbers do not depend on threads.
   const int agents = spec_.num_learning;
   const std::size_t obs_block = static_cast<std::size_t>(agents) * spec_.obs_size;
-  const std::size_t state_block = static_cast<std::size_t>(spec_.num_agents) * kNumStateFields;
+  const std::size_t state_block = static_cast<std::size_t>(spec_.num_agents) * StateRowWidth(spec_);
   for (int e = 0; e < spec_.num_envs; ++e) {
     ++episode_step_[e];
     WriteState(e);

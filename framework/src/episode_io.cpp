@@ -25,7 +25,7 @@ constexpr uint64_t kIndexChunk = 1024;
 
 const char* const kIndexNames[] = {"id", "seed", "length", "outcome", "state_offset", "step_offset",
                                    "event_offset", "event_count"};
-const char* const kStateNames[] = {"x", "y", "theta", "v", "life", "alive"};
+const char* const kStateNames[] = {"x", "y", "alive"};
 const char* const kEventNames[] = {"type", "step", "agent", "attackers_offset", "attackers_count",
                                    "damaged_by_offset", "damaged_by_count", "members"};
 
@@ -82,29 +82,74 @@ EpisodeFileHeader EpisodeFileHeader::ForEnvironment(const Environment& env, bool
   header.obs_size = env.Spec().obs_size;
   header.num_actions = env.Spec().num_actions;
   header.with_observations = with_observations;
+  header.state_fields = env.Spec().state_fields;
+  header.pair_flags = env.Spec().pair_flags;
   header.event_kinds = env.Spec().event_kinds;
+  return header;
+}
+
+EpisodeFileHeader EpisodeFileHeader::ForRecord(const EpisodeRecord& record) {
+  EpisodeFileHeader header;
+  header.environment = record.environment;
+  header.params_yaml = record.params_yaml;
+  header.num_learning = record.num_learning;
+  header.num_agents = record.num_agents;
+  header.obs_size = record.obs_size;
+  header.num_actions = record.num_actions;
+  header.with_observations = !record.observation.empty();
+  header.state_fields = record.state_fields;
+  header.pair_flags = record.pair_flags;
+  header.event_kinds = record.event_kinds;
   return header;
 }
 
 namespace {
 
-// The root attribute `event_kinds`: the names separated by single spaces.
-std::string EventKindsAttribute(const std::vector<std::string>& kinds) {
+// The root attributes `event_kinds` and `pair_flags`: the names separated by single spaces.
+std::string NamesAttribute(const std::vector<std::string>& names) {
   std::string text;
-  for (const std::string& kind : kinds) text += (text.empty() ? "" : " ") + kind;
+  for (const std::string& name : names) text += (text.empty() ? "" : " ") + name;
   return text;
 }
 
-std::vector<std::string> EventKindsFromAttribute(const std::string& text) {
-  std::vector<std::string> kinds;
+std::vector<std::string> NamesFromAttribute(const std::string& text) {
+  std::vector<std::string> names;
   std::size_t begin = 0;
   while (begin < text.size()) {
     std::size_t end = text.find(' ', begin);
     if (end == std::string::npos) end = text.size();
-    if (end > begin) kinds.push_back(text.substr(begin, end - begin));
+    if (end > begin) names.push_back(text.substr(begin, end - begin));
     begin = end + 1;
   }
-  return kinds;
+  return names;
+}
+
+// The root attribute `state_fields`: name:type (float32 or int32) for each field, separated by
+// single spaces.
+const char* StoredType(FieldType type) { return type == FieldType::kCount ? "int32" : "float32"; }
+
+std::string StateFieldsAttribute(const std::vector<StateFieldSpec>& fields) {
+  std::vector<std::string> items;
+  for (const StateFieldSpec& field : fields) items.push_back(field.name + ":" + StoredType(field.type));
+  return NamesAttribute(items);
+}
+
+std::vector<StateFieldSpec> StateFieldsFromAttribute(const std::string& text, const std::string& where) {
+  std::vector<StateFieldSpec> fields;
+  for (const std::string& item : NamesFromAttribute(text)) {
+    const std::size_t colon = item.find(':');
+    const std::string type = colon == std::string::npos ? std::string() : item.substr(colon + 1);
+    if (type != "float32" && type != "int32") {
+      throw FileError(where + ": root attribute 'state_fields' has '" + item + "'; expected name:float32 or name:int32");
+    }
+    fields.push_back({item.substr(0, colon), type == "int32" ? FieldType::kCount : FieldType::kReal});
+  }
+  return fields;
+}
+
+// A count field's values as the int32 the file stores and the fingerprint hashes.
+std::vector<int32_t> CountValues(const std::vector<float>& values) {
+  return std::vector<int32_t>(values.begin(), values.end());
 }
 
 // The parameters' text without the lines of the batch (`num_envs: 16`, `num_threads: 2`): how many
@@ -142,11 +187,23 @@ void DatasetFingerprint::Add(const EpisodeRecord& r) {
   const int64_t scalars[] = {r.id, static_cast<int64_t>(r.seed), r.length, static_cast<int64_t>(r.outcome),
                              static_cast<int64_t>(r.events.size())};
   hash_.Mix(scalars, sizeof(scalars));
-  for (const auto* column : {&r.x, &r.y, &r.theta, &r.v, &r.reward}) hash_.Mix(column->data(), column->size() * sizeof(float));
-  hash_.Mix(r.life.data(), r.life.size() * sizeof(int32_t));
+  // Real columns, then count columns, then bytes: the order of the version 2 layout, whose fixed
+  // columns were those of usv_pursuit's declaration, so that its datasets keep their fingerprints.
+  const auto mix_floats = [&](const std::vector<float>& column) { hash_.Mix(column.data(), column.size() * sizeof(float)); };
+  mix_floats(r.x);
+  mix_floats(r.y);
+  for (std::size_t f = 0; f < r.state_fields.size(); ++f) {
+    if (r.state_fields[f].type == FieldType::kReal) mix_floats(r.field_values[f]);
+  }
+  mix_floats(r.reward);
+  for (std::size_t f = 0; f < r.state_fields.size(); ++f) {
+    if (r.state_fields[f].type != FieldType::kCount) continue;
+    const std::vector<int32_t> counts = CountValues(r.field_values[f]);
+    hash_.Mix(counts.data(), counts.size() * sizeof(int32_t));
+  }
   hash_.Mix(r.alive.data(), r.alive.size());
   hash_.Mix(r.action.data(), r.action.size());
-  hash_.Mix(r.combat.data(), r.combat.size());
+  for (const auto& flags : r.flag_values) hash_.Mix(flags.data(), flags.size());
   for (const Event& ev : r.events) {
     const int32_t fields[] = {ev.kind, ev.step, ev.agent, static_cast<int32_t>(ev.others.size()),
                               static_cast<int32_t>(ev.damaged_by.size())};
@@ -210,7 +267,7 @@ struct EpisodeWriter::State {
   std::vector<std::unique_ptr<internal::ColumnBase>> columns;
 
   template <typename T>
-  Column<T>* Make(h5::Group& group, const char* name, const std::vector<uint64_t>& inner, uint64_t chunk_rows) {
+  Column<T>* Make(h5::Group& group, const std::string& name, const std::vector<uint64_t>& inner, uint64_t chunk_rows) {
     auto column = std::make_unique<Column<T>>(group, name, inner, chunk_rows);
     Column<T>* raw = column.get();
     columns.push_back(std::move(column));
@@ -221,13 +278,15 @@ struct EpisodeWriter::State {
   Column<uint64_t>* seed;
   Column<int32_t>*length, *event_count;
   Column<int8_t>* outcome;
-  Column<float>*x, *y, *theta, *v;
-  Column<int32_t>* life;
+  Column<float>*x, *y;
   Column<uint8_t>* alive;
+  // Per declared state field: its real column, or its count column (the other null).
+  std::vector<Column<float>*> real_fields;
+  std::vector<Column<int32_t>*> count_fields;
   Column<float>* observation = nullptr;
   Column<int8_t>* action;
   Column<float>* reward;
-  Column<uint8_t>* combat;
+  std::vector<Column<uint8_t>*> pair_flags;
   Column<int8_t>* event_type;
   Column<int32_t>*event_step, *event_agent, *attackers_count, *damaged_count, *members;
   Column<int64_t>*attackers_offset, *damaged_offset;
@@ -238,6 +297,11 @@ EpisodeWriter::EpisodeWriter(const std::string& path, EpisodeFileHeader header)
   if (header_.num_learning <= 0 || header_.num_agents < header_.num_learning || header_.obs_size <= 0) {
     throw ConfigError(path + ": episode file header has invalid agent counts");
   }
+  EnvironmentSpec declaration;
+  declaration.state_fields = header_.state_fields;
+  declaration.pair_flags = header_.pair_flags;
+  declaration.event_kinds = header_.event_kinds;
+  ValidateDeclaration(declaration, path);
   State& s = *state_;
   s.file.emplace(h5::File::Create(path));
   h5::Group& root = s.file->Root();
@@ -250,7 +314,9 @@ EpisodeWriter::EpisodeWriter(const std::string& path, EpisodeFileHeader header)
   root.SetAttribute("obs_size", static_cast<int64_t>(header_.obs_size));
   root.SetAttribute("num_actions", static_cast<int64_t>(header_.num_actions));
   root.SetAttribute("with_observations", static_cast<int64_t>(header_.with_observations));
-  root.SetAttribute("event_kinds", EventKindsAttribute(header_.event_kinds));
+  root.SetAttribute("state_fields", StateFieldsAttribute(header_.state_fields));
+  root.SetAttribute("pair_flags", NamesAttribute(header_.pair_flags));
+  root.SetAttribute("event_kinds", NamesAttribute(header_.event_kinds));
   root.SetAttribute("num_episodes", static_cast<int64_t>(0));
   h5::Group params = root.CreateGroup("params");
   WriteParamAttributes(params, header_.params_yaml);
@@ -269,10 +335,12 @@ EpisodeWriter::EpisodeWriter(const std::string& path, EpisodeFileHeader header)
   h5::Group& states = s.states.emplace(root.CreateGroup("states"));
   s.x = s.Make<float>(states, "x", {A}, kStateChunk);
   s.y = s.Make<float>(states, "y", {A}, kStateChunk);
-  s.theta = s.Make<float>(states, "theta", {A}, kStateChunk);
-  s.v = s.Make<float>(states, "v", {A}, kStateChunk);
-  s.life = s.Make<int32_t>(states, "life", {A}, kStateChunk);
   s.alive = s.Make<uint8_t>(states, "alive", {A}, kStateChunk);
+  for (const StateFieldSpec& field : header_.state_fields) {
+    const bool count = field.type == FieldType::kCount;
+    s.real_fields.push_back(count ? nullptr : s.Make<float>(states, field.name, {A}, kStateChunk));
+    s.count_fields.push_back(count ? s.Make<int32_t>(states, field.name, {A}, kStateChunk) : nullptr);
+  }
 
   h5::Group& steps = s.steps.emplace(root.CreateGroup("steps"));
   if (header_.with_observations) {
@@ -280,7 +348,7 @@ EpisodeWriter::EpisodeWriter(const std::string& path, EpisodeFileHeader header)
   }
   s.action = s.Make<int8_t>(steps, "action", {P}, kStepChunk);
   s.reward = s.Make<float>(steps, "reward", {P}, kStepChunk);
-  s.combat = s.Make<uint8_t>(steps, "combat", {P, E}, kStepChunk);
+  for (const std::string& flag : header_.pair_flags) s.pair_flags.push_back(s.Make<uint8_t>(steps, flag, {P, E}, kStepChunk));
 
   h5::Group& events = s.events.emplace(root.CreateGroup("events"));
   s.event_type = s.Make<int8_t>(events, "type", {}, kEventChunk);
@@ -309,9 +377,16 @@ void EpisodeWriter::Append(const EpisodeRecord& r) {
   if (header_.with_observations && (r.obs_size != header_.obs_size || (r.length > 0 && r.observation.empty()))) {
     mismatch("observations missing or of another size (file: " + std::to_string(header_.obs_size) + " floats)");
   }
+  if (r.state_fields != header_.state_fields) {
+    mismatch("its state fields (" + StateFieldsAttribute(r.state_fields) + ") are not the file's (" +
+             StateFieldsAttribute(header_.state_fields) + ")");
+  }
+  if (r.pair_flags != header_.pair_flags) {
+    mismatch("its pair flags (" + NamesAttribute(r.pair_flags) + ") are not the file's (" + NamesAttribute(header_.pair_flags) + ")");
+  }
   if (r.event_kinds != header_.event_kinds) {
-    mismatch("its event kinds (" + EventKindsAttribute(r.event_kinds) + ") are not the file's (" +
-             EventKindsAttribute(header_.event_kinds) + ")");
+    mismatch("its event kinds (" + NamesAttribute(r.event_kinds) + ") are not the file's (" +
+             NamesAttribute(header_.event_kinds) + ")");
   }
   if (header_.num_actions > 0) {
     for (std::size_t i = 0; i < r.action.size(); ++i) {
@@ -326,15 +401,20 @@ void EpisodeWriter::Append(const EpisodeRecord& r) {
   const uint64_t num_states = static_cast<uint64_t>(r.length) + 1;
   s.x->Add(r.x.data(), num_states);
   s.y->Add(r.y.data(), num_states);
-  s.theta->Add(r.theta.data(), num_states);
-  s.v->Add(r.v.data(), num_states);
-  s.life->Add(r.life.data(), num_states);
   s.alive->Add(r.alive.data(), num_states);
+  for (std::size_t f = 0; f < r.field_values.size(); ++f) {
+    if (s.real_fields[f] != nullptr) {
+      s.real_fields[f]->Add(r.field_values[f].data(), num_states);
+    } else {
+      const std::vector<int32_t> counts = CountValues(r.field_values[f]);
+      s.count_fields[f]->Add(counts.data(), num_states);
+    }
+  }
   const uint64_t num_steps = static_cast<uint64_t>(r.length);
   if (s.observation) s.observation->Add(r.observation.data(), num_steps);
   s.action->Add(r.action.data(), num_steps);
   s.reward->Add(r.reward.data(), num_steps);
-  s.combat->Add(r.combat.data(), num_steps);
+  for (std::size_t k = 0; k < r.flag_values.size(); ++k) s.pair_flags[k]->Add(r.flag_values[k].data(), num_steps);
 
   int64_t members = 0;
   for (const Event& ev : r.events) {
@@ -401,16 +481,31 @@ EpisodeReader::EpisodeReader(const std::string& path) : state_(std::make_unique<
                     std::string(kEpisodeFormatName) + "')");
   }
   const int64_t version = root.GetIntAttribute("version");
-  if (version == 1) {
-    throw FileError(path + ": episode format version 1, whose events are numbered without the names of their kinds; "
-                    "upgrade it to version " + std::to_string(kEpisodeFormatVersion) +
-                    " with the one-line converter of docs/formats.md (\"Version 1 files\")");
+  if (version == 1 || version == 2) {
+    throw FileError(path + ": episode format version " + std::to_string(version) +
+                    (version == 1 ? ", whose events are numbered without the names of their kinds"
+                                  : ", whose state fields and pair flags are not named in the file") +
+                    "; upgrade it to version " + std::to_string(kEpisodeFormatVersion) +
+                    " with the one-line converter of docs/formats.md (\"Files of earlier versions\")");
   }
   if (version != kEpisodeFormatVersion) {
     throw FileError(path + ": episode format version " + std::to_string(version) + ", this build reads version " +
                     std::to_string(kEpisodeFormatVersion));
   }
-  header_.event_kinds = EventKindsFromAttribute(root.GetStringAttribute("event_kinds"));
+  header_.state_fields = StateFieldsFromAttribute(root.GetStringAttribute("state_fields"), path);
+  header_.pair_flags = NamesFromAttribute(root.GetStringAttribute("pair_flags"));
+  header_.event_kinds = NamesFromAttribute(root.GetStringAttribute("event_kinds"));
+  {
+    EnvironmentSpec declaration;
+    declaration.state_fields = header_.state_fields;
+    declaration.pair_flags = header_.pair_flags;
+    declaration.event_kinds = header_.event_kinds;
+    try {
+      ValidateDeclaration(declaration, path);
+    } catch (const ConfigError& e) {
+      throw FileError(e.what());
+    }
+  }
   header_.environment = root.GetStringAttribute("environment");
   header_.params_yaml = root.GetStringAttribute("params");
   header_.num_learning = static_cast<int>(root.GetIntAttribute("num_learning"));
@@ -482,7 +577,9 @@ EpisodeReader::EpisodeReader(const std::string& path) : state_(std::make_unique<
   const int64_t need_steps = n ? step_offset_.back() + length_.back() : 0;
   const int64_t need_events = n ? event_offset_.back() + event_count_.back() : 0;
   for (const char* name : kStateNames) require_rows(states, name, need_states);
-  for (const char* name : {"action", "reward", "combat"}) require_rows(steps, name, need_steps);
+  for (const StateFieldSpec& field : header_.state_fields) require_rows(states, field.name, need_states);
+  for (const char* name : {"action", "reward"}) require_rows(steps, name, need_steps);
+  for (const std::string& flag : header_.pair_flags) require_rows(steps, flag, need_steps);
   if (header_.with_observations) require_rows(steps, "observation", need_steps);
   for (const char* name : kEventNames) require_rows(events, name, std::string(name) == "members" ? 0 : need_events);
 }
@@ -519,19 +616,26 @@ EpisodeRecord EpisodeReader::Read(int64_t k) const {
   r.outcome = static_cast<Outcome>(outcome_[k]);
   r.environment = header_.environment;
   r.params_yaml = header_.params_yaml;
+  r.state_fields = header_.state_fields;
+  r.pair_flags = header_.pair_flags;
   r.event_kinds = header_.event_kinds;
   const uint64_t s0 = static_cast<uint64_t>(state_offset_[k]), ns = static_cast<uint64_t>(r.length) + 1;
   r.x = states.ReadRows<float>("x", s0, ns);
   r.y = states.ReadRows<float>("y", s0, ns);
-  r.theta = states.ReadRows<float>("theta", s0, ns);
-  r.v = states.ReadRows<float>("v", s0, ns);
-  r.life = states.ReadRows<int32_t>("life", s0, ns);
   r.alive = states.ReadRows<uint8_t>("alive", s0, ns);
+  for (const StateFieldSpec& field : header_.state_fields) {
+    if (field.type == FieldType::kReal) {
+      r.field_values.push_back(states.ReadRows<float>(field.name, s0, ns));
+    } else {
+      const std::vector<int32_t> counts = states.ReadRows<int32_t>(field.name, s0, ns);
+      r.field_values.emplace_back(counts.begin(), counts.end());
+    }
+  }
   const uint64_t t0 = static_cast<uint64_t>(step_offset_[k]), nt = static_cast<uint64_t>(r.length);
   if (header_.with_observations) r.observation = steps.ReadRows<float>("observation", t0, nt);
   r.action = steps.ReadRows<int8_t>("action", t0, nt);
   r.reward = steps.ReadRows<float>("reward", t0, nt);
-  r.combat = steps.ReadRows<uint8_t>("combat", t0, nt);
+  for (const std::string& flag : header_.pair_flags) r.flag_values.push_back(steps.ReadRows<uint8_t>(flag, t0, nt));
   const uint64_t e0 = static_cast<uint64_t>(event_offset_[k]), ne = static_cast<uint64_t>(event_count_[k]);
   const auto type = events.ReadRows<int8_t>("type", e0, ne);
   const auto step = events.ReadRows<int32_t>("step", e0, ne);

@@ -9,6 +9,7 @@
 #include "prefmarl/plugin.hpp"
 #include "usv_domain/crash_rule.hpp"
 #include "usv_domain/events.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl {
 namespace {
@@ -33,6 +34,7 @@ class Assignment final : public Evaluator {
 
     std::vector<AgentLabel> labels = usv::CommonRuleLabels(episode, crash_is_poor_);
     const usv::EpisodeEventKinds kinds = usv::ResolveEventKinds(episode);
+    const int in_range = usv::InRangeFlag(episode, "evaluator 'assignment'");
     for (int p = 0; p < n; ++p) {
       AgentLabel& label = labels[p];
       const int assigned = matching.row_to_col[p];  // evader index 0..m-1, or -1
@@ -46,7 +48,7 @@ class Assignment final : public Evaluator {
       // Combat row t-1 belongs to step t; positions of state t are those at that combat.
       for (int t = 1; t <= episode.length; ++t) {
         for (int e = 0; e < m; ++e) {
-          if (!episode.InRange(t - 1, p, e)) continue;
+          if (!episode.PairFlag(in_range, t - 1, p, e)) continue;
           if (e == assigned) {
             if (first_engagement < 0) first_engagement = t;
             continue;

@@ -52,9 +52,19 @@
 #include "prefmarl/nn/recurrent.hpp"
 #include "prefmarl/plugin.hpp"
 #include "prefmarl/reward_model.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl {
 namespace {
+
+// The model reads the USV game's states (x, y, heading, speed, life, alive) by their columns.
+using usv::kNumStateFields;
+using usv::kStateAlive;
+using usv::kStateLife;
+using usv::kStateSpeed;
+using usv::kStateTheta;
+using usv::kStateX;
+using usv::kStateY;
 
 constexpr int kBaseEdgeFeatures = 14, kTrailFeatures = 2;
 // Past states the trail features read, at most; and the distance they are capped at (a wake
@@ -234,6 +244,7 @@ class GnnGru final : public RewardModel {
   nn::Module& DoStatistics() override { return *statistics_; }
 
   void DoEncode(const EpisodeRecord& e, EncodedEpisode& out) const override {
+    usv::RequireGameStateFields(e.state_fields, "reward model '" + ComponentName() + "'");
     const std::size_t states = static_cast<std::size_t>(e.length) + 1;
     out.features.resize(states * A_ * kNumStateFields);
     for (std::size_t t = 0; t < states; ++t) {
@@ -242,9 +253,9 @@ class GnnGru final : public RewardModel {
         float* row = &out.features[k * kNumStateFields];
         row[kStateX] = e.x[k];
         row[kStateY] = e.y[k];
-        row[kStateTheta] = e.theta[k];
-        row[kStateSpeed] = e.v[k];
-        row[kStateLife] = static_cast<float>(e.life[k]);
+        row[kStateTheta] = e.field_values[usv::kTheta][k];
+        row[kStateSpeed] = e.field_values[usv::kSpeed][k];
+        row[kStateLife] = e.field_values[usv::kLife][k];
         row[kStateAlive] = e.alive[k] ? 1.0f : 0.0f;
       }
     }
@@ -335,6 +346,7 @@ class GnnGru final : public RewardModel {
   }
 
   void DoBegin(const Environment& env) override {
+    usv::RequireGameStateFields(env.Spec().state_fields, "reward model '" + ComponentName() + "'");
     N_ = env.Spec().num_envs;
     const std::size_t slots = static_cast<std::size_t>(N_) * P_;
     hidden_state_.assign(slots * gru_hidden_, 0.0f);

@@ -6,6 +6,7 @@
 
 #include "prefmarl/error.hpp"
 #include "usv_domain/events.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl::usv {
 
@@ -126,6 +127,8 @@ UsvPursuit::UsvPursuit(const Params& params)
   spec.num_actions = static_cast<int>(config_.heading_actions.size());
   spec.max_steps = config_.max_steps;
   spec.event_kinds = EventKinds();
+  spec.state_fields = StateFields();
+  spec.pair_flags = PairFlags();
   InitBatch(spec);
   SetNumThreads(batch.num_threads);
   for (double a : config_.heading_actions) {
@@ -172,14 +175,14 @@ Scene UsvPursuit::DoStaticScene() const {
 
 AgentStates UsvPursuit::State(int env) const {
   AgentStates s;
-  s.Resize(num_agents_);
+  s.Resize(num_agents_, static_cast<int>(Spec().state_fields.size()));
   const std::size_t b = AgentIndex(env, 0);
   for (int i = 0; i < num_agents_; ++i) {
     s.x[i] = x_[b + i];
     s.y[i] = y_[b + i];
-    s.theta[i] = theta_[b + i];
-    s.v[i] = v_[b + i];
-    s.life[i] = life_[b + i];
+    s.fields[kTheta][i] = theta_[b + i];
+    s.fields[kSpeed][i] = v_[b + i];
+    s.fields[kLife][i] = life_[b + i];
     s.alive[i] = alive_[b + i];
   }
   return s;
@@ -230,9 +233,9 @@ void UsvPursuit::DoResetFromState(int env, const AgentStates& state) {
   for (int i = 0; i < num_agents_; ++i) {
     x_[b + i] = state.x[i];
     y_[b + i] = state.y[i];
-    theta_[b + i] = WrapAngle(state.theta[i]);
-    v_[b + i] = state.v[i];
-    life_[b + i] = state.life[i];
+    theta_[b + i] = WrapAngle(state.fields[kTheta][i]);
+    v_[b + i] = state.fields[kSpeed][i];
+    life_[b + i] = static_cast<int>(state.fields[kLife][i]);
     alive_[b + i] = state.alive[i] ? 1 : 0;
   }
   BeginEpisode(env);
@@ -489,7 +492,7 @@ void UsvPursuit::StepGame(int env, const int32_t* actions) {
   if (record) {
     const std::size_t row = static_cast<std::size_t>(step - 1) * P;
     std::copy_n(reward, P, record->reward.begin() + row);
-    std::copy_n(in_range, P * E, record->combat.begin() + row * E);
+    std::copy_n(in_range, P * E, record->flag_values[0].begin() + row * E);  // the one flag: in range
     AppendRecordState(env, *record, step);
   }
 }
@@ -500,9 +503,9 @@ void UsvPursuit::AppendRecordState(int env, EpisodeRecord& record, int t) const 
   for (int i = 0; i < num_agents_; ++i) {
     record.x[row + i] = static_cast<float>(x_[b + i]);
     record.y[row + i] = static_cast<float>(y_[b + i]);
-    record.theta[row + i] = static_cast<float>(theta_[b + i]);
-    record.v[row + i] = static_cast<float>(v_[b + i]);
-    record.life[row + i] = life_[b + i];
+    record.field_values[kTheta][row + i] = static_cast<float>(theta_[b + i]);
+    record.field_values[kSpeed][row + i] = static_cast<float>(v_[b + i]);
+    record.field_values[kLife][row + i] = static_cast<float>(life_[b + i]);
     record.alive[row + i] = alive_[b + i];
   }
 }
@@ -511,17 +514,17 @@ void UsvPursuit::DoBeginRecord(int env, EpisodeRecord& record) const {
   record.num_learning = config_.num_pursuers;
   record.num_agents = num_agents_;
   record.obs_size = obs_size_;
+  record.Allocate(0, RecordingObservations());
   // Room for the longest episode up front, so recording a step does not reallocate.
   const std::size_t states = static_cast<std::size_t>(config_.max_steps + 1) * num_agents_;
   const std::size_t steps = static_cast<std::size_t>(config_.max_steps) * config_.num_pursuers;
-  for (auto* v : {&record.x, &record.y, &record.theta, &record.v}) v->reserve(states);
-  record.life.reserve(states);
+  for (auto* v : {&record.x, &record.y}) v->reserve(states);
+  for (auto& v : record.field_values) v.reserve(states);
   record.alive.reserve(states);
   if (RecordingObservations()) record.observation.reserve(steps * obs_size_);
   record.action.reserve(steps);
   record.reward.reserve(steps);
-  record.combat.reserve(steps * config_.num_evaders);
-  record.Allocate(0, RecordingObservations());
+  for (auto& v : record.flag_values) v.reserve(steps * config_.num_evaders);
   AppendRecordState(env, record, 0);
 }
 

@@ -35,7 +35,7 @@ class ParallelEnv:
         self._action_space = spaces.discrete(self.env.num_actions)
         self.observation_spaces = {agent: self._observation_space for agent in self.possible_agents}
         self.action_spaces = {agent: self._action_space for agent in self.possible_agents}
-        self.state_space = spaces.box(-np.inf, np.inf, (self.env.num_agents * 6,), np.float32)
+        self.state_space = spaces.box(-np.inf, np.inf, (self.env.num_agents * len(self.env.state_columns),), np.float32)
         self._seed = seed
         self._next_episode = 0
         self._actions = np.zeros((1, self.env.num_learning), np.int32)
@@ -121,7 +121,7 @@ class ParallelEnv:
         return result
 
     def state(self):
-        """Every agent's x, y, theta, speed, life and alive, flattened (state_space)."""
+        """Every agent's x, y, declared state fields and alive (env.state_columns), flattened (state_space)."""
         if self.agents or not self.env.episode_done[0]:
             return self.env.states[0].reshape(-1).copy()
         return self.env.final_states[0].reshape(-1).copy()

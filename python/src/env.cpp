@@ -55,7 +55,7 @@ py::array PerObservation(const py::object& self, std::span<const float> (Environ
 }
 py::array PerStateRow(const py::object& self, std::span<const float> (Environment::*buffer)() const) {
   auto& e = Env(self);
-  return View({N(e), e.env->Spec().num_agents, kNumStateFields}, ((*e.env).*buffer)().data(), self);
+  return View({N(e), e.env->Spec().num_agents, StateRowWidth(e.env->Spec())}, ((*e.env).*buffer)().data(), self);
 }
 
 py::array Observations(const py::object& self) { return PerObservation(self, &Environment::Observations); }
@@ -89,15 +89,16 @@ EpisodeRecord StateRecord(const Environment& env, int game, std::span<const floa
   record.num_actions = spec.num_actions;
   record.environment = env.ComponentName();
   record.params_yaml = env.ResolvedParams().ToYamlString();
+  record.state_fields = spec.state_fields;
+  record.pair_flags = spec.pair_flags;
   record.Allocate(0, false);
-  const float* row = rows.data() + static_cast<std::size_t>(game) * spec.num_agents * kNumStateFields;
-  for (int a = 0; a < spec.num_agents; ++a, row += kNumStateFields) {
-    record.x[a] = row[kStateX];
-    record.y[a] = row[kStateY];
-    record.theta[a] = row[kStateTheta];
-    record.v[a] = row[kStateSpeed];
-    record.life[a] = static_cast<int32_t>(row[kStateLife]);
-    record.alive[a] = row[kStateAlive] != 0.0f;
+  const int width = StateRowWidth(spec);
+  const float* row = rows.data() + static_cast<std::size_t>(game) * spec.num_agents * width;
+  for (int a = 0; a < spec.num_agents; ++a, row += width) {
+    record.x[a] = row[kStateRowX];
+    record.y[a] = row[kStateRowY];
+    for (std::size_t f = 0; f < spec.state_fields.size(); ++f) record.field_values[f][a] = row[kStateRowFirstField + f];
+    record.alive[a] = row[StateRowAlive(spec)] != 0.0f;
   }
   return record;
 }
@@ -217,10 +218,19 @@ final_observations then holds the finished episode's last observation.)doc")
           "(num_envs, num_learning, obs_size) float32: after the final step of the episodes that just ended")
       .def_property_readonly(
           "states", [](const py::object& self) { return PerStateRow(self, &Environment::StateRows); },
-          "(num_envs, num_agents, 6) float32: x, y, theta, speed, life, alive of every agent now")
+          "(num_envs, num_agents, 3 + F) float32: x, y, the F declared state fields (state_columns), alive of every agent now")
       .def_property_readonly(
           "final_states", [](const py::object& self) { return PerStateRow(self, &Environment::FinalStateRows); },
-          "(num_envs, num_agents, 6) float32: the state after the final step of the episodes that just ended")
+          "(num_envs, num_agents, 3 + F) float32: the state after the final step of the episodes that just ended")
+      .def_property_readonly(
+          "state_columns",
+          [](const PyEnvironment& e) {
+            std::vector<std::string> columns = {"x", "y"};
+            for (const StateFieldSpec& field : e.env->Spec().state_fields) columns.push_back(field.name);
+            columns.push_back("alive");
+            return columns;
+          },
+          "The names of the columns of `states`: x, y, the declared state fields, alive")
       .def(
           "episode_ids",
           [](const PyEnvironment& e) {

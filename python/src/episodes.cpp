@@ -21,6 +21,26 @@ py::array StateArray(const py::object& self, std::vector<T> EpisodeRecord::*fiel
   return View({States(r), r.num_agents}, (r.*field).data(), self, true);
 }
 
+// State field `name` ([length+1][num_agents]: a float32 view, or for a count field its int32
+// values) or pair flag `name` ([length][num_learning][num_agents - num_learning] bool view) of the
+// environment's declaration; AttributeError naming what is declared otherwise.
+py::object Declared(const py::object& self, const std::string& name) {
+  auto& r = self.cast<PyEpisode&>().record;
+  if (const int f = r.FieldIndex(name); f >= 0) {
+    py::array values = View({States(r), r.num_agents}, r.field_values[static_cast<std::size_t>(f)].data(), self, true);
+    if (r.state_fields[static_cast<std::size_t>(f)].type == FieldType::kReal) return values;
+    return values.attr("astype")("int32");
+  }
+  if (const int k = r.PairFlagIndex(name); k >= 0) {
+    return BoolView({r.length, r.num_learning, r.NumOthers()}, r.flag_values[static_cast<std::size_t>(k)].data(), self, true);
+  }
+  std::string declared;
+  for (const StateFieldSpec& field : r.state_fields) declared += (declared.empty() ? "" : ", ") + field.name;
+  for (const std::string& flag : r.pair_flags) declared += (declared.empty() ? "" : ", ") + flag;
+  throw py::attribute_error("Episode has no attribute, state field or pair flag '" + name + "'; its environment declares " +
+                            (declared.empty() ? std::string("none") : declared));
+}
+
 py::list EventsToPython(const EpisodeRecord& record) {
   py::list out;
   for (const auto& e : record.events) {
@@ -90,9 +110,20 @@ per-step arrays of shape (length, num_learning[, ...]); numpy arrays over the re
                              "Fingerprint of the file it was read from ('' for an episode not read from one).")
       .def_property_readonly("x", [](const py::object& self) { return StateArray(self, &EpisodeRecord::x); })
       .def_property_readonly("y", [](const py::object& self) { return StateArray(self, &EpisodeRecord::y); })
-      .def_property_readonly("theta", [](const py::object& self) { return StateArray(self, &EpisodeRecord::theta); })
-      .def_property_readonly("v", [](const py::object& self) { return StateArray(self, &EpisodeRecord::v); })
-      .def_property_readonly("life", [](const py::object& self) { return StateArray(self, &EpisodeRecord::life); })
+      .def_property_readonly(
+          "state_fields",
+          [](const PyEpisode& e) {
+            py::list names;
+            for (const StateFieldSpec& field : e.record.state_fields) names.append(field.name);
+            return names;
+          },
+          "The state fields the environment declares beyond x, y and alive (episode.<name> or episode.field(name))")
+      .def_property_readonly("pair_flags", [](const PyEpisode& e) { return e.record.pair_flags; },
+                             "The per-step flags of (learning agent, other agent) pairs the environment declares")
+      .def("field", &Declared, py::arg("name"),
+           "State field or pair flag `name`: (length + 1, num_agents) float32 (int32 for a count field), or "
+           "(length, num_learning, num_agents - num_learning) bool for a pair flag")
+      .def("__getattr__", &Declared, py::arg("name"))
       .def_property_readonly("alive",
                              [](const py::object& self) {
                                auto& r = self.cast<PyEpisode&>().record;
@@ -116,12 +147,6 @@ per-step arrays of shape (length, num_learning[, ...]); numpy arrays over the re
                                auto& r = self.cast<PyEpisode&>().record;
                                return View({r.length, r.num_learning}, r.reward.data(), self, true);
                              })
-      .def_property_readonly("combat",
-                             [](const py::object& self) {
-                               auto& r = self.cast<PyEpisode&>().record;
-                               return BoolView({r.length, r.num_learning, r.NumOthers()}, r.combat.data(), self, true);
-                             },
-                             "(length, num_learning, num_agents - num_learning) bool: in attack range")
       .def_property_readonly("events", [](const PyEpisode& e) { return EventsToPython(e.record); })
       .def("__repr__", [](const PyEpisode& e) {
         return "<prefmarl.Episode " + std::to_string(e.record.id) + " of " + e.record.environment + ": " +
@@ -163,16 +188,7 @@ per-step arrays of shape (length, num_learning[, ...]); numpy arrays over the re
       [](const std::string& path, const std::vector<std::shared_ptr<PyEpisode>>& episodes) {
         if (episodes.empty()) throw ConfigError("write_episodes: no episodes to write to " + path);
         const EpisodeRecord& first = episodes.front()->record;
-        EpisodeFileHeader header;
-        header.environment = first.environment;
-        header.params_yaml = first.params_yaml;
-        header.num_learning = first.num_learning;
-        header.num_agents = first.num_agents;
-        header.obs_size = first.obs_size;
-        header.num_actions = first.num_actions;
-        header.with_observations = !first.observation.empty();
-        header.event_kinds = first.event_kinds;
-        EpisodeWriter writer(path, header);
+        EpisodeWriter writer(path, EpisodeFileHeader::ForRecord(first));
         for (const auto& episode : episodes) writer.Append(episode->record);
         writer.Close();
       },

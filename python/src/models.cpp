@@ -41,7 +41,7 @@ class ObservationBatch final : public Environment {
   }
   AgentStates State(int) const override {
     AgentStates states;
-    states.Resize(Spec().num_agents);
+    states.Resize(Spec().num_agents, static_cast<int>(Spec().state_fields.size()));
     return states;
   }
 

@@ -18,6 +18,7 @@
 #include "prefmarl/policy.hpp"
 #include "prefmarl/reward_training.hpp"
 #include "reward_problems.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl {
 namespace {
@@ -82,11 +83,11 @@ TEST(RewardModels, GnnGruAugmentsTrainingEpisodesWithSymmetriesOfTheGame) {
       ASSERT_EQ(out.action, in.action) << "the learning agents keep their indices and actions";
       ASSERT_EQ(out.last_step, in.last_step);
       ASSERT_EQ(out.features.size(), in.features.size());
-      auto row = [&](const EncodedEpisode& e, int t, int a) { return &e.features[(static_cast<std::size_t>(t) * A + a) * kNumStateFields]; };
+      auto row = [&](const EncodedEpisode& e, int t, int a) { return &e.features[(static_cast<std::size_t>(t) * A + a) * usv::kNumStateFields]; };
       // In double, where squares of floats are exact: no fused multiply-add can make the sums of
       // swapped or negated coordinates differ.
       auto norm2 = [](double x, double y) { return x * x + y * y; };
-      auto radius2 = [&](const float* s) { return norm2(s[kStateX], s[kStateY]); };
+      auto radius2 = [&](const float* s) { return norm2(s[usv::kStateX], s[usv::kStateY]); };
       // Which recorded agent each transformed one is: pursuers themselves, evaders by their track.
       std::vector<int> source(A, -1);
       for (int a = 0; a < A; ++a) {
@@ -94,8 +95,8 @@ TEST(RewardModels, GnnGruAugmentsTrainingEpisodesWithSymmetriesOfTheGame) {
           bool same = true;
           for (int t = 0; t <= in.length && same; ++t) {
             const float *o = row(out, t, a), *i = row(in, t, b);
-            same = radius2(o) == radius2(i) && o[kStateSpeed] == i[kStateSpeed] && o[kStateLife] == i[kStateLife] &&
-                   o[kStateAlive] == i[kStateAlive];
+            same = radius2(o) == radius2(i) && o[usv::kStateSpeed] == i[usv::kStateSpeed] && o[usv::kStateLife] == i[usv::kStateLife] &&
+                   o[usv::kStateAlive] == i[usv::kStateAlive];
           }
           if (same) source[a] = b;
         }
@@ -103,7 +104,7 @@ TEST(RewardModels, GnnGruAugmentsTrainingEpisodesWithSymmetriesOfTheGame) {
       }
       ASSERT_EQ(std::set<int>(source.begin(), source.end()).size(), static_cast<std::size_t>(A)) << "a permutation";
       shuffled += !std::is_sorted(source.begin(), source.end());
-      orientations.insert({row(out, 0, 1)[kStateX], row(out, 0, 1)[kStateY]});
+      orientations.insert({row(out, 0, 1)[usv::kStateX], row(out, 0, 1)[usv::kStateY]});
       // Distances between agents are kept exactly (quarter turns and reflections only swap and
       // negate coordinates); headings keep their angle to the agent's bearing from the origin, the
       // same way round for every agent (a reflection reverses them all).
@@ -113,13 +114,13 @@ TEST(RewardModels, GnnGruAugmentsTrainingEpisodesWithSymmetriesOfTheGame) {
           const float *o = row(out, t, a), *i = row(in, t, source[a]);
           for (int b = a + 1; b < A; ++b) {
             const float *ob = row(out, t, b), *ib = row(in, t, source[b]);
-            ASSERT_EQ(norm2(ob[kStateX] - o[kStateX], ob[kStateY] - o[kStateY]),
-                      norm2(ib[kStateX] - i[kStateX], ib[kStateY] - i[kStateY]));
+            ASSERT_EQ(norm2(ob[usv::kStateX] - o[usv::kStateX], ob[usv::kStateY] - o[usv::kStateY]),
+                      norm2(ib[usv::kStateX] - i[usv::kStateX], ib[usv::kStateY] - i[usv::kStateY]));
           }
-          const double along_o = o[kStateX] * std::cos(o[kStateTheta]) + o[kStateY] * std::sin(o[kStateTheta]);
-          const double along_i = i[kStateX] * std::cos(i[kStateTheta]) + i[kStateY] * std::sin(i[kStateTheta]);
-          const double across_o = o[kStateX] * std::sin(o[kStateTheta]) - o[kStateY] * std::cos(o[kStateTheta]);
-          const double across_i = i[kStateX] * std::sin(i[kStateTheta]) - i[kStateY] * std::cos(i[kStateTheta]);
+          const double along_o = o[usv::kStateX] * std::cos(o[usv::kStateTheta]) + o[usv::kStateY] * std::sin(o[usv::kStateTheta]);
+          const double along_i = i[usv::kStateX] * std::cos(i[usv::kStateTheta]) + i[usv::kStateY] * std::sin(i[usv::kStateTheta]);
+          const double across_o = o[usv::kStateX] * std::sin(o[usv::kStateTheta]) - o[usv::kStateY] * std::cos(o[usv::kStateTheta]);
+          const double across_i = i[usv::kStateX] * std::sin(i[usv::kStateTheta]) - i[usv::kStateY] * std::cos(i[usv::kStateTheta]);
           ASSERT_NEAR(along_o, along_i, 1e-3);
           if (std::abs(across_i) > 1.0) {
             const double sign = across_o * across_i > 0 ? 1.0 : -1.0;
@@ -134,9 +135,9 @@ TEST(RewardModels, GnnGruAugmentsTrainingEpisodesWithSymmetriesOfTheGame) {
       for (int t = 0; t <= record.length; ++t) {
         for (int a = 0; a < P; ++a) {
           const std::size_t k = record.StateIndex(t, a);
-          turned.x[k] = row(out, t, a)[kStateX];
-          turned.y[k] = row(out, t, a)[kStateY];
-          turned.theta[k] = row(out, t, a)[kStateTheta];
+          turned.x[k] = row(out, t, a)[usv::kStateX];
+          turned.y[k] = row(out, t, a)[usv::kStateY];
+          turned.field_values[usv::kTheta][k] = row(out, t, a)[usv::kStateTheta];
         }
       }
       for (const Evaluator* evaluator : {in_circle.get(), crossing.get()}) {

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "usv_domain/events.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl::testing {
 
@@ -47,6 +48,8 @@ GoldenEpisode Parse(const nlohmann::json& e, int64_t index) {
   r.outcome = OutcomeFromString(e.at("outcome").get<std::string>());
   r.environment = "usv_pursuit";
   r.event_kinds = usv::EventKinds();
+  r.state_fields = usv::StateFields();
+  r.pair_flags = usv::PairFlags();
   r.Allocate(e.at("steps").get<int>(), /*with_observations=*/false);
   const int P = r.num_learning, A = r.num_agents, E = A - P;
   for (int t = 0; t <= r.length; ++t) {
@@ -54,9 +57,9 @@ GoldenEpisode Parse(const nlohmann::json& e, int64_t index) {
       const std::size_t k = r.StateIndex(t, a);
       r.x[k] = e["x"][t][a].get<float>();
       r.y[k] = e["y"][t][a].get<float>();
-      r.theta[k] = e["theta"][t][a].get<float>();
-      r.v[k] = e["v"][t][a].get<float>();
-      r.life[k] = e["h"][t][a].get<int32_t>();
+      r.field_values[usv::kTheta][k] = e["theta"][t][a].get<float>();
+      r.field_values[usv::kSpeed][k] = e["v"][t][a].get<float>();
+      r.field_values[usv::kLife][k] = e["h"][t][a].get<float>();
       r.alive[k] = static_cast<uint8_t>(e["alive"][t][a].get<int>());
     }
   }
@@ -65,7 +68,8 @@ GoldenEpisode Parse(const nlohmann::json& e, int64_t index) {
       r.action[r.StepIndex(t, p)] = static_cast<int8_t>(e["actions"][t][p].get<int>());
       r.reward[r.StepIndex(t, p)] = e["rewards"][t][p].get<float>();
       for (int j = 0; j < E; ++j) {
-        r.combat[r.StepIndex(t, p) * E + j] = static_cast<uint8_t>(e["combat_pairs"][t][p][j].get<int>());
+        // The game's one pair flag: in range.
+        r.flag_values[0][r.StepIndex(t, p) * E + j] = static_cast<uint8_t>(e["combat_pairs"][t][p][j].get<int>());
       }
     }
   }

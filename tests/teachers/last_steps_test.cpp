@@ -6,6 +6,7 @@
 #include "prefmarl/error.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/teacher.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl {
 namespace {
@@ -23,7 +24,7 @@ EpisodeRecord TenSteps() {
   episode.obs_size = 2;
   episode.Allocate(episode.length, /*with_observations=*/true);
   for (int t = 0; t <= episode.length; ++t) {
-    for (int a = 0; a < episode.num_agents; ++a) episode.v[episode.StateIndex(t, a)] = static_cast<float>(10 * t + a);
+    for (int a = 0; a < episode.num_agents; ++a) episode.field_values[usv::kSpeed][episode.StateIndex(t, a)] = static_cast<float>(10 * t + a);
   }
   for (int t = 0; t < episode.length; ++t) {
     for (int p = 0; p < episode.num_learning; ++p) {
@@ -46,7 +47,7 @@ TEST(LastStepsTest, CutsStatesStepsAndEventsToTheWindow) {
   EXPECT_EQ(window.outcome, episode.outcome);
   for (int t = 0; t <= 4; ++t) {
     for (int a = 0; a < episode.num_agents; ++a) {
-      EXPECT_EQ(window.v[window.StateIndex(t, a)], episode.v[episode.StateIndex(t + 6, a)]);
+      EXPECT_EQ(window.field_values[usv::kSpeed][window.StateIndex(t, a)], episode.field_values[usv::kSpeed][episode.StateIndex(t + 6, a)]);
       EXPECT_EQ(window.alive[window.StateIndex(t, a)], episode.alive[episode.StateIndex(t + 6, a)]);
     }
   }
@@ -55,10 +56,10 @@ TEST(LastStepsTest, CutsStatesStepsAndEventsToTheWindow) {
       EXPECT_EQ(window.action[window.StepIndex(t, p)], episode.action[episode.StepIndex(t + 6, p)]);
       EXPECT_EQ(window.reward[window.StepIndex(t, p)], episode.reward[episode.StepIndex(t + 6, p)]);
       EXPECT_EQ(window.Observation(t, p)[1], static_cast<float>(t + 6));
-      for (int e = 0; e < 2; ++e) EXPECT_EQ(window.InRange(t, p, e), episode.InRange(t + 6, p, e));
+      for (int e = 0; e < 2; ++e) EXPECT_EQ(window.PairFlag(usv::kInRange, t, p, e), episode.PairFlag(usv::kInRange, t + 6, p, e));
     }
   }
-  EXPECT_TRUE(window.InRange(0, 1, 0));  // episode step 7 is the window's step 1
+  EXPECT_TRUE(window.PairFlag(usv::kInRange, 0, 1, 0));  // episode step 7 is the window's step 1
   // The crash of step 2 happened before the window: pursuer 0 is dead in all of it, without an event.
   ASSERT_EQ(window.events.size(), 2u);
   EXPECT_EQ(window.KindName(window.events[0]), "evader_killed");
@@ -74,12 +75,12 @@ TEST(LastStepsTest, EdgesOfTheWindow) {
   const EpisodeRecord whole = LastSteps(episode, 10);
   EXPECT_EQ(whole.length, 10);
   EXPECT_EQ(whole.events.size(), episode.events.size());
-  EXPECT_EQ(LastSteps(episode, 25).v, episode.v);
+  EXPECT_EQ(LastSteps(episode, 25).field_values, episode.field_values);
   // No step: the last state alone, and an event of the last step is outside it.
   const EpisodeRecord last = LastSteps(episode, 0);
   ASSERT_NO_THROW(last.Validate("last state"));
   EXPECT_EQ(last.length, 0);
-  EXPECT_EQ(last.v[last.StateIndex(0, 4)], episode.v[episode.StateIndex(10, 4)]);
+  EXPECT_EQ(last.field_values[usv::kSpeed][last.StateIndex(0, 4)], episode.field_values[usv::kSpeed][episode.StateIndex(10, 4)]);
   EXPECT_TRUE(last.events.empty());
   // One step: the kill of step 8 is before it, so only events of step 10 would remain (none).
   EXPECT_TRUE(LastSteps(episode, 1).events.empty());

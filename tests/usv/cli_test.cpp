@@ -10,6 +10,7 @@
 
 #include "prefmarl/episode_io.hpp"
 #include "support/process.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl::testing {
 namespace {
@@ -59,7 +60,7 @@ TEST(RolloutCommand, CopiesMadeWithOtherBatchesAndThreadsShareAFingerprintAndLab
   for (int k = 0; k < 6; ++k) {  // sampled actions: bit for bit the same episodes
     const EpisodeRecord x = a.Read(k), y = b.Read(k);
     EXPECT_EQ(x.x, y.x);
-    EXPECT_EQ(x.theta, y.theta);
+    EXPECT_EQ(x.field_values[usv::kTheta], y.field_values[usv::kTheta]);
     EXPECT_EQ(x.action, y.action);
     EXPECT_EQ(x.reward, y.reward);
     EXPECT_EQ(x.outcome, y.outcome);

@@ -12,6 +12,7 @@
 #include "prefmarl/hdf5.hpp"
 #include "prefmarl/policy.hpp"
 #include "usv_test_util.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl::testing {
 namespace {
@@ -46,14 +47,8 @@ std::vector<EpisodeRecord> Collect(int n, const std::string& policy_name, bool w
 
 std::string Write(const std::string& name, const std::vector<EpisodeRecord>& records, bool with_observations = true) {
   const std::string path = TempPath(name);
-  EpisodeFileHeader header;
-  header.environment = records.at(0).environment;
-  header.params_yaml = records[0].params_yaml;
-  header.num_learning = records[0].num_learning;
-  header.num_agents = records[0].num_agents;
-  header.obs_size = records[0].obs_size;
+  EpisodeFileHeader header = EpisodeFileHeader::ForRecord(records.at(0));
   header.with_observations = with_observations;
-  header.event_kinds = records[0].event_kinds;
   EpisodeWriter writer(path, header);
   for (const auto& r : records) writer.Append(r);
   writer.Close();
@@ -70,14 +65,14 @@ void ExpectEqualRecords(const EpisodeRecord& a, const EpisodeRecord& b) {
   EXPECT_EQ(a.obs_size, b.obs_size);
   EXPECT_EQ(a.x, b.x);
   EXPECT_EQ(a.y, b.y);
-  EXPECT_EQ(a.theta, b.theta);
-  EXPECT_EQ(a.v, b.v);
-  EXPECT_EQ(a.life, b.life);
+  EXPECT_EQ(a.state_fields, b.state_fields);
+  EXPECT_EQ(a.field_values, b.field_values);
   EXPECT_EQ(a.alive, b.alive);
   EXPECT_EQ(a.observation, b.observation);
   EXPECT_EQ(a.action, b.action);
   EXPECT_EQ(a.reward, b.reward);
-  EXPECT_EQ(a.combat, b.combat);
+  EXPECT_EQ(a.pair_flags, b.pair_flags);
+  EXPECT_EQ(a.flag_values, b.flag_values);
   EXPECT_EQ(a.environment, b.environment);
   EXPECT_EQ(a.params_yaml, b.params_yaml);
   EXPECT_EQ(a.event_kinds, b.event_kinds);
@@ -223,27 +218,37 @@ TEST(EpisodeFile, ACorruptIndexIsRefusedNamingTheEntry) {
   }
 }
 
-// A version 1 file (made here by taking a version 2 file's event kinds away with h5py) is refused
-// with a pointer to the converter, and the one-line converter of docs/formats.md upgrades it to
-// the same episodes.
-TEST(EpisodeFile, AVersionOneFileIsRefusedUntilTheOneLineConverterUpgradesIt) {
+// Files of versions 1 and 2 (made here by taking a version 3 file's declaration away with h5py:
+// the datasets are the same) are refused with a pointer to the converter, and the one-line
+// converter of docs/formats.md upgrades both to the same episodes and the same fingerprint.
+TEST(EpisodeFile, EarlierVersionsAreRefusedUntilTheOneLineConverterUpgradesThem) {
   const auto records = Collect(3, "random", false);
-  const std::string path = Write("version1.h5", records, false);
-  const std::string downgrade = "/usr/bin/python3 -c 'import h5py, sys; f = h5py.File(sys.argv[1], \"r+\"); "
-                                "del f.attrs[\"event_kinds\"]; f.attrs[\"version\"] = 1' " + path;
-  ASSERT_EQ(std::system(downgrade.c_str()), 0);
-  EXPECT_NE(ErrorOf(path).find(path + ": episode format version 1, whose events are numbered without the names of "
-                                      "their kinds; upgrade it to version 2 with the one-line converter of "
-                                      "docs/formats.md (\"Version 1 files\")"),
-            std::string::npos)
-      << ErrorOf(path);
-  const std::string converter = "/usr/bin/python3 -c 'import h5py, sys; f = h5py.File(sys.argv[1], \"r+\"); "
-                                "f.attrs[\"event_kinds\"] = \"evader_killed pursuer_killed island_collision "
-                                "boundary_exit arrival\"; f.attrs[\"version\"] = 2' " + path;
-  ASSERT_EQ(std::system(converter.c_str()), 0);
-  const EpisodeReader reader(path);
-  ASSERT_EQ(reader.NumEpisodes(), 3);
-  for (int k = 0; k < 3; ++k) ExpectEqualRecords(reader.Read(k), records[k]);
+  const std::string fingerprint = EpisodeReader(Write("version3.h5", records, false)).Fingerprint();
+  const std::string python = "/usr/bin/python3 -c 'import h5py, sys; f = h5py.File(sys.argv[1], \"r+\"); ";
+  for (const int version : {1, 2}) {
+    const std::string path = Write("version" + std::to_string(version) + ".h5", records, false);
+    const std::string downgrade = python + "del f.attrs[\"state_fields\"]; del f.attrs[\"pair_flags\"]; del f.attrs[\"fingerprint\"]; " +
+                                  (version == 1 ? "del f.attrs[\"event_kinds\"]; " : "") + "f.attrs[\"version\"] = " +
+                                  std::to_string(version) + "' " + path;
+    ASSERT_EQ(std::system(downgrade.c_str()), 0);
+    const std::string why = version == 1 ? "whose events are numbered without the names of their kinds"
+                                         : "whose state fields and pair flags are not named in the file";
+    EXPECT_NE(ErrorOf(path).find(path + ": episode format version " + std::to_string(version) + ", " + why +
+                                 "; upgrade it to version 3 with the one-line converter of docs/formats.md "
+                                 "(\"Files of earlier versions\")"),
+              std::string::npos)
+        << ErrorOf(path);
+    // The converter exactly as docs/formats.md gives it.
+    const std::string converter = python +
+                                  "f.attrs[\"event_kinds\"] = \"evader_killed pursuer_killed island_collision boundary_exit arrival\"; "
+                                  "f.attrs[\"state_fields\"] = \"theta:float32 v:float32 life:int32\"; "
+                                  "f.attrs[\"pair_flags\"] = \"combat\"; f.attrs[\"version\"] = 3' " + path;
+    ASSERT_EQ(std::system(converter.c_str()), 0);
+    const EpisodeReader reader(path);
+    ASSERT_EQ(reader.NumEpisodes(), 3);
+    for (int k = 0; k < 3; ++k) ExpectEqualRecords(reader.Read(k), records[k]);
+    EXPECT_EQ(reader.Fingerprint(), fingerprint) << "recomputed from the upgraded file's episodes";
+  }
 }
 
 // A file crafted (here with h5py) to hold impossible values: refused where it is read, naming

@@ -7,6 +7,7 @@
 
 #include "support/golden.hpp"
 #include "usv_test_util.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl::testing {
 namespace {
@@ -37,14 +38,14 @@ YAML::Node OurParams(const YAML::Node& golden) {
 
 AgentStates InitialState(const EpisodeRecord& g) {
   AgentStates s;
-  s.Resize(g.num_agents);
+  s.Resize(g.num_agents, usv::kNumFields);
   for (int a = 0; a < g.num_agents; ++a) {
     const std::size_t k = g.StateIndex(0, a);
     s.x[a] = g.x[k];
     s.y[a] = g.y[k];
-    s.theta[a] = g.theta[k];
-    s.v[a] = g.v[k];
-    s.life[a] = g.life[k];
+    s.fields[usv::kTheta][a] = g.field_values[usv::kTheta][k];
+    s.fields[usv::kSpeed][a] = g.field_values[usv::kSpeed][k];
+    s.fields[usv::kLife][a] = g.field_values[usv::kLife][k];
     s.alive[a] = g.alive[k];
   }
   return s;
@@ -58,12 +59,12 @@ void ExpectSameEpisode(const EpisodeRecord& g, const EpisodeRecord& r) {
       const std::size_t k = g.StateIndex(t, a);
       ASSERT_NEAR(r.x[k], g.x[k], kPositionTolerance) << "state " << t << " agent " << a;
       ASSERT_NEAR(r.y[k], g.y[k], kPositionTolerance) << "state " << t << " agent " << a;
-      ASSERT_NEAR(std::remainder(r.theta[k] - g.theta[k], 2 * M_PI), 0.0, kHeadingTolerance)
+      ASSERT_NEAR(std::remainder(r.field_values[usv::kTheta][k] - g.field_values[usv::kTheta][k], 2 * M_PI), 0.0, kHeadingTolerance)
           << "state " << t << " agent " << a;
-      ASSERT_GE(r.theta[k], -M_PI);
-      ASSERT_LT(r.theta[k], M_PI);
-      ASSERT_FLOAT_EQ(r.v[k], g.v[k]);
-      ASSERT_EQ(r.life[k], g.life[k]) << "state " << t << " agent " << a;
+      ASSERT_GE(r.field_values[usv::kTheta][k], -M_PI);
+      ASSERT_LT(r.field_values[usv::kTheta][k], M_PI);
+      ASSERT_FLOAT_EQ(r.field_values[usv::kSpeed][k], g.field_values[usv::kSpeed][k]);
+      ASSERT_EQ(r.field_values[usv::kLife][k], g.field_values[usv::kLife][k]) << "state " << t << " agent " << a;
       ASSERT_EQ(r.alive[k], g.alive[k]) << "state " << t << " agent " << a;
     }
   }
@@ -73,7 +74,7 @@ void ExpectSameEpisode(const EpisodeRecord& g, const EpisodeRecord& r) {
       ASSERT_FLOAT_EQ(r.reward[k], g.reward[k]) << "step " << t + 1 << " pursuer " << p;
       ASSERT_EQ(r.action[k], g.action[k]) << "step " << t + 1 << " pursuer " << p;
       for (int e = 0; e < g.NumOthers(); ++e) {
-        ASSERT_EQ(r.InRange(t, p, e), g.InRange(t, p, e)) << "step " << t + 1 << " pair " << p << "," << e;
+        ASSERT_EQ(r.PairFlag(usv::kInRange, t, p, e), g.PairFlag(usv::kInRange, t, p, e)) << "step " << t + 1 << " pair " << p << "," << e;
       }
     }
   }

@@ -9,6 +9,7 @@
 #include "prefmarl/error.hpp"
 #include "prefmarl/matching.hpp"
 #include "usv_test_util.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl::testing {
 namespace {
@@ -43,7 +44,7 @@ TEST(Heuristic, DefendsTheIslandWithoutWreckingABoat) {
     for (int i = 0; i < P; ++i) {
       ++pursuers;
       for (int t = 0; t < r.length; ++t) {
-        if (r.InRange(t, i, m.row_to_col[i])) {
+        if (r.PairFlag(usv::kInRange, t, i, m.row_to_col[i])) {
           ++engaged_assigned;
           break;
         }

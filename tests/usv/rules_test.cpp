@@ -7,6 +7,7 @@
 #include "prefmarl/config.hpp"
 #include "prefmarl/error.hpp"
 #include "usv_test_util.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl::testing {
 namespace {
@@ -33,11 +34,11 @@ struct Game {
 void Place(AgentStates& s, int a, double x, double y, double theta) {
   s.x[a] = x;
   s.y[a] = y;
-  s.theta[a] = theta;
+  s.fields[usv::kTheta][a] = theta;
 }
 
 void Kill(AgentStates& s, int a) {
-  s.life[a] = 0;
+  s.fields[usv::kLife][a] = 0;
   s.alive[a] = 0;
 }
 
@@ -53,7 +54,7 @@ TEST(Rules, PursuerHittingTheIslandIsTerminatedWithCollisionPenalty) {
   EXPECT_EQ(g.env->AgentDone()[1], 0);
   EXPECT_FALSE(g.Done());
   const auto state = g.env->State(0);
-  EXPECT_EQ(state.life[0], 0);
+  EXPECT_EQ(state.fields[usv::kLife][0], 0);
   // From the next step on it gets nothing, is not done again, and observes zeros.
   g.Step();
   EXPECT_FLOAT_EQ(g.Reward(0), 0.0f);
@@ -86,9 +87,9 @@ TEST(Rules, DamageFromSeveralPursuersAddsUp) {
   Game g(s);
   g.Step();
   const auto state = g.env->State(0);
-  EXPECT_EQ(state.life[P], 1);  // 3 - 2
+  EXPECT_EQ(state.fields[usv::kLife][P], 1);  // 3 - 2
   EXPECT_EQ(state.alive[P], 1);
-  EXPECT_EQ(state.life[0], 3);  // evaders do not fight back by default
+  EXPECT_EQ(state.fields[usv::kLife][0], 3);  // evaders do not fight back by default
   // A third pursuer kills it in one step: all three are named as attackers, intercept reward shared.
   Place(s, 2, 700.0, 0.0, M_PI);
   Game h(s);
@@ -103,8 +104,8 @@ TEST(Rules, DamageFromSeveralPursuersAddsUp) {
   EXPECT_EQ(events[0].step, 1);
   EXPECT_EQ(events[0].agent, P);
   EXPECT_EQ(events[0].others, (std::vector<int32_t>{0, 1, 2}));
-  EXPECT_TRUE(h.Record().InRange(0, 2, 0));
-  EXPECT_FALSE(h.Record().InRange(0, 3, 0));
+  EXPECT_TRUE(h.Record().PairFlag(usv::kInRange, 0, 2, 0));
+  EXPECT_FALSE(h.Record().PairFlag(usv::kInRange, 0, 3, 0));
 }
 
 TEST(Rules, EvadersDamagePursuersWhenEvadersAttack) {
@@ -112,12 +113,12 @@ TEST(Rules, EvadersDamagePursuersWhenEvadersAttack) {
   Place(s, P, 800.0, 0.0, M_PI);
   Place(s, P + 1, 810.0, 30.0, M_PI);
   Place(s, 0, 700.0, 50.0, M_PI);
-  s.life[1] = 1;
+  s.fields[usv::kLife][1] = 1;
   Place(s, 1, 700.0, -50.0, M_PI);
   Game g(s, "{evaders_attack: true}");
   g.Step();
   const auto state = g.env->State(0);
-  EXPECT_EQ(state.life[0], 1);  // two evaders in range
+  EXPECT_EQ(state.fields[usv::kLife][0], 1);  // two evaders in range
   EXPECT_EQ(state.alive[0], 1);
   EXPECT_EQ(state.alive[1], 0);  // life 1 - 2
   EXPECT_EQ(g.env->AgentDone()[1], 1);
@@ -131,7 +132,7 @@ TEST(Rules, EvadersDamagePursuersWhenEvadersAttack) {
   EXPECT_EQ(first->agent, 1);
   EXPECT_EQ(first->step, 1);
   EXPECT_EQ(first->others, (std::vector<int32_t>{P, P + 1}));
-  EXPECT_EQ(g.Record().life[g.Record().StateIndex(1, 1)], 0);  // overkill still leaves life 0
+  EXPECT_EQ(g.Record().field_values[usv::kLife][g.Record().StateIndex(1, 1)], 0);  // overkill still leaves life 0
 }
 
 TEST(Rules, ArrivalIsALoss) {
@@ -156,7 +157,7 @@ TEST(Rules, ArrivalAndLastKillOnOneStepIsALoss) {
   AgentStates s = RingState(P, E);
   for (int j = P + 1; j < P + E; ++j) Kill(s, j);
   Place(s, P, 130.0, 0.0, M_PI);
-  s.life[P] = 1;
+  s.fields[usv::kLife][P] = 1;
   Place(s, 0, 200.0, 10.0, M_PI);  // in range of the arriving evader after the move
   Game g(s);
   g.Step();
@@ -173,7 +174,7 @@ TEST(Rules, KillingTheLastEvaderWins) {
   AgentStates s = RingState(P, E);
   for (int j = P + 1; j < P + E; ++j) Kill(s, j);
   Place(s, P, 800.0, 0.0, M_PI);
-  s.life[P] = 1;
+  s.fields[usv::kLife][P] = 1;
   Place(s, 0, 700.0, 0.0, M_PI);
   Kill(s, 4);
   Game g(s);
@@ -192,8 +193,8 @@ TEST(Rules, LastEvaderAndLastPursuerDyingTogetherIsAWin) {
   for (int p = 1; p < P; ++p) Kill(s, p);
   Place(s, P, 800.0, 0.0, M_PI);
   Place(s, 0, 700.0, 0.0, M_PI);
-  s.life[P] = 1;
-  s.life[0] = 1;
+  s.fields[usv::kLife][P] = 1;
+  s.fields[usv::kLife][0] = 1;
   Game g(s, "{evaders_attack: true}");
   g.Step();
   ASSERT_TRUE(g.Done());
@@ -238,10 +239,10 @@ TEST(Rules, KinematicsMoveWithTheOldHeadingThenTurnWithinTheRateLimit) {
   const double vp = 25.0 * 1852.0 / 3600.0, ve = 35.0 * 1852.0 / 3600.0;
   EXPECT_NEAR(state.x[0], 500.0 + vp * std::cos(0.5), 1e-9);
   EXPECT_NEAR(state.y[0], 500.0 + vp * std::sin(0.5), 1e-9);
-  EXPECT_NEAR(state.theta[0], 0.5 + M_PI / 16, 1e-12);
+  EXPECT_NEAR(state.fields[usv::kTheta][0], 0.5 + M_PI / 16, 1e-12);
   EXPECT_NEAR(state.x[P], 1000.0, 1e-9);
   EXPECT_NEAR(state.y[P], ve, 1e-9);
-  EXPECT_NEAR(state.theta[P], M_PI / 2 + M_PI / 16, 1e-12);  // turning left toward the island
+  EXPECT_NEAR(state.fields[usv::kTheta][P], M_PI / 2 + M_PI / 16, 1e-12);  // turning left toward the island
 }
 
 TEST(Rules, HeadingsWrapToMinusPiPi) {
@@ -251,7 +252,7 @@ TEST(Rules, HeadingsWrapToMinusPiPi) {
   std::vector<int32_t> actions(P, kStraight);
   actions[0] = 2;  // + pi/16 crosses pi
   g.Step(actions);
-  const double theta = g.env->State(0).theta[0];
+  const double theta = g.env->State(0).fields[usv::kTheta][0];
   EXPECT_NEAR(theta, -M_PI - 0.01 + M_PI / 16, 1e-12);
   EXPECT_GE(theta, -M_PI);
 }
@@ -343,10 +344,10 @@ TEST(Rules, ResetFromASeedFollowsTheSpawnRules) {
       EXPECT_LE(r, 1900.0);
     }
     for (int a = 0; a < P + E; ++a) {
-      EXPECT_EQ(s.life[a], 3);
+      EXPECT_EQ(s.fields[usv::kLife][a], 3);
       EXPECT_EQ(s.alive[a], 1);
-      EXPECT_GE(s.theta[a], -M_PI);
-      EXPECT_LT(s.theta[a], M_PI);
+      EXPECT_GE(s.fields[usv::kTheta][a], -M_PI);
+      EXPECT_LT(s.fields[usv::kTheta][a], M_PI);
     }
   }
   // Different episodes differ.

@@ -10,6 +10,7 @@
 
 #include "prefmarl/environment.hpp"
 #include "prefmarl/plugin_loader.hpp"
+#include "usv_domain/schema.hpp"
 
 namespace prefmarl::testing {
 
@@ -21,13 +22,13 @@ inline std::shared_ptr<Environment> MakeUsv(const std::string& yaml_params = "{}
 // ring of radius 1000 m, heading 0.
 inline AgentStates RingState(int pursuers, int evaders, int life = 3) {
   AgentStates s;
-  s.Resize(pursuers + evaders);
+  s.Resize(pursuers + evaders, usv::kNumFields);
   for (int i = 0; i < pursuers + evaders; ++i) {
     const double angle = 6.283185307179586 * i / (pursuers + evaders);
     s.x[i] = 1000.0 * std::cos(angle);
     s.y[i] = 1000.0 * std::sin(angle);
-    s.v[i] = i < pursuers ? 25.0 * 1852.0 / 3600.0 : 35.0 * 1852.0 / 3600.0;
-    s.life[i] = life;
+    s.fields[usv::kSpeed][i] = i < pursuers ? 25.0 * 1852.0 / 3600.0 : 35.0 * 1852.0 / 3600.0;
+    s.fields[usv::kLife][i] = life;
     s.alive[i] = 1;
   }
   return s;

@@ -900,15 +900,19 @@ struct LabelServer::Impl {
     e["outcome"] = ToString(r.outcome);
     e["num_learning"] = r.num_learning;
     e["num_agents"] = r.num_agents;
-    std::vector<double> x(r.x.size()), y(r.y.size()), theta(r.theta.size());
+    std::vector<double> x(r.x.size()), y(r.y.size());
     for (std::size_t k = 0; k < r.x.size(); ++k) {
       x[k] = Rounded(r.x[k], 0.1);
       y[k] = Rounded(r.y[k], 0.1);
-      theta[k] = Rounded(r.theta[k], 0.001);
     }
     e["x"] = x;  // [length + 1][num_agents], row-major
     e["y"] = y;
-    e["theta"] = theta;
+    // A game that declares a heading (state field "theta", rad) has it drawn beside each agent.
+    if (const int heading = r.FieldIndex("theta"); heading >= 0) {
+      std::vector<double> theta(r.x.size());
+      for (std::size_t k = 0; k < theta.size(); ++k) theta[k] = Rounded(r.field_values[heading][k], 0.001);
+      e["theta"] = theta;
+    }
     e["alive"] = r.alive;
     e["events"] = ordered_json::array();
     for (const Event& ev : r.events) {

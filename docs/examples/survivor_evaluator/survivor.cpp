@@ -24,10 +24,13 @@ class Survivor final : public prefmarl::Evaluator {
   // Evaluate() has already checked that the record's arrays are consistent.
   std::vector<prefmarl::AgentLabel> DoEvaluate(const prefmarl::EpisodeRecord& episode) const override {
     std::vector<prefmarl::AgentLabel> labels(static_cast<std::size_t>(episode.num_learning));
+    // The pair flag the USV game declares for "in attack range" (plugins/usv_domain, schema.hpp),
+    // looked up by name once per episode; a game without it gives no engagements.
+    const int in_range = episode.PairFlagIndex("combat");
     for (int p = 0; p < episode.num_learning; ++p) {
       int engagements = 0;
-      for (int t = 0; t < episode.length; ++t) {
-        for (int e = 0; e < episode.NumOthers(); ++e) engagements += episode.InRange(t, p, e);
+      for (int t = 0; in_range >= 0 && t < episode.length; ++t) {
+        for (int e = 0; e < episode.NumOthers(); ++e) engagements += episode.PairFlag(in_range, t, p, e);
       }
       const bool alive_at_end = episode.alive[episode.StateIndex(episode.length, p)] != 0;
       prefmarl::AgentLabel& label = labels[p];

@@ -37,12 +37,29 @@ struct EnvironmentSpec {
   int num_actions = 0;     // discrete actions 0..num_actions-1
   int max_steps = 0;       // an episode has at most this many steps
   // The kinds of event its records hold (Event::kind indexes this list), in the order the episode
-  // files number them: distinct snake_case names (lower-case letters, digits, '_'), at most 127.
+  // files number them, at most 127.
   std::vector<std::string> event_kinds;
+  // What an agent's state holds besides its position and whether it is alive (a heading, a
+  // speed, hit points): AgentStates::fields, EpisodeRecord::field_values and the columns of
+  // StateRows() between y and alive, in this order.
+  std::vector<StateFieldSpec> state_fields;
+  // Per-step flags of each (learning agent, other agent) pair (e.g. "in range of each other"):
+  // EpisodeRecord::flag_values, in this order.
+  std::vector<std::string> pair_flags;
+  // Every name of the three lists is snake_case (lower-case letters, digits, '_') and distinct
+  // within its list; no state field is named x, y or alive, no pair flag observation, action or
+  // reward (the arrays every record has).
 };
 
-// Fields of one agent's row in Environment::StateRows() / FinalStateRows().
-enum StateField : int { kStateX = 0, kStateY, kStateTheta, kStateSpeed, kStateLife, kStateAlive, kNumStateFields };
+// ConfigError naming `where` and the name when the declaration breaks the rules above.
+void ValidateDeclaration(const EnvironmentSpec& spec, const std::string& where);
+
+// A row of Environment::StateRows(): x, y, the declared state fields in order, alive.
+inline constexpr int kStateRowX = 0;
+inline constexpr int kStateRowY = 1;
+inline constexpr int kStateRowFirstField = 2;
+inline int StateRowWidth(const EnvironmentSpec& spec) { return static_cast<int>(spec.state_fields.size()) + 3; }
+inline int StateRowAlive(const EnvironmentSpec& spec) { return static_cast<int>(spec.state_fields.size()) + 2; }
 
 // How many games an environment steps together and on how many threads: set by whoever creates
 // it (a command, a stage) through CreateEnvironment(), never by naming a plugin's parameters.
@@ -124,8 +141,8 @@ class Environment : public Component {
   std::span<const float> FinalObservations() const { return final_observations_; }
   const EpisodeSummary& LastEpisode(int env) const { return last_episode_[env]; }
 
-  // [env][agent][kNumStateFields]: the full state of every agent of every game now (after an
-  // auto-reset: the new episode's state 0), as floats x, y (m), theta (rad), v (m/s), life, alive
+  // [env][agent][StateRowWidth(Spec())]: the full state of every agent of every game now (after
+  // an auto-reset: the new episode's state 0), as floats x, y, the declared state fields, alive
   // (0/1); what an online reward model reads. Kept up to date by Reset() and Step(), written in
   // place (no allocation).
   std::span<const float> StateRows() const { return states_; }
@@ -140,8 +157,8 @@ class Environment : public Component {
   // Random stream for the actions of game `env` (re-seeded at each episode start).
   Rng& ActionRng(int env) { return action_rng_[env]; }
 
-  // Current full state of game `env` (positions of every agent), for scripted policies,
-  // renderers and tests.
+  // Current full state of game `env` (every agent's position, declared fields and alive flag),
+  // for scripted policies, renderers and tests.
   virtual AgentStates State(int env) const = 0;
 
   // What pictures of this environment's episodes draw beneath the tracks (its playing area,
@@ -172,7 +189,7 @@ class Environment : public Component {
   virtual Outcome DoOutcome(int env) const = 0;
   // Starts the record of game `env` (state 0, parameters) when recording.
   virtual void DoBeginRecord(int env, EpisodeRecord& record) const = 0;
-  // Writes game `env`'s current state as num_agents rows of kNumStateFields floats (see
+  // Writes game `env`'s current state as num_agents rows of StateRowWidth(Spec()) floats (see
   // StateRows()). The default goes through State(env), which allocates; a game whose Step() must
   // not allocate overrides it.
   virtual void DoWriteState(int env, float* rows) const;

@@ -4,6 +4,13 @@
 // (scripted). State t is the state after step t (state 0 is the reset state), so per-state arrays
 // have length+1 rows and per-step arrays `length` rows; step arrays at row t belong to step t+1.
 // Arrays are row-major flat vectors; the accessors below spell out the indexing.
+//
+// Every game is played on a plane, so positions and whether an agent is alive are the record's
+// own; everything else an agent's state holds (a heading, a speed, hit points), what pairs of a
+// learning agent and another agent are on each step (in range of each other) and what events
+// happen are the environment's declaration (EnvironmentSpec): named fields, pair flags and event
+// kinds, stored in episode files by name and read back by name. The USV game's are in
+// plugins/usv_domain (schema.hpp, events.hpp).
 #pragma once
 
 #include <cstdint>
@@ -13,12 +20,24 @@
 
 namespace prefmarl {
 
+// How a declared state field is stored: every value is a float in memory; a count field is
+// stored (and fingerprinted) as int32, so it must hold whole numbers.
+enum class FieldType : int8_t { kReal = 0, kCount = 1 };
+
+// One per-agent, per-state quantity an environment declares (EnvironmentSpec::state_fields).
+struct StateFieldSpec {
+  std::string name;  // snake_case, not "x", "y" or "alive"
+  FieldType type = FieldType::kReal;
+  bool operator==(const StateFieldSpec&) const = default;
+};
+
 // State of every agent at one instant.
 struct AgentStates {
-  std::vector<double> x, y, theta, v;  // m, m, rad in [-pi, pi), m/s
-  std::vector<int32_t> life;
+  std::vector<double> x, y;  // positions
+  // fields[f][agent]: declared state field f (EnvironmentSpec::state_fields order).
+  std::vector<std::vector<double>> fields;
   std::vector<uint8_t> alive;
-  void Resize(int num_agents);
+  void Resize(int num_agents, int num_fields);
   int NumAgents() const { return static_cast<int>(x.size()); }
 };
 
@@ -49,31 +68,40 @@ struct EpisodeRecord {
   Outcome outcome = Outcome::kTimeout;
 
   // Per state [length+1][num_agents].
-  std::vector<float> x, y, theta, v;
-  std::vector<int32_t> life;
+  std::vector<float> x, y;
   std::vector<uint8_t> alive;
-  // Per step [length][P][obs_size], [length][P], [length][P], [length][P][E].
+  // field_values[f]: per state [length+1][num_agents], the values of state_fields[f].
+  std::vector<std::vector<float>> field_values;
+  // Per step [length][P][obs_size], [length][P], [length][P].
   std::vector<float> observation;  // observation each learning agent acted on (state t), may be empty
   std::vector<int8_t> action;      // -1 for a learning agent that was not alive
   std::vector<float> reward;
-  std::vector<uint8_t> combat;     // pursuer x evader in attack range, after move, before combat
+  // flag_values[k]: per step [length][P][E], pair flag pair_flags[k] of (learning agent, other agent).
+  std::vector<std::vector<uint8_t>> flag_values;
   std::vector<Event> events;
 
   std::string environment;  // component name that produced it
   std::string params_yaml;  // the environment's resolved parameters
-  // The event kinds its environment declares (EnvironmentSpec::event_kinds); Event::kind indexes it.
-  std::vector<std::string> event_kinds;
+  // The environment's declaration (EnvironmentSpec): its state fields, pair flags and event kinds.
+  std::vector<StateFieldSpec> state_fields;
+  std::vector<std::string> pair_flags;
+  std::vector<std::string> event_kinds;  // Event::kind indexes it
 
   int NumOthers() const { return num_agents - num_learning; }
   std::size_t StateIndex(int t, int agent) const {
     return static_cast<std::size_t>(t) * num_agents + agent;
   }
-  std::size_t StepIndex(int t, int pursuer) const {
-    return static_cast<std::size_t>(t) * num_learning + pursuer;
+  std::size_t StepIndex(int t, int agent) const {
+    return static_cast<std::size_t>(t) * num_learning + agent;
   }
-  // combat pair (pursuer p, evader index e in 0..E-1) of step t+1.
-  bool InRange(int t, int p, int e) const {
-    return combat[(static_cast<std::size_t>(t) * num_learning + p) * NumOthers() + e] != 0;
+  // Where state field `name` / pair flag `name` sits in state_fields / pair_flags, -1 when the
+  // environment declares none of that name: look it up once per episode, then index.
+  int FieldIndex(std::string_view name) const;
+  int PairFlagIndex(std::string_view name) const;
+  float Field(int field, int t, int agent) const { return field_values[static_cast<std::size_t>(field)][StateIndex(t, agent)]; }
+  // Pair flag `flag` of (learning agent p, other agent e in 0..E-1) on step t+1.
+  bool PairFlag(int flag, int t, int p, int e) const {
+    return flag_values[static_cast<std::size_t>(flag)][(static_cast<std::size_t>(t) * num_learning + p) * NumOthers() + e] != 0;
   }
   const float* Observation(int t, int p) const {
     return observation.data() + StepIndex(t, p) * obs_size;
@@ -85,12 +113,12 @@ struct EpisodeRecord {
   // The name of `event`'s kind.
   const std::string& KindName(const Event& event) const { return event_kinds[static_cast<std::size_t>(event.kind)]; }
 
-  // Sizes every array for `length` steps (keeps events).
+  // Sizes every array for `length` steps, one per declared field and flag (keeps events).
   void Allocate(int new_length, bool with_observations);
   // Throws FileError(`where` + what is inconsistent, naming the episode and the step or state) if
-  // array sizes disagree with the counts, a position, heading or speed is not finite, an action
-  // is outside [-1, num_actions), or an event is of an undeclared kind or names an agent that does
-  // not exist.
+  // array sizes disagree with the counts and the declaration, a position or real field is not
+  // finite, a count field is not a whole number, an action is outside [-1, num_actions), or an
+  // event is of an undeclared kind or names an agent that does not exist.
   void Validate(const std::string& where) const;
 };
 

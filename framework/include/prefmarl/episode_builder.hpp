@@ -22,9 +22,11 @@ class EpisodeBuilder {
     record_.num_learning = pursuers;
     record_.num_agents = pursuers + evaders;
     record_.environment = "hand_built";
-    // The event kinds of usv_pursuit (plugins/usv_domain, events.hpp), in its order, so that
-    // built records and recorded ones number their events alike.
+    // The declaration of usv_pursuit (plugins/usv_domain, events.hpp and schema.hpp), in its
+    // order, so that built records and recorded ones are read alike.
     record_.event_kinds = {"evader_killed", "pursuer_killed", "island_collision", "boundary_exit", "arrival"};
+    record_.state_fields = {{"theta", FieldType::kReal}, {"v", FieldType::kReal}, {"life", FieldType::kCount}};
+    record_.pair_flags = {"combat"};
     record_.Allocate(length, /*with_observations=*/false);
     for (int a = 0; a < record_.num_agents; ++a) {
       const bool pursuer = a < pursuers;
@@ -34,7 +36,7 @@ class EpisodeBuilder {
         record_.x[i] = static_cast<float>(-400.0 + 200.0 * k);
         record_.y[i] = pursuer ? -500.0f : 1500.0f;
         record_.alive[i] = 1;
-        record_.life[i] = 3;
+        record_.field_values[kLife][i] = 3;
       }
     }
   }
@@ -58,13 +60,13 @@ class EpisodeBuilder {
   EpisodeBuilder& Kill(int agent, int t) {
     for (int s = t; s <= record_.length; ++s) {
       record_.alive[record_.StateIndex(s, agent)] = 0;
-      record_.life[record_.StateIndex(s, agent)] = 0;
+      record_.field_values[kLife][record_.StateIndex(s, agent)] = 0;
     }
     return *this;
   }
   // Pursuer p and evader e (0-based among evaders) in range on step t (1..length).
   EpisodeBuilder& Engage(int t, int p, int e) {
-    record_.combat[(static_cast<std::size_t>(t - 1) * record_.num_learning + p) * record_.NumOthers() + e] = 1;
+    record_.flag_values[kInRange][(static_cast<std::size_t>(t - 1) * record_.num_learning + p) * record_.NumOthers() + e] = 1;
     return *this;
   }
   // Pursuer p hits the island (or, with kind "boundary_exit", leaves the square) on step t.
@@ -85,6 +87,7 @@ class EpisodeBuilder {
   const EpisodeRecord& Record() const { return record_; }
 
  private:
+  static constexpr std::size_t kLife = 2, kInRange = 0;  // positions in state_fields, pair_flags
   EpisodeRecord record_;
 };
 

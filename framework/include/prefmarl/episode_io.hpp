@@ -4,8 +4,9 @@
 //   /                 attributes format, version, environment, params (YAML), counts, fingerprint
 //   /params           one attribute per environment parameter
 //   /index/*          one row per episode: id, seed, length, outcome, offsets into the rest
-//   /states/*         one row per state of every episode, [agents] wide
-//   /steps/*          one row per step of every episode, [learning agents](x obs / x others) wide
+//   /states/*         one row per state of every episode, [agents] wide: x, y, alive, each state field
+//   /steps/*          one row per step of every episode, [learning agents](x obs / x others) wide:
+//                     observation, action, reward, each pair flag
 //   /events/*         one row per event; /events/members holds the attacker lists
 #pragma once
 
@@ -22,9 +23,10 @@ namespace prefmarl {
 class Environment;
 
 inline constexpr const char* kEpisodeFormatName = "prefmarl.episodes";
-// 2: the root attribute `event_kinds` names the kinds `/events/type` numbers (version 1 files
-// lack it; docs/formats.md gives the one-line upgrade).
-inline constexpr int kEpisodeFormatVersion = 2;
+// 2: the root attribute `event_kinds` names the kinds `/events/type` numbers. 3: the root
+// attributes `state_fields` and `pair_flags` name the environment's datasets in /states and
+// /steps. docs/formats.md gives the one-line upgrade of version 1 and 2 files.
+inline constexpr int kEpisodeFormatVersion = 3;
 
 // What every episode of one file shares.
 struct EpisodeFileHeader {
@@ -35,17 +37,21 @@ struct EpisodeFileHeader {
   int obs_size = 0;
   int num_actions = 0;  // size of the action set (0: not recorded, files written before it was)
   bool with_observations = true;
-  // The environment's declared event kinds (EnvironmentSpec::event_kinds); every record appended
-  // must declare the same list.
+  // The environment's declaration (EnvironmentSpec: state fields, pair flags, event kinds); every
+  // record appended must declare the same lists.
+  std::vector<StateFieldSpec> state_fields;
+  std::vector<std::string> pair_flags;
   std::vector<std::string> event_kinds;
 
   static EpisodeFileHeader ForEnvironment(const Environment& env, bool with_observations);
+  // The header of a file of episodes like `record` (with observations when it has them).
+  static EpisodeFileHeader ForRecord(const EpisodeRecord& record);
 };
 
 // The identity of an episode dataset: 16 hex digits of a 64-bit FNV-1a hash of the environment,
 // its parameters but the batch (num_envs, num_threads: how the games were stepped, never what they
-// played) and every episode in file order (id, seed, length, outcome, every state, action,
-// reward, combat flag and event; not the observations, which follow from the states). Files with
+// played) and every episode in file order (id, seed, length, outcome, every state and state
+// field, action, reward, pair flag and event; not the observations, which follow from the states). Files with
 // equal fingerprints hold the same episodes. Label records carry the fingerprint of
 // the dataset they judge (labels.hpp), so labels are never applied to other episodes.
 class DatasetFingerprint {

@@ -128,7 +128,7 @@ std::vector<CheckResult> CheckEnvironment(const Registry& registry, const std::s
       const EpisodeRecord& other = it->second;
       ++compared;
       Require(record.seed == other.seed && record.length == other.length && record.outcome == other.outcome &&
-                  record.x == other.x && record.theta == other.theta && record.action == other.action &&
+                  record.x == other.x && record.field_values == other.field_values && record.action == other.action &&
                   record.reward == other.reward && record.observation == other.observation,
               "episode " + std::to_string(id) + " differs between a batch of 1 game on 1 thread and 3 games on 2");
     }

@@ -51,15 +51,16 @@ const std::vector<std::string> kRoundColumns = {"round",          "queries", "ve
 
 uint64_t RoundSeed(uint64_t seed, uint64_t stream, int round) { return DeriveSeed(seed, stream + static_cast<uint64_t>(round)); }
 
-// An episode's identity by content: the hash of its initial state (every agent's position, heading
-// and speed). Two rollouts with the same seed start, and so play, the same episodes.
+// An episode's identity by content: the hash of its initial state (every agent's position and
+// real state fields). Two rollouts with the same seed start, and so play, the same episodes.
 uint64_t InitialStateHash(const EpisodeRecord& r) {
   Fnv1a64 hash;
   const auto n = static_cast<std::size_t>(r.num_agents);
   hash.Mix(r.x.data(), n * sizeof(float));
   hash.Mix(r.y.data(), n * sizeof(float));
-  hash.Mix(r.theta.data(), n * sizeof(float));
-  hash.Mix(r.v.data(), n * sizeof(float));
+  for (std::size_t f = 0; f < r.state_fields.size(); ++f) {
+    if (r.state_fields[f].type == FieldType::kReal) hash.Mix(r.field_values[f].data(), n * sizeof(float));
+  }
   return hash.Value();
 }
 

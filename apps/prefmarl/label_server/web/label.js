@@ -277,11 +277,12 @@ function draw(view) {
     const x = X(e.x[k]), y = Y(e.y[k]), r = (pursuer ? 8 : 6) * px;
     drawBoat(ctx, x, y, r, pursuer ? PALETTE[a % PALETTE.length] : EVADER_COLOUR,
              !team() && pursuer && state.verdicts[a] === 'poor', px);
-    // Heading.
-    ctx.beginPath();
-    ctx.moveTo(x, y);
-    ctx.lineTo(x + Math.cos(e.theta[k]) * 2 * r, y - Math.sin(e.theta[k]) * 2 * r);
-    ctx.stroke();
+    if (e.theta) {  // a game that declares a heading
+      ctx.beginPath();
+      ctx.moveTo(x, y);
+      ctx.lineTo(x + Math.cos(e.theta[k]) * 2 * r, y - Math.sin(e.theta[k]) * 2 * r);
+      ctx.stroke();
+    }
     if (pursuer) {
       ctx.fillStyle = '#000000';
       ctx.font = `${12 * px}px sans-serif`;
