@@ -41,7 +41,9 @@ void Render(const RenderCommand& c) {
     // The regions the verdicts were judged against.
     for (SceneShape& shape : evaluator->Overlay()) scene.push_back(std::move(shape));
   }
-  WriteEpisodeSvg(c.out, record, scene, labels, c.options);
+  RenderOptions options = c.options;
+  options.style = RecordedStyle(LoadedRegistry(), record.environment, record.params_yaml);
+  WriteEpisodeSvg(c.out, record, scene, labels, options);
   std::printf("wrote %s: episode %lld of %s (%s, %d steps)\n", c.out.c_str(), static_cast<long long>(record.id),
               c.episodes.c_str(), ToString(record.outcome), record.length);
 }

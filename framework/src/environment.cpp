@@ -89,14 +89,28 @@ std::string DefaultEnvironment(const Registry& registry, const std::string& flag
                                          : flag + " is required: several environments are registered (" + names + ")");
 }
 
-Scene RecordedScene(const Registry& registry, const std::string& environment, const std::string& params_yaml) {
+namespace {
+
+// The environment that played an episode, from its recorded parameters, as a batch of one game.
+std::shared_ptr<Environment> RecordedEnvironment(const Registry& registry, const std::string& environment,
+                                                 const std::string& params_yaml) {
   YAML::Node params;
   try {
     params = YAML::Load(params_yaml);
   } catch (const YAML::Exception& e) {
     throw FileError("the recorded parameters of environment '" + environment + "' are not YAML (" + e.what() + ")");
   }
-  return CreateEnvironment(registry, environment, params, EnvironmentBatch{})->StaticScene();
+  return CreateEnvironment(registry, environment, params, EnvironmentBatch{});
+}
+
+}  // namespace
+
+Scene RecordedScene(const Registry& registry, const std::string& environment, const std::string& params_yaml) {
+  return RecordedEnvironment(registry, environment, params_yaml)->StaticScene();
+}
+
+EpisodeStyle RecordedStyle(const Registry& registry, const std::string& environment, const std::string& params_yaml) {
+  return RecordedEnvironment(registry, environment, params_yaml)->Style();
 }
 
 Environment::~Environment() = default;
@@ -108,6 +122,14 @@ Scene Environment::StaticScene() const {
 }
 
 Scene Environment::DoStaticScene() const { return {}; }
+
+EpisodeStyle Environment::Style() const {
+  EpisodeStyle style = DoStyle();
+  ValidateStyle(style, "environment '" + ComponentName() + "'");
+  return style;
+}
+
+EpisodeStyle Environment::DoStyle() const { return {}; }
 
 namespace {
 

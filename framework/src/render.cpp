@@ -17,7 +17,7 @@ namespace {
 constexpr const char* kPalette[] = {"#2ca02c", "#ff7f0e", "#56b4e9", "#e6c700", "#d62728",
                                     "#9467bd", "#8c564b", "#e377c2", "#17becf", "#7f7f7f"};
 constexpr int kPaletteSize = sizeof(kPalette) / sizeof(kPalette[0]);
-constexpr const char* kEvaderColour = "#444444";
+constexpr const char* kOtherColour = "#444444";
 
 // SVG y grows downwards: world y is negated when written.
 struct Canvas {
@@ -53,50 +53,63 @@ void Cross(Canvas& c, double x, double y, double size, const std::string& colour
         << "\" x2=\"" << SvgNumber(x + size) << "\" y2=\"" << SvgNumber(-y - size) << "\"/></g>\n";
 }
 
-std::string AgentName(const EpisodeRecord& r, int agent) {
-  return agent < r.num_learning ? "pursuer " + std::to_string(agent) : "evader " + std::to_string(agent);
-}
-
 std::string List(const std::vector<int32_t>& agents) {
   std::string text;
   for (int a : agents) text += (text.empty() ? "" : ", ") + std::to_string(a);
   return text;
 }
 
-// The marks of usv_pursuit's event kinds (plugins/usv_domain, events.hpp) by name; an event of
-// another kind is a grey cross titled with its kind.
-void EventMarkers(Canvas& c, const EpisodeRecord& r, double size) {
+// `text` with {agent}, {others} and {step} replaced.
+std::string Filled(std::string text, const std::string& agent, const std::string& others, int step) {
+  for (const auto& [key, value] : {std::pair<std::string, std::string>{"{agent}", agent}, {"{others}", others},
+                                   {"{step}", std::to_string(step)}}) {
+    for (std::size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + value.size())) {
+      text.replace(at, key.size(), value);
+    }
+  }
+  return text;
+}
+
+// Each event as the environment's style marks its kind; a kind without a mark is a grey cross
+// titled with the kind.
+void EventMarkers(Canvas& c, const EpisodeRecord& r, const EpisodeStyle& style, double size) {
   for (const Event& ev : r.events) {
     const int t = std::clamp(ev.step, 0, r.length);
     const std::size_t k = r.StateIndex(t, ev.agent);
     const double x = r.x[k], y = r.y[k];
-    const std::string when = " on step " + std::to_string(ev.step);
+    const std::string agent = style.AgentName(ev.agent, r.num_learning), others = List(ev.others);
     const std::string& kind = r.KindName(ev);
-    if (kind == "evader_killed") {
-      Cross(c, x, y, size, "#c00000", AgentName(r, ev.agent) + " killed" + when + " by pursuer(s) " + List(ev.others));
-    } else if (kind == "pursuer_killed") {
-      Cross(c, x, y, size, "#000000", AgentName(r, ev.agent) + " killed" + when + " by evader(s) " + List(ev.others));
-    } else if (kind == "island_collision" || kind == "boundary_exit") {
-      c.out << "<g><title>"
-            << SvgEscape(AgentName(r, ev.agent) + (kind == "island_collision" ? " hit the island" : " left the operating square") + when)
-            << "</title><circle cx=\"" << SvgNumber(x) << "\" cy=\"" << SvgNumber(-y) << "\" r=\"" << SvgNumber(size * 1.2)
-            << "\" fill=\"none\" stroke=\"#000000\" stroke-width=\"" << SvgNumber(size / 3) << "\"/></g>\n";
-      Cross(c, x, y, size * 0.8, "#000000", AgentName(r, ev.agent) + " wrecked" + when);
-    } else if (kind == "arrival") {
-      c.out << "<g><title>" << SvgEscape(AgentName(r, ev.agent) + " reached the island" + when)
-            << "</title><polygon fill=\"#c00000\" points=\"" << c.Point(x, y + size * 1.5) << " "
-            << c.Point(x - size * 1.3, y - size) << " " << c.Point(x + size * 1.3, y - size) << "\"/></g>\n";
-    } else {
-      Cross(c, x, y, size, "#777777", AgentName(r, ev.agent) + " " + kind + when + (ev.others.empty() ? "" : " with " + List(ev.others)));
+    const EventMark* mark = style.MarkOf(kind);
+    if (mark == nullptr) {
+      Cross(c, x, y, size, "#777777",
+            agent + " " + kind + " on step " + std::to_string(ev.step) + (ev.others.empty() ? "" : " with " + others));
+      continue;
+    }
+    const std::string title = Filled(mark->title, agent, others, ev.step);
+    switch (mark->glyph) {
+      case EventMark::Glyph::kCross:
+        Cross(c, x, y, size, mark->colour, title);
+        break;
+      case EventMark::Glyph::kRingedCross:
+        c.out << "<g><title>" << SvgEscape(title) << "</title><circle cx=\"" << SvgNumber(x) << "\" cy=\"" << SvgNumber(-y)
+              << "\" r=\"" << SvgNumber(size * 1.2) << "\" fill=\"none\" stroke=\"" << mark->colour << "\" stroke-width=\""
+              << SvgNumber(size / 3) << "\"/></g>\n";
+        Cross(c, x, y, size * 0.8, mark->colour, Filled(mark->inner_title, agent, others, ev.step));
+        break;
+      case EventMark::Glyph::kTriangle:
+        c.out << "<g><title>" << SvgEscape(title) << "</title><polygon fill=\"" << mark->colour << "\" points=\""
+              << c.Point(x, y + size * 1.5) << " " << c.Point(x - size * 1.3, y - size) << " "
+              << c.Point(x + size * 1.3, y - size) << "\"/></g>\n";
+        break;
     }
   }
 }
 
-void EvidenceOverlay(Canvas& c, const EpisodeRecord& r, const LabelRecord& label, double size) {
+void EvidenceOverlay(Canvas& c, const EpisodeRecord& r, const EpisodeStyle& style, const LabelRecord& label, double size) {
   for (std::size_t i = 0; i < label.agents.size(); ++i) {
     const std::string colour = kPalette[i % kPaletteSize];
     for (const auto& ev : label.agents[i].evidence) {
-      std::string title = "pursuer " + std::to_string(i) + ": " + ev.kind;
+      std::string title = style.AgentName(static_cast<int>(i), r.num_learning) + ": " + ev.kind;
       if (ev.step >= 0) title += " step " + std::to_string(ev.step);
       if (ev.step >= 0 && ev.other >= 0 && ev.other < r.num_agents && static_cast<int>(i) < r.num_agents) {
         const int t = std::min(ev.step, r.length);
@@ -104,7 +117,7 @@ void EvidenceOverlay(Canvas& c, const EpisodeRecord& r, const LabelRecord& label
         c.out << "<line class=\"evidence-link\" x1=\"" << SvgNumber(r.x[a]) << "\" y1=\"" << SvgNumber(-r.y[a]) << "\" x2=\""
               << SvgNumber(r.x[b]) << "\" y2=\"" << SvgNumber(-r.y[b]) << "\" stroke=\"" << colour << "\" stroke-width=\""
               << SvgNumber(size / 3) << "\" stroke-dasharray=\"" << SvgNumber(size) << "," << SvgNumber(size * 0.7) << "\"><title>"
-              << SvgEscape(title + " with " + AgentName(r, ev.other) + " (" + label.criterion + ")")
+              << SvgEscape(title + " with " + style.AgentName(ev.other, r.num_learning) + " (" + label.criterion + ")")
               << "</title></line>\n";
       }
       if (std::isfinite(ev.x) && std::isfinite(ev.y)) {
@@ -148,8 +161,8 @@ void Animation(Canvas& c, const EpisodeRecord& r, const RenderOptions& options, 
   const double duration = std::max(1, r.length + 1) * options.seconds_per_step;
   const std::string timing = "dur=\"" + SvgNumber(duration) + "s\" repeatCount=\"indefinite\"";
   for (int a = 0; a < r.num_agents; ++a) {
-    const bool pursuer = a < r.num_learning;
-    const std::string colour = pursuer ? kPalette[a % kPaletteSize] : kEvaderColour;
+    const bool learning = a < r.num_learning;
+    const std::string colour = learning ? kPalette[a % kPaletteSize] : kOtherColour;
     std::string xs, ys, opacity;
     for (int t = 0; t <= r.length; ++t) {
       const std::size_t k = r.StateIndex(t, a);
@@ -158,8 +171,8 @@ void Animation(Canvas& c, const EpisodeRecord& r, const RenderOptions& options, 
       ys += SvgNumber(-r.y[k]) + sep;
       opacity += std::string(r.alive[k] ? "1" : "0.25") + sep;
     }
-    c.out << "<circle r=\"" << SvgNumber(size * (pursuer ? 1.1 : 0.9)) << "\" fill=\"" << colour
-          << "\" stroke=\"#000000\" stroke-width=\"" << SvgNumber(size / 5) << "\"><title>" << AgentName(r, a)
+    c.out << "<circle r=\"" << SvgNumber(size * (learning ? 1.1 : 0.9)) << "\" fill=\"" << colour
+          << "\" stroke=\"#000000\" stroke-width=\"" << SvgNumber(size / 5) << "\"><title>" << options.style.AgentName(a, r.num_learning)
           << "</title><animate attributeName=\"cx\" values=\"" << xs << "\" " << timing
           << "/><animate attributeName=\"cy\" values=\"" << ys << "\" " << timing
           << "/><animate attributeName=\"opacity\" calcMode=\"discrete\" values=\"" << opacity << "\" " << timing
@@ -177,6 +190,8 @@ std::string RenderEpisodeSvg(const EpisodeRecord& r, const Scene& scene, std::sp
                              const RenderOptions& options) {
   r.Validate("render");
   ValidateScene(scene, "render");
+  const EpisodeStyle& style = options.style;
+  ValidateStyle(style, "render");
   // The picture spans the boundary (or, with none, the tracks) and every other shape.
   double reach = 0.0;
   bool bounded = false;
@@ -192,7 +207,7 @@ std::string RenderEpisodeSvg(const EpisodeRecord& r, const Scene& scene, std::sp
   }
   for (const SceneShape& shape : scene) reach = std::max(reach, shape.Reach());
   reach = std::max(reach, 1.0);
-  // Other agents may start outside the boundary (usv_pursuit's evaders): leave room for them.
+  // Other agents may start outside the boundary: leave room for them.
   for (int a = r.num_learning; a < r.num_agents; ++a) {
     const std::size_t k = r.StateIndex(0, a);
     reach = std::max({reach, std::abs(static_cast<double>(r.x[k])), std::abs(static_cast<double>(r.y[k]))});
@@ -225,10 +240,10 @@ std::string RenderEpisodeSvg(const EpisodeRecord& r, const Scene& scene, std::sp
     }
   }
   for (int a = r.num_learning; a < r.num_agents; ++a) {
-    Track(c, r, a, kEvaderColour, c.unit * 1.2, " stroke-dasharray=\"" + SvgNumber(4 * c.unit) + "," + SvgNumber(3 * c.unit) + "\"");
+    Track(c, r, a, kOtherColour, c.unit * 1.2, " stroke-dasharray=\"" + SvgNumber(4 * c.unit) + "," + SvgNumber(3 * c.unit) + "\"");
     const std::size_t k = r.StateIndex(0, a);
     c.out << "<circle cx=\"" << SvgNumber(r.x[k]) << "\" cy=\"" << SvgNumber(-r.y[k]) << "\" r=\"" << SvgNumber(size * 0.7)
-          << "\" fill=\"" << kEvaderColour << "\"><title>" << AgentName(r, a) << " start</title></circle>\n";
+          << "\" fill=\"" << kOtherColour << "\"><title>" << style.AgentName(a, r.num_learning) << " start</title></circle>\n";
   }
   for (int p = 0; p < r.num_learning; ++p) {
     const bool is_poor = poor.count(p) != 0;
@@ -237,10 +252,10 @@ std::string RenderEpisodeSvg(const EpisodeRecord& r, const Scene& scene, std::sp
           is_poor ? " class=\"poor\" stroke-dasharray=\"" + SvgNumber(9 * c.unit) + "," + SvgNumber(5 * c.unit) + "\"" : " class=\"good\"");
     const std::size_t k = r.StateIndex(0, p);
     c.out << "<circle cx=\"" << SvgNumber(r.x[k]) << "\" cy=\"" << SvgNumber(-r.y[k]) << "\" r=\"" << SvgNumber(size * 0.7)
-          << "\" fill=\"" << colour << "\"><title>" << AgentName(r, p) << " start</title></circle>\n";
+          << "\" fill=\"" << colour << "\"><title>" << style.AgentName(p, r.num_learning) << " start</title></circle>\n";
   }
-  EventMarkers(c, r, size);
-  for (const auto& label : labels) EvidenceOverlay(c, r, label, size);
+  EventMarkers(c, r, style, size);
+  for (const auto& label : labels) EvidenceOverlay(c, r, style, label, size);
   if (options.animate) Animation(c, r, options, size, extent);
 
   // Legend: one line per learning agent (colour, and its poor verdicts), then the outcome.
@@ -251,7 +266,7 @@ std::string RenderEpisodeSvg(const EpisodeRecord& r, const Scene& scene, std::sp
         << "\" fill=\"#ffffff\" fill-opacity=\"0.8\"/>\n";
   for (int p = 0; p < r.num_learning; ++p) {
     const bool is_poor = poor.count(p) != 0;
-    std::string text = "pursuer " + std::to_string(p);
+    std::string text = style.AgentName(p, r.num_learning);
     if (is_poor) {
       text += ": poor (";
       for (std::size_t i = 0; i < poor[p].size(); ++i) text += (i ? ", " : "") + poor[p][i];
@@ -268,7 +283,7 @@ std::string RenderEpisodeSvg(const EpisodeRecord& r, const Scene& scene, std::sp
   }
   c.out << "<text x=\"" << SvgNumber(lx) << "\" y=\"" << SvgNumber(ly) << "\">"
         << SvgEscape("episode " + std::to_string(r.id) + ": " + ToString(r.outcome) + ", " + std::to_string(r.length) +
-                  " steps; dashed grey: evaders")
+                  " steps; dashed grey: " + style.other_agents)
         << "</text>\n</g>\n</svg>\n";
   return c.out.str();
 }

@@ -73,4 +73,30 @@ void ValidateScene(const Scene& scene, const std::string& owner) {
   }
 }
 
+const EventMark* EpisodeStyle::MarkOf(const std::string& kind) const {
+  const auto found = std::find_if(event_marks.begin(), event_marks.end(), [&](const EventMark& m) { return m.kind == kind; });
+  return found == event_marks.end() ? nullptr : &*found;
+}
+
+std::string EpisodeStyle::AgentName(int agent, int num_learning) const {
+  return (agent < num_learning ? learning_agent : other_agent) + " " + std::to_string(agent);
+}
+
+void ValidateStyle(const EpisodeStyle& style, const std::string& owner) {
+  for (const std::string* name : {&style.learning_agent, &style.other_agent, &style.other_agents}) {
+    if (name->empty()) throw Error(owner + ": the style names its agents with an empty word");
+  }
+  for (std::size_t k = 0; k < style.event_marks.size(); ++k) {
+    const EventMark& mark = style.event_marks[k];
+    const std::string& c = mark.colour;
+    const bool hex = c.size() == 7 && c[0] == '#' && std::all_of(c.begin() + 1, c.end(), [](char d) {
+                       return (d >= '0' && d <= '9') || (d >= 'a' && d <= 'f') || (d >= 'A' && d <= 'F');
+                     });
+    if (!hex) throw Error(owner + ": the mark of event kind '" + mark.kind + "' has colour '" + c + "'; expected #rrggbb");
+    for (std::size_t j = 0; j < k; ++j) {
+      if (style.event_marks[j].kind == mark.kind) throw Error(owner + ": event kind '" + mark.kind + "' has two marks");
+    }
+  }
+}
+
 }  // namespace prefmarl

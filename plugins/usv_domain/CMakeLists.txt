@@ -2,7 +2,7 @@
 # kinds, and the crash rule of its criteria. A static library of plain functions (no class with type information, so the
 # framework keeps the only copy of every interface's), compiled with hidden visibility so that a
 # plugin linking it still exports nothing but its hook. Not a plugin: nothing registers from here.
-add_library(prefmarl_usv_domain STATIC crash_rule.cpp events.cpp schema.cpp)
+add_library(prefmarl_usv_domain STATIC crash_rule.cpp events.cpp schema.cpp style.cpp)
 add_library(prefmarl::usv_domain ALIAS prefmarl_usv_domain)
 target_include_directories(prefmarl_usv_domain PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

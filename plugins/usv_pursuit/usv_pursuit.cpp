@@ -7,6 +7,7 @@
 #include "prefmarl/error.hpp"
 #include "usv_domain/events.hpp"
 #include "usv_domain/schema.hpp"
+#include "usv_domain/style.hpp"
 
 namespace prefmarl::usv {
 
@@ -172,6 +173,8 @@ Scene UsvPursuit::DoStaticScene() const {
   return {SceneShape::Rectangle(SceneShape::Role::kBoundary, "area", "operating square", 0.0, 0.0, half, half),
           SceneShape::Circle(SceneShape::Role::kObstacle, "island", "island", 0.0, 0.0, config_.island_radius)};
 }
+
+EpisodeStyle UsvPursuit::DoStyle() const { return usv::Style(); }  // not the member Style(), which calls this
 
 AgentStates UsvPursuit::State(int env) const {
   AgentStates s;

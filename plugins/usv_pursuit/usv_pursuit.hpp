@@ -36,6 +36,7 @@ class UsvPursuit final : public Environment {
   void DoWriteState(int env, float* rows) const override;
   // The operating square (boundary) and the island (obstacle).
   Scene DoStaticScene() const override;
+  EpisodeStyle DoStyle() const override;
 
  private:
   void StepGame(int env, const int32_t* actions);

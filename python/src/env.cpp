@@ -287,6 +287,7 @@ final_observations then holds the finished episode's last observation.)doc")
           [](const PyEnvironment& e, int game, bool final, int size_px) {
             RenderOptions options;
             options.size_px = size_px;
+            options.style = e.env->Style();
             const EpisodeRecord record =
                 StateRecord(*e.env, CheckedGame(e, game), final ? e.env->FinalStateRows() : e.env->StateRows());
             return RenderEpisodeSvg(record, e.env->StaticScene(), {}, options);

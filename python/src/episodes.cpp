@@ -209,6 +209,7 @@ per-step arrays of shape (length, num_learning[, ...]); numpy arrays over the re
         RenderOptions options;
         options.animate = animate;
         options.size_px = size_px;
+        options.style = RecordedStyle(LoadedRegistry(), record.environment, record.params_yaml);
         return RenderEpisodeSvg(record, scene, labels, options);
       },
       py::arg("episode"), py::arg("evaluators") = std::vector<std::string>{}, py::arg("animate") = false,

@@ -182,7 +182,7 @@ TEST(EnvironmentBatch, ReadsTheBatchOfAConfigAndRefusesWhatIsNoWholeNumber) {
 class DeclaringEnvironment final : public Environment {
  public:
   explicit DeclaringEnvironment(std::vector<std::string> event_kinds) {
-    EnvironmentSpec spec{1, 1, 1, 1, 2, 10, std::move(event_kinds)};
+    EnvironmentSpec spec{1, 1, 1, 1, 2, 10, std::move(event_kinds), {}, {}};
     InitBatch(spec);
   }
   AgentStates State(int) const override { return {}; }
@@ -216,6 +216,29 @@ TEST(EnvironmentBatch, EventKindsMustBeDistinctSnakeCaseNamesThatAnInt8Numbers) 
   EXPECT_EQ(message(many), "environment: 128 event kinds declared; at most 127");
   many.pop_back();
   EXPECT_EQ(message(many), "accepted 127");
+}
+
+// State fields and pair flags follow the same rules and may not take the names of the arrays
+// every record has.
+TEST(EnvironmentBatch, StateFieldsAndPairFlagsAreDistinctSnakeCaseNamesOfTheirOwn) {
+  const auto message = [](std::vector<StateFieldSpec> fields, std::vector<std::string> flags) {
+    EnvironmentSpec spec{1, 1, 1, 1, 2, 10, {}, std::move(fields), std::move(flags)};
+    try {
+      ValidateDeclaration(spec, "environment 'g'");
+      return std::string("accepted");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+  };
+  EXPECT_EQ(message({{"speed", FieldType::kReal}, {"hits", FieldType::kCount}}, {"in_range"}), "accepted");
+  EXPECT_EQ(message({{"x", FieldType::kReal}}, {}),
+            "environment 'g': state field 'x' is one every record has already (x, y, alive)");
+  EXPECT_EQ(message({{"speed", FieldType::kReal}, {"speed", FieldType::kCount}}, {}),
+            "environment 'g': state field 'speed' is empty, repeated or not snake_case (lower-case letters, digits and '_')");
+  EXPECT_EQ(message({}, {"reward"}),
+            "environment 'g': pair flag 'reward' is named as a per-step array every record has (observation, action, reward)");
+  EXPECT_EQ(message({}, {"In range"}),
+            "environment 'g': pair flag 'In range' is empty, repeated or not snake_case (lower-case letters, digits and '_')");
 }
 
 TEST(EnvironmentBatch, TheDefaultEnvironmentIsTheOnlyOneRegistered) {

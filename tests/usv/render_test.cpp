@@ -33,9 +33,16 @@ Scene SceneWithCircle(const EpisodeRecord& r, const std::string& circle_radius =
   return scene;
 }
 
+// The options that draw the record as its environment styles it (pursuers, evaders, the game's marks).
+RenderOptions Styled(const EpisodeRecord& r) {
+  RenderOptions options;
+  options.style = RecordedStyle(LoadedRegistry(), r.environment, r.params_yaml);
+  return options;
+}
+
 TEST(Render, DrawsTheSceneTracksKillsAndCollisions) {
   const EpisodeRecord r = GoldenWithParams();
-  const std::string svg = RenderEpisodeSvg(r, SceneWithCircle(r), {}, RenderOptions{});
+  const std::string svg = RenderEpisodeSvg(r, SceneWithCircle(r), {}, Styled(r));
   EXPECT_TRUE(Contains(svg, "<svg xmlns=\"http://www.w3.org/2000/svg\""));
   EXPECT_TRUE(Contains(svg, "class=\"island\" cx=\"0\" cy=\"0\" r=\"120\""));
   EXPECT_TRUE(Contains(svg, "class=\"in-circle\" cx=\"0\" cy=\"0\" r=\"700\""));
@@ -93,7 +100,7 @@ TEST(Render, OverlaysEvidenceAndMarksPoorAgents) {
   no_point.kind = "assigned";
   no_point.step = 3;
   label.agents[4].evidence.push_back(no_point);
-  const std::string svg = RenderEpisodeSvg(r, SceneWithCircle(r), std::vector<LabelRecord>{label}, RenderOptions{});
+  const std::string svg = RenderEpisodeSvg(r, SceneWithCircle(r), std::vector<LabelRecord>{label}, Styled(r));
   // A marker at the evidence point (its first vertex straight above it) with the tooltip.
   const std::string marker = "<title>pursuer 1: crossing step 10</title><polygon";
   const std::size_t at = svg.find(marker);
@@ -108,6 +115,28 @@ TEST(Render, OverlaysEvidenceAndMarksPoorAgents) {
   EXPECT_TRUE(Contains(svg, "class=\"poor\""));
   EXPECT_TRUE(Contains(svg, "pursuer 1: poor (crossing)"));
   EXPECT_TRUE(Contains(svg, "pursuer 0: good"));
+}
+
+// Without the environment's style the framework's words name the agents and every event is a
+// grey cross titled with its kind; a style with a bad colour is refused.
+TEST(Render, WithoutAStyleAgentsAreAgentsAndEventsGreyCrossesOfTheirKind) {
+  const EpisodeRecord r = GoldenWithParams();
+  const std::string svg = RenderEpisodeSvg(r, SceneWithCircle(r), {}, RenderOptions{});
+  EXPECT_TRUE(Contains(svg, "agent 0 island_collision on step 7")) << "the kind's name, not the game's words";
+  EXPECT_TRUE(Contains(svg, "other agent 5 evader_killed on step 62 with 3"));
+  EXPECT_TRUE(Contains(svg, "dashed grey: other agents"));
+  EXPECT_FALSE(Contains(svg, "pursuer"));
+  EXPECT_FALSE(Contains(svg, "#c00000")) << "no game's mark without its style";
+  RenderOptions bad = Styled(r);
+  bad.style.event_marks[0].colour = "red";
+  try {
+    RenderEpisodeSvg(r, SceneWithCircle(r), {}, bad);
+    ADD_FAILURE() << "a colour that is not #rrggbb was drawn";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("render: the mark of event kind 'evader_killed' has colour 'red'; expected #rrggbb"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(Render, AnimatesEveryAgentAlongItsTrack) {

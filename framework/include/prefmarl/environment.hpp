@@ -97,6 +97,8 @@ std::string DefaultEnvironment(const Registry& registry, const std::string& flag
 // component `environment` created through `registry` from the recorded parameters `params_yaml`
 // (EpisodeRecord / EpisodeFileHeader) as a batch of one game.
 Scene RecordedScene(const Registry& registry, const std::string& environment, const std::string& params_yaml);
+// Likewise its Environment::Style().
+EpisodeStyle RecordedStyle(const Registry& registry, const std::string& environment, const std::string& params_yaml);
 
 // Summary of an episode that just ended (available for envs with EpisodeDone() set).
 struct EpisodeSummary {
@@ -165,6 +167,8 @@ class Environment : public Component {
   // obstacles), from its parameters; validated (ValidateScene). Empty: the picture is fitted to
   // the tracks.
   Scene StaticScene() const;
+  // What pictures call its agents and how they mark its events; validated (ValidateStyle).
+  EpisodeStyle Style() const;
 
   // Recording: when a sink is set, every game records its episodes (with observations when
   // `with_observations`) and passes each finished record to the sink, in the order episodes end
@@ -200,6 +204,8 @@ class Environment : public Component {
 
   // The shapes of StaticScene(); the default draws none.
   virtual Scene DoStaticScene() const;
+  // Style(); the default is the framework's words and grey crosses.
+  virtual EpisodeStyle DoStyle() const;
 
   std::span<float> MutableObservations() { return observations_; }
   std::span<float> MutableRewards() { return rewards_; }

@@ -22,6 +22,9 @@ struct RenderOptions {
   double seconds_per_step = 0.1;
   // Width and height of the picture in pixels.
   int size_px = 900;
+  // What the agents are called and how events are marked: the episode's environment's
+  // (RecordedStyle(), environment.hpp), or the framework's words.
+  EpisodeStyle style;
 };
 
 // The picture of `episode` as SVG text. `scene` is drawn beneath the tracks, boundaries first,
@@ -29,7 +32,7 @@ struct RenderOptions {
 // RecordedScene(...) of the episode's environment (environment.hpp) followed by the Overlay() of
 // each evaluator that made `labels`. The picture spans the boundaries, or the tracks when there
 // is none, and every shape. Every label record's evidence is overlaid. Throws Error for an
-// invalid scene (ValidateScene) and FileError for an inconsistent record.
+// invalid scene (ValidateScene) or style (ValidateStyle) and FileError for an inconsistent record.
 std::string RenderEpisodeSvg(const EpisodeRecord& episode, const Scene& scene, std::span<const LabelRecord> labels,
                              const RenderOptions& options);
 

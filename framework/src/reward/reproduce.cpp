@@ -336,7 +336,9 @@ std::string Fig4(const Config& c, const std::string& dir, const std::string& bas
       labels.push_back(evaluators[k]->Evaluate(record));
       for (SceneShape& shape : evaluators[k]->Overlay()) scene.push_back(std::move(shape));
     }
-    WriteEpisodeSvg(dir + "/" + file, record, scene, labels, RenderOptions{});
+    RenderOptions options;
+    options.style = RecordedStyle(registry, record.environment, record.params_yaml);
+    WriteEpisodeSvg(dir + "/" + file, record, scene, labels, options);
   };
   fs::create_directories(dir + "/figures");
   std::vector<std::size_t> all(evaluators.size());
