@@ -2,6 +2,9 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <type_traits>
+#include <variant>
 
 #include <fmt/format.h>
 
@@ -60,86 +63,109 @@ std::string EnsembleLines(const FitRewardSummary& summary, bool bootstrap) {
   return text;
 }
 
+// One training option: its declaration (name, default, doc, range) and the member it sets. The
+// declaration's type is the member's and its default the member's initial value, so that adding an
+// option is one row of TrainingOptions().
+using TrainingMember = std::variant<int RewardTrainingOptions::*, double RewardTrainingOptions::*,
+                                    bool RewardTrainingOptions::*>;
+struct TrainingOption {
+  TrainingMember member;
+  ParamSpec spec;
+};
+
+ParamSpec SpecOf(int RewardTrainingOptions::*member, std::string name, std::string doc) {
+  return ParamSpec::Int(std::move(name), RewardTrainingOptions{}.*member, std::move(doc));
+}
+ParamSpec SpecOf(double RewardTrainingOptions::*member, std::string name, std::string doc) {
+  return ParamSpec::Double(std::move(name), RewardTrainingOptions{}.*member, std::move(doc));
+}
+ParamSpec SpecOf(bool RewardTrainingOptions::*member, std::string name, std::string doc) {
+  return ParamSpec::Bool(std::move(name), RewardTrainingOptions{}.*member, std::move(doc));
+}
+
+// A row of the table; `bounds` adds the range to the declaration.
+template <typename T>
+TrainingOption Option(T RewardTrainingOptions::*member, std::string name, std::string doc,
+                      const std::function<void(ParamSpec&)>& bounds = {}) {
+  TrainingOption option{member, SpecOf(member, std::move(name), std::move(doc))};
+  if (bounds) bounds(option.spec);
+  return option;
+}
+
+// The training options `fit-reward --set` accepts, in the order config.yaml records them.
+const std::vector<TrainingOption>& TrainingOptions() {
+  using O = RewardTrainingOptions;
+  static const std::vector<TrainingOption> options = {
+      Option(&O::max_epochs, "max_epochs", "upper bound on passes over the training pairs",
+             [](ParamSpec& s) { s.Min(1); }),
+      Option(&O::patience, "patience", "epochs without a lower validation NLL before stopping",
+             [](ParamSpec& s) { s.Min(1); }),
+      Option(&O::min_steps, "min_steps",
+             "at least this many gradient steps: a small training set gets more epochs (and patience) than "
+             "max_epochs (0 = no floor)",
+             [](ParamSpec& s) { s.NonNegative(); }),
+      Option(&O::batch_episodes, "batch_episodes", "episodes per gradient step (team level: half as many pairs)",
+             [](ParamSpec& s) { s.Min(2); }),
+      Option(&O::learning_rate, "learning_rate", "Adam step size at the start", [](ParamSpec& s) { s.Positive(); }),
+      Option(&O::final_lr_fraction, "final_lr_fraction", "learning rate at the end, as a fraction",
+             [](ParamSpec& s) { s.Positive().Max(1.0); }),
+      Option(&O::scale_warmup_epochs, "scale_warmup_epochs",
+             "epochs over which the model's per-parameter learning-rate scales grow from 1 to their value (0 = at "
+             "once)",
+             [](ParamSpec& s) { s.NonNegative(); }),
+      Option(&O::max_grad_norm, "max_grad_norm", "global-norm gradient clipping (0 = none)",
+             [](ParamSpec& s) { s.NonNegative(); }),
+      Option(&O::weight_average, "weight_average",
+             "per-step decay of a moving average of the weights that validation scores and the model keeps (0 = "
+             "the weights as trained)",
+             [](ParamSpec& s) { s.NonNegative().Max(kMaxWeightAverage); }),
+      Option(&O::validation_fraction, "validation_fraction", "share of the training split held back for early stopping",
+             [](ParamSpec& s) { s.Positive().Max(0.5); }),
+      Option(&O::threads, "threads", "threads of the NN core (0 = the process's share of its cores)",
+             [](ParamSpec& s) { s.NonNegative(); }),
+      Option(&O::augment, "augment", "score training episodes through random symmetries of the game the model declares"),
+      Option(&O::heldout_curve, "heldout_curve",
+             "also score the held-out split after every epoch (metrics.csv's heldout_accuracy; a diagnostic, never "
+             "what chooses the epoch)"),
+      Option(&O::ensemble, "ensemble", "members of a reward-model ensemble, each with its own seed (1 = one model)",
+             [](ParamSpec& s) { s.Min(1); }),
+      Option(&O::bootstrap, "bootstrap", "train (each member) on a bootstrap resample of the training episodes")};
+  return options;
+}
+
 }  // namespace
 
 ParamSpecs RewardTrainingSpecs() {
-  const RewardTrainingOptions d;
-  return {ParamSpec::Int("max_epochs", d.max_epochs, "upper bound on passes over the training pairs").Min(1),
-          ParamSpec::Int("patience", d.patience, "epochs without a lower validation NLL before stopping").Min(1),
-          ParamSpec::Int("min_steps", d.min_steps,
-                         "at least this many gradient steps: a small training set gets more epochs (and "
-                         "patience) than max_epochs (0 = no floor)")
-              .NonNegative(),
-          ParamSpec::Int("batch_episodes", d.batch_episodes, "episodes per gradient step (team level: half as many pairs)")
-              .Min(2),
-          ParamSpec::Double("learning_rate", d.learning_rate, "Adam step size at the start").Positive(),
-          ParamSpec::Double("final_lr_fraction", d.final_lr_fraction, "learning rate at the end, as a fraction")
-              .Positive()
-              .Max(1.0),
-          ParamSpec::Double("scale_warmup_epochs", d.scale_warmup_epochs,
-                            "epochs over which the model's per-parameter learning-rate scales grow from 1 to "
-                            "their value (0 = at once)")
-              .NonNegative(),
-          ParamSpec::Double("max_grad_norm", d.max_grad_norm, "global-norm gradient clipping (0 = none)").NonNegative(),
-          ParamSpec::Double("weight_average", d.weight_average,
-                            "per-step decay of a moving average of the weights that validation scores and the "
-                            "model keeps (0 = the weights as trained)")
-              .NonNegative()
-              .Max(kMaxWeightAverage),
-          ParamSpec::Double("validation_fraction", d.validation_fraction,
-                            "share of the training split held back for early stopping")
-              .Positive()
-              .Max(0.5),
-          ParamSpec::Int("threads", d.threads, "threads of the NN core (0 = the process's share of its cores)").NonNegative(),
-          ParamSpec::Bool("augment", d.augment,
-                          "score training episodes through random symmetries of the game the model declares"),
-          ParamSpec::Bool("heldout_curve", d.heldout_curve,
-                          "also score the held-out split after every epoch (metrics.csv's heldout_accuracy; a "
-                          "diagnostic, never what chooses the epoch)"),
-          ParamSpec::Int("ensemble", d.ensemble,
-                         "members of a reward-model ensemble, each with its own seed (1 = one model)")
-              .Min(1),
-          ParamSpec::Bool("bootstrap", d.bootstrap,
-                          "train (each member) on a bootstrap resample of the training episodes")};
+  ParamSpecs specs;
+  for (const TrainingOption& option : TrainingOptions()) specs.push_back(option.spec);
+  return specs;
 }
 
 RewardTrainingOptions RewardTrainingOptionsFrom(const Params& p) {
   RewardTrainingOptions o;
-  o.max_epochs = static_cast<int>(p.GetInt("max_epochs"));
-  o.patience = static_cast<int>(p.GetInt("patience"));
-  o.min_steps = static_cast<int>(p.GetInt("min_steps"));
-  o.batch_episodes = static_cast<int>(p.GetInt("batch_episodes"));
-  o.learning_rate = p.GetDouble("learning_rate");
-  o.final_lr_fraction = p.GetDouble("final_lr_fraction");
-  o.scale_warmup_epochs = p.GetDouble("scale_warmup_epochs");
-  o.max_grad_norm = p.GetDouble("max_grad_norm");
-  o.weight_average = p.GetDouble("weight_average");
-  o.validation_fraction = p.GetDouble("validation_fraction");
-  o.threads = static_cast<int>(p.GetInt("threads"));
-  o.augment = p.GetBool("augment");
-  o.heldout_curve = p.GetBool("heldout_curve");
-  o.ensemble = static_cast<int>(p.GetInt("ensemble"));
-  o.bootstrap = p.GetBool("bootstrap");
+  for (const TrainingOption& option : TrainingOptions()) {
+    const std::string& name = option.spec.name;
+    std::visit(
+        [&](auto member) {
+          using T = std::remove_reference_t<decltype(o.*member)>;
+          if constexpr (std::is_same_v<T, int>) {
+            o.*member = static_cast<int>(p.GetInt(name));
+          } else if constexpr (std::is_same_v<T, double>) {
+            o.*member = p.GetDouble(name);
+          } else {
+            o.*member = p.GetBool(name);
+          }
+        },
+        option.member);
+  }
   return o;
 }
 
 YAML::Node RewardTrainingOptionsYaml(const RewardTrainingOptions& o) {
   YAML::Node node(YAML::NodeType::Map);
-  node["max_epochs"] = o.max_epochs;
-  node["patience"] = o.patience;
-  node["min_steps"] = o.min_steps;
-  node["batch_episodes"] = o.batch_episodes;
-  node["learning_rate"] = o.learning_rate;
-  node["final_lr_fraction"] = o.final_lr_fraction;
-  node["scale_warmup_epochs"] = o.scale_warmup_epochs;
-  node["max_grad_norm"] = o.max_grad_norm;
-  node["weight_average"] = o.weight_average;
-  node["validation_fraction"] = o.validation_fraction;
-  node["threads"] = o.threads;
-  node["augment"] = o.augment;
-  node["heldout_curve"] = o.heldout_curve;
-  node["ensemble"] = o.ensemble;
-  node["bootstrap"] = o.bootstrap;
+  for (const TrainingOption& option : TrainingOptions()) {
+    std::visit([&](auto member) { node[option.spec.name] = o.*member; }, option.member);
+  }
   return node;
 }
 
