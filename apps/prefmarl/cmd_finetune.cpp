@@ -33,7 +33,10 @@ const CommandRegistration kFinetune("finetune", [](CLI::App& app, const GlobalOp
   auto args = std::make_shared<FinetuneArgs>();
   cmd->add_option("--policy", args->flags.policy, "Policy to fine-tune (default: the config's finetune.policy)");
   cmd->add_option("--reward-model", args->flags.reward_model, "Learned reward model (.h5 of fit-reward)");
-  cmd->add_option("--lambda", args->flags.lambda, "Weight of the standardised learned reward (>= 0)");
+  const ParamSpec lambda = LambdaSpec();
+  cmd->add_option("--lambda", args->flags.lambda,
+                  "Weight of the standardised learned reward, " + lambda.ConstraintText() +
+                      " (default: the config's finetune.lambda)");
   cmd->add_option("--member", args->flags.member,
                   "With an ensemble's reward model: fine-tune on member k alone (cost 1x) instead of the members' "
                   "mean (cost K x one model)");

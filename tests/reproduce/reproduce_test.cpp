@@ -220,6 +220,10 @@ TEST(Reproduce, ABadConfigIsRefusedBeforeAnythingIsWritten) {
                 "'finetune.criterion_lambdas': 'assignment=5' is not criterion=lambda with one of 'criteria'", out);
   ExpectRefusal("reproduce " + kArgs + " --set finetune.criterion_lambdas=[in_circle=-2] --out " + out,
                 "'in_circle=-2' is not criterion=lambda", out);
+  // Its bound is finetune.lambda's (LambdaSpec), so a lambda fine-tuning would refuse is refused here.
+  ExpectRefusal("reproduce " + kArgs + " --set finetune.criterion_lambdas=[in_circle=2e6] --out " + out,
+                "'in_circle=2e6' is not criterion=lambda with one of 'criteria' and a lambda in [0, 1e+06]", out);
+  ExpectRefusal("reproduce " + kArgs + " --set finetune.lambda=2e6 --out " + out, "'lambda' must be in [0, 1e+06]", out);
   ExpectRefusal("reproduce " + kArgs + " --set datset.episodes=3 --out " + out, "datset", out);
   ExpectRefusal("reproduce " + kArgs + " --set finetune_dataset.episodes=-5 --out " + out, "finetune_dataset", out);
   // tiny.yaml without reward.finetune_training: the fine-tuning models are Table II's.

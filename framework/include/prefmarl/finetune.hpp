@@ -45,6 +45,11 @@ struct FinetuneSummary {
   double lambda = 0.0;
 };
 
+// The weight of the learned reward, declared once: the `finetune` section's `lambda`, and with its
+// default and range the --lambda of `prefmarl finetune` and of a sweep's runs, and reproduce's
+// finetune.lambda and sweep.lambdas.
+ParamSpec LambdaSpec();
+
 // The `finetune` section's keys.
 ParamSpecs FinetuneSectionSpecs();
 

@@ -35,23 +35,24 @@ const std::vector<std::string> kSweepNames = {"sweep.yaml", "lock",         "sta
 // ---- The sweep file ----
 
 // The flags a sweep file may give each command (the command's own flags without "--"; not --out,
-// --resume or --json, which the sweep decides), with their types and ranges.
+// --resume or --json, which the sweep decides), with their types and ranges; the defaults are the
+// command's (its flags' struct, stage_commands.hpp).
 ParamSpecs FlagSpecs(const std::string& command) {
   if (command == "train") return {ParamSpec::String("config", "", "the experiment config (train_stage.hpp)")};
   if (command == "finetune") {
-    return {ParamSpec::String("config", "configs/finetune.yaml", "the fine-tuning config (finetune.hpp)"),
+    return {ParamSpec::String("config", FinetuneFlags{}.config, "the fine-tuning config (finetune.hpp)"),
             ParamSpec::String("policy", "", "the policy to fine-tune (default: the config's finetune.policy)"),
             ParamSpec::String("reward-model", "", "the learned reward (default: the config's finetune.reward_model)"),
-            ParamSpec::Double("lambda", 1.0, "weight of the standardised learned reward (default: the config's)")
-                .NonNegative()
-                .Max(1e6)};
+            LambdaSpec()};
   }
   return {ParamSpec::String("episodes", "", "episode dataset (HDF5)"),
           ParamSpec::String("labels", "", "label records of one criterion (JSON Lines)"),
           ParamSpec::String("model", "", "reward model component, e.g. gnn_gru"),
           ParamSpec::String("level", "", "agent or team (default: the model's)"),
-          ParamSpec::Double("noise", 0.0, "label noise of the training split").Range(0.0, 1.0),
-          ParamSpec::Int("seed", 1, "seed of noise, validation carve-out, batch order and weights").NonNegative()};
+          ParamSpec::Double("noise", FitRewardFlags{}.noise, "label noise of the training split").Range(0.0, 1.0),
+          ParamSpec::Int("seed", static_cast<int64_t>(FitRewardFlags{}.seed),
+                         "seed of noise, validation carve-out, batch order and weights")
+              .NonNegative()};
 }
 
 std::vector<std::string> RequiredFlags(const std::string& command) {

@@ -23,10 +23,14 @@ std::string RewardDescription(const RewardModel& model, int member) {
 
 }  // namespace
 
+ParamSpec LambdaSpec() {
+  return ParamSpec::Double("lambda", 1.0, "weight of the standardised learned reward (eq. 6)").NonNegative().Max(1e6);
+}
+
 ParamSpecs FinetuneSectionSpecs() {
   return {ParamSpec::String("policy", "models/base/policy.h5", "the policy to fine-tune (policy.h5 of a train run)"),
           ParamSpec::String("reward_model", "", "the learned reward (reward_model.h5 of fit-reward)"),
-          ParamSpec::Double("lambda", 1.0, "weight of the standardised learned reward (eq. 6)").NonNegative().Max(1e6),
+          LambdaSpec(),
           ParamSpec::Int("reward_member", -1,
                          "with an ensemble's file: fine-tune on this member alone (cost 1x) instead of the members' "
                          "mean (cost K x one model); -1 = the mean")

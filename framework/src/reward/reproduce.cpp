@@ -32,6 +32,7 @@
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/render.hpp"
 #include "prefmarl/reward_training.hpp"
+#include "prefmarl/stage_commands.hpp"
 #include "prefmarl/stages.hpp"
 #include "prefmarl/statistics.hpp"
 #include "prefmarl/train_stage.hpp"
@@ -90,15 +91,16 @@ ParamSpecs RewardSpecs() {
           ParamSpec::IntList("noise_percent", {0, 1, 5, 10}, "label noise levels of Table V, in %").Range(0, 100)};
 }
 ParamSpecs FinetuneSpecs() {
-  return {ParamSpec::String("config", "configs/finetune.yaml", "fine-tuning config (finetune.hpp)"),
+  return {ParamSpec::String("config", FinetuneFlags{}.config, "fine-tuning config (finetune.hpp)"),
           ParamSpec::StringList("set", {}, "key=value overrides of it (e.g. total_env_steps=4000000)"),
-          ParamSpec::Double("lambda", 1.0, "weight of the standardised learned reward").NonNegative(),
+          LambdaSpec(),
           ParamSpec::StringList("criterion_lambdas", {}, "criterion=lambda: another lambda for that criterion"),
           ParamSpec::IntList("seeds", {1, 2, 3}, "fine-tuning seeds per criterion (Table III: mean +- std)").NonNegative()};
 }
 ParamSpecs SweepSpecs() {
   return {ParamSpec::StringList("criteria", {"in_circle", "assignment"}, "criteria of the lambda sweep (Fig. 5)"),
-          ParamSpec::DoubleList("lambdas", {0, 1, 2, 5, 10, 25, 50}, "lambdas of the sweep").NonNegative(),
+          ParamSpec::DoubleList("lambdas", {0, 1, 2, 5, 10, 25, 50}, "lambdas of the sweep")
+              .Range(*LambdaSpec().min, *LambdaSpec().max),
           ParamSpec::IntList("seeds", {1}, "seeds per lambda").NonNegative(),
           ParamSpec::StringList("set", {}, "key=value overrides of the fine-tuning config for the sweep runs")};
 }
@@ -232,15 +234,16 @@ Config ReadConfig(const ReproduceOptions& options) {
     throw ConfigError(where + ": 'base_policy': '" + c.base_policy + "' is not a file");
   }
   for (const auto& criterion : c.criteria) c.lambdas[criterion] = c.finetune.GetDouble("lambda");
+  const ParamSpec lambda_spec = LambdaSpec();
   for (const auto& entry : c.finetune.GetStrings("criterion_lambdas")) {
     const std::size_t eq = entry.find('=');
     const std::string criterion = entry.substr(0, eq);
     char* end = nullptr;
     const double lambda = eq == std::string::npos ? -1.0 : std::strtod(entry.c_str() + eq + 1, &end);
-    if (eq == std::string::npos || end == entry.c_str() + eq + 1 || *end != '\0' || !(lambda >= 0.0) ||
-        !c.lambdas.contains(criterion)) {
+    if (eq == std::string::npos || end == entry.c_str() + eq + 1 || *end != '\0' ||
+        !(lambda >= *lambda_spec.min && lambda <= *lambda_spec.max) || !c.lambdas.contains(criterion)) {
       throw ConfigError(where + ": 'finetune.criterion_lambdas': '" + entry +
-                        "' is not criterion=lambda with one of 'criteria' and a lambda >= 0");
+                        "' is not criterion=lambda with one of 'criteria' and a lambda " + lambda_spec.ConstraintText());
     }
     c.lambdas[criterion] = lambda;
   }
