@@ -16,6 +16,7 @@
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/reward_training.hpp"
+#include "prefmarl/rollout.hpp"
 #include "prefmarl/stage_commands.hpp"
 
 namespace prefmarl::python {
@@ -208,7 +209,6 @@ state (heuristic) needs the environment: act(env).)doc")
       [](PyPolicy& policy, PyEnvironment& e, int64_t episodes, uint64_t seed, const std::string& out, bool greedy,
          bool with_observations) {
         if (episodes < 1) throw ConfigError("rollout: episodes must be >= 1, got " + std::to_string(episodes));
-        EpisodeWriter writer(out, EpisodeFileHeader::ForEnvironment(*e.env, with_observations));
         CollectOptions options;
         options.episodes = episodes;
         options.seed = seed;
@@ -217,8 +217,7 @@ state (heuristic) needs the environment: act(env).)doc")
         CollectSummary summary;
         {
           py::gil_scoped_release release;
-          summary = CollectEpisodes(*e.env, *policy.policy, options, [&](EpisodeRecord&& r) { writer.Append(r); });
-          writer.Close();
+          summary = CollectToFile(*e.env, *policy.policy, options, out);
         }
         // CollectEpisodes leaves the games reset: reset() states where they stand.
         e.reset_done = true;

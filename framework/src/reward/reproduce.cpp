@@ -32,6 +32,7 @@
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/render.hpp"
 #include "prefmarl/reward_training.hpp"
+#include "prefmarl/rollout.hpp"
 #include "prefmarl/stage_commands.hpp"
 #include "prefmarl/stages.hpp"
 #include "prefmarl/statistics.hpp"
@@ -276,22 +277,21 @@ Config ReadConfig(const ReproduceOptions& options) {
 // beside it (`<criterion>.jsonl`).
 CollectSummary CollectAndLabel(const Config& c, const std::string& policy_path, const std::string& folder,
                                int64_t episodes, uint64_t seed, bool greedy) {
-  Registry& registry = LoadedRegistry();
+  RolloutOptions rollout;
+  rollout.environment = c.environment.name;
+  rollout.env_params = c.environment.params;
+  rollout.env_source = c.where + ": 'environment'";
   // 250 games on both cores unless the config's environment asks for another batch.
-  const EnvironmentBatch batch = EnvironmentBatch::FromYaml(c.environment.params, {250, 2}, c.where + ": 'environment'");
-  auto env = CreateEnvironment(registry, c.environment.name, c.environment.params, batch);
-  auto policy = MakePolicy(policy_path, registry);
+  rollout.default_batch = {250, 2};
+  rollout.policy = policy_path;
+  rollout.episodes = episodes;
+  rollout.seed = seed;
+  rollout.greedy = greedy;
   fs::create_directories(folder);
   const std::string path = folder + "/episodes.h5";
-  EpisodeWriter writer(path, EpisodeFileHeader::ForEnvironment(*env, true));
-  CollectOptions options;
-  options.episodes = episodes;
-  options.seed = seed;
-  options.greedy = greedy;
-  options.progress = [&path](const CollectProgress& p) { Log().debug("{}: {}/{} episodes", path, p.done, p.total); };
-  const CollectSummary summary =
-      CollectEpisodes(*env, *policy, options, [&](EpisodeRecord&& record) { writer.Append(record); });
-  writer.Close();
+  rollout.out = path;
+  rollout.progress = [&path](const CollectProgress& p) { Log().debug("{}: {}/{} episodes", path, p.done, p.total); };
+  const CollectSummary summary = RolloutStage(rollout).collect;
   LabelingOptions labeling;
   labeling.episodes_path = path;
   labeling.evaluators = c.criteria;
