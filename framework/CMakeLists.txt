@@ -1,7 +1,11 @@
 # The framework library every plugin and app links: interfaces, registry and plugin loader,
 # parameters, logging, episode records and files, labels, the neural-network core, statistics.
+# Every stage is in src/stages; those that need no network (rollout, label, train) are built into
+# this library, the others into prefmarl_nn below.
+set(PREFMARL_FRAMEWORK_STAGES "${CMAKE_CURRENT_SOURCE_DIR}/src/stages/rollout.cpp"
+    "${CMAKE_CURRENT_SOURCE_DIR}/src/stages/label_stage.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/src/stages/train_stage.cpp")
 file(GLOB PREFMARL_FRAMEWORK_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
-add_library(prefmarl_framework SHARED ${PREFMARL_FRAMEWORK_SOURCES})
+add_library(prefmarl_framework SHARED ${PREFMARL_FRAMEWORK_SOURCES} ${PREFMARL_FRAMEWORK_STAGES})
 add_library(prefmarl::framework ALIAS prefmarl_framework)
 set_target_properties(prefmarl_framework PROPERTIES OUTPUT_NAME prefmarl VERSION ${PROJECT_VERSION}
                       UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
@@ -34,12 +38,13 @@ install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # the game) does not link it. Plugins with networks link prefmarl::nn as well.
 # The reward-model framework (src/reward: encoding, Bradley-Terry training, the online hook) is
 # built into it as well: it is written on the tape. So are the conformance suites (src/conformance,
-# conformance.hpp), whose reward-model checks score on a tape. So is src/pipeline (the stages of the
-# train, finetune and fit-reward commands from their flags, and `prefmarl sweep` over them), which
-# calls the reward stages, and src/stages (active-learn), which trains reward models.
+# conformance.hpp), whose reward-model checks score on a tape. So are the stages of src/stages that
+# train or run reward models (fit-reward, finetune, reproduce, active-learn), and those that call
+# them (the stages of the commands from their flags, stage_commands.cpp, and `prefmarl sweep`).
 file(GLOB PREFMARL_NN_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/nn/*.cpp"
      "${CMAKE_CURRENT_SOURCE_DIR}/src/reward/*.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/src/conformance/*.cpp"
-     "${CMAKE_CURRENT_SOURCE_DIR}/src/pipeline/*.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/src/stages/*.cpp")
+     "${CMAKE_CURRENT_SOURCE_DIR}/src/stages/*.cpp")
+list(REMOVE_ITEM PREFMARL_NN_SOURCES ${PREFMARL_FRAMEWORK_STAGES})
 if(PREFMARL_NN_SOURCES)
   add_library(prefmarl_nn SHARED ${PREFMARL_NN_SOURCES})
   add_library(prefmarl::nn ALIAS prefmarl_nn)
