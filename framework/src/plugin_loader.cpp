@@ -206,4 +206,6 @@ Registry& LoadedRegistry() {
   return registry;
 }
 
+Registry& GivenOrLoaded(Registry* registry) { return registry ? *registry : LoadedRegistry(); }
+
 }  // namespace prefmarl

@@ -19,6 +19,9 @@
 #include "prefmarl/error.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/labeling.hpp"
+#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/registry.hpp"
+#include "prefmarl/rollout.hpp"
 
 namespace prefmarl {
 namespace {
@@ -340,6 +343,42 @@ TEST_F(LabelCliTest, TheLabellingStageWritesOneFilePerCriterion) {
     tb << b.rdbuf();
     EXPECT_EQ(ta.str(), tb.str()) << name;
   }
+}
+
+// A stage creates its components from the registry its options give, not from the plugins loaded.
+TEST_F(LabelCliTest, TheLabelAndRolloutStagesUseTheRegistryTheyAreGiven) {
+  Registry builtins;  // the random policy alone: no environment, no evaluator
+  RegisterBuiltinComponents(builtins);
+  const auto error_of = [](const std::function<void()>& stage) {
+    try {
+      stage();
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  LabelingOptions labeling;
+  labeling.episodes_path = Path("e.h5");
+  labeling.evaluators = {"in_circle"};
+  labeling.out_paths = {Path("given_registry.jsonl")};
+  labeling.registry = &builtins;
+  const std::string label_error = error_of([&] { LabelDatasetStage(labeling); });
+  EXPECT_NE(label_error.find("unknown evaluator 'in_circle'"), std::string::npos) << label_error;
+  EXPECT_FALSE(fs::exists(labeling.out_paths[0]));
+  labeling.registry = nullptr;  // the plugins loaded have it
+  EXPECT_EQ(LabelDatasetStage(labeling).criteria.at(0).records, 10u);
+
+  RolloutOptions rollout;
+  rollout.policy = "random";
+  rollout.episodes = 2;
+  rollout.seed = 1;
+  rollout.out = Path("given_registry.h5");
+  rollout.registry = &builtins;
+  EXPECT_EQ(error_of([&] { RolloutStage(rollout); }), "no environment is registered (load a plugin that has one)");
+  EXPECT_FALSE(fs::exists(rollout.out));
+  rollout.registry = nullptr;
+  EXPECT_EQ(RolloutStage(rollout).collect.episodes, 2);
+  EXPECT_EQ(EpisodeReader(rollout.out).NumEpisodes(), 2);
 }
 
 TEST_F(LabelCliTest, BadLabellingOptionsAreRefusedAndNothingIsWritten) {

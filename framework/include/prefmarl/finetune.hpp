@@ -35,6 +35,9 @@ struct FinetuneOptions {
   // The ranks fine-tuning together, data-parallel (TrainStageOptions::communicator; not owned,
   // null = this process alone); each rank runs the learned reward on its own games.
   Communicator* communicator = nullptr;
+  // Where the components come from, the reward model's and the training run's (not owned;
+  // null = LoadedRegistry(), the built-in components and every plugin found).
+  Registry* registry = nullptr;
 };
 
 struct FinetuneSummary {

@@ -24,6 +24,7 @@
 #include "prefmarl/evaluator.hpp"
 #include "prefmarl/feedback.hpp"
 #include "prefmarl/labels.hpp"
+#include "prefmarl/registry.hpp"
 #include "prefmarl/teacher.hpp"
 
 namespace prefmarl {
@@ -74,6 +75,9 @@ struct LabelingOptions {
   // noise_seed as the seed of its answers; `<teacher>.<parameter>=<value>` overrides set its
   // parameters. Empty: the evaluators' verdicts. Not with noise, and not named like an evaluator.
   std::string teacher;
+  // Where the evaluators and the teacher come from (not owned; null = LoadedRegistry(), the built-in components
+  // and every plugin found).
+  Registry* registry = nullptr;
 
   // False with a message naming the field, its value and the violated constraint.
   bool IsValid(std::string* error) const;

@@ -54,4 +54,8 @@ void RegisterBuiltinComponents(Registry& registry);
 // loaded (done once, on first call).
 Registry& LoadedRegistry();
 
+// The registry a stage's options give it (`registry`, not owned), or LoadedRegistry() when they
+// give none (null).
+Registry& GivenOrLoaded(Registry* registry);
+
 }  // namespace prefmarl

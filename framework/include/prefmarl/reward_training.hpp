@@ -287,6 +287,9 @@ struct FitRewardOptions {
   // its config.yaml must equal this run's (fit-reward keeps no checkpoints, and with the same
   // settings the model equals that of a run never stopped).
   bool resume = false;
+  // Where the components come from (not owned; null = LoadedRegistry(), the built-in components
+  // and every plugin found).
+  Registry* registry = nullptr;
 };
 
 struct FitRewardSummary {

@@ -43,6 +43,9 @@ struct RolloutOptions {
   std::vector<NamedInput> inputs;
   // Called about once a second and at the end; may be empty.
   std::function<void(const CollectProgress&)> progress;
+  // Where the environment and the policy come from (not owned; null = LoadedRegistry(), the built-in components
+  // and every plugin found).
+  Registry* registry = nullptr;
 
   // False with a message naming the field (by its flag of `prefmarl rollout`), its value and the
   // constraint.

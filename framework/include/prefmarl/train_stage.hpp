@@ -61,6 +61,9 @@ struct TrainStageOptions {
   // steps its share of environment.params.num_envs games; rank 0 alone writes the run folder and
   // scores the policy (the other ranks return after training, with an empty evaluation).
   Communicator* communicator = nullptr;
+  // Where the components come from (not owned; null = LoadedRegistry(), the built-in components
+  // and every plugin found).
+  Registry* registry = nullptr;
 
   // Empty when valid; otherwise the first problem, naming the field and its value.
   std::string Validate() const;

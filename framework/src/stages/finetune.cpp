@@ -56,7 +56,7 @@ FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
     }
   }
   summary.reward_member = static_cast<int>(section.GetInt("reward_member"));
-  const auto loaded = RewardModel::Load(summary.reward_model, LoadedRegistry());
+  const auto loaded = RewardModel::Load(summary.reward_model, GivenOrLoaded(options.registry));
   RewardModel* model = loaded.get();
   if (summary.reward_member >= 0) {
     auto* const ensemble = dynamic_cast<RewardEnsemble*>(loaded.get());
@@ -80,6 +80,7 @@ FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
   train.run_dir = options.run_dir;
   train.resume = options.resume;
   train.communicator = options.communicator;
+  train.registry = options.registry;
   train.sections = {"finetune"};
   train.reward_hook = &hook;
   train.inputs = {{"--reward-model", summary.reward_model}};

@@ -218,7 +218,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
     throw ConfigError("fit-reward: --resume needs an unfinished run in " + options.out_dir + " (config.yaml); there is none");
   }
   // Everything that can be checked is checked before the folder exists.
-  Registry& registry = LoadedRegistry();
+  Registry& registry = GivenOrLoaded(options.registry);
   const YAML::Node model_params = options.model_params ? options.model_params : YAML::Node(YAML::NodeType::Map);
   const int members = options.training.ensemble;
   std::shared_ptr<RewardEnsemble> ensemble;

@@ -106,12 +106,15 @@ LabelingSummary LabelDatasetStage(const LabelingOptions& options) {
   if (!options.IsValid(&error)) throw ConfigError("labelling: " + error);
   for (const auto& out : options.out_paths) CheckOutputFile(out, FileKind::kLabelFile, {{"--episodes", options.episodes_path}});
   const std::vector<std::string> targets = OverrideTargets(options);
+  Registry& registry = GivenOrLoaded(options.registry);
   std::vector<std::shared_ptr<Evaluator>> evaluators;
-  for (const auto& name : options.evaluators) evaluators.push_back(CreateEvaluator(name, options.overrides, targets));
+  for (const auto& name : options.evaluators) {
+    evaluators.push_back(registry.Create<Evaluator>(name, ParamsFromOverrides(name, options.overrides, targets)));
+  }
   std::vector<std::shared_ptr<Teacher>> teachers;
   for (const auto& evaluator : options.teacher.empty() ? std::vector<std::shared_ptr<Evaluator>>() : evaluators) {
-    teachers.push_back(LoadedRegistry().Create<Teacher>(options.teacher,
-                                                         ParamsFromOverrides(options.teacher, options.overrides, targets)));
+    teachers.push_back(
+        registry.Create<Teacher>(options.teacher, ParamsFromOverrides(options.teacher, options.overrides, targets)));
     teachers.back()->Attach(evaluator);
   }
   const EpisodeReader reader(options.episodes_path);

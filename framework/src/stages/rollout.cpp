@@ -59,7 +59,7 @@ RolloutSummary RolloutStage(const RolloutOptions& o) {
   std::string error;
   if (!o.IsValid(&error)) throw ConfigError(error);
   CheckOutputFile(o.out, FileKind::kEpisodeDataset, o.inputs);
-  Registry& registry = LoadedRegistry();
+  Registry& registry = GivenOrLoaded(o.registry);
   const YAML::Node params = o.env_params ? o.env_params : YAML::Node(YAML::NodeType::Map);
   // A flag wins over the config; the config over the defaults.
   EnvironmentBatch batch = EnvironmentBatch::FromYaml(params, o.default_batch, o.env_source);

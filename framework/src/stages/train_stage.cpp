@@ -265,7 +265,7 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
   const uint64_t seed = static_cast<uint64_t>(run_params.GetInt("seed"));
   const int64_t eval_episodes = evaluation.GetInt("episodes");
 
-  Registry& registry = LoadedRegistry();
+  Registry& registry = GivenOrLoaded(options.registry);
   std::vector<std::shared_ptr<Evaluator>> evaluators;
   for (const auto& evaluator : evaluation.GetStrings("evaluators")) {
     evaluators.push_back(registry.Create<Evaluator>(evaluator));
