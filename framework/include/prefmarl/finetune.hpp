@@ -35,6 +35,9 @@ struct FinetuneOptions {
   // The ranks fine-tuning together, data-parallel (TrainStageOptions::communicator; not owned,
   // null = this process alone); each rank runs the learned reward on its own games.
   Communicator* communicator = nullptr;
+  // Where the components come from, the reward model's and the training run's (not owned;
+  // null = LoadedRegistry(), the built-in components and every plugin found).
+  Registry* registry = nullptr;
 };
 
 struct FinetuneSummary {
@@ -44,6 +47,11 @@ struct FinetuneSummary {
   int reward_member = -1;  // -1: the whole model (an ensemble's mean)
   double lambda = 0.0;
 };
+
+// The weight of the learned reward, declared once: the `finetune` section's `lambda`, and with its
+// default and range the --lambda of `prefmarl finetune` and of a sweep's runs, and reproduce's
+// finetune.lambda and sweep.lambdas.
+ParamSpec LambdaSpec();
 
 // The `finetune` section's keys.
 ParamSpecs FinetuneSectionSpecs();

@@ -32,6 +32,8 @@
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/render.hpp"
 #include "prefmarl/reward_training.hpp"
+#include "prefmarl/rollout.hpp"
+#include "prefmarl/stage_commands.hpp"
 #include "prefmarl/stages.hpp"
 #include "prefmarl/statistics.hpp"
 #include "prefmarl/train_stage.hpp"
@@ -90,15 +92,16 @@ ParamSpecs RewardSpecs() {
           ParamSpec::IntList("noise_percent", {0, 1, 5, 10}, "label noise levels of Table V, in %").Range(0, 100)};
 }
 ParamSpecs FinetuneSpecs() {
-  return {ParamSpec::String("config", "configs/finetune.yaml", "fine-tuning config (finetune.hpp)"),
+  return {ParamSpec::String("config", FinetuneFlags{}.config, "fine-tuning config (finetune.hpp)"),
           ParamSpec::StringList("set", {}, "key=value overrides of it (e.g. total_env_steps=4000000)"),
-          ParamSpec::Double("lambda", 1.0, "weight of the standardised learned reward").NonNegative(),
+          LambdaSpec(),
           ParamSpec::StringList("criterion_lambdas", {}, "criterion=lambda: another lambda for that criterion"),
           ParamSpec::IntList("seeds", {1, 2, 3}, "fine-tuning seeds per criterion (Table III: mean +- std)").NonNegative()};
 }
 ParamSpecs SweepSpecs() {
   return {ParamSpec::StringList("criteria", {"in_circle", "assignment"}, "criteria of the lambda sweep (Fig. 5)"),
-          ParamSpec::DoubleList("lambdas", {0, 1, 2, 5, 10, 25, 50}, "lambdas of the sweep").NonNegative(),
+          ParamSpec::DoubleList("lambdas", {0, 1, 2, 5, 10, 25, 50}, "lambdas of the sweep")
+              .Range(*LambdaSpec().min, *LambdaSpec().max),
           ParamSpec::IntList("seeds", {1}, "seeds per lambda").NonNegative(),
           ParamSpec::StringList("set", {}, "key=value overrides of the fine-tuning config for the sweep runs")};
 }
@@ -232,15 +235,16 @@ Config ReadConfig(const ReproduceOptions& options) {
     throw ConfigError(where + ": 'base_policy': '" + c.base_policy + "' is not a file");
   }
   for (const auto& criterion : c.criteria) c.lambdas[criterion] = c.finetune.GetDouble("lambda");
+  const ParamSpec lambda_spec = LambdaSpec();
   for (const auto& entry : c.finetune.GetStrings("criterion_lambdas")) {
     const std::size_t eq = entry.find('=');
     const std::string criterion = entry.substr(0, eq);
     char* end = nullptr;
     const double lambda = eq == std::string::npos ? -1.0 : std::strtod(entry.c_str() + eq + 1, &end);
-    if (eq == std::string::npos || end == entry.c_str() + eq + 1 || *end != '\0' || !(lambda >= 0.0) ||
-        !c.lambdas.contains(criterion)) {
+    if (eq == std::string::npos || end == entry.c_str() + eq + 1 || *end != '\0' ||
+        !(lambda >= *lambda_spec.min && lambda <= *lambda_spec.max) || !c.lambdas.contains(criterion)) {
       throw ConfigError(where + ": 'finetune.criterion_lambdas': '" + entry +
-                        "' is not criterion=lambda with one of 'criteria' and a lambda >= 0");
+                        "' is not criterion=lambda with one of 'criteria' and a lambda " + lambda_spec.ConstraintText());
     }
     c.lambdas[criterion] = lambda;
   }
@@ -273,22 +277,21 @@ Config ReadConfig(const ReproduceOptions& options) {
 // beside it (`<criterion>.jsonl`).
 CollectSummary CollectAndLabel(const Config& c, const std::string& policy_path, const std::string& folder,
                                int64_t episodes, uint64_t seed, bool greedy) {
-  Registry& registry = LoadedRegistry();
+  RolloutOptions rollout;
+  rollout.environment = c.environment.name;
+  rollout.env_params = c.environment.params;
+  rollout.env_source = c.where + ": 'environment'";
   // 250 games on both cores unless the config's environment asks for another batch.
-  const EnvironmentBatch batch = EnvironmentBatch::FromYaml(c.environment.params, {250, 2}, c.where + ": 'environment'");
-  auto env = CreateEnvironment(registry, c.environment.name, c.environment.params, batch);
-  auto policy = MakePolicy(policy_path, registry);
+  rollout.default_batch = {250, 2};
+  rollout.policy = policy_path;
+  rollout.episodes = episodes;
+  rollout.seed = seed;
+  rollout.greedy = greedy;
   fs::create_directories(folder);
   const std::string path = folder + "/episodes.h5";
-  EpisodeWriter writer(path, EpisodeFileHeader::ForEnvironment(*env, true));
-  CollectOptions options;
-  options.episodes = episodes;
-  options.seed = seed;
-  options.greedy = greedy;
-  options.progress = [&path](const CollectProgress& p) { Log().debug("{}: {}/{} episodes", path, p.done, p.total); };
-  const CollectSummary summary =
-      CollectEpisodes(*env, *policy, options, [&](EpisodeRecord&& record) { writer.Append(record); });
-  writer.Close();
+  rollout.out = path;
+  rollout.progress = [&path](const CollectProgress& p) { Log().debug("{}: {}/{} episodes", path, p.done, p.total); };
+  const CollectSummary summary = RolloutStage(rollout).collect;
   LabelingOptions labeling;
   labeling.episodes_path = path;
   labeling.evaluators = c.criteria;
