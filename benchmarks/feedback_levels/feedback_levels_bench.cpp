@@ -18,6 +18,11 @@
 // for a run that was stopped part-way; the online cost is read from online_cost.json where it
 // holds the model. --online-cost M1.h5 [M2.h5 ...]: only the online cost of
 // the given reward-model files (e.g. of the sizes one weighs for fine-tuning), as a JSON array.
+// With --online-precision P (gnn_gru's online_precision: float32 or bf16) each file's model is
+// measured with that precision and the same weights, and the JSON also gives how far its terminal
+// rewards lie from the file's own on the same games (in units of the model's reward std) and the
+// share of pairs of those trajectories whose order they reverse; --save-model OUT.h5 (one file)
+// writes that copy, e.g. for benchmarks/finetune/finetune_speed.sh.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -58,6 +63,8 @@ struct Args {
   int patience = RewardTrainingOptions{}.patience;
   std::vector<std::string> models = {"gnn_gru", "lstm"};
   std::vector<std::string> cost_only;  // --online-cost: model files
+  std::string online_precision;       // --online-precision: the copy's online_precision ("": none)
+  std::string save_model;             // --save-model: where the copy goes
 };
 
 struct Cell {
@@ -124,13 +131,36 @@ nlohmann::json RunCell(const Args& args, const std::string& dir, Cell& cell) {
 }
 
 // Online cost per environment step of a batch of 250 games: stepping, the policy, the model.
+// The model of `path` with its weights, statistics and scale but online_precision `precision`.
+std::shared_ptr<RewardModel> WithOnlinePrecision(const std::string& path, const std::string& precision) {
+  Registry& registry = LoadedRegistry();
+  const auto loaded = RewardModel::Load(path, registry);
+  YAML::Node params = YAML::Clone(loaded->ResolvedParams().Yaml());
+  params["online_precision"] = precision;
+  auto copy = registry.Create<RewardModel>(loaded->ComponentName(), params);
+  copy->Configure(loaded->Inputs(), 0);
+  const auto copy_values = [](nn::Module& from, nn::Module& to) {
+    const auto source = from.Parameters(), target = to.Parameters();
+    for (std::size_t k = 0; k < source.size(); ++k) target[k]->value = source[k]->value;
+  };
+  copy_values(loaded->Network(), copy->Network());
+  copy_values(loaded->Statistics(), copy->Statistics());
+  copy->SetScale(loaded->Scale());
+  return copy;
+}
+
 nlohmann::json OnlineCost(const Args& args, const std::string& model_path) {
   Registry& registry = LoadedRegistry();
   auto env = CreateEnvironment(registry, "usv_pursuit", YAML::Node(), {250, 2});
   auto policy = MakePolicy(args.policy, registry);
-  auto model = RewardModel::Load(model_path, registry);
+  const bool copy = !args.online_precision.empty();
+  auto model = copy ? WithOnlinePrecision(model_path, args.online_precision) : RewardModel::Load(model_path, registry);
+  // With a copy, the file's own model beside it on the same games (its time not counted).
+  const auto reference = copy ? RewardModel::Load(model_path, registry) : nullptr;
+  std::vector<float> ours, theirs;
   env->Reset(7);
   model->Begin(*env);
+  if (reference) reference->Begin(*env);
   std::vector<int32_t> actions(static_cast<std::size_t>(250) * env->Spec().num_learning);
   double act = 0.0, step = 0.0, reward = 0.0;
   const int steps = args.quick ? 100 : 400;
@@ -144,13 +174,46 @@ nlohmann::json OnlineCost(const Args& args, const std::string& model_path) {
     start = Clock::now();
     model->Observe(*env, actions);
     reward += Seconds(start);
+    if (!reference) continue;
+    reference->Observe(*env, actions);
+    const auto done = env->AgentDone();
+    for (std::size_t k = 0; k < done.size(); ++k) {
+      if (!done[k]) continue;
+      ours.push_back(model->TerminalRewards()[k]);
+      theirs.push_back(reference->TerminalRewards()[k]);
+    }
   }
   const double per = 1e6 / (250.0 * steps);
-  return {{"model", model->ComponentName()},
-          {"parameters", model->Network().NumParameters()},
-          {"policy_us_per_env_step", act * per},
-          {"env_us_per_env_step", step * per},
-          {"reward_model_us_per_env_step", reward * per}};
+  nlohmann::json cost = {{"model", model->ComponentName()},
+                         {"parameters", model->Network().NumParameters()},
+                         {"policy_us_per_env_step", act * per},
+                         {"env_us_per_env_step", step * per},
+                         {"reward_model_us_per_env_step", reward * per}};
+  if (!reference) return cost;
+  double largest = 0.0, total = 0.0;
+  int64_t pairs = 0, reversed = 0;
+  for (std::size_t a = 0; a < ours.size(); ++a) {
+    const double difference = std::abs(static_cast<double>(ours[a]) - theirs[a]);
+    largest = std::max(largest, difference);
+    total += difference;
+    for (std::size_t b = a + 1; b < ours.size(); ++b) {
+      if (theirs[a] == theirs[b]) continue;
+      ++pairs;
+      reversed += (ours[a] < ours[b]) != (theirs[a] < theirs[b]);
+    }
+  }
+  const double std = model->Scale().std;
+  cost["online_precision"] = args.online_precision;
+  cost["trajectories_compared"] = ours.size();
+  cost["largest_reward_difference_in_std"] = largest / std;
+  cost["mean_reward_difference_in_std"] = ours.empty() ? 0.0 : total / static_cast<double>(ours.size()) / std;
+  cost["pairs_reversed"] = reversed;
+  cost["pairs_compared"] = pairs;
+  if (!args.save_model.empty()) {
+    model->Save(args.save_model, {{"dataset", RewardModel::ReadAttribute(model_path, "dataset")},
+                                  {"criterion", RewardModel::ReadAttribute(model_path, "criterion")}});
+  }
+  return cost;
 }
 
 // Two decimals: a 10,000-episode held-out split has 6,000-9,500 pairs, and the paper's targets are
@@ -313,13 +376,17 @@ int main(int argc, char** argv) {
         args.policy = value();
       } else if (a == "--seed") {
         args.seed = std::stoull(value());
+      } else if (a == "--online-precision") {
+        args.online_precision = value();
+      } else if (a == "--save-model") {
+        args.save_model = value();
       } else if (a == "--online-cost") {
         while (i + 1 < argc && std::string(argv[i + 1]).rfind("--", 0) != 0) args.cost_only.push_back(argv[++i]);
       } else {
         std::fprintf(stderr,
                      "usage: bench_feedback_levels [--quick] [--report-only] [--episodes N] [--max-epochs E] [--patience P] "
                      "[--out DIR] [--policy P.h5] "
-                     "[--seed S] [--online-cost MODEL.h5 ...]\n");
+                     "[--seed S] [--online-cost MODEL.h5 ... [--online-precision float32|bf16 [--save-model OUT.h5]]]\n");
         return 2;
       }
     } catch (const std::exception&) {
@@ -330,6 +397,10 @@ int main(int argc, char** argv) {
   if (args.quick && !episodes_given) args.episodes = 800;
   if (args.quick && !epochs_given) args.max_epochs = 3;
   try {
+    if (!args.save_model.empty() && (args.online_precision.empty() || args.cost_only.size() != 1)) {
+      std::fprintf(stderr, "bench_feedback_levels: --save-model needs --online-precision and one --online-cost file\n");
+      return 2;
+    }
     if (!args.cost_only.empty()) {
       nlohmann::json costs = nlohmann::json::array();
       for (const auto& path : args.cost_only) {

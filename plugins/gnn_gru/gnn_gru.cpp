@@ -37,6 +37,12 @@
 // within 10 m of each other's farthest point; docs/results/reward_models/README.md, "The max
 // readout").
 //
+// With `online_precision: bf16` the online pass (fine-tuning's reward hook) multiplies in bfloat16
+// on a CPU with AVX-512 BF16 (nn/bf16.hpp): the weights of the message passing and the GRU are
+// rounded once at Begin, the head (run once per trajectory) stays float32. Offline scoring and
+// training always run in float32, so the option changes no fitted model; its online rewards are
+// within docs/reward_models.md's measured tolerance of the float32 ones.
+//
 // The GRU's update gates start chrono-initialised (`gru_memory_steps`): with the usual biases a unit
 // halves what it holds every step, so what a pursuer saw at step 0 (Assignment's matching) has to
 // be learnt to be kept over a hundred steps, which some seeds took most of the training to find.
@@ -47,6 +53,8 @@
 #include <numeric>
 
 #include "prefmarl/error.hpp"
+#include "prefmarl/logging.hpp"
+#include "prefmarl/nn/bf16.hpp"
 #include "prefmarl/nn/episode_batch.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/recurrent.hpp"
@@ -134,6 +142,12 @@ struct PastStates {
   int count = 0;
 };
 
+// The online pass's weights in bfloat16 (online_precision: bf16), packed at Begin.
+struct Bf16Layers {
+  nn::Bf16Weight receiver, sender, edge, update, gru_ih, gru_hh;
+  std::vector<nn::Bf16Weight> message;
+};
+
 // Buffers of one graph pass over S states (grow-only, so a warmed-up pass allocates nothing).
 struct GraphBuffers {
   std::vector<float> nodes, receivers, edges;
@@ -156,6 +170,7 @@ class GnnGru final : public RewardModel {
         max_readout_(p.GetBool("max_readout")),
         feedforward_lr_scale_(p.GetDouble("feedforward_lr_scale")),
         team_feedforward_lr_scale_(p.GetDouble("team_feedforward_lr_scale")),
+        online_bf16_(p.GetString("online_precision") == "bf16"),
         edge_features_(kBaseEdgeFeatures + (trail_steps_ > 0 ? kTrailFeatures : 0)) {}
 
   static ParamSpecs Declare(const std::string& level) {
@@ -201,7 +216,13 @@ class GnnGru final : public RewardModel {
                               "the same on team-level pairs, whose sums over a team's pursuers stalled at larger "
                               "feed-forward steps (docs/reward_models.md)")
                 .Positive()
-                .InOlderFiles(YAML::Node(1.0))};
+                .InOlderFiles(YAML::Node(1.0)),
+            ParamSpec::String("online_precision", "float32",
+                              "products of the online pass (fine-tuning's reward hook): float32, or bf16 on a CPU "
+                              "with AVX-512 BF16 (about twice the products per second; rewards within "
+                              "docs/reward_models.md's tolerance of float32's; float32 where the CPU lacks it)")
+                .Choices({"float32", "bf16"})
+                .InOlderFiles(YAML::Node("float32"))};
   }
 
  protected:
@@ -335,6 +356,7 @@ class GnnGru final : public RewardModel {
   }
 
   void DoBegin(const Environment& env) override {
+    PackOnlineWeights();
     N_ = env.Spec().num_envs;
     const std::size_t slots = static_cast<std::size_t>(N_) * P_;
     hidden_state_.assign(slots * gru_hidden_, 0.0f);
@@ -436,8 +458,9 @@ class GnnGru final : public RewardModel {
     std::fill(chunk.x.begin(), chunk.x.end(), 0.0f);
     nn::Tape& tape = chunk.tape;
     tape.Reset();
-    const nn::Var next =
-        Graph(tape, chunk.graph, chunk.states.data(), chunk.games, [&](int64_t j) { return PastInTrail(chunk, static_cast<int>(j)); });
+    const nn::Var next = Graph(
+        tape, chunk.graph, chunk.states.data(), chunk.games,
+        [&](int64_t j) { return PastInTrail(chunk, static_cast<int>(j)); }, online_products_);
     const auto next_value = tape.Value(next);
     for (int j = 0; j < chunk.games; ++j) PushTrail(chunk, j, chunk.states.data() + j * block);
     for (std::size_t k = 0; k < slots; ++k) {
@@ -449,8 +472,11 @@ class GnnGru final : public RewardModel {
     }
     float* hidden = &hidden_state_[base * gru_hidden_];
     const int rows = static_cast<int>(slots);
-    const nn::Var h = network_->gru.Step(tape, tape.Constant(chunk.x.data(), rows, width),
-                                         tape.Constant(hidden, rows, gru_hidden_), tape.Constant(chunk.mask.data(), rows, 1));
+    const nn::Var x = tape.Constant(chunk.x.data(), rows, width), h_before = tape.Constant(hidden, rows, gru_hidden_),
+                  mask = tape.Constant(chunk.mask.data(), rows, 1);
+    const nn::Var h = online_products_
+                          ? network_->gru.StepBf16(tape, x, h_before, mask, online_products_->gru_ih, online_products_->gru_hh)
+                          : network_->gru.Step(tape, x, h_before, mask);
     std::copy_n(tape.Value(h).data(), slots * gru_hidden_, hidden);
     std::copy_n(next_value.data(), slots * hidden_, &embedding_[base * hidden_]);
     // The largest embeddings before and after the steps each agent acted on (MaxOverSteps offline).
@@ -636,7 +662,8 @@ class GnnGru final : public RewardModel {
   // Node embeddings u of the learning agents of S states (S*P x hidden; row s*P + i); past_of(s)
   // gives the PastStates of state s.
   template <typename PastOf>
-  nn::Var Graph(nn::Tape& tape, GraphBuffers& g, const float* states, int S, const PastOf& past_of) {
+  nn::Var Graph(nn::Tape& tape, GraphBuffers& g, const float* states, int S, const PastOf& past_of,
+                const Bf16Layers* bf16 = nullptr) {
     const std::size_t nodes = static_cast<std::size_t>(S) * A_, receivers = static_cast<std::size_t>(S) * P_,
                       edges = static_cast<std::size_t>(S) * E_;
     g.nodes.resize(nodes * F_);
@@ -672,11 +699,47 @@ class GnnGru final : public RewardModel {
     const nn::Var r = tape.Constant(g.receivers.data(), static_cast<int>(receivers), F_);
     const nn::Var e = tape.Constant(g.edges.data(), static_cast<int>(edges), edge_features_);
     const std::span<const int32_t> to(g.edge_receiver.data(), edges), from(g.edge_sender.data(), edges);
-    nn::Var messages = nn::TanhOfGatheredSum(network_->receiver.Forward(tape, r), to, network_->sender.Forward(tape, n),
-                                             from, network_->edge.Forward(tape, e));
-    for (auto& layer : network_->message) messages = layer->Forward(tape, messages, nn::Activation::kTanh);
+    // A layer in float32, or with bf16 its packed copy.
+    const auto dense = [&](nn::Linear& layer, const nn::Bf16Weight* packed, nn::Var x) {
+      return packed ? nn::AffineBf16(x, *packed, tape.Param(layer.Bias())) : layer.Forward(tape, x);
+    };
+    const auto dense_tanh = [&](nn::Linear& layer, const nn::Bf16Weight* packed, nn::Var x) {
+      return packed ? nn::AffineActivationBf16(x, *packed, tape.Param(layer.Bias()), nn::Activation::kTanh)
+                    : layer.Forward(tape, x, nn::Activation::kTanh);
+    };
+    nn::Var messages = nn::TanhOfGatheredSum(dense(network_->receiver, bf16 ? &bf16->receiver : nullptr, r), to,
+                                             dense(network_->sender, bf16 ? &bf16->sender : nullptr, n), from,
+                                             dense(network_->edge, bf16 ? &bf16->edge : nullptr, e));
+    for (std::size_t k = 0; k < network_->message.size(); ++k) {
+      messages = dense_tanh(*network_->message[k], bf16 ? &bf16->message[k] : nullptr, messages);
+    }
     const nn::Var summed = nn::ScatterAddRows(messages, to, static_cast<int>(receivers));
-    return network_->update.Forward(tape, nn::ConcatCols({r, summed}), nn::Activation::kTanh);
+    return dense_tanh(network_->update, bf16 ? &bf16->update : nullptr, nn::ConcatCols({r, summed}));
+  }
+
+  // With online_precision bf16 on a CPU that has it, the online pass's weights rounded to
+  // bfloat16 (once per Begin: the weights may have been trained since the last one).
+  void PackOnlineWeights() {
+    if (!online_bf16_) return;
+    if (!nn::Bf16ProductsSupported()) {
+      static bool told = false;
+      if (!told) {
+        Log().info("{}: online_precision bf16 needs AVX-512 BF16, which this CPU lacks; the online pass runs in float32",
+                   ComponentName());
+        told = true;
+      }
+      return;
+    }
+    GnnGruNetwork& net = *network_;
+    bf16_.receiver.Pack(net.receiver.Weight().value);
+    bf16_.sender.Pack(net.sender.Weight().value);
+    bf16_.edge.Pack(net.edge.Weight().value);
+    bf16_.message.resize(net.message.size());
+    for (std::size_t k = 0; k < net.message.size(); ++k) bf16_.message[k].Pack(net.message[k]->Weight().value);
+    bf16_.update.Pack(net.update.Weight().value);
+    bf16_.gru_ih.Pack(net.gru.WeightIh().value);
+    bf16_.gru_hh.Pack(net.gru.WeightHh().value);
+    online_products_ = &bf16_;
   }
 
   // Online: embeddings of the first `count` states of chunk.states into embedding_, for the games
@@ -684,7 +747,8 @@ class GnnGru final : public RewardModel {
   void Embed(OnlineChunk& chunk, int count) {
     nn::Tape& tape = chunk.tape;
     tape.Reset();
-    const auto u = tape.Value(Graph(tape, chunk.graph, chunk.states.data(), count, [](int64_t) { return PastStates{}; }));
+    const auto u = tape.Value(
+        Graph(tape, chunk.graph, chunk.states.data(), count, [](int64_t) { return PastStates{}; }, online_products_));
     const std::size_t block = static_cast<std::size_t>(A_) * kNumStateFields;
     for (int j = 0; j < count; ++j) {
       PushTrail(chunk, chunk.reset_games[static_cast<std::size_t>(j)] - chunk.first, chunk.states.data() + j * block);
@@ -698,6 +762,7 @@ class GnnGru final : public RewardModel {
   int trail_steps_, gru_memory_steps_;
   bool max_readout_;
   double feedforward_lr_scale_, team_feedforward_lr_scale_;
+  bool online_bf16_;
   int edge_features_;
   int P_ = 0, A_ = 0, K_ = 0, F_ = 0, E_ = 0, N_ = 0;
   std::unique_ptr<GnnGruNetwork> network_;
@@ -714,6 +779,10 @@ class GnnGru final : public RewardModel {
   std::vector<float> hidden_state_, embedding_, largest_;
   std::vector<uint8_t> alive_;
   std::vector<std::unique_ptr<OnlineChunk>> chunks_;
+  // online_precision bf16: the packed weights, and online_products_ pointing at them once packed
+  // (null: the online pass in float32).
+  Bf16Layers bf16_;
+  const Bf16Layers* online_products_ = nullptr;
 };
 
 }  // namespace

@@ -78,7 +78,7 @@ TEST(CheckPluginCli, AnOnlinePathOnTheCurrentObservationFailsAndSaysWhere) {
       << r.output;
   const std::regex failure(
       "FAIL  reward_model current_observation  online_rewards_equal_offline_scores: online rewards differ from offline "
-      "scores for [0-9]+ of [0-9]+ agents; first at episode [0-9]+ agent [0-9], step [0-9]+ \\(its trajectory's last, where "
+      "scores for [0-9]+ of [0-9]+ agents by more than [0-9.]+ \\(at most [0-9.]+\\); first at episode [0-9]+ agent [0-9], step [0-9]+ \\(its trajectory's last, where "
       "the online reward is given\\): online reward -?[0-9.]+, offline score -?[0-9.]+\\. A likely cause: the online path "
       "read env.Observations\\(\\) after the step, the current step's observation, where an agent's step t pairs its "
       "action with the observation it acted on, the previous step's \\(EpisodeRecord::Observation\\(t, p\\)\\)");

@@ -4,6 +4,7 @@
 // refused. The same checks `prefmarl check-plugin` runs.
 #include <gtest/gtest.h>
 
+#include "prefmarl/nn/bf16.hpp"
 #include "prefmarl/testing.hpp"
 
 namespace prefmarl {
@@ -34,6 +35,23 @@ TEST(RewardModelConformanceWithParameters, GnnGruWithOtherFeatures) {
   ComponentChecks short_trail{"reward_model", "gnn_gru", "", {}};
   short_trail.checks = CheckRewardModel(LoadedRegistry(), "gnn_gru", "usv_pursuit", YAML::Load("{trail_steps: 1}"));
   EXPECT_TRUE(testing::AllChecksPass(short_trail));
+}
+
+// online_precision bf16: the online rewards of an untrained model stay within the tolerance
+// docs/reward_models.md gives of the float32 offline scores (largest difference measured there,
+// with margin), and the suite at float32's tolerance fails: the online pass did change precision.
+TEST(RewardModelConformanceWithParameters, GnnGruBf16OnlinePassIsWithinItsTolerance) {
+  if (!nn::Bf16ProductsSupported()) GTEST_SKIP() << "this CPU has no AVX-512 BF16: online_precision bf16 runs float32";
+  constexpr float kBf16OnlineTolerance = 2e-2f;
+  const YAML::Node bf16 = YAML::Load("{online_precision: bf16}");
+  ComponentChecks within{"reward_model", "gnn_gru", "", {}};
+  within.checks = CheckRewardModel(LoadedRegistry(), "gnn_gru", "usv_pursuit", bf16, kBf16OnlineTolerance);
+  EXPECT_TRUE(testing::AllChecksPass(within));
+  bool online_check_failed = false;
+  for (const CheckResult& check : CheckRewardModel(LoadedRegistry(), "gnn_gru", "usv_pursuit", bf16)) {
+    if (check.name == "online_rewards_equal_offline_scores") online_check_failed = !check.passed;
+  }
+  EXPECT_TRUE(online_check_failed);
 }
 
 }  // namespace

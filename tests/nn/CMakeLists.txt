@@ -6,6 +6,7 @@ prefmarl_add_test(test_nn SOURCES
   recurrent_test.cpp
   optim_test.cpp
   io_test.cpp
+  bf16_test.cpp
   LIBRARIES prefmarl::nn)
 # Its own program: it replaces malloc to count allocations, which must not disturb other tests.
 # Not in a sanitizer build: AddressSanitizer owns malloc there (scripts/sanitize.sh).

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <vector>
 
+#include "prefmarl/nn/bf16.hpp"
 #include "prefmarl/nn/episode_batch.hpp"
 #include "prefmarl/nn/modules.hpp"
 #include "prefmarl/nn/ops.hpp"
@@ -152,6 +153,19 @@ TEST(Allocation, WarmedRewardModelStepAllocatesNothing) {
     state = online.Value(gru.Step(online, online.Constant(xt), online.Constant(state)));
   };
   EXPECT_EQ(AllocationsOfWarmedStep(observe), 0);
+  // The same in bfloat16 products (nn/bf16.hpp) with weights packed once, beside a dense layer.
+  if (!Bf16ProductsSupported()) return;
+  Bf16Weight w_ih, w_hh, dense;
+  w_ih.Pack(gru.WeightIh().value);
+  w_hh.Pack(gru.WeightHh().value);
+  dense.Pack(RandomMatrix(2 * kInput, 2 * kInput, 11));
+  const Matrix dense_bias = RandomMatrix(1, 2 * kInput, 12);
+  const auto observe_bf16 = [&] {
+    online.Reset();
+    const Var x = AffineActivationBf16(online.Constant(xt), dense, online.Constant(dense_bias), Activation::kTanh);
+    state = online.Value(gru.StepBf16(online, x, online.Constant(state), Var{}, w_ih, w_hh));
+  };
+  EXPECT_EQ(AllocationsOfWarmedStep(observe_bf16), 0);
 }
 
 }  // namespace

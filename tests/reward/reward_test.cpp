@@ -56,6 +56,32 @@ TEST(RewardModels, GnnGruFilesFromBeforeTrailFeaturesRebuildWithout) {
   EXPECT_EQ(LoadedRegistry().Create<RewardModel>("gnn_gru")->ResolvedParams().GetInt("trail_steps"), 10);
 }
 
+// gnn_gru's online_precision is recorded in the model file and read back; files from before it
+// read float32 (their online rewards stay what they were); another value is refused by name.
+TEST(RewardModels, GnnGruOnlinePrecisionIsSavedReadBackAndChecked) {
+  auto model = LoadedRegistry().Create<RewardModel>(
+      "gnn_gru", YAML::Load("{node_hidden: 4, gru_hidden: 4, head_hidden: 4, online_precision: bf16}"));
+  model->Configure(UsvInputs(), 3);
+  const std::string path = ::testing::TempDir() + "gnn_gru_online_precision.h5";
+  model->Save(path, {});
+  EXPECT_EQ(RewardModel::Load(path, LoadedRegistry())->ResolvedParams().GetString("online_precision"), "bf16");
+  std::remove(path.c_str());
+  const ComponentIdentity older{RewardModel::kInterfaceName, "gnn_gru", YAML::Load("{node_hidden: 64}")};
+  EXPECT_EQ(LoadedRegistry()
+                .Create<RewardModel>("gnn_gru", StoredParams(older, LoadedRegistry()))
+                ->ResolvedParams()
+                .GetString("online_precision"),
+            "float32");
+  try {
+    LoadedRegistry().Create<RewardModel>("gnn_gru", YAML::Load("{online_precision: fp16}"));
+    FAIL() << "fp16 was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("online_precision"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("fp16"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("one of float32, bf16"), std::string::npos) << e.what();
+  }
+}
+
 // gnn_gru's training symmetries: the evaders' indices shuffled (one shuffle for the whole episode)
 // and the world turned by one of the square's symmetries about the origin. Every distance (between
 // agents, to the island) and every heading relative to the agents stays as recorded, so the

@@ -91,14 +91,17 @@ std::vector<CheckResult> CheckPolicy(const Registry& registry, const std::string
 // scores, one per agent on the step its trajectory ends; a saved model scores the same after
 // loading; a batch of another shape and an empty batch are refused. Plays `environment`. The
 // model is created with `params` (its defaults where null or missing), so that parts a parameter
-// switches on are checked too.
+// switches on are checked too. Online rewards may differ from offline scores by
+// `online_tolerance`: more than float rounding only for a parameter that makes the online pass an
+// approximation (gnn_gru's online_precision bf16).
 std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::string& name,
-                                          const std::string& environment, const YAML::Node& params = YAML::Node());
+                                          const std::string& environment, const YAML::Node& params = YAML::Node(),
+                                          float online_tolerance = 1e-5f);
 // The same suite on the models `make` creates (a new, unconfigured one on each call), for a reward
 // model the registry does not make by name: an ensemble (reward_ensemble.hpp).
 std::vector<CheckResult> CheckRewardModel(const Registry& registry,
                                           const std::function<std::shared_ptr<RewardModel>()>& make,
-                                          const std::string& environment);
+                                          const std::string& environment, float online_tolerance = 1e-5f);
 
 // Train() for 0 steps builds a policy that acts validly on `environment`; a checkpoint loaded into
 // a fresh algorithm gives the same greedy actions.

@@ -67,13 +67,15 @@ std::vector<float> Scores(RewardModel& model, std::span<const EncodedEpisode* co
 }  // namespace
 
 std::vector<CheckResult> CheckRewardModel(const Registry& registry, const std::string& name,
-                                          const std::string& environment, const YAML::Node& params) {
-  return CheckRewardModel(registry, [&] { return registry.Create<RewardModel>(name, params); }, environment);
+                                          const std::string& environment, const YAML::Node& params,
+                                          float online_tolerance) {
+  return CheckRewardModel(registry, [&] { return registry.Create<RewardModel>(name, params); }, environment,
+                          online_tolerance);
 }
 
 std::vector<CheckResult> CheckRewardModel(const Registry& registry,
                                           const std::function<std::shared_ptr<RewardModel>()>& make,
-                                          const std::string& environment) {
+                                          const std::string& environment, float online_tolerance) {
   conformance::CheckList checks;
   const auto env = CreateEnvironment(registry, environment, YAML::Node(), {6, 1});
   const auto policy = registry.Create<Policy>("random");
@@ -120,6 +122,7 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry,
     for (const auto& [id, record] : pass.records) episodes.push_back(model->Encode(record));
     const std::vector<float> offline = Scores(*model, Pointers(episodes), P);
     int early_deaths = 0, differing = 0;
+    float largest_difference = 0.0f;
     std::string first_difference;
     for (std::size_t k = 0; k < episodes.size(); ++k) {
       for (int i = 0; i < P; ++i) {
@@ -127,7 +130,9 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry,
         const auto it = pass.rewards.find({episodes[k].id, i});
         Require(it != pass.rewards.end(), agent + " got no online reward");
         Require(it->second.size() == 1, agent + " got " + std::to_string(it->second.size()) + " online rewards");
-        if (std::abs(it->second[0] - offline[k * P + i]) > 1e-5f && differing++ == 0) {
+        const float difference = std::abs(it->second[0] - offline[k * P + i]);
+        largest_difference = std::max(largest_difference, difference);
+        if (difference > online_tolerance && differing++ == 0) {
           first_difference = agent + ", step " + std::to_string(episodes[k].last_step[i]) +
                              " (its trajectory's last, where the online reward is given): online reward " +
                              std::to_string(it->second[0]) + ", offline score " + std::to_string(offline[k * P + i]);
@@ -137,7 +142,8 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry,
     }
     Require(differing == 0,
             "online rewards differ from offline scores for " + std::to_string(differing) + " of " +
-                std::to_string(episodes.size() * P) + " agents; first at " + first_difference +
+                std::to_string(episodes.size() * P) + " agents by more than " + std::to_string(online_tolerance) +
+                " (at most " + std::to_string(largest_difference) + "); first at " + first_difference +
                 ". A likely cause: the online path read env.Observations() after the step, the current step's "
                 "observation, where an agent's step t pairs its action with the observation it acted on, the "
                 "previous step's (EpisodeRecord::Observation(t, p)); keep each observation for the next Observe() "

@@ -39,4 +39,13 @@ void PackPanel(const float* b, int64_t b_stride, int64_t depth, int64_t cols, fl
 // Same for the transpose of the cols x depth matrix b: panel(d, j) = b(j, d).
 void PackPanelTransposed(const float* b, int64_t b_stride, int64_t cols, int64_t depth, float* panel);
 
+// The bfloat16 product (nn/bf16.hpp; gemm_bf16.cpp, compiled for AVX-512 BF16 by function
+// attributes): C = A * W^T (+ bias, or C += with `accumulate`) for `rows` rows of A (float32,
+// rounded to bfloat16 into `pairs`, room for rows x depth_pairs) against W packed as depth pairs
+// (panel(p, j) = w(j, 2p), w(j, 2p + 1); row stride panel_stride >= PaddedCols(cols), zero
+// beyond cols). Each element sums its pairs in depth order in float32.
+void Bf16Product(const float* a, int64_t a_stride, int64_t rows, int64_t depth, const uint32_t* panel,
+                 int64_t panel_stride, int64_t cols, float* c, int64_t c_stride, bool accumulate, const float* bias,
+                 uint32_t* pairs);
+
 }  // namespace prefmarl::nn::internal

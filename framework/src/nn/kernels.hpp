@@ -14,7 +14,12 @@
 #include <type_traits>
 #include <vector>
 
+#include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/tape.hpp"
+
+namespace prefmarl::nn {
+class Bf16Weight;
+}
 
 namespace prefmarl::nn::internal {
 
@@ -86,6 +91,24 @@ void DenseBackward(const ConstRef& a, const ConstRef& w, const PreActivationGrad
 // panel buffer: they must not start products themselves.
 void DenseForward(const ConstRef& a, const ConstRef& w, const float* bias, MutableRef out,
                   FunctionRef<void(int64_t begin, int64_t end)> after);
+
+// Rows [begin, end) of y through `activation`, in place (a fused dense layer's `after`).
+inline void ActivateRows(MatrixMap& y, int64_t begin, int64_t end, Activation activation) {
+  auto rows = y.middleRows(begin, end - begin).array();
+  if (activation == Activation::kTanh) {
+    rows = rows.tanh();
+  } else {
+    rows = rows.max(0.0f);
+  }
+}
+
+// The bfloat16 forms (nn/bf16.hpp). Throws prefmarl::Error "nn::<op>: ..." unless `tape` is an
+// inference tape on a CPU with AVX-512 BF16.
+void RequireBf16Inference(const char* op, const Tape& tape);
+// out = a w^T + bias (bias may be null) with the products in bfloat16, split over threads when
+// `threaded`; then `activation` on the rows when not null.
+void Bf16ProductABt(const ConstRef& a, const Bf16Weight& w, MutableRef out, const float* bias, bool threaded,
+                    const Activation* activation);
 
 // out (n x k) += a^T (a is m x n) * b (m x k); optionally bias (1 x n) += column sums of a.
 // `scratch` holds per-thread partials (grown as needed).

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "prefmarl/error.hpp"
+#include "prefmarl/nn/bf16.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/recurrent.hpp"
 
@@ -198,6 +199,10 @@ void Gru::InitMemory(Rng& rng, int max_steps) {
 Var Gru::Sequence(Tape& tape, Var x, Var h0, Var mask, int steps) {
   return GruSequence(x, h0, tape.Param(*w_ih_), tape.Param(*w_hh_), tape.Param(*b_ih_), tape.Param(*b_hh_), mask,
                      steps);
+}
+
+Var Gru::StepBf16(Tape& tape, Var x, Var h, Var mask, const Bf16Weight& w_ih, const Bf16Weight& w_hh) {
+  return GruSequenceBf16(x, h, w_ih, w_hh, tape.Param(*b_ih_), tape.Param(*b_hh_), mask, 1);
 }
 
 Var Lstm::Sequence(Tape& tape, Var x, Var state0, Var mask, int steps) {

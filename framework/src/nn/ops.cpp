@@ -479,14 +479,8 @@ Var AffineActivation(Var x, Var w, Var b, Activation activation) {
   const Var out = t.NewNode(x.rows(), w.rows(), &AffineActivationBackward, {x, w, b});
   t.GetNode(out).attr[0] = static_cast<float>(activation);
   MatrixMap y = t.Value(out);
-  internal::DenseForward(ValueOf(t, x.id), ValueOf(t, w.id), BiasData(t, b), y, [&](int64_t begin, int64_t end) {
-    auto rows = y.middleRows(begin, end - begin).array();
-    if (activation == Activation::kTanh) {
-      rows = rows.tanh();
-    } else {
-      rows = rows.max(0.0f);
-    }
-  });
+  internal::DenseForward(ValueOf(t, x.id), ValueOf(t, w.id), BiasData(t, b), y,
+                         [&](int64_t begin, int64_t end) { internal::ActivateRows(y, begin, end, activation); });
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include "prefmarl/nn/recurrent.hpp"
 
 #include "kernels.hpp"
+#include "prefmarl/nn/bf16.hpp"
 
 namespace prefmarl::nn {
 
@@ -18,8 +19,19 @@ struct Dims {
   int64_t batch, hidden, steps, input, rows;
 };
 
-Dims CheckShapes(const char* op, Var x, Var state0, int state_width, int gates, Var w_ih, Var w_hh, Var b_ih,
-                 Var b_hh, Var mask, int steps) {
+// A weight's shape, from a Var or a packed copy.
+struct WeightShape {
+  bool valid;
+  int64_t rows, cols;
+  std::string text;
+};
+WeightShape ShapeOf(Var w) { return {w.Valid(), w.Valid() ? w.rows() : 0, w.Valid() ? w.cols() : 0, ShapeText(w)}; }
+WeightShape ShapeOf(const Bf16Weight& w) {
+  return {true, w.Rows(), w.Cols(), std::to_string(w.Rows()) + " x " + std::to_string(w.Cols())};
+}
+
+Dims CheckShapes(const char* op, Var x, Var state0, int state_width, int gates, const WeightShape& w_ih,
+                 const WeightShape& w_hh, Var b_ih, Var b_hh, Var mask, int steps) {
   if (steps < 1) ShapeError(op, "steps must be >= 1, got " + std::to_string(steps));
   if (state0.cols() % state_width != 0) {
     ShapeError(op, "state0 " + ShapeText(state0) + " must have " + std::to_string(state_width) + " x hidden columns");
@@ -34,8 +46,14 @@ Dims CheckShapes(const char* op, Var x, Var state0, int state_width, int gates, 
                          (v.Valid() ? ShapeText(v) : std::string("none")));
     }
   };
-  expect("w_ih", w_ih, gates * d.hidden, d.input);
-  expect("w_hh", w_hh, gates * d.hidden, d.hidden);
+  const auto expect_weight = [&](const char* name, const WeightShape& w, int64_t rows, int64_t cols) {
+    if (!w.valid || w.rows != rows || w.cols != cols) {
+      ShapeError(op, std::string(name) + " must be " + std::to_string(rows) + " x " + std::to_string(cols) + ", got " +
+                         (w.valid ? w.text : std::string("none")));
+    }
+  };
+  expect_weight("w_ih", w_ih, gates * d.hidden, d.input);
+  expect_weight("w_hh", w_hh, gates * d.hidden, d.hidden);
   expect("b_ih", b_ih, 1, gates * d.hidden);
   expect("b_hh", b_hh, 1, gates * d.hidden);
   if (mask.Valid()) expect("mask", mask, d.rows, 1);
@@ -242,10 +260,11 @@ void LstmBackward(Tape& t, int32_t id) {
   }
 }
 
-}  // namespace
-
-Var GruSequence(Var x, Var h0, Var w_ih, Var w_hh, Var b_ih, Var b_hh, Var mask, int steps) {
-  const Dims d = CheckShapes("GruSequence", x, h0, 1, 3, w_ih, w_hh, b_ih, b_hh, mask, steps);
+// GruSequence's forward pass with its products given: input(gi) sets gi = x w_ih^T for every row,
+// recurrent(hp, gh) sets gh = hp w_hh^T for one chunk's rows (on that chunk's thread).
+template <typename InputProduct, typename RecurrentProduct>
+Var GruForward(const Dims& d, Var x, Var h0, Var w_ih, Var w_hh, Var b_ih, Var b_hh, Var mask, const InputProduct& input,
+               const RecurrentProduct& recurrent) {
   Tape& t = *x.tape;
   const int64_t h = d.hidden, b = d.batch, rows = d.rows;
   const int chunks = internal::RowChunks(b, 6.0 * h * h * d.steps);
@@ -257,16 +276,16 @@ Var GruSequence(Var x, Var h0, Var w_ih, Var w_hh, Var b_ih, Var b_hh, Var mask,
   float* aux = t.Aux(out, static_cast<std::size_t>(rows * (train ? 8 : 7) * h + chunks * chunk_rows * 5 * h));
   MatrixMap gi(aux, rows, 3 * h), saved(aux + rows * 3 * h, rows, 4 * h);
   float* scratch = aux + rows * (train ? 8 : 7) * h;
-  const ConstMatrixMap h0v = ValueOf(t, h0.id), w_hh_v = ValueOf(t, w_hh.id), b_hh_v = ValueOf(t, b_hh.id);
+  const ConstMatrixMap h0v = ValueOf(t, h0.id), b_hh_v = ValueOf(t, b_hh.id);
   MatrixMap y = t.Value(out);
-  internal::ProductABt(ValueOf(t, x.id), ValueOf(t, w_ih.id), gi, false);
+  input(gi);
   gi.rowwise() += ValueOf(t, b_ih.id).row(0);
   ForEachBatchChunk(b, chunks, [&](int c, int64_t b0, int64_t cnt) {
     MatrixMap gh(scratch + c * chunk_rows * 5 * h, cnt, 3 * h);
     for (int64_t step = 0; step < d.steps; ++step) {
       const int64_t row = step * b + b0;
       const ConstMatrixMap hp(step == 0 ? h0v.data() + b0 * h : y.data() + (row - b) * h, cnt, h);
-      internal::SerialABt(hp, w_hh_v, gh, false);
+      recurrent(hp, gh);
       gh.rowwise() += b_hh_v.row(0);
       const auto g = gi.middleRows(row, cnt);
       auto s = saved.middleRows(row, cnt);
@@ -285,8 +304,34 @@ Var GruSequence(Var x, Var h0, Var w_ih, Var w_hh, Var b_ih, Var b_hh, Var mask,
   return out;
 }
 
+}  // namespace
+
+Var GruSequence(Var x, Var h0, Var w_ih, Var w_hh, Var b_ih, Var b_hh, Var mask, int steps) {
+  const Dims d = CheckShapes("GruSequence", x, h0, 1, 3, ShapeOf(w_ih), ShapeOf(w_hh), b_ih, b_hh, mask, steps);
+  Tape& t = *x.tape;
+  const ConstMatrixMap w_hh_v = ValueOf(t, w_hh.id);
+  return GruForward(
+      d, x, h0, w_ih, w_hh, b_ih, b_hh, mask,
+      [&](MatrixMap& gi) { internal::ProductABt(ValueOf(t, x.id), ValueOf(t, w_ih.id), gi, false); },
+      [&](const ConstMatrixMap& hp, MatrixMap& gh) { internal::SerialABt(hp, w_hh_v, gh, false); });
+}
+
+Var GruSequenceBf16(Var x, Var h0, const Bf16Weight& w_ih, const Bf16Weight& w_hh, Var b_ih, Var b_hh, Var mask,
+                    int steps) {
+  const Dims d = CheckShapes("GruSequenceBf16", x, h0, 1, 3, ShapeOf(w_ih), ShapeOf(w_hh), b_ih, b_hh, mask, steps);
+  internal::RequireBf16Inference("GruSequenceBf16", *x.tape);
+  Tape& t = *x.tape;
+  return GruForward(
+      d, x, h0, Var{}, Var{}, b_ih, b_hh, mask,
+      [&](MatrixMap& gi) { internal::Bf16ProductABt(ValueOf(t, x.id), w_ih, gi, nullptr, true, nullptr); },
+      [&](const ConstMatrixMap& hp, MatrixMap& gh) {
+        internal::Bf16ProductABt(hp, w_hh, gh, nullptr, false, nullptr);
+      });
+}
+
 Var LstmSequence(Var x, Var state0, Var w_ih, Var w_hh, Var b_ih, Var b_hh, Var mask, int steps) {
-  const Dims d = CheckShapes("LstmSequence", x, state0, 2, 4, w_ih, w_hh, b_ih, b_hh, mask, steps);
+  const Dims d =
+      CheckShapes("LstmSequence", x, state0, 2, 4, ShapeOf(w_ih), ShapeOf(w_hh), b_ih, b_hh, mask, steps);
   Tape& t = *x.tape;
   const int64_t h = d.hidden, b = d.batch, rows = d.rows;
   const int chunks = internal::RowChunks(b, 8.0 * h * h * d.steps);

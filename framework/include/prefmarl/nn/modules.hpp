@@ -19,6 +19,8 @@
 
 namespace prefmarl::nn {
 
+class Bf16Weight;
+
 // Fills `w` with a (semi-)orthogonal matrix times `gain` (as torch.nn.init.orthogonal_).
 void OrthogonalInit(Matrix& w, float gain, Rng& rng);
 // Fills `w` uniformly in [-bound, bound].
@@ -100,6 +102,8 @@ class RecurrentLayer : public Module {
   void Init(Rng& rng);
   int Input() const { return input_; }
   int Hidden() const { return hidden_; }
+  const Parameter& WeightIh() const { return *w_ih_; }
+  const Parameter& WeightHh() const { return *w_hh_; }
 
  protected:
   RecurrentLayer(std::string kind, int gates, int input, int hidden);
@@ -122,6 +126,9 @@ class Gru : public RecurrentLayer {
   // x: steps*B x I time-major; h0: B x H; mask: steps*B x 1 or invalid. Returns steps*B x H.
   Var Sequence(Tape& tape, Var x, Var h0, Var mask, int steps);
   Var Step(Tape& tape, Var x, Var h, Var mask = {}) { return Sequence(tape, x, h, mask, 1); }
+  // Step with both products in bfloat16 (nn/bf16.hpp), w_ih and w_hh packed from WeightIh() and
+  // WeightHh(); inference tapes only.
+  Var StepBf16(Tape& tape, Var x, Var h, Var mask, const Bf16Weight& w_ih, const Bf16Weight& w_hh);
 };
 
 // LSTM, gates i, f, g, o; the state is [h | c] (B x 2H).
