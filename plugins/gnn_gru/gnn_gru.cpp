@@ -38,8 +38,9 @@
 // readout").
 //
 // With `online_precision: bf16` the online pass (fine-tuning's reward hook) multiplies in bfloat16
-// on a CPU with AVX-512 BF16 (nn/bf16.hpp): the weights of the message passing and the GRU are
-// rounded once at Begin, the head (run once per trajectory) stays float32. Offline scoring and
+// on a CPU with AVX-512 BF16 (nn/bf16.hpp): the weights of the message layers after the first,
+// the node update and the GRU are rounded once at Begin; the first message layer's terms (few
+// inputs) and the head (run once per trajectory) stay float32. Offline scoring and
 // training always run in float32, so the option changes no fitted model; its online rewards are
 // within docs/reward_models.md's measured tolerance of the float32 ones.
 //
@@ -142,9 +143,11 @@ struct PastStates {
   int count = 0;
 };
 
-// The online pass's weights in bfloat16 (online_precision: bf16), packed at Begin.
+// The online pass's weights in bfloat16 (online_precision: bf16), packed at Begin: the layers
+// with a deep enough input to gain. The first message layer's node and edge terms (inputs of
+// 14-16 features) ran slower in bf16 than in float32, so they stay float32.
 struct Bf16Layers {
-  nn::Bf16Weight receiver, sender, edge, update, gru_ih, gru_hh;
+  nn::Bf16Weight update, gru_ih, gru_hh;
   std::vector<nn::Bf16Weight> message;
 };
 
@@ -699,17 +702,13 @@ class GnnGru final : public RewardModel {
     const nn::Var r = tape.Constant(g.receivers.data(), static_cast<int>(receivers), F_);
     const nn::Var e = tape.Constant(g.edges.data(), static_cast<int>(edges), edge_features_);
     const std::span<const int32_t> to(g.edge_receiver.data(), edges), from(g.edge_sender.data(), edges);
-    // A layer in float32, or with bf16 its packed copy.
-    const auto dense = [&](nn::Linear& layer, const nn::Bf16Weight* packed, nn::Var x) {
-      return packed ? nn::AffineBf16(x, *packed, tape.Param(layer.Bias())) : layer.Forward(tape, x);
-    };
+    // A tanh layer in float32, or with bf16 its packed copy.
     const auto dense_tanh = [&](nn::Linear& layer, const nn::Bf16Weight* packed, nn::Var x) {
       return packed ? nn::AffineActivationBf16(x, *packed, tape.Param(layer.Bias()), nn::Activation::kTanh)
                     : layer.Forward(tape, x, nn::Activation::kTanh);
     };
-    nn::Var messages = nn::TanhOfGatheredSum(dense(network_->receiver, bf16 ? &bf16->receiver : nullptr, r), to,
-                                             dense(network_->sender, bf16 ? &bf16->sender : nullptr, n), from,
-                                             dense(network_->edge, bf16 ? &bf16->edge : nullptr, e));
+    nn::Var messages = nn::TanhOfGatheredSum(network_->receiver.Forward(tape, r), to, network_->sender.Forward(tape, n),
+                                             from, network_->edge.Forward(tape, e));
     for (std::size_t k = 0; k < network_->message.size(); ++k) {
       messages = dense_tanh(*network_->message[k], bf16 ? &bf16->message[k] : nullptr, messages);
     }
@@ -731,9 +730,6 @@ class GnnGru final : public RewardModel {
       return;
     }
     GnnGruNetwork& net = *network_;
-    bf16_.receiver.Pack(net.receiver.Weight().value);
-    bf16_.sender.Pack(net.sender.Weight().value);
-    bf16_.edge.Pack(net.edge.Weight().value);
     bf16_.message.resize(net.message.size());
     for (std::size_t k = 0; k < net.message.size(); ++k) bf16_.message[k].Pack(net.message[k]->Weight().value);
     bf16_.update.Pack(net.update.Weight().value);
