@@ -19,16 +19,14 @@ struct Dims {
   int64_t batch, hidden, steps, input, rows;
 };
 
-// A weight's shape, from a Var or a packed copy.
+// A weight's shape, from a Var or a packed copy (text only for an error message).
 struct WeightShape {
   bool valid;
   int64_t rows, cols;
-  std::string text;
+  std::string Text() const { return std::to_string(rows) + " x " + std::to_string(cols); }
 };
-WeightShape ShapeOf(Var w) { return {w.Valid(), w.Valid() ? w.rows() : 0, w.Valid() ? w.cols() : 0, ShapeText(w)}; }
-WeightShape ShapeOf(const Bf16Weight& w) {
-  return {true, w.Rows(), w.Cols(), std::to_string(w.Rows()) + " x " + std::to_string(w.Cols())};
-}
+WeightShape ShapeOf(Var w) { return {w.Valid(), w.Valid() ? w.rows() : 0, w.Valid() ? w.cols() : 0}; }
+WeightShape ShapeOf(const Bf16Weight& w) { return {true, w.Rows(), w.Cols()}; }
 
 Dims CheckShapes(const char* op, Var x, Var state0, int state_width, int gates, const WeightShape& w_ih,
                  const WeightShape& w_hh, Var b_ih, Var b_hh, Var mask, int steps) {
@@ -49,7 +47,7 @@ Dims CheckShapes(const char* op, Var x, Var state0, int state_width, int gates, 
   const auto expect_weight = [&](const char* name, const WeightShape& w, int64_t rows, int64_t cols) {
     if (!w.valid || w.rows != rows || w.cols != cols) {
       ShapeError(op, std::string(name) + " must be " + std::to_string(rows) + " x " + std::to_string(cols) + ", got " +
-                         (w.valid ? w.text : std::string("none")));
+                         (w.valid ? w.Text() : std::string("none")));
     }
   };
   expect_weight("w_ih", w_ih, gates * d.hidden, d.input);
