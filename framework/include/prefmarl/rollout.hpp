@@ -37,7 +37,7 @@ struct RolloutOptions {
   int64_t episodes = 0;
   uint64_t seed = 0;  // episode k is reset from DeriveSeed(seed, k)
   bool greedy = false;
-  bool with_observations = true;  // store the pursuers' observations (the reward models need them)
+  bool with_observations = true;  // store the learning agents' observations (the reward models need them)
   // The episode file, written whole (EpisodeWriter); never one of `inputs`, nor a file of another kind.
   std::string out;
   std::vector<NamedInput> inputs;

@@ -4,6 +4,7 @@
 
 #include <fmt/format.h>
 
+#include "prefmarl/environment.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/plugin_loader.hpp"
 #include "prefmarl/reward_ensemble.hpp"
@@ -89,7 +90,8 @@ FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
   train.baseline_label = "base";
   train.report_notes = "Fine-tuned from `" + summary.policy + "` with the learned reward `" + summary.reward_model +
                        "` (`" + model->ComponentName() + "`" + RewardDescription(*loaded, summary.reward_member) + ") at lambda " + section.Yaml()["lambda"].as<std::string>() +
-                       ": each pursuer receives r + lambda (R - mean) / std at the end of its trajectory (mean " +
+                       ": each " + RecordedStyle(GivenOrLoaded(options.registry), model->Inputs().environment, "").learning_agent +
+                       " receives r + lambda (R - mean) / std at the end of its trajectory (mean " +
                        fmt::format("{:.4g}, std {:.4g}", model->Scale().mean, model->Scale().std) + ").";
   summary.train = RunTrainStage(train);
   return summary;

@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "prefmarl/config.hpp"
+#include "prefmarl/environment.hpp"
 #include "prefmarl/error.hpp"
 #include "prefmarl/label_io.hpp"
 #include "prefmarl/logging.hpp"
@@ -335,10 +336,12 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   } catch (const FileError& e) {
     Log().warn("no learning curve: {}", e.what());
   }
+  // The environment's word for its learning agents ("pursuer"), as its pictures name them.
+  const std::string agent = RecordedStyle(registry, model->Inputs().environment, "").learning_agent;
   ChartOptions histogram;
-  histogram.title = fmt::format("Predicted reward of held-out pursuers, '{}', {}-level", data.criterion, ToString(training.level));
+  histogram.title = fmt::format("Predicted reward of held-out {}s, '{}', {}-level", agent, data.criterion, ToString(training.level));
   histogram.x_label = "R (raw)";
-  histogram.y_label = "share of pursuers";
+  histogram.y_label = "share of " + agent + "s";
   const std::vector<Sample> samples = {{"good", summary.scores.heldout_good_rewards},
                                        {"poor", summary.scores.heldout_poor_rewards}};
   // Team-level records give no agent a verdict: there is nothing to split into good and poor.
@@ -362,7 +365,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
       t.train_pairs, t.validation_pairs, t.heldout.pairs,
       given_pairs ? "team-level (the given pairs of held-out episodes)" : "agent-level", summary.parameters, t.epochs, t.best_epoch, t.seconds,
       t.episodes_per_second, load_seconds, Percent(t.heldout.accuracy), t.heldout.nll, t.train_nll, t.validation_nll,
-      t.scale.mean, t.scale.std, t.level == FeedbackLevel::kAgent ? "pursuer of an episode" : "team (episode)",
+      t.scale.mean, t.scale.std, t.level == FeedbackLevel::kAgent ? agent + " of an episode" : "team (episode)",
       summary.optimum.mean_nll, t.train_nll, CyclesSentence(summary.optimum), EnsembleLines(summary, training.bootstrap),
       ensemble ? "" : "`learning_curve.svg`, ", given_pairs ? "" : "`reward_histogram.svg` (held-out good vs poor), ");
   WriteFileAtomically(run.File("report.md"), report);

@@ -448,6 +448,11 @@ std::string SweepFigure(const std::string& criterion, const std::vector<double>&
 // rewards rank held-out pairs and whether fine-tuning raised greedy satisfaction, each beside the
 // paper's figure. "Raised" means by more than the seeds' spread above both the base policy and the
 // continued control; "lowered" more than the spread below the base.
+// The environment's word for its learning agents ("pursuer"), as its pictures name them.
+std::string LearningAgentWord(const Config& c) {
+  return RecordedStyle(LoadedRegistry(), c.environment.name, YAML::Dump(c.environment.params)).learning_agent;
+}
+
 std::string Findings(const Config& c, const Json& results, const std::string& model) {
   std::string text = "## What this run shows\n\n";
   int raised_count = 0;
@@ -467,8 +472,8 @@ std::string Findings(const Config& c, const Json& results, const std::string& mo
     const double tuned_success = row["finetuned"]["success_greedy"]["mean"].get<double>();
     const bool raised = tuned - spread > std::max(base, continued), lowered = tuned + spread < base;
     raised_count += raised ? 1 : 0;
-    text += fmt::format("- **{}**: the agent-level {} model orders {} % of held-out pursuer pairs rightly", criterion,
-                        model, Pct(accuracy));
+    text += fmt::format("- **{}**: the agent-level {} model orders {} % of held-out {} pairs rightly", criterion,
+                        model, Pct(accuracy), LearningAgentWord(c));
     if (const auto paper = paper::kTable2.find(criterion); paper != paper::kTable2.end()) {
       text += fmt::format(" (the paper: {:.1f} %)", paper->second.second);
     }
@@ -657,11 +662,11 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
   // Table IV.
   const Json correlations = ReadJsonFile(dir + "/correlation/correlations.json");
   md += fmt::format("\n## Table IV: Pearson correlation of the original return and the learned reward\n\n"
-                    "Per episode of the base policy ({} episodes, {} actions): the sum of the pursuers' returns "
+                    "Per episode of the base policy ({} episodes, {} actions): the sum of the {}s' returns "
                     "against the sum of their standardised learned rewards ({} agent-level models).\n\n"
                     "| criterion | r (paper) | p-value (paper) | n |\n|---|---|---|---|\n",
                     c.correlation.GetInt("episodes"), c.correlation.GetBool("greedy") ? "greedy" : "sampled",
-                    models.front());
+                    LearningAgentWord(c), models.front());
   for (const auto& r : correlations) {
     const auto reported = paper::kTable4.find(r["criterion"].get<std::string>());
     md += fmt::format("| {} | {:+.4f}{} | {:.3g}{} | {} |\n", r["criterion"].get<std::string>(), r["r"].get<double>(),
