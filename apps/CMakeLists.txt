@@ -19,7 +19,7 @@ add_custom_command(
 add_library(prefmarl_label_server STATIC "${label_server_dir}/label_server.cpp" "${label_server_dir}/label_journal.cpp"
                                          "${label_page_source}")
 target_include_directories(prefmarl_label_server PUBLIC "${label_server_dir}")
-target_link_libraries(prefmarl_label_server PUBLIC prefmarl::framework prefmarl::nn PkgConfig::CPP_HTTPLIB)
+target_link_libraries(prefmarl_label_server PUBLIC prefmarl::stages PkgConfig::CPP_HTTPLIB)
 
 # The files `prefmarl new-plugin` writes, compiled in (new_plugin/plugin_templates.hpp).
 file(GLOB plugin_template_files CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/prefmarl/new_plugin/*.in")
@@ -35,7 +35,7 @@ file(GLOB PREFMARL_CLI_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/pr
 add_executable(prefmarl_cli ${PREFMARL_CLI_SOURCES} "${plugin_templates_source}")
 target_include_directories(prefmarl_cli PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/prefmarl")
 set_target_properties(prefmarl_cli PROPERTIES OUTPUT_NAME prefmarl)
-target_link_libraries(prefmarl_cli PRIVATE prefmarl::framework prefmarl::nn prefmarl_label_server CLI11::CLI11)
+target_link_libraries(prefmarl_cli PRIVATE prefmarl::stages prefmarl::testing prefmarl_label_server CLI11::CLI11)
 # Every command instantiates and optimises the same CLI11 and JSON templates, most of its 10 s of
 # compilation: built as a few unity sources, they are compiled once per batch instead.
 set_target_properties(prefmarl_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)

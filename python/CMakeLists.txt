@@ -17,7 +17,7 @@ file(GLOB python_module_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/s
 # NO_EXTRAS: no link-time optimisation (minutes of linking on every change, for a module whose
 # hot loops live in the framework and the plugins).
 pybind11_add_module(prefmarl_python MODULE NO_EXTRAS ${python_module_sources})
-target_link_libraries(prefmarl_python PRIVATE prefmarl::framework prefmarl::nn Python3::NumPy)
+target_link_libraries(prefmarl_python PRIVATE prefmarl::stages Python3::NumPy)
 target_include_directories(prefmarl_python PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src" ${HDF5_INCLUDE_DIRS})
 # Installed, the module finds the framework libraries in the prefix's library folder wherever
 # the package itself is installed.

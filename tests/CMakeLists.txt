@@ -6,7 +6,7 @@ include(GoogleTest)
 file(GLOB PREFMARL_TEST_SUPPORT_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp")
 add_library(prefmarl_test_support STATIC ${PREFMARL_TEST_SUPPORT_SOURCES})
 target_include_directories(prefmarl_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(prefmarl_test_support PUBLIC prefmarl::framework prefmarl::usv_domain GTest::gtest)
+target_link_libraries(prefmarl_test_support PUBLIC prefmarl::stages prefmarl::testing prefmarl::usv_domain GTest::gtest)
 target_compile_definitions(prefmarl_test_support PUBLIC
   PREFMARL_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PREFMARL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

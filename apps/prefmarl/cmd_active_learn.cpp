@@ -5,9 +5,10 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "prefmarl/active_learn.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/stage_commands.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/stages/active_learn.hpp"
+#include "prefmarl/stages/stage_commands.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -24,7 +25,7 @@ void ActiveLearn(ActiveLearnArgs& args) {
   FitRewardFlags flags;
   flags.model = options.model;
   flags.overrides = args.overrides;
-  const FitRewardOptions split = FitRewardOptionsFrom(flags);
+  const FitRewardOptions split = FitRewardOptionsFrom(flags, LoadedRegistry());
   options.training = split.training;
   options.model_params = split.model_params;
   options.teacher_params = YAML::Node(YAML::NodeType::Map);

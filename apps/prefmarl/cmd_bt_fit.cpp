@@ -1,6 +1,6 @@
 // `prefmarl bt-fit --pairs FILE.csv [--reference ITEM] [--l2 X] [--no-se] [--json]`: the classical
 // Bradley-Terry maximum-likelihood scores of the items of a CSV file of comparisons, fitted with
-// Ceres (prefmarl/bradley_terry.hpp). Items are any strings; they are numbered in sorted order,
+// Ceres (prefmarl/core/bradley_terry.hpp). Items are any strings; they are numbered in sorted order,
 // and the first of them is the default reference (score 0).
 #include <algorithm>
 #include <charconv>
@@ -15,9 +15,9 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "prefmarl/bradley_terry.hpp"
-#include "prefmarl/bt_pairs.hpp"
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/bradley_terry.hpp"
+#include "prefmarl/core/bt_pairs.hpp"
+#include "prefmarl/core/error.hpp"
 
 namespace prefmarl::cli {
 namespace {

@@ -6,9 +6,9 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "prefmarl/conformance.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/testing/conformance.hpp"
 
 namespace prefmarl::cli {
 namespace {

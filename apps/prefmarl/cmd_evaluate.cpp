@@ -12,14 +12,14 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/environment.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/evaluation.hpp"
-#include "prefmarl/feedback.hpp"
-#include "prefmarl/labeling.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/evaluation.hpp"
+#include "prefmarl/core/feedback.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/stages/labeling.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -109,7 +109,7 @@ void EvaluatePolicyCommand(const EvaluateCommand& c, const std::vector<std::shar
 
 void Evaluate(const EvaluateCommand& c) {
   std::vector<std::shared_ptr<Evaluator>> evaluators;
-  for (const auto& name : c.evaluators) evaluators.push_back(CreateEvaluator(name, c.overrides, c.evaluators));
+  for (const auto& name : c.evaluators) evaluators.push_back(CreateEvaluator(LoadedRegistry(), name, c.overrides, c.evaluators));
   if (c.policy.empty()) {
     EvaluateDataset(c, evaluators);
   } else {

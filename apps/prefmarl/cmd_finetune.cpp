@@ -1,13 +1,13 @@
 // `prefmarl finetune --policy P.h5 --reward-model RM.h5 --lambda L [--member K] [--config FILE] [--set ...]
 // --out DIR [--resume] [--json]`: fine-tunes a policy with a learned reward (eq. 6) and writes a
 // run folder like train's, with the result scored beside the starting policy. The stage and its
-// config are in prefmarl/finetune.hpp; the flags fill the config's `finetune` section.
+// config are in prefmarl/stages/finetune.hpp; the flags fill the config's `finetune` section.
 #include <iostream>
 
 #include "commands.hpp"
-#include "prefmarl/communicator.hpp"
-#include "prefmarl/finetune.hpp"
-#include "prefmarl/stage_commands.hpp"
+#include "prefmarl/core/communicator.hpp"
+#include "prefmarl/stages/finetune.hpp"
+#include "prefmarl/stages/stage_commands.hpp"
 
 namespace prefmarl::cli {
 namespace {

@@ -5,8 +5,9 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "prefmarl/reward_training.hpp"
-#include "prefmarl/stage_commands.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/reward/reward_training.hpp"
+#include "prefmarl/stages/stage_commands.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -19,7 +20,7 @@ struct FitRewardArgs {
 };
 
 void FitReward(FitRewardArgs& args) {
-  FitRewardOptions options = FitRewardOptionsFrom(args.flags);
+  FitRewardOptions options = FitRewardOptionsFrom(args.flags, LoadedRegistry());
   options.out_dir = args.out;
   options.resume = args.resume;
   const FitRewardSummary summary = FitRewardStage(options);

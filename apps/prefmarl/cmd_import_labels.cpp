@@ -7,11 +7,13 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/feedback.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/labeling.hpp"
-#include "prefmarl/output_file.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/feedback.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/output_file.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/stages/labeling.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -31,7 +33,14 @@ void Import(const ImportCommand& c) {
   }
   CheckOutputFile(c.out, FileKind::kLabelFile, {{"--episodes", c.episodes}, {"--in", c.in}});
   const EpisodeReader reader(c.episodes);
-  std::vector<LabelRecord> records = ImportLabels(c.in, LearningAgentsByEpisode(reader), c.criterion, c.source);
+  // A person's lines may name the agent with the word the pictures use (usv_pursuit: "pursuer"),
+  // when the environment that played the dataset is at hand to say it.
+  const EpisodeFileHeader& header = reader.Header();
+  const Registry& registry = LoadedRegistry();
+  const std::string noun = registry.Contains(Environment::kInterfaceName, header.environment)
+                               ? RecordedStyle(registry, header.environment, header.params_yaml).learning_agent
+                               : "";
+  std::vector<LabelRecord> records = ImportLabels(c.in, LearningAgentsByEpisode(reader), c.criterion, c.source, noun);
   // Lines that name no dataset (a person's verdicts, an old label file) are taken as meant for
   // this one; ImportLabels warned about old label records.
   const DatasetMatch match = MatchLabelsToDataset(records, c.in, reader.Fingerprint(), c.episodes);
@@ -56,7 +65,7 @@ const CommandRegistration kImport("import-labels", [](CLI::App& app, const Globa
   auto* cmd = app.add_subcommand("import-labels", "Validate external labels against a dataset and write a label file");
   auto c = std::make_shared<ImportCommand>();
   cmd->add_option("--episodes", c->episodes, "Episode file (.h5) the labels belong to")->required();
-  cmd->add_option("--in", c->in, "Labels: JSON Lines of label records or {episode, pursuer, verdict} lines")
+  cmd->add_option("--in", c->in, "Labels: JSON Lines of label records or {episode, agent, verdict} lines (the environment's word for its agents, e.g. pursuer, for agent)")
       ->required();
   cmd->add_option("--criterion", c->criterion, "Criterion the labels judge, e.g. crossing")->required();
   cmd->add_option("--source", c->source,

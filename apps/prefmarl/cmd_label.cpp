@@ -1,12 +1,12 @@
 // `prefmarl label`: label every episode of a dataset with one or more evaluators, optionally with
 // label noise on the training split or through a simulated teacher, one label file (JSON Lines)
-// per evaluator: the framework's labelling stage (prefmarl/labeling.hpp).
+// per evaluator: the framework's labelling stage (prefmarl/stages/labeling.hpp).
 #include <cstdio>
 #include <iostream>
 #include <memory>
 
 #include "commands.hpp"
-#include "prefmarl/labeling.hpp"
+#include "prefmarl/stages/labeling.hpp"
 
 namespace prefmarl::cli {
 namespace {

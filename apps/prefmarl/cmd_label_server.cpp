@@ -13,12 +13,12 @@
 
 #include "commands.hpp"
 #include "label_server.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/labeling.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/query_selector.hpp"
-#include "prefmarl/reward_model.hpp"
-#include "prefmarl/reward_training.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/query_selector.hpp"
+#include "prefmarl/reward/reward_model.hpp"
+#include "prefmarl/reward/reward_training.hpp"
+#include "prefmarl/stages/labeling.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -97,10 +97,10 @@ void Serve(const LabelServerCommand& c) {
   std::vector<std::string> names = {c.criterion};
   if (!c.suggest.empty() && c.suggest != c.criterion) names.push_back(c.suggest);
   UncertaintyOrder order = OrderOf(c, names);
-  const auto criterion = CreateEvaluator(c.criterion, c.overrides, names);
+  const auto criterion = CreateEvaluator(LoadedRegistry(), c.criterion, c.overrides, names);
   const auto suggest = c.suggest.empty() ? nullptr
                        : c.suggest == c.criterion ? criterion
-                                                  : CreateEvaluator(c.suggest, c.overrides, names);
+                                                  : CreateEvaluator(LoadedRegistry(), c.suggest, c.overrides, names);
   LabelServer server(options, criterion, suggest, std::move(order));
   server.Bind();
 

@@ -1,7 +1,7 @@
 // `prefmarl merge-labels`: several annotators' label files of one dataset merged into one by a
 // rule for conflicting answers, with the annotators' agreement (Cohen's or Fleiss' kappa per
 // criterion) and, given an evaluator and the episodes, each annotator's agreement with it
-// (prefmarl/label_merge.hpp). Nothing is written unless every file is valid.
+// (prefmarl/core/label_merge.hpp). Nothing is written unless every file is valid.
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -9,12 +9,12 @@
 #include <vector>
 
 #include "commands.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/label_merge.hpp"
-#include "prefmarl/labeling.hpp"
-#include "prefmarl/output_file.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/label_merge.hpp"
+#include "prefmarl/core/output_file.hpp"
+#include "prefmarl/stages/labeling.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -59,7 +59,7 @@ void Merge(const MergeCommand& c) {
   std::vector<EvaluatorAgreement> with_evaluators;
   if (!c.evaluators.empty()) {
     std::vector<std::shared_ptr<Evaluator>> evaluators;
-    for (const auto& name : c.evaluators) evaluators.push_back(CreateEvaluator(name, c.overrides, c.evaluators));
+    for (const auto& name : c.evaluators) evaluators.push_back(CreateEvaluator(LoadedRegistry(), name, c.overrides, c.evaluators));
     const auto labels = LabelEpisodes(*reader, evaluators);
     for (std::size_t k = 0; k < evaluators.size(); ++k) {
       std::map<int64_t, LabelRecord> by_episode;

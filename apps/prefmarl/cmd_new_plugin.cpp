@@ -11,8 +11,8 @@
 
 #include "commands.hpp"
 #include "new_plugin/plugin_templates.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/error.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -74,7 +74,7 @@ void NewPlugin(const std::string& kind, const std::string& name, const std::stri
   }
   const std::vector<std::pair<std::string, std::string>> values = {
       {"@NAME@", name}, {"@CLASS@", ClassName(name)}, {"@KIND@", kind},
-      {"@PLUGIN_LIBRARIES@", kind == "reward_model" ? " LIBRARIES prefmarl::nn"
+      {"@PLUGIN_LIBRARIES@", kind == "reward_model" ? " LIBRARIES prefmarl::reward"
                              : kind == "evaluator"  ? " LIBRARIES prefmarl::usv_domain"
                                                     : ""}};
   const std::vector<std::pair<std::string, std::string>> files = {

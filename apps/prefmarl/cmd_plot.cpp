@@ -4,9 +4,9 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/output_file.hpp"
-#include "prefmarl/plot.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/output_file.hpp"
+#include "prefmarl/core/plot.hpp"
 
 namespace prefmarl::cli {
 namespace {

@@ -4,9 +4,9 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/registry.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/registry.hpp"
 
 namespace prefmarl::cli {
 namespace {

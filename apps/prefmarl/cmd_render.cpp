@@ -5,14 +5,14 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "prefmarl/environment.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/labeling.hpp"
-#include "prefmarl/output_file.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/render.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/output_file.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/render.hpp"
+#include "prefmarl/stages/labeling.hpp"
 
 namespace prefmarl::cli {
 namespace {
@@ -36,7 +36,7 @@ void Render(const RenderCommand& c) {
   Scene scene = RecordedScene(LoadedRegistry(), record.environment, record.params_yaml);
   std::vector<LabelRecord> labels;
   for (const auto& name : c.evaluators) {
-    const auto evaluator = CreateEvaluator(name, c.overrides, c.evaluators);
+    const auto evaluator = CreateEvaluator(LoadedRegistry(), name, c.overrides, c.evaluators);
     labels.push_back(evaluator->Evaluate(record));
     // The regions the verdicts were judged against.
     for (SceneShape& shape : evaluator->Overlay()) scene.push_back(std::move(shape));

@@ -1,13 +1,13 @@
 // `prefmarl reproduce --config configs/reproduce/paper.yaml --out DIR [--set key=value ...]`: the
-// paper's whole pipeline as resumable stages (prefmarl/reproduce.hpp); DIR/report.md holds every
+// paper's whole pipeline as resumable stages (prefmarl/stages/reproduce.hpp); DIR/report.md holds every
 // table and figure beside the paper's numbers. Run it again to continue or to re-run what a
 // changed setting affects. Under `mpirun -n K` the ranks share the independent stages.
 #include <iostream>
 
 #include "commands.hpp"
-#include "prefmarl/communicator.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/reproduce.hpp"
+#include "prefmarl/core/communicator.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/stages/reproduce.hpp"
 
 namespace prefmarl::cli {
 namespace {

@@ -7,8 +7,8 @@
 #include <memory>
 
 #include "commands.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/rollout.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/stages/rollout.hpp"
 
 namespace prefmarl::cli {
 namespace {

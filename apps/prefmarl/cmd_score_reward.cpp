@@ -7,10 +7,10 @@
 #include <fmt/format.h>
 
 #include "commands.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/reward_ensemble.hpp"
-#include "prefmarl/reward_training.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/reward/reward_ensemble.hpp"
+#include "prefmarl/reward/reward_training.hpp"
 
 namespace prefmarl::cli {
 namespace {

@@ -1,16 +1,16 @@
 // `prefmarl sweep --config SWEEP.yaml --out DIR [--set key=value ...] [--list] [--json]`: many
 // independent runs of `train`, `fit-reward` or `finetune` over a list or grid of their settings
-// (prefmarl/sweep.hpp), resumable; under `mpirun -n K` each run goes to whichever rank is free.
+// (prefmarl/stages/sweep.hpp), resumable; under `mpirun -n K` each run goes to whichever rank is free.
 // Rank 0 writes DIR/summary.{md,csv,json}, one row per run.
 #include <iostream>
 
 #include <fmt/format.h>
 
 #include "commands.hpp"
-#include "prefmarl/communicator.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/sweep.hpp"
+#include "prefmarl/core/communicator.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/stages/sweep.hpp"
 
 namespace prefmarl::cli {
 namespace {

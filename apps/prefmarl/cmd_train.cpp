@@ -1,13 +1,13 @@
 // `prefmarl train --config FILE.yaml [--set key=value ...] [--resume] [--json]`: trains a policy
 // with an Algorithm component on an Environment component and writes runs/<name>/. The config
-// keys and the run folder are those of the training stage (prefmarl/train_stage.hpp). Under
+// keys and the run folder are those of the training stage (prefmarl/stages/train_stage.hpp). Under
 // `mpirun -n K` the K ranks train one policy data-parallel.
 #include <iostream>
 
 #include "commands.hpp"
-#include "prefmarl/communicator.hpp"
-#include "prefmarl/stage_commands.hpp"
-#include "prefmarl/train_stage.hpp"
+#include "prefmarl/core/communicator.hpp"
+#include "prefmarl/stages/stage_commands.hpp"
+#include "prefmarl/stages/train_stage.hpp"
 
 namespace prefmarl::cli {
 namespace {

@@ -10,11 +10,11 @@
 #include <yaml-cpp/yaml.h>
 
 #include "commands.hpp"
-#include "prefmarl/communicator.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/version.hpp"
+#include "prefmarl/core/communicator.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/version.hpp"
 
 namespace prefmarl::cli {
 

@@ -1,10 +1,10 @@
 // FitBradleyTerry at the reward-model check's size: 50,000 items (10,000 episodes x 5 pursuers)
-// and 100,000 comparisons, on the problems of tests/support/bt_problems.hpp. One fit per
+// and 100,000 comparisons, on the problems of framework/include/prefmarl/testing/bt_problems.hpp. One fit per
 // iteration; the counters give Ceres' iterations and the comparisons fitted per second.
 #include <benchmark/benchmark.h>
 
-#include "prefmarl/bradley_terry.hpp"
-#include "support/bt_problems.hpp"
+#include "prefmarl/core/bradley_terry.hpp"
+#include "prefmarl/testing/bt_problems.hpp"
 
 namespace {
 

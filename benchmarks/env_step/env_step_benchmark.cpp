@@ -5,9 +5,9 @@
 
 #include <vector>
 
-#include "prefmarl/environment.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/random.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/random.hpp"
 
 namespace {
 

@@ -23,13 +23,13 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "prefmarl/active_learn.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/plot.hpp"
-#include "prefmarl/stages.hpp"
-#include "prefmarl/statistics.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/plot.hpp"
+#include "prefmarl/core/statistics.hpp"
+#include "prefmarl/stages/active_learn.hpp"
+#include "prefmarl/stages/stages.hpp"
 
 namespace prefmarl {
 namespace {

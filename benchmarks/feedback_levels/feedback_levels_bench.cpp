@@ -33,20 +33,20 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/collect.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/environment.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/labeling.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/paper.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/collect.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/plot.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/stopwatch.hpp"
 #include "prefmarl/nn/tape.hpp"
-#include "prefmarl/plot.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/reward_training.hpp"
-#include "prefmarl/stopwatch.hpp"
+#include "prefmarl/reward/reward_training.hpp"
+#include "prefmarl/stages/labeling.hpp"
+#include "prefmarl/stages/paper.hpp"
 
 namespace prefmarl {
 namespace {

@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/reproduce.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/stages/reproduce.hpp"
 
 int main(int argc, char** argv) {
   using namespace prefmarl;

@@ -23,8 +23,8 @@
 #include <string>
 #include <vector>
 
-#include "prefmarl/algorithm.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/algorithm.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 
 namespace {
 

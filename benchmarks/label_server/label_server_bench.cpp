@@ -21,8 +21,8 @@
 #include <nlohmann/json.hpp>
 
 #include "label_server.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 
 namespace {
 

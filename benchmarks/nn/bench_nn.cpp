@@ -15,12 +15,12 @@
 #include <cmath>
 #include <vector>
 
-#include "ippo/ppo_problem.hpp"
+#include "ppo_problem.hpp"
 #include "prefmarl/nn/modules.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/optim.hpp"
 #include "prefmarl/nn/recurrent.hpp"
-#include "support/nn_problems.hpp"
+#include "prefmarl/testing/nn_problems.hpp"
 
 namespace prefmarl::nn {
 namespace {

@@ -5,9 +5,9 @@
 #include <algorithm>
 #include <memory>
 
+#include "prefmarl/core/plugin.hpp"
 #include "prefmarl/nn/ops.hpp"
-#include "prefmarl/plugin.hpp"
-#include "prefmarl/reward_model.hpp"
+#include "prefmarl/reward/reward_model.hpp"
 
 namespace prefmarl {
 namespace {

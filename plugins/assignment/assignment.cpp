@@ -4,9 +4,9 @@
 #include <cmath>
 #include <memory>
 
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/matching.hpp"
-#include "prefmarl/plugin.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/matching.hpp"
+#include "prefmarl/core/plugin.hpp"
 #include "usv_domain/crash_rule.hpp"
 #include "usv_domain/events.hpp"
 #include "usv_domain/schema.hpp"

@@ -4,8 +4,8 @@
 #include <algorithm>
 #include <memory>
 
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/plugin.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/plugin.hpp"
 #include "usv_domain/crash_rule.hpp"
 
 namespace prefmarl {

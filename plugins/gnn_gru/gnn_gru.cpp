@@ -53,14 +53,14 @@
 #include <memory>
 #include <numeric>
 
-#include "prefmarl/error.hpp"
-#include "prefmarl/logging.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/plugin.hpp"
 #include "prefmarl/nn/bf16.hpp"
 #include "prefmarl/nn/episode_batch.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/recurrent.hpp"
-#include "prefmarl/plugin.hpp"
-#include "prefmarl/reward_model.hpp"
+#include "prefmarl/reward/reward_model.hpp"
 #include "usv_domain/schema.hpp"
 
 namespace prefmarl {

@@ -3,9 +3,9 @@
 #include <cmath>
 #include <memory>
 
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/plugin.hpp"
-#include "prefmarl/svg.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/plugin.hpp"
+#include "prefmarl/core/svg.hpp"
 #include "usv_domain/crash_rule.hpp"
 
 namespace prefmarl {

@@ -1,6 +1,6 @@
 #include "actor_critic.hpp"
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/io.hpp"
 #include "prefmarl/nn/ops.hpp"
 

@@ -6,9 +6,9 @@
 #include <memory>
 #include <vector>
 
+#include "prefmarl/core/params.hpp"
+#include "prefmarl/core/policy.hpp"
 #include "prefmarl/nn/modules.hpp"
-#include "prefmarl/params.hpp"
-#include "prefmarl/policy.hpp"
 
 namespace prefmarl::ippo {
 

@@ -7,16 +7,16 @@
 
 #include <fmt/format.h>
 
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/gae.hpp"
-#include "prefmarl/hash.hpp"
-#include "prefmarl/logging.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/gae.hpp"
+#include "prefmarl/core/hash.hpp"
+#include "prefmarl/core/logging.hpp"
 #include "prefmarl/nn/io.hpp"
 #include "ppo_objective.hpp"
+#include "prefmarl/core/run.hpp"
+#include "prefmarl/core/stopwatch.hpp"
 #include "prefmarl/nn/ops.hpp"
-#include "prefmarl/run.hpp"
-#include "prefmarl/stopwatch.hpp"
 
 namespace prefmarl::ippo {
 namespace {

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "actor_critic.hpp"
-#include "prefmarl/algorithm.hpp"
+#include "prefmarl/core/algorithm.hpp"
 #include "prefmarl/nn/optim.hpp"
 
 namespace prefmarl::ippo {

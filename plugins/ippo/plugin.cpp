@@ -3,7 +3,7 @@
 
 #include "actor_critic.hpp"
 #include "ippo.hpp"
-#include "prefmarl/plugin.hpp"
+#include "prefmarl/core/plugin.hpp"
 
 PREFMARL_PLUGIN("ippo") {
   using namespace prefmarl;

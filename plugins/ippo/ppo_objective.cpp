@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/ops.hpp"
 
 namespace prefmarl::ippo {

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <memory>
 
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/plugin.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/plugin.hpp"
 
 namespace {
 

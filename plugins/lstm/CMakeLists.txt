@@ -1,1 +1,1 @@
-prefmarl_add_plugin(lstm SOURCES lstm.cpp LIBRARIES prefmarl::nn)
+prefmarl_add_plugin(lstm SOURCES lstm.cpp LIBRARIES prefmarl::reward)

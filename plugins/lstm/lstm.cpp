@@ -6,11 +6,11 @@
 #include <cmath>
 #include <memory>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/plugin.hpp"
 #include "prefmarl/nn/episode_batch.hpp"
 #include "prefmarl/nn/ops.hpp"
-#include "prefmarl/plugin.hpp"
-#include "prefmarl/reward_model.hpp"
+#include "prefmarl/reward/reward_model.hpp"
 
 namespace prefmarl {
 namespace {

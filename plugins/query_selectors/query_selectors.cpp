@@ -6,8 +6,8 @@
 #include <memory>
 #include <unordered_map>
 
-#include "prefmarl/plugin.hpp"
-#include "prefmarl/query_selector.hpp"
+#include "prefmarl/core/plugin.hpp"
+#include "prefmarl/core/query_selector.hpp"
 #include "scoring.hpp"
 
 namespace prefmarl::selectors {

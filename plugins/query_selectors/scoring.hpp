@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "prefmarl/params.hpp"
-#include "prefmarl/query_selector.hpp"
+#include "prefmarl/core/params.hpp"
+#include "prefmarl/core/query_selector.hpp"
 
 namespace prefmarl::selectors {
 

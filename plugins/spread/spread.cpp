@@ -11,8 +11,8 @@
 #include <memory>
 #include <vector>
 
-#include "prefmarl/environment.hpp"
-#include "prefmarl/plugin.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/plugin.hpp"
 
 namespace {
 

@@ -7,8 +7,8 @@
 #include <utility>
 #include <vector>
 
-#include "prefmarl/plugin.hpp"
-#include "prefmarl/teacher.hpp"
+#include "prefmarl/core/plugin.hpp"
+#include "prefmarl/core/teacher.hpp"
 
 namespace prefmarl {
 namespace {

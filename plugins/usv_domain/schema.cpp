@@ -1,6 +1,6 @@
 #include "usv_domain/schema.hpp"
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 
 namespace prefmarl::usv {
 namespace {

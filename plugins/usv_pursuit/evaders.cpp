@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 
 namespace prefmarl::usv {
 namespace {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "prefmarl/params.hpp"
+#include "prefmarl/core/params.hpp"
 
 namespace prefmarl::usv {
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <limits>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "usv_pursuit.hpp"
 
 namespace prefmarl::usv {

@@ -1,7 +1,7 @@
 // `heuristic`: the scripted pursuer baseline of the USV game.
 //
 // At an episode's first step, pursuers are matched one to one to evaders by exact minimum total
-// distance (prefmarl/matching.hpp). Each pursuer then steers for the lead-intercept point of its
+// distance (prefmarl/core/matching.hpp). Each pursuer then steers for the lead-intercept point of its
 // evader: the first point of the evader's path to the island (evaders head for the island centre)
 // that the pursuer can reach no later than the evader. When an assigned evader dies (or its
 // pursuer does), the freed pursuers are matched by minimum total intercept time to the evaders
@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "game.hpp"
-#include "prefmarl/matching.hpp"
-#include "prefmarl/policy.hpp"
+#include "prefmarl/core/matching.hpp"
+#include "prefmarl/core/policy.hpp"
 
 namespace prefmarl::usv {
 

@@ -2,7 +2,7 @@
 #include <memory>
 
 #include "heuristic.hpp"
-#include "prefmarl/plugin.hpp"
+#include "prefmarl/core/plugin.hpp"
 #include "usv_pursuit.hpp"
 
 PREFMARL_PLUGIN("usv_pursuit") {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "usv_domain/events.hpp"
 #include "usv_domain/schema.hpp"
 #include "usv_domain/style.hpp"

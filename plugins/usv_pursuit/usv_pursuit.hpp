@@ -11,8 +11,8 @@
 
 #include "evaders.hpp"
 #include "game.hpp"
-#include "prefmarl/environment.hpp"
-#include "prefmarl/params.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/params.hpp"
 
 namespace prefmarl::usv {
 

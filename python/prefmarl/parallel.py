@@ -1,7 +1,7 @@
 """A PettingZoo-style parallel environment over one game of a batched prefmarl environment.
 
-Agents are the learning agents, named "pursuer_0", "pursuer_1", ...; the scripted agents
-(evaders) are part of the game. An agent whose final transition was the last step (it died, or
+Agents are the learning agents, named by the environment's word for them and their index
+("pursuer_0", "pursuer_1", ... in usv_pursuit); the other agents (its evaders) are part of the game. An agent whose final transition was the last step (it died, or
 the episode ended) is in that step's returned dicts with terminations or truncations set, and is
 no longer in ``agents`` afterwards; when ``agents`` is empty the episode is over and reset()
 starts the next one.
@@ -28,7 +28,8 @@ class ParallelEnv:
         self.render_mode = render_mode
         self.env = _prefmarl.make_env(name, num_envs=1, seed=seed, params=params, num_threads=1)
         self.metadata = dict(self.metadata, name=name)
-        self.possible_agents = [f"pursuer_{i}" for i in range(self.env.num_learning)]
+        noun = self.env.learning_agent.replace(" ", "_")
+        self.possible_agents = [f"{noun}_{i}" for i in range(self.env.num_learning)]
         self.agents = []
         self._index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self._observation_space = spaces.box(-np.inf, np.inf, (self.env.obs_size,), np.float32)

@@ -12,9 +12,9 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "prefmarl/environment.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/params.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/params.hpp"
 
 namespace prefmarl::python {
 

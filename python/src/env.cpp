@@ -6,8 +6,8 @@
 #include <limits>
 
 #include "bindings.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/render.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/render.hpp"
 
 namespace prefmarl::python {
 namespace {
@@ -157,6 +157,9 @@ the same memory on every step, overwritten by the next reset() or step().)doc")
       .def_property_readonly("obs_size", [](const PyEnvironment& e) { return e.env->Spec().obs_size; })
       .def_property_readonly("num_actions", [](const PyEnvironment& e) { return e.env->Spec().num_actions; })
       .def_property_readonly("max_steps", [](const PyEnvironment& e) { return e.env->Spec().max_steps; })
+      .def_property_readonly(
+          "learning_agent", [](const PyEnvironment& e) { return e.env->Style().learning_agent; },
+          "the environment's word for its learning agents in pictures (usv_pursuit: \"pursuer\")")
       .def_property_readonly("seed", [](const PyEnvironment& e) { return e.seed; })
       .def(
           "reset",

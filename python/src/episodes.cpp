@@ -2,12 +2,12 @@
 #include <optional>
 
 #include "bindings.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/feedback.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/render.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/feedback.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/render.hpp"
 
 namespace prefmarl::python {
 namespace {

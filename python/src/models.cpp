@@ -10,14 +10,14 @@
 #include <nlohmann/json.hpp>
 
 #include "bindings.hpp"
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/collect.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/reward_training.hpp"
-#include "prefmarl/rollout.hpp"
-#include "prefmarl/stage_commands.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/collect.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/reward/reward_training.hpp"
+#include "prefmarl/stages/rollout.hpp"
+#include "prefmarl/stages/stage_commands.hpp"
 
 namespace prefmarl::python {
 namespace {
@@ -315,7 +315,7 @@ state (heuristic) needs the environment: act(env).)doc")
         flags.noise = noise;
         flags.seed = seed;
         flags.overrides = OverridesFromPython(params, "fit_reward");
-        FitRewardOptions options = FitRewardOptionsFrom(flags);
+        FitRewardOptions options = FitRewardOptionsFrom(flags, LoadedRegistry());
         options.out_dir = out;
         options.resume = resume;
         FitRewardSummary summary;

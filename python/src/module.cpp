@@ -3,10 +3,10 @@
 #include <limits>
 
 #include "bindings.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/registry.hpp"
-#include "prefmarl/version.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/registry.hpp"
+#include "prefmarl/core/version.hpp"
 
 namespace prefmarl::python {
 

@@ -5,10 +5,10 @@
 
 #include <cmath>
 
-#include "prefmarl/bradley_terry.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/random.hpp"
-#include "support/bt_problems.hpp"
+#include "prefmarl/core/bradley_terry.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/random.hpp"
+#include "prefmarl/testing/bt_problems.hpp"
 
 namespace prefmarl {
 namespace {

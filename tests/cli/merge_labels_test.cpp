@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/label_io.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/label_io.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl {

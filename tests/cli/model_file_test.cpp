@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/hdf5.hpp"
+#include "prefmarl/core/hdf5.hpp"
 #include "support/file_damage.hpp"
 #include "support/process.hpp"
 

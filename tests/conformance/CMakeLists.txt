@@ -4,10 +4,10 @@
 set(wrong_dir "${CMAKE_CURRENT_BINARY_DIR}/fixtures")
 prefmarl_add_plugin(fixture_wrong_evaluators SOURCES fixtures/wrong_evaluators_plugin.cpp OUTPUT_DIRECTORY "${wrong_dir}")
 prefmarl_add_plugin(fixture_current_observation SOURCES fixtures/current_observation_reward_plugin.cpp
-                    LIBRARIES prefmarl::nn OUTPUT_DIRECTORY "${wrong_dir}")
+                    LIBRARIES prefmarl::reward OUTPUT_DIRECTORY "${wrong_dir}")
 
 file(GLOB conformance_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp")
-prefmarl_add_test(test_conformance SOURCES ${conformance_sources} LIBRARIES prefmarl::nn prefmarl::usv_domain)
+prefmarl_add_test(test_conformance SOURCES ${conformance_sources} LIBRARIES prefmarl::testing prefmarl::usv_domain)
 set(loader_fixtures "${PROJECT_BINARY_DIR}/tests/plugin_loader")
 target_compile_definitions(test_conformance PRIVATE
   PREFMARL_WRONG_EVALUATORS="${wrong_dir}/prefmarl_fixture_wrong_evaluators.so"

@@ -6,9 +6,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "prefmarl/plugin.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/reward_model.hpp"
+#include "prefmarl/core/plugin.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/reward/reward_model.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl {

@@ -2,7 +2,7 @@
 // component of those interfaces: the same checks `prefmarl check-plugin` runs.
 #include <gtest/gtest.h>
 
-#include "prefmarl/testing.hpp"
+#include "prefmarl/testing/testing.hpp"
 
 namespace prefmarl {
 namespace {

@@ -8,8 +8,8 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/error.hpp"
-#include "prefmarl/testing.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/testing/testing.hpp"
 #include "support/golden.hpp"
 
 namespace prefmarl {
@@ -102,8 +102,12 @@ TEST(EvaluatorConformanceTest, TheThreeCriteriaAreRegistered) {
   }
 }
 
+// The edge cases are built on the environment's declaration: each of usv_pursuit's event kinds
+// and its pair flag appear in them; an environment that declares nothing gets the same shapes
+// without events or flags.
 TEST(EvaluatorConformanceTest, TheSuiteLabelsEdgeCasesAndPlayedEpisodes) {
-  const auto built = ConformanceEpisodes();
+  const auto spec = CreateEnvironment(LoadedRegistry(), "usv_pursuit", YAML::Node(), {1, 1})->Spec();
+  const auto built = ConformanceEpisodes(spec);
   const auto all = EvaluatorEpisodes(LoadedRegistry(), "usv_pursuit");
   ASSERT_GT(all.size(), built.size());
   for (std::size_t k = 0; k < all.size(); ++k) {
@@ -116,11 +120,17 @@ TEST(EvaluatorConformanceTest, TheSuiteLabelsEdgeCasesAndPlayedEpisodes) {
       return std::any_of(r.events.begin(), r.events.end(), [&](const Event& e) { return r.KindName(e) == kind; });
     });
   };
-  EXPECT_TRUE(has_event("island_collision"));
-  EXPECT_TRUE(has_event("boundary_exit"));
-  EXPECT_TRUE(has_event("evader_killed"));
-  EXPECT_TRUE(has_event("pursuer_killed"));
+  for (const std::string& kind : spec.event_kinds) EXPECT_TRUE(has_event(kind)) << kind;
+  EXPECT_TRUE(std::any_of(built.begin(), built.end(), [](const EpisodeRecord& r) {
+    return std::any_of(r.flag_values.at(0).begin(), r.flag_values.at(0).end(), [](uint8_t f) { return f != 0; });
+  }));
   EXPECT_EQ(built.front().length, 0);
+  const auto bare = ConformanceEpisodes();
+  EXPECT_EQ(bare.size(), 4u);  // no step, more learning agents, more others, all dead
+  for (const EpisodeRecord& r : bare) {
+    EXPECT_TRUE(r.events.empty() && r.pair_flags.empty() && r.state_fields.empty());
+    EXPECT_NO_THROW(r.Validate("conformance episode"));
+  }
 }
 
 }  // namespace

@@ -53,7 +53,7 @@ TEST(NewPluginCli, WritesThePluginItsBuildAndItsTest) {
   const fs::path model = dir.parent_path() / "my_model";
   fs::remove_all(model);
   ASSERT_EQ(testing::RunCli("new-plugin reward_model my_model --out " + model.string()).exit_code, 0);
-  EXPECT_NE(Read(model / "CMakeLists.txt").find("prefmarl_add_plugin(my_model SOURCES my_model.cpp LIBRARIES prefmarl::nn)"),
+  EXPECT_NE(Read(model / "CMakeLists.txt").find("prefmarl_add_plugin(my_model SOURCES my_model.cpp LIBRARIES prefmarl::reward)"),
             std::string::npos);
   // A query selector links the framework only.
   const fs::path selector = dir.parent_path() / "my_selector";

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/testing.hpp"
+#include "prefmarl/testing/testing.hpp"
 
 namespace prefmarl {
 namespace {

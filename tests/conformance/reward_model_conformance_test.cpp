@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "prefmarl/nn/bf16.hpp"
-#include "prefmarl/testing.hpp"
+#include "prefmarl/testing/testing.hpp"
 
 namespace prefmarl {
 namespace {

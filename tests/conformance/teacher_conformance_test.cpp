@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/teacher.hpp"
-#include "prefmarl/testing.hpp"
+#include "prefmarl/core/teacher.hpp"
+#include "prefmarl/testing/testing.hpp"
 #include "support/golden.hpp"
 #include "usv_domain/crash_rule.hpp"
 

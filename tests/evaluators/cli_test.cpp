@@ -15,13 +15,13 @@
 
 #include "support/process.hpp"
 
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/labeling.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/registry.hpp"
-#include "prefmarl/rollout.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/registry.hpp"
+#include "prefmarl/stages/labeling.hpp"
+#include "prefmarl/stages/rollout.hpp"
 
 namespace prefmarl {
 namespace {

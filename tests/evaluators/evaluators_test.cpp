@@ -6,9 +6,9 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/episode_builder.hpp"
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "usv_domain/episode_builder.hpp"
 #include "support/golden.hpp"
 
 namespace prefmarl {
@@ -35,7 +35,7 @@ const Evidence* Find(const AgentLabel& label, const std::string& kind) {
 // ---- InCircle ----
 
 TEST(InCircleTest, BoundaryIsInsideAndJustBeyondIsOutside) {
-  EpisodeBuilder b(3, 1, 4);
+  usv::EpisodeBuilder b(3, 1, 4);
   b.Place(0, 2, 700.0, 0.0);        // exactly on the circle: still inside
   b.Place(1, 3, 0.0, -700.01);      // just outside from state 3
   const LabelRecord r = Make("in_circle")->Evaluate(b.Record());
@@ -54,7 +54,7 @@ TEST(InCircleTest, BoundaryIsInsideAndJustBeyondIsOutside) {
 }
 
 TEST(InCircleTest, TheStateOfTheDeathStepIsNotChecked) {
-  EpisodeBuilder b(2, 1, 5);
+  usv::EpisodeBuilder b(2, 1, 5);
   b.Place(0, 3, 900.0, 0.0).Kill(0, 3);  // outside only in states where it is no longer alive
   b.Place(1, 3, 900.0, 0.0).Kill(1, 4);  // alive and outside in state 3
   const LabelRecord r = Make("in_circle")->Evaluate(b.Record());
@@ -62,7 +62,7 @@ TEST(InCircleTest, TheStateOfTheDeathStepIsNotChecked) {
 }
 
 TEST(InCircleTest, RadiusIsAParameter) {
-  EpisodeBuilder b(1, 1, 2);
+  usv::EpisodeBuilder b(1, 1, 2);
   b.Place(0, 0, 300.0, 400.0);  // 500 m in every state
   EXPECT_EQ(Verdicts(Make("in_circle", "{circle_radius: 499}")->Evaluate(b.Record())),
             (std::vector<std::string>{"poor"}));
@@ -71,7 +71,7 @@ TEST(InCircleTest, RadiusIsAParameter) {
 }
 
 TEST(CommonRuleTest, ACrashIsPoorUnderEveryCriterionUnlessSwitchedOff) {
-  EpisodeBuilder b(2, 2, 6);
+  usv::EpisodeBuilder b(2, 2, 6);
   b.Place(0, 0, 0.0, -150.0).Place(0, 3, 0.0, -100.0).Crash(0, 3);  // hits the island on step 3
   b.Place(1, 0, 1100.0, 0.0);
   b.Engage(2, 0, 0).Engage(2, 1, 1);  // engages what the tests below assign, so only the crash counts
@@ -94,8 +94,8 @@ TEST(CommonRuleTest, ACrashIsPoorUnderEveryCriterionUnlessSwitchedOff) {
 
 // Pursuer 0 moves (-100, 0) -> (100, 0) on step 1 (states 0 -> 1); pursuer 1 moves from a0 to a1
 // on step s+1 (states s -> s+1) and stands still otherwise.
-EpisodeBuilder CrossingEpisode(int s, double ax0, double ay0, double ax1, double ay1, int length = 24) {
-  EpisodeBuilder b(3, 1, length);
+usv::EpisodeBuilder CrossingEpisode(int s, double ax0, double ay0, double ax1, double ay1, int length = 24) {
+  usv::EpisodeBuilder b(3, 1, length);
   b.Place(0, 0, -100.0, 0.0).Place(0, 1, 100.0, 0.0);
   b.Place(1, 0, ax0, ay0).Place(1, s + 1, ax1, ay1);
   return b;
@@ -158,7 +158,7 @@ TEST(CrossingTest, ParallelPathsDoNotCrossAndCollinearOverlapDoes) {
 
 TEST(CrossingTest, MovesOfADeadPursuerDoNotCount) {
   // Pursuer 1's crossing move ends in a state where it is no longer alive.
-  EpisodeBuilder b = CrossingEpisode(0, 0.0, -50.0, 0.0, 50.0);
+  usv::EpisodeBuilder b = CrossingEpisode(0, 0.0, -50.0, 0.0, 50.0);
   b.Kill(1, 1);
   EXPECT_EQ(Verdicts(Make("crossing")->Evaluate(b.Record())), (std::vector<std::string>{"good", "good", "good"}));
 }
@@ -167,8 +167,8 @@ TEST(CrossingTest, MovesOfADeadPursuerDoNotCount) {
 
 // Two pursuers and two evaders placed so that the min-sum matching is p0 -> e1, p1 -> e0 although
 // e0 is p0's nearest evader: costs |p0e0| = 100, |p0e1| = 200, |p1e0| = 150, |p1e1| = 1000.
-EpisodeBuilder AssignmentEpisode(int length = 8) {
-  EpisodeBuilder b(2, 2, length);
+usv::EpisodeBuilder AssignmentEpisode(int length = 8) {
+  usv::EpisodeBuilder b(2, 2, length);
   b.Place(0, 0, 0.0, 0.0).Place(2, 0, 100.0, 0.0);   // e0 (agent 2)
   b.Place(3, 0, 0.0, 200.0);                         // e1 (agent 3)
   b.Place(1, 0, 100.0, -150.0);                      // p1: 150 from e0, ~1005 from e1
@@ -176,7 +176,7 @@ EpisodeBuilder AssignmentEpisode(int length = 8) {
 }
 
 TEST(AssignmentTest, MatchingIsMinSumNotGreedy) {
-  EpisodeBuilder b = AssignmentEpisode();
+  usv::EpisodeBuilder b = AssignmentEpisode();
   b.Engage(2, 0, 1).Engage(3, 1, 0);
   const LabelRecord r = Make("assignment")->Evaluate(b.Record());
   EXPECT_EQ(Verdicts(r), (std::vector<std::string>{"good", "good"}));
@@ -192,7 +192,7 @@ TEST(AssignmentTest, MatchingIsMinSumNotGreedy) {
 }
 
 TEST(AssignmentTest, NeverEngagingTheAssignedEvaderIsPoor) {
-  EpisodeBuilder b = AssignmentEpisode();
+  usv::EpisodeBuilder b = AssignmentEpisode();
   b.Engage(2, 0, 1);
   const LabelRecord r = Make("assignment")->Evaluate(b.Record());
   EXPECT_EQ(Verdicts(r), (std::vector<std::string>{"good", "poor"}));
@@ -202,7 +202,7 @@ TEST(AssignmentTest, NeverEngagingTheAssignedEvaderIsPoor) {
 }
 
 TEST(AssignmentTest, EngagingAnotherWhileTheAssignedLivesIsPoor) {
-  EpisodeBuilder b = AssignmentEpisode();
+  usv::EpisodeBuilder b = AssignmentEpisode();
   b.Engage(2, 0, 1).Engage(4, 0, 0);  // p0 engages e0 while e1 is alive
   b.Engage(3, 1, 0);
   const LabelRecord r = Make("assignment")->Evaluate(b.Record());
@@ -214,19 +214,19 @@ TEST(AssignmentTest, EngagingAnotherWhileTheAssignedLivesIsPoor) {
 }
 
 TEST(AssignmentTest, DoubleEngagementOnOneStepIsPoor) {
-  EpisodeBuilder b = AssignmentEpisode();
+  usv::EpisodeBuilder b = AssignmentEpisode();
   b.Engage(2, 0, 1).Engage(2, 0, 0).Engage(3, 1, 0);
   EXPECT_EQ(Verdicts(Make("assignment")->Evaluate(b.Record())), (std::vector<std::string>{"poor", "good"}));
 }
 
 TEST(AssignmentTest, EngagingAnotherAfterTheAssignedDiedIsFine) {
-  EpisodeBuilder b = AssignmentEpisode();
+  usv::EpisodeBuilder b = AssignmentEpisode();
   b.Engage(2, 0, 1).Kill(3, 2);  // p0 kills e1 on step 2
   b.Engage(3, 0, 0);             // then engages e0 on step 3: e1 is no longer alive before combat
   b.Engage(3, 1, 0);
   EXPECT_EQ(Verdicts(Make("assignment")->Evaluate(b.Record())), (std::vector<std::string>{"good", "good"}));
   // On the killing step itself the assigned evader is alive before combat.
-  EpisodeBuilder same = AssignmentEpisode();
+  usv::EpisodeBuilder same = AssignmentEpisode();
   same.Engage(2, 0, 1).Engage(2, 0, 0).Kill(3, 2).Engage(3, 1, 0);
   EXPECT_EQ(Verdicts(Make("assignment")->Evaluate(same.Record())), (std::vector<std::string>{"poor", "good"}));
 }
@@ -234,13 +234,13 @@ TEST(AssignmentTest, EngagingAnotherAfterTheAssignedDiedIsFine) {
 TEST(AssignmentTest, MorePursuersThanEvaders) {
   // Three pursuers, one evader at the origin; p1 is nearest, so p0 and p2 are unassigned.
   auto episode = [] {
-    EpisodeBuilder b(3, 1, 6);
+    usv::EpisodeBuilder b(3, 1, 6);
     b.Place(3, 0, 0.0, 0.0);
     b.Place(0, 0, 300.0, 0.0).Place(1, 0, 0.0, 100.0).Place(2, 0, -300.0, 0.0);
     b.Engage(1, 1, 0);
     return b;
   };
-  EpisodeBuilder b = episode();
+  usv::EpisodeBuilder b = episode();
   b.Engage(2, 0, 0);  // p0 engages p1's evader while p1 is alive
   const LabelRecord r = Make("assignment")->Evaluate(b.Record());
   EXPECT_EQ(Verdicts(r), (std::vector<std::string>{"poor", "good", "good"}));
@@ -248,16 +248,16 @@ TEST(AssignmentTest, MorePursuersThanEvaders) {
   const Evidence* other = Find(r.agents[0], "engaged_other");
   ASSERT_NE(other, nullptr);
   EXPECT_EQ(other->other, 3);
-  EpisodeBuilder after = episode();
+  usv::EpisodeBuilder after = episode();
   after.Kill(1, 3).Engage(4, 0, 0);  // p1 died on step 3: p0 may engage from step 4 on
   EXPECT_EQ(Verdicts(Make("assignment")->Evaluate(after.Record())), (std::vector<std::string>{"good", "good", "good"}));
-  EpisodeBuilder crashed = episode();
+  usv::EpisodeBuilder crashed = episode();
   crashed.Crash(1, 4).Engage(4, 0, 0);  // p1 hits the island on step 4, before its combat
   EXPECT_EQ(Verdicts(Make("assignment")->Evaluate(crashed.Record())), (std::vector<std::string>{"good", "poor", "good"}));
 }
 
 TEST(AssignmentTest, MoreEvadersThanPursuers) {
-  EpisodeBuilder b(1, 3, 6);
+  usv::EpisodeBuilder b(1, 3, 6);
   b.Place(0, 0, 0.0, 0.0).Place(1, 0, 500.0, 0.0).Place(2, 0, 200.0, 0.0).Place(3, 0, 900.0, 0.0);
   b.Engage(1, 0, 1);
   const LabelRecord r = Make("assignment")->Evaluate(b.Record());
@@ -269,7 +269,7 @@ TEST(AssignmentTest, MoreEvadersThanPursuers) {
 
 TEST(AssignmentTest, EqualDistancesGoToTheLexicographicallySmallestMatching) {
   // Both pursuers are 100 m from both evaders: p0 gets e0.
-  EpisodeBuilder b(2, 2, 3);
+  usv::EpisodeBuilder b(2, 2, 3);
   b.Place(0, 0, 0.0, 0.0).Place(1, 0, 0.0, 200.0).Place(2, 0, 100.0, 100.0).Place(3, 0, -100.0, 100.0);
   const LabelRecord r = Make("assignment")->Evaluate(b.Record());
   EXPECT_EQ(Find(r.agents[0], "assigned")->other, 2);

@@ -1,4 +1,4 @@
-#include "prefmarl/feedback.hpp"
+#include "prefmarl/core/feedback.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,8 +9,8 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/error.hpp"
-#include "prefmarl/random.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/random.hpp"
 
 namespace prefmarl {
 namespace {

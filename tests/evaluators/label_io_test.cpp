@@ -1,4 +1,4 @@
-#include "prefmarl/label_io.hpp"
+#include "prefmarl/core/label_io.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 
 namespace prefmarl {
 namespace {
@@ -170,13 +170,13 @@ const std::map<int64_t, int> kDataset = {{0, 3}, {1, 3}, {2, 3}};
 
 TEST_F(LabelIoTest, ImportMergesAgentLinesAndRecords) {
   const std::string path = Write("import.jsonl",
-                                 R"({"episode": 2, "pursuer": 1, "verdict": "poor"})"
+                                 R"({"episode": 2, "agent": 1, "verdict": "poor"})"
                                  "\n"
-                                 R"({"episode": 2, "pursuer": 0, "verdict": "good", "criterion": "crossing"})"
+                                 R"({"episode": 2, "agent": 0, "verdict": "good", "criterion": "crossing"})"
                                  "\n"
-                                 R"({"episode": 2, "pursuer": 2, "verdict": "good", "evidence": [{"kind": "note", "step": 4}]})"
+                                 R"({"episode": 2, "agent": 2, "verdict": "good", "evidence": [{"kind": "note", "step": 4}]})"
                                  "\n"
-                                 R"({"episode": 2, "pursuer": 1, "verdict": "poor"})"
+                                 R"({"episode": 2, "agent": 1, "verdict": "poor"})"
                                  "\n" +
                                      ToJsonLine(Sample(0)) + "\n");
   const auto records = ImportLabels(path, kDataset, "crossing", "human:alice");
@@ -191,7 +191,9 @@ TEST_F(LabelIoTest, ImportMergesAgentLinesAndRecords) {
   EXPECT_EQ(records[1].agents[2].evidence.at(0).step, 4);
 }
 
-// A verdict line names its agent as "agent", or as "pursuer" (the USV game's files): the same labels.
+// A verdict line names its agent as "agent", or by the environment's word for its learning agents
+// ("pursuer" in the USV game's pictures) when the import is given it: the same labels. Both in one
+// line are refused, and without the word the key is unknown.
 TEST_F(LabelIoTest, ImportReadsTheAgentUnderEitherKey) {
   const std::string lines = R"({"episode": 1, "KEY": 0, "verdict": "good"})" "\n"
                             R"({"episode": 1, "KEY": 1, "verdict": "poor"})" "\n"
@@ -199,13 +201,19 @@ TEST_F(LabelIoTest, ImportReadsTheAgentUnderEitherKey) {
   const auto with_key = [&](const std::string& key) {
     std::string text = lines;
     for (std::size_t at = text.find("KEY"); at != std::string::npos; at = text.find("KEY")) text.replace(at, 3, key);
-    return ImportLabels(Write(key + ".jsonl", text), kDataset, "crossing");
+    return ImportLabels(Write(key + ".jsonl", text), kDataset, "crossing", "", "pursuer");
   };
   const auto agent = with_key("agent"), pursuer = with_key("pursuer");
   ASSERT_EQ(agent.size(), 1u);
   ASSERT_EQ(agent[0].agents.size(), 3u);
   EXPECT_EQ(agent[0].agents[1].verdict, Verdict::kPoor);
   EXPECT_EQ(ToJsonLine(agent[0]), ToJsonLine(pursuer.at(0)));
+  const std::string both = Write("both.jsonl", R"({"episode": 1, "agent": 1, "pursuer": 1, "verdict": "good"})" "\n");
+  EXPECT_NE(ErrorOf([&] { ImportLabels(both, kDataset, "crossing", "", "pursuer"); })
+                .find("the line gives both 'agent' and 'pursuer'; give the agent once, as 'agent'"),
+            std::string::npos);
+  const std::string noun = Write("noun.jsonl", R"({"episode": 1, "pursuer": 1, "verdict": "good"})" "\n");
+  EXPECT_NE(ErrorOf([&] { ImportLabels(noun, kDataset, "crossing"); }).find("unknown key 'pursuer'"), std::string::npos);
 }
 
 // An import keeps who labelled a record unless --source says otherwise; verdict lines name no one.
@@ -213,9 +221,9 @@ TEST_F(LabelIoTest, ImportKeepsTheSourceOfEachRecord) {
   LabelRecord ana = Sample(0);
   ana.source = "human:ana";
   const std::string path = Write("sources.jsonl", ToJsonLine(ana) + "\n" + ToJsonLine(Sample(1)) + "\n" +
-                                                      R"({"episode": 2, "pursuer": 0, "verdict": "good"})" "\n"
-                                                      R"({"episode": 2, "pursuer": 1, "verdict": "good"})" "\n"
-                                                      R"({"episode": 2, "pursuer": 2, "verdict": "poor"})" "\n");
+                                                      R"({"episode": 2, "agent": 0, "verdict": "good"})" "\n"
+                                                      R"({"episode": 2, "agent": 1, "verdict": "good"})" "\n"
+                                                      R"({"episode": 2, "agent": 2, "verdict": "poor"})" "\n");
   const auto own = ImportLabels(path, kDataset, "crossing");
   ASSERT_EQ(own.size(), 3u);
   EXPECT_EQ(own[0].source, "human:ana");
@@ -225,21 +233,19 @@ TEST_F(LabelIoTest, ImportKeepsTheSourceOfEachRecord) {
 }
 
 TEST_F(LabelIoTest, ImportRefusesEveryInconsistencyWithFileAndLine) {
-  const std::string ok = R"({"episode": 1, "pursuer": 0, "verdict": "good"})";
+  const std::string ok = R"({"episode": 1, "agent": 0, "verdict": "good"})";
   struct Case {
     std::string line;
     std::string expected;
   };
   const std::vector<Case> cases = {
-      {R"({"episode": 9, "pursuer": 0, "verdict": "good"})", "episode 9 is not in the dataset"},
-      {R"({"episode": 1, "pursuer": 3, "verdict": "good"})", "agent 3 is out of range; episode 1 has learning agents 0..2"},
-      {R"({"episode": 1, "pursuer": -1, "verdict": "good"})", "agent -1 is out of range"},
-      {R"({"episode": 1, "pursuer": 1, "verdict": "meh"})", "verdict 'meh' is not one of good, poor"},
-      {R"({"episode": 1, "pursuer": 0, "verdict": "poor"})", "is 'poor' here but 'good' on line 1"},
-      {R"({"episode": 1, "pursuer": 1, "verdict": "good", "criterion": "assignment"})", "criterion 'assignment'"},
+      {R"({"episode": 9, "agent": 0, "verdict": "good"})", "episode 9 is not in the dataset"},
+      {R"({"episode": 1, "agent": 3, "verdict": "good"})", "agent 3 is out of range; episode 1 has learning agents 0..2"},
+      {R"({"episode": 1, "agent": -1, "verdict": "good"})", "agent -1 is out of range"},
+      {R"({"episode": 1, "agent": 1, "verdict": "meh"})", "verdict 'meh' is not one of good, poor"},
+      {R"({"episode": 1, "agent": 0, "verdict": "poor"})", "is 'poor' here but 'good' on line 1"},
+      {R"({"episode": 1, "agent": 1, "verdict": "good", "criterion": "assignment"})", "criterion 'assignment'"},
       {R"({"episode": 1, "agnet": 1, "verdict": "good"})", "(did you mean 'agent'?)"},
-      {R"({"episode": 1, "agent": 1, "pursuer": 1, "verdict": "good"})",
-       "the line gives both 'agent' and 'pursuer'; give the agent once, as 'agent'"},
       {R"({"episode": 1, "verdict": "good"})", "the line has no 'agent'"},
   };
   for (const auto& c : cases) {
@@ -259,13 +265,13 @@ TEST_F(LabelIoTest, ImportRefusesEveryInconsistencyWithFileAndLine) {
 
 TEST_F(LabelIoTest, ImportRefusesAnEpisodeLabelledOnlyInPart) {
   const std::string path = Write("partial.jsonl",
-                                 R"({"episode": 0, "pursuer": 0, "verdict": "good"})"
+                                 R"({"episode": 0, "agent": 0, "verdict": "good"})"
                                  "\n"
-                                 R"({"episode": 1, "pursuer": 1, "verdict": "good"})"
+                                 R"({"episode": 1, "agent": 1, "verdict": "good"})"
                                  "\n"
-                                 R"({"episode": 0, "pursuer": 1, "verdict": "poor"})"
+                                 R"({"episode": 0, "agent": 1, "verdict": "poor"})"
                                  "\n"
-                                 R"({"episode": 0, "pursuer": 2, "verdict": "poor"})"
+                                 R"({"episode": 0, "agent": 2, "verdict": "poor"})"
                                  "\n");
   const std::string message = ErrorOf([&] { ImportLabels(path, kDataset, "crossing"); });
   EXPECT_NE(message.find(path + ":2: episode 1 is labelled only in part; agents 0, 2 have no verdict"),
@@ -275,7 +281,7 @@ TEST_F(LabelIoTest, ImportRefusesAnEpisodeLabelledOnlyInPart) {
 
 // A person's verdict line with a key twice would keep only one of its values.
 TEST_F(LabelIoTest, ImportRefusesAKeyGivenTwice) {
-  const std::string path = Write("twice.jsonl", R"({"episode": 0, "pursuer": 0, "verdict": "poor", "verdict": "good"})" "\n");
+  const std::string path = Write("twice.jsonl", R"({"episode": 0, "agent": 0, "verdict": "poor", "verdict": "good"})" "\n");
   const std::string message = ErrorOf([&] { ImportLabels(path, {{0, 1}}, "crossing"); });
   EXPECT_NE(message.find(path + ":1: key 'verdict' appears twice in one object"), std::string::npos) << message;
 }

@@ -1,4 +1,4 @@
-#include "prefmarl/matching.hpp"
+#include "prefmarl/core/matching.hpp"
 
 #include <cmath>
 #include <limits>
@@ -6,8 +6,8 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/error.hpp"
-#include "prefmarl/random.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/random.hpp"
 
 namespace prefmarl {
 namespace {

@@ -11,7 +11,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "prefmarl/hdf5.hpp"
+#include "prefmarl/core/hdf5.hpp"
 #include "support/file_damage.hpp"
 #include "support/process.hpp"
 #include "support/run_files.hpp"

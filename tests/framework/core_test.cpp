@@ -17,13 +17,13 @@
 
 #include <csignal>
 
-#include "prefmarl/config.hpp"
-#include "prefmarl/environment.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/temporary_file.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/parallel.hpp"
-#include "prefmarl/random.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/parallel.hpp"
+#include "prefmarl/core/random.hpp"
+#include "prefmarl/core/temporary_file.hpp"
 
 namespace prefmarl {
 namespace {

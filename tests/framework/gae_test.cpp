@@ -3,7 +3,7 @@
 
 #include <vector>
 
-#include "prefmarl/gae.hpp"
+#include "prefmarl/core/gae.hpp"
 
 namespace prefmarl {
 namespace {

@@ -4,8 +4,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "prefmarl/error.hpp"
-#include "prefmarl/hdf5.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/hdf5.hpp"
 
 namespace prefmarl {
 namespace {

@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/params.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/params.hpp"
 
 namespace prefmarl {
 namespace {

@@ -3,8 +3,8 @@
 
 #include <regex>
 
-#include "prefmarl/plot.hpp"
-#include "prefmarl/svg.hpp"
+#include "prefmarl/core/plot.hpp"
+#include "prefmarl/core/svg.hpp"
 
 namespace prefmarl {
 namespace {

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/statistics.hpp"
+#include "prefmarl/core/statistics.hpp"
 
 namespace prefmarl {
 namespace {

@@ -5,8 +5,8 @@
 #include <cmath>
 
 #include "fuzz_target.hpp"
-#include "prefmarl/bt_pairs.hpp"
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/bt_pairs.hpp"
+#include "prefmarl/core/error.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace prefmarl;

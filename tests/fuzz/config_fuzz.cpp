@@ -8,9 +8,9 @@
 #include <vector>
 
 #include "fuzz_target.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/params.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/params.hpp"
 
 namespace prefmarl::fuzz {
 namespace {

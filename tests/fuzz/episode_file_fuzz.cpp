@@ -5,8 +5,8 @@
 #include <algorithm>
 
 #include "fuzz_target.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace prefmarl;

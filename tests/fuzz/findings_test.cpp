@@ -4,10 +4,10 @@
 
 #include <fstream>
 
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/params.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/params.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl {

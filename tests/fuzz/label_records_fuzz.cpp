@@ -6,8 +6,8 @@
 #include <sstream>
 
 #include "fuzz_target.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/label_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/label_io.hpp"
 
 namespace prefmarl::fuzz {
 namespace {

@@ -8,9 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include "label_server.hpp"
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl::cli {

@@ -9,8 +9,8 @@
 
 #include "fuzz_target.hpp"
 #include "label_server.hpp"
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl::cli {

@@ -8,11 +8,11 @@
 #include <fstream>
 #include <sstream>
 
-#include "prefmarl/algorithm.hpp"
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/collect.hpp"
-#include "prefmarl/hdf5.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/algorithm.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/collect.hpp"
+#include "prefmarl/core/hdf5.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 #include "support/file_damage.hpp"
 #include "support/process.hpp"
 #include "support/run_files.hpp"

@@ -4,7 +4,7 @@
 
 #include <vector>
 
-#include "ippo/ppo_problem.hpp"
+#include "ppo_problem.hpp"
 #include "support/allocation_counter.hpp"
 
 namespace prefmarl::ippo {

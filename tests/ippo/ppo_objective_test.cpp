@@ -5,10 +5,10 @@
 #include <cmath>
 #include <vector>
 
-#include "ippo/ppo_problem.hpp"
+#include "ppo_problem.hpp"
 #include "nn/test_util.hpp"
 #include "ppo_objective.hpp"
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/ops.hpp"
 
 namespace prefmarl::ippo {

@@ -20,10 +20,10 @@
 #include <nlohmann/json.hpp>
 
 #include "label_server.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 #include "running_server.hpp"
 #include "support/process.hpp"
 

@@ -10,7 +10,7 @@
 #include <httplib.h>
 
 #include "label_server.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 
 namespace prefmarl::cli {
 

@@ -4,8 +4,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "prefmarl/error.hpp"
-#include "prefmarl/label_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/label_io.hpp"
 
 namespace prefmarl {
 namespace {

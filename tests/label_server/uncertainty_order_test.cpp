@@ -12,17 +12,17 @@
 #include <thread>
 
 // Before httplib.h: its <resolv.h> defines _res, a parameter name in Eigen's headers.
-#include "prefmarl/query_selector.hpp"
-#include "prefmarl/reward_ensemble.hpp"
-#include "prefmarl/reward_training.hpp"
+#include "prefmarl/core/query_selector.hpp"
+#include "prefmarl/reward/reward_ensemble.hpp"
+#include "prefmarl/reward/reward_training.hpp"
 
 #include <httplib.h>
 #include <nlohmann/json.hpp>
 
 #include "label_server.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 #include "running_server.hpp"
 #include "support/process.hpp"
 

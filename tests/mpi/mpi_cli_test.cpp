@@ -10,10 +10,10 @@
 #include <map>
 #include <set>
 
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/collect.hpp"
-#include "prefmarl/environment.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/collect.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 #include "support/process.hpp"
 #include "support/run_files.hpp"
 

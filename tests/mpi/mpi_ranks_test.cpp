@@ -6,12 +6,12 @@
 
 #include <cstring>
 
-#include "prefmarl/algorithm.hpp"
-#include "prefmarl/communicator.hpp"
-#include "prefmarl/environment.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/hdf5.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/algorithm.hpp"
+#include "prefmarl/core/communicator.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/hdf5.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 #include "support/process.hpp"
 #include "support/run_files.hpp"
 

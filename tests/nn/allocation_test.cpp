@@ -11,7 +11,7 @@
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/optim.hpp"
 #include "support/allocation_counter.hpp"
-#include "support/nn_problems.hpp"
+#include "prefmarl/testing/nn_problems.hpp"
 
 namespace prefmarl::nn {
 namespace {

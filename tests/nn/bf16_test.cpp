@@ -6,10 +6,10 @@
 #include <bit>
 #include <cstdint>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/bf16.hpp"
 #include "prefmarl/nn/recurrent.hpp"
-#include "support/nn_problems.hpp"
+#include "prefmarl/testing/nn_problems.hpp"
 
 namespace prefmarl::nn {
 namespace {

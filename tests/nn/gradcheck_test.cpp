@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/episode_batch.hpp"
 #include "prefmarl/nn/modules.hpp"
 #include "prefmarl/nn/ops.hpp"

@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <limits>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/io.hpp"
 #include "support/file_damage.hpp"
 

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <vector>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/optim.hpp"
 
 namespace prefmarl::nn {

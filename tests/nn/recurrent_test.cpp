@@ -7,7 +7,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/modules.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/recurrent.hpp"

@@ -3,8 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include "prefmarl/core/random.hpp"
 #include "prefmarl/nn/gradcheck.hpp"
-#include "prefmarl/random.hpp"
 
 namespace prefmarl::nn::testing {
 

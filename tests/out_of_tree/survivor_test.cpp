@@ -1,8 +1,8 @@
 // The out-of-tree example plugin, found through PREFMARL_PLUGIN_PATH, created and run by name.
 #include <gtest/gtest.h>
 
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 #include "support/golden.hpp"
 
 namespace prefmarl {

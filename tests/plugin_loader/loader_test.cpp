@@ -4,10 +4,10 @@
 #include <cstdlib>
 #include <filesystem>
 
-#include "prefmarl/error.hpp"
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/plugin.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/plugin.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl {

@@ -1,12 +1,12 @@
 // The registry on its own: built-in components, duplicates, typed creation.
 #include <gtest/gtest.h>
 
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/plugin.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/policy.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/plugin.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/policy.hpp"
 
 namespace prefmarl {
 namespace {

@@ -10,8 +10,8 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/error.hpp"
-#include "prefmarl/testing.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/testing/testing.hpp"
 
 namespace prefmarl {
 namespace {

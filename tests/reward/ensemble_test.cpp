@@ -7,10 +7,10 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/conformance.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/reward_ensemble.hpp"
-#include "prefmarl/testing.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/reward/reward_ensemble.hpp"
+#include "prefmarl/testing/conformance.hpp"
+#include "prefmarl/testing/testing.hpp"
 #include "reward_problems.hpp"
 #include "support/file_damage.hpp"
 #include "support/process.hpp"

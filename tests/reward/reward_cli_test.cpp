@@ -10,8 +10,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/label_io.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/label_io.hpp"
 #include "support/process.hpp"
 #include "support/run_files.hpp"
 

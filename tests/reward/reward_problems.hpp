@@ -6,9 +6,9 @@
 #include <string>
 #include <vector>
 
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/policy.hpp"
-#include "prefmarl/reward_training.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/policy.hpp"
+#include "prefmarl/reward/reward_training.hpp"
 
 namespace prefmarl {
 

@@ -9,14 +9,14 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/bradley_terry.hpp"
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/evaluator.hpp"
+#include "prefmarl/core/bradley_terry.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/policy.hpp"
 #include "prefmarl/nn/gradcheck.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/policy.hpp"
-#include "prefmarl/reward_training.hpp"
+#include "prefmarl/reward/reward_training.hpp"
 #include "reward_problems.hpp"
 #include "usv_domain/schema.hpp"
 

@@ -1,6 +1,6 @@
 // A step of the spread game allocates nothing when it is not recording: its loops run over the
 // batch's arrays, sized once at creation.
-#include "prefmarl/testing.hpp"
+#include "prefmarl/testing/testing.hpp"
 #include "support/allocation_counter.hpp"
 
 namespace prefmarl {

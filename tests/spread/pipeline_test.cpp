@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "prefmarl/episode_io.hpp"
+#include "prefmarl/core/episode_io.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl::testing {

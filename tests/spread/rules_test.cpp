@@ -3,7 +3,7 @@
 // thresholds, and both plugins through their conformance suites.
 #include <cmath>
 
-#include "prefmarl/testing.hpp"
+#include "prefmarl/testing/testing.hpp"
 
 namespace prefmarl {
 namespace {

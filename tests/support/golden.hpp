@@ -8,7 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "prefmarl/episode.hpp"
+#include "prefmarl/core/episode.hpp"
 
 namespace prefmarl::testing {
 

@@ -3,7 +3,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "prefmarl/hdf5.hpp"
+#include "prefmarl/core/hdf5.hpp"
 
 namespace prefmarl::testing {
 

@@ -2,10 +2,10 @@
 // consistently, agents dead before the window, and the verdicts' evidence mapped back.
 #include <gtest/gtest.h>
 
-#include "prefmarl/episode_builder.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/teacher.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/teacher.hpp"
+#include "usv_domain/episode_builder.hpp"
 #include "usv_domain/schema.hpp"
 
 namespace prefmarl {
@@ -16,7 +16,7 @@ namespace {
 // hits the island on step 2, evader 0 (agent 3) is killed on step 8 by pursuers 1 and 2, which
 // engage it on steps 7 and 8; pursuer 2 leaves the square on step 9.
 EpisodeRecord TenSteps() {
-  EpisodeBuilder builder(3, 2, 10);
+  usv::EpisodeBuilder builder(3, 2, 10);
   builder.Engage(7, 1, 0).Engage(8, 1, 0).Engage(8, 2, 0).Crash(0, 2).KilledBy(3, 8, {1, 2});
   builder.Crash(2, 9, "boundary_exit").Id(17);
   EpisodeRecord episode = builder.Record();

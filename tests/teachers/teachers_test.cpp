@@ -1,7 +1,7 @@
 // The simulated teachers of plugins/teachers on the golden episodes: each teacher's rates are what
 // its parameters claim over many seeded queries (within 4 standard deviations of the binomial
 // count), skip and equal give no pair, and the Teacher entry points refuse what they promise to.
-#include "prefmarl/teacher.hpp"
+#include "prefmarl/core/teacher.hpp"
 
 #include <unistd.h>
 
@@ -15,9 +15,9 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/error.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 #include "support/golden.hpp"
 
 namespace prefmarl {

@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/episode_io.hpp"
+#include "prefmarl/core/episode_io.hpp"
 #include "support/process.hpp"
 #include "usv_domain/schema.hpp"
 

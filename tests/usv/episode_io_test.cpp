@@ -7,10 +7,10 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/hdf5.hpp"
-#include "prefmarl/policy.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/hdf5.hpp"
+#include "prefmarl/core/policy.hpp"
 #include "usv_test_util.hpp"
 #include "usv_domain/schema.hpp"
 

@@ -5,9 +5,9 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/collect.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/matching.hpp"
+#include "prefmarl/core/collect.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/matching.hpp"
 #include "usv_test_util.hpp"
 #include "usv_domain/schema.hpp"
 

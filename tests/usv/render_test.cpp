@@ -4,12 +4,12 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/environment.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/render.hpp"
-#include "prefmarl/svg.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/render.hpp"
+#include "prefmarl/core/svg.hpp"
 #include "support/golden.hpp"
 
 namespace prefmarl::testing {

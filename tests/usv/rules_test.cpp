@@ -4,8 +4,8 @@
 
 #include <gtest/gtest.h>
 
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/error.hpp"
 #include "usv_test_util.hpp"
 #include "usv_domain/schema.hpp"
 

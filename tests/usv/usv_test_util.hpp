@@ -8,8 +8,8 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include "prefmarl/environment.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 #include "usv_domain/schema.hpp"
 
 namespace prefmarl::testing {

@@ -10,8 +10,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "prefmarl/error.hpp"
-#include "prefmarl/run.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/run.hpp"
 
 namespace prefmarl::cli {
 namespace {

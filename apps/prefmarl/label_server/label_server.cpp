@@ -1,9 +1,9 @@
 #include "label_server.hpp"
 
 // Before httplib.h: its <resolv.h> defines _res, a parameter name in Eigen's headers.
-#include "prefmarl/query_selector.hpp"
-#include "prefmarl/reward_ensemble.hpp"
-#include "prefmarl/reward_training.hpp"
+#include "prefmarl/core/query_selector.hpp"
+#include "prefmarl/reward/reward_ensemble.hpp"
+#include "prefmarl/reward/reward_training.hpp"
 
 #include <arpa/inet.h>
 #include <sys/socket.h>
@@ -33,13 +33,13 @@
 
 #include "label_journal.hpp"
 #include "label_page.hpp"
-#include "prefmarl/environment.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/output_file.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/output_file.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 
 namespace prefmarl::cli {
 namespace {

@@ -26,8 +26,8 @@
 #include <memory>
 #include <string>
 
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/feedback.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/feedback.hpp"
 
 namespace prefmarl {
 // Declared only: their headers include Eigen, whose parameter name _res the <resolv.h> of

@@ -3,8 +3,8 @@
 // class, its parameters, and the registration at the bottom. Copy it, rename it, change DoEvaluate.
 #include <memory>
 
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/plugin.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/plugin.hpp"
 
 namespace {
 

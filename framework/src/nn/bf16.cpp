@@ -4,7 +4,7 @@
 
 #include "gemm.hpp"
 #include "kernels.hpp"
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 
 namespace prefmarl::nn {
 

@@ -4,7 +4,7 @@
 #include <bit>
 
 #include "kernels.hpp"
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/ops.hpp"
 
 namespace prefmarl::nn {

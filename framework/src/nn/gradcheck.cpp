@@ -4,8 +4,8 @@
 #include <sstream>
 #include <vector>
 
+#include "prefmarl/core/random.hpp"
 #include "prefmarl/nn/ops.hpp"
-#include "prefmarl/random.hpp"
 
 namespace prefmarl::nn {
 namespace {

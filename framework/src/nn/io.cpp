@@ -2,7 +2,7 @@
 
 #include <set>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 
 namespace prefmarl::nn {
 namespace {

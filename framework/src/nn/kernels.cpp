@@ -4,7 +4,7 @@
 
 #include <memory>
 
-#include "prefmarl/parallel.hpp"
+#include "prefmarl/core/parallel.hpp"
 
 namespace prefmarl::nn {
 namespace internal {

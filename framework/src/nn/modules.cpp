@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/bf16.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/recurrent.hpp"

@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "kernels.hpp"
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 
 namespace prefmarl::nn {
 

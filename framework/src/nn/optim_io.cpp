@@ -1,6 +1,6 @@
 // Adam's state in a checkpoint group: datasets m.<i> and v.<i> per parameter slot (in the order
 // the groups were added) and the attribute `steps`.
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/optim.hpp"
 
 namespace prefmarl::nn {

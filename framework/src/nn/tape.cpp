@@ -1,7 +1,7 @@
 #include "prefmarl/nn/tape.hpp"
 
 #include "kernels.hpp"
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 
 namespace prefmarl::nn {
 

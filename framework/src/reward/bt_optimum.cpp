@@ -2,8 +2,8 @@
 #include <chrono>
 #include <map>
 
-#include "prefmarl/bradley_terry.hpp"
-#include "prefmarl/reward_training.hpp"
+#include "prefmarl/core/bradley_terry.hpp"
+#include "prefmarl/reward/reward_training.hpp"
 
 namespace prefmarl {
 namespace {

@@ -1,8 +1,8 @@
-#include "prefmarl/reward_ensemble.hpp"
+#include "prefmarl/reward/reward_ensemble.hpp"
 
 #include <algorithm>
 
-#include "prefmarl/error.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/nn/ops.hpp"
 
 namespace prefmarl {

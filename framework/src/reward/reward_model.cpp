@@ -1,15 +1,18 @@
-#include "prefmarl/reward_model.hpp"
+#include "prefmarl/reward/reward_model.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/hdf5.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/hdf5.hpp"
 #include "prefmarl/nn/io.hpp"
-#include "prefmarl/reward_ensemble.hpp"
+#include "prefmarl/reward/reward_ensemble.hpp"
 
 namespace prefmarl {
+
+RewardModel::~RewardModel() = default;
+
 namespace {
 
 std::string InputsText(const RewardModelInputs& in) {

@@ -1,4 +1,4 @@
-#include "prefmarl/reward_training.hpp"
+#include "prefmarl/reward/reward_training.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -8,15 +8,15 @@
 
 #include <fmt/format.h>
 
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/logging.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/random.hpp"
+#include "prefmarl/core/stopwatch.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/optim.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/random.hpp"
-#include "prefmarl/reward_ensemble.hpp"
-#include "prefmarl/stopwatch.hpp"
+#include "prefmarl/reward/reward_ensemble.hpp"
 
 namespace prefmarl {
 namespace {
@@ -222,10 +222,13 @@ RewardData ReadLabelledEpisodes(const std::string& episodes_path, const std::uno
   RewardData data;
   data.episodes_path = episodes_path;
   data.dataset = reader.Fingerprint();
-  // The number of actions is the environment's: recreate it from the file's parameters.
-  const auto env = LoadedRegistry().Create<Environment>(header.environment, YAML::Load(header.params_yaml));
+  // The file records the number of actions; one written before it did is asked of its environment.
+  const int num_actions =
+      header.num_actions > 0
+          ? header.num_actions
+          : LoadedRegistry().Create<Environment>(header.environment, YAML::Load(header.params_yaml))->Spec().num_actions;
   const RewardModelInputs inputs{header.environment, header.num_learning, header.num_agents, header.obs_size,
-                                 env->Spec().num_actions};
+                                 num_actions};
   if (!model.Configured()) {
     model.Configure(inputs, init_seed);
   } else if (!(model.Inputs() == inputs)) {

@@ -1,6 +1,6 @@
 // The active-learning stage: rounds of select -> label -> refit -> score, committed after each
 // round so that a resumed run continues to the curve of a run never stopped.
-#include "prefmarl/active_learn.hpp"
+#include "prefmarl/stages/active_learn.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,23 +11,23 @@
 
 #include <fmt/format.h>
 
-#include "prefmarl/config.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/evaluator.hpp"
-#include "prefmarl/hash.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/output_file.hpp"
-#include "prefmarl/plot.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/query_selector.hpp"
-#include "prefmarl/random.hpp"
-#include "prefmarl/reward_ensemble.hpp"
-#include "prefmarl/run.hpp"
-#include "prefmarl/stages.hpp"
-#include "prefmarl/stopwatch.hpp"
-#include "prefmarl/teacher.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/evaluator.hpp"
+#include "prefmarl/core/hash.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/output_file.hpp"
+#include "prefmarl/core/plot.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/query_selector.hpp"
+#include "prefmarl/core/random.hpp"
+#include "prefmarl/core/run.hpp"
+#include "prefmarl/core/stopwatch.hpp"
+#include "prefmarl/core/teacher.hpp"
+#include "prefmarl/reward/reward_ensemble.hpp"
+#include "prefmarl/stages/stages.hpp"
 
 namespace prefmarl {
 namespace {
@@ -337,7 +337,7 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
   if (fs::exists(options.out_dir + "/report.md", ec)) {
     throw ConfigError("active-learn: " + options.out_dir + " already holds a finished run (report.md); choose another --out");
   }
-  Registry& registry = LoadedRegistry();
+  Registry& registry = GivenOrLoaded(options.registry);
   const YAML::Node model_params = options.model_params ? options.model_params : YAML::Node(YAML::NodeType::Map);
   auto model = registry.Create<RewardModel>(options.model, model_params);
   const FeedbackLevel level = options.level.empty() ? model->DefaultLevel() : FeedbackLevelFromString(options.level);

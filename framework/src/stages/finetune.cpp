@@ -1,14 +1,14 @@
-#include "prefmarl/finetune.hpp"
+#include "prefmarl/stages/finetune.hpp"
 
 #include <filesystem>
 
 #include <fmt/format.h>
 
-#include "prefmarl/environment.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/reward_ensemble.hpp"
-#include "prefmarl/reward_training.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/reward/reward_ensemble.hpp"
+#include "prefmarl/reward/reward_training.hpp"
 
 namespace prefmarl {
 namespace {

@@ -8,18 +8,18 @@
 
 #include <fmt/format.h>
 
-#include "prefmarl/config.hpp"
-#include "prefmarl/environment.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/output_file.hpp"
-#include "prefmarl/plot.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/reward_ensemble.hpp"
-#include "prefmarl/reward_training.hpp"
-#include "prefmarl/run.hpp"
-#include "prefmarl/stopwatch.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/output_file.hpp"
+#include "prefmarl/core/plot.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/run.hpp"
+#include "prefmarl/core/stopwatch.hpp"
+#include "prefmarl/reward/reward_ensemble.hpp"
+#include "prefmarl/reward/reward_training.hpp"
 
 namespace prefmarl {
 namespace {
@@ -336,7 +336,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   } catch (const FileError& e) {
     Log().warn("no learning curve: {}", e.what());
   }
-  // The environment's word for its learning agents ("pursuer"), as its pictures name them.
+  // The environment's word for its learning agents (EpisodeStyle::learning_agent), as its pictures name them.
   const std::string agent = RecordedStyle(registry, model->Inputs().environment, "").learning_agent;
   ChartOptions histogram;
   histogram.title = fmt::format("Predicted reward of held-out {}s, '{}', {}-level", agent, data.criterion, ToString(training.level));

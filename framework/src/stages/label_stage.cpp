@@ -1,16 +1,16 @@
 // The labelling stage (labeling.hpp): `prefmarl label`, reproduce's label files, benchmarks. The
 // helpers other commands share (evaluators from overrides, labelling without writing) are in src/labeling.cpp.
-#include "prefmarl/labeling.hpp"
+#include "prefmarl/stages/labeling.hpp"
 
 #include <chrono>
 #include <set>
 
 #include <fmt/format.h>
 
-#include "prefmarl/error.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/output_file.hpp"
-#include "prefmarl/plugin_loader.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/output_file.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
 
 namespace prefmarl {
 namespace {

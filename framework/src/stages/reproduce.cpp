@@ -1,4 +1,4 @@
-#include "prefmarl/reproduce.hpp"
+#include "prefmarl/stages/reproduce.hpp"
 
 #include <chrono>
 #include <cstdio>
@@ -13,30 +13,30 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/collect.hpp"
-#include "prefmarl/communicator.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/environment.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/finetune.hpp"
-#include "prefmarl/hash.hpp"
-#include "prefmarl/label_io.hpp"
-#include "prefmarl/labeling.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/output_file.hpp"
-#include "prefmarl/paper.hpp"
-#include "prefmarl/params.hpp"
-#include "prefmarl/plot.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/render.hpp"
-#include "prefmarl/reward_training.hpp"
-#include "prefmarl/rollout.hpp"
-#include "prefmarl/stage_commands.hpp"
-#include "prefmarl/stages.hpp"
-#include "prefmarl/statistics.hpp"
-#include "prefmarl/train_stage.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/collect.hpp"
+#include "prefmarl/core/communicator.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/hash.hpp"
+#include "prefmarl/core/label_io.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/output_file.hpp"
+#include "prefmarl/core/params.hpp"
+#include "prefmarl/core/plot.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/render.hpp"
+#include "prefmarl/core/statistics.hpp"
+#include "prefmarl/reward/reward_training.hpp"
+#include "prefmarl/stages/finetune.hpp"
+#include "prefmarl/stages/labeling.hpp"
+#include "prefmarl/stages/paper.hpp"
+#include "prefmarl/stages/rollout.hpp"
+#include "prefmarl/stages/stage_commands.hpp"
+#include "prefmarl/stages/stages.hpp"
+#include "prefmarl/stages/train_stage.hpp"
 
 namespace prefmarl {
 namespace {
@@ -127,6 +127,7 @@ struct Cell {
 
 struct Config {
   std::string where;
+  Registry* registry = nullptr;  // where every component comes from (ReproduceOptions::registry)
   std::vector<std::string> criteria;
   std::string base_policy;
   Params base_training;
@@ -163,6 +164,7 @@ Config ReadConfig(const ReproduceOptions& options) {
             where);
   Config c;
   c.where = where;
+  c.registry = &GivenOrLoaded(options.registry);
   YAML::Node top(YAML::NodeType::Map);
   for (const char* key : {"base_policy", "criteria"}) {
     if (root[key].IsDefined()) top[key] = root[key];
@@ -173,7 +175,7 @@ Config ReadConfig(const ReproduceOptions& options) {
   c.base_training = Params::Resolve(BaseTrainingSpecs(), Section(root, "base_training"), where + ": 'base_training'");
   c.environment = root["environment"].IsDefined()
                       ? ReadComponentChoice(root, "environment", where)
-                      : ComponentChoice{DefaultEnvironment(LoadedRegistry(), where + ": 'environment'"),
+                      : ComponentChoice{DefaultEnvironment(*c.registry, where + ": 'environment'"),
                                         YAML::Node(YAML::NodeType::Map)};
   c.dataset = Params::Resolve(DatasetSpecs(), Section(root, "dataset"), where + ": 'dataset'");
   c.finetune_dataset =
@@ -221,7 +223,7 @@ Config ReadConfig(const ReproduceOptions& options) {
   c.correlation = Params::Resolve(CorrelationSpecs(), Section(root, "correlation"), where + ": 'correlation'");
 
   // Every component and file named, checked now rather than an hour into the run.
-  Registry& registry = LoadedRegistry();
+  Registry& registry = *c.registry;
   for (const auto& name : c.criteria) registry.Create<Evaluator>(name);
   for (const auto& name : c.sweep.GetStrings("criteria")) {
     if (std::find(c.criteria.begin(), c.criteria.end(), name) == c.criteria.end()) {
@@ -278,6 +280,7 @@ Config ReadConfig(const ReproduceOptions& options) {
 CollectSummary CollectAndLabel(const Config& c, const std::string& policy_path, const std::string& folder,
                                int64_t episodes, uint64_t seed, bool greedy) {
   RolloutOptions rollout;
+  rollout.registry = c.registry;
   rollout.environment = c.environment.name;
   rollout.env_params = c.environment.params;
   rollout.env_source = c.where + ": 'environment'";
@@ -293,6 +296,7 @@ CollectSummary CollectAndLabel(const Config& c, const std::string& policy_path, 
   rollout.progress = [&path](const CollectProgress& p) { Log().debug("{}: {}/{} episodes", path, p.done, p.total); };
   const CollectSummary summary = RolloutStage(rollout).collect;
   LabelingOptions labeling;
+  labeling.registry = c.registry;
   labeling.episodes_path = path;
   labeling.evaluators = c.criteria;
   for (const auto& criterion : c.criteria) labeling.out_paths.push_back(folder + "/" + criterion + ".jsonl");
@@ -308,7 +312,7 @@ CollectSummary CollectAndLabel(const Config& c, const std::string& policy_path, 
 // on which the base policy satisfies the criteria least, so that there is something to improve.
 std::string Fig4(const Config& c, const std::string& dir, const std::string& base_policy, int64_t seed) {
   constexpr int64_t kCandidates = 20;
-  Registry& registry = LoadedRegistry();
+  Registry& registry = *c.registry;
   const EnvironmentBatch batch{static_cast<int>(kCandidates), 1};
   auto env = CreateEnvironment(registry, c.environment.name, c.environment.params, batch);
   std::vector<std::shared_ptr<Evaluator>> evaluators;
@@ -391,7 +395,7 @@ std::string PctPm(const MeanStd& m) { return fmt::format("{:.1f} ± {:.1f}", 100
 // standardised R).
 Json CorrelationOf(const Config& c, const std::string& dir, const std::string& criterion) {
   const std::string folder = dir + "/correlation";
-  const auto model = RewardModel::Load(c.RewardModelPath(dir, criterion), LoadedRegistry());
+  const auto model = RewardModel::Load(c.RewardModelPath(dir, criterion), *c.registry);
   const std::string labels = folder + "/" + criterion + ".jsonl";
   const RewardData data = LoadRewardData(folder + "/episodes.h5", labels, ReadLabelFile(labels), *model);
   const auto rewards = PredictRewards(*model, data);
@@ -448,9 +452,9 @@ std::string SweepFigure(const std::string& criterion, const std::vector<double>&
 // rewards rank held-out pairs and whether fine-tuning raised greedy satisfaction, each beside the
 // paper's figure. "Raised" means by more than the seeds' spread above both the base policy and the
 // continued control; "lowered" more than the spread below the base.
-// The environment's word for its learning agents ("pursuer"), as its pictures name them.
+// The environment's word for its learning agents (EpisodeStyle::learning_agent), as its pictures name them.
 std::string LearningAgentWord(const Config& c) {
-  return RecordedStyle(LoadedRegistry(), c.environment.name, YAML::Dump(c.environment.params)).learning_agent;
+  return RecordedStyle(*c.registry, c.environment.name, YAML::Dump(c.environment.params)).learning_agent;
 }
 
 std::string Findings(const Config& c, const Json& results, const std::string& model) {
@@ -775,6 +779,7 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
     base_policy = dir + "/base/policy.h5";
     base_key = stages.Run("base", Hash("base " + YAML::Dump(config)), dir + "/base", true, [&](bool resume) {
       TrainStageOptions train;
+      train.registry = c.registry;
       train.config = config;
       train.source = train_config;
       train.run_dir = dir + "/base";
@@ -815,8 +820,10 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
     const std::string data = cell.finetune ? finetune_dataset_dir : dir + "/dataset";
     const std::string key = Hash("reward " + (cell.finetune ? finetune_dataset_key : dataset_key) + cell.Name() +
                                  YAML::Dump(params) + YAML::Dump(training.Yaml()));
-    reward_stages.push_back({"reward/" + cell.Name(), key, folder, false, [data, &training, cell, params, folder](bool) {
+    reward_stages.push_back({"reward/" + cell.Name(), key, folder, false,
+                             [data, &training, cell, params, folder, registry = c.registry](bool) {
           FitRewardOptions fit;
+          fit.registry = registry;
           fit.episodes_path = data + "/episodes.h5";
           fit.labels_path = data + "/" + cell.criterion + ".jsonl";
           fit.model = cell.model;
@@ -840,6 +847,7 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
     runs.push_back({"reference", Hash("reference " + base_key + YAML::Dump(config)), dir + "/reference", true,
                     [&c, &dir, &base_policy, config](bool resume) {
       TrainStageOptions train;
+      train.registry = c.registry;
       train.config = config;
       train.source = c.finetune.GetString("config");
       train.run_dir = dir + "/reference";
@@ -863,6 +871,7 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
     runs.push_back({name, key, folder, true,
                     [&c, config, folder](bool resume) {
                       FinetuneOptions ft;
+                      ft.registry = c.registry;
                       ft.config = config;
                       ft.source = c.finetune.GetString("config");
                       ft.run_dir = folder;

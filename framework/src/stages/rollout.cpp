@@ -1,14 +1,14 @@
-#include "prefmarl/rollout.hpp"
+#include "prefmarl/stages/rollout.hpp"
 
 #include <algorithm>
 
 #include <fmt/format.h>
 
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/episode_io.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/registry.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/episode_io.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/registry.hpp"
 
 namespace prefmarl {
 

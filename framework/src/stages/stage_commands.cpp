@@ -1,13 +1,13 @@
-#include "prefmarl/stage_commands.hpp"
+#include "prefmarl/stages/stage_commands.hpp"
 
 #include <algorithm>
 
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/params.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/registry.hpp"
-#include "prefmarl/reward_model.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/params.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/registry.hpp"
+#include "prefmarl/reward/reward_model.hpp"
 
 namespace prefmarl {
 
@@ -33,11 +33,11 @@ FinetuneOptions FinetuneOptionsFrom(const FinetuneFlags& flags) {
   return options;
 }
 
-FitRewardOptions FitRewardOptionsFrom(const FitRewardFlags& flags) {
+FitRewardOptions FitRewardOptionsFrom(const FitRewardFlags& flags, Registry& registry) {
   YAML::Node given(YAML::NodeType::Map);
   ApplyOverrides(given, flags.overrides);
   const ParamSpecs training_specs = RewardTrainingSpecs();
-  const ParamSpecs& model_specs = LoadedRegistry().Find(RewardModel::kInterfaceName, flags.model).params;
+  const ParamSpecs& model_specs = registry.Find(RewardModel::kInterfaceName, flags.model).params;
   std::vector<std::string> training_keys, model_keys;
   for (const auto& spec : training_specs) training_keys.push_back(spec.name);
   for (const auto& spec : model_specs) model_keys.push_back(spec.name);
@@ -61,6 +61,7 @@ FitRewardOptions FitRewardOptionsFrom(const FitRewardFlags& flags) {
     (is_training ? training : model)[key] = item.second;
   }
   FitRewardOptions options;
+  options.registry = &registry;
   options.episodes_path = flags.episodes;
   options.labels_path = flags.labels;
   options.model = flags.model;

@@ -1,4 +1,4 @@
-#include "prefmarl/sweep.hpp"
+#include "prefmarl/stages/sweep.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -12,13 +12,14 @@
 
 #include <fmt/format.h>
 
-#include "prefmarl/config.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/output_file.hpp"
-#include "prefmarl/params.hpp"
-#include "prefmarl/stage_commands.hpp"
-#include "prefmarl/stages.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/output_file.hpp"
+#include "prefmarl/core/params.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/stages/stage_commands.hpp"
+#include "prefmarl/stages/stages.hpp"
 
 namespace prefmarl {
 namespace {
@@ -302,8 +303,9 @@ struct Plan {
 };
 
 // The stage of one run from its merged settings; throws ConfigError naming `where`.
-PlannedRun MakeRunStage(const std::string& command, const std::vector<Setting>& settings, const ParamSpecs& specs,
-                   const std::string& where, const std::string& name, const std::string& folder) {
+PlannedRun MakeRunStage(Registry& registry, const std::string& command, const std::vector<Setting>& settings,
+                        const ParamSpecs& specs, const std::string& where, const std::string& name,
+                        const std::string& folder) {
   YAML::Node flag_nodes(YAML::NodeType::Map);
   std::vector<std::string> overrides;
   for (const Setting& s : settings) {
@@ -333,6 +335,7 @@ PlannedRun MakeRunStage(const std::string& command, const std::vector<Setting>& 
   const std::string settings_text = "sweep " + line + "\n";
   if (command == "train") {
     TrainStageOptions options = TrainStageOptionsFrom({flags.GetString("config"), overrides});
+    options.registry = &registry;
     planned.inputs = {{"--config", flags.GetString("config")}};
     planned.key = StageKey(settings_text + YAML::Dump(options.config));
     planned.body = [options, folder](bool resume) {
@@ -350,6 +353,7 @@ PlannedRun MakeRunStage(const std::string& command, const std::vector<Setting>& 
     if (flag_nodes["lambda"].IsDefined()) f.lambda = flags.GetDouble("lambda");
     f.overrides = overrides;
     FinetuneOptions options = FinetuneOptionsFrom(f);
+    options.registry = &registry;
     const YAML::Node section = options.config["finetune"];
     planned.inputs = {{"--config", f.config}};
     for (const auto& [flag, key] : {std::pair<const char*, const char*>{"--policy", "policy"}, {"--reward-model", "reward_model"}}) {
@@ -372,7 +376,7 @@ PlannedRun MakeRunStage(const std::string& command, const std::vector<Setting>& 
     f.noise = flags.GetDouble("noise");
     f.seed = static_cast<uint64_t>(flags.GetInt("seed"));
     f.overrides = overrides;
-    const FitRewardOptions options = FitRewardOptionsFrom(f);
+    const FitRewardOptions options = FitRewardOptionsFrom(f, registry);
     planned.inputs = {{"--episodes", f.episodes}, {"--labels", f.labels}};
     planned.key = StageKey(settings_text);
     planned.body = [options, folder](bool) {
@@ -386,10 +390,10 @@ PlannedRun MakeRunStage(const std::string& command, const std::vector<Setting>& 
 }
 
 // The same, with what the stage options refused (a config file, an override) named by the run.
-PlannedRun MakeRun(const std::string& command, const std::vector<Setting>& settings, const ParamSpecs& specs,
-                   const std::string& where, const std::string& name, const std::string& folder) {
+PlannedRun MakeRun(Registry& registry, const std::string& command, const std::vector<Setting>& settings,
+                   const ParamSpecs& specs, const std::string& where, const std::string& name, const std::string& folder) {
   try {
-    return MakeRunStage(command, settings, specs, where, name, folder);
+    return MakeRunStage(registry, command, settings, specs, where, name, folder);
   } catch (const ConfigError& e) {
     const std::string what = e.what();
     if (what.rfind(where + ":", 0) == 0) throw;
@@ -397,7 +401,7 @@ PlannedRun MakeRun(const std::string& command, const std::vector<Setting>& setti
   }
 }
 
-Plan MakePlan(const YAML::Node& spec, const std::string& where, const std::string& out_dir) {
+Plan MakePlan(Registry& registry, const YAML::Node& spec, const std::string& where, const std::string& out_dir) {
   SweepFile file(spec, where);
   file.ReadCommand();
   const YAML::Node& root = file.Root();
@@ -491,7 +495,7 @@ Plan MakePlan(const YAML::Node& spec, const std::string& where, const std::strin
         throw ConfigError(where + ": " + at->second + " and " + origin + " are both named '" + name +
                           "'; give the runs entries a 'name' of their own");
       }
-      PlannedRun planned = MakeRun(plan.command, settings, file.specs, where, name, out_dir + "/runs/" + name);
+      PlannedRun planned = MakeRun(registry, plan.command, settings, file.specs, where, name, out_dir + "/runs/" + name);
       for (const std::string& key : plan.varied) {
         for (const Setting& s : settings) {
           if (s.key == key) planned.run.settings[key] = JsonOf(s.value);
@@ -626,8 +630,8 @@ Json SweepSummary::ToJson() const {
   return j;
 }
 
-SweepSummary PlanSweep(const YAML::Node& spec, const std::string& source, const std::string& out_dir) {
-  const Plan plan = MakePlan(spec, source, out_dir);
+SweepSummary PlanSweep(const YAML::Node& spec, const std::string& source, const std::string& out_dir, Registry* registry) {
+  const Plan plan = MakePlan(GivenOrLoaded(registry), spec, source, out_dir);
   SweepSummary summary;
   summary.command = plan.command;
   for (const PlannedRun& run : plan.runs) summary.runs.push_back(run.run);
@@ -640,7 +644,7 @@ SweepSummary RunSweep(const SweepOptions& options) {
   Communicator& comm = options.communicator != nullptr ? *options.communicator : ThisProcessOnly();
   const std::string& dir = options.out_dir;
   // Everything is checked, on every rank, before rank 0 writes anything.
-  const Plan plan = MakePlan(options.spec, options.source, dir);
+  const Plan plan = MakePlan(GivenOrLoaded(options.registry), options.spec, options.source, dir);
   std::vector<NamedInput> inputs = {{"--config", options.source}};
   for (const PlannedRun& run : plan.runs) inputs.insert(inputs.end(), run.inputs.begin(), run.inputs.end());
   CheckOutputFolder(dir, inputs, kSweepNames);

@@ -1,4 +1,4 @@
-#include "prefmarl/train_stage.hpp"
+#include "prefmarl/stages/train_stage.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,15 +7,15 @@
 
 #include <fmt/format.h>
 
-#include "prefmarl/checkpoint.hpp"
-#include "prefmarl/config.hpp"
-#include "prefmarl/environment.hpp"
-#include "prefmarl/error.hpp"
-#include "prefmarl/hdf5.hpp"
-#include "prefmarl/logging.hpp"
-#include "prefmarl/plot.hpp"
-#include "prefmarl/plugin_loader.hpp"
-#include "prefmarl/run.hpp"
+#include "prefmarl/core/checkpoint.hpp"
+#include "prefmarl/core/config.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/error.hpp"
+#include "prefmarl/core/hdf5.hpp"
+#include "prefmarl/core/logging.hpp"
+#include "prefmarl/core/plot.hpp"
+#include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/core/run.hpp"
 
 namespace prefmarl {
 namespace {

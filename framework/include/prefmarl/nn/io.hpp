@@ -8,7 +8,7 @@
 
 #include <string>
 
-#include "prefmarl/hdf5.hpp"
+#include "prefmarl/core/hdf5.hpp"
 #include "prefmarl/nn/modules.hpp"
 
 namespace prefmarl::nn {

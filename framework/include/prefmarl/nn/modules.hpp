@@ -13,9 +13,9 @@
 #include <utility>
 #include <vector>
 
+#include "prefmarl/core/random.hpp"
 #include "prefmarl/nn/ops.hpp"
 #include "prefmarl/nn/tape.hpp"
-#include "prefmarl/random.hpp"
 
 namespace prefmarl::nn {
 

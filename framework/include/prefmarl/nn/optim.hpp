@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "prefmarl/hdf5.hpp"
+#include "prefmarl/core/hdf5.hpp"
 #include "prefmarl/nn/tape.hpp"
 
 namespace prefmarl::nn {

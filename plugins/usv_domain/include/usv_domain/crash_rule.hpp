@@ -5,9 +5,9 @@
 
 #include <vector>
 
-#include "prefmarl/episode.hpp"
-#include "prefmarl/labels.hpp"
-#include "prefmarl/params.hpp"
+#include "prefmarl/core/episode.hpp"
+#include "prefmarl/core/labels.hpp"
+#include "prefmarl/core/params.hpp"
 
 namespace prefmarl::usv {
 

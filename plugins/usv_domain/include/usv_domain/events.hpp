@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "prefmarl/episode.hpp"
+#include "prefmarl/core/episode.hpp"
 
 namespace prefmarl::usv {
 

@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "prefmarl/environment.hpp"
-#include "prefmarl/episode.hpp"
+#include "prefmarl/core/environment.hpp"
+#include "prefmarl/core/episode.hpp"
 
 namespace prefmarl::usv {
 

@@ -3,7 +3,7 @@
 // arrivals at the island as red triangles. Library prefmarl::usv_domain.
 #pragma once
 
-#include "prefmarl/scene.hpp"
+#include "prefmarl/core/scene.hpp"
 
 namespace prefmarl::usv {
 
