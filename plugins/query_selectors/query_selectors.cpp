@@ -1,5 +1,6 @@
 // The query selectors (query_selector.hpp; formulas in docs/feedback_efficiency.md, "Query
-// selection"): uniform, disagreement, entropy, and kcenter, which spreads an uncertain batch.
+// selection"): uniform, disagreement, entropy, pair_error, and kcenter, which spreads an
+// uncertain batch.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -37,8 +38,8 @@ class Uniform final : public QuerySelector {
   }
 };
 
-// disagreement and entropy: the most uncertain queries, every unlabelled episode scored at agent
-// level, a uniform draw of candidates x batch unasked pairs at team level.
+// disagreement, entropy and pair_error: the most uncertain queries, every unlabelled episode
+// scored at agent level, a uniform draw of candidates x batch unasked pairs at team level.
 class MostUncertain final : public QuerySelector {
  public:
   MostUncertain(const Params& params, Uncertainty uncertainty)
@@ -257,6 +258,13 @@ PREFMARL_PLUGIN("query_selectors") {
                                "nearest 1/2: its binary entropy; works with 1 member",
                                MostUncertain::Declare(),
                                [](const Params& p) { return std::make_unique<MostUncertain>(p, Uncertainty::kEntropy); });
+  registrar.Add<QuerySelector>("pair_error",
+                               "Agent level: the model's expected error on the (good, poor) pairs an episode's "
+                               "verdicts will give, the verdicts foreseen from its rewards read as a good and a poor "
+                               "group; team level: as entropy; works with 1 member",
+                               MostUncertain::Declare(), [](const Params& p) {
+                                 return std::make_unique<MostUncertain>(p, Uncertainty::kPairError);
+                               });
   registrar.Add<QuerySelector>("kcenter",
                                "A batch spread over the predicted rewards: greedy k-center among the most uncertain "
                                "candidates, the queries asked so far as the first centres",

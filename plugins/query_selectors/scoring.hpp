@@ -13,8 +13,11 @@
 namespace prefmarl::selectors {
 
 // disagreement: the standard deviation over members of P_k = sigmoid(r_k(a) - r_k(b));
-// entropy: the binary entropy (nats) of their mean.
-enum class Uncertainty { kDisagreement, kEntropy };
+// entropy: the binary entropy (nats) of their mean; pair error: at agent level, for each pursuer
+// pair, the chance that the verdicts split it one way (GoodProbabilities below) times the mean
+// probability the model gives the other order, summed over both ways: the model's expected error
+// on the training pairs the episode's label will give; at team level the entropy.
+enum class Uncertainty { kDisagreement, kEntropy, kPairError };
 // How an agent-level episode's score combines its pursuer pairs.
 enum class Combine { kMean, kMax };
 
@@ -24,6 +27,15 @@ Combine CombineFromString(const std::string& text);
 ParamSpec CombineSpec();
 // `candidates`: the multiple of the batch a selector looks among (see the selector's summary).
 ParamSpec CandidatesSpec(const std::string& doc);
+
+// The probability that each agent of the pool gets the verdict "good" ([e * agents + i]), as the
+// model's rewards tell it without any verdict. An agent-level reward model learns good above poor,
+// so its rewards over a pool fall into a good and a poor group: a mixture of two normal
+// distributions fitted (EM) to the members' mean reward r of every agent of the pool places the
+// boundary b midway between the two means, and the chance is sigmoid(r - b), the model's
+// Bradley-Terry probability that the agent beats one on the boundary. 1/2 for every agent when
+// the rewards do not spread at all.
+std::vector<double> GoodProbabilities(const SelectionInput& input);
 
 // Scores queries of one input; holds the per-member buffers so that scoring allocates nothing.
 class UncertaintyScorer {
@@ -44,6 +56,7 @@ class UncertaintyScorer {
   const SelectionInput& input_;
   Uncertainty uncertainty_;
   Combine combine_;
+  std::vector<double> good_;         // pair error, agent level: GoodProbabilities(input)
   std::vector<double> team_;         // [k * N + e]: member k's team reward of episode e
   std::vector<double> probability_;  // [k]
 };

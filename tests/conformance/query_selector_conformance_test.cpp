@@ -21,9 +21,9 @@ INSTANTIATE_TEST_SUITE_P(AllQuerySelectors, QuerySelectorConformance,
                          ::testing::ValuesIn(testing::ComponentNames(QuerySelector::kInterfaceName)),
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
-TEST(QuerySelectorConformanceTest, TheFourSelectorsAreRegistered) {
+TEST(QuerySelectorConformanceTest, TheFiveSelectorsAreRegistered) {
   const auto names = testing::ComponentNames(QuerySelector::kInterfaceName);
-  for (const char* expected : {"uniform", "disagreement", "entropy", "kcenter"}) {
+  for (const char* expected : {"uniform", "disagreement", "entropy", "pair_error", "kcenter"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
   }
 }

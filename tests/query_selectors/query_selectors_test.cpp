@@ -171,6 +171,42 @@ SelectionInput NearDuplicates() {
   return input;
 }
 
+// 160 episodes of 3 pursuers whose rewards fall in a good group (about +3) and a poor one (about
+// -3): 60 all good, 60 all poor, 20 clearly split (two good, one poor), and 20 whose pursuers sit
+// between the groups (-0.2, 0, 0.2). Entropy takes the one-verdict episodes as uncertain (their
+// pursuers are scored alike), though their labels give no pair; pair_error takes the 20 in between
+// first, whose verdicts are as likely split as not and whose order the model barely knows.
+TEST(PairError, PicksEpisodesWhoseLabelsGivePairsTheModelGetsWrong) {
+  SelectionInput input = Pool(FeedbackLevel::kAgent, 1, 3, 160);
+  std::set<int64_t> between, one_verdict;
+  Rng rng(7);
+  for (std::size_t e = 0; e < 160; ++e) {
+    const double jitter = 0.05 * rng.Normal();
+    if (e < 60) {
+      SetAgreed(input, e, {3.0 + jitter, 3.0 - jitter, 3.0});
+      one_verdict.insert(input.episodes[e]);
+    } else if (e < 120) {
+      SetAgreed(input, e, {-3.0 + jitter, -3.0 - jitter, -3.0});
+      one_verdict.insert(input.episodes[e]);
+    } else if (e < 140) {
+      SetAgreed(input, e, {3.0 + jitter, 3.0, -3.0});
+    } else {
+      SetAgreed(input, e, {-0.2 + jitter, 0.0, 0.2});
+      between.insert(input.episodes[e]);
+    }
+  }
+  EXPECT_EQ(Episodes(Make("pair_error")->Select(input, 20, 1)), between);
+  EXPECT_EQ(Episodes(Make("pair_error", "{combine: max}")->Select(input, 20, 1)), between);
+  std::vector<int64_t> one_verdict_picked;
+  const std::set<int64_t> by_entropy = Episodes(Make("entropy")->Select(input, 20, 1));
+  std::set_intersection(by_entropy.begin(), by_entropy.end(), one_verdict.begin(), one_verdict.end(),
+                        std::back_inserter(one_verdict_picked));
+  EXPECT_FALSE(one_verdict_picked.empty());
+  // With no spread at all the verdicts are a coin each: every episode alike, a uniform draw.
+  const SelectionInput flat = Pool(FeedbackLevel::kAgent, 1, 3, 50);
+  EXPECT_EQ(Make("pair_error")->Select(flat, 10, 3).size(), 10u);
+}
+
 TEST(KCenter, SpreadsTheBatchWhereGreedyUncertaintyPicksNearDuplicates) {
   const SelectionInput input = NearDuplicates();
   EXPECT_EQ(Make("disagreement")->Select(input, 2, 1), (std::vector<Query>{{1000, -1}, {1001, -1}}));
