@@ -8,7 +8,7 @@
 //
 // The public Select() checks its input and what the plugin returns, then calls the protected
 // DoSelect(), so a plugin writes only the choice. Selectors in this repository: uniform,
-// disagreement, entropy and kcenter (plugins/query_selectors).
+// disagreement, entropy, pair_error and kcenter (plugins/query_selectors).
 #pragma once
 
 #include <cstddef>
