@@ -124,24 +124,20 @@ double UncertaintyScorer::Episode(std::size_t e) {
   const std::size_t agents = static_cast<std::size_t>(input_.agents);
   for (int i = 0; i < input_.agents; ++i) {
     for (int j = i + 1; j < input_.agents; ++j) {
+      for (int k = 0; k < input_.members; ++k) {
+        probability_[static_cast<std::size_t>(k)] = Sigmoid(static_cast<double>(input_.Reward(k, e, i)) - input_.Reward(k, e, j));
+      }
+      double value = 0.0;
       if (uncertainty_ == Uncertainty::kPairError) {
         // The label gives a training pair only where the verdicts split the pursuers; the model
         // learns from it what it gets wrong: the mean probability of the other order.
         const double pi = good_[e * agents + static_cast<std::size_t>(i)], pj = good_[e * agents + static_cast<std::size_t>(j)];
-        double i_above = 0.0;
-        for (int k = 0; k < input_.members; ++k) {
-          i_above += Sigmoid(static_cast<double>(input_.Reward(k, e, i)) - input_.Reward(k, e, j)) / input_.members;
-        }
-        const double value = pi * (1.0 - pj) * (1.0 - i_above) + pj * (1.0 - pi) * i_above;
-        total += value;
-        highest = std::max(highest, value);
-        ++pairs;
-        continue;
+        const double i_above =
+            std::accumulate(probability_.begin(), probability_.end(), 0.0) / static_cast<double>(probability_.size());
+        value = pi * (1.0 - pj) * (1.0 - i_above) + pj * (1.0 - pi) * i_above;
+      } else {
+        value = Measure();
       }
-      for (int k = 0; k < input_.members; ++k) {
-        probability_[static_cast<std::size_t>(k)] = Sigmoid(static_cast<double>(input_.Reward(k, e, i)) - input_.Reward(k, e, j));
-      }
-      const double value = Measure();
       total += value;
       highest = std::max(highest, value);
       ++pairs;
