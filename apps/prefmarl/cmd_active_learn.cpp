@@ -58,7 +58,7 @@ const CommandRegistration kActiveLearn("active-learn", [](CLI::App& app, const G
                   "Episodes scored after every round (HDF5), every pair labelled by the evaluator; none may be in the pool")
       ->required();
   cmd->add_option("--evaluator", o.evaluator, "The criterion: the teacher's truth and the held-out labels")->required();
-  cmd->add_option("--teacher", o.teacher, "Simulated teacher answering the queries: oracle, mistake, skip, equal, myopic, mix")
+  cmd->add_option("--teacher", o.teacher, "Simulated teacher answering the queries: oracle, mistake, skip, equal, myopic, mix, stochastic")
       ->capture_default_str();
   cmd->add_option("--teacher-set", args->teacher_overrides, "key=value: a parameter of the teacher (mistake: p=0.1)")
       ->check(OverrideValidator());

@@ -38,7 +38,7 @@ const CommandRegistration kLabel("label", [](CLI::App& app, const GlobalOptions&
   cmd->add_option("--noise", c->options.noise, "Label noise: flip round(p N) of the N training-split agent labels")
       ->capture_default_str();
   cmd->add_option("--teacher", c->options.teacher,
-                  "Simulated teacher answering for each evaluator: oracle, mistake, skip, equal, myopic, mix, ... "
+                  "Simulated teacher answering for each evaluator: oracle, mistake, skip, equal, myopic, mix, stochastic, ... "
                   "(its parameters by --set TEACHER.key=value; skipped episodes get no record)");
   cmd->add_option("--seed", c->options.noise_seed, "Seed of the noise, or of the teacher's answers")
       ->capture_default_str()

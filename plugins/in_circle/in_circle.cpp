@@ -1,6 +1,8 @@
 // InCircle (intra-agent: operational boundaries), shared/spec/criteria.md: a pursuer is good iff
 // it stays within circle_radius of the origin in every recorded state in which it is alive.
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 
 #include "prefmarl/core/evaluator.hpp"
@@ -56,6 +58,25 @@ class InCircle final : public Evaluator {
       if (farthest.step >= 0) label.evidence.push_back(farthest);
     }
     return labels;
+  }
+
+  bool DoMeasuresMargins() const override { return true; }
+  // Metres: circle_radius less the pursuer's largest distance from the centre while alive (how far
+  // it stayed inside, or went out); -infinity for a crash that crash_is_poor makes poor.
+  std::vector<double> DoMargins(const EpisodeRecord& episode) const override {
+    const std::vector<AgentLabel> common = usv::CommonRuleLabels(episode, crash_is_poor_);
+    std::vector<double> margins(episode.num_learning, std::numeric_limits<double>::infinity());
+    for (int p = 0; p < episode.num_learning; ++p) {
+      if (common[p].verdict == Verdict::kPoor) {
+        margins[p] = -std::numeric_limits<double>::infinity();
+        continue;
+      }
+      for (int t = 0; t <= episode.length; ++t) {
+        const std::size_t k = episode.StateIndex(t, p);
+        if (episode.alive[k]) margins[p] = std::min(margins[p], radius_ - std::hypot(episode.x[k], episode.y[k]));
+      }
+    }
+    return margins;
   }
 
   Scene DoOverlay() const override {

@@ -543,6 +543,7 @@ TrainSummary Ippo::Train(Environment& env, const TrainOptions& options) {
     }
   }
   summary.env_steps = env_steps_;
+  summary.trained_env_steps = env_steps_ - start_steps;
   summary.seconds = Seconds(train_start);
   summary.phase_seconds = {{"stepping", phases.step_s}, {"inference", phases.inference_s},
                            {"reward_hook", phases.reward_hook_s}, {"update", phases.update_s}};

@@ -1,7 +1,9 @@
 // The simulated teachers (teacher.hpp, docs/feedback_efficiency.md "Simulated teachers"): the
 // attached evaluator's verdicts as they are (oracle), with mistakes, with skipped queries, with
-// "about the same" for close teams, judged on the last steps only, and a mix of annotators.
+// "about the same" for close teams, judged on the last steps only, a mix of annotators, and
+// verdicts drawn with a probability that follows the evaluator's margin.
 #include <algorithm>
+#include <cmath>
 #include <memory>
 #include <string>
 #include <utility>
@@ -181,6 +183,56 @@ class Mix final : public Teacher {
   std::vector<double> error_rates_;
 };
 
+// Each verdict drawn with Bradley-Terry probability on the evaluator's margin (Evaluator::Margins):
+// good with probability 1 / (1 + exp(-beta * margin)), so borderline agents are misjudged about
+// half the time and clear ones almost never, as a person judging by eye would.
+class Stochastic final : public Teacher {
+ public:
+  explicit Stochastic(const Params& params) : beta_(params.GetDouble("beta")) {}
+  static ParamSpecs Declare() {
+    return {ParamSpec::Double("beta", 0.1,
+                              "rationality per unit of the evaluator's margin (metres for in_circle and crossing): "
+                              "a verdict is good with probability 1 / (1 + exp(-beta * margin))")
+                .Positive()};
+  }
+
+ protected:
+  AgentAnswer DoLabelEpisode(const EpisodeRecord& episode, Rng& rng) const override {
+    return Answered(Judge(episode, rng));
+  }
+  TeamAnswer DoCompareTeams(const EpisodeRecord& first, const EpisodeRecord& second, Rng& rng) const override {
+    const LabelRecord judged_first = Judge(first, rng);
+    return CompareTeamShares(judged_first, Judge(second, rng));
+  }
+  std::string DoRefusal(const Evaluator& evaluator) const override {
+    if (evaluator.MeasuresMargins()) return "";
+    return "evaluator '" + evaluator.ComponentName() +
+           "' measures no margins (how far inside or outside its rule an agent was), which this teacher answers "
+           "from; choose one that does (docs/feedback_efficiency.md, \"Simulated teachers\")";
+  }
+
+ private:
+  // The evaluator's verdicts, each redrawn from its margin; one that changed gets evidence
+  // "noise_flip" whose value is the margin.
+  LabelRecord Judge(const EpisodeRecord& episode, Rng& rng) const {
+    LabelRecord record = Truth().Evaluate(episode);
+    const std::vector<double> margins = Truth().Margins(episode);
+    for (std::size_t i = 0; i < record.agents.size(); ++i) {
+      const double good_probability = 1.0 / (1.0 + std::exp(-beta_ * margins[i]));  // 0 and 1 at -/+infinity
+      const Verdict drawn = rng.Uniform() < good_probability ? Verdict::kGood : Verdict::kPoor;
+      AgentLabel& label = record.agents[i];
+      if (drawn == label.verdict) continue;
+      label.verdict = drawn;
+      Evidence flip;
+      flip.kind = "noise_flip";
+      flip.value = margins[i];
+      label.evidence.push_back(flip);
+    }
+    return record;
+  }
+  double beta_;
+};
+
 }  // namespace
 }  // namespace prefmarl
 
@@ -202,4 +254,8 @@ PREFMARL_PLUGIN("teachers") {
                          [](const Params& p) { return std::make_unique<prefmarl::Myopic>(p); });
   registrar.Add<Teacher>("mix", "Several annotators with their own error rates, one drawn per query",
                          prefmarl::Mix::Declare(), [](const Params& p) { return std::make_unique<prefmarl::Mix>(p); });
+  registrar.Add<Teacher>("stochastic",
+                         "Each verdict good with probability sigmoid(beta * margin), on an evaluator that measures margins",
+                         prefmarl::Stochastic::Declare(),
+                         [](const Params& p) { return std::make_unique<prefmarl::Stochastic>(p); });
 }

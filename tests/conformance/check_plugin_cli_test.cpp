@@ -30,7 +30,7 @@ TEST(CheckPluginCli, ABuiltInPluginPassesEveryCheck) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("pass  evaluator in_circle  valid_labels\n"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("pass  evaluator in_circle  poor_verdicts_have_evidence\n"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("prefmarl_in_circle.so: all 8 checks of 1 component passed"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("prefmarl_in_circle.so: all 9 checks of 1 component passed"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("FAIL"), std::string::npos) << r.output;
 }
 

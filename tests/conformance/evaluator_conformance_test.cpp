@@ -2,6 +2,7 @@
 // golden episodes besides the suite's own; Evaluate()'s refusals of broken labels; and the
 // deliberately wrong evaluators of fixtures/, which fail the check that names their fault.
 #include <algorithm>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -66,6 +67,51 @@ TEST(EvaluatorConformanceTest, BrokenLabelsAreRefusedByEvaluate) {
   for (const auto& [fault, message] : cases) {
     try {
       BrokenEvaluator(fault).Evaluate(episode);
+      ADD_FAILURE() << "accepted: " << message;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  }
+}
+
+// Every agent good, with margins that break one promise each: what Margins() refuses.
+class BrokenMargins final : public Evaluator {
+ public:
+  enum class Fault { kNone, kOneShort, kNegativeForGood, kNan };
+  explicit BrokenMargins(Fault fault) : fault_(fault) {}
+
+ protected:
+  std::vector<AgentLabel> DoEvaluate(const EpisodeRecord& episode) const override {
+    return std::vector<AgentLabel>(static_cast<std::size_t>(episode.num_learning));
+  }
+  bool DoMeasuresMargins() const override { return fault_ != Fault::kNone; }
+  std::vector<double> DoMargins(const EpisodeRecord& episode) const override {
+    std::vector<double> margins(static_cast<std::size_t>(episode.num_learning), 1.0);
+    switch (fault_) {
+      case Fault::kNone: break;
+      case Fault::kOneShort: margins.pop_back(); break;
+      case Fault::kNegativeForGood: margins[1] = -0.5; break;
+      case Fault::kNan: margins[1] = std::numeric_limits<double>::quiet_NaN(); break;
+    }
+    return margins;
+  }
+
+ private:
+  Fault fault_;
+};
+
+TEST(EvaluatorConformanceTest, BrokenMarginsAreRefusedByMargins) {
+  const EpisodeRecord& episode = testing::GoldenEpisodes().at(0).record;
+  using Fault = BrokenMargins::Fault;
+  const std::vector<std::pair<Fault, std::string>> cases = {
+      {Fault::kNone, "measures no margins"},
+      {Fault::kOneShort, "returned " + std::to_string(episode.num_learning - 1) + " margins for " +
+                             std::to_string(episode.num_learning) + " agents"},
+      {Fault::kNegativeForGood, "agent 1: margin -0.500000 for a good verdict (good needs >= 0, poor <= 0)"},
+      {Fault::kNan, "agent 1: margin nan for a good verdict"}};
+  for (const auto& [fault, message] : cases) {
+    try {
+      BrokenMargins(fault).Margins(episode);
       ADD_FAILURE() << "accepted: " << message;
     } catch (const Error& e) {
       EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();

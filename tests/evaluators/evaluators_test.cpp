@@ -1,11 +1,13 @@
 // The three criteria of shared/spec/criteria.md on hand-built episodes (each rule, both sides of
 // each threshold) and on the golden episodes' recorded verdicts.
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/core/evaluator.hpp"
 #include "prefmarl/core/plugin_loader.hpp"
 #include "usv_domain/episode_builder.hpp"
@@ -274,6 +276,62 @@ TEST(AssignmentTest, EqualDistancesGoToTheLexicographicallySmallestMatching) {
   const LabelRecord r = Make("assignment")->Evaluate(b.Record());
   EXPECT_EQ(Find(r.agents[0], "assigned")->other, 2);
   EXPECT_EQ(Find(r.agents[1], "assigned")->other, 3);
+}
+
+// ---- Margins ----
+
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+
+TEST(MarginsTest, InCircleMeasuresHowFarInsideTheCircleAPursuerStayed) {
+  usv::EpisodeBuilder b(4, 1, 4);
+  b.Place(0, 2, 700.0, 0.0);    // on the circle: good by 0 m
+  b.Place(1, 3, 0.0, -700.01);  // 0.01 m out
+  b.Place(3, 0, 0.0, -150.0).Place(3, 3, 0.0, -100.0).Crash(3, 3);  // a crash is poor with no degree
+  const auto in_circle = Make("in_circle");
+  ASSERT_TRUE(in_circle->MeasuresMargins());
+  const std::vector<double> margins = in_circle->Margins(b.Record());
+  ASSERT_EQ(margins.size(), 4u);
+  EXPECT_DOUBLE_EQ(margins[0], 0.0);
+  EXPECT_NEAR(margins[1], -0.01, 1e-4);  // positions are stored as float
+  EXPECT_NEAR(margins[2], 700.0 - 500.0, 1e-9);  // pursuer 2 stands at (0, -500)
+  EXPECT_EQ(margins[3], -kInfinity);
+  // With the crash rule off, the crashed pursuer is measured like the others while alive (150 m
+  // from the centre).
+  EXPECT_NEAR(Make("in_circle", "{crash_is_poor: false}")->Margins(b.Record())[3], 550.0, 1e-9);
+}
+
+TEST(MarginsTest, CrossingMeasuresTheClosestApproachOrTheDeepestCrossing) {
+  const auto crossing = Make("crossing");
+  ASSERT_TRUE(crossing->MeasuresMargins());
+  // A full cross: pursuer 1's move (20, -50) -> (20, 50) ends 50 m beyond pursuer 0's path.
+  const std::vector<double> cross = crossing->Margins(CrossingEpisode(0, 20.0, -50.0, 20.0, 50.0).Record());
+  EXPECT_DOUBLE_EQ(cross[0], -50.0);
+  EXPECT_DOUBLE_EQ(cross[1], -50.0);
+  // Pursuer 2 stands at (0, -500); the closest move of another was pursuer 1's start at (20, -50).
+  EXPECT_NEAR(cross[2], std::hypot(20.0, 450.0), 1e-9);
+  // Touching is a crossing of depth 0; a hair away is good by the hair.
+  const std::vector<double> touch = crossing->Margins(CrossingEpisode(2, 30.0, 50.0, 30.0, 0.0).Record());
+  EXPECT_EQ(touch[0], 0.0);
+  EXPECT_EQ(crossing->Evaluate(CrossingEpisode(2, 30.0, 50.0, 30.0, 0.0).Record()).agents[0].verdict, Verdict::kPoor);
+  const std::vector<double> apart = crossing->Margins(CrossingEpisode(2, 30.0, 50.0, 30.0, 0.01).Record());
+  EXPECT_NEAR(apart[0], 0.01, 1e-9);
+  EXPECT_NEAR(apart[1], 0.01, 1e-9);
+  // Outside the window the crossing moves are not compared: the closest moves within it are
+  // pursuer 0's on step 1 and pursuer 1 waiting at (0, -50), 50 m apart.
+  const std::vector<double> late = crossing->Margins(CrossingEpisode(11, 0.0, -50.0, 0.0, 50.0).Record());
+  EXPECT_DOUBLE_EQ(late[0], 50.0);
+  EXPECT_DOUBLE_EQ(late[1], 50.0);
+}
+
+TEST(MarginsTest, AssignmentMeasuresNoneAndSaysSo) {
+  const auto assignment = Make("assignment");
+  EXPECT_FALSE(assignment->MeasuresMargins());
+  try {
+    assignment->Margins(AssignmentEpisode().Record());
+    ADD_FAILURE() << "Margins() answered for assignment";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("evaluator 'assignment' measures no margins"), std::string::npos) << e.what();
+  }
 }
 
 // ---- Golden episodes ----

@@ -13,6 +13,7 @@
 #include "prefmarl/core/collect.hpp"
 #include "prefmarl/core/hdf5.hpp"
 #include "prefmarl/core/plugin_loader.hpp"
+#include "prefmarl/stages/train_stage.hpp"
 #include "support/file_damage.hpp"
 #include "support/process.hpp"
 #include "support/run_files.hpp"
@@ -89,6 +90,15 @@ TEST(Ippo, ResumeAfterAnInterruptionMatchesAnUninterruptedRun) {
   EXPECT_NE(resumed.output.find("resumed from"), std::string::npos) << resumed.output;
   EXPECT_EQ(PolicyWeights(runs + "/full/policy.h5"), PolicyWeights(runs + "/cut/policy.h5"));
   EXPECT_EQ(DeterministicMetrics(runs + "/full/metrics.csv"), DeterministicMetrics(runs + "/cut/metrics.csv"));
+  // The resumed invocation trained the 2,000 steps after its checkpoint, and its rate is of those.
+  const auto full_figures = testing::ReadJson(runs + "/full/evaluation.json");
+  const auto cut_figures = testing::ReadJson(runs + "/cut/evaluation.json");
+  EXPECT_EQ(full_figures["env_steps"], 4000);
+  EXPECT_EQ(full_figures["trained_env_steps"], 4000);
+  EXPECT_EQ(cut_figures["env_steps"], 4000);
+  EXPECT_EQ(cut_figures["trained_env_steps"], 2000);
+  EXPECT_DOUBLE_EQ(EnvStepsPerSecond(nlohmann::ordered_json::parse(cut_figures.dump())),
+                   2000.0 / cut_figures["train_seconds"].get<double>());
 }
 
 // The rollout splits the games over the threads; each row's result is computed alone and each

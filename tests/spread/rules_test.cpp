@@ -2,6 +2,8 @@
 // fixed episode length and its outcome), the keeps_distance evaluator on both sides of its
 // thresholds, and both plugins through their conformance suites.
 #include <cmath>
+#include <limits>
+#include <vector>
 
 #include "prefmarl/testing/testing.hpp"
 
@@ -126,15 +128,20 @@ std::shared_ptr<Evaluator> MakeKeepsDistance(const std::string& params = "{}") {
   return testing::Create<Evaluator>("keeps_distance", params);
 }
 
+// Agent 0 walks up to agent 1 (within 0.5 in state 1, 0.2 in state 2), which stands still; agent
+// 2 stays far away.
+EpisodeRecord WalkUp() {
+  return testing::EpisodeBuilder(3, 0, 2)
+      .Place(0, 0, 0.0, 0.0)
+      .Place(1, 0, 1.0, 0.0)
+      .Place(2, 0, 9.0, 9.0)
+      .Place(0, 1, 0.5, 0.0)
+      .Place(0, 2, 0.8, 0.0)
+      .Record();
+}
+
 TEST(KeepsDistance, PoorOnlyForAnAgentMovingCloseToAnother) {
-  // Agent 0 walks up to agent 1, which stands still; agent 2 stays far away.
-  const EpisodeRecord episode = testing::EpisodeBuilder(3, 0, 2)
-                                    .Place(0, 0, 0.0, 0.0)
-                                    .Place(1, 0, 1.0, 0.0)
-                                    .Place(2, 0, 9.0, 9.0)
-                                    .Place(0, 1, 0.5, 0.0)
-                                    .Place(0, 2, 0.8, 0.0)
-                                    .Record();
+  const EpisodeRecord episode = WalkUp();
   const LabelRecord labels = MakeKeepsDistance("{distance: 0.4}")->Evaluate(episode);
   ASSERT_EQ(labels.agents[0].verdict, Verdict::kPoor);
   const Evidence& evidence = labels.agents[0].evidence.at(0);
@@ -149,6 +156,16 @@ TEST(KeepsDistance, PoorOnlyForAnAgentMovingCloseToAnother) {
   // Closer than 0.1 never happened; a displacement threshold above 0.3 makes agent 0 still too.
   EXPECT_EQ(MakeKeepsDistance("{distance: 0.1}")->Evaluate(episode).agents[0].verdict, Verdict::kGood);
   EXPECT_EQ(MakeKeepsDistance("{min_displacement: 0.35}")->Evaluate(episode).agents[0].verdict, Verdict::kGood);
+}
+
+TEST(KeepsDistance, ItsMarginIsTheClosestGapWhileMovingLessTheDistance) {
+  const EpisodeRecord episode = WalkUp();
+  // Agent 0 came within 0.2 of agent 1 while moving; agents 1 and 2 never moved.
+  const std::vector<double> margins = MakeKeepsDistance("{distance: 0.4}")->Margins(episode);
+  EXPECT_NEAR(margins[0], 0.2 - 0.4, 1e-6);
+  EXPECT_EQ(margins[1], std::numeric_limits<double>::infinity());
+  EXPECT_EQ(margins[2], std::numeric_limits<double>::infinity());
+  EXPECT_NEAR(MakeKeepsDistance("{distance: 0.1}")->Margins(episode)[0], 0.2 - 0.1, 1e-6);
 }
 
 TEST(KeepsDistance, PassesTheConformanceSuiteOnSpreadAndUsvEpisodes) {

@@ -19,6 +19,7 @@
 #include "prefmarl/core/label_io.hpp"
 #include "prefmarl/core/plugin_loader.hpp"
 #include "support/golden.hpp"
+#include "usv_domain/episode_builder.hpp"
 
 namespace prefmarl {
 namespace {
@@ -43,8 +44,8 @@ std::shared_ptr<Teacher> Make(const std::string& name, const std::string& params
 // Seeds enough for `queries` queries over `episodes`.
 uint64_t SeedsFor(std::size_t queries, std::size_t episodes) { return (queries + episodes - 1) / episodes; }
 
-TEST(TeachersTest, TheSixTeachersAreRegistered) {
-  for (const char* name : {"oracle", "mistake", "skip", "equal", "myopic", "mix"}) {
+TEST(TeachersTest, TheSevenTeachersAreRegistered) {
+  for (const char* name : {"oracle", "mistake", "skip", "equal", "myopic", "mix", "stochastic"}) {
     EXPECT_TRUE(LoadedRegistry().Contains(Teacher::kInterfaceName, name)) << name;
   }
 }
@@ -227,6 +228,84 @@ TEST(TeachersTest, MixAnnotatorsAnswerAtTheirOwnRates) {
       EXPECT_TRUE(BinomialAgrees(flipped[source], verdicts[source], rates[k])) << source;
     }
   }
+}
+
+TEST(TeachersTest, StochasticJudgesEachAgentGoodWithTheLogisticOfItsMargin) {
+  // InCircle margins of 20, 5, 0, -5 and -20 m (pursuers standing 680 ... 720 m from the centre),
+  // and a crash (-infinity).
+  const std::vector<double> distances = {680.0, 695.0, 700.0, 705.0, 720.0};
+  usv::EpisodeBuilder builder(6, 1, 3);
+  for (std::size_t p = 0; p < distances.size(); ++p) builder.Place(static_cast<int>(p), 0, 0.0, distances[p]);
+  builder.Crash(5, 2);
+  const EpisodeRecord& episode = builder.Record();
+  const auto stochastic = Make("stochastic", "{beta: 0.1}", "in_circle");
+  std::vector<std::size_t> good(6, 0);
+  constexpr std::size_t kQueries = 4000;
+  for (uint64_t seed = 0; seed < kQueries; ++seed) {
+    const AgentAnswer answer = stochastic->LabelEpisode(episode, seed);
+    ASSERT_TRUE(answer.answered);
+    ASSERT_EQ(answer.record.source, "teacher:stochastic(beta=0.1)");
+    for (std::size_t p = 0; p < 6; ++p) {
+      const AgentLabel& label = answer.record.agents[p];
+      good[p] += label.verdict == Verdict::kGood;
+      const bool truly_good = p < 3;
+      if ((label.verdict == Verdict::kGood) != truly_good) {
+        ASSERT_EQ(label.evidence.back().kind, "noise_flip");
+        EXPECT_DOUBLE_EQ(label.evidence.back().value, 700.0 - distances[p]);  // the margin it was drawn on
+      }
+    }
+  }
+  for (std::size_t p = 0; p < distances.size(); ++p) {
+    const double probability = 1.0 / (1.0 + std::exp(-0.1 * (700.0 - distances[p])));
+    EXPECT_TRUE(BinomialAgrees(good[p], kQueries, probability)) << "pursuer " << p;
+  }
+  EXPECT_EQ(good[5], 0u);  // a crash is never judged good
+}
+
+TEST(TeachersTest, StochasticComparesTeamsByTheVerdictsItDraws) {
+  // Two episodes of three pursuers: every pursuer of the first 10 m inside, of the second 10 m
+  // out; the first's team is preferred when it draws more good verdicts, as often as the
+  // binomial counts of sigmoid(+-1) give.
+  usv::EpisodeBuilder inside(3, 1, 2), outside(3, 1, 2);
+  for (int p = 0; p < 3; ++p) {
+    inside.Place(p, 0, 0.0, 690.0);
+    outside.Place(p, 0, 0.0, 710.0);
+  }
+  const EpisodeRecord first = inside.Id(1).Record(), second = outside.Id(2).Record();
+  const auto stochastic = Make("stochastic", "{beta: 0.1}", "in_circle");
+  const double q = 1.0 / (1.0 + std::exp(-1.0));  // P(good) inside; 1 - q outside
+  const auto binomial = [](int k, double p) {
+    const double c[] = {1, 3, 3, 1};
+    return c[k] * std::pow(p, k) * std::pow(1 - p, 3 - k);
+  };
+  double first_better = 0;
+  for (int a = 0; a <= 3; ++a) {
+    for (int b = 0; b < a; ++b) first_better += binomial(a, q) * binomial(b, 1 - q);
+  }
+  std::size_t preferred_first = 0;
+  constexpr std::size_t kQueries = 4000;
+  for (uint64_t seed = 0; seed < kQueries; ++seed) {
+    const TeamAnswer answer = stochastic->CompareTeams(first, second, seed);
+    preferred_first += answer.kind == TeamAnswer::Kind::kPreference && answer.record.better == 1;
+    EXPECT_EQ(answer.record.better, stochastic->CompareTeams(second, first, seed).record.better);  // symmetric
+  }
+  EXPECT_TRUE(BinomialAgrees(preferred_first, kQueries, first_better));
+}
+
+TEST(TeachersTest, StochasticRefusesAnEvaluatorWithoutMargins) {
+  const auto stochastic = LoadedRegistry().Create<Teacher>("stochastic");
+  const auto assignment = LoadedRegistry().Create<Evaluator>("assignment");
+  EXPECT_NE(stochastic->Refusal(*assignment).find("evaluator 'assignment' measures no margins"), std::string::npos);
+  EXPECT_EQ(stochastic->Refusal(*LoadedRegistry().Create<Evaluator>("crossing")), "");
+  try {
+    stochastic->Attach(assignment);
+    ADD_FAILURE() << "attached to assignment";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("teacher 'stochastic': evaluator 'assignment' measures no margins", 0), 0u)
+        << e.what();
+  }
+  EXPECT_FALSE(stochastic->Attached());
+  EXPECT_THROW(LoadedRegistry().Create<Teacher>("stochastic", YAML::Load("{beta: 0}")), ConfigError);
 }
 
 TEST(TeachersTest, AnswersAreLabelRecordsTheLabelFileWritersWrite) {

@@ -2,6 +2,7 @@
 // the checked public entry points of the interfaces.
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "prefmarl/core/algorithm.hpp"
 #include "prefmarl/core/error.hpp"
@@ -83,6 +84,30 @@ Scene Evaluator::Overlay() const {
 }
 
 Scene Evaluator::DoOverlay() const { return {}; }
+
+bool Evaluator::DoMeasuresMargins() const { return false; }
+
+std::vector<double> Evaluator::DoMargins(const EpisodeRecord&) const { return {}; }
+
+std::vector<double> Evaluator::Margins(const EpisodeRecord& episode) const {
+  const std::string where = "evaluator '" + ComponentName() + "'";
+  if (!MeasuresMargins()) throw Error(where + " measures no margins: its verdicts have no degree");
+  const LabelRecord verdicts = Evaluate(episode);  // validates the record too
+  std::vector<double> margins = DoMargins(episode);
+  if (static_cast<int>(margins.size()) != episode.num_learning) {
+    throw Error(where + " returned " + std::to_string(margins.size()) + " margins for " +
+                std::to_string(episode.num_learning) + " agents");
+  }
+  for (std::size_t i = 0; i < margins.size(); ++i) {
+    const bool good = verdicts.agents[i].verdict == Verdict::kGood;
+    if (std::isnan(margins[i]) || (good ? margins[i] < 0 : margins[i] > 0)) {
+      throw Error(where + ", episode " + std::to_string(episode.id) + ", agent " + std::to_string(i) + ": margin " +
+                  std::to_string(margins[i]) + " for a " + ToString(verdicts.agents[i].verdict) +
+                  " verdict (good needs >= 0, poor <= 0)");
+    }
+  }
+  return margins;
+}
 
 const char* ToString(FeedbackLevel level) { return level == FeedbackLevel::kAgent ? "agent" : "team"; }
 

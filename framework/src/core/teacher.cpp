@@ -36,8 +36,14 @@ Teacher::~Teacher() = default;
 
 void Teacher::Attach(std::shared_ptr<const Evaluator> evaluator) {
   if (!evaluator) throw Error("teacher '" + ComponentName() + "': attached to no evaluator");
+  const std::string refusal = Refusal(*evaluator);
+  if (!refusal.empty()) throw ConfigError("teacher '" + ComponentName() + "': " + refusal);
   evaluator_ = std::move(evaluator);
 }
+
+std::string Teacher::Refusal(const Evaluator& evaluator) const { return DoRefusal(evaluator); }
+
+std::string Teacher::DoRefusal(const Evaluator&) const { return ""; }
 
 std::string Teacher::DefaultSource() const {
   std::string params;

@@ -713,12 +713,12 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
   }
   md += Fig4(c, dir, base_policy, seeds.front());
   // Fine-tuning speed against plain training, measured in this run.
-  const double reference_rate = reference["env_steps"].get<double>() / reference["train_seconds"].get<double>();
+  const double reference_rate = EnvStepsPerSecond(reference);
   std::vector<double> rates, hook_share;
   for (const auto& criterion : c.criteria) {
     for (const int64_t seed : seeds) {
       const Json e = ReadJsonFile(dir + "/finetune/" + criterion + "_seed" + std::to_string(seed) + "/evaluation.json");
-      rates.push_back(e["env_steps"].get<double>() / e["train_seconds"].get<double>());
+      rates.push_back(EnvStepsPerSecond(e));
       double total = 0.0;
       for (const auto& [phase, seconds] : e["phase_seconds"].items()) total += seconds.get<double>();
       hook_share.push_back(e["phase_seconds"].value("reward_hook", 0.0) / std::max(total, 1e-9));

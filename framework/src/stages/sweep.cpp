@@ -20,6 +20,7 @@
 #include "prefmarl/core/plugin_loader.hpp"
 #include "prefmarl/stages/stage_commands.hpp"
 #include "prefmarl/stages/stages.hpp"
+#include "prefmarl/stages/train_stage.hpp"
 
 namespace prefmarl {
 namespace {
@@ -523,7 +524,7 @@ Json Figures(const std::string& command, const std::string& folder) {
   }
   const Json e = ReadJsonFile(folder + "/evaluation.json");
   f["env_steps"] = e["env_steps"];
-  f["env_steps_per_s"] = e["env_steps"].get<double>() / std::max(e["train_seconds"].get<double>(), 1e-9);
+  f["env_steps_per_s"] = EnvStepsPerSecond(e);
   auto scores = [&](const Json& evaluations, const std::string& prefix) {
     for (const Json& ev : evaluations) {
       const std::string actions = ev["actions"].get<std::string>();

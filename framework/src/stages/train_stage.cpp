@@ -203,6 +203,7 @@ ParamSpecs TrainEvaluationSpecs() {
 nlohmann::ordered_json TrainStageSummary::ToJson() const {
   nlohmann::ordered_json out = {{"run", run_dir},
                                 {"env_steps", env_steps},
+                                {"trained_env_steps", trained_env_steps},
                                 {"train_seconds", train_seconds},
                                 {"policy", policy_path},
                                 {"phase_seconds", nlohmann::ordered_json::object()},
@@ -216,9 +217,15 @@ nlohmann::ordered_json TrainStageSummary::ToJson() const {
   return out;
 }
 
+double EnvStepsPerSecond(const nlohmann::ordered_json& evaluation) {
+  const double steps = evaluation.contains("trained_env_steps") ? evaluation["trained_env_steps"].get<double>()
+                                                                : evaluation["env_steps"].get<double>();
+  return steps / std::max(evaluation["train_seconds"].get<double>(), 1e-9);
+}
+
 std::string TrainStageSummary::BriefReport() const {
-  std::string text = fmt::format("trained {} env steps in {:.1f} s ({:.0f} env steps/s)", env_steps, train_seconds,
-                                 env_steps / std::max(train_seconds, 1e-9));
+  std::string text = fmt::format("trained {} env steps in {:.1f} s ({:.0f} env steps/s)", trained_env_steps,
+                                 train_seconds, trained_env_steps / std::max(train_seconds, 1e-9));
   if (!evaluations.empty()) text += "; " + evaluations.front().BriefReport();
   return text;
 }
@@ -313,6 +320,7 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
     TrainStageSummary summary;
     summary.run_dir = run_path;
     summary.env_steps = trained.env_steps;
+    summary.trained_env_steps = trained.trained_env_steps;
     summary.train_seconds = trained.seconds;
     summary.phase_seconds = trained.phase_seconds;
     return summary;
@@ -328,6 +336,7 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
   summary.run_dir = run.Root();
   summary.policy_path = run.File("policy.h5");
   summary.env_steps = trained.env_steps;
+  summary.trained_env_steps = trained.trained_env_steps;
   summary.train_seconds = trained.seconds;
   summary.phase_seconds = trained.phase_seconds;
   SavePolicy(*algorithm, summary.policy_path);
@@ -355,8 +364,8 @@ TrainStageSummary RunTrainStage(const TrainStageOptions& options) {
   std::string report = fmt::format(
       "# Run {}\n\nTrained {} env steps in {:.0f} s ({:.0f} env steps/s) with `{}` on `{}`, seed {}. Config: "
       "`config.yaml`; curve: `learning_curve.svg`; figures: `evaluation.json`.\n\n",
-      name, trained.env_steps, trained.seconds, trained.env_steps / std::max(trained.seconds, 1e-9), algo_choice.name,
-      env_choice.name, seed);
+      name, trained.env_steps, trained.seconds, trained.trained_env_steps / std::max(trained.seconds, 1e-9),
+      algo_choice.name, env_choice.name, seed);
   if (!options.report_notes.empty()) report += options.report_notes + "\n\n";
   if (!summary.phase_seconds.empty()) {
     double total = 0.0;

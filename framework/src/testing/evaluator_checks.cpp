@@ -1,4 +1,7 @@
 // The Evaluator suite (conformance.hpp).
+#include <string>
+#include <vector>
+
 #include "check_list.hpp"
 #include "prefmarl/core/evaluator.hpp"
 #include "prefmarl/core/label_io.hpp"
@@ -68,6 +71,23 @@ std::vector<CheckResult> CheckEvaluator(const Registry& registry, const std::str
   checks.Run("refuses_unknown_parameters", [&] { conformance::RequireUnknownParameterRefused<Evaluator>(registry, name); });
 
   checks.Run("valid_overlay", [&] { evaluator->Overlay(); });  // Overlay() validates its shapes
+
+  // Margins() checks each value's count and its sign against the verdict; an evaluator that
+  // measures none has nothing to check.
+  if (evaluator->MeasuresMargins()) {
+    checks.Run("margins_agree_with_verdicts", [&] {
+      for (std::size_t k = 0; k < episodes.size(); ++k) {
+        std::vector<double> margins;
+        try {
+          margins = evaluator->Margins(episodes[k]);
+        } catch (const Error& e) {
+          Fail(std::string("margins: ") + e.what());
+        }
+        Require(margins == registry.Create<Evaluator>(name)->Margins(episodes[k]),
+                "episode " + std::to_string(episodes[k].id) + ": a second evaluator object measures other margins");
+      }
+    });
+  }
   return checks.Take();
 }
 

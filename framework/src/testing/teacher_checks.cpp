@@ -4,6 +4,7 @@
 #include <utility>
 
 #include "check_list.hpp"
+#include "prefmarl/core/error.hpp"
 #include "prefmarl/core/evaluator.hpp"
 #include "prefmarl/core/label_io.hpp"
 #include "prefmarl/core/teacher.hpp"
@@ -57,6 +58,31 @@ std::vector<CheckResult> CheckTeacher(const Registry& registry, const std::strin
     }
     Require(!evaluators.empty(), "a teacher answers from an evaluator's verdicts, and none is registered "
                                  "(put one on PREFMARL_PLUGIN_PATH)");
+  });
+  if (evaluators.empty()) return checks.Take();
+  // A teacher may refuse evaluators it cannot answer from (Teacher::Refusal): it is checked on
+  // those it accepts, and attaching a refused one must fail with its reason.
+  checks.Run("accepts_an_evaluator", [&] {
+    const auto probe = registry.Create<Teacher>(name);
+    std::vector<std::shared_ptr<const Evaluator>> accepted;
+    for (const auto& evaluator : evaluators) {
+      const std::string refusal = probe->Refusal(*evaluator);
+      if (refusal.empty()) {
+        accepted.push_back(evaluator);
+        continue;
+      }
+      try {
+        registry.Create<Teacher>(name)->Attach(evaluator);
+      } catch (const ConfigError& e) {
+        Require(std::string(e.what()).find(refusal) != std::string::npos,
+                "attaching evaluator '" + evaluator->ComponentName() + "' failed with '" + e.what() +
+                    "', not with its refusal '" + refusal + "'");
+        continue;
+      }
+      Fail("refuses evaluator '" + evaluator->ComponentName() + "' (" + refusal + ") but attaching it succeeds");
+    }
+    evaluators = std::move(accepted);
+    Require(!evaluators.empty(), "refuses every registered evaluator");
   });
   if (evaluators.empty()) return checks.Take();
   // One teacher object per evaluator, and a second set made afresh to compare against.

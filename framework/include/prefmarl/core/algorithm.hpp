@@ -69,8 +69,9 @@ struct TrainOptions {
 };
 
 struct TrainSummary {
-  int64_t env_steps = 0;
-  double seconds = 0.0;
+  int64_t env_steps = 0;          // at the end (a resumed run counts the steps before its resume too)
+  int64_t trained_env_steps = 0;  // trained by this invocation: env_steps less those a resume started from
+  double seconds = 0.0;           // this invocation's
   double final_success_rate = 0.0;
   // Where this invocation's time went, by phase in the algorithm's own words (IPPO: stepping,
   // inference, reward_hook, update, and allreduce with several ranks), for reports; may be empty.

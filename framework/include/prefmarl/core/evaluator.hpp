@@ -5,6 +5,8 @@
 // data, scores a policy (preference satisfaction) and explains its verdicts in a rendering.
 #pragma once
 
+#include <vector>
+
 #include "prefmarl/core/component.hpp"
 #include "prefmarl/core/episode.hpp"
 #include "prefmarl/core/labels.hpp"
@@ -28,11 +30,25 @@ class Evaluator : public Component {
   // (ValidateScene). The verdicts' evidence is drawn from the label records themselves.
   Scene Overlay() const;
 
+  // How far inside (> 0) or outside (< 0) its rule each learning agent was, in the criterion's
+  // own unit (each plugin documents it): large for a verdict a person sees at a glance, near 0
+  // for a borderline one. A simulated teacher can answer from it with some probability of error
+  // (teacher "stochastic"). -infinity for an agent poor by a rule that has no degree (a crash),
+  // +infinity for one good with nothing to measure. Validates the record; Error when the
+  // criterion measures none (MeasuresMargins() false), when the plugin returns another number of
+  // values, a NaN, or a sign that disagrees with Evaluate's verdict (good: >= 0, poor: <= 0).
+  std::vector<double> Margins(const EpisodeRecord& episode) const;
+  bool MeasuresMargins() const { return DoMeasuresMargins(); }
+
  protected:
   // Fills one AgentLabel per learning agent (size num_learning).
   virtual std::vector<AgentLabel> DoEvaluate(const EpisodeRecord& episode) const = 0;
   // The shapes of Overlay(); the default draws none.
   virtual Scene DoOverlay() const;
+  // Whether DoMargins is implemented; the default: no (the criterion's verdicts have no degree).
+  virtual bool DoMeasuresMargins() const;
+  // One value per learning agent (size num_learning); called only when DoMeasuresMargins().
+  virtual std::vector<double> DoMargins(const EpisodeRecord& episode) const;
 };
 
 }  // namespace prefmarl

@@ -49,8 +49,12 @@ class Teacher : public Component {
   static constexpr const char* kInterfaceName = "teacher";
   ~Teacher() override;
 
-  // The evaluator whose verdicts are the truth; Error when null. Attaching again replaces it.
+  // The evaluator whose verdicts are the truth; Error when null, ConfigError naming the reason
+  // when the teacher cannot answer from it (Refusal). Attaching again replaces it.
   void Attach(std::shared_ptr<const Evaluator> evaluator);
+  // Why this teacher cannot answer from `evaluator` (e.g. it needs the evaluator's margins), or
+  // empty when it can.
+  std::string Refusal(const Evaluator& evaluator) const;
   bool Attached() const { return evaluator_ != nullptr; }
 
   // Agent level: the verdicts of one episode (one AgentLabel per learning agent, as
@@ -82,6 +86,8 @@ class Teacher : public Component {
   // Called with the episodes in ascending id order, so that the answer does not depend on the
   // order they were given in.
   virtual TeamAnswer DoCompareTeams(const EpisodeRecord& first, const EpisodeRecord& second, Rng& rng) const = 0;
+  // The default accepts every evaluator.
+  virtual std::string DoRefusal(const Evaluator& evaluator) const;
 
  private:
   std::shared_ptr<const Evaluator> evaluator_;

@@ -73,6 +73,7 @@ struct TrainStageSummary {
   std::string run_dir;
   std::string policy_path;
   int64_t env_steps = 0;
+  int64_t trained_env_steps = 0;  // TrainSummary::trained_env_steps: the steps train_seconds covers
   double train_seconds = 0.0;
   std::vector<std::pair<std::string, double>> phase_seconds;  // TrainSummary::phase_seconds
   // The trained policy, greedy then sampled (empty when evaluation.episodes is 0).
@@ -84,6 +85,11 @@ struct TrainStageSummary {
   // "trained 2000000 env steps in 15 s (129000 env steps/s); success ... ".
   std::string BriefReport() const;
 };
+
+// Env steps per second of a run's evaluation.json: trained_env_steps over train_seconds, both of
+// the invocation that finished the run (files written before trained_env_steps existed: env_steps,
+// which overstates the rate of a resumed run).
+double EnvStepsPerSecond(const nlohmann::ordered_json& evaluation);
 
 // The scalar keys of a training config (name, runs_dir, seed, ...), for docs and checks.
 ParamSpecs TrainConfigSpecs();
