@@ -311,7 +311,8 @@ TEST(MarginsTest, CrossingMeasuresTheClosestApproachOrTheDeepestCrossing) {
   EXPECT_NEAR(cross[2], std::hypot(20.0, 450.0), 1e-9);
   // Touching is a crossing of depth 0; a hair away is good by the hair.
   const std::vector<double> touch = crossing->Margins(CrossingEpisode(2, 30.0, 50.0, 30.0, 0.0).Record());
-  EXPECT_EQ(touch[0], 0.0);
+  EXPECT_LE(touch[0], 0.0);  // minus a distance of 0, up to rounding in the segment arithmetic
+  EXPECT_NEAR(touch[0], 0.0, 1e-9);
   EXPECT_EQ(crossing->Evaluate(CrossingEpisode(2, 30.0, 50.0, 30.0, 0.0).Record()).agents[0].verdict, Verdict::kPoor);
   const std::vector<double> apart = crossing->Margins(CrossingEpisode(2, 30.0, 50.0, 30.0, 0.01).Record());
   EXPECT_NEAR(apart[0], 0.01, 1e-9);
