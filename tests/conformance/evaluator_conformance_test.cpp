@@ -29,6 +29,19 @@ INSTANTIATE_TEST_SUITE_P(AllEvaluators, EvaluatorConformance,
                          ::testing::ValuesIn(testing::ComponentNames(Evaluator::kInterfaceName)),
                          [](const ::testing::TestParamInfo<std::string>& info) { return info.param; });
 
+// Each case's call throws Error whose message contains the case's text.
+template <typename Fault, typename Call>
+void ExpectEachRefused(const std::vector<std::pair<Fault, std::string>>& cases, Call&& call) {
+  for (const auto& [fault, message] : cases) {
+    try {
+      call(fault);
+      ADD_FAILURE() << "accepted: " << message;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  }
+}
+
 // Breaks one promise each: what Evaluate() itself refuses.
 class BrokenEvaluator final : public Evaluator {
  public:
@@ -64,14 +77,7 @@ TEST(EvaluatorConformanceTest, BrokenLabelsAreRefusedByEvaluate) {
                                    ", outside the episode"},
       {Fault::kUnknownOtherAgent, "names agent " + std::to_string(episode.num_agents)},
       {Fault::kHalfAPoint, "gives only one coordinate of its point"}};
-  for (const auto& [fault, message] : cases) {
-    try {
-      BrokenEvaluator(fault).Evaluate(episode);
-      ADD_FAILURE() << "accepted: " << message;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
-    }
-  }
+  ExpectEachRefused(cases, [&](Fault fault) { BrokenEvaluator(fault).Evaluate(episode); });
 }
 
 // Every agent good, with margins that break one promise each: what Margins() refuses.
@@ -109,14 +115,7 @@ TEST(EvaluatorConformanceTest, BrokenMarginsAreRefusedByMargins) {
                              std::to_string(episode.num_learning) + " agents"},
       {Fault::kNegativeForGood, "agent 1: margin -0.500000 for a good verdict (good needs >= 0, poor <= 0)"},
       {Fault::kNan, "agent 1: margin nan for a good verdict"}};
-  for (const auto& [fault, message] : cases) {
-    try {
-      BrokenMargins(fault).Margins(episode);
-      ADD_FAILURE() << "accepted: " << message;
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
-    }
-  }
+  ExpectEachRefused(cases, [&](Fault fault) { BrokenMargins(fault).Margins(episode); });
 }
 
 TEST(EvaluatorConformanceTest, WrongEvaluatorsFailTheCheckOfTheirFault) {
