@@ -1,7 +1,7 @@
 // `prefmarl fit-reward --episodes E.h5 --labels L.jsonl --model NAME [--level agent|team] [--noise P]
-// [--seed S] [--ensemble K] [--bootstrap] [--set key=value ...] --out DIR [--resume]`: trains a reward
-// model (or an ensemble of K) with the Bradley-Terry loss (the framework's FitRewardStage) and writes
-// a run folder.
+// [--seed S] [--ensemble K] [--bootstrap] [--distill-from TEACHER.h5] [--set key=value ...] --out DIR
+// [--resume]`: trains a reward model (or an ensemble of K) with the Bradley-Terry loss, or distils a
+// teacher model into it (the framework's FitRewardStage), and writes a run folder.
 #include <iostream>
 
 #include "commands.hpp"
@@ -52,6 +52,9 @@ const CommandRegistration kFitReward("fit-reward", [](CLI::App& app, const Globa
                   "model); it scores with the members' mean");
   cmd->add_flag("--bootstrap", args->flags.bootstrap,
                 "Train each model on a bootstrap resample of the training episodes");
+  cmd->add_option("--distill-from", args->flags.distill_from,
+                  "Fit the model to this reward model's standardised rewards of the labelled episodes instead of to "
+                  "the labels (a smaller model for fine-tuning's online pass); the labels still split and score");
   std::string training_keys;
   for (const auto& spec : RewardTrainingSpecs()) training_keys += (training_keys.empty() ? "" : ", ") + spec.name;
   cmd->add_option("--set", args->flags.overrides,

@@ -176,6 +176,23 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
   EXPECT_EQ(table["train"].get<int>() + table["validation"].get<int>() + table["heldout"].get<int>(), 200);
   EXPECT_NE(ReadText(dir + "/report.md").find("on 300 episodes of their own (`finetune_dataset`, seed 8)"),
             std::string::npos);
+
+  // A distilled online model: it and what reads it run; the models it is distilled from do not.
+  const auto sixth = RunCli("reproduce " + kArgs + own_data + " --set 'reward.online_params={hidden: 4}' --out " + dir);
+  ASSERT_EQ(sixth.exit_code, 0) << sixth.output;
+  for (const auto& [stage, did] : StagesRan(dir)) {
+    const bool reads_online_models = stage.ends_with("_online") || stage.rfind("finetune/", 0) == 0 ||
+                                     stage.rfind("sweep/", 0) == 0 || stage == "correlation";
+    EXPECT_EQ(did, reads_online_models) << stage;
+  }
+  const auto online = ReadJson(dir + "/reward/crossing_agent_lstm_noise0_finetune_online/summary.json");
+  EXPECT_EQ(online["distilled_from"].get<std::string>(), dir + "/reward/crossing_agent_lstm_noise0_finetune/reward_model.h5");
+  EXPECT_LT(online["parameters"].get<int>(), ReadJson(dir + "/reward/crossing_agent_lstm_noise0_finetune/summary.json")["parameters"].get<int>());
+  EXPECT_NE(ReadText(dir + "/finetune/crossing_seed1/config.yaml").find("crossing_agent_lstm_noise0_finetune_online/reward_model.h5"),
+            std::string::npos);
+  EXPECT_NE(ReadText(dir + "/report.md").find("with `reward.online_params` hidden 4, distilled from each fine-tuning model"),
+            std::string::npos);
+  EXPECT_EQ(ReadJson(dir + "/results.json")["online_models"].size(), 2u);
 }
 
 TEST(Reproduce, AKilledRunContinuesItsTrainingStageAndEndsAsAnUninterruptedOne) {
@@ -226,6 +243,9 @@ TEST(Reproduce, ABadConfigIsRefusedBeforeAnythingIsWritten) {
   ExpectRefusal("reproduce " + kArgs + " --set finetune.lambda=2e6 --out " + out, "'lambda' must be in [0, 1e+06]", out);
   ExpectRefusal("reproduce " + kArgs + " --set datset.episodes=3 --out " + out, "datset", out);
   ExpectRefusal("reproduce " + kArgs + " --set finetune_dataset.episodes=-5 --out " + out, "finetune_dataset", out);
+  ExpectRefusal("reproduce " + kArgs + " --set 'reward.online_training={max_epochs: 3}' --out " + out,
+                "'reward.online_training' needs 'reward.online_params'", out);
+  ExpectRefusal("reproduce " + kArgs + " --set 'reward.online_params={hiden: 4}' --out " + out, "hiden", out);
   // tiny.yaml without reward.finetune_training: the fine-tuning models are Table II's.
   const std::string tiny = ReadText(std::string(PREFMARL_REPRODUCE_TEST_DIR) + "/tiny.yaml");
   const std::size_t line = tiny.find("  finetune_training:");

@@ -18,17 +18,9 @@
 namespace prefmarl {
 namespace {
 
-// action_mix's training on 120 random episodes with planted labels: every epoch, large steps.
-RewardTrainingOptions Options() {
-  RewardTrainingOptions options;
-  options.max_epochs = 3;
-  options.patience = 3;
-  options.batch_episodes = 8;
-  options.learning_rate = 0.05;
-  options.threads = 1;
-  options.seed = 4;
-  return options;
-}
+// action_mix trained on 120 random episodes with planted labels (SmallProblemOptions: every epoch,
+// large steps), with this seed.
+constexpr uint64_t kSeed = 4;
 
 struct Fitted {
   std::shared_ptr<RewardEnsemble> ensemble;
@@ -40,9 +32,9 @@ Fitted FitEnsemble(int size, bool bootstrap) {
   const std::vector<EpisodeRecord> records = RandomEpisodes(120, 6);
   Fitted f;
   f.ensemble = std::make_shared<RewardEnsemble>(LoadedRegistry(), "action_mix", YAML::Node(), size);
-  f.ensemble->Configure(UsvInputs(), Options().seed);
+  f.ensemble->Configure(UsvInputs(), kSeed);
   f.data = InMemoryData(*f.ensemble, records, LeftTurnLabels(records));
-  RewardTrainingOptions options = Options();
+  RewardTrainingOptions options = SmallProblemOptions(3, kSeed);
   options.bootstrap = bootstrap;
   f.summary = TrainRewardEnsemble(*f.ensemble, f.data, options);
   return f;
@@ -90,9 +82,9 @@ TEST(RewardEnsemble, MemberZeroIsTheSingleModelOfTheSameSeed) {
   const Fitted f = FitEnsemble(2, false);
   const std::vector<EpisodeRecord> records = RandomEpisodes(120, 6);
   auto single = LoadedRegistry().Create<RewardModel>("action_mix");
-  single->Configure(UsvInputs(), Options().seed);
+  single->Configure(UsvInputs(), kSeed);
   const RewardData data = InMemoryData(*single, records, LeftTurnLabels(records));
-  const RewardTrainingSummary alone = TrainRewardModel(*single, data, Options());
+  const RewardTrainingSummary alone = TrainRewardModel(*single, data, SmallProblemOptions(3, kSeed));
   EXPECT_EQ(alone.rewards, f.summary.members[0].rewards);
   EXPECT_EQ(alone.heldout.accuracy, f.summary.members[0].heldout.accuracy);
   EXPECT_EQ(single->Scale().mean, f.ensemble->Member(0).Scale().mean);

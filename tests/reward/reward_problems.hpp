@@ -57,6 +57,18 @@ inline std::vector<LabelRecord> LeftTurnLabels(const std::vector<EpisodeRecord>&
   return labels;
 }
 
+// The linear model's training on these small problems: every epoch run, large steps, one thread.
+inline RewardTrainingOptions SmallProblemOptions(int epochs, uint64_t seed = 1) {
+  RewardTrainingOptions options;
+  options.seed = seed;
+  options.max_epochs = epochs;
+  options.patience = epochs;
+  options.batch_episodes = 8;
+  options.learning_rate = 0.05;
+  options.threads = 1;
+  return options;
+}
+
 inline RewardData InMemoryData(RewardModel& model, const std::vector<EpisodeRecord>& records, std::vector<LabelRecord> labels) {
   RewardData data;
   data.episodes_path = "<memory>";

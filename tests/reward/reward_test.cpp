@@ -176,17 +176,6 @@ TEST(RewardModels, GnnGruAugmentsTrainingEpisodesWithSymmetriesOfTheGame) {
   EXPECT_GE(shuffled, 30) << "the draws shuffle the evaders";
 }
 
-// The linear model's training on these small problems: every epoch run, large steps, one thread.
-RewardTrainingOptions SmallProblemOptions(int epochs) {
-  RewardTrainingOptions options;
-  options.max_epochs = epochs;
-  options.patience = epochs;
-  options.batch_episodes = 8;
-  options.learning_rate = 0.05;
-  options.threads = 1;
-  return options;
-}
-
 TEST(RewardTraining, ALinearModelLearnsAPlantedPreferenceAndTeamPairsUseTheSameBudget) {
   const std::vector<EpisodeRecord> records = RandomEpisodes(200, 4);
   auto model = LoadedRegistry().Create<RewardModel>("action_mix");

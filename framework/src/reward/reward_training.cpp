@@ -83,6 +83,13 @@ class BatchMaker {
     }
   }
 
+  // Agent level, every episode of `ids` whether it has pairs or not (distillation's batches).
+  BatchMaker(const RewardData& data, std::span<const int64_t> ids, int batch_episodes)
+      : data_(data), level_(FeedbackLevel::kAgent), batch_episodes_(batch_episodes), episodes_(ids.begin(), ids.end()) {
+    for (const int64_t id : ids) by_episode_[id];
+    std::sort(episodes_.begin(), episodes_.end());
+  }
+
   std::vector<Batch> Epoch(Rng& rng) {
     std::vector<Batch> batches;
     const int P = data_.inputs.num_learning;
@@ -159,8 +166,8 @@ class BatchMaker {
   std::vector<PreferencePair> pairs_;
   FeedbackLevel level_;
   int batch_episodes_;
-  std::unordered_map<int64_t, std::vector<std::size_t>> by_episode_;
   std::vector<int64_t> episodes_;
+  std::unordered_map<int64_t, std::vector<std::size_t>> by_episode_;
   // Team level: the shuffled order of all pairs, and how far the epochs have taken it.
   std::size_t episodes_in_pairs_ = 0, next_pair_ = 0;
   std::vector<std::size_t> team_order_;
@@ -429,6 +436,22 @@ void RequireTrainable(const RewardModel& model, const RewardData& data, const Re
   }
 }
 
+// Mean squared error of `rewards` to `targets` over every agent of `episodes` (both [data position][agent]).
+double SquaredError(const RewardData& data, const std::vector<std::vector<float>>& rewards,
+                    const std::vector<std::vector<float>>& targets, std::span<const int64_t> episodes) {
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (const int64_t id : episodes) {
+    const std::size_t k = data.index.at(id);
+    for (std::size_t i = 0; i < rewards[k].size(); ++i) {
+      const double d = static_cast<double>(rewards[k][i]) - targets[k][i];
+      sum += d * d;
+      ++n;
+    }
+  }
+  return n == 0 ? 0.0 : sum / static_cast<double>(n);
+}
+
 }  // namespace
 
 RewardScale RewardScaleOver(const RewardData& data, const std::vector<std::vector<float>>& rewards,
@@ -462,6 +485,12 @@ EpochPlan PlanEpochs(const RewardTrainingOptions& options, std::size_t steps_per
 PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, const PairTrainingInput& input,
                                 const RewardTrainingOptions& options) {
   RequireTrainable(model, data, options);
+  const bool distilled = input.targets != nullptr;
+  if (distilled && (options.level != FeedbackLevel::kAgent || input.targets->size() != data.episodes.size())) {
+    throw ConfigError(fmt::format("reward training on {}: distillation fits each agent's reward, at the agent level, "
+                                  "to targets of every episode ({} given for {})",
+                                  data.episodes_path, input.targets->size(), data.episodes.size()));
+  }
   if (input.train_pairs.empty() || input.validation_pairs.empty()) {
     throw ConfigError(fmt::format("reward training on {}: {} training and {} validation pairs; both parts need pairs",
                                   data.episodes_path, input.train_pairs.size(), input.validation_pairs.size()));
@@ -497,14 +526,16 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
     adam.AddGroup(groups[g], static_cast<float>(options.learning_rate * group_scales[g]));
   }
   double learning_rate = options.learning_rate;
-  BatchMaker batches(data, input.train_pairs, options.level, options.batch_episodes);
+  BatchMaker batches = distilled ? BatchMaker(data, input.train_episodes, options.batch_episodes)
+                                 : BatchMaker(data, input.train_pairs, options.level, options.batch_episodes);
+  std::vector<float> batch_targets;
   Rng order_rng(DeriveSeed(options.seed, kOrderStream)), augment_rng(DeriveSeed(options.seed, kAugmentStream));
   std::vector<EncodedEpisode> augmented;  // grow-only: copies reuse their buffers
   std::vector<const EncodedEpisode*> scored;
   nn::Tape tape;
   std::vector<nn::Matrix> best = CopyValues(params), average;
   if (options.weight_average > 0.0) average = best;
-  double best_nll = std::numeric_limits<double>::infinity();
+  double best_loss = std::numeric_limits<double>::infinity();
   int since_best = 0;
   int64_t episodes_seen = 0;
   double train_seconds = 0.0;
@@ -540,7 +571,19 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
       if (options.level == FeedbackLevel::kTeam) {
         scores = nn::ScatterAddRows(scores, batch.team_of_row, static_cast<int>(batch.episodes.size()));
       }
-      const nn::Var loss = nn::BradleyTerryLoss(scores, batch.better, batch.worse);
+      nn::Var loss;
+      std::size_t loss_weight = batch.better.size();
+      if (distilled) {
+        batch_targets.clear();
+        for (const EncodedEpisode* episode : batch.episodes) {
+          const std::vector<float>& t = (*input.targets)[data.index.at(episode->id)];
+          batch_targets.insert(batch_targets.end(), t.begin(), t.end());
+        }
+        loss = nn::MeanSquaredError(scores, tape.Constant(batch_targets.data(), scores.rows(), 1));
+        loss_weight = batch_targets.size();
+      } else {
+        loss = nn::BradleyTerryLoss(scores, batch.better, batch.worse);
+      }
       adam.ZeroGrad();
       tape.Backward(loss);
       if (options.max_grad_norm > 0.0) adam.ClipGradNorm(static_cast<float>(options.max_grad_norm));
@@ -551,8 +594,8 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
             std::min(options.weight_average, (1.0 + static_cast<double>(total_steps)) / (10.0 + static_cast<double>(total_steps))));
         for (std::size_t k = 0; k < params.size(); ++k) average[k] = decay * average[k] + (1.0f - decay) * params[k]->value;
       }
-      loss_sum += tape.Value(loss)(0, 0) * static_cast<double>(batch.better.size());
-      loss_pairs += batch.better.size();
+      loss_sum += tape.Value(loss)(0, 0) * static_cast<double>(loss_weight);
+      loss_pairs += loss_weight;
       episodes_seen += static_cast<int64_t>(batch.episodes.size());
       ++total_steps;
     }
@@ -564,7 +607,16 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
     nlohmann::ordered_json row;
     row["epoch"] = epoch;
     row["max_epochs"] = plan.epochs;
-    row["train_nll"] = loss_sum / static_cast<double>(std::max<std::size_t>(1, loss_pairs));
+    const double train_loss = loss_sum / static_cast<double>(std::max<std::size_t>(1, loss_pairs));
+    // What early stopping watches: the validation pairs' NLL, or a distilled fit's squared error.
+    double validation_loss = validation.nll;
+    if (distilled) {
+      validation_loss = SquaredError(data, rewards, *input.targets, input.validation_episodes);
+      row["train_mse"] = train_loss;
+      row["validation_mse"] = validation_loss;
+    } else {
+      row["train_nll"] = train_loss;
+    }
     row["validation_nll"] = validation.nll;
     row["validation_accuracy"] = validation.accuracy;
     if (options.heldout_curve) row["heldout_accuracy"] = ScorePairs(data, rewards, input.heldout_pairs).accuracy;
@@ -573,12 +625,16 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
     result.history.push_back(row);
     if (options.on_epoch) options.on_epoch(row);
     result.epochs = epoch;
-    if (validation.nll < best_nll) {
-      best_nll = validation.nll;
+    if (validation_loss < best_loss) {
+      best_loss = validation_loss;
       best = CopyValues(params);
       result.best_epoch = epoch;
-      result.train_nll = row["train_nll"];
+      result.train_nll = distilled ? std::numeric_limits<double>::quiet_NaN() : train_loss;
       result.validation_nll = validation.nll;
+      if (distilled) {
+        result.train_mse = train_loss;
+        result.validation_mse = validation_loss;
+      }
       since_best = 0;
     } else if (++since_best >= plan.patience) {
       break;
@@ -591,7 +647,8 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
   return result;
 }
 
-RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& data, const RewardTrainingOptions& options) {
+RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& data, const RewardTrainingOptions& options,
+                                       const std::vector<std::vector<float>>* targets) {
   RequireTrainable(model, data, options);
   const auto start = Clock::now();
   RewardTrainingSummary summary;
@@ -657,15 +714,20 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   input.validation_episodes = carve.eval;
   input.heldout_pairs = heldout_pairs;
   input.heldout_episodes = split.eval;
+  input.targets = targets;
   PairTrainingResult fit = TrainOnPairs(model, data, input, options);
   summary.epochs = fit.epochs;
   summary.best_epoch = fit.best_epoch;
   summary.train_nll = fit.train_nll;
   summary.validation_nll = fit.validation_nll;
+  summary.train_mse = fit.train_mse;
+  summary.validation_mse = fit.validation_mse;
   summary.history = std::move(fit.history);
 
   summary.rewards = PredictRewards(model, data);
   const auto& rewards = summary.rewards;
+  // A distilled fit never scored its training pairs: their NLL, for the report, from the final model.
+  if (targets) summary.train_nll = ScorePairs(data, rewards, train_pairs).nll;
   summary.heldout = ScorePairs(data, rewards, heldout_pairs);
   summary.scale = RewardScaleOver(data, rewards, split.train);
   model.SetScale(summary.scale);
@@ -673,6 +735,22 @@ RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& dat
   summary.seconds = Seconds(start);
   summary.episodes_per_second = fit.episodes_per_second;
   return summary;
+}
+
+std::vector<std::vector<float>> DistillationTargets(RewardModel& teacher, const RewardData& data) {
+  if (data.labels.empty()) {
+    throw ConfigError("distillation: " + data.episodes_path + " comes with team-level records; a teacher is distilled "
+                      "on agent-level label records");
+  }
+  const RewardData own = LoadRewardData(data.episodes_path, "the labels", data.labels, teacher);
+  const std::vector<std::vector<float>> rewards = PredictRewards(teacher, own);
+  const RewardScale scale = teacher.Scale();
+  std::vector<std::vector<float>> targets(data.episodes.size());
+  for (std::size_t k = 0; k < own.episodes.size(); ++k) {
+    std::vector<float>& t = targets[data.index.at(own.episodes[k].id)];
+    for (const float r : rewards[k]) t.push_back(static_cast<float>((r - scale.mean) / scale.std));
+  }
+  return targets;
 }
 
 RewardEnsembleSummary TrainRewardEnsemble(RewardEnsemble& ensemble, const RewardData& data,
@@ -725,6 +803,10 @@ nlohmann::ordered_json RewardTrainingSummary::ToJson() const {
   j["best_epoch"] = best_epoch;
   j["train_nll"] = train_nll;
   j["validation_nll"] = validation_nll;
+  if (std::isfinite(train_mse)) {
+    j["train_mse"] = train_mse;
+    j["validation_mse"] = validation_mse;
+  }
   j["heldout_accuracy"] = heldout.accuracy;
   j["heldout_nll"] = heldout.nll;
   j["reward_mean"] = scale.mean;
@@ -790,9 +872,14 @@ LearnedRewardHook::LearnedRewardHook(RewardModel& model, float lambda) : model_(
   }
 }
 
-void LearnedRewardHook::OnReset(const Environment& env) { model_.Begin(env); }
+// At lambda 0 the learned reward adds nothing, so the model is not run: a lambda-0 control (a
+// sweep's first point) costs what plain training costs, with the same result.
+void LearnedRewardHook::OnReset(const Environment& env) {
+  if (lambda_ > 0.0f) model_.Begin(env);
+}
 
 void LearnedRewardHook::AddRewards(const Environment& env, std::span<const int32_t> actions, std::span<float> rewards) {
+  if (lambda_ == 0.0f) return;
   model_.Observe(env, actions);
   const auto terminal = model_.TerminalRewards();
   const auto done = env.AgentDone();

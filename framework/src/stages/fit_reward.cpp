@@ -30,8 +30,9 @@ const std::vector<std::string> kRunFiles = {"reward_model.h5", "summary.json", "
 
 // metrics.csv's columns; member only for an ensemble, heldout_accuracy only with the
 // heldout_curve diagnostic.
-std::vector<std::string> MetricColumns(bool ensemble, bool heldout_curve) {
-  std::vector<std::string> columns = {"epoch", "train_nll", "validation_nll", "validation_accuracy"};
+std::vector<std::string> MetricColumns(bool ensemble, bool heldout_curve, bool distilled) {
+  std::vector<std::string> columns = distilled ? std::vector<std::string>{"epoch", "train_mse", "validation_mse", "validation_nll", "validation_accuracy"}
+                                               : std::vector<std::string>{"epoch", "train_nll", "validation_nll", "validation_accuracy"};
   if (ensemble) columns.insert(columns.begin(), "member");
   if (heldout_curve) columns.push_back("heldout_accuracy");
   columns.insert(columns.end(), {"learning_rate", "seconds"});
@@ -203,8 +204,10 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   std::string error;
   if (!options.training.IsValid(&error)) throw ConfigError("fit-reward: " + error);
   if (options.out_dir.empty()) throw ConfigError("fit-reward: no output folder (--out)");
-  CheckOutputFolder(options.out_dir, {{"--episodes", options.episodes_path}, {"--labels", options.labels_path}},
-                    RunFolderNames(kRunFiles));
+  const bool distilled = !options.distill_from.empty();
+  std::vector<NamedInput> inputs = {{"--episodes", options.episodes_path}, {"--labels", options.labels_path}};
+  if (distilled) inputs.push_back({"--distill-from", options.distill_from});
+  CheckOutputFolder(options.out_dir, inputs, RunFolderNames(kRunFiles));
   std::error_code ec;
   const bool has_run = std::filesystem::exists(options.out_dir + "/config.yaml", ec);
   if (has_run && std::filesystem::exists(options.out_dir + "/report.md", ec)) {
@@ -232,6 +235,18 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   }
   RewardTrainingOptions training = options.training;
   training.level = options.level.empty() ? model->DefaultLevel() : FeedbackLevelFromString(options.level);
+  std::shared_ptr<RewardModel> teacher;
+  if (distilled) {
+    if (members > 1 || training.level != FeedbackLevel::kAgent) {
+      throw ConfigError(fmt::format("fit-reward: --distill-from fits one model to the teacher's per-agent rewards, at the "
+                                    "agent level; drop --ensemble {} and --level {}",
+                                    members, ToString(training.level)));
+    }
+    if (!std::filesystem::is_regular_file(options.distill_from)) {
+      throw ConfigError("fit-reward: --distill-from '" + options.distill_from + "' is not a file (a reward model, .h5)");
+    }
+    teacher = RewardModel::Load(options.distill_from, registry);
+  }
   LabelFileRecords labels = ReadAnyLabelFile(options.labels_path);
   if (labels.agent.empty() && labels.team.empty()) {
     throw ConfigError("fit-reward: " + options.labels_path + " holds no label records");
@@ -246,6 +261,8 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
       labels.team.empty()
           ? LoadRewardData(options.episodes_path, options.labels_path, std::move(labels.agent), *model, training.seed)
           : LoadRewardData(options.episodes_path, options.labels_path, std::move(labels.team), *model, training.seed);
+  const std::vector<std::vector<float>> targets = distilled ? DistillationTargets(*teacher, data) : std::vector<std::vector<float>>{};
+  teacher.reset();
   const double load_seconds = Seconds(load_start);
 
   YAML::Node config(YAML::NodeType::Map);
@@ -260,8 +277,12 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   config["noise"] = training.noise;
   config["seed"] = training.seed;
   config["training"] = RewardTrainingOptionsYaml(training);
-  const RunDirectory run = RunDirectory::Open(options.out_dir, config, options.resume,
-                                              {{"episodes", options.episodes_path}, {"labels", options.labels_path}});
+  std::vector<RunInput> recorded_inputs = {{"episodes", options.episodes_path}, {"labels", options.labels_path}};
+  if (distilled) {
+    config["distill_from"] = options.distill_from;
+    recorded_inputs.push_back({"distill_from", options.distill_from});
+  }
+  const RunDirectory run = RunDirectory::Open(options.out_dir, config, options.resume, recorded_inputs);
   Log().info("fit-reward: {}{} ({} parameters) on {} episodes of '{}' from {}, {}-level pairs, noise {:g} %; features {:.1f} MB, "
              "loaded in {:.1f} s",
              options.model, ensemble ? fmt::format(", an ensemble of {}{}", members, training.bootstrap ? " on bootstrap resamples" : "") : "",
@@ -269,7 +290,8 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
              options.episodes_path, ToString(training.level), 100.0 * training.noise, data.FeatureBytes() / 1e6,
              load_seconds);
 
-  const std::vector<std::string> columns = MetricColumns(ensemble != nullptr, training.heldout_curve);
+  if (distilled) Log().info("fit-reward: distilling {} (its standardised rewards of these episodes)", options.distill_from);
+  const std::vector<std::string> columns = MetricColumns(ensemble != nullptr, training.heldout_curve, distilled);
   MetricsCsv metrics(run.File("metrics.csv"), columns);
   const auto train_start = Clock::now();
   training.on_epoch = [&](const nlohmann::ordered_json& row) {
@@ -283,9 +305,12 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
     const double per_epoch = Seconds(train_start) / epochs_so_far;
     const std::string heldout = row.contains("heldout_accuracy") ? " | held-out accuracy " + Percent(row["heldout_accuracy"]) : "";
     const std::string member = row.contains("member") ? fmt::format("member {} of {} | ", member_index, members) : "";
-    Log().info("{}epoch {:>3}/{} | train NLL {:.4f} | validation NLL {:.4f}, accuracy {}{} | {:.1f} s/epoch, at most {:.0f} s left",
-               member, epoch, max_epochs, row["train_nll"].get<double>(), row["validation_nll"].get<double>(),
-               Percent(row["validation_accuracy"]), heldout, per_epoch,
+    const std::string losses = distilled ? fmt::format("train MSE {:.4f} | validation MSE {:.4f}, NLL {:.4f}", row["train_mse"].get<double>(),
+                                                       row["validation_mse"].get<double>(), row["validation_nll"].get<double>())
+                                         : fmt::format("train NLL {:.4f} | validation NLL {:.4f}", row["train_nll"].get<double>(),
+                                                       row["validation_nll"].get<double>());
+    Log().info("{}epoch {:>3}/{} | {}, accuracy {}{} | {:.1f} s/epoch, at most {:.0f} s left", member, epoch, max_epochs,
+               losses, Percent(row["validation_accuracy"]), heldout, per_epoch,
                per_epoch * (static_cast<double>(std::max(1, members)) * max_epochs - epochs_so_far));
   };
   FitRewardSummary summary;
@@ -294,7 +319,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
     summary.training = std::move(fitted.ensemble);
     summary.members = std::move(fitted.members);
   } else {
-    summary.training = TrainRewardModel(*model, data, training);
+    summary.training = TrainRewardModel(*model, data, training, distilled ? &targets : nullptr);
   }
   summary.scores = ScoreRewards(data, summary.training.rewards);
   summary.optimum = BradleyTerryOptimum(summary.training.training_pairs);
@@ -303,10 +328,12 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   summary.feature_bytes = data.FeatureBytes();
   summary.load_seconds = load_seconds;
   summary.model_path = run.File("reward_model.h5");
-  model->Save(summary.model_path, {{"episodes", options.episodes_path},
-                                   {"dataset", data.dataset},
-                                   {"criterion", data.criterion},
-                                   {"feedback_level", ToString(training.level)}});
+  std::vector<std::pair<std::string, std::string>> metadata = {{"episodes", options.episodes_path},
+                                                 {"dataset", data.dataset},
+                                                 {"criterion", data.criterion},
+                                                 {"feedback_level", ToString(training.level)}};
+  if (distilled) metadata.emplace_back("distilled_from", options.distill_from);
+  model->Save(summary.model_path, metadata);
 
   nlohmann::ordered_json json = summary.training.ToJson();
   json["criterion"] = data.criterion;
@@ -316,6 +343,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   json["optimum_train_nll"] = summary.optimum.mean_nll;
   json["optimum_pairs_in_cycles"] = summary.optimum.pairs_in_cycles;
   json["heldout_reward_mean"] = summary.scores.ToJson(data, false)["heldout_reward_mean"];
+  if (distilled) json["distilled_from"] = options.distill_from;
   if (ensemble) {
     json["ensemble"] = members;
     json["bootstrap"] = training.bootstrap;
@@ -324,14 +352,17 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   WriteFileAtomically(run.File("summary.json"), json.dump(2) + "\n");
 
   ChartOptions curve;
-  curve.title = "Bradley-Terry NLL per epoch";
+  curve.title = distilled ? "Squared error to the teacher per epoch" : "Bradley-Terry NLL per epoch";
   curve.x_label = "epoch";
-  curve.y_label = "mean NLL per pair";
+  curve.y_label = distilled ? "mean squared error per agent (teacher's sd units)" : "mean NLL per pair";
   // An ensemble's metrics.csv holds every member's epochs (its member column): no one curve.
   try {
     if (!ensemble) {
       WriteFileAtomically(run.File("learning_curve.svg"),
-                          CsvLinePlotSvg(run.File("metrics.csv"), "epoch", {"train_nll", "validation_nll"}, curve));
+                          CsvLinePlotSvg(run.File("metrics.csv"), "epoch",
+                                         distilled ? std::vector<std::string>{"train_mse", "validation_mse"}
+                                                   : std::vector<std::string>{"train_nll", "validation_nll"},
+                                         curve));
     }
   } catch (const FileError& e) {
     Log().warn("no learning curve: {}", e.what());
@@ -358,7 +389,7 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
       "- **Held-out accuracy {}** (NLL {:.4f}); training NLL {:.4f}, validation NLL {:.4f}.\n"
       "- Predicted reward over the training split: mean {:.4f}, std {:.4f} (fine-tuning standardises with these).\n"
       "- Bradley-Terry optimum on the training pairs (one free score per {}, Ceres): mean NLL {:.4f}, against the "
-      "network's {:.4f}; {}.\n{}\n"
+      "network's {:.4f}; {}.\n{}{}\n"
       "Files: `reward_model.h5`, `metrics.csv`, {}{}`summary.json`, `config.yaml`.\n",
       options.model, data.criterion, options.episodes_path, data.episodes.size(), options.labels_path,
       ToString(t.level), 100.0 * t.noise, t.flipped, t.train_episodes, t.validation_episodes, t.heldout_episodes,
@@ -367,6 +398,11 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
       t.episodes_per_second, load_seconds, Percent(t.heldout.accuracy), t.heldout.nll, t.train_nll, t.validation_nll,
       t.scale.mean, t.scale.std, t.level == FeedbackLevel::kAgent ? agent + " of an episode" : "team (episode)",
       summary.optimum.mean_nll, t.train_nll, CyclesSentence(summary.optimum), EnsembleLines(summary, training.bootstrap),
+      distilled ? fmt::format("- **Distilled from `{}`**: fitted by least squares to its rewards, standardised with its scale, "
+                              "of every training episode, instead of to the labels (which chose the split and score it): "
+                              "mean squared error {:.4f} (training) and {:.4f} (validation) in the teacher's sd units.\n",
+                              options.distill_from, t.train_mse, t.validation_mse)
+                : "",
       ensemble ? "" : "`learning_curve.svg`, ", given_pairs ? "" : "`reward_histogram.svg` (held-out good vs poor), ");
   WriteFileAtomically(run.File("report.md"), report);
   Log().info("fit-reward: {}", summary.BriefReport());

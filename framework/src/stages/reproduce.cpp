@@ -144,10 +144,30 @@ struct Config {
   std::string FirstModel() const { return reward.GetStrings("models").front(); }
   bool separate_finetune_models = false;  // reward.finetune_training given
   bool HasFinetuneDataset() const { return finetune_dataset.GetInt("episodes") > 0; }
+  // reward.online_params given: fine-tuning's online reward is the first model with these
+  // parameters over its own, distilled from the fine-tuning model (fit-reward --distill-from) with
+  // reward.online_training's options over reward.training.
+  bool distil_online = false;
+  YAML::Node online_params;
+  Params online_training;
 
+  // The model fine-tuning is given the rewards of (and Table IV scores): the fitted one, or its
+  // distilled student.
+  Cell FinetuneCell(const std::string& criterion) const { return {criterion, "agent", FirstModel(), 0, separate_finetune_models}; }
+  std::string TeacherPath(const std::string& dir, const std::string& criterion) const {
+    return dir + "/reward/" + FinetuneCell(criterion).Name() + "/reward_model.h5";
+  }
+  std::string OnlineFolder(const std::string& dir, const std::string& criterion) const {
+    return dir + "/reward/" + FinetuneCell(criterion).Name() + "_online";
+  }
   std::string RewardModelPath(const std::string& dir, const std::string& criterion) const {
-    return dir + "/reward/" + Cell{criterion, "agent", FirstModel(), 0, separate_finetune_models}.Name() +
-           "/reward_model.h5";
+    return distil_online ? OnlineFolder(dir, criterion) + "/reward_model.h5" : TeacherPath(dir, criterion);
+  }
+  // The first model's parameters with reward.online_params over them.
+  YAML::Node OnlineModelParams() const {
+    YAML::Node merged = YAML::Clone(model_params[FirstModel()].IsDefined() ? model_params[FirstModel()] : YAML::Node(YAML::NodeType::Map));
+    for (const auto& entry : online_params) merged[entry.first.as<std::string>()] = entry.second;
+    return merged;
   }
 };
 
@@ -199,11 +219,22 @@ Config ReadConfig(const ReproduceOptions& options) {
     }
     return merged;
   };
-  const YAML::Node finetune_training = over_training("finetune_training"), team_training = over_training("team_training");
+  const YAML::Node finetune_training = over_training("finetune_training"), team_training = over_training("team_training"),
+                   online_training = over_training("online_training");
+  c.distil_online = reward_given["online_params"].IsDefined();
+  if (!c.distil_online && reward_given["online_training"].IsDefined()) {
+    throw ConfigError(where + ": 'reward.online_training' needs 'reward.online_params' (the distilled model's parameters)" +
+                      OriginNote(reward_given["online_training"]));
+  }
+  c.online_params = Section(reward_given, "online_params");
+  if (!c.online_params.IsMap()) {
+    throw ConfigError(where + ": 'reward.online_params' must be a mapping of parameter: value" + OriginNote(c.online_params));
+  }
   YAML::Node reward(YAML::NodeType::Map);
   for (const auto& entry : reward_given) {
     const std::string key = entry.first.as<std::string>();
-    if (key != "training" && key != "finetune_training" && key != "team_training" && key != "params") {
+    if (key != "training" && key != "finetune_training" && key != "team_training" && key != "params" &&
+        key != "online_params" && key != "online_training") {
       reward[key] = entry.second;
     }
   }
@@ -212,6 +243,10 @@ Config ReadConfig(const ReproduceOptions& options) {
   c.finetune_training =
       Params::Resolve(RewardTrainingSpecs(), finetune_training, where + ": 'reward.finetune_training'");
   c.team_training = Params::Resolve(RewardTrainingSpecs(), team_training, where + ": 'reward.team_training'");
+  c.online_training = Params::Resolve(RewardTrainingSpecs(), online_training, where + ": 'reward.online_training'");
+  if (c.distil_online && (c.online_training.GetInt("ensemble") != 1)) {
+    throw ConfigError(where + ": 'reward.online_training': ensemble must be 1; the distilled model is one model");
+  }
   if (c.HasFinetuneDataset() && !c.separate_finetune_models) {
     throw ConfigError(where + ": 'finetune_dataset' needs 'reward.finetune_training': without it the fine-tuning "
                       "models are Table II's, trained on 'dataset'");
@@ -233,6 +268,7 @@ Config ReadConfig(const ReproduceOptions& options) {
   for (const auto& model : c.reward.GetStrings("models")) {
     registry.Create<RewardModel>(model, Section(c.model_params, model));
   }
+  if (c.distil_online) registry.Create<RewardModel>(c.FirstModel(), c.OnlineModelParams());
   if (c.base_training.GetString("config").empty() && !fs::is_regular_file(c.base_policy)) {
     throw ConfigError(where + ": 'base_policy': '" + c.base_policy + "' is not a file");
   }
@@ -265,7 +301,7 @@ Config ReadConfig(const ReproduceOptions& options) {
   }
   // Fine-tuning needs the first model's agent-level, noise-free cell of every criterion.
   for (const auto& criterion : c.criteria) {
-    const Cell needed{criterion, "agent", models.front(), 0, c.separate_finetune_models};
+    const Cell needed = c.FinetuneCell(criterion);
     if (std::none_of(c.cells.begin(), c.cells.end(), [&](const Cell& k) { return k.Name() == needed.Name(); })) {
       c.cells.push_back(needed);
     }
@@ -575,6 +611,28 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
     }
     md.back() = '\n';
   }
+  if (c.distil_online) {
+    std::string online_params;
+    for (const auto& entry : c.online_params) {
+      online_params += (online_params.empty() ? "" : ", ") + entry.first.as<std::string>() + " " + entry.second.as<std::string>();
+    }
+    md += fmt::format("\nFine-tuning's online reward is `{}` with `reward.online_params` {}, distilled from each fine-tuning "
+                      "model (`fit-reward --distill-from`; Table IV scores it too); held-out accuracy, the distilled model "
+                      "against its teacher:",
+                      c.FirstModel(), online_params);
+    for (const auto& criterion : c.criteria) {
+      const Json online = ReadJsonFile(c.OnlineFolder(dir, criterion) + "/summary.json");
+      const Json teacher = cell_summary(c.FinetuneCell(criterion));
+      md += fmt::format(" {} {} against {} ({} against {} parameters);", criterion, Pct(online["heldout_accuracy"].get<double>()),
+                        Pct(teacher["heldout_accuracy"].get<double>()), online["parameters"].get<int64_t>(),
+                        teacher["parameters"].get<int64_t>());
+      results["online_models"].push_back({{"criterion", criterion},
+                                          {"heldout_accuracy", online["heldout_accuracy"]},
+                                          {"teacher_heldout_accuracy", teacher["heldout_accuracy"]},
+                                          {"parameters", online["parameters"]}});
+    }
+    md.back() = '\n';
+  }
   // Table III, with the plain continuation as a control.
   const auto seeds = c.finetune.GetInts("seeds");
   const Json reference = ReadJsonFile(dir + "/reference/evaluation.json");
@@ -837,6 +895,32 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
     if (for_finetuning) reward_keys[cell.criterion] = key;
   }
   stages.RunIndependent(reward_stages);
+  if (c.distil_online) {
+    // Fine-tuning's online reward: each fine-tuning model distilled into the smaller one.
+    std::vector<Stage> online_stages;
+    const YAML::Node params = c.OnlineModelParams();
+    for (const auto& criterion : c.criteria) {
+      const std::string data = c.FinetuneCell(criterion).finetune ? finetune_dataset_dir : dir + "/dataset";
+      const std::string key = Hash("online " + reward_keys.at(criterion) + YAML::Dump(params) + YAML::Dump(c.online_training.Yaml()));
+      const std::string folder = c.OnlineFolder(dir, criterion);
+      online_stages.push_back({"reward/" + fs::path(folder).filename().string(), key, folder, false,
+                               [&c, &dir, data, criterion, params, folder](bool) {
+                                 FitRewardOptions fit;
+                                 fit.registry = c.registry;
+                                 fit.episodes_path = data + "/episodes.h5";
+                                 fit.labels_path = data + "/" + criterion + ".jsonl";
+                                 fit.model = c.FirstModel();
+                                 fit.model_params = params;
+                                 fit.level = "agent";
+                                 fit.training = RewardTrainingOptionsFrom(c.online_training);
+                                 fit.distill_from = c.TeacherPath(dir, criterion);
+                                 fit.out_dir = folder;
+                                 Log().info("{}", FitRewardStage(fit).BriefReport());
+                               }});
+      reward_keys[criterion] = key;
+    }
+    stages.RunIndependent(online_stages);
+  }
 
   // The training runs, independent of one another: the control and speed reference (the same
   // training without a learned reward), fine-tuning per criterion and seed, the lambda sweep.

@@ -78,6 +78,7 @@ FitRewardOptions FitRewardOptionsFrom(const FitRewardFlags& flags, Registry& reg
     options.training.ensemble = *flags.ensemble;
   }
   if (flags.bootstrap) options.training.bootstrap = true;
+  options.distill_from = flags.distill_from;
   return options;
 }
 

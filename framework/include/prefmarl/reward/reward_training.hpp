@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -154,6 +155,9 @@ struct RewardTrainingSummary {
   int epochs = 0, best_epoch = 0;
   double train_nll = 0.0;       // at the best epoch, on the (noisy) training pairs
   double validation_nll = 0.0;  // at the best epoch
+  // A distilled fit (TrainRewardModel's `targets`): the mean squared error to the teacher's
+  // standardised rewards at the best epoch, over the training and validation episodes' agents; NaN otherwise.
+  double train_mse = std::numeric_limits<double>::quiet_NaN(), validation_mse = std::numeric_limits<double>::quiet_NaN();
   PairScores heldout;           // agent-level pairs of the held-out 20 %, clean labels
   RewardScale scale;            // of the predicted rewards over the training split's agents
   double seconds = 0.0;
@@ -178,6 +182,11 @@ struct PairTrainingInput {
   // Only with options.heldout_curve: scored after every epoch (heldout_accuracy), never for choosing.
   std::span<const PreferencePair> heldout_pairs;
   std::span<const int64_t> heldout_episodes;
+  // Distillation (fit-reward --distill-from): a teacher's standardised rewards, [data position][agent].
+  // When given, every training episode (with pairs or not) is fitted to them by least squares
+  // instead of the Bradley-Terry loss of the pairs, and early stopping watches the validation
+  // episodes' squared error; the pairs are still scored every epoch.
+  const std::vector<std::vector<float>>* targets = nullptr;
 };
 
 // The epochs a fit runs, at most, and its patience, for a training set of `steps_per_epoch`
@@ -191,7 +200,9 @@ EpochPlan PlanEpochs(const RewardTrainingOptions& options, std::size_t steps_per
 
 struct PairTrainingResult {
   int epochs = 0, best_epoch = 0;
-  double train_nll = 0.0, validation_nll = 0.0;  // at the best epoch
+  double train_nll = 0.0, validation_nll = 0.0;  // at the best epoch (a distilled fit: no train_nll, NaN)
+  // With targets: the squared errors at the best epoch; NaN otherwise.
+  double train_mse = std::numeric_limits<double>::quiet_NaN(), validation_mse = std::numeric_limits<double>::quiet_NaN();
   std::vector<nlohmann::ordered_json> history;    // one entry per epoch
   double seconds = 0.0;
   double episodes_per_second = 0.0;
@@ -211,8 +222,18 @@ RewardScale RewardScaleOver(const RewardData& data, const std::vector<std::vecto
                             std::span<const int64_t> episodes);
 
 // Trains `model` (configured, e.g. by LoadRewardData) on `data`. Throws ConfigError for invalid
-// options or when a split has no pairs (naming the criterion and the counts).
-RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& data, const RewardTrainingOptions& options);
+// options or when a split has no pairs (naming the criterion and the counts). With `targets` (a
+// teacher's standardised rewards, [data position][agent]: DistillationTargets) the model is
+// distilled from the teacher instead (PairTrainingInput::targets) on the same split, and scored
+// on the same pairs.
+RewardTrainingSummary TrainRewardModel(RewardModel& model, const RewardData& data, const RewardTrainingOptions& options,
+                                       const std::vector<std::vector<float>>* targets = nullptr);
+
+// What a student distils from `teacher` (fit-reward --distill-from): the teacher's rewards of every
+// episode of `data`'s episode file and labels, standardised with the teacher's scale, in `data`'s
+// order. The teacher reads the episodes through its own encoding; ConfigError when it was made
+// for another environment.
+std::vector<std::vector<float>> DistillationTargets(RewardModel& teacher, const RewardData& data);
 
 // Per-agent rewards of the episodes of `data` in batches: [episode][agent] in data order, for the
 // episodes at the positions in `subset` (empty: every episode; the others are left empty).
@@ -279,6 +300,11 @@ struct FitRewardOptions {
   // "" = the model's own feedback_level parameter; else "agent" or "team".
   std::string level;
   RewardTrainingOptions training;
+  // A teacher's model file (fit-reward --distill-from): the model is fitted to the teacher's
+  // standardised rewards of the labelled episodes (TrainRewardModel's targets) instead of to the
+  // labels, which still choose the split and score it: a smaller, cheaper model for fine-tuning's
+  // online pass (docs/reward_models.md, "Distillation"). Agent level, one model. "" = none.
+  std::string distill_from;
   // Run folder: config.yaml, log.txt, metrics.csv, reward_model.h5, summary.json, report.md,
   // learning_curve.svg, reward_histogram.svg. Must not hold a finished run (one with report.md,
   // the file written last) nor the episodes or labels.

@@ -38,7 +38,7 @@ struct FinetuneFlags {
 FinetuneOptions FinetuneOptionsFrom(const FinetuneFlags& flags);
 
 // `prefmarl fit-reward --episodes E.h5 --labels L.jsonl --model NAME [--level agent|team]
-//  [--noise P] [--seed S] [--ensemble K] [--bootstrap] [--set key=value ...]`
+//  [--noise P] [--seed S] [--ensemble K] [--bootstrap] [--distill-from M.h5] [--set key=value ...]`
 struct FitRewardFlags {
   std::string episodes, labels, model;
   std::string level;  // "" = the model's feedback_level
@@ -47,6 +47,7 @@ struct FitRewardFlags {
   // The training options `ensemble` and `bootstrap` as flags, over a --set of the same key.
   std::optional<int> ensemble;
   bool bootstrap = false;
+  std::string distill_from;  // FitRewardOptions::distill_from
   // key=value: a training option (a key of RewardTrainingSpecs()) goes to the training, a
   // parameter of the model to the model.
   std::vector<std::string> overrides;
