@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "prefmarl/core/error.hpp"
+#include "prefmarl/reward/reward_model.hpp"
 #include "reward_problems.hpp"
 #include "support/process.hpp"
 #include "support/run_files.hpp"
@@ -113,6 +114,8 @@ TEST_F(DistillCli, ARunRecordsItsTeacherAndReportsTheSquaredError) {
   EXPECT_EQ(metrics.front().rfind("epoch,train_mse,validation_mse,validation_nll,", 0), 0u) << metrics.front();
   const nlohmann::json summary = ReadJson(out + "/summary.json");
   EXPECT_EQ(summary["distilled_from"], teacher_);
+  EXPECT_EQ(RewardModel::ReadAttribute(out + "/reward_model.h5", "distilled_from"), teacher_);
+  EXPECT_EQ(RewardModel::ReadAttribute(teacher_, "distilled_from"), "");
   EXPECT_LT(summary["validation_mse"].get<double>(), 1.0);
   const auto report = Lines(out + "/report.md");
   EXPECT_TRUE(std::any_of(report.begin(), report.end(),
