@@ -124,7 +124,7 @@ TEST_F(DistillCli, ARunRecordsItsTeacherAndReportsTheSquaredError) {
   EXPECT_EQ(RunCli("score-reward --model " + out + "/reward_model.h5 --episodes " + episodes_ + " --labels " + labels_).exit_code, 0);
 }
 
-TEST_F(DistillCli, AMissingTeacherOrAnEnsembleIsRefusedBeforeAnythingIsWritten) {
+TEST_F(DistillCli, AMissingTeacherAnEnsembleOrABootstrapIsRefusedBeforeAnythingIsWritten) {
   const std::string out = dir_ + "/refused";
   fs::remove_all(out);
   const CommandResult missing = RunCli(Fit() + " --distill-from " + dir_ + "/no_such_model.h5 --out " + out);
@@ -133,7 +133,10 @@ TEST_F(DistillCli, AMissingTeacherOrAnEnsembleIsRefusedBeforeAnythingIsWritten) 
       << missing.output;
   const CommandResult ensemble = RunCli(Fit() + " --distill-from " + teacher_ + " --ensemble 2 --out " + out);
   EXPECT_EQ(ensemble.exit_code, 1) << ensemble.output;
-  EXPECT_NE(ensemble.output.find("drop --ensemble 2"), std::string::npos) << ensemble.output;
+  EXPECT_NE(ensemble.output.find("got ensemble 2, bootstrap false, level agent"), std::string::npos) << ensemble.output;
+  const CommandResult bootstrap = RunCli(Fit() + " --distill-from " + teacher_ + " --bootstrap --out " + out);
+  EXPECT_EQ(bootstrap.exit_code, 1) << bootstrap.output;
+  EXPECT_NE(bootstrap.output.find("got ensemble 1, bootstrap true, level agent"), std::string::npos) << bootstrap.output;
   EXPECT_FALSE(fs::exists(out));
 }
 

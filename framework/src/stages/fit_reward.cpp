@@ -237,10 +237,10 @@ FitRewardSummary FitRewardStage(const FitRewardOptions& options) {
   training.level = options.level.empty() ? model->DefaultLevel() : FeedbackLevelFromString(options.level);
   std::shared_ptr<RewardModel> teacher;
   if (distilled) {
-    if (members > 1 || training.level != FeedbackLevel::kAgent) {
-      throw ConfigError(fmt::format("fit-reward: --distill-from fits one model to the teacher's per-agent rewards, at the "
-                                    "agent level; drop --ensemble {} and --level {}",
-                                    members, ToString(training.level)));
+    if (members > 1 || training.bootstrap || training.level != FeedbackLevel::kAgent) {
+      throw ConfigError(fmt::format("fit-reward: --distill-from fits one model to the teacher's per-agent rewards of "
+                                    "every training episode, at the agent level; got ensemble {}, bootstrap {}, level {}",
+                                    members, training.bootstrap, ToString(training.level)));
     }
     if (!std::filesystem::is_regular_file(options.distill_from)) {
       throw ConfigError("fit-reward: --distill-from '" + options.distill_from + "' is not a file (a reward model, .h5)");

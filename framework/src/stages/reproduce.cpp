@@ -244,8 +244,9 @@ Config ReadConfig(const ReproduceOptions& options) {
       Params::Resolve(RewardTrainingSpecs(), finetune_training, where + ": 'reward.finetune_training'");
   c.team_training = Params::Resolve(RewardTrainingSpecs(), team_training, where + ": 'reward.team_training'");
   c.online_training = Params::Resolve(RewardTrainingSpecs(), online_training, where + ": 'reward.online_training'");
-  if (c.distil_online && (c.online_training.GetInt("ensemble") != 1)) {
-    throw ConfigError(where + ": 'reward.online_training': ensemble must be 1; the distilled model is one model");
+  if (c.distil_online && (c.online_training.GetInt("ensemble") != 1 || c.online_training.GetBool("bootstrap"))) {
+    throw ConfigError(where + ": 'reward.online_training': ensemble must be 1 and bootstrap false; the distilled model "
+                      "is one model fitted on every training episode");
   }
   if (c.HasFinetuneDataset() && !c.separate_finetune_models) {
     throw ConfigError(where + ": 'finetune_dataset' needs 'reward.finetune_training': without it the fine-tuning "
