@@ -125,6 +125,10 @@ struct Cell {
   }
 };
 
+YAML::Node Section(const YAML::Node& config, const std::string& key) {
+  return config[key].IsDefined() ? config[key] : YAML::Node(YAML::NodeType::Map);
+}
+
 struct Config {
   std::string where;
   Registry* registry = nullptr;  // where every component comes from (ReproduceOptions::registry)
@@ -165,15 +169,11 @@ struct Config {
   }
   // The first model's parameters with reward.online_params over them.
   YAML::Node OnlineModelParams() const {
-    YAML::Node merged = YAML::Clone(model_params[FirstModel()].IsDefined() ? model_params[FirstModel()] : YAML::Node(YAML::NodeType::Map));
+    YAML::Node merged = YAML::Clone(Section(model_params, FirstModel()));
     for (const auto& entry : online_params) merged[entry.first.as<std::string>()] = entry.second;
     return merged;
   }
 };
-
-YAML::Node Section(const YAML::Node& config, const std::string& key) {
-  return config[key].IsDefined() ? config[key] : YAML::Node(YAML::NodeType::Map);
-}
 
 Config ReadConfig(const ReproduceOptions& options) {
   const std::string& where = options.source;
@@ -311,6 +311,22 @@ Config ReadConfig(const ReproduceOptions& options) {
 }
 
 // ---- Stage bodies ----
+
+// A fit-reward run of `model` on the episodes and `criterion` labels of the dataset folder `data`.
+FitRewardOptions FitOptions(Registry* registry, const std::string& data, const std::string& criterion,
+                            const std::string& model, const YAML::Node& params, const std::string& level,
+                            const Params& training, const std::string& folder) {
+  FitRewardOptions fit;
+  fit.registry = registry;
+  fit.episodes_path = data + "/episodes.h5";
+  fit.labels_path = data + "/" + criterion + ".jsonl";
+  fit.model = model;
+  fit.model_params = params;
+  fit.level = level;
+  fit.training = RewardTrainingOptionsFrom(training);
+  fit.out_dir = folder;
+  return fit;
+}
 
 // Plays `episodes` of `policy` into `path` (atomically) and writes one label file per criterion
 // beside it (`<criterion>.jsonl`).
@@ -881,16 +897,8 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
                                  YAML::Dump(params) + YAML::Dump(training.Yaml()));
     reward_stages.push_back({"reward/" + cell.Name(), key, folder, false,
                              [data, &training, cell, params, folder, registry = c.registry](bool) {
-          FitRewardOptions fit;
-          fit.registry = registry;
-          fit.episodes_path = data + "/episodes.h5";
-          fit.labels_path = data + "/" + cell.criterion + ".jsonl";
-          fit.model = cell.model;
-          fit.model_params = params;
-          fit.level = cell.level;
-          fit.training = RewardTrainingOptionsFrom(training);
+          FitRewardOptions fit = FitOptions(registry, data, cell.criterion, cell.model, params, cell.level, training, folder);
           fit.training.noise = cell.noise / 100.0;
-          fit.out_dir = folder;
           Log().info("{}", FitRewardStage(fit).BriefReport());
         }});
     if (for_finetuning) reward_keys[cell.criterion] = key;
@@ -906,16 +914,9 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
       const std::string folder = c.OnlineFolder(dir, criterion);
       online_stages.push_back({"reward/" + fs::path(folder).filename().string(), key, folder, false,
                                [&c, &dir, data, criterion, params, folder](bool) {
-                                 FitRewardOptions fit;
-                                 fit.registry = c.registry;
-                                 fit.episodes_path = data + "/episodes.h5";
-                                 fit.labels_path = data + "/" + criterion + ".jsonl";
-                                 fit.model = c.FirstModel();
-                                 fit.model_params = params;
-                                 fit.level = "agent";
-                                 fit.training = RewardTrainingOptionsFrom(c.online_training);
+                                 FitRewardOptions fit = FitOptions(c.registry, data, criterion, c.FirstModel(), params,
+                                                                   "agent", c.online_training, folder);
                                  fit.distill_from = c.TeacherPath(dir, criterion);
-                                 fit.out_dir = folder;
                                  Log().info("{}", FitRewardStage(fit).BriefReport());
                                }});
       reward_keys[criterion] = key;
