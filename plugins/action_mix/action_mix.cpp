@@ -28,6 +28,7 @@ class ActionMix final : public RewardModel {
 
  protected:
   bool ReadsObservations() const override { return false; }
+  bool DoGivesRunningRewards() const override { return true; }
   void DoConfigure(const RewardModelInputs& inputs, uint64_t seed) override {
     P_ = inputs.num_learning;
     K_ = inputs.num_actions;
@@ -74,30 +75,34 @@ class ActionMix final : public RewardModel {
     alive_.assign(env.Alive().begin(), env.Alive().end());
     rows_.assign(slots * K_, 0.0f);
   }
-  void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal) override {
+  void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal,
+                 std::span<float> running) override {
     const std::size_t slots = alive_.size();
     const auto done = env.AgentDone();
     for (std::size_t k = 0; k < slots; ++k) {
       if (alive_[k]) counts_[k * K_ + actions[k]] += 1.0f;
     }
-    nn::Tape& tape = tape_;
-    tape.Reset();
-    std::size_t n = 0;
-    for (std::size_t k = 0; k < slots; ++k) {
-      if (!done[k]) continue;
-      float total = 0.0f;
-      for (int a = 0; a < K_; ++a) total += counts_[k * K_ + a];
-      for (int a = 0; a < K_; ++a) rows_[n * K_ + a] = counts_[k * K_ + a] / std::max(1.0f, total);
-      ++n;
-    }
-    if (n > 0) {
+    // R of the slots `chosen` picks, from their shares so far, into `out`.
+    const auto score = [&](auto chosen, std::span<float> out) {
+      std::size_t n = 0;
+      for (std::size_t k = 0; k < slots; ++k) {
+        if (!chosen(k)) continue;
+        float total = 0.0f;
+        for (int a = 0; a < K_; ++a) total += counts_[k * K_ + a];
+        for (int a = 0; a < K_; ++a) rows_[n * K_ + a] = counts_[k * K_ + a] / std::max(1.0f, total);
+        ++n;
+      }
+      if (n == 0) return;
       statistics_->shares.Apply(rows_.data(), n);
-      const auto r = tape.Value(linear_->Forward(tape, tape.Constant(rows_.data(), static_cast<int>(n), K_)));
+      tape_.Reset();
+      const auto r = tape_.Value(linear_->Forward(tape_, tape_.Constant(rows_.data(), static_cast<int>(n), K_)));
       std::size_t j = 0;
       for (std::size_t k = 0; k < slots; ++k) {
-        if (done[k]) terminal[k] = r(static_cast<int>(j++), 0);
+        if (chosen(k)) out[k] = r(static_cast<int>(j++), 0);
       }
-    }
+    };
+    score([&](std::size_t k) { return done[k] != 0; }, terminal);
+    if (!running.empty()) score([&](std::size_t k) { return alive_[k] && !done[k]; }, running);
     const auto episode_done = env.EpisodeDone();
     for (std::size_t k = 0; k < slots; ++k) {
       if (episode_done[k / P_]) std::fill_n(counts_.begin() + static_cast<std::ptrdiff_t>(k * K_), K_, 0.0f);

@@ -240,6 +240,7 @@ class GnnGru final : public RewardModel {
 
  protected:
   bool ReadsObservations() const override { return false; }
+  bool DoGivesRunningRewards() const override { return true; }
 
   void DoConfigure(const RewardModelInputs& inputs, uint64_t seed) override {
     P_ = inputs.num_learning;
@@ -392,6 +393,7 @@ class GnnGru final : public RewardModel {
       chunk.mask.assign(chunk_slots, 0.0f);
       chunk.states.assign(static_cast<std::size_t>(chunk.games) * A_ * kNumStateFields, 0.0f);
       chunk.done_rows.reserve(chunk_slots);
+      chunk.going_rows.reserve(chunk_slots);
       chunk.reset_games.resize(static_cast<std::size_t>(chunk.games));
       std::iota(chunk.reset_games.begin(), chunk.reset_games.end(), chunk.first);
       chunk.trail.assign(static_cast<std::size_t>(chunk.games) * trail_steps_ * A_ * kNumStateFields, 0.0f);
@@ -407,9 +409,10 @@ class GnnGru final : public RewardModel {
     });
   }
 
-  void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal) override {
+  void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal,
+                 std::span<float> running) override {
     nn::ParallelChunks(static_cast<int>(chunks_.size()),
-                       [&](int c) { ObserveChunk(*chunks_[c], env, actions, terminal); });
+                       [&](int c) { ObserveChunk(*chunks_[c], env, actions, terminal, running); });
     std::copy(env.Alive().begin(), env.Alive().end(), alive_.begin());
   }
 
@@ -420,7 +423,7 @@ class GnnGru final : public RewardModel {
     GraphBuffers graph;
     nn::Tape tape{nn::Tape::Mode::kInference};
     std::vector<float> x, mask, states;
-    std::vector<int32_t> done_rows;
+    std::vector<int32_t> done_rows, going_rows;  // rows whose trajectory ended / goes on this step
     std::vector<int> reset_games;  // Embed's games: every game at Begin, then those that restarted
     // Per game its last trail_steps states, a ring: trail_head is the slot written next.
     std::vector<float> trail;
@@ -459,7 +462,7 @@ class GnnGru final : public RewardModel {
 
   // One step of the chunk's games (DoObserve's work; slots are (game, agent) rows).
   void ObserveChunk(OnlineChunk& chunk, const Environment& env, std::span<const int32_t> actions,
-                    std::span<float> terminal) {
+                    std::span<float> terminal, std::span<float> running) {
     const std::size_t block = static_cast<std::size_t>(A_) * kNumStateFields;
     const std::size_t base = static_cast<std::size_t>(chunk.first) * P_, slots = static_cast<std::size_t>(chunk.games) * P_;
     const auto episode_done = env.EpisodeDone();
@@ -507,13 +510,21 @@ class GnnGru final : public RewardModel {
     for (std::size_t k = 0; k < slots; ++k) {
       if (done[base + k]) chunk.done_rows.push_back(static_cast<int32_t>(k));
     }
-    if (!chunk.done_rows.empty()) {
-      nn::Var last = nn::GatherRows(tape.Constant(hidden, rows, gru_hidden_), chunk.done_rows);
-      if (max_readout_) {
-        last = nn::ConcatCols({last, nn::GatherRows(tape.Constant(largest, rows, 2 * hidden_), chunk.done_rows)});
-      }
+    // R of the rows' trajectories: the head on their recurrent state (and largest embeddings).
+    const auto score = [&](const std::vector<int32_t>& score_rows, std::span<float> out) {
+      if (score_rows.empty()) return;
+      nn::Var last = nn::GatherRows(tape.Constant(hidden, rows, gru_hidden_), score_rows);
+      if (max_readout_) last = nn::ConcatCols({last, nn::GatherRows(tape.Constant(largest, rows, 2 * hidden_), score_rows)});
       const auto r = tape.Value(network_->head.Forward(tape, last));
-      for (std::size_t j = 0; j < chunk.done_rows.size(); ++j) terminal[base + chunk.done_rows[j]] = r(static_cast<int>(j), 0);
+      for (std::size_t j = 0; j < score_rows.size(); ++j) out[base + score_rows[j]] = r(static_cast<int>(j), 0);
+    };
+    score(chunk.done_rows, terminal);
+    if (!running.empty()) {
+      chunk.going_rows.clear();
+      for (std::size_t k = 0; k < slots; ++k) {
+        if (chunk.mask[k] != 0.0f && !done[base + k]) chunk.going_rows.push_back(static_cast<int32_t>(k));
+      }
+      score(chunk.going_rows, running);
     }
     // Games that started a new episode: fresh recurrent state, embeddings of their state 0.
     int restarted = 0;

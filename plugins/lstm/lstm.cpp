@@ -47,6 +47,7 @@ class LstmReward final : public RewardModel {
 
  protected:
   bool ReadsObservations() const override { return true; }
+  bool DoGivesRunningRewards() const override { return true; }
 
   void DoConfigure(const RewardModelInputs& inputs, uint64_t seed) override {
     P_ = inputs.num_learning;
@@ -102,11 +103,13 @@ class LstmReward final : public RewardModel {
     x_online_.assign(slots * (O_ + K_), 0.0f);
     mask_online_.assign(slots, 0.0f);
     done_rows_.reserve(slots);
+    going_rows_.reserve(slots);
     observations_.assign(env.Observations().begin(), env.Observations().end());
     alive_.assign(env.Alive().begin(), env.Alive().end());
   }
 
-  void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal) override {
+  void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal,
+                 std::span<float> running) override {
     const std::size_t slots = alive_.size();
     const int width = O_ + K_;
     for (std::size_t k = 0; k < slots; ++k) {
@@ -129,10 +132,20 @@ class LstmReward final : public RewardModel {
     for (std::size_t k = 0; k < slots; ++k) {
       if (done[k]) done_rows_.push_back(static_cast<int32_t>(k));
     }
-    if (!done_rows_.empty()) {
+    // R of the rows' trajectories: the head on their hidden state.
+    const auto score = [&](const std::vector<int32_t>& score_rows, std::span<float> out) {
+      if (score_rows.empty()) return;
       const nn::Var h = nn::SliceCols(tape.Constant(state_.data(), static_cast<int>(slots), 2 * hidden_), 0, hidden_);
-      const auto r = tape.Value(network_->head.Forward(tape, nn::GatherRows(h, done_rows_)));
-      for (std::size_t j = 0; j < done_rows_.size(); ++j) terminal[done_rows_[j]] = r(static_cast<int>(j), 0);
+      const auto r = tape.Value(network_->head.Forward(tape, nn::GatherRows(h, score_rows)));
+      for (std::size_t j = 0; j < score_rows.size(); ++j) out[score_rows[j]] = r(static_cast<int>(j), 0);
+    };
+    score(done_rows_, terminal);
+    if (!running.empty()) {
+      going_rows_.clear();
+      for (std::size_t k = 0; k < slots; ++k) {
+        if (alive_[k] && !done[k]) going_rows_.push_back(static_cast<int32_t>(k));
+      }
+      score(going_rows_, running);
     }
     const auto episode_done = env.EpisodeDone();
     for (int e = 0; e < env.Spec().num_envs; ++e) {
@@ -160,7 +173,7 @@ class LstmReward final : public RewardModel {
   nn::Tape tape_{nn::Tape::Mode::kInference};
   std::vector<float> state_, x_online_, mask_online_, observations_;
   std::vector<uint8_t> alive_;
-  std::vector<int32_t> done_rows_;
+  std::vector<int32_t> done_rows_, going_rows_;  // rows whose trajectory ended / goes on
 };
 
 }  // namespace

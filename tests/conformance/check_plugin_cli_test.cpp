@@ -9,6 +9,7 @@
 #include "prefmarl/core/plugin.hpp"
 #include "prefmarl/core/plugin_loader.hpp"
 #include "prefmarl/reward/reward_model.hpp"
+#include "prefmarl/reward/reward_training.hpp"
 #include "support/process.hpp"
 
 namespace prefmarl {
@@ -83,6 +84,22 @@ TEST(CheckPluginCli, AnOnlinePathOnTheCurrentObservationFailsAndSaysWhere) {
       "read env.Observations\\(\\) after the step, the current step's observation, where an agent's step t pairs its "
       "action with the observation it acted on, the previous step's \\(EpisodeRecord::Observation\\(t, p\\)\\)");
   EXPECT_TRUE(std::regex_search(r.output, failure)) << r.output;
+}
+
+// A model that scores only whole trajectories gives no running rewards: the suite checks that it
+// refuses to be asked for them, and fine-tuning's potential-based delivery refuses it.
+TEST(CheckPluginCli, AModelWithoutRunningRewardsRefusesThePotentialDelivery) {
+  const auto r = RunCli("check-plugin " + std::string(PREFMARL_CURRENT_OBSERVATION_REWARD));
+  EXPECT_NE(r.output.find("pass  reward_model current_observation  running_rewards_equal_offline_scores_of_the_steps_so_far"),
+            std::string::npos)
+      << r.output;
+  Registry registry;
+  LoadPlugin(PREFMARL_CURRENT_OBSERVATION_REWARD, registry);
+  const auto model = registry.Create<RewardModel>("current_observation", YAML::Node(YAML::NodeType::Map));
+  model->Configure({"usv_pursuit", 3, 6, 10, 5}, 1);
+  EXPECT_FALSE(model->GivesRunningRewards());
+  EXPECT_THROW(LearnedRewardHook(*model, 1.0f, RewardDelivery::kPotential), ConfigError);
+  EXPECT_NO_THROW(LearnedRewardHook(*model, 1.0f, RewardDelivery::kTerminal));
 }
 
 // A model file whose reward model is not loaded: the file is named, and how to load its plugin.

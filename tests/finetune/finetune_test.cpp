@@ -106,6 +106,26 @@ TEST_F(Finetune, LambdaZeroIsPlainContinuationAndALearnedRewardChangesTheResult)
   EXPECT_NE(text.find("at lambda 5"), std::string::npos) << text;
 }
 
+// delivery potential pays the same learned return along each trajectory (LearnedRewardHook's test
+// checks the sums): another learning signal, so another policy; the run records the choice and
+// its discount, and the report says how the reward was paid.
+TEST_F(Finetune, ThePotentialDeliveryIsRecordedAndLearnsOtherwise) {
+  const std::string terminal = Dir() + "/terminal5", potential = Dir() + "/potential5";
+  const auto rt = Run(terminal, "--lambda 5");
+  ASSERT_EQ(rt.exit_code, 0) << rt.output;
+  const auto rp = Run(potential, "--lambda 5 --set finetune.delivery=potential --set finetune.discount=0.99");
+  ASSERT_EQ(rp.exit_code, 0) << rp.output;
+  EXPECT_NE(PolicyWeights(potential + "/policy.h5"), PolicyWeights(terminal + "/policy.h5"));
+  const auto config = Lines(potential + "/config.yaml");
+  EXPECT_NE(std::find(config.begin(), config.end(), "  delivery: potential"), config.end());
+  EXPECT_NE(std::find(config.begin(), config.end(), "  discount: 0.99"), config.end());
+  const auto defaults = Lines(terminal + "/config.yaml");
+  EXPECT_NE(std::find(defaults.begin(), defaults.end(), "  delivery: terminal"), defaults.end());
+  std::ifstream report(potential + "/report.md");
+  const std::string text((std::istreambuf_iterator<char>(report)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("as potential-based shaping on the running prediction of R, discount 0.99"), std::string::npos) << text;
+}
+
 // A resumed run reads the files it started from: a reward model replaced under the same name is
 // refused, naming it; with the original put back the run resumes.
 TEST_F(Finetune, AResumeRefusesARewardModelReplacedUnderTheSameName) {
@@ -175,6 +195,8 @@ TEST_F(Finetune, BadInputGivesOneLineAndWritesNothing) {
       {common + " --policy " + kBase + " --reward-model " + model_ + " --set environment.params.num_pursuers=3",
        "was made for"},
       {common + " --policy " + kBase + " --reward-model " + model_ + " --set finetune.lamda=2", "lamda"},
+      {common + " --policy " + kBase + " --reward-model " + model_ + " --set finetune.delivery=sideways", "delivery"},
+      {common + " --policy " + kBase + " --reward-model " + model_ + " --set finetune.discount=1.5", "discount"},
   };
   for (const auto& c : cases) ExpectRefusal(c.args, c.expected, out);
 }

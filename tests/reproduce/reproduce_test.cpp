@@ -193,6 +193,17 @@ TEST(Reproduce, EndToEndThenSkippedThenOnlyWhatAChangeAffects) {
   EXPECT_NE(ReadText(dir + "/report.md").find("with `reward.online_params` hidden 4, distilled from each fine-tuning model"),
             std::string::npos);
   EXPECT_EQ(ReadJson(dir + "/results.json")["online_models"].size(), 2u);
+
+  // The learned reward paid as potential: the fine-tuning and sweep runs again, nothing else.
+  const auto seventh = RunCli("reproduce " + kArgs + own_data +
+                              " --set 'reward.online_params={hidden: 4}' --set finetune.delivery=potential --out " + dir);
+  ASSERT_EQ(seventh.exit_code, 0) << seventh.output;
+  for (const auto& [stage, did] : StagesRan(dir)) {
+    EXPECT_EQ(did, stage.rfind("finetune/", 0) == 0 || stage.rfind("sweep/", 0) == 0) << stage;
+  }
+  EXPECT_NE(ReadText(dir + "/finetune/crossing_seed1/config.yaml").find("delivery: potential"), std::string::npos);
+  EXPECT_NE(ReadText(dir + "/report.md").find("; the learned reward paid as potential-based shaping, discount 0.99;"),
+            std::string::npos);
 }
 
 TEST(Reproduce, AKilledRunContinuesItsTrainingStageAndEndsAsAnUninterruptedOne) {

@@ -435,8 +435,9 @@ TEST(RewardTraining, TheTrainerReachesTheCeresOptimumOnATinyProblem) {
   EXPECT_NEAR(cyclic.mean_nll, 3.0 * std::log(2.0) / 4.0, 1e-6);
 }
 
-TEST(LearnedRewardHook, AddsLambdaTimesTheStandardisedRewardWhereTrajectoriesEndAndNowhereElse) {
-  auto env = LoadedRegistry().Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 5, max_steps: 60}"));
+// The hook tests' model: action_mix with input statistics of random episodes and scale
+// (mean 0.5, std 2), beside 5 games of at most 60 steps.
+std::shared_ptr<RewardModel> HookTestModel() {
   auto model = LoadedRegistry().Create<RewardModel>("action_mix");
   model->Configure(UsvInputs(), 2);
   const std::vector<EpisodeRecord> records = RandomEpisodes(10, 6);
@@ -446,18 +447,33 @@ TEST(LearnedRewardHook, AddsLambdaTimesTheStandardisedRewardWhereTrajectoriesEnd
   for (const auto& e : encoded) pointers.push_back(&e);
   model->FitInputStatistics(pointers);
   model->SetScale({0.5, 2.0});
+  return model;
+}
+
+// Plays 200 steps of random actions in `env` (reset with seed 8) with `hook`, calling
+// check(step, rewards) with the rewards the hook made of each step's.
+template <typename Check>
+void PlayWithHook(Environment& env, LearnedRewardHook& hook, Check check) {
+  env.Reset(8);
+  hook.OnReset(env);
+  auto policy = LoadedRegistry().Create<Policy>("random");
+  std::vector<int32_t> actions(env.Alive().size());
+  for (int t = 0; t < 200; ++t) {
+    policy->Act(env, false, actions);
+    env.Step(actions);
+    std::vector<float> rewards(env.Rewards().begin(), env.Rewards().end());
+    hook.AddRewards(env, actions, rewards);
+    check(t, rewards);
+  }
+}
+
+TEST(LearnedRewardHook, AddsLambdaTimesTheStandardisedRewardWhereTrajectoriesEndAndNowhereElse) {
+  auto env = LoadedRegistry().Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 5, max_steps: 60}"));
+  const auto model = HookTestModel();
   EXPECT_THROW(LearnedRewardHook(*model, -1.0f), ConfigError);
   LearnedRewardHook hook(*model, 3.0f);
-  env->Reset(8);
-  hook.OnReset(*env);
-  auto policy = LoadedRegistry().Create<Policy>("random");
-  std::vector<int32_t> actions(25);
   int early = 0, truncated = 0;
-  for (int t = 0; t < 200; ++t) {
-    policy->Act(*env, false, actions);
-    env->Step(actions);
-    std::vector<float> rewards(env->Rewards().begin(), env->Rewards().end());
-    hook.AddRewards(*env, actions, rewards);
+  PlayWithHook(*env, hook, [&](int t, const std::vector<float>& rewards) {
     const auto terminal = model->TerminalRewards();
     for (std::size_t k = 0; k < rewards.size(); ++k) {
       const int e = static_cast<int>(k) / 5;
@@ -468,9 +484,48 @@ TEST(LearnedRewardHook, AddsLambdaTimesTheStandardisedRewardWhereTrajectoriesEnd
       early += !env->EpisodeDone()[e];
       truncated += env->EpisodeDone()[e] && env->Truncated()[e];
     }
-  }
+  });
   EXPECT_GT(early, 0) << "a pursuer that died before its episode ended";
   EXPECT_GT(truncated, 0) << "an episode cut by the step limit";
+}
+
+// The potential-based delivery pays each agent lambda (gamma Phi_{t+1} - Phi_t) on its steps and
+// lambda (Phi_T - Phi_{T-1}) on its last, Phi the standardised running reward: discounted over the
+// trajectory that is lambda gamma^(T-1) Phi_T, the discounted return of the terminal delivery, and
+// unlike it the steps before the end are paid too.
+TEST(LearnedRewardHook, PotentialDeliveryGivesTheTerminalDiscountedReturnSpreadOverTheTrajectory) {
+  auto env = LoadedRegistry().Create<Environment>("usv_pursuit", YAML::Load("{num_envs: 5, max_steps: 60}"));
+  const auto model = HookTestModel();
+  constexpr float kLambda = 3.0f, kGamma = 0.9f;
+  EXPECT_THROW(LearnedRewardHook(*model, 1.0f, RewardDelivery::kPotential, 0.0f), ConfigError);
+  LearnedRewardHook hook(*model, kLambda, RewardDelivery::kPotential, kGamma);
+  std::vector<double> discounted(25, 0.0), weight(25, 1.0);
+  std::vector<uint8_t> acting(25, 1);  // every pursuer is alive at the start
+  int ended = 0, paid_before_the_end = 0;
+  PlayWithHook(*env, hook, [&](int t, const std::vector<float>& rewards) {
+    const auto terminal = model->TerminalRewards();
+    for (std::size_t k = 0; k < rewards.size(); ++k) {
+      if (!acting[k]) {
+        ASSERT_EQ(rewards[k], env->Rewards()[k]) << "an agent that did not act was paid, step " << t << " slot " << k;
+        continue;
+      }
+      const double learned = rewards[k] - env->Rewards()[k];
+      discounted[k] += weight[k] * learned;
+      if (!env->AgentDone()[k]) {
+        paid_before_the_end += learned != 0.0;
+        weight[k] *= kGamma;
+        continue;
+      }
+      const double expected = kLambda * weight[k] * (terminal[k] - 0.5) / 2.0;
+      ASSERT_NEAR(discounted[k], expected, 1e-4 * (1.0 + std::abs(expected))) << "step " << t << " slot " << k;
+      ++ended;
+      discounted[k] = 0.0;
+      weight[k] = 1.0;
+    }
+    acting.assign(env->Alive().begin(), env->Alive().end());
+  });
+  EXPECT_GT(ended, 20);
+  EXPECT_GT(paid_before_the_end, 100) << "the learned reward is paid along the trajectory, not only at its end";
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // LastSteps (episode.hpp), the window the myopic teacher judges: states, steps and events cut
-// consistently, agents dead before the window, and the verdicts' evidence mapped back.
+// consistently, agents dead before the window, and the verdicts' evidence mapped back. FirstSteps,
+// the episode as it stood after a step (what a running reward scores), cut the same way.
 #include <gtest/gtest.h>
 
 #include "prefmarl/core/error.hpp"
@@ -37,6 +38,24 @@ EpisodeRecord TenSteps() {
   return episode;
 }
 
+// `cut`'s states and steps are those of `episode` from state `first` on.
+void ExpectTheStepsOf(const EpisodeRecord& episode, int first, const EpisodeRecord& cut) {
+  for (int t = 0; t <= cut.length; ++t) {
+    for (int a = 0; a < episode.num_agents; ++a) {
+      EXPECT_EQ(cut.field_values[usv::kSpeed][cut.StateIndex(t, a)], episode.field_values[usv::kSpeed][episode.StateIndex(t + first, a)]);
+      EXPECT_EQ(cut.alive[cut.StateIndex(t, a)], episode.alive[episode.StateIndex(t + first, a)]);
+    }
+  }
+  for (int t = 0; t < cut.length; ++t) {
+    for (int p = 0; p < episode.num_learning; ++p) {
+      EXPECT_EQ(cut.action[cut.StepIndex(t, p)], episode.action[episode.StepIndex(t + first, p)]);
+      EXPECT_EQ(cut.reward[cut.StepIndex(t, p)], episode.reward[episode.StepIndex(t + first, p)]);
+      EXPECT_EQ(cut.Observation(t, p)[1], static_cast<float>(t + first));
+      for (int e = 0; e < 2; ++e) EXPECT_EQ(cut.PairFlag(usv::kInRange, t, p, e), episode.PairFlag(usv::kInRange, t + first, p, e));
+    }
+  }
+}
+
 TEST(LastStepsTest, CutsStatesStepsAndEventsToTheWindow) {
   const EpisodeRecord episode = TenSteps();
   const EpisodeRecord window = LastSteps(episode, 4);  // states 6..10, steps 7..10
@@ -45,20 +64,7 @@ TEST(LastStepsTest, CutsStatesStepsAndEventsToTheWindow) {
   EXPECT_EQ(window.id, 17);
   EXPECT_EQ(window.seed, 0u);
   EXPECT_EQ(window.outcome, episode.outcome);
-  for (int t = 0; t <= 4; ++t) {
-    for (int a = 0; a < episode.num_agents; ++a) {
-      EXPECT_EQ(window.field_values[usv::kSpeed][window.StateIndex(t, a)], episode.field_values[usv::kSpeed][episode.StateIndex(t + 6, a)]);
-      EXPECT_EQ(window.alive[window.StateIndex(t, a)], episode.alive[episode.StateIndex(t + 6, a)]);
-    }
-  }
-  for (int t = 0; t < 4; ++t) {
-    for (int p = 0; p < episode.num_learning; ++p) {
-      EXPECT_EQ(window.action[window.StepIndex(t, p)], episode.action[episode.StepIndex(t + 6, p)]);
-      EXPECT_EQ(window.reward[window.StepIndex(t, p)], episode.reward[episode.StepIndex(t + 6, p)]);
-      EXPECT_EQ(window.Observation(t, p)[1], static_cast<float>(t + 6));
-      for (int e = 0; e < 2; ++e) EXPECT_EQ(window.PairFlag(usv::kInRange, t, p, e), episode.PairFlag(usv::kInRange, t + 6, p, e));
-    }
-  }
+  ExpectTheStepsOf(episode, 6, window);
   EXPECT_TRUE(window.PairFlag(usv::kInRange, 0, 1, 0));  // episode step 7 is the window's step 1
   // The crash of step 2 happened before the window: pursuer 0 is dead in all of it, without an event.
   ASSERT_EQ(window.events.size(), 2u);
@@ -86,6 +92,26 @@ TEST(LastStepsTest, EdgesOfTheWindow) {
   EXPECT_TRUE(LastSteps(episode, 1).events.empty());
   EXPECT_EQ(LastSteps(episode, 2).events.size(), 1u);  // the exit on step 9
   EXPECT_THROW(LastSteps(episode, -1), ConfigError);
+}
+
+TEST(FirstStepsTest, CutsStatesStepsAndEventsAfterTheStep) {
+  const EpisodeRecord episode = TenSteps();
+  const EpisodeRecord prefix = FirstSteps(episode, 8);  // states 0..8, steps 1..8
+  ASSERT_NO_THROW(prefix.Validate("prefix"));
+  EXPECT_EQ(prefix.length, 8);
+  EXPECT_EQ(prefix.id, 17);
+  EXPECT_EQ(prefix.seed, 99u);
+  EXPECT_EQ(prefix.outcome, Outcome::kTimeout);
+  ExpectTheStepsOf(episode, 0, prefix);
+  // The crash of step 2 and the kill of step 8 happened; the exit of step 9 not yet.
+  ASSERT_EQ(prefix.events.size(), 2u);
+  EXPECT_EQ(prefix.KindName(prefix.events[1]), "evader_killed");
+  EXPECT_EQ(prefix.events[1].step, 8);
+  EXPECT_EQ(FirstSteps(episode, 7).events.size(), 1u);
+  EXPECT_EQ(FirstSteps(episode, 0).length, 0);
+  EXPECT_TRUE(FirstSteps(episode, 0).events.empty());
+  EXPECT_EQ(FirstSteps(episode, 10).outcome, episode.outcome);  // the whole episode
+  EXPECT_THROW(FirstSteps(episode, -1), ConfigError);
 }
 
 TEST(LastStepsTest, TheMyopicTeacherJudgesTheWindowWithEvidenceInTheWholeEpisode) {

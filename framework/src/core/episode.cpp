@@ -133,12 +133,12 @@ void EpisodeRecord::Validate(const std::string& where) const {
   }
 }
 
-EpisodeRecord LastSteps(const EpisodeRecord& episode, int steps) {
-  if (steps < 0) throw ConfigError("LastSteps: " + std::to_string(steps) + " steps; expected 0 or more");
-  if (steps >= episode.length) return episode;
-  const int first = episode.length - steps;  // the window's first state; its steps are first+1..length
+namespace {
+
+// States first..first+steps of `episode` as states 0..steps of an episode of its own, the steps
+// between them as its steps and their events with their steps shifted.
+EpisodeRecord Window(const EpisodeRecord& episode, int first, int steps) {
   EpisodeRecord window = episode;
-  window.seed = 0;
   window.Allocate(steps, !episode.observation.empty());
   const auto copy_rows = [](const auto& from, auto& to, std::size_t row_size, std::size_t first_row) {
     if (to.empty()) return;  // no observations, or no other agents to pair with
@@ -160,11 +160,29 @@ EpisodeRecord LastSteps(const EpisodeRecord& episode, int steps) {
   }
   window.events.clear();
   for (const Event& event : episode.events) {
-    if (event.step <= first) continue;
+    if (event.step <= first || event.step > first + steps) continue;
     window.events.push_back(event);
     window.events.back().step -= first;
   }
   return window;
+}
+
+}  // namespace
+
+EpisodeRecord LastSteps(const EpisodeRecord& episode, int steps) {
+  if (steps < 0) throw ConfigError("LastSteps: " + std::to_string(steps) + " steps; expected 0 or more");
+  if (steps >= episode.length) return episode;
+  EpisodeRecord window = Window(episode, episode.length - steps, steps);
+  window.seed = 0;
+  return window;
+}
+
+EpisodeRecord FirstSteps(const EpisodeRecord& episode, int steps) {
+  if (steps < 0) throw ConfigError("FirstSteps: " + std::to_string(steps) + " steps; expected 0 or more");
+  if (steps >= episode.length) return episode;
+  EpisodeRecord prefix = Window(episode, 0, steps);
+  prefix.outcome = Outcome::kTimeout;  // not decided yet
+  return prefix;
 }
 
 }  // namespace prefmarl

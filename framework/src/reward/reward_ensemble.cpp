@@ -61,18 +61,25 @@ nn::Module& RewardEnsemble::DoNetwork() { return *network_; }
 nn::Module& RewardEnsemble::DoStatistics() { return *statistics_; }
 
 void RewardEnsemble::DoBegin(const Environment& env) {
-  for (const auto& member : members_) member->Begin(env);
+  for (const auto& member : members_) member->Begin(env, RunningRewardsAsked());
 }
 
-void RewardEnsemble::DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal) {
+bool RewardEnsemble::DoGivesRunningRewards() const {
+  return std::all_of(members_.begin(), members_.end(), [](const auto& member) { return member->GivesRunningRewards(); });
+}
+
+void RewardEnsemble::DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal,
+                               std::span<float> running) {
   // The same float sum and scaling as DoScore(), so that online equals offline.
   for (const auto& member : members_) {
     member->Observe(env, actions);
-    const std::span<const float> rewards = member->TerminalRewards();
+    const std::span<const float> rewards = member->TerminalRewards(), so_far = member->RunningRewards();
     for (std::size_t k = 0; k < terminal.size(); ++k) terminal[k] += rewards[k];
+    for (std::size_t k = 0; k < running.size(); ++k) running[k] += so_far[k];
   }
   const float inverse = 1.0f / static_cast<float>(members_.size());
   for (float& r : terminal) r *= inverse;
+  for (float& r : running) r *= inverse;
 }
 
 std::vector<std::vector<float>> MeanOfMembers(const std::vector<std::vector<std::vector<float>>>& member_rewards) {

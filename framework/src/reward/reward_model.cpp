@@ -166,10 +166,17 @@ void RewardModel::CheckEnvironment(const Environment& env) const {
   }
 }
 
-void RewardModel::Begin(const Environment& env) {
+void RewardModel::Begin(const Environment& env, bool running_rewards) {
   CheckEnvironment(env);
+  if (running_rewards && !GivesRunningRewards()) {
+    throw ConfigError("reward model '" + ComponentName() +
+                      "' gives no running rewards (R of a trajectory so far), which the potential-based "
+                      "delivery of the learned reward needs; deliver it at the end of the trajectory instead");
+  }
   const EnvironmentSpec& spec = env.Spec();
-  terminal_rewards_.assign(static_cast<std::size_t>(spec.num_envs) * spec.num_learning, 0.0f);
+  const std::size_t slots = static_cast<std::size_t>(spec.num_envs) * spec.num_learning;
+  terminal_rewards_.assign(slots, 0.0f);
+  running_rewards_.assign(running_rewards ? slots : 0, 0.0f);
   DoBegin(env);
 }
 
@@ -183,7 +190,8 @@ void RewardModel::Observe(const Environment& env, std::span<const int32_t> actio
                       " actions for " + std::to_string(slots) + " agents");
   }
   std::fill(terminal_rewards_.begin(), terminal_rewards_.end(), 0.0f);
-  DoObserve(env, actions, terminal_rewards_);
+  std::fill(running_rewards_.begin(), running_rewards_.end(), 0.0f);
+  DoObserve(env, actions, terminal_rewards_, running_rewards_);
 }
 
 void RewardModel::Save(const std::string& path, const std::vector<std::pair<std::string, std::string>>& attributes) const {

@@ -866,16 +866,35 @@ nlohmann::ordered_json RewardScores::ToJson(const RewardData& data, bool with_re
   return j;
 }
 
-LearnedRewardHook::LearnedRewardHook(RewardModel& model, float lambda) : model_(model), lambda_(lambda) {
+std::string_view RewardDeliveryName(RewardDelivery delivery) {
+  return delivery == RewardDelivery::kTerminal ? "terminal" : "potential";
+}
+
+LearnedRewardHook::LearnedRewardHook(RewardModel& model, float lambda, RewardDelivery delivery, float discount)
+    : model_(model), lambda_(lambda), delivery_(delivery), discount_(discount) {
   if (!(lambda >= 0.0f && std::isfinite(lambda))) {
     throw ConfigError("lambda " + std::to_string(lambda) + " must be a finite number >= 0");
+  }
+  if (!(discount > 0.0f && discount <= 1.0f)) {
+    throw ConfigError("discount " + std::to_string(discount) + " of the potential-based delivery must be in (0, 1]");
+  }
+  if (delivery == RewardDelivery::kPotential && !model.GivesRunningRewards()) {
+    throw ConfigError("reward model '" + model.ComponentName() +
+                      "' gives no running rewards (R of a trajectory so far), which the potential-based delivery "
+                      "needs; use the terminal delivery");
   }
 }
 
 // At lambda 0 the learned reward adds nothing, so the model is not run: a lambda-0 control (a
 // sweep's first point) costs what plain training costs, with the same result.
 void LearnedRewardHook::OnReset(const Environment& env) {
-  if (lambda_ > 0.0f) model_.Begin(env);
+  if (lambda_ == 0.0f) return;
+  const bool potential = delivery_ == RewardDelivery::kPotential;
+  model_.Begin(env, potential);
+  if (potential) {
+    potential_.assign(env.Alive().size(), 0.0f);
+    acting_.assign(env.Alive().begin(), env.Alive().end());
+  }
 }
 
 void LearnedRewardHook::AddRewards(const Environment& env, std::span<const int32_t> actions, std::span<float> rewards) {
@@ -884,9 +903,25 @@ void LearnedRewardHook::AddRewards(const Environment& env, std::span<const int32
   const auto terminal = model_.TerminalRewards();
   const auto done = env.AgentDone();
   const double mean = model_.Scale().mean, inv_std = 1.0 / model_.Scale().std;
-  for (std::size_t k = 0; k < rewards.size(); ++k) {
-    if (done[k]) rewards[k] += lambda_ * static_cast<float>((terminal[k] - mean) * inv_std);
+  if (delivery_ == RewardDelivery::kTerminal) {
+    for (std::size_t k = 0; k < rewards.size(); ++k) {
+      if (done[k]) rewards[k] += lambda_ * static_cast<float>((terminal[k] - mean) * inv_std);
+    }
+    return;
   }
+  const auto running = model_.RunningRewards();
+  for (std::size_t k = 0; k < rewards.size(); ++k) {
+    if (done[k]) {
+      rewards[k] += lambda_ * (static_cast<float>((terminal[k] - mean) * inv_std) - potential_[k]);
+      potential_[k] = 0.0f;
+    } else if (acting_[k]) {
+      const float now = static_cast<float>((running[k] - mean) * inv_std);
+      rewards[k] += lambda_ * (discount_ * now - potential_[k]);
+      potential_[k] = now;
+    }
+  }
+  // After an auto-reset, the new episodes' agents.
+  std::copy(env.Alive().begin(), env.Alive().end(), acting_.begin());
 }
 
 }  // namespace prefmarl

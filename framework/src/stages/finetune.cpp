@@ -28,6 +28,19 @@ ParamSpec LambdaSpec() {
   return ParamSpec::Double("lambda", 1.0, "weight of the standardised learned reward (eq. 6)").NonNegative().Max(1e6);
 }
 
+ParamSpec DeliverySpec() {
+  return ParamSpec::String("delivery", "terminal",
+                           "where the learned reward is paid: terminal (eq. 6: at the end of each agent's trajectory) "
+                           "or potential (the same discounted return as potential-based shaping on the model's "
+                           "running prediction, paid at the steps that move it; docs/finetuning.md)")
+      .Choices({"terminal", "potential"});
+}
+
+ParamSpec DiscountSpec() {
+  return ParamSpec::Double("discount", 0.99, "gamma of the potential-based delivery: the algorithm's discount (IPPO's gamma)")
+      .Range(1e-6, 1.0);
+}
+
 ParamSpecs FinetuneSectionSpecs() {
   return {ParamSpec::String("policy", "models/base/policy.h5", "the policy to fine-tune (policy.h5 of a train run)"),
           ParamSpec::String("reward_model", "", "the learned reward (reward_model.h5 of fit-reward)"),
@@ -35,7 +48,8 @@ ParamSpecs FinetuneSectionSpecs() {
           ParamSpec::Int("reward_member", -1,
                          "with an ensemble's file: fine-tune on this member alone (cost 1x) instead of the members' "
                          "mean (cost K x one model); -1 = the mean")
-              .Min(-1)};
+              .Min(-1),
+          DeliverySpec(), DiscountSpec()};
 }
 
 FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
@@ -71,7 +85,15 @@ FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
     }
     model = &ensemble->Member(summary.reward_member);
   }
-  LearnedRewardHook hook(*model, static_cast<float>(summary.lambda));
+  const RewardDelivery delivery =
+      section.GetString("delivery") == "potential" ? RewardDelivery::kPotential : RewardDelivery::kTerminal;
+  if (delivery == RewardDelivery::kPotential && !model->GivesRunningRewards()) {
+    throw ConfigError(where + ": 'finetune': delivery potential needs running rewards (R of a trajectory so far), "
+                      "which reward model '" + model->ComponentName() + "' of " + summary.reward_model +
+                      " does not give; use delivery terminal");
+  }
+  LearnedRewardHook hook(*model, static_cast<float>(summary.lambda), delivery,
+                         static_cast<float>(section.GetDouble("discount")));
   // Every default written out, so config.yaml records the section a resume must match.
   config["finetune"] = YAML::Clone(section.Yaml());
 
@@ -91,7 +113,10 @@ FinetuneSummary RunFinetuneStage(const FinetuneOptions& options) {
   train.report_notes = "Fine-tuned from `" + summary.policy + "` with the learned reward `" + summary.reward_model +
                        "` (`" + model->ComponentName() + "`" + RewardDescription(*loaded, summary.reward_member) + ") at lambda " + section.Yaml()["lambda"].as<std::string>() +
                        ": each " + RecordedStyle(GivenOrLoaded(options.registry), model->Inputs().environment, "").learning_agent +
-                       " receives r + lambda (R - mean) / std at the end of its trajectory (mean " +
+                       (delivery == RewardDelivery::kTerminal
+                            ? std::string(" receives r + lambda (R - mean) / std at the end of its trajectory (mean ")
+                            : " receives r + lambda (R - mean) / std as potential-based shaping on the running "
+                              "prediction of R, discount " + section.Yaml()["discount"].as<std::string>() + " (mean ") +
                        fmt::format("{:.4g}, std {:.4g}", model->Scale().mean, model->Scale().std) + ").";
   summary.train = RunTrainStage(train);
   return summary;

@@ -96,6 +96,7 @@ ParamSpecs FinetuneSpecs() {
           ParamSpec::StringList("set", {}, "key=value overrides of it (e.g. total_env_steps=4000000)"),
           LambdaSpec(),
           ParamSpec::StringList("criterion_lambdas", {}, "criterion=lambda: another lambda for that criterion"),
+          DeliverySpec(), DiscountSpec(),
           ParamSpec::IntList("seeds", {1, 2, 3}, "fine-tuning seeds per criterion (Table III: mean +- std)").NonNegative()};
 }
 ParamSpecs SweepSpecs() {
@@ -657,9 +658,13 @@ std::string Report(const Config& c, const std::string& dir, const std::string& b
   for (const auto& criterion : c.criteria) {
     table3_lambdas += fmt::format("{}{} {:g}", table3_lambdas.empty() ? "" : ", ", criterion, c.lambdas.at(criterion));
   }
+  const std::string delivery = c.finetune.GetString("delivery") == "terminal"
+                                   ? ""
+                                   : fmt::format("; the learned reward paid as potential-based shaping, discount {:g}",
+                                                 c.finetune.GetDouble("discount"));
   md += fmt::format("\n## Table III: task success and preference satisfaction (%), base vs fine-tuned "
-                    "(lambda: {}; mean ± std over {} seeds)\n\n",
-                    table3_lambdas, seeds.size());
+                    "(lambda: {}{}; mean ± std over {} seeds)\n\n",
+                    table3_lambdas, delivery, seeds.size());
   md += "Columns: success and the criterion's satisfaction, greedy then sampled actions. \"continued\" is the base "
         "policy trained for the same steps without the learned reward (the control).\n\n"
         "| criterion | policy | success greedy | preference greedy | success sampled | preference sampled |\n"
@@ -948,6 +953,11 @@ ReproduceSummary RunReproduction(const ReproduceOptions& options) {
     YAML::Node config = RunConfig(c, name, seed, extra);
     config["finetune"] = YAML::Node(YAML::NodeType::Map);
     config["finetune"]["lambda"] = lambda;
+    // Written only when not the default, so that the runs of configs without it keep their keys.
+    if (c.finetune.GetString("delivery") != "terminal") {
+      config["finetune"]["delivery"] = c.finetune.GetString("delivery");
+      config["finetune"]["discount"] = c.finetune.GetDouble("discount");
+    }
     // The inputs enter the key by their own keys, not by their paths, so that a moved or copied
     // folder is still recognised as finished.
     const std::string key = Hash("finetune " + base_key + reward_keys.at(criterion) + YAML::Dump(config));

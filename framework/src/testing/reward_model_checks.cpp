@@ -1,6 +1,7 @@
 // The RewardModel suite (conformance.hpp).
 #include <algorithm>
 #include <cmath>
+#include <map>
 
 #include "check_list.hpp"
 #include "prefmarl/nn/tape.hpp"
@@ -149,6 +150,78 @@ std::vector<CheckResult> CheckRewardModel(const Registry& registry,
                 "previous step's (EpisodeRecord::Observation(t, p)); keep each observation for the next Observe() "
                 "(docs/plugins.md, \"A reward-model plugin\")");
     Require(early_deaths > 0, "no agent died before its episode ended in the online pass (play longer)");
+  });
+
+  checks.Run("running_rewards_equal_offline_scores_of_the_steps_so_far", [&] {
+    // A model that gives running rewards (RewardModel::GivesRunningRewards) scores, on every step,
+    // each agent's trajectory so far: what Score() gives the episode cut after that step
+    // (FirstSteps). One that does not refuses to be asked.
+    if (!model->GivesRunningRewards()) {
+      env->Reset(29);
+      conformance::RequireThrows<ConfigError>([&] { model->Begin(*env, true); }, "running rewards it does not give");
+      return;
+    }
+    struct Running {
+      int64_t id;
+      int steps, agent;
+      float reward;
+    };
+    std::vector<Running> given;
+    std::map<int64_t, EpisodeRecord> records;
+    env->SetRecorder([&](EpisodeRecord&& r) { records.emplace(r.id, std::move(r)); });
+    env->Reset(29);
+    model->Begin(*env, true);
+    const int games = env->Spec().num_envs;
+    std::vector<int> steps_so_far(static_cast<std::size_t>(games), 0);
+    std::vector<uint8_t> acting(env->Alive().begin(), env->Alive().end());
+    std::vector<int32_t> actions(static_cast<std::size_t>(games) * P);
+    int misplaced = 0;
+    for (int t = 0; t < 200; ++t) {
+      policy->Act(*env, false, actions);
+      env->Step(actions);
+      model->Observe(*env, actions);
+      const auto running = model->RunningRewards();
+      const auto done = env->AgentDone();
+      for (int e = 0; e < games; ++e) {
+        const int steps = ++steps_so_far[static_cast<std::size_t>(e)];
+        for (int i = 0; i < P; ++i) {
+          const std::size_t k = static_cast<std::size_t>(e) * P + i;
+          if (acting[k] && !done[k]) {
+            // Every third step, so that the offline check stays small.
+            if (steps % 3 == 0) given.push_back({env->EpisodeId(e), steps, i, running[k]});
+          } else if (running[k] != 0.0f) {
+            ++misplaced;
+          }
+        }
+        if (env->EpisodeDone()[e]) steps_so_far[static_cast<std::size_t>(e)] = 0;
+      }
+      acting.assign(env->Alive().begin(), env->Alive().end());
+    }
+    env->SetRecorder({});
+    Require(misplaced == 0, std::to_string(misplaced) + " running rewards given to agents that did not act or whose "
+                                                        "trajectory ended (those get 0)");
+    std::vector<EncodedEpisode> prefixes;
+    std::vector<const Running*> checked;
+    for (const Running& r : given) {
+      const auto it = records.find(r.id);
+      if (it == records.end()) continue;  // an episode still running when the pass stopped
+      prefixes.push_back(model->Encode(FirstSteps(it->second, r.steps)));
+      checked.push_back(&r);
+    }
+    Require(checked.size() >= 20, "only " + std::to_string(checked.size()) + " running rewards of finished episodes");
+    const std::vector<float> offline = Scores(*model, Pointers(prefixes), P);
+    float lowest = checked.front()->reward, highest = lowest;
+    for (std::size_t k = 0; k < checked.size(); ++k) {
+      const Running& r = *checked[k];
+      const float expected = offline[k * P + r.agent];
+      Require(std::abs(r.reward - expected) <= online_tolerance,
+              "episode " + std::to_string(r.id) + " agent " + std::to_string(r.agent) + " after " +
+                  std::to_string(r.steps) + " steps: running reward " + std::to_string(r.reward) +
+                  ", offline score of its first " + std::to_string(r.steps) + " steps " + std::to_string(expected));
+      lowest = std::min(lowest, r.reward);
+      highest = std::max(highest, r.reward);
+    }
+    Require(highest - lowest > 1e-6f, "every running reward is the same");
   });
 
   checks.Run("augmentation_is_seeded_and_scores", [&] {

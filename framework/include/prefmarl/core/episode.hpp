@@ -129,5 +129,9 @@ struct EpisodeRecord {
 // its states). Keeps the id, counts, outcome, environment and parameters; seed 0, as for an
 // episode that starts from a state. The whole episode when steps >= length; steps >= 0.
 EpisodeRecord LastSteps(const EpisodeRecord& episode, int steps);
+// The first `steps` steps of `episode`, as it stood then: states 0..steps, the step arrays and
+// events of steps 1..steps; outcome timeout (undecided). What a running reward scores
+// (RewardModel::RunningRewards). The whole episode when steps >= length; steps >= 0.
+EpisodeRecord FirstSteps(const EpisodeRecord& episode, int steps);
 
 }  // namespace prefmarl

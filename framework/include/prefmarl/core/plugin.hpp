@@ -26,7 +26,7 @@
 
 // Bump whenever an interface, the registrar, any type crossing the plugin boundary or a function
 // plugins call changes; docs/plugins.md ("Plugin API versions") says what each version changed.
-#define PREFMARL_PLUGIN_API_VERSION 4
+#define PREFMARL_PLUGIN_API_VERSION 5
 
 extern "C" {
 // The descriptor a plugin hook returns. Plain C: the loader can read `api_version` and

@@ -58,7 +58,9 @@ class RewardEnsemble final : public RewardModel {
   nn::Module& DoNetwork() override;
   nn::Module& DoStatistics() override;
   void DoBegin(const Environment& env) override;
-  void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal) override;
+  void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal,
+                 std::span<float> running) override;
+  bool DoGivesRunningRewards() const override;
   bool ReadsObservations() const override { return reads_observations_; }
 
  private:

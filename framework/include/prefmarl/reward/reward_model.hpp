@@ -124,13 +124,21 @@ class RewardModel : public Component {
   // (naming both), so a caller can refuse it before starting any work.
   void CheckEnvironment(const Environment& env) const;
   // After every env.Reset() (every game starts a new episode). Checks the batch (CheckEnvironment).
-  void Begin(const Environment& env);
+  // With `running_rewards`, every Observe() also gives RunningRewards(); ConfigError when the model
+  // cannot (GivesRunningRewards()).
+  void Begin(const Environment& env, bool running_rewards = false);
   // After every env.Step(actions), with the actions that were applied; the environment's
   // StateRows()/FinalStateRows(), AgentDone() and EpisodeDone() are those of that step.
   void Observe(const Environment& env, std::span<const int32_t> actions);
   // [env][agent]: R of each agent whose trajectory ended on the last observed step (AgentDone),
   // raw (not standardised); 0 elsewhere. Its last acted step is where the reward belongs.
   std::span<const float> TerminalRewards() const { return terminal_rewards_; }
+  // [env][agent], after Begin(env, true): R of the trajectory so far of each agent that acted on
+  // the last observed step and goes on (raw; what TerminalRewards() would be had it ended there);
+  // 0 elsewhere. Fine-tuning's potential-based delivery of R reads it (LearnedRewardHook).
+  std::span<const float> RunningRewards() const { return running_rewards_; }
+  // Whether the model gives RunningRewards(): a model that scores a trajectory step by step.
+  bool GivesRunningRewards() const { return DoGivesRunningRewards(); }
 
   // ---- Files ----
 
@@ -158,9 +166,15 @@ class RewardModel : public Component {
   virtual nn::Module& DoStatistics() = 0;
   virtual double DoLearningRateScale(const nn::Parameter&, FeedbackLevel) const { return 1.0; }
   // Online: start every game afresh / advance one step and write R into `terminal` ([env][agent],
-  // zeroed by the caller) for the agents with AgentDone set.
+  // zeroed by the caller) for the agents with AgentDone set, and, when `running` is not empty
+  // (running rewards asked for; zeroed too), R so far into `running` for the agents that acted
+  // and go on.
   virtual void DoBegin(const Environment& env) = 0;
-  virtual void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal) = 0;
+  virtual void DoObserve(const Environment& env, std::span<const int32_t> actions, std::span<float> terminal,
+                         std::span<float> running) = 0;
+  virtual bool DoGivesRunningRewards() const { return false; }
+  // Whether the last Begin() asked for running rewards (set before DoBegin()).
+  bool RunningRewardsAsked() const { return !running_rewards_.empty(); }
   // Whether Encode() needs the episode's observations.
   virtual bool ReadsObservations() const = 0;
 
@@ -170,7 +184,7 @@ class RewardModel : public Component {
   RewardModelInputs inputs_;
   bool configured_ = false;
   RewardScale scale_;
-  std::vector<float> terminal_rewards_;
+  std::vector<float> terminal_rewards_, running_rewards_;
 };
 
 }  // namespace prefmarl

@@ -16,6 +16,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -257,12 +258,26 @@ RewardScores ScoreRewardModel(RewardModel& model, const RewardData& data);
 // The same from rewards already predicted (as PredictRewards).
 RewardScores ScoreRewards(const RewardData& data, std::vector<std::vector<float>> rewards);
 
-// The adapter from a reward model to an algorithm's reward hook (fine-tuning, paper eq. 6): on
-// the step where agent i's trajectory ends it adds lambda * (R - mean) / std, with the model's
-// scale, and nothing anywhere else.
+// Where in a trajectory fine-tuning puts the learned reward. With Phi = (R - mean) / std (the
+// model's scale) of an agent's trajectory:
+//  kTerminal: the paper's eq. 6, lambda * Phi(whole trajectory) on the step where it ends.
+//  kPotential: the same discounted return, spread over the trajectory as potential-based shaping
+//    on the model's running prediction Phi_t (of the trajectory's first t steps; Phi_0 = 0):
+//    lambda * (gamma Phi_{t+1} - Phi_t) on step t and lambda * (Phi_T - Phi_{T-1}) on the last.
+//    Summed with discount gamma^t this is lambda gamma^{T-1} Phi_T, what kTerminal gives, so the
+//    objective is unchanged; what changes is that the step which moved the prediction is paid at
+//    once, where a terminal reward reaches early decisions only through the critic. Needs a model
+//    that gives running rewards (RewardModel::GivesRunningRewards) and gamma = the algorithm's
+//    discount (with another gamma the return differs by a per-step factor).
+enum class RewardDelivery { kTerminal, kPotential };
+std::string_view RewardDeliveryName(RewardDelivery delivery);
+
+// The adapter from a reward model to an algorithm's reward hook (fine-tuning, paper eq. 6): adds
+// lambda times the standardised learned reward, delivered as `delivery` says.
 class LearnedRewardHook final : public RewardHook {
  public:
-  LearnedRewardHook(RewardModel& model, float lambda);
+  LearnedRewardHook(RewardModel& model, float lambda, RewardDelivery delivery = RewardDelivery::kTerminal,
+                    float discount = 0.99f);
   void CheckEnvironment(const Environment& env) const override { model_.CheckEnvironment(env); }
   void OnReset(const Environment& env) override;
   void AddRewards(const Environment& env, std::span<const int32_t> actions, std::span<float> rewards) override;
@@ -270,6 +285,12 @@ class LearnedRewardHook final : public RewardHook {
  private:
   RewardModel& model_;
   float lambda_;
+  RewardDelivery delivery_;
+  float discount_;
+  // kPotential: per (game, agent) Phi of the trajectory so far (0 before its first step), and
+  // whether the agent was alive before the step (it acted on it).
+  std::vector<float> potential_;
+  std::vector<uint8_t> acting_;
 };
 
 }  // namespace prefmarl

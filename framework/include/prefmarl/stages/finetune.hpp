@@ -52,6 +52,11 @@ struct FinetuneSummary {
 // default and range the --lambda of `prefmarl finetune` and of a sweep's runs, and reproduce's
 // finetune.lambda and sweep.lambdas.
 ParamSpec LambdaSpec();
+// Where the learned reward is paid (`delivery`: terminal or potential, RewardDelivery) and the
+// potential's discount (`discount`), declared once: the `finetune` section's keys and reproduce's
+// finetune.delivery / finetune.discount.
+ParamSpec DeliverySpec();
+ParamSpec DiscountSpec();
 
 // The `finetune` section's keys.
 ParamSpecs FinetuneSectionSpecs();
