@@ -3,13 +3,13 @@
 # episodes) on the distilled students of paper-full's fine-tuning models, the learned reward paid
 # as potential-based shaping (finetune.delivery potential), then writes table3.csv. Run from the
 # repository root:
-#   PAPER_FULL=runs/paper-full STUDENTS=DIR OUT=DIR [LAMBDAS="7 5"] bash docs/results/potential_delivery/run.sh
+#   PAPER_FULL=runs/paper-full STUDENTS=DIR OUT=DIR [LAMBDAS="7 6 5"] bash docs/results/potential_delivery/run.sh
 # STUDENTS holds <criterion>.s32x1.bf16/reward_model.h5 (docs/results/distilled_online/README.md).
 # Each run with paper-full's lambda (InCircle and Crossing 2, Assignment 10); Assignment also with
 # each of LAMBDAS.
 set -euo pipefail
 : "${PAPER_FULL:?}" "${STUDENTS:?}" "${OUT:?}"
-LAMBDAS=${LAMBDAS:-7 5}
+LAMBDAS=${LAMBDAS:-7 6 5}
 P=build/bin/prefmarl
 run() {  # criterion seed folder [--lambda L]
   local c=$1 s=$2 out=$3; shift 3
