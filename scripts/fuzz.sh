@@ -35,7 +35,8 @@ starts_in_libhdf5() {
 triage_episode_file() {
   local work=$1 failed=0 input log
   for input in "$work"/crash-* "$work"/timeout-* "$work"/oom-*; do
-    [ -e "$input" ] || continue
+    # An earlier run's triage logs lie beside the inputs: never judge a log as an input.
+    [[ -e "$input" && "$input" != *.log ]] || continue
     log="$input.log"
     ASAN_OPTIONS="$ASAN_OPTIONS:handle_abort=1:detect_leaks=0" timeout -s ABRT 20 \
       "$build_dir/bin/fuzz_episode_file" "$input" > "$log" 2>&1 || true
