@@ -866,10 +866,6 @@ nlohmann::ordered_json RewardScores::ToJson(const RewardData& data, bool with_re
   return j;
 }
 
-std::string_view RewardDeliveryName(RewardDelivery delivery) {
-  return delivery == RewardDelivery::kTerminal ? "terminal" : "potential";
-}
-
 LearnedRewardHook::LearnedRewardHook(RewardModel& model, float lambda, RewardDelivery delivery, float discount)
     : model_(model), lambda_(lambda), delivery_(delivery), discount_(discount) {
   if (!(lambda >= 0.0f && std::isfinite(lambda))) {

@@ -16,7 +16,6 @@
 #include <optional>
 #include <span>
 #include <string>
-#include <string_view>
 #include <unordered_map>
 #include <vector>
 
@@ -270,7 +269,6 @@ RewardScores ScoreRewards(const RewardData& data, std::vector<std::vector<float>
 //    that gives running rewards (RewardModel::GivesRunningRewards) and gamma = the algorithm's
 //    discount (with another gamma the return differs by a per-step factor).
 enum class RewardDelivery { kTerminal, kPotential };
-std::string_view RewardDeliveryName(RewardDelivery delivery);
 
 // The adapter from a reward model to an algorithm's reward hook (fine-tuning, paper eq. 6): adds
 // lambda times the standardised learned reward, delivered as `delivery` says.
