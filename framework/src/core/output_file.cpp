@@ -36,6 +36,23 @@ std::optional<FileKind> DetectHdf5Kind(const std::string& path) {
   return std::nullopt;
 }
 
+// Every entry under `folder`, its subfolders' too (links to folders are not followed). The other
+// ranks of a job write and rename in the folder while one rank walks it: an entry that vanishes
+// mid-walk cannot be a link to an input any more, so it is passed over, not an error.
+std::vector<fs::path> FilesUnder(const fs::path& folder) {
+  std::vector<fs::path> files;
+  std::error_code ec;
+  for (fs::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    files.push_back(it->path());
+    std::error_code kind;
+    if (!it->is_symlink(kind) && it->is_directory(kind)) {
+      const std::vector<fs::path> inner = FilesUnder(it->path());
+      files.insert(files.end(), inner.begin(), inner.end());
+    }
+  }
+  return files;
+}
+
 // `path` made absolute and normal, its symbolic links resolved as far as it exists, without a
 // trailing separator: two paths of one file compare equal.
 fs::path Resolved(const std::string& path) {
@@ -144,11 +161,7 @@ void CheckOutputFolder(const std::string& folder, const std::vector<NamedInput>&
     // would change the input.
     for (const auto& name : owned) {
       const fs::path path = fs::path(folder) / name;
-      std::vector<fs::path> files = {path};
-      if (fs::is_directory(path, ec)) {
-        files.clear();
-        for (const auto& entry : fs::recursive_directory_iterator(path, ec)) files.push_back(entry.path());
-      }
+      const std::vector<fs::path> files = fs::is_directory(path, ec) ? FilesUnder(path) : std::vector<fs::path>{path};
       for (const auto& file : files) {
         if (fs::equivalent(file, input.path, ec)) {
           throw ConfigError(flag + " " + folder + ": writing " + file.string() + " would replace " + named +
