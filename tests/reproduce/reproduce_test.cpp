@@ -50,12 +50,13 @@ TEST(Reproduce, TheMainJobsConfigRunsEveryStageOnTinyBudgets) {
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const auto ran = StagesRan(dir);
   // dataset, 3 criteria x (gnn_gru and lstm at two levels, gnn_gru under noise 10 %), reference,
-  // 3 x 2 fine-tuning seeds, a sweep of 2 criteria x 3 lambdas, correlation.
-  EXPECT_EQ(ran.size(), 1u + 15u + 1u + 6u + 6u + 1u);
+  // 3 x 2 fine-tuning seeds, a sweep of 2 criteria x 4 lambdas, correlation.
+  EXPECT_EQ(ran.size(), 1u + 15u + 1u + 6u + 8u + 1u);
   for (const auto& [stage, did] : ran) EXPECT_TRUE(did) << stage;
   const std::string report = ReadText(dir + "/report.md");
   for (const char* part : {"## What this run shows", "## Table II", "## Table V", "## Table III", "## Table IV",
-                           "## Fig. 5", "## Fig. 4", "## Fine-tuning speed", "| gnn_gru | team |", "| assignment | base |"}) {
+                           "## Fig. 5", "## Fig. 4", "## Fine-tuning speed", "| gnn_gru | team |", "| assignment | base |",
+                           "assignment 5; the learned reward paid as potential-based shaping"}) {
     EXPECT_NE(report.find(part), std::string::npos) << part << "\n" << report;
   }
 }
