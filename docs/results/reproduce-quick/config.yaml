@@ -16,14 +16,16 @@ finetune:
   config: configs/finetune.yaml
   set: [total_env_steps=300000, checkpoint_interval=100000, algorithm.params.freeze_actor_steps=100000, algorithm.params.batch_size=50000, algorithm.params.minibatch_size=2500, environment.params.num_envs=100]
   lambda: 2
+  criterion_lambdas: [assignment=5]
+  delivery: potential
   seeds: [1, 2]
 sweep:
   criteria: [in_circle, assignment]
-  lambdas: [0, 2, 10]
+  lambdas: [0, 2, 5, 10]
   seeds: [1]
   set: []
 evaluation:
-  episodes: 200
+  episodes: 500
   seed: 20260000
 correlation:
   episodes: 200
