@@ -212,16 +212,15 @@ TEST(Reproduce, AKilledRunContinuesItsTrainingStageAndEndsAsAnUninterruptedOne) 
   fs::remove_all(whole);
   fs::remove_all(cut);
   ASSERT_EQ(RunCli("reproduce " + kArgs + " --out " + whole).exit_code, 0);
-  // Kill the second run as soon as the first fine-tuning run has written a checkpoint.
+  // Kill the second run as soon as the first fine-tuning run has written a checkpoint, and reap
+  // it: a killed process releases its run lock only once it has exited, which can take a while
+  // (under ASan, unmapping its memory), so the resume must not start before.
   const std::string checkpoints = cut + "/finetune/in_circle_seed1/checkpoints";
-  const std::string pid = Dir() + "/cut.pid";
   // Built with += alone: GCC 12 warns falsely (-Wrestrict) on "literal" + std::string chains here.
-  std::string script = "(";
+  std::string script;
   for (const std::string& part : {std::string(PREFMARL_CLI), std::string(" reproduce "), kArgs, std::string(" --out "),
-                                  cut, std::string(" > /dev/null 2>&1 & echo $! > "), pid,
-                                  std::string("); for i in $(seq 2000); do ls "), checkpoints,
-                                  std::string("/*.h5 > /dev/null 2>&1 && break; sleep 0.02; done; kill -9 $(cat "), pid,
-                                  std::string(")")}) {
+                                  cut, std::string(" > /dev/null 2>&1 & run=$!; for i in $(seq 2000); do ls "), checkpoints,
+                                  std::string("/*.h5 > /dev/null 2>&1 && break; sleep 0.02; done; kill -9 $run; wait $run; true")}) {
     script += part;
   }
   const auto killed = RunCommand(script);

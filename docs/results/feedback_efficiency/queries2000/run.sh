@@ -9,10 +9,11 @@
 # Assignment also at paper-full's budget (configs/finetune.yaml, potential, lambda 5) through a
 # 32 / 1 / 32 / 32 bf16 student distilled on the whole pool. CONFIRM=1 fits the 2,000-query
 # ensembles the other way round (on the held-out file's first 2,000 episodes, scored on the pool);
-# ABLATION=1 adds an ensemble of 3 on the whole pool to the Assignment runs of both budgets.
+# ABLATION=1 adds an ensemble of 3 on the whole pool to the Assignment runs of both budgets;
+# Q500=1 adds one gnn_gru (min_steps 1500) of the first 500 episodes at the main job's budget.
 # Run from the repository root; each step is skipped when its output exists, so a stopped run
 # continues:
-#   OUT=DIR [SEEDS="1 2 3"] [PAPER_SEEDS="1 2"] [CONFIRM=1] [ABLATION=1] bash docs/results/feedback_efficiency/queries2000/run.sh
+#   OUT=DIR [SEEDS="1 2 3"] [PAPER_SEEDS="1 2"] [CONFIRM=1] [ABLATION=1] [Q500=1] bash docs/results/feedback_efficiency/queries2000/run.sh
 set -euo pipefail
 : "${OUT:?}"
 SEEDS=${SEEDS:-1 2 3}
@@ -57,6 +58,14 @@ for s in $SEEDS; do finetune "$OUT/ft/continued_s$s" "$OUT/assignment_full/rewar
 for c in $criteria; do for m in full q2000; do for s in $SEEDS; do
   finetune "$OUT/ft/${c}_${m}_s$s" "$OUT/${c}_$m/reward_model.h5" "${LAMBDA[$c]}" "$s" "${quick[@]}"
 done; done; done
+if [ "${Q500:-0}" = 1 ]; then
+  for c in $criteria; do
+    head -n 500 "$OUT/pool301.$c.jsonl" > "$OUT/pool301.$c.first500.jsonl"
+    fit "$OUT/${c}_q500" "$pool" "$OUT/pool301.$c.first500.jsonl" --set min_steps=1500
+    score "$OUT/${c}_q500/reward_model.h5" "$held" "$OUT/held302.$c.jsonl" "$OUT/${c}_q500.score.json"
+    for s in $SEEDS; do finetune "$OUT/ft/${c}_q500_s$s" "$OUT/${c}_q500/reward_model.h5" "${LAMBDA[$c]}" "$s" "${quick[@]}"; done
+  done
+fi
 paper_models="full q2000"
 if [ "${ABLATION:-0}" = 1 ]; then
   fit "$OUT/assignment_full_e3" "$pool" "$OUT/pool301.assignment.jsonl" --ensemble 3
