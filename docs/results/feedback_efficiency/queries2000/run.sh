@@ -49,10 +49,11 @@ quick=(--set total_env_steps=300000 --set checkpoint_interval=100000 --set algor
 finetune() {  # out model lambda seed [finetune flags...]
   local out=$1 model=$2 lambda=$3 seed=$4; shift 4
   [ -f "$out/evaluation.json" ] && return 0
-  rm -rf "$out"
+  local resume=""
+  [ -d "$out" ] && resume=--resume
   mkdir -p "$(dirname "$out")"
   $P finetune --config configs/finetune.yaml --policy models/base/policy.h5 --reward-model "$model" --lambda "$lambda" \
-    --set seed="$seed" "$@" --out "$out" > "$out.log" 2>&1
+    --set seed="$seed" "$@" --out "$out" $resume >> "$out.log" 2>&1
 }
 for s in $SEEDS; do finetune "$OUT/ft/continued_s$s" "$OUT/assignment_full/reward_model.h5" 0 "$s" "${quick[@]}"; done
 for c in $criteria; do for m in full q2000; do for s in $SEEDS; do
@@ -84,7 +85,7 @@ for m in $paper_models; do
 done
 if [ "${CONFIRM:-0}" = 1 ]; then
   for c in crossing assignment; do
-    fit "$OUT/${c}_q2000_held302" "$held" "$OUT/held302.$c.first2000.jsonl" --ensemble 3 --set min_steps=4000
+    fit "$OUT/${c}_q2000_held302" "$held" "$OUT/held302.$c.first2000.jsonl" --ensemble 3 --set min_steps="${MIN_STEPS[$c]}"
     score "$OUT/${c}_q2000_held302/reward_model.h5" "$pool" "$OUT/pool301.$c.jsonl" "$OUT/${c}_q2000_held302.score.json"
   done
 fi
