@@ -158,6 +158,36 @@ TEST(GradCheck, Losses) {
   Parameter s = Random("scores", 6, 1, 20, -3.0, 3.0);
   static const std::vector<int32_t> good{0, 2, 4, 1}, poor{1, 3, 5, 5};
   EXPECT_TRUE(GradientsOk(CheckGradients({&s}, [](Tape&, Leaves v) { return BradleyTerryLoss(v[0], good, poor); })));
+  EXPECT_TRUE(
+      GradientsOk(CheckGradients({&s}, [](Tape&, Leaves v) { return BradleyTerryLoss(v[0], good, poor, 0.1f); })));
+}
+
+// Label smoothing eps: -(1 - eps) log sigmoid(m) - eps log sigmoid(-m), its gradient sigmoid(m) -
+// (1 - eps), zero at the margin log((1 - eps) / eps) where the plain loss still pulls.
+TEST(Ops, SmoothedBradleyTerryLoss) {
+  static const std::vector<int32_t> good{0}, poor{1};
+  const auto loss_and_gradient = [](double margin, double eps) {
+    Tape t;
+    Parameter s;
+    s.name = "scores";
+    s.Resize(2, 1);
+    s.value(0, 0) = static_cast<float>(margin);
+    const Var loss = BradleyTerryLoss(t.Param(s), good, poor, static_cast<float>(eps));
+    const double value = t.Value(loss)(0, 0);
+    t.Backward(loss);
+    return std::pair<double, double>(value, s.grad(0, 0));
+  };
+  const double eps = 0.2, m = 0.7, sigmoid = 1.0 / (1.0 + std::exp(-m));
+  const auto [value, gradient] = loss_and_gradient(m, eps);
+  EXPECT_NEAR(value, -(1.0 - eps) * std::log(sigmoid) - eps * std::log(1.0 - sigmoid), 1e-6);
+  EXPECT_NEAR(gradient, sigmoid - (1.0 - eps), 1e-6);
+  const double optimum = std::log((1.0 - eps) / eps);
+  EXPECT_NEAR(loss_and_gradient(optimum, eps).second, 0.0, 1e-6);
+  EXPECT_LT(loss_and_gradient(optimum, 0.0).second, -0.1);
+  Tape t(Tape::Mode::kInference);
+  Matrix scores(2, 1);
+  scores << 1.0f, 0.0f;
+  EXPECT_THROW(BradleyTerryLoss(t.Constant(scores), good, poor, 0.5f), Error);
 }
 
 TEST(GradCheck, EpisodeBatchOperations) {

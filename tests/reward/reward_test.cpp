@@ -336,6 +336,39 @@ TEST(RewardTraining, MinStepsGivesASmallTrainingSetMoreEpochsAndPatience) {
   EXPECT_EQ(summary.epochs, 5) << summary.BriefReport();
 }
 
+// Label smoothing stops the Bradley-Terry loss pulling the training pairs apart near the margin
+// log((1 - eps) / eps) = 1.39 at eps 0.2, where the plain loss keeps widening them; it does not
+// reverse them, and a value from 0.5 on is refused by name.
+TEST(RewardTraining, LabelSmoothingBoundsTheTrainingMargins) {
+  const std::vector<EpisodeRecord> records = RandomEpisodes(100, 7);
+  const auto mean_margin = [&](double eps) {
+    auto model = LoadedRegistry().Create<RewardModel>("action_mix");
+    model->Configure(UsvInputs(), 1);
+    const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
+    RewardTrainingOptions options = SmallProblemOptions(30);
+    options.label_smoothing = eps;
+    const RewardTrainingSummary summary = TrainRewardModel(*model, data, options);
+    double sum = 0.0;
+    for (const PreferencePair& p : summary.training_pairs) {
+      const std::vector<float>& r = summary.rewards[data.index.at(p.better_episode)];
+      sum += r[static_cast<std::size_t>(p.better_agent)] - r[static_cast<std::size_t>(p.worse_agent)];
+    }
+    return std::pair<double, double>(sum / static_cast<double>(summary.training_pairs.size()), summary.heldout.accuracy);
+  };
+  const auto [plain, plain_accuracy] = mean_margin(0.0);
+  const auto [smoothed, smoothed_accuracy] = mean_margin(0.2);
+  EXPECT_GT(plain, 2.5);
+  EXPECT_GT(smoothed, 0.5);
+  EXPECT_LT(smoothed, 1.6);
+  EXPECT_GT(smoothed_accuracy, 0.9);
+  EXPECT_GT(plain_accuracy, 0.9);
+  RewardTrainingOptions options;
+  options.label_smoothing = 0.5;
+  std::string error;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("label_smoothing 0.5"), std::string::npos) << error;
+}
+
 TEST(RewardTraining, NoiseFlipsTrainingLabelsOnlyAndBadOptionsAreRefused) {
   const std::vector<EpisodeRecord> records = RandomEpisodes(100, 5);
   auto model = LoadedRegistry().Create<RewardModel>("action_mix");

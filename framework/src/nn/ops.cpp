@@ -436,8 +436,9 @@ void BradleyTerryBackward(Tape& t, int32_t id) {
   const float scale = t.GradOf(id)(0, 0) / static_cast<float>(n.index_a.size());
   for (std::size_t k = 0; k < n.index_a.size(); ++k) {
     const float margin = scores(n.index_a[k], 0) - scores(n.index_b[k], 0);
-    // d/dm softplus(-m) = -sigmoid(-m)
-    const float d = -scale / (1.0f + std::exp(margin));
+    // d/dm softplus(-m) = -sigmoid(-m); label smoothing adds d/dm eps m = eps.
+    float d = -scale / (1.0f + std::exp(margin));
+    if (n.attr[0] != 0.0f) d += scale * n.attr[0];
     ds(n.index_a[k], 0) += d;
     ds(n.index_b[k], 0) -= d;
   }
@@ -674,8 +675,11 @@ Var MeanSquaredError(Var prediction, Var target) {
   return out;
 }
 
-Var BradleyTerryLoss(Var scores, std::span<const int32_t> good, std::span<const int32_t> poor) {
+Var BradleyTerryLoss(Var scores, std::span<const int32_t> good, std::span<const int32_t> poor, float label_smoothing) {
   if (scores.cols() != 1) ShapeError("BradleyTerryLoss", "scores must be n x 1, got " + ShapeText(scores));
+  if (!(label_smoothing >= 0.0f && label_smoothing < 0.5f)) {
+    ShapeError("BradleyTerryLoss", "label_smoothing must lie in [0, 0.5), got " + std::to_string(label_smoothing));
+  }
   if (good.size() != poor.size() || good.empty()) {
     ShapeError("BradleyTerryLoss", "good and poor must be equally long and non-empty, got " +
                                        std::to_string(good.size()) + " and " + std::to_string(poor.size()));
@@ -687,12 +691,14 @@ Var BradleyTerryLoss(Var scores, std::span<const int32_t> good, std::span<const 
   Node& n = t.GetNode(out);
   n.index_a = good;
   n.index_b = poor;
+  n.attr[0] = label_smoothing;
   const ConstMatrixMap s = ValueOf(t, scores.id);
   double total = 0.0;
   for (std::size_t k = 0; k < good.size(); ++k) {
     const float margin = s(good[k], 0) - s(poor[k], 0);
     // softplus(-m), stable for large |m|
     total += std::max(-margin, 0.0f) + std::log1p(std::exp(-std::abs(margin)));
+    if (label_smoothing != 0.0f) total += label_smoothing * margin;
   }
   t.Value(out)(0, 0) = static_cast<float>(total / static_cast<double>(good.size()));
   return out;

@@ -367,6 +367,9 @@ bool RewardTrainingOptions::IsValid(std::string* error) const {
     return fail(fmt::format("scale_warmup_epochs {} must be >= 0", scale_warmup_epochs));
   }
   if (!(max_grad_norm >= 0.0)) return fail(fmt::format("max_grad_norm {} must be >= 0", max_grad_norm));
+  if (!(label_smoothing >= 0.0 && label_smoothing <= 0.49)) {
+    return fail(fmt::format("label_smoothing {} must lie in [0, 0.49]", label_smoothing));
+  }
   if (!(weight_average >= 0.0 && weight_average <= kMaxWeightAverage)) {
     return fail(fmt::format("weight_average {} must lie in [0, {}]", weight_average, kMaxWeightAverage));
   }
@@ -582,7 +585,7 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
         loss = nn::MeanSquaredError(scores, tape.Constant(batch_targets.data(), scores.rows(), 1));
         loss_weight = batch_targets.size();
       } else {
-        loss = nn::BradleyTerryLoss(scores, batch.better, batch.worse);
+        loss = nn::BradleyTerryLoss(scores, batch.better, batch.worse, static_cast<float>(options.label_smoothing));
       }
       adam.ZeroGrad();
       tape.Backward(loss);

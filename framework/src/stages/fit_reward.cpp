@@ -117,6 +117,10 @@ const std::vector<TrainingOption>& TrainingOptions() {
              [](ParamSpec& s) { s.NonNegative(); }),
       Option(&O::max_grad_norm, "max_grad_norm", "global-norm gradient clipping (0 = none)",
              [](ParamSpec& s) { s.NonNegative(); }),
+      Option(&O::label_smoothing, "label_smoothing",
+             "each training pair counts as 1 - this sure, so margins stop growing at log((1 - eps) / eps) (0 = the "
+             "plain Bradley-Terry loss)",
+             [](ParamSpec& s) { s.NonNegative().Max(0.49); }),
       Option(&O::weight_average, "weight_average",
              "per-step decay of a moving average of the weights that validation scores and the model keeps (0 = "
              "the weights as trained)",

@@ -43,18 +43,7 @@ for c in $criteria; do
   fit "$OUT/${c}_full" "$pool" "$OUT/pool301.$c.jsonl"
   for m in q2000 full; do score "$OUT/${c}_$m/reward_model.h5" "$held" "$OUT/held302.$c.jsonl" "$OUT/${c}_$m.score.json"; done
 done
-quick=(--set total_env_steps=300000 --set checkpoint_interval=100000 --set algorithm.params.freeze_actor_steps=100000
-       --set algorithm.params.batch_size=50000 --set algorithm.params.minibatch_size=2500 --set environment.params.num_envs=100
-       --set evaluation.episodes=500 --set finetune.delivery=potential)
-finetune() {  # out model lambda seed [finetune flags...]
-  local out=$1 model=$2 lambda=$3 seed=$4; shift 4
-  [ -f "$out/evaluation.json" ] && return 0
-  local resume=""
-  [ -d "$out" ] && resume=--resume
-  mkdir -p "$(dirname "$out")"
-  $P finetune --config configs/finetune.yaml --policy models/base/policy.h5 --reward-model "$model" --lambda "$lambda" \
-    --set seed="$seed" "$@" --out "$out" $resume >> "$out.log" 2>&1
-}
+. docs/results/finetune_runs.sh  # quick (the main job's budget) and finetune
 for s in $SEEDS; do finetune "$OUT/ft/continued_s$s" "$OUT/assignment_full/reward_model.h5" 0 "$s" "${quick[@]}"; done
 for c in $criteria; do for m in full q2000; do for s in $SEEDS; do
   finetune "$OUT/ft/${c}_${m}_s$s" "$OUT/${c}_$m/reward_model.h5" "${LAMBDA[$c]}" "$s" "${quick[@]}"

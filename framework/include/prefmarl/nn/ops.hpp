@@ -77,7 +77,11 @@ Var CategoricalEntropy(Var logits);
 // Mean over all elements of (prediction - target)^2, 1 x 1.
 Var MeanSquaredError(Var prediction, Var target);
 // Bradley-Terry negative log-likelihood of preferences, 1 x 1: the mean over pairs k of
-// -log sigmoid(score[good[k]] - score[poor[k]]), scores n x 1.
-Var BradleyTerryLoss(Var scores, std::span<const int32_t> good, std::span<const int32_t> poor);
+// -log sigmoid(m_k), m_k = score[good[k]] - score[poor[k]], scores n x 1. With label_smoothing
+// eps in [0, 0.5) each preference counts as 1 - eps sure: -(1 - eps) log sigmoid(m) - eps log
+// sigmoid(-m) = softplus(-m) + eps m, whose minimum is at the finite margin log((1 - eps) / eps).
+// eps = 0 is the plain loss, bitwise.
+Var BradleyTerryLoss(Var scores, std::span<const int32_t> good, std::span<const int32_t> poor,
+                     float label_smoothing = 0.0f);
 
 }  // namespace prefmarl::nn

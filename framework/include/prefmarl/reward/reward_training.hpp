@@ -117,6 +117,11 @@ struct RewardTrainingOptions {
   double scale_warmup_epochs = 3.0;
   // Global-norm clipping of the gradient (0 = none).
   double max_grad_norm = 1.0;
+  // Label smoothing of the Bradley-Terry loss (nn::BradleyTerryLoss), in [0, 0.49]: each training
+  // pair counts as 1 - label_smoothing sure, so the loss stops pulling a pair apart once its
+  // margin reaches log((1 - eps) / eps) instead of pressing every good agent's reward to one
+  // extreme. Validation, early stopping and every reported NLL use the plain loss.
+  double label_smoothing = 0.0;
   // Per-step decay of an exponential moving average of the weights (0 = none): with it, the
   // average is what validation scores, early stopping keeps and the model saves, smoothing the
   // noise of single minibatch steps. In [0, kMaxWeightAverage].
