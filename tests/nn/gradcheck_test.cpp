@@ -184,6 +184,13 @@ TEST(Ops, SmoothedBradleyTerryLoss) {
   const double optimum = std::log((1.0 - eps) / eps);
   EXPECT_NEAR(loss_and_gradient(optimum, eps).second, 0.0, 1e-6);
   EXPECT_LT(loss_and_gradient(optimum, 0.0).second, -0.1);
+  // eps 0 is the plain loss's arithmetic, to the bit: softplus(-m) and -sigmoid(-m).
+  for (const float margin : {-4.0f, 0.3f, 9.0f}) {
+    const auto [plain_value, plain_gradient] = loss_and_gradient(margin, 0.0);
+    EXPECT_EQ(static_cast<float>(plain_value),
+              static_cast<float>(static_cast<double>(std::max(-margin, 0.0f) + std::log1p(std::exp(-std::abs(margin))))));
+    EXPECT_EQ(static_cast<float>(plain_gradient), -1.0f / (1.0f + std::exp(margin)));
+  }
   Tape t(Tape::Mode::kInference);
   Matrix scores(2, 1);
   scores << 1.0f, 0.0f;
