@@ -8,7 +8,7 @@ import pathlib
 import re
 import sys
 
-# The rows of docs/results/feedback_efficiency/queries2000/table.py: the same evaluation columns.
+# The evaluation columns of docs/results/feedback_efficiency/queries2000/table.py.
 _spec = importlib.util.spec_from_file_location(
     "queries2000_table", pathlib.Path(__file__).resolve().parent.parent / "feedback_efficiency/queries2000/table.py")
 queries2000 = importlib.util.module_from_spec(_spec)
@@ -27,9 +27,7 @@ def model_figures(folder, stem):
 
 
 def row(budget, run, pool, eps, seed, evaluations, figures):
-    # queries2000's row: budget, run, model, seed, accuracy, then the evaluation columns.
-    evaluation_columns = queries2000.row(budget, run, "", seed, evaluations, "")[5:]
-    return [budget, run, pool, eps, seed] + figures + evaluation_columns
+    return [budget, run, pool, eps, seed] + figures + queries2000.evaluation_columns(evaluations)
 
 
 def main(folder):

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Statistics of a reward model's per-pursuer rewards against one criterion's verdicts, the rewards
-standardised over the dataset as fine-tuning standardises them: the good and poor pursuers' means
+standardised over the dataset as fine-tuning standardises them: their spread before that, the good and poor pursuers' means
 and spreads (sd units), the share of the variance between episodes' means, the correlation with
 the verdict over all pursuers and within episodes, and the AUC of good against poor (all episodes,
 then the held-out ones). Needs Debian's python3-numpy.
@@ -47,6 +47,7 @@ def auc(values, labels):
     return (ranks[: len(pos)].sum() - len(pos) * (len(pos) + 1) / 2) / (len(pos) * len(neg))
 
 
+print(f"raw reward sd: {rewards.std():.2f}")
 print(f"mean good / poor (sd units): {z[good == 1].mean():+.2f} / {z[good == 0].mean():+.2f}")
 print(f"spread good / poor: {z[good == 1].std():.2f} / {z[good == 0].std():.2f}")
 print(f"share of the variance between episodes' means: {episode_mean_z.var() / z.var():.2f}")

@@ -12,13 +12,18 @@ def satisfaction(evaluation, criterion):
     return next(c["satisfaction"] for c in evaluation["criteria"] if c["evaluator"] == criterion)
 
 
-def row(budget, run, model, seed, evaluations, accuracy):
+def evaluation_columns(evaluations):
+    """Success greedy and sampled, then every criterion's satisfaction greedy, then sampled, in %."""
     by_actions = {e["actions"]: e for e in evaluations}
     greedy, sampled = by_actions["greedy"], by_actions["sampled"]
-    out = [budget, run, model, seed, accuracy, f"{100 * greedy['success_rate']:.1f}", f"{100 * sampled['success_rate']:.1f}"]
+    out = [f"{100 * greedy['success_rate']:.1f}", f"{100 * sampled['success_rate']:.1f}"]
     out += [f"{100 * satisfaction(greedy, c):.1f}" for c in CRITERIA]
     out += [f"{100 * satisfaction(sampled, c):.1f}" for c in CRITERIA]
     return out
+
+
+def row(budget, run, model, seed, evaluations, accuracy):
+    return [budget, run, model, seed, accuracy] + evaluation_columns(evaluations)
 
 
 def main(folder):
