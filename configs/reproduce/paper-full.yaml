@@ -21,12 +21,23 @@ reward:
   # fit-reward's defaults (max_epochs 12, patience 12): every fit runs its whole learning-rate
   # schedule, and the fine-tuning models are Table II's agent-level gnn_gru cells themselves.
   training: {}
+  # Fine-tuning's models: the same fit with label smoothing 0.2 (each training pair counted 0.8
+  # sure), so that the learned reward's margins stay finite and it does not saturate on the
+  # pursuers it is sure of (docs/finetuning.md, "Label smoothing: a less extreme reward").
+  finetune_training: {label_smoothing: 0.2}
+  # Fine-tuning's online reward: each fine-tuning model distilled into a 32 / 1 / 32 / 32 student
+  # scored in bf16 where the CPU has it (docs/benchmarks.md, "A distilled online model").
+  online_params: {node_hidden: 32, message_layers: 1, gru_hidden: 32, head_hidden: 32, online_precision: bf16}
+  online_training: {max_epochs: 20, patience: 20}
 finetune:
   config: configs/finetune.yaml   # 12M env steps, the first 2M with the actor frozen (the paper's)
   lambda: 2
-  # Fig. 5 of the committed reproduction (docs/results/paper): Assignment keeps its success up to
-  # lambda 10 and gains most there; InCircle loses success above lambda 2.
-  criterion_lambdas: [assignment=10]
+  # Assignment at lambda 5: with the potential delivery, larger lambdas gain little more and cost
+  # success (docs/results/potential_delivery/table3.csv).
+  criterion_lambdas: [assignment=5]
+  # The learned reward paid as potential-based shaping along each trajectory (docs/finetuning.md,
+  # "Assignment: paying the learned reward where it is earned").
+  delivery: potential
   seeds: [1, 2, 3]
 sweep:
   criteria: [in_circle, assignment]  # the paper's Fig. 5 panels

@@ -11,10 +11,14 @@ reward:
   levels: [agent, team]
   noise_percent: [0, 1, 5, 10]
   training: {}
+  finetune_training: {label_smoothing: 0.2}
+  online_params: {node_hidden: 32, message_layers: 1, gru_hidden: 32, head_hidden: 32, online_precision: bf16}
+  online_training: {max_epochs: 20, patience: 20}
 finetune:
   config: configs/finetune.yaml
   lambda: 2
-  criterion_lambdas: [assignment=10]
+  criterion_lambdas: [assignment=5]
+  delivery: potential
   seeds: [1, 2, 3]
 sweep:
   criteria: [in_circle, assignment]
