@@ -47,6 +47,25 @@ TEST(FeedbackTest, AgentLevelPairsAreEveryGoodOverEveryPoorWithinAnEpisode) {
   EXPECT_EQ(pairs[2], PreferencePair::Agents(6, 1, 0));
 }
 
+// Episode 3's good agents 0 and 2 over episode 6's poor agent 0, episode 6's good agent 1 over
+// episode 3's poor agent 1; never two agents of one episode, each agent once however many pairs
+// name it. A team-level pair is refused.
+TEST(FeedbackTest, CrossEpisodePairsSetEveryGoodAgentOverThePoorAgentsOfOtherEpisodes) {
+  const std::vector<LabelRecord> records = {Record(3, "gpg"), Record(4, "ggg"), Record(6, "pg")};
+  const auto pairs = CrossEpisodePairs(AgentLevelPairs(records));
+  const auto across = [](int64_t a, int32_t good, int64_t b, int32_t poor) {
+    return PreferencePair{FeedbackLevel::kAgent, a, b, good, poor};
+  };
+  ASSERT_EQ(pairs.size(), 3u);
+  EXPECT_EQ(pairs[0], across(3, 0, 6, 0));
+  EXPECT_EQ(pairs[1], across(3, 2, 6, 0));
+  EXPECT_EQ(pairs[2], across(6, 1, 3, 1));
+  const auto one_episode = AgentLevelPairs(std::vector<LabelRecord>{Record(5, "ggpp")});
+  EXPECT_TRUE(CrossEpisodePairs(one_episode).empty());
+  const std::vector<PreferencePair> team = {PreferencePair::Teams(3, 6)};
+  EXPECT_THROW(CrossEpisodePairs(team), ConfigError);
+}
+
 TEST(FeedbackTest, TeamLevelPairsMatchTheCountAndPreferTheHigherShare) {
   const auto records = RandomRecords(200, 1);
   const std::size_t count = AgentLevelPairs(records).size();

@@ -344,8 +344,9 @@ TEST_F(RewardCli, AnUnknownSetKeyListsTheTrainingOptionsAndTheModelParameters) {
   ExpectRefusal("fit-reward --episodes " + episodes_ + " --labels " + labels_ + " --model lstm --set hiden=8 --out " + out,
                 "fit-reward: unknown --set key 'hiden' (--set 'hiden=8'; did you mean 'hidden'?); valid keys: the "
                 "training options max_epochs, patience, min_steps, batch_episodes, learning_rate, final_lr_fraction, "
-                "scale_warmup_epochs, max_grad_norm, label_smoothing, weight_average, validation_fraction, threads, augment, "
-                "heldout_curve, ensemble, bootstrap; the parameters of reward model 'lstm' ",
+                "scale_warmup_epochs, max_grad_norm, label_smoothing, cross_episode_weight, weight_average, "
+                "validation_fraction, threads, augment, heldout_curve, ensemble, bootstrap; the parameters of reward "
+                "model 'lstm' ",
                 out);
   const std::string message =
       RunCli("fit-reward --episodes " + episodes_ + " --labels " + labels_ + " --model lstm --set hiden=8 --out " + out).output;

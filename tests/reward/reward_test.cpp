@@ -369,6 +369,30 @@ TEST(RewardTraining, LabelSmoothingBoundsTheTrainingMargins) {
   EXPECT_NE(error.find("label_smoothing 0.5"), std::string::npos) << error;
 }
 
+// cross_episode_weight adds the pairs across a batch's episodes to the loss: the same training
+// pairs give other rewards than without it. Team-level training, which has no verdict per agent,
+// refuses the option by name.
+TEST(RewardTraining, CrossEpisodePairsEnterTheLossAtTheAgentLevelOnly) {
+  const std::vector<EpisodeRecord> records = RandomEpisodes(60, 8, 80);
+  const auto fit = [&](double weight) {
+    auto model = LoadedRegistry().Create<RewardModel>("action_mix");
+    model->Configure(UsvInputs(80), 1);
+    const RewardData data = InMemoryData(*model, records, LeftTurnLabels(records));
+    RewardTrainingOptions options = SmallProblemOptions(3);
+    options.cross_episode_weight = weight;
+    return TrainRewardModel(*model, data, options);
+  };
+  const RewardTrainingSummary within = fit(0.0), cross = fit(1.0);
+  EXPECT_NE(within.rewards, cross.rewards);
+  EXPECT_EQ(within.train_pairs, cross.train_pairs);
+  RewardTrainingOptions options;
+  options.level = FeedbackLevel::kTeam;
+  options.cross_episode_weight = 1.0;
+  std::string error;
+  EXPECT_FALSE(options.IsValid(&error));
+  EXPECT_NE(error.find("cross_episode_weight 1 needs agent-level training"), std::string::npos) << error;
+}
+
 TEST(RewardTraining, NoiseFlipsTrainingLabelsOnlyAndBadOptionsAreRefused) {
   const std::vector<EpisodeRecord> records = RandomEpisodes(100, 5);
   auto model = LoadedRegistry().Create<RewardModel>("action_mix");

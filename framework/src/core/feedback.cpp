@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numeric>
+#include <set>
 #include <unordered_map>
 
 #include "prefmarl/core/error.hpp"
@@ -41,6 +42,28 @@ std::vector<PreferencePair> AgentLevelPairs(std::span<const LabelRecord> records
       if (record.agents[better].verdict != Verdict::kGood) continue;
       for (int worse = 0; worse < n; ++worse) {
         if (record.agents[worse].verdict == Verdict::kPoor) pairs.push_back(PreferencePair::Agents(record.episode, better, worse));
+      }
+    }
+  }
+  return pairs;
+}
+
+std::vector<PreferencePair> CrossEpisodePairs(std::span<const PreferencePair> within) {
+  using Agent = std::pair<int64_t, int32_t>;  // (episode, agent)
+  std::vector<Agent> good, poor;
+  std::set<Agent> seen_good, seen_poor;
+  for (const PreferencePair& p : within) {
+    if (p.level != FeedbackLevel::kAgent || p.better_episode != p.worse_episode) {
+      throw ConfigError("cross-episode pairs: they are formed from agent-level pairs within one episode");
+    }
+    if (seen_good.insert({p.better_episode, p.better_agent}).second) good.push_back({p.better_episode, p.better_agent});
+    if (seen_poor.insert({p.worse_episode, p.worse_agent}).second) poor.push_back({p.worse_episode, p.worse_agent});
+  }
+  std::vector<PreferencePair> pairs;
+  for (const auto& [good_episode, good_agent] : good) {
+    for (const auto& [poor_episode, poor_agent] : poor) {
+      if (good_episode != poor_episode) {
+        pairs.push_back({FeedbackLevel::kAgent, good_episode, poor_episode, good_agent, poor_agent});
       }
     }
   }

@@ -63,6 +63,8 @@ struct Batch {
   std::vector<const EncodedEpisode*> episodes;
   std::vector<int32_t> better, worse;  // rows of the scores (agent) or of the team scores (team)
   std::vector<int32_t> team_of_row;    // team level: score row -> batch episode
+  // Agent level with cross_episode_weight: every (good, poor) pair of agents of two episodes.
+  std::vector<int32_t> cross_better, cross_worse;
 };
 
 class BatchMaker {
@@ -90,6 +92,9 @@ class BatchMaker {
     std::sort(episodes_.begin(), episodes_.end());
   }
 
+  // Agent level: also give each batch the pairs across its episodes (CrossEpisodePairs).
+  void SetCrossEpisodePairs(bool on) { cross_episode_ = on; }
+
   std::vector<Batch> Epoch(Rng& rng) {
     std::vector<Batch> batches;
     const int P = data_.inputs.num_learning;
@@ -107,13 +112,21 @@ class BatchMaker {
       for (std::size_t begin = 0; begin < order.size(); begin += batch_episodes_) {
         Batch batch;
         const std::size_t end = std::min(order.size(), begin + batch_episodes_);
+        std::vector<PreferencePair> within;
+        std::unordered_map<int64_t, int32_t> position;
         for (std::size_t j = begin; j < end; ++j) {
           const int32_t b = static_cast<int32_t>(j - begin);
           batch.episodes.push_back(&data_.Episode(order[j]));
+          position[order[j]] = b;
           for (const std::size_t k : by_episode_.at(order[j])) {
             batch.better.push_back(b * P + pairs_[k].better_agent);
             batch.worse.push_back(b * P + pairs_[k].worse_agent);
+            if (cross_episode_) within.push_back(pairs_[k]);
           }
+        }
+        for (const PreferencePair& p : CrossEpisodePairs(within)) {
+          batch.cross_better.push_back(position.at(p.better_episode) * P + p.better_agent);
+          batch.cross_worse.push_back(position.at(p.worse_episode) * P + p.worse_agent);
         }
         batches.push_back(std::move(batch));
       }
@@ -171,6 +184,7 @@ class BatchMaker {
   // Team level: the shuffled order of all pairs, and how far the epochs have taken it.
   std::size_t episodes_in_pairs_ = 0, next_pair_ = 0;
   std::vector<std::size_t> team_order_;
+  bool cross_episode_ = false;
 };
 
 std::vector<nn::Matrix> CopyValues(std::span<nn::Parameter* const> params) {
@@ -367,6 +381,13 @@ bool RewardTrainingOptions::IsValid(std::string* error) const {
     return fail(fmt::format("scale_warmup_epochs {} must be >= 0", scale_warmup_epochs));
   }
   if (!(max_grad_norm >= 0.0)) return fail(fmt::format("max_grad_norm {} must be >= 0", max_grad_norm));
+  if (!(cross_episode_weight >= 0.0 && cross_episode_weight <= 100.0)) {
+    return fail(fmt::format("cross_episode_weight {} must lie in [0, 100]", cross_episode_weight));
+  }
+  if (cross_episode_weight > 0.0 && level != FeedbackLevel::kAgent) {
+    return fail(fmt::format("cross_episode_weight {} needs agent-level training (a team-level pair has no verdict per agent)",
+                            cross_episode_weight));
+  }
   if (!(label_smoothing >= 0.0 && label_smoothing <= 0.49)) {
     return fail(fmt::format("label_smoothing {} must lie in [0, 0.49]", label_smoothing));
   }
@@ -531,6 +552,8 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
   double learning_rate = options.learning_rate;
   BatchMaker batches = distilled ? BatchMaker(data, input.train_episodes, options.batch_episodes)
                                  : BatchMaker(data, input.train_pairs, options.level, options.batch_episodes);
+  const bool cross_episode = !distilled && options.cross_episode_weight > 0.0;
+  batches.SetCrossEpisodePairs(cross_episode);
   std::vector<float> batch_targets;
   Rng order_rng(DeriveSeed(options.seed, kOrderStream)), augment_rng(DeriveSeed(options.seed, kAugmentStream));
   std::vector<EncodedEpisode> augmented;  // grow-only: copies reuse their buffers
@@ -587,6 +610,13 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
       } else {
         loss = nn::BradleyTerryLoss(scores, batch.better, batch.worse, static_cast<float>(options.label_smoothing));
       }
+      // The reported training NLL stays that of the within-episode pairs.
+      const nn::Var reported = loss;
+      if (cross_episode && !batch.cross_better.empty()) {
+        const nn::Var cross =
+            nn::BradleyTerryLoss(scores, batch.cross_better, batch.cross_worse, static_cast<float>(options.label_smoothing));
+        loss = nn::Add(loss, nn::Scale(cross, static_cast<float>(options.cross_episode_weight)));
+      }
       adam.ZeroGrad();
       tape.Backward(loss);
       if (options.max_grad_norm > 0.0) adam.ClipGradNorm(static_cast<float>(options.max_grad_norm));
@@ -597,7 +627,7 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
             std::min(options.weight_average, (1.0 + static_cast<double>(total_steps)) / (10.0 + static_cast<double>(total_steps))));
         for (std::size_t k = 0; k < params.size(); ++k) average[k] = decay * average[k] + (1.0f - decay) * params[k]->value;
       }
-      loss_sum += tape.Value(loss)(0, 0) * static_cast<double>(loss_weight);
+      loss_sum += tape.Value(reported)(0, 0) * static_cast<double>(loss_weight);
       loss_pairs += loss_weight;
       episodes_seen += static_cast<int64_t>(batch.episodes.size());
       ++total_steps;

@@ -457,29 +457,38 @@ ActiveLearnSummary ActiveLearnStage(const ActiveLearnOptions& options) {
     RewardTrainingOptions training = options.training;
     training.level = level;
     training.seed = RoundSeed(options.seed, kFitStream, round);
-    const RoundPairs pairs = PairsOfRound(state, level, training.validation_fraction, RoundSeed(options.seed, kRoundCarveStream, round));
-    if (pairs.train.empty() || pairs.validation.empty()) {
-      throw ConfigError(fmt::format("active-learn: after {} queries the labels give {} training and {} validation pairs "
-                                    "under '{}'; both need pairs (a larger --initial)",
-                                    state.asked.size(), pairs.train.size(), pairs.validation.size(), options.evaluator));
+    // Each member carves its own validation part (seed + k), as fit-reward --ensemble's members do,
+    // so that between them the members learn from every label; member 0's carve is a single model's.
+    const int members = options.ensemble;
+    std::vector<RoundPairs> member_pairs;
+    for (int k = 0; k < members; ++k) {
+      const uint64_t carve_seed = RoundSeed(options.seed, kRoundCarveStream, round) + static_cast<uint64_t>(k);
+      member_pairs.push_back(PairsOfRound(state, level, training.validation_fraction, carve_seed));
+      if (member_pairs.back().train.empty() || member_pairs.back().validation.empty()) {
+        throw ConfigError(fmt::format("active-learn: after {} queries the labels give {} training and {} validation pairs "
+                                      "under '{}'; both need pairs (a larger --initial)",
+                                      state.asked.size(), member_pairs.back().train.size(),
+                                      member_pairs.back().validation.size(), options.evaluator));
+      }
     }
+    const RoundPairs& pairs = member_pairs.front();
     if (!options.warm_start || !fitted) {
-      if (options.ensemble > 1) {
-        fitted = std::make_shared<RewardEnsemble>(registry, options.model, model_params, options.ensemble);
+      if (members > 1) {
+        fitted = std::make_shared<RewardEnsemble>(registry, options.model, model_params, members);
       } else {
         fitted = registry.Create<RewardModel>(options.model, model_params);
       }
       fitted->Configure(pool.data.inputs, RoundSeed(options.seed, kInitStream, round));  // member k: seed + k
     }
-    PairTrainingInput input;
-    input.train_pairs = pairs.train;
-    input.validation_pairs = pairs.validation;
-    input.train_episodes = pairs.train_episodes;
-    input.validation_episodes = pairs.validation_episodes;
-    // Members differ in their initialisation and batch order (seed + k), as fit-reward --ensemble trains them.
+    // Members differ in their initialisation, batch order (seed + k) and validation part.
     PairTrainingResult fit;
     auto* ensemble = dynamic_cast<RewardEnsemble*>(fitted.get());
-    for (int k = 0; k < (ensemble ? ensemble->Size() : 1); ++k) {
+    for (int k = 0; k < members; ++k) {
+      PairTrainingInput input;
+      input.train_pairs = member_pairs[k].train;
+      input.validation_pairs = member_pairs[k].validation;
+      input.train_episodes = member_pairs[k].train_episodes;
+      input.validation_episodes = member_pairs[k].validation_episodes;
       RewardTrainingOptions member = training;
       member.seed = training.seed + static_cast<uint64_t>(k);
       const PairTrainingResult member_fit = TrainOnPairs(ensemble ? ensemble->Member(k) : *fitted, pool.data, input, member);

@@ -121,6 +121,10 @@ const std::vector<TrainingOption>& TrainingOptions() {
              "each training pair counts as 1 - this sure, so margins stop growing at log((1 - eps) / eps) (0 = the "
              "plain Bradley-Terry loss)",
              [](ParamSpec& s) { s.NonNegative().Max(0.49); }),
+      Option(&O::cross_episode_weight, "cross_episode_weight",
+             "agent level: weight of the Bradley-Terry term over (good, poor) agents of different episodes of a "
+             "batch (0 = within-episode pairs only)",
+             [](ParamSpec& s) { s.NonNegative().Max(100.0); }),
       Option(&O::weight_average, "weight_average",
              "per-step decay of a moving average of the weights that validation scores and the model keeps (0 = "
              "the weights as trained)",

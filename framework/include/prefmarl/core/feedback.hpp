@@ -48,6 +48,12 @@ struct PreferencePair {
 // whose learning agents are all good or all poor gives none.
 std::vector<PreferencePair> AgentLevelPairs(std::span<const LabelRecord> records);
 
+// The agent-level pairs across episodes that the within-episode pairs `within` imply: a verdict is
+// absolute, so every better (good) agent of them ranks above every worse (poor) agent of another
+// episode. Each agent counts once however many pairs name it; ordered by the good agent's first
+// appearance, then the poor agent's. Agent-level pairs only.
+std::vector<PreferencePair> CrossEpisodePairs(std::span<const PreferencePair> within);
+
 // `count` distinct team-level pairs of distinct episodes of `records` (one pool), drawn uniformly
 // among the pairs with unequal team shares (ties give no pair; the episode with the higher share
 // of good agents is better), reproducible from `seed`. Pass the number of agent-level pairs so

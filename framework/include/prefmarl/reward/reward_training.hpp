@@ -122,6 +122,11 @@ struct RewardTrainingOptions {
   // margin reaches log((1 - eps) / eps) instead of pressing every good agent's reward to one
   // extreme. Validation, early stopping and every reported NLL use the plain loss.
   double label_smoothing = 0.0;
+  // Agent level: weight of a second Bradley-Terry term over every (good, poor) pair of agents of two
+  // different episodes of a minibatch (0 = only the pairs within an episode, the paper's loss). An
+  // agent's verdict is absolute, so pairs across episodes are true preferences too; they teach a
+  // reward whose scale is shared between episodes, from the same labels. In [0, 100].
+  double cross_episode_weight = 0.0;
   // Per-step decay of an exponential moving average of the weights (0 = none): with it, the
   // average is what validation scores, early stopping keeps and the model saves, smoothing the
   // noise of single minibatch steps. In [0, kMaxWeightAverage].
