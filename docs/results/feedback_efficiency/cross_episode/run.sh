@@ -38,6 +38,7 @@ q2000 assignment301_e5 "$OUT/pool301.h5" assignment 5
 q2000 assignment301_single_cross1 "$OUT/pool301.h5" assignment 1 --set cross_episode_weight=1
 q2000 assignment301_single_cross0.3 "$OUT/pool301.h5" assignment 1 --set cross_episode_weight=0.3
 q2000 crossing301_e3 "$OUT/pool301.h5" crossing 3
+q2000 crossing301_e3_cross "$OUT/pool301.h5" crossing 3 --set cross_episode_weight=1
 [ -f "$OUT/pool301.assignment.jsonl" ] || $P label --episodes "$OUT/pool301.h5" --evaluator assignment --out "$OUT/pool301.assignment.jsonl"
 [ -f "$OUT/assignment301_whole_cross/summary.json" ] || $P fit-reward --episodes "$OUT/pool301.h5" --labels "$OUT/pool301.assignment.jsonl" \
   --model gnn_gru --set threads=2 --set cross_episode_weight=1 --out "$OUT/assignment301_whole_cross"
