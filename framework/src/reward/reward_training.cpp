@@ -117,7 +117,7 @@ class BatchMaker {
         for (std::size_t j = begin; j < end; ++j) {
           const int32_t b = static_cast<int32_t>(j - begin);
           batch.episodes.push_back(&data_.Episode(order[j]));
-          position[order[j]] = b;
+          if (cross_episode_) position[order[j]] = b;
           for (const std::size_t k : by_episode_.at(order[j])) {
             batch.better.push_back(b * P + pairs_[k].better_agent);
             batch.worse.push_back(b * P + pairs_[k].worse_agent);
@@ -552,8 +552,7 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
   double learning_rate = options.learning_rate;
   BatchMaker batches = distilled ? BatchMaker(data, input.train_episodes, options.batch_episodes)
                                  : BatchMaker(data, input.train_pairs, options.level, options.batch_episodes);
-  const bool cross_episode = !distilled && options.cross_episode_weight > 0.0;
-  batches.SetCrossEpisodePairs(cross_episode);
+  batches.SetCrossEpisodePairs(!distilled && options.cross_episode_weight > 0.0);
   std::vector<float> batch_targets;
   Rng order_rng(DeriveSeed(options.seed, kOrderStream)), augment_rng(DeriveSeed(options.seed, kAugmentStream));
   std::vector<EncodedEpisode> augmented;  // grow-only: copies reuse their buffers
@@ -612,7 +611,7 @@ PairTrainingResult TrainOnPairs(RewardModel& model, const RewardData& data, cons
       }
       // The reported training NLL stays that of the within-episode pairs.
       const nn::Var reported = loss;
-      if (cross_episode && !batch.cross_better.empty()) {
+      if (!batch.cross_better.empty()) {  // only with cross_episode_weight, and a batch of two episodes or more
         const nn::Var cross =
             nn::BradleyTerryLoss(scores, batch.cross_better, batch.cross_worse, static_cast<float>(options.label_smoothing));
         loss = nn::Add(loss, nn::Scale(cross, static_cast<float>(options.cross_episode_weight)));
